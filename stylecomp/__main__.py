@@ -1,0 +1,5 @@
+import sys
+
+from stylecomp.cli import main
+
+sys.exit(main())

@@ -1,0 +1,214 @@
+"""The motion: a skeleton with per-frame local rotations and translations.
+
+A :class:`Motion` is a struct of arrays, never a list of poses, so that every operation
+(forward kinematics, decomposition, a slider move) is one vectorised pass over all frames.
+
+Conventions
+-----------
+quaternions
+    ``(..., 4)`` in scipy's scalar-last order ``(x, y, z, w)``. Motions keep them
+    sign-continuous over time (``q[t] . q[t-1] >= 0``) so linear methods see no flips.
+translations
+    ``(F, J, 3)`` local translation of each joint in its parent's frame. For a joint without
+    position channels this is its rest offset on every frame; a joint with position channels
+    takes the channel values (BVH position channels replace the offset, which is how
+    Bandai-Namco's 6-channel joints and the CMU root are written), and an axis the file does
+    not animate keeps the offset's value.
+Euler angles
+    degrees, intrinsic, in each joint's own channel order (see :mod:`stylecomp.core.skeleton`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
+
+
+def unroll_quaternions(q: np.ndarray, axis: int = 0) -> np.ndarray:
+    """Flip signs so consecutive quaternions along ``axis`` lie in the same hemisphere.
+
+    ``q`` and ``-q`` are the same rotation; linear methods (ICA, filtering, blending) need
+    one consistent sign over time. Returns a new array of the same shape.
+    """
+    q = np.moveaxis(np.array(q, dtype=np.float64, copy=True), axis, 0)
+    if len(q) > 1:
+        dots = np.sum(q[1:] * q[:-1], axis=-1)
+        # Every negative dot product flips all later frames: a cumulative parity.
+        flips = np.cumsum(dots < 0, axis=0) % 2 == 1
+        q[1:][flips] *= -1.0
+    return np.moveaxis(q, 0, axis)
+
+
+def _euler_to_quat(angles_deg: np.ndarray, order: str) -> np.ndarray:
+    flat = angles_deg.reshape(-1, 3)
+    return Rotation.from_euler(order, flat, degrees=True).as_quat().reshape(angles_deg.shape[:-1] + (4,))
+
+
+def quat_to_euler(q: np.ndarray, order: str, reference: np.ndarray | None = None) -> np.ndarray:
+    """Euler angles (degrees, intrinsic ``order``) of quaternions ``q`` of shape (F, 4).
+
+    The result is continuous over frames: no 360-degree jumps. With ``reference``
+    (angles of shape (F, 3) in the same order), each angle is moved by whole turns to lie
+    nearest the reference, so an unedited motion reproduces its file's angles even where
+    they exceed +-180 degrees.
+    """
+    q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
+    ang = Rotation.from_quat(q).as_euler(order, degrees=True)
+    if reference is not None:
+        ref = np.asarray(reference, dtype=np.float64).reshape(ang.shape)
+        # Intrinsic Tait-Bryan angles have a second solution (a + 180, 180 - b, c + 180);
+        # files use either, so take whichever lies nearer the reference.
+        alt = ang * np.array([1.0, -1.0, 1.0]) + np.array([180.0, 180.0, 180.0])
+        ang = ang + 360.0 * np.round((ref - ang) / 360.0)
+        alt = alt + 360.0 * np.round((ref - alt) / 360.0)
+        use_alt = np.abs(alt - ref).sum(axis=1) < np.abs(ang - ref).sum(axis=1)
+        ang[use_alt] = alt[use_alt]
+    elif len(ang) > 1:
+        ang = np.unwrap(ang, period=360.0, axis=0)
+    return ang
+
+
+@dataclass(eq=False)
+class Motion:
+    """A clip: skeleton, frame time and per-frame local transforms.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    frame_time : float
+        Seconds per frame, exactly as the file gives it (``0.0083333`` stays that).
+    rotations : ndarray of float64, shape (F, J, 4)
+        Local joint rotations as quaternions ``(x, y, z, w)``.
+    translations : ndarray of float64, shape (F, J, 3)
+        Local joint translations (file units).
+    """
+
+    skeleton: Skeleton
+    frame_time: float
+    rotations: np.ndarray
+    translations: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.frame_time = float(self.frame_time)
+        if not np.isfinite(self.frame_time) or self.frame_time <= 0:
+            raise ValueError(f"frame time must be positive and finite, got {self.frame_time}")
+        j = self.skeleton.num_joints
+        self.rotations = np.asarray(self.rotations, dtype=np.float64).reshape(-1, j, 4)
+        self.translations = np.asarray(self.translations, dtype=np.float64).reshape(-1, j, 3)
+        if len(self.rotations) != len(self.translations):
+            raise ValueError("rotations and translations must have the same number of frames")
+
+    # ------------------------------------------------------------------ basics
+    @property
+    def num_frames(self) -> int:
+        return len(self.rotations)
+
+    @property
+    def fps(self) -> float:
+        return 1.0 / self.frame_time
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first frame to the last."""
+        return max(self.num_frames - 1, 0) * self.frame_time
+
+    def __len__(self) -> int:
+        return self.num_frames
+
+    def __getitem__(self, frames) -> "Motion":
+        """Slice by frames: ``motion[10:50]``, ``motion[::2]`` or an index array."""
+        if isinstance(frames, (int, np.integer)):
+            frames = slice(int(frames), int(frames) + 1 if frames != -1 else None)
+        return Motion(self.skeleton, self.frame_time, self.rotations[frames], self.translations[frames])
+
+    def copy(self) -> "Motion":
+        return Motion(self.skeleton.copy(), self.frame_time, self.rotations.copy(), self.translations.copy())
+
+    def with_arrays(self, rotations=None, translations=None) -> "Motion":
+        """A motion on the same skeleton with some arrays replaced."""
+        return Motion(
+            self.skeleton,
+            self.frame_time,
+            self.rotations if rotations is None else rotations,
+            self.translations if translations is None else translations,
+        )
+
+    def __repr__(self) -> str:
+        return f"Motion({self.num_frames} frames at {self.fps:.6g} fps, {self.skeleton!r})"
+
+    # -------------------------------------------------------- channel conversion
+    @classmethod
+    def from_channels(cls, skeleton: Skeleton, values: np.ndarray, frame_time: float) -> "Motion":
+        """Build a motion from a BVH channel matrix of shape (F, C)."""
+        values = np.asarray(values, dtype=np.float64)
+        if values.ndim != 2 or values.shape[1] != skeleton.num_channels:
+            raise ValueError(
+                f"channel matrix has shape {values.shape}, expected (F, {skeleton.num_channels})"
+            )
+        f, j = len(values), skeleton.num_joints
+        rotations = np.zeros((f, j, 4))
+        rotations[..., 3] = 1.0
+        translations = np.broadcast_to(skeleton.offsets, (f, j, 3)).copy()
+        for joint, chans in enumerate(skeleton.channels):
+            cols = values[:, skeleton.channel_slice(joint)]
+            rot_axes = ""
+            rot_cols = []
+            for k, name in enumerate(chans):
+                if name in POSITION_CHANNELS:
+                    translations[:, joint, POSITION_CHANNELS.index(name)] = cols[:, k]
+                else:
+                    rot_axes += name[0]
+                    rot_cols.append(cols[:, k])
+            if rot_axes:
+                rotations[:, joint] = _euler_to_quat(np.stack(rot_cols, axis=-1), rot_axes)
+        return cls(skeleton, frame_time, unroll_quaternions(rotations), translations)
+
+    def to_channels(self, reference: np.ndarray | None = None) -> np.ndarray:
+        """The BVH channel matrix (F, C) in the skeleton's own layout.
+
+        Euler angles are continuous over time; with ``reference`` (a channel matrix of the
+        same shape, typically what was read from the file) angles are moved by whole turns
+        to match it, so an unedited motion writes back the values it was read from.
+        """
+        sk = self.skeleton
+        out = np.zeros((self.num_frames, sk.num_channels))
+        for joint, chans in enumerate(sk.channels):
+            sl = sk.channel_slice(joint)
+            rot_axes = "".join(c[0] for c in chans if c in ROTATION_CHANNELS)
+            angles = None
+            if rot_axes:
+                ref = None
+                if reference is not None:
+                    ref_cols = reference[:, sl]
+                    ref = np.stack(
+                        [ref_cols[:, k] for k, c in enumerate(chans) if c in ROTATION_CHANNELS], axis=-1
+                    )
+                angles = self._joint_euler(joint, rot_axes, ref)
+            k_rot = 0
+            for k, name in enumerate(chans):
+                col = sl.start + k
+                if name in POSITION_CHANNELS:
+                    out[:, col] = self.translations[:, joint, POSITION_CHANNELS.index(name)]
+                else:
+                    out[:, col] = angles[:, k_rot]
+                    k_rot += 1
+        return out
+
+    def _joint_euler(self, joint: int, rot_axes: str, reference: np.ndarray | None) -> np.ndarray:
+        """Euler angles of one joint in its file axes, which may be fewer than three."""
+        q = self.rotations[:, joint]
+        if len(rot_axes) == 3:
+            return quat_to_euler(q, rot_axes, reference)
+        # A joint animated about fewer than three axes: decompose in a full order that starts
+        # with its axes and keep those; the dropped axes are (near) zero for motions that came
+        # from such a file.
+        full = rot_axes + "".join(a for a in "XYZ" if a not in rot_axes)
+        ref = None
+        if reference is not None:
+            ref = np.zeros((len(q), 3))
+            ref[:, : len(rot_axes)] = reference
+        return quat_to_euler(q, full, ref)[:, : len(rot_axes)]

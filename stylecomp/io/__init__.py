@@ -1,0 +1,1 @@
+"""File formats. BVH is the one motion pipelines share."""
