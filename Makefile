@@ -1,0 +1,29 @@
+# Two entry points for a fresh machine (see README.md):
+#   make run   - set up a virtual environment and open the editor on the bundled samples
+#   make test  - set up the same environment with the test extras and run every test
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+
+.PHONY: run test demo bench clean
+
+$(BIN)/.stylecomp-installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[test]'
+	touch $@
+
+run: $(BIN)/.stylecomp-installed
+	$(BIN)/stylecomp
+
+demo: $(BIN)/.stylecomp-installed
+	$(BIN)/stylecomp demo
+
+test: $(BIN)/.stylecomp-installed
+	PATH="$(abspath $(BIN)):$$PATH" scripts/test
+
+bench: $(BIN)/.stylecomp-installed
+	$(BIN)/python -m stylecomp.bench
+
+clean:
+	rm -rf $(VENV) .pytest_cache .hypothesis
