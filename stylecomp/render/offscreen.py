@@ -1,0 +1,398 @@
+"""Headless rendering: frames as arrays, contact sheets as PNG, animations as GIF or MP4.
+
+Everything here makes its own standalone moderngl context (or takes one), so it runs with
+no window system and no Qt: in the CLI, in tests, in a worker thread of the editor.
+Images are encoded by Pillow (PNG, GIF) and, if it is installed, imageio-ffmpeg (MP4); the
+project writes no image codec of its own.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from ..core.errors import StylecompError
+from . import geometry
+from .camera import OrbitCamera, UpAxis, ground_basis
+from .palette import PALETTE, as_rgba
+from .renderer import SkeletonRenderer, release_programs
+
+REQUIRED_GL = 330
+DEFAULT_SIZE = (480, 360)
+# GIF frame delays are whole centiseconds and most viewers play delays under 20 ms at 100 ms.
+GIF_MAX_FPS = 50.0
+
+
+class GLUnavailableError(StylecompError):
+    """No OpenGL 3.3 context could be created on this system."""
+
+
+def create_standalone_context() -> moderngl.Context:
+    """A headless OpenGL 3.3 context.
+
+    EGL is tried first because it needs no display (a server, CI without Xvfb); GLX (or
+    the platform default) second, which works where a display exists but EGL does not.
+
+    Raises
+    ------
+    GLUnavailableError
+        Naming what each backend answered.
+    """
+    failures = []
+    for backend in ("egl", None):
+        kwargs = {"backend": backend} if backend else {}
+        try:
+            ctx = moderngl.create_standalone_context(require=REQUIRED_GL, **kwargs)
+        except Exception as exc:  # glcontext raises bare Exceptions with the loader's message
+            failures.append(f"{backend or 'default'}: {str(exc).strip() or type(exc).__name__}")
+            continue
+        return ctx
+    raise GLUnavailableError("cannot create an OpenGL 3.3 context (" + "; ".join(failures) + ")")
+
+
+@contextlib.contextmanager
+def _context(ctx: moderngl.Context | None) -> Iterator[moderngl.Context]:
+    """The given context, or a standalone one released afterwards."""
+    if ctx is not None:
+        yield ctx
+        return
+    own = create_standalone_context()
+    try:
+        yield own
+    finally:
+        release_programs(own)
+        own.release()
+
+
+class OffscreenTarget:
+    """A colour + depth framebuffer of ``size = (width, height)`` and its read-back."""
+
+    def __init__(self, ctx: moderngl.Context, size: tuple[int, int]) -> None:
+        self.size = (int(size[0]), int(size[1]))
+        if min(self.size) < 1:
+            raise StylecompError(f"image size must be positive, got {self.size[0]}x{self.size[1]}")
+        self._colour = ctx.renderbuffer(self.size, 4)
+        self._depth = ctx.depth_renderbuffer(self.size)
+        self.framebuffer = ctx.framebuffer(color_attachments=[self._colour], depth_attachment=self._depth)
+
+    def read(self) -> np.ndarray:
+        """The image, ``(height, width, 3)`` uint8, top row first."""
+        w, h = self.size
+        data = self.framebuffer.read(components=3, alignment=1)
+        return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1].copy()
+
+    def release(self) -> None:
+        for obj in (self.framebuffer, self._colour, self._depth):
+            obj.release()
+
+
+def floor_height(points: np.ndarray, up: UpAxis = "y") -> float:
+    """Where the floor is: the median over frames of the lowest point along ``up``.
+
+    The median keeps the floor under the feet through jumps and flight phases.
+    Points ``(F, P, 3)`` or ``(P, 3)``; scene units.
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    pts = pts[None] if pts.ndim == 2 else pts
+    heights = pts @ ground_basis(up)[1]
+    return float(np.nanmedian(np.nanmin(heights, axis=1)))
+
+
+def auto_camera(points: np.ndarray, parents: np.ndarray, aspect: float, up: UpAxis = "y") -> OrbitCamera:
+    """A camera that shows a clip well.
+
+    An in-place clip is fitted whole, from a three-quarter front view. A clip that travels
+    further than the body's size is followed (see :meth:`OrbitCamera.track`) at the distance
+    that fits one pose, seen from the side of its travel, so the figure stays large.
+
+    Parameters
+    ----------
+    points : ndarray of shape (F, P, 3)
+    parents : ndarray of int, shape (P,)
+    aspect : float
+        Width over height of the images.
+    up : {"y", "z"}
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    pts = pts[None] if pts.ndim == 2 else pts
+    g1, upv, g2 = ground_basis(up)
+    root = pts[:, geometry.track_index(pts, parents)]
+    pts = pts[:, geometry.drawn_mask(pts, parents)]
+    ground = np.stack([root @ g1, root @ g2], axis=1)
+    travel = ground[-1] - ground[0]
+    size = geometry.skeleton_size(pts)
+    cam = OrbitCamera(up=up, yaw=35.0, pitch=16.0)
+    if np.linalg.norm(np.ptp(ground, axis=0)) <= size:
+        cam.fit(pts, aspect)
+        return cam
+    # Heading of the travel in the camera's yaw convention (yaw = heading puts the eye in
+    # front); 60 degrees off the front shows the face and the stride.
+    cam.yaw = float(np.degrees(np.arctan2(travel[0], travel[1]))) + 60.0
+    root_ground = root - (root @ upv)[:, None] * upv
+    cam.fit(pts - root_ground[:, None, :] + root_ground[0], aspect)
+    cam.set_follow(True, root[0])
+    return cam
+
+
+def _frame_indices(frames, count: int) -> np.ndarray:
+    if frames is None:
+        return np.arange(count)
+    if isinstance(frames, slice):
+        return np.arange(count)[frames]
+    idx = np.asarray(frames, dtype=np.intp).reshape(-1)
+    if len(idx) and (idx.min() < -count or idx.max() >= count):
+        raise StylecompError(f"frame index out of range for a clip of {count} frames")
+    return idx % max(count, 1)
+
+
+def _check_clip(points: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim == 2:
+        pts = pts[None]
+    if pts.ndim != 3 or pts.shape[2] != 3 or len(pts) == 0:
+        raise StylecompError(f"points must have shape (F, P, 3) with F > 0, got {np.shape(points)}")
+    par = np.asarray(parents, dtype=np.intp).reshape(-1)
+    if len(par) != pts.shape[1]:
+        raise StylecompError(f"parents has {len(par)} entries for {pts.shape[1]} points")
+    return pts, par
+
+
+def iter_frames(
+    points: np.ndarray,
+    parents: np.ndarray,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    frames=None,
+    camera: OrbitCamera | None = None,
+    colour=PALETTE.a,
+    *,
+    ghost: np.ndarray | None = None,
+    ghost_colour=PALETTE.ghost,
+    up: UpAxis = "y",
+    ctx: moderngl.Context | None = None,
+) -> Iterator[np.ndarray]:
+    """Render frames one at a time: like :func:`render_frames`, without holding them all."""
+    pts, par = _check_clip(points, parents)
+    ghost_pts = None if ghost is None else _check_clip(ghost, parents)[0]
+    idx = _frame_indices(frames, len(pts))
+    with _context(ctx) as gl:
+        target = OffscreenTarget(gl, size)
+        renderer = SkeletonRenderer(gl, up=up)
+        try:
+            cam = camera if camera is not None else auto_camera(pts, par, size[0] / size[1], up)
+            track = geometry.track_index(pts, par)
+            renderer.set_floor(height=floor_height(pts, up))
+            renderer.set_skeleton("clip", pts[idx[0] if len(idx) else 0], par, colour, clip=pts)
+            if ghost_pts is not None:
+                renderer.set_skeleton("ghost", ghost_pts[0], par, as_rgba(ghost_colour), ghost=True, clip=ghost_pts)
+            for i in idx:
+                renderer.set_points("clip", pts[i])
+                if ghost_pts is not None:
+                    renderer.set_points("ghost", ghost_pts[min(i, len(ghost_pts) - 1)])
+                cam.track(pts[i, track])
+                renderer.draw(cam, target.size, target.framebuffer)
+                yield target.read()
+        finally:
+            renderer.release()
+            target.release()
+
+
+def render_frames(
+    points: np.ndarray,
+    parents: np.ndarray,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    frames=None,
+    camera: OrbitCamera | None = None,
+    colour=PALETTE.a,
+    **kwargs,
+) -> list[np.ndarray]:
+    """Render frames of a clip offscreen.
+
+    Parameters
+    ----------
+    points : ndarray of shape (F, P, 3)
+        World points (joints and End Sites) of every frame, scene units.
+    parents : ndarray of int, shape (P,)
+    size : (int, int)
+        Image width and height in pixels.
+    frames : slice, sequence of int or None
+        Which frames (all when None).
+    camera : OrbitCamera, optional
+        Used as is (and moved, if it follows); by default :func:`auto_camera`.
+    colour : colour
+        The skeleton's colour (see :mod:`stylecomp.render.palette`).
+    **kwargs
+        ``ghost`` (F2, P, 3) points drawn translucent behind, ``ghost_colour``, ``up``,
+        ``ctx`` (a moderngl context to use instead of a new standalone one).
+
+    Returns
+    -------
+    list of ndarray of shape (height, width, 3), uint8
+    """
+    return list(iter_frames(points, parents, size, frames, camera, colour, **kwargs))
+
+
+def _label_strip(text: str, width: int, height: int = 20):
+    from PIL import Image, ImageDraw
+
+    strip = Image.new("RGB", (width, height), tuple(int(255 * c) for c in PALETTE.background))
+    ImageDraw.Draw(strip).text((6, (height - 11) // 2), text, fill=(230, 232, 236))
+    return strip
+
+
+def contact_sheet(
+    rows: list[tuple[str, np.ndarray]],
+    parents: np.ndarray,
+    path: str | os.PathLike,
+    frames: int = 6,
+    size: tuple[int, int] = (200, 240),
+    *,
+    colours: Sequence | None = None,
+    up: UpAxis = "y",
+) -> np.ndarray:
+    """Write a PNG with a few evenly spaced frames of each clip, one labelled row per clip.
+
+    Every row is seen from the same distance, so poses compare at the same scale.
+
+    Parameters
+    ----------
+    rows : list of (str, ndarray of shape (F, P, 3))
+        A label and the clip's points; rows may differ in length, not in skeleton.
+    parents : ndarray of int, shape (P,)
+    path : path-like
+        The PNG to write.
+    frames : int
+        Frames per row.
+    size : (int, int)
+        Width and height of each frame's cell in pixels.
+    colours : sequence of colours, optional
+        One per row; by default the palette's clip colours in order (A, B, result, ...).
+
+    Returns
+    -------
+    ndarray of shape (H, W, 3), uint8
+        The sheet as written.
+    """
+    from PIL import Image
+
+    if not rows:
+        raise StylecompError("a contact sheet needs at least one row")
+    if frames < 1:
+        raise StylecompError(f"frames per row must be at least 1, got {frames}")
+    clips = [_check_clip(pts, parents)[0] for _, pts in rows]
+    aspect = size[0] / size[1]
+    cameras = [auto_camera(c, parents, aspect, up) for c in clips]
+    distance = max(c.distance for c in cameras)
+    images = []
+    with _context(None) as gl:
+        for (label, _), clip, cam, k in zip(rows, clips, cameras, range(len(rows))):
+            cam.distance = distance
+            idx = np.unique(np.linspace(0, len(clip) - 1, frames).round().astype(int))
+            colour = colours[k] if colours is not None else PALETTE.cycle(k)
+            cells = render_frames(clip, parents, size, idx, cam, colour, up=up, ctx=gl)
+            row = np.concatenate(cells + [np.zeros_like(cells[0])] * (frames - len(cells)), axis=1)
+            images.append(np.asarray(_label_strip(label, row.shape[1])))
+            images.append(row)
+    sheet = np.concatenate(images, axis=0)
+    Image.fromarray(sheet).save(Path(path), format="PNG")
+    return sheet
+
+
+def export_animation(
+    points: np.ndarray,
+    parents: np.ndarray,
+    path: str | os.PathLike,
+    fps: float,
+    size: tuple[int, int] = DEFAULT_SIZE,
+    camera: OrbitCamera | None = None,
+    **kwargs,
+) -> Path:
+    """Write every frame of a clip as an animated GIF (Pillow) or MP4 (imageio-ffmpeg).
+
+    Parameters
+    ----------
+    points : ndarray of shape (F, P, 3)
+        The frames to write, already at the output rate.
+    parents : ndarray of int, shape (P,)
+    path : path-like
+        ``.gif`` or ``.mp4``.
+    fps : float
+        Playback rate; a GIF plays at most 50 fps.
+    size : (int, int)
+        Width and height in pixels (even, for MP4).
+    camera : OrbitCamera, optional
+        By default :func:`auto_camera`.
+    **kwargs
+        Passed to :func:`iter_frames` (``colour``, ``ghost``, ``up``, ``ctx`` ...).
+
+    Returns
+    -------
+    Path
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if not np.isfinite(fps) or fps <= 0:
+        raise StylecompError(f"fps must be positive, got {fps}")
+    if suffix == ".gif":
+        if fps > GIF_MAX_FPS:
+            raise StylecompError(f"a GIF plays at most {GIF_MAX_FPS:g} fps, asked for {fps:g}")
+        _write_gif(path, iter_frames(points, parents, size, None, camera, **kwargs), fps)
+    elif suffix == ".mp4":
+        writer = _mp4_writer(path, size, fps)
+        _write_mp4(writer, iter_frames(points, parents, size, None, camera, **kwargs))
+    else:
+        raise StylecompError(f"{path}: unsupported animation format {suffix or '(none)'!r}; use .gif or .mp4")
+    return path
+
+
+def _write_gif(path: Path, frames: Iterator[np.ndarray], fps: float) -> None:
+    from PIL import Image
+
+    images = [Image.fromarray(f) for f in frames]
+    if not images:
+        raise StylecompError("no frames to write")
+    # One palette for the whole animation (from the first, middle and last frames), so
+    # colours do not flicker from frame to frame as per-frame palettes would.
+    probe = [images[0], images[len(images) // 2], images[-1]]
+    mosaic = Image.new("RGB", (probe[0].width, probe[0].height * 3))
+    for k, im in enumerate(probe):
+        mosaic.paste(im, (0, k * im.height))
+    palette = mosaic.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    quantized = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    quantized[0].save(
+        path,
+        format="GIF",
+        save_all=True,
+        append_images=quantized[1:],
+        duration=round(1000.0 / fps),
+        loop=0,
+    )
+
+
+def _mp4_writer(path: Path, size: tuple[int, int], fps: float):
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise StylecompError(
+            f"{path}: MP4 export needs the optional package imageio-ffmpeg "
+            "(pip install imageio-ffmpeg); GIF export needs nothing extra"
+        ) from None
+    if size[0] % 2 or size[1] % 2:
+        raise StylecompError(f"MP4 needs an even width and height, got {size[0]}x{size[1]}")
+    writer = imageio_ffmpeg.write_frames(
+        str(path), tuple(size), fps=fps, codec="libx264", pix_fmt_out="yuv420p", macro_block_size=2
+    )
+    writer.send(None)  # the generator's first step opens ffmpeg
+    return writer
+
+
+def _write_mp4(writer, frames: Iterator[np.ndarray]) -> None:
+    try:
+        for frame in frames:
+            writer.send(np.ascontiguousarray(frame).tobytes())
+    finally:
+        writer.close()

@@ -1,0 +1,439 @@
+"""The skeleton renderer: points in, shaded skeletons on a floor out, on a moderngl context.
+
+The caller owns the context (a Qt widget's, or a standalone one from
+:mod:`stylecomp.render.offscreen`); the renderer only creates objects in it. Setting data is
+cheap and does no GL work: arrays are copied into float32 buffers and marked dirty, and
+:meth:`SkeletonRenderer.draw` uploads what changed (pyqtgraph's ``GLLinePlotItem`` does the
+same), so a slider burst or a seek costs nothing until the next paint.
+
+Drawing order: floor (blended over the background, no depth), planar shadows (opaque, no
+depth, so overlapping shadows never double up), skeletons (depth tested), translucent ghosts,
+then the label. No multisampling: under software GL it costs several times the frame; the
+floor's grid lines are anti-aliased in the shader instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import moderngl
+import numpy as np
+
+from . import geometry
+from .camera import OrbitCamera, UpAxis, ground_basis, gl_bytes
+from .palette import PALETTE, Palette, as_rgba
+from .shaders import PROGRAMS
+
+# Programs live per context, never on the class: a Qt widget re-parented into a floating
+# dock gets a new context, and a program from the old one would be invalid there (pyqtgraph
+# issues #2618 and #3455). They are kept in the context's own ``extra`` slot, so they go
+# when the context goes.
+_CACHE_KEY = "stylecomp.render.programs"
+
+GHOST_ALPHA = 0.35
+SHADOW_STRENGTH = 0.45
+# Towards the light: high and a little to the front-left, so shadows fall back and right.
+LIGHT_DIRECTION = np.array([-0.35, 1.0, 0.55])
+
+
+def _context_store(ctx: moderngl.Context) -> dict:
+    if ctx.extra is None:
+        ctx.extra = {}
+    if not isinstance(ctx.extra, dict):
+        raise TypeError("the moderngl context's 'extra' slot is in use by something else")
+    return ctx.extra
+
+
+def programs(ctx: moderngl.Context) -> dict[str, moderngl.Program]:
+    """The renderer's compiled programs for ``ctx``, compiled on first use."""
+    store = _context_store(ctx)
+    cache = store.get(_CACHE_KEY)
+    if cache is None:
+        cache = {
+            name: ctx.program(vertex_shader=vs, fragment_shader=fs) for name, (vs, fs) in PROGRAMS.items()
+        }
+        store[_CACHE_KEY] = cache
+    return cache
+
+
+def release_programs(ctx: moderngl.Context) -> None:
+    """Free the programs compiled for ``ctx`` (call while it is current, before it goes)."""
+    cache = _context_store(ctx).pop(_CACHE_KEY, None)
+    for prog in (cache or {}).values():
+        prog.release()
+
+
+def _set_uniform(prog: moderngl.Program, name: str, value) -> None:
+    """Set a uniform if the linker kept it (GLSL drops unused ones, moderngl then raises)."""
+    member = prog.get(name, None)
+    if member is None:
+        return
+    if isinstance(value, bytes):
+        member.write(value)
+    else:
+        member.value = value
+
+
+def _ground_uniforms(up: UpAxis) -> dict[str, tuple[float, ...]]:
+    g1, upv, g2 = ground_basis(up)
+    return {"u_g1": tuple(g1), "u_g2": tuple(g2), "u_up": tuple(upv)}
+
+
+def _light(up: UpAxis) -> np.ndarray:
+    """The light direction in world axes: ``LIGHT_DIRECTION`` is given Y-up."""
+    g1, upv, g2 = ground_basis(up)
+    d = LIGHT_DIRECTION[0] * g1 + LIGHT_DIRECTION[1] * upv + LIGHT_DIRECTION[2] * g2
+    return d / np.linalg.norm(d)
+
+
+@dataclass(eq=False)
+class _Skeleton:
+    """One skeleton's data (CPU) and GPU objects (created lazily in ``draw``)."""
+
+    points: np.ndarray  # (P, 3) float32, the current frame
+    pairs: np.ndarray  # (B, 2) int32 (child, parent)
+    joints: np.ndarray  # (N,) structured: index int32, scale float32
+    colour: tuple[float, float, float, float]
+    radius: float
+    ghost: bool
+    dirty_points: bool = True
+    dirty_topology: bool = True
+    gpu: dict = field(default_factory=dict)
+
+    def release(self) -> None:
+        for obj in self.gpu.values():
+            obj.release()
+        self.gpu.clear()
+        self.dirty_points = self.dirty_topology = True
+
+
+class SkeletonRenderer:
+    """Draws skeletons as shaded bones and joints on a fading ground grid.
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+        The context to draw with; it must be current whenever :meth:`draw` or
+        :meth:`release` runs. Nothing GL happens in the constructor.
+    up : {"y", "z"}
+        The world's up axis (the floor is perpendicular to it).
+    palette : Palette
+        Scene colours (background, floor, grid).
+    floor, shadows : bool
+        Draw the ground grid, and the skeletons' planar shadows on it.
+    """
+
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        up: UpAxis = "y",
+        palette: Palette = PALETTE,
+        floor: bool = True,
+        shadows: bool = True,
+    ) -> None:
+        ground_basis(up)
+        self.ctx = ctx
+        self.up: UpAxis = up
+        self.palette = palette
+        self.floor = floor
+        self.shadows = shadows
+        self.floor_height = 0.0
+        self.floor_cell: float | None = None
+        self._skeletons: dict[str, _Skeleton] = {}
+        self._label: np.ndarray | None = None
+        self._label_dirty = False
+        self._gpu: dict = {}
+
+    # ----------------------------------------------------------------- data (no GL)
+    def set_skeleton(
+        self,
+        key: str,
+        points: np.ndarray,
+        parents: np.ndarray,
+        colour,
+        *,
+        ghost: bool = False,
+        radius: float | None = None,
+        clip: np.ndarray | None = None,
+    ) -> None:
+        """Add or replace a skeleton.
+
+        Parameters
+        ----------
+        key : str
+            Name of the skeleton in this renderer (e.g. ``"clip"``, ``"ghost"``).
+        points : ndarray of shape (P, 3)
+            Its pose now: joints and End Sites, world coordinates (scene units).
+        parents : ndarray of int, shape (P,)
+            Parent point of every point, ``-1`` for none. Bones of zero length are skipped.
+        colour : (r, g, b) or (r, g, b, a) floats in [0, 1], or ``"#rrggbb"``
+        ghost : bool
+            Draw translucent, after the solid skeletons and without a shadow.
+        radius : float, optional
+            Bone radius in scene units; by default from the skeleton's size.
+        clip : ndarray of shape (F, P, 3), optional
+            The whole clip these points come from: finds the bones that are zero-length on
+            every frame and the ground node link to cut (see
+            :func:`stylecomp.render.geometry.display_parents`), and sizes the bones for the
+            clip rather than for one pose.
+        """
+        pts = self._as_points(points)
+        whole = pts if clip is None else np.asarray(clip, dtype=np.float64)
+        if whole.shape[-2] != len(pts):
+            raise ValueError(f"clip has {whole.shape[-2]} points per frame, points has {len(pts)}")
+        par = geometry.display_parents(whole, parents)
+        pairs = geometry.bone_pairs(par, whole)
+        joint_rows = geometry.joint_instances(par, pairs)
+        joints = np.zeros(len(joint_rows), dtype=[("index", "i4"), ("scale", "f4")])
+        joints["index"], joints["scale"] = joint_rows[:, 0], joint_rows[:, 1]
+        old = self._skeletons.get(key)
+        if old is not None:
+            old.release()
+        self._skeletons[key] = _Skeleton(
+            points=pts,
+            pairs=pairs,
+            joints=joints,
+            colour=as_rgba(colour, GHOST_ALPHA if ghost else 1.0),
+            radius=float(radius) if radius is not None else geometry.bone_radius(whole),
+            ghost=ghost,
+        )
+
+    def set_points(self, key: str, points: np.ndarray) -> None:
+        """Move skeleton ``key`` to a new pose ``(P, 3)``: a copy and a flag, no GL work."""
+        sk = self._skeletons[key]
+        if np.shape(points) != sk.points.shape:
+            raise ValueError(f"skeleton {key!r} has {len(sk.points)} points, got shape {np.shape(points)}")
+        np.copyto(sk.points, points, casting="unsafe")
+        sk.dirty_points = True
+
+    def set_colour(self, key: str, colour) -> None:
+        """Recolour skeleton ``key``."""
+        sk = self._skeletons[key]
+        sk.colour = as_rgba(colour, GHOST_ALPHA if sk.ghost else 1.0)
+
+    def remove(self, key: str) -> None:
+        """Forget skeleton ``key`` (its GPU objects are freed now; the context must be current
+        if it was ever drawn)."""
+        sk = self._skeletons.pop(key, None)
+        if sk is not None:
+            sk.release()
+
+    def keys(self) -> list[str]:
+        return list(self._skeletons)
+
+    def clear(self) -> None:
+        for key in list(self._skeletons):
+            self.remove(key)
+
+    def set_floor(self, height: float | None = None, cell: float | None = None) -> None:
+        """Floor height along the up axis and grid cell size (scene units; None = automatic)."""
+        if height is not None:
+            self.floor_height = float(height)
+        self.floor_cell = None if cell is None else float(cell)
+
+    def set_label(self, image: np.ndarray | None) -> None:
+        """An RGBA image ``(h, w, 4)`` uint8 drawn at the top-left corner (a title), or None."""
+        if image is not None:
+            image = np.ascontiguousarray(image, dtype=np.uint8)
+            if image.ndim != 3 or image.shape[2] != 4:
+                raise ValueError(f"label must be an (h, w, 4) RGBA image, got shape {image.shape}")
+        self._label = image
+        self._label_dirty = True
+
+    @staticmethod
+    def _as_points(points: np.ndarray) -> np.ndarray:
+        pts = np.array(points, dtype=np.float32, copy=True)
+        if pts.ndim != 2 or pts.shape[1] != 3:
+            raise ValueError(f"points must have shape (P, 3), got {pts.shape}")
+        return pts
+
+    # ----------------------------------------------------------------- drawing
+    def draw(self, camera: OrbitCamera, size: tuple[int, int], framebuffer: moderngl.Framebuffer | None = None) -> None:
+        """Clear and draw the scene into ``framebuffer`` (the context's current one if None).
+
+        Parameters
+        ----------
+        camera : OrbitCamera
+        size : (int, int)
+            Width and height of the drawing area in device pixels.
+        framebuffer : moderngl.Framebuffer, optional
+            In a Qt widget: ``ctx.detect_framebuffer(widget.defaultFramebufferObject())``.
+        """
+        w, h = max(int(size[0]), 1), max(int(size[1]), 1)
+        ctx = self.ctx
+        fb = framebuffer if framebuffer is not None else ctx.fbo
+        fb.use()
+        ctx.viewport = (0, 0, w, h)
+        bg = self.palette.background
+        fb.clear(bg[0], bg[1], bg[2], 1.0, depth=1.0, viewport=(0, 0, w, h))
+        progs = programs(ctx)
+        self._ensure_static(progs)
+        shared = self._shared_uniforms(camera, (w, h))
+        for prog in progs.values():
+            for name, value in shared.items():
+                _set_uniform(prog, name, value)
+        solid = [s for s in self._skeletons.values() if not s.ghost]
+        ghosts = [s for s in self._skeletons.values() if s.ghost]
+        for sk in self._skeletons.values():
+            self._upload(sk, progs)
+        if self.floor:
+            ctx.enable_only(moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            self._gpu["floor_vao"].render(moderngl.TRIANGLE_STRIP)
+            if self.shadows:
+                ctx.enable_only(moderngl.CULL_FACE)
+                for sk in solid:
+                    self._render(sk, "shadow")
+        ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        for sk in solid:
+            self._render(sk, "lit")
+        if ghosts:
+            ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE | moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+            for sk in ghosts:
+                self._render(sk, "lit")
+        self._draw_label(progs, (w, h))
+
+    def _shared_uniforms(self, camera: OrbitCamera, size: tuple[int, int]) -> dict:
+        if camera.up != self.up:
+            raise ValueError(f"camera is {camera.up}-up but the renderer is {self.up}-up")
+        _, upv, _ = ground_basis(self.up)
+        target_ground = camera.target - np.dot(camera.target, upv) * upv
+        g1, _, g2 = ground_basis(self.up)
+        scale = self._scene_size()
+        values = {
+            "u_view_proj": gl_bytes(camera.view_projection(size[0] / size[1])),
+            "u_eye": tuple(camera.eye()),
+            "u_light": tuple(_light(self.up)),
+            "u_floor_height": self.floor_height,
+            "u_background": tuple(self.palette.background),
+            "u_floor_colour": tuple(self.palette.floor),
+            "u_grid_colour": tuple(self.palette.grid),
+            "u_cell": self.floor_cell or _nice_cell(scale),
+            "u_floor_centre": (float(np.dot(target_ground, g1)), float(np.dot(target_ground, g2))),
+            "u_floor_extent": max(3.0 * scale, 0.8 * camera.distance),
+            "u_shadow_strength": SHADOW_STRENGTH,
+            "u_taper": geometry.BONE_TAPER,
+        }
+        values.update(_ground_uniforms(self.up))
+        return values
+
+    def _scene_size(self) -> float:
+        radii = [s.radius for s in self._skeletons.values()]
+        return max(radii) / geometry.RADIUS_PER_SIZE if radii else 100.0
+
+    def _ensure_static(self, progs: dict[str, moderngl.Program]) -> None:
+        """Meshes shared by every skeleton of this renderer, created on the first draw."""
+        if self._gpu:
+            return
+        ctx = self.ctx
+        cyl_v, cyl_i = geometry.cylinder_mesh()
+        sph_v, sph_i = geometry.sphere_mesh(1)
+        quad = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], dtype=np.float32)
+        unit = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.float32)
+        self._gpu["cyl_vbo"] = ctx.buffer(cyl_v.tobytes())
+        self._gpu["cyl_ibo"] = ctx.buffer(cyl_i.tobytes())
+        self._gpu["sph_vbo"] = ctx.buffer(sph_v.tobytes())
+        self._gpu["sph_ibo"] = ctx.buffer(sph_i.tobytes())
+        self._gpu["quad"] = ctx.buffer(quad.tobytes())
+        self._gpu["unit"] = ctx.buffer(unit.tobytes())
+        self._gpu["floor_vao"] = ctx.vertex_array(progs["floor"], [(self._gpu["quad"], "2f", "in_pos")])
+        self._gpu["label_vao"] = ctx.vertex_array(progs["label"], [(self._gpu["unit"], "2f", "in_pos")])
+
+    def _upload(self, sk: _Skeleton, progs: dict[str, moderngl.Program]) -> None:
+        ctx = self.ctx
+        if sk.dirty_topology:
+            sk.release()
+            n = max(len(sk.points), 1)
+            sk.gpu["points"] = ctx.texture((n, 1), 3, dtype="f4")
+            sk.gpu["points"].filter = (moderngl.NEAREST, moderngl.NEAREST)
+            # A buffer of zero bytes is an error in GL; an empty skeleton gets one dummy
+            # instance that is never drawn.
+            sk.gpu["bones"] = ctx.buffer(sk.pairs.tobytes() or bytes(8))
+            sk.gpu["joints"] = ctx.buffer(sk.joints.tobytes() or bytes(8))
+            for mode, suffix in (("lit", ""), ("shadow", "_shadow")):
+                sk.gpu[f"bone_vao_{mode}"] = ctx.vertex_array(
+                    progs["bone" + suffix],
+                    [(self._gpu["cyl_vbo"], "3f 3f", "in_pos", "in_normal"), (sk.gpu["bones"], "2i/i", "in_bone")],
+                    index_buffer=self._gpu["cyl_ibo"],
+                    index_element_size=4,
+                    skip_errors=True,
+                )
+                sk.gpu[f"joint_vao_{mode}"] = ctx.vertex_array(
+                    progs["joint" + suffix],
+                    [(self._gpu["sph_vbo"], "3f", "in_pos"), (sk.gpu["joints"], "1i 1f/i", "in_index", "in_scale")],
+                    index_buffer=self._gpu["sph_ibo"],
+                    index_element_size=4,
+                    skip_errors=True,
+                )
+            sk.dirty_topology = False
+            sk.dirty_points = True
+        if sk.dirty_points and len(sk.points):
+            sk.gpu["points"].write(sk.points)
+            sk.dirty_points = False
+
+    def _render(self, sk: _Skeleton, mode: str) -> None:
+        sk.gpu["points"].use(0)
+        for kind, count in (("bone", len(sk.pairs)), ("joint", len(sk.joints))):
+            if count == 0:
+                continue
+            vao = sk.gpu[f"{kind}_vao_{mode}"]
+            prog = vao.program
+            _set_uniform(prog, "u_points", 0)
+            _set_uniform(prog, "u_radius", sk.radius)
+            _set_uniform(prog, "u_colour", sk.colour)
+            vao.render(moderngl.TRIANGLES, instances=count)
+
+    def _draw_label(self, progs: dict[str, moderngl.Program], size: tuple[int, int]) -> None:
+        if self._label_dirty:
+            old = self._gpu.pop("label_tex", None)
+            if old is not None:
+                old.release()
+            if self._label is not None:
+                h, w = self._label.shape[:2]
+                tex = self.ctx.texture((w, h), 4, self._label.tobytes())
+                tex.filter = (moderngl.NEAREST, moderngl.NEAREST)
+                self._gpu["label_tex"] = tex
+            self._label_dirty = False
+        tex = self._gpu.get("label_tex")
+        if tex is None:
+            return
+        w, h = size
+        lw, lh = tex.size
+        # Pixel-exact placement at the top-left corner: NDC of a 6-pixel inset.
+        x0, y1 = -1.0 + 2.0 * 6 / w, 1.0 - 2.0 * 6 / h
+        rect = (x0, y1 - 2.0 * lh / h, x0 + 2.0 * lw / w, y1)
+        self.ctx.enable_only(moderngl.BLEND)
+        self.ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        tex.use(1)
+        _set_uniform(progs["label"], "u_image", 1)
+        _set_uniform(progs["label"], "u_rect", rect)
+        self._gpu["label_vao"].render(moderngl.TRIANGLE_STRIP)
+
+    # ----------------------------------------------------------------- lifetime
+    def release(self) -> None:
+        """Free every GPU object this renderer made (the context must be current).
+
+        Data stays, so the next :meth:`draw` (possibly on a new context, after
+        :meth:`rebind`) recreates what it needs.
+        """
+        for sk in self._skeletons.values():
+            sk.release()
+        for obj in self._gpu.values():
+            obj.release()
+        self._gpu.clear()
+        self._label_dirty = self._label is not None
+
+    def rebind(self, ctx: moderngl.Context) -> None:
+        """Use a new context from now on (after :meth:`release` on the old one)."""
+        self.ctx = ctx
+
+
+def _nice_cell(size: float) -> float:
+    """A 1-2-5 grid cell of about a quarter of the skeleton's size: 50 cm for a person in cm."""
+    raw = max(size / 4.0, 1e-9)
+    power = 10.0 ** np.floor(np.log10(raw))
+    for step in (1.0, 2.0, 5.0, 10.0):
+        if raw <= step * power * 1.5:
+            return float(step * power)
+    return float(10.0 * power)
