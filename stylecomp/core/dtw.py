@@ -1,0 +1,494 @@
+"""Dynamic time warping (Sankoff & Kruskal) between two clips on one degree of freedom.
+
+The paper aligns the base and the style clip by warping them on a single DOF the user picks
+(Section 4.5); "the hip swing" is its example for keeping foot contacts. This module offers
+every channel of the file (``"LeftUpLeg.Xrotation"``), every joint coordinate in the
+root-removed, heading-aligned frame (``"LeftFoot.y"``) and ``"auto"``.
+
+``auto`` warps on the left-minus-right ankle offset along the body's forward direction (plus
+its velocity). The hips' height alone rises and falls twice per gait cycle, once per step,
+so it cannot tell a left step from a right one and may warp half a cycle out of phase; the
+left-minus-right offset has one period per cycle and changes sign between the two steps.
+
+Every signal is z-scored per clip before matching, so a lower sneak still matches a walk by
+the shape of its curve, and is given a velocity term so a rising and a falling half of a
+curve do not match each other.
+
+The solver
+----------
+No well-kept library fits: dtaidistance's path functions allocate the full
+``(N + 1) x (M + 1)`` matrix even with a window (2 x 72,000 frames would need 41 GB), and
+fastdtw is a pure-Python loop over cells. The solver here is numpy, vectorised over rows:
+with ``m[j] = min(D[i-1, j-1], D[i-1, j])`` and ``C`` the running sum of row ``i``'s costs,
+``D[i, j] = C[j] + min_{k <= j} (m[k] - C[k-1])``, one ``np.minimum.accumulate`` per row.
+Long clips are solved coarse-to-fine (FastDTW, Salvador & Chan 2007): halve both signals
+until the problem is small, solve it exactly, project the path one level finer, widen it by
+a radius and solve only inside that window. At the finer levels the window is cut into
+segments pinned on the projected path, and all segments are solved at once (vectorised over
+segments), so the Python loop runs a few hundred rows per level whatever the length. Memory
+is one byte per window cell (the step taken), never the full matrix.
+"""
+
+from __future__ import annotations
+
+import difflib
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.distance import cdist
+from scipy.ndimage import gaussian_filter1d, maximum_filter1d, minimum_filter1d
+
+from .errors import StylecompError
+from .kinematics import forward_kinematics
+from .motion import Motion
+
+AXES = "xyz"
+# Weight of the z-scored velocity beside the z-scored value in every warp signal.
+VELOCITY_WEIGHT = 0.5
+# Exact DTW is solved directly while the problem has at most this many cells.
+_EXACT_CELLS = 1 << 20
+# A side is halved only while it is longer than this (a very short side stays as it is).
+_MIN_COARSE = 32
+# Half-width (frames) by which a projected coarse path is widened at each finer level.
+_RADIUS = 8
+# Rows per pinned segment at the finer levels.
+_SEGMENT = 192
+# Gaussian smoothing (frames) of the base-to-style time map.
+_TIME_SMOOTHING = 1.0
+
+# Rows whose window costs are computed in one vectorised batch.
+_COST_CHUNK = 32
+# Up to this many segments are backtracked one by one with Python scalars.
+_SCALAR_BACKTRACK = 8
+
+
+@dataclass
+class Warp:
+    """A time warp between a base clip and a style clip.
+
+    Attributes
+    ----------
+    dof : str
+        The resolved DOF, e.g. ``"auto: Foot_L-Foot_R forward offset"`` or ``"LeftFoot.y"``.
+    path : ndarray of int, shape (L, 2)
+        Matched ``(base frame, style frame)`` pairs, monotonic, from ``(0, 0)`` to
+        ``(Fbase - 1, Fstyle - 1)``.
+    style_time : ndarray of float, shape (Fbase,)
+        Fractional style frame for every base frame, monotonic non-decreasing.
+    base_signal : ndarray of float, shape (Fbase,)
+        The DOF curve of the base (file units or degrees), for drawing.
+    style_signal : ndarray of float, shape (Fstyle,)
+        The DOF curve of the style clip.
+    """
+
+    dof: str
+    path: np.ndarray
+    style_time: np.ndarray
+    base_signal: np.ndarray
+    style_signal: np.ndarray
+
+
+# ============================================================================ DOF signals
+def warp_dof_names(motion: Motion) -> list[str]:
+    """Every DOF a clip can be warped on, besides ``"auto"``.
+
+    Every channel of the file (``"Joint.Xrotation"``, in file order), then every joint
+    coordinate in the root-removed, heading-aligned frame (``"Joint.x"``, ``"Joint.y"``,
+    ``"Joint.z"``).
+    """
+    sk = motion.skeleton
+    return sk.channel_names() + [f"{name}.{axis}" for name in sk.names for axis in AXES]
+
+
+def resolve_dof(motion: Motion, dof: str) -> str:
+    """The canonical spelling of ``dof`` for ``motion``; ``StylecompError`` if unknown.
+
+    Exact names win; otherwise a unique case-insensitive match is accepted. The error lists
+    the closest names (difflib), so a typo is one glance from its fix.
+    """
+    if dof == "auto":
+        return dof
+    names = warp_dof_names(motion)
+    if dof in names:
+        return dof
+    folded = [n for n in names if n.lower() == dof.lower()]
+    if len(folded) == 1:
+        return folded[0]
+    close = difflib.get_close_matches(dof, names, n=5, cutoff=0.6)
+    if not close:
+        close = difflib.get_close_matches(dof.lower(), [n.lower() for n in names], n=5, cutoff=0.6)
+        close = [n for n in names if n.lower() in close]
+    hint = f"; close matches: {', '.join(close)}" if close else (
+        "; use 'auto', a channel such as 'Joint.Xrotation' or a coordinate such as 'Joint.y'"
+    )
+    raise StylecompError(f"unknown warp DOF {dof!r}{hint}")
+
+
+def dof_signal(motion: Motion, dof: str, up: str = "y") -> tuple[str, np.ndarray]:
+    """The curve of one DOF over time, as it is drawn and matched.
+
+    Parameters
+    ----------
+    motion : Motion
+    dof : str
+        ``"auto"``, a channel name or a coordinate name (see :func:`warp_dof_names`).
+    up : {"x", "y", "z"}
+        The up axis, for the root-removed frame and the auto signal.
+
+    Returns
+    -------
+    name : str
+        The resolved DOF name.
+    signal : ndarray of shape (F,)
+        Degrees for rotation channels, file units for positions and coordinates.
+    """
+    if dof == "auto":
+        return _auto_signal(motion, up)
+    dof = resolve_dof(motion, dof)
+    joint_name, _, part = dof.rpartition(".")
+    if part in AXES:
+        from .trajectory import remove_root_motion
+
+        local, _ = remove_root_motion(motion, up=up)
+        pos, _ = forward_kinematics(local)
+        return dof, pos[:, motion.skeleton.index(joint_name), AXES.index(part)]
+    column = motion.skeleton.channel_names().index(dof)
+    return dof, motion.to_channels()[:, column]
+
+
+def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
+    """Left-minus-right ankle offset along the pelvis's forward direction, shape (F,)."""
+    from .contacts import find_legs
+
+    left, right = find_legs(motion, up=up)
+    pos, _ = forward_kinematics(motion)
+    u = AXES.index(up)
+    lateral = pos[:, left.hip] - pos[:, right.hip]
+    up_vec = np.zeros(3)
+    up_vec[u] = 1.0
+    forward = np.cross(lateral, up_vec)
+    forward[:, u] = 0.0
+    forward /= np.maximum(np.linalg.norm(forward, axis=1, keepdims=True), 1e-12)
+    offset = np.sum((pos[:, left.ankle] - pos[:, right.ankle]) * forward, axis=1)
+    names = motion.skeleton.names
+    return f"auto: {names[left.ankle]}-{names[right.ankle]} forward offset", offset
+
+
+def _features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
+    """Z-scored value and velocity, shape (F, 2); ``StylecompError`` if the DOF is constant."""
+    signal = np.asarray(signal, dtype=np.float64)
+    scale = np.std(signal)
+    if not np.isfinite(scale) or scale <= 1e-9 * max(1.0, float(np.max(np.abs(signal)))):
+        raise StylecompError(
+            f"warp DOF {dof!r} does not move in the {what} clip; choose one that does (or 'auto')"
+        )
+    z = (signal - signal.mean()) / scale
+    v = np.gradient(z) if len(z) > 1 else np.zeros_like(z)
+    v_scale = np.std(v)
+    v = v / v_scale if v_scale > 1e-12 else v
+    return np.stack([z, VELOCITY_WEIGHT * v], axis=1)
+
+
+# ============================================================================ public warp
+def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None = None,
+              up: str = "y") -> Warp:
+    """Align ``style`` to ``base`` by DTW on one DOF.
+
+    Parameters
+    ----------
+    base, style : Motion
+        Clips at the same frame rate (the decomposition resamples the style clip).
+    dof : str
+        ``"auto"`` (left/right-aware gait phase), a channel or a coordinate name.
+    band : float, optional
+        Sakoe-Chiba band: the largest deviation from the straight diagonal, as a fraction of
+        the longer clip. None: unconstrained.
+    up : {"x", "y", "z"}
+        The up axis.
+
+    Returns
+    -------
+    Warp
+    """
+    if base.num_frames == 0 or style.num_frames == 0:
+        raise StylecompError("cannot time-warp an empty clip")
+    name, base_signal = dof_signal(base, dof, up)
+    style_name, style_signal = dof_signal(style, name if dof != "auto" else "auto", up)
+    x = _features(base_signal, "base", name)
+    y = _features(style_signal, "style", style_name)
+    path = dtw_path(x, y, band=band)
+    return Warp(name, path, style_time_from_path(path, base.num_frames), base_signal, style_signal)
+
+
+def style_time_from_path(path: np.ndarray, num_base: int, smoothing: float = _TIME_SMOOTHING) -> np.ndarray:
+    """Fractional style frame per base frame from a DTW path, shape (num_base,).
+
+    The path's style frames are averaged per base frame, lightly smoothed (a Gaussian of
+    ``smoothing`` frames, which keeps a monotonic sequence monotonic) and made monotonic.
+    """
+    counts = np.bincount(path[:, 0], minlength=num_base)
+    sums = np.bincount(path[:, 0], weights=path[:, 1], minlength=num_base)
+    t = sums / np.maximum(counts, 1)
+    if smoothing > 0 and num_base > 2:
+        t = gaussian_filter1d(t, smoothing, mode="nearest")
+    t = np.maximum.accumulate(t)
+    return np.clip(t, 0.0, float(path[-1, 1]))
+
+
+# ============================================================================ the solver
+def dtw_path(x: np.ndarray, y: np.ndarray, band: float | None = None,
+             radius: int = _RADIUS, exact_cells: int = _EXACT_CELLS) -> np.ndarray:
+    """Optimal monotone alignment of two multi-dimensional signals.
+
+    Parameters
+    ----------
+    x : ndarray of shape (N, d)
+    y : ndarray of shape (M, d)
+    band : float, optional
+        Sakoe-Chiba half-width around the straight diagonal as a fraction of ``max(N, M)``,
+        applied to the exact (coarsest) level.
+    radius : int
+        Frames by which a coarse path is widened at each finer level.
+    exact_cells : int
+        Problems with at most this many cells are solved exactly in one level.
+
+    Returns
+    -------
+    ndarray of int, shape (L, 2)
+        ``(i, j)`` pairs from ``(0, 0)`` to ``(N - 1, M - 1)``, each step one of (1, 1),
+        (1, 0), (0, 1). The cost is the sum of squared distances along the path.
+    """
+    x = np.asarray(x, dtype=np.float64).reshape(len(x), -1)
+    y = np.asarray(y, dtype=np.float64).reshape(len(y), -1)
+    n, m = len(x), len(y)
+    if n == 0 or m == 0:
+        raise ValueError("dtw_path needs two non-empty signals")
+    if n * m <= exact_cells or (n <= _MIN_COARSE and m <= _MIN_COARSE):
+        if band is None:
+            return _solve_full(x, y)
+        lo, hi = _band_window(n, m, band)
+        return _solve_window(x, y, lo, hi, np.array([0, n - 1]), np.array([0, m - 1]))
+    fx = 2 if n > _MIN_COARSE else 1
+    fy = 2 if m > _MIN_COARSE else 1
+    coarse = dtw_path(_coarsen(x, fx), _coarsen(y, fy), band, radius, exact_cells)
+    lo_core, hi_core = _project(coarse, fx, fy, n, m)
+    lo = np.maximum(minimum_filter1d(lo_core, 2 * radius + 1, mode="nearest") - radius, 0)
+    hi = np.minimum(maximum_filter1d(hi_core, 2 * radius + 1, mode="nearest") + radius, m - 1)
+    rows = np.unique(np.r_[np.arange(0, n - 1, _SEGMENT), n - 1])
+    pins = lo_core[rows]
+    pins[0], pins[-1] = 0, m - 1
+    return _solve_window(x, y, lo, hi, rows, pins)
+
+
+def _coarsen(x: np.ndarray, factor: int) -> np.ndarray:
+    """Average consecutive frames in groups of ``factor`` (the last group may be short)."""
+    if factor == 1:
+        return x
+    n = len(x)
+    pad = (-n) % factor
+    padded = np.concatenate([x, x[-1:].repeat(pad, axis=0)]) if pad else x
+    return padded.reshape(-1, factor, x.shape[1]).mean(axis=1)
+
+
+def _project(path: np.ndarray, fx: int, fy: int, n: int, m: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per fine row, the first and last column the coarse path covers, each shape (n,)."""
+    rows = len(np.unique(path[:, 0]))
+    lo_c = np.full(rows, np.iinfo(np.intp).max)
+    hi_c = np.zeros(rows, dtype=np.intp)
+    np.minimum.at(lo_c, path[:, 0], path[:, 1])
+    np.maximum.at(hi_c, path[:, 0], path[:, 1])
+    coarse_row = np.arange(n) // fx
+    lo = np.minimum(lo_c[coarse_row] * fy, m - 1)
+    hi = np.minimum(hi_c[coarse_row] * fy + fy - 1, m - 1)
+    return lo, hi
+
+
+def _band_window(n: int, m: int, band: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Columns allowed per row: all, or a slanted Sakoe-Chiba band that keeps a path."""
+    if band is None:
+        return np.zeros(n, dtype=np.intp), np.full(n, m - 1, dtype=np.intp)
+    if band < 0:
+        raise StylecompError(f"the warp band must be a non-negative fraction, got {band}")
+    slope = (m - 1) / max(n - 1, 1)
+    # At least one step's worth either side, or the band would have no connected path.
+    width = max(band * max(n, m), slope, 1.0)
+    centre = np.arange(n) * slope
+    lo = np.clip(np.floor(centre - width), 0, m - 1).astype(np.intp)
+    hi = np.clip(np.ceil(centre + width), 0, m - 1).astype(np.intp)
+    hi[-1] = m - 1
+    return lo, hi
+
+
+def _solve_full(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Exact DTW over the whole matrix: the common, interactive case, with 1-D row slices."""
+    n, m = len(x), len(y)
+    cost = cdist(x, y, "sqeuclidean")
+    from_left = np.zeros((n, m), dtype=bool)
+    from_diag = np.zeros((n, m), dtype=bool)
+    prev = np.empty(m + 1)        # prev[1:] is the previous row; prev[0] an inf border
+    prev[0] = np.inf
+    prev[1:] = np.cumsum(cost[0])
+    from_left[0, 1:] = True
+    for i in range(1, n):
+        c = cost[i]
+        p_up, p_dg = prev[1:], prev[:-1]
+        np.less_equal(p_dg, p_up, out=from_diag[i])
+        run = np.cumsum(c)
+        gap = np.minimum(p_dg, p_up) - run + c
+        acc = np.minimum.accumulate(gap)
+        np.less(acc, gap, out=from_left[i])
+        prev[1:] = run + acc
+    return _backtrack_one(from_left, from_diag, np.zeros(n, dtype=np.intp), n - 1, 0, m - 1)
+
+
+def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                  rows: np.ndarray, pins: np.ndarray) -> np.ndarray:
+    """DTW inside a per-row column window, pinned at ``(rows[k], pins[k])``.
+
+    Segment ``k`` runs from ``(rows[k], pins[k])`` to ``(rows[k+1], pins[k+1])`` inside
+    columns ``[max(lo, pins[k]), min(hi, pins[k+1])]``; all segments are solved at once.
+    """
+    starts, ends = rows[:-1], rows[1:]
+    s_lo, s_hi = pins[:-1], pins[1:]
+    length = int(np.max(ends - starts)) + 1
+    t = np.arange(length)
+    row = np.minimum(starts[:, None] + t, ends[:, None])                     # (K, T)
+    w_lo = np.maximum(lo[row], s_lo[:, None])
+    w_hi = np.minimum(hi[row], s_hi[:, None])
+    w_lo[:, 0] = s_lo                                                        # start at the pin
+    widths = np.max(w_hi - w_lo, axis=1) + 1
+    # Segments are solved in groups of similar width: a few wide segments (a pause in one
+    # clip) would otherwise widen every segment's arrays.
+    group = np.ceil(np.log2(widths)).astype(int)
+    pieces: list[np.ndarray] = [None] * len(starts)
+    for g in np.unique(group):
+        sel = np.flatnonzero(group == g)
+        width = int(widths[sel].max())
+        from_left, from_diag = _forward(x, y, row[sel], w_lo[sel], w_hi[sel], width)
+        for s, piece in zip(sel, _backtrack(from_left, from_diag, w_lo[sel], (ends - starts)[sel],
+                                            s_lo[sel], s_hi[sel])):
+            pieces[s] = np.column_stack([piece[:, 0] + starts[s], piece[:, 1]])
+    return np.concatenate([pieces[0]] + [p[1:] for p in pieces[1:]]).astype(np.intp)
+
+
+def _forward(x, y, row, w_lo, w_hi, width) -> tuple[np.ndarray, np.ndarray]:
+    """Fill the windowed cumulative-cost rows of every segment.
+
+    Returns two boolean arrays of shape (K, T, W): whether the best step into a cell came
+    from the left (same row) and, if not, whether it came from the diagonal.
+    """
+    k, length = row.shape
+    cols = np.arange(width)
+    from_left = np.zeros((k, length, width), dtype=bool)
+    from_diag = np.zeros((k, length, width), dtype=bool)
+    # Each segment's previous row plus one sentinel inf column, flattened for np.take.
+    prev = np.full((k, width + 1), np.inf)
+    start = np.full((k, width), np.inf)
+    start[:, 0] = 0.0
+    for t0 in range(0, length, _COST_CHUNK):
+        chunk = slice(t0, t0 + _COST_CHUNK)
+        costs, valids = _cost_chunk(x, y, row[:, chunk], w_lo[:, chunk], w_hi[:, chunk], cols)
+        ups, diags = _predecessors(w_lo, chunk, cols)
+        for dt in range(costs.shape[1]):
+            t = t0 + dt
+            cost = costs[:, dt]
+            if t == 0:
+                best_prev, diag = start, True
+            else:
+                p_up = np.take(prev, ups[:, dt])
+                p_dg = np.take(prev, diags[:, dt])
+                diag = p_dg <= p_up
+                best_prev = np.minimum(p_dg, p_up)
+            run = np.cumsum(cost, axis=1)
+            gap = best_prev - (run - cost)
+            acc = np.minimum.accumulate(gap, axis=1)
+            from_left[:, t] = acc < gap
+            from_diag[:, t] = diag
+            np.copyto(prev[:, :width], np.where(valids[:, dt], run + acc, np.inf))
+    return from_left, from_diag
+
+
+def _predecessors(w_lo, chunk: slice, cols) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices into the previous row of the up and diagonal neighbours, (K, t, W).
+
+    Neighbours outside the previous row's window point at its sentinel inf column.
+    """
+    k, length = w_lo.shape
+    width = len(cols)
+    t = np.arange(length)[chunk]
+    shift = w_lo[:, t] - w_lo[:, np.maximum(t - 1, 0)]
+    up = cols + shift[..., None]
+    dg = up - 1
+    base = (np.arange(k) * (width + 1))[:, None, None]
+    up = np.where(up < width, up, width) + base
+    dg = np.where((dg >= 0) & (dg < width), dg, width) + base
+    return up, dg
+
+
+def _cost_chunk(x, y, row, w_lo, w_hi, cols) -> tuple[np.ndarray, np.ndarray]:
+    """Squared distances of a few rows' window cells (0 outside the window), (K, t, W)."""
+    j = w_lo[..., None] + cols
+    valid = j <= w_hi[..., None]
+    j = np.minimum(j, len(y) - 1)
+    xr = x[row]
+    total = np.zeros(j.shape)
+    for d in range(x.shape[1]):  # one contiguous gather per dimension beats a (..., d) gather
+        diff = np.take(np.ascontiguousarray(y[:, d]), j) - xr[..., d, None]
+        total += diff * diff
+    return np.where(valid, total, 0.0), valid
+
+
+def _backtrack(from_left, from_diag, w_lo, last_t, s_lo, s_hi) -> list[np.ndarray]:
+    """Each segment's path as (t, j) pairs from its pinned start to its pinned end."""
+    if len(last_t) <= _SCALAR_BACKTRACK:
+        return [_backtrack_one(from_left[s], from_diag[s], w_lo[s], int(last_t[s]), int(s_lo[s]), int(s_hi[s]))
+                for s in range(len(last_t))]
+    return _backtrack_batch(from_left, from_diag, w_lo, last_t, s_lo, s_hi)
+
+
+def _backtrack_one(left, diag, lo, t, j_start, j) -> np.ndarray:
+    """One segment's path as (t, j) pairs from its start, with plain Python scalars.
+
+    For a handful of segments a scalar loop is several times faster than numpy calls on
+    length-1 arrays.
+    """
+    out = [(t, j)]
+    while t > 0 or j > j_start:
+        c = j - int(lo[t])
+        if left[t, c]:
+            j -= 1
+        elif diag[t, c]:
+            t, j = t - 1, j - 1
+        else:
+            t -= 1
+        out.append((t, j))
+    return np.array(out[::-1], dtype=np.intp)
+
+
+def _backtrack_batch(from_left, from_diag, w_lo, last_t, s_lo, s_hi) -> list[np.ndarray]:
+    """Every segment's path at once, vectorised over segments."""
+    k = len(last_t)
+    t = last_t.copy()
+    j = s_hi.copy()
+    max_len = int(np.max(last_t + (s_hi - s_lo))) + 1
+    out_t = np.full((k, max_len), -1, dtype=np.intp)
+    out_j = np.full((k, max_len), -1, dtype=np.intp)
+    seg = np.arange(k)
+    active = np.ones(k, dtype=bool)
+    for n in range(max_len):
+        out_t[active, n] = t[active]
+        out_j[active, n] = j[active]
+        active &= ~((t == 0) & (j == s_lo))
+        if not active.any():
+            break
+        c = j - w_lo[seg, t]
+        left = from_left[seg, t, c]
+        move_t = active & ~left
+        move_j = active & (left | from_diag[seg, t, c])
+        t = t - move_t
+        j = j - move_j
+    pieces = []
+    for s in range(k):
+        keep = out_t[s] >= 0
+        pieces.append(np.column_stack([out_t[s, keep][::-1], out_j[s, keep][::-1]]))
+    return pieces
