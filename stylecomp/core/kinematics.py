@@ -3,18 +3,27 @@
 One pass over the joints in index order (``parents[i] < i``) composes every frame at once:
 ``world_rot[i] = world_rot[parent] * local_rot[i]`` and
 ``world_pos[i] = world_pos[parent] + world_rot[parent].apply(local_t[i])``.
+The products use the plain numpy quaternion functions of :mod:`stylecomp.core.quat`
+(scalar-last ``(x, y, z, w)``, as scipy), because the renderer and the editor call this on
+every frame change.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .motion import Motion
+from .quat import qmul, qnormalize, qrot
 
 
 def forward_kinematics(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
     """World positions and rotations of every joint on every frame.
+
+    Parameters
+    ----------
+    motion : Motion
+        Local rotations (F, J, 4) and translations (F, J, 3); rotations need not be
+        exactly unit length (they are normalised, as scipy's ``Rotation`` would).
 
     Returns
     -------
@@ -24,28 +33,35 @@ def forward_kinematics(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
         World joint rotations as quaternions ``(x, y, z, w)``.
     """
     sk = motion.skeleton
-    f, j = motion.num_frames, sk.num_joints
-    positions = np.zeros((f, j, 3))
-    world = [None] * j
+    # Joint-major copies: each joint's (F, 4) block is contiguous, which makes the per-joint
+    # products below about twice as fast as on strided (F, J, 4) slices.
+    local = np.ascontiguousarray(qnormalize(motion.rotations).transpose(1, 0, 2))
+    trans = np.ascontiguousarray(motion.translations.transpose(1, 0, 2))
+    positions = np.empty(trans.shape)
+    rotations = np.empty(local.shape)
     for i, p in enumerate(sk.parents):
-        local = Rotation.from_quat(motion.rotations[:, i]) if f else None
         if p < 0:
-            world[i] = local
-            positions[:, i] = motion.translations[:, i]
+            rotations[i] = local[i]
+            positions[i] = trans[i]
         else:
-            world[i] = world[p] * local
-            positions[:, i] = positions[:, p] + world[p].apply(motion.translations[:, i])
-    rotations = np.stack([w.as_quat() for w in world], axis=1) if f else np.zeros((0, j, 4))
-    return positions, rotations
+            rotations[i] = qmul(rotations[p], local[i])
+            positions[i] = positions[p] + qrot(rotations[p], trans[i])
+    return np.ascontiguousarray(positions.transpose(1, 0, 2)), np.ascontiguousarray(rotations.transpose(1, 0, 2))
 
 
 def end_site_positions(motion: Motion, positions: np.ndarray, rotations: np.ndarray) -> np.ndarray:
-    """World positions of the End Sites, shape (F, E, 3), from FK results."""
+    """World positions of the End Sites, shape (F, E, 3), from FK results.
+
+    Parameters
+    ----------
+    motion : Motion
+        Supplies the skeleton's End Sites (parents and offsets).
+    positions, rotations : ndarray of shape (F, J, 3) and (F, J, 4)
+        The output of :func:`forward_kinematics` for ``motion``.
+    """
     sk = motion.skeleton
-    out = np.zeros((motion.num_frames, len(sk.end_parents), 3))
-    for e, (p, off) in enumerate(zip(sk.end_parents, sk.end_offsets)):
-        out[:, e] = positions[:, p] + Rotation.from_quat(rotations[:, p]).apply(off)
-    return out
+    p = sk.end_parents
+    return positions[:, p] + qrot(rotations[:, p], sk.end_offsets)
 
 
 def world_positions(motion: Motion, end_sites: bool = False) -> np.ndarray:
@@ -54,6 +70,19 @@ def world_positions(motion: Motion, end_sites: bool = False) -> np.ndarray:
     if not end_sites or len(motion.skeleton.end_parents) == 0:
         return pos
     return np.concatenate([pos, end_site_positions(motion, pos, rot)], axis=1)
+
+
+def rest_positions(skeleton) -> np.ndarray:
+    """World positions of the joints in the rest pose (all rotations identity), shape (J, 3).
+
+    The rest pose is the skeleton's OFFSET layout. It is not always a meaningful pose: the
+    Bandai-Namco clips' joints each have their own frame, so their rest pose lies on its side
+    with the legs folded, and only an animated frame shows the body upright.
+    """
+    pos = np.zeros((skeleton.num_joints, 3))
+    for i, p in enumerate(skeleton.parents):
+        pos[i] = skeleton.offsets[i] + (pos[p] if p >= 0 else 0.0)
+    return pos
 
 
 def point_parents(skeleton) -> np.ndarray:

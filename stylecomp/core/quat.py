@@ -1,0 +1,110 @@
+"""Small batched quaternion functions for the kinematics inner loops.
+
+Glossary
+--------
+quaternion
+    ``(..., 4)`` float64 in scipy's scalar-last order ``(x, y, z, w)``, unit length.
+product
+    ``qmul(a, b)`` is the rotation "first ``b``, then ``a``" (scipy's ``Ra * Rb``), so a
+    child's world rotation is ``qmul(world_parent, local_child)``.
+shapes
+    every function broadcasts over leading axes: ``(F, 4)`` with ``(F, 3)``, ``(F, J, 4)``
+    with ``(4,)`` and so on.
+
+Why not scipy's ``Rotation`` here: these run once per joint inside forward kinematics and
+positions-to-rotations, which the editor calls on every slider release. ``Rotation``
+validates and copies on every construction, which costs ~0.2 ms per product of 300
+quaternions against ~0.03 ms for the plain numpy expressions below; scipy stays the
+boundary for Euler angles, matrices and slerp.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
+
+
+def qnormalize(q: np.ndarray) -> np.ndarray:
+    """Unit quaternions; a zero quaternion becomes the identity."""
+    q = np.asarray(q, dtype=np.float64)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(n > 0, q / np.where(n > 0, n, 1.0), IDENTITY)
+
+
+def qconj(q: np.ndarray) -> np.ndarray:
+    """Inverse of unit quaternions, shape of ``q``."""
+    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product ``a * b`` (apply ``b`` first), broadcast over leading axes."""
+    ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
+    bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
+    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
+    out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
+    out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
+    out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
+    out[..., 3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
+
+
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product over the last axis, (..., 3); written out because ``np.cross`` is
+    several times slower on short batches."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out
+
+
+def qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``v`` (..., 3) by unit quaternions ``q`` (..., 4)."""
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
+    # v' = v + w t + u x t with t = 2 u x v (u the vector part).
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    out = np.empty(np.broadcast_shapes(np.shape(q)[:-1] + (3,), np.shape(v)))
+    out[..., 0] = vx + w * tx + y * tz - z * ty
+    out[..., 1] = vy + w * ty + z * tx - x * tz
+    out[..., 2] = vz + w * tz + x * ty - y * tx
+    return out
+
+
+def qbetween(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The minimal rotation taking direction ``a`` onto direction ``b``, shape (..., 4).
+
+    ``a`` and ``b`` need not be unit length. Opposite directions turn by half a turn about
+    an axis perpendicular to ``a``; a zero vector gives the identity.
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    na = np.linalg.norm(a, axis=-1, keepdims=True)
+    nb = np.linalg.norm(b, axis=-1, keepdims=True)
+    q = np.concatenate([cross(a, b), na * nb + np.sum(a * b, axis=-1, keepdims=True)], axis=-1)
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    # Near-opposite vectors make the half-way construction vanish: turn about any axis
+    # perpendicular to a (cross with the coordinate axis least aligned with a).
+    opposite = (n[..., 0] <= 1e-12 * (na * nb)[..., 0]) & ((na * nb)[..., 0] > 0)
+    if np.any(opposite):
+        ao = a[opposite]
+        helper = np.eye(3)[np.argmin(np.abs(ao), axis=-1)]
+        axis = cross(ao, helper)
+        axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+        q[opposite] = np.concatenate([axis, np.zeros(axis.shape[:-1] + (1,))], axis=-1)
+        n = np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(n > 0, q / np.where(n > 0, n, 1.0), IDENTITY)
+
+
+def qfrom_axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Rotations by ``angle`` (radians, shape (...)) about the unit ``axis`` (3,) or (..., 3)."""
+    angle = np.asarray(angle, dtype=np.float64)[..., None]
+    axis = np.asarray(axis, dtype=np.float64)
+    return np.concatenate(
+        [np.broadcast_to(axis, angle.shape[:-1] + (3,)) * np.sin(angle / 2), np.cos(angle / 2)], axis=-1
+    )
