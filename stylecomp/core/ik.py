@@ -1,0 +1,239 @@
+"""Positions to rotations: the joint rotations that put a skeleton's joints on given points.
+
+Editing in the ``points`` representation (and the low-pass filter of post-processing) gives
+world positions, but BVH stores rotations, and the bones must keep their lengths. This
+module solves each joint's local rotation so that forward kinematics reproduces the target
+positions as closely as the skeleton's fixed offsets allow.
+
+The solve is one pass over the joints, parents first, vectorised over frames:
+
+* the translation joint (and the static nodes above it) takes the target position; every
+  other joint keeps the reference's local translation, so bone lengths are exact by
+  construction;
+* each joint starts from the rotation the reference's local rotation gives under the newly
+  solved parent, and turns by the smallest rotation that brings its bones onto the targets:
+  the swing that maps its one bone onto the target direction, or, where the skeleton
+  branches (hips, chest), the best-fit rotation over all its bones (Kabsch). A swing never
+  turns a bone about itself, so the reference's twist is kept;
+* zero-length bones (CMU's ``LHipJoint``, ``lowerback``) have no direction: their parent looks
+  through them to the first bones with length, through the reference's rotations of the
+  zero-length joints, and the zero-length joint itself then takes up what is left;
+* leaf joints aim at their End Sites when End Site targets are given; otherwise (and for
+  End Sites at zero offset, as in the Bandai-Namco clips) they keep the reference's local
+  rotation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .errors import StylecompError
+from .motion import Motion, unroll_quaternions
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
+from .skeleton import Skeleton
+from .trajectory import find_translation_joint
+
+# A bone is zero-length when its offset is below this fraction of the skeleton's size.
+_ZERO_LENGTH = 1e-9
+# Branching joints whose bones are (nearly) collinear cannot fix the twist about that line;
+# below this ratio of singular values they swing instead of fitting a rotation.
+_COLLINEAR = 1e-9
+
+# One direction a joint aims: the chain of zero-length joints looked through, then the
+# point ("joint" or "end") and its index.
+_Item = tuple[tuple[int, ...], str, int]
+
+
+def _points_below(
+    sk: Skeleton, joint: int, zero: np.ndarray, pinned: np.ndarray, ends: bool, chain: tuple[int, ...] = ()
+) -> list[_Item]:
+    """The points whose positions fix ``joint``'s rotation, looking through zero-length bones."""
+    items: list[_Item] = []
+    for child in sk.children(joint):
+        if pinned[child]:
+            continue  # it reaches its target whatever this joint does
+        if zero[child]:
+            items += _points_below(sk, int(child), zero, pinned, ends, chain + (int(child),))
+        else:
+            items.append((chain, "joint", int(child)))
+    if ends:
+        size = _ZERO_LENGTH * _scale(sk)
+        for e in np.flatnonzero(sk.end_parents == joint):
+            if np.linalg.norm(sk.end_offsets[e]) > size:
+                items.append((chain, "end", int(e)))
+    return items
+
+
+def _scale(sk: Skeleton) -> float:
+    return max(float(np.abs(sk.offsets).max(initial=0.0)), float(np.abs(sk.end_offsets).max(initial=0.0)), 1.0)
+
+
+def _pinned_joints(reference: Motion, translation_joint: int | None) -> np.ndarray:
+    """Joints placed at their targets: roots and the path down to the translation joint.
+
+    Only joints with position channels can carry a translation into a BVH file.
+    """
+    sk = reference.skeleton
+    j = find_translation_joint(reference) if translation_joint is None else int(translation_joint)
+    pinned = sk.parents < 0
+    while j >= 0:
+        pinned[j] = True
+        j = sk.parents[j]
+    return pinned & np.array([sk.has_positions(i) or sk.parents[i] < 0 for i in range(sk.num_joints)])
+
+
+def _check_points(points: np.ndarray, count: int, what: str) -> np.ndarray:
+    points = np.asarray(points, dtype=np.float64)
+    if points.ndim != 3 or points.shape[1:] != (count, 3):
+        raise StylecompError(f"{what} have shape {points.shape}, expected (frames, {count}, 3)")
+    if not np.all(np.isfinite(points)):
+        raise StylecompError(f"{what} contain NaN or infinite values")
+    return points
+
+
+def _joint_major(a: np.ndarray, frames: int) -> np.ndarray:
+    """(F or 1, J, k) -> contiguous (J, F, k), broadcasting a one-frame reference."""
+    a = np.broadcast_to(a, (frames,) + a.shape[1:])
+    return np.ascontiguousarray(a.transpose(1, 0, 2))
+
+
+def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The world rotation (F, 4) that best turns vectors ``current`` onto ``goal`` (F, K, 3).
+
+    One vector: the minimal rotation (swing). Several: Kabsch's least-squares rotation;
+    frames where they are collinear (the twist about their line is undetermined) swing.
+    scipy's ``Rotation.align_vectors`` solves one frame per call (scipy 1.17), so this is
+    the batched SVD form of the same method.
+    """
+    if current.shape[1] == 1:
+        return qbetween(current[:, 0], goal[:, 0])
+    h = np.einsum("fki,fkj->fij", goal, current)
+    u, s, vt = np.linalg.svd(h)
+    d = np.sign(np.linalg.det(u @ vt))
+    u[:, :, 2] *= np.where(d == 0, 1.0, d)[:, None]
+    q = Rotation.from_matrix(u @ vt).as_quat()
+    collinear = s[:, 1] <= _COLLINEAR * s[:, 0]
+    if np.any(collinear):
+        q[collinear] = qbetween(current[collinear].sum(axis=1), goal[collinear].sum(axis=1))
+    return q
+
+
+def _twist(axis: np.ndarray, current: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The rotation (F, 4) about ``axis`` (F, 3) that best turns ``current`` onto ``goal``
+    (F, K, 3) in the least-squares sense: the angle between their projections on the plane
+    perpendicular to the axis, summed over K."""
+    n = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-300)
+    a = current - np.sum(current * n[:, None], axis=-1, keepdims=True) * n[:, None]
+    b = goal - np.sum(goal * n[:, None], axis=-1, keepdims=True) * n[:, None]
+    sin = np.sum(cross(a, b) * n[:, None], axis=(1, 2))
+    cos = np.sum(a * b, axis=(1, 2))
+    return qfrom_axis_angle(n, np.arctan2(sin, cos))
+
+
+def _align(hard: tuple[np.ndarray, np.ndarray], soft: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """The world turn (F, 4) of a joint from its bones' current and wanted directions.
+
+    ``hard`` are the joint's own bones (only its rotation moves them); ``soft`` are points
+    behind zero-length bones, which those joints can still correct. Two or more own bones
+    fix the rotation alone; one own bone is matched exactly and the soft points choose the
+    twist about it; with none, the soft points fix it.
+    """
+    (hard_cur, hard_goal), (soft_cur, soft_goal) = hard, soft
+    if hard_cur.shape[1] >= 2 or (hard_cur.shape[1] == 1 and soft_cur.shape[1] == 0):
+        return _kabsch(hard_cur, hard_goal)
+    if hard_cur.shape[1] == 0:
+        return _kabsch(soft_cur, soft_goal)
+    swing = qbetween(hard_cur[:, 0], hard_goal[:, 0])
+    return qmul(_twist(hard_goal[:, 0], qrot(swing[:, None], soft_cur), soft_goal), swing)
+
+
+def positions_to_rotations(
+    targets: np.ndarray,
+    reference: Motion,
+    end_sites: np.ndarray | None = None,
+    translation_joint: int | None = None,
+) -> Motion:
+    """Solve local rotations so that forward kinematics reproduces target joint positions.
+
+    Parameters
+    ----------
+    targets : ndarray of shape (F, J, 3)
+        World positions of every joint (file units), e.g. edited positions.
+    reference : Motion
+        A motion on the same skeleton, with F frames or one: it supplies the bone offsets
+        (its local translations), each joint's twist about its bone, and the rotations of
+        joints the targets do not determine.
+    end_sites : ndarray of shape (F, E, 3), optional
+        World positions of the End Sites; they aim the leaf joints.
+    translation_joint : int, optional
+        The joint placed at its target (with the static nodes above it); detected from the
+        reference when omitted (pass it to save a forward-kinematics pass per call).
+
+    Returns
+    -------
+    Motion
+        On the reference's skeleton and frame time, with F frames: local rotations solved,
+        local translations the reference's except for the translation joint. Quaternions are
+        in the reference's hemisphere and sign-continuous.
+
+    Raises
+    ------
+    StylecompError
+        On arrays of the wrong shape, non-finite values or a reference of another length.
+    """
+    sk = reference.skeleton
+    targets = _check_points(targets, sk.num_joints, "target positions")
+    frames = len(targets)
+    if reference.num_frames not in (frames, 1):
+        raise StylecompError(f"the reference has {reference.num_frames} frames, the targets {frames}")
+    if end_sites is not None:
+        end_sites = _check_points(end_sites, len(sk.end_parents), "End Site targets")
+        if len(end_sites) != frames:
+            raise StylecompError(f"End Site targets have {len(end_sites)} frames, joint targets {frames}")
+    ref_rot = _joint_major(qnormalize(reference.rotations), frames)
+    trans = _joint_major(reference.translations, frames).copy()
+    goal = {"joint": _joint_major(targets, frames)}
+    if end_sites is not None:
+        goal["end"] = _joint_major(end_sites, frames)
+    offset = {"end": sk.end_offsets}
+    pinned = _pinned_joints(reference, translation_joint)
+    zero = np.linalg.norm(trans, axis=-1).max(axis=1, initial=0.0) <= _ZERO_LENGTH * _scale(sk)
+
+    world_rot = np.empty_like(ref_rot)
+    world_pos = np.empty_like(trans)
+    local = ref_rot.copy()
+    for j, p in enumerate(sk.parents):
+        parent_rot = world_rot[p] if p >= 0 else np.broadcast_to(IDENTITY, (frames, 4))
+        parent_pos = world_pos[p] if p >= 0 else 0.0
+        if pinned[j]:
+            trans[j] = qrot(qconj(parent_rot), goal["joint"][j] - parent_pos)
+        world_pos[j] = parent_pos + qrot(parent_rot, trans[j])
+        start = qmul(parent_rot, ref_rot[j])
+        items = _points_below(sk, j, zero, pinned, end_sites is not None)
+        if not items:
+            world_rot[j] = start
+            continue
+        hard = [it for it in items if not it[0]]
+        soft = [it for it in items if it[0]]
+        pairs = []
+        for group in (hard, soft):
+            current = np.empty((frames, len(group), 3))
+            wanted = np.empty((frames, len(group), 3))
+            for k, (chain, kind, idx) in enumerate(group):
+                v = trans[idx] if kind == "joint" else offset["end"][idx]
+                for c in reversed(chain):
+                    v = qrot(ref_rot[c], v)
+                current[:, k] = qrot(start, v)
+                wanted[:, k] = goal[kind][idx] - world_pos[j]
+            pairs.append((current, wanted))
+        world_rot[j] = qmul(_align(*pairs), start)
+        local[j] = qmul(qconj(parent_rot), world_rot[j])
+    return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
+
+
+def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    """Flip solved quaternions (J, F, 4) into the reference's hemisphere, then unroll."""
+    flip = np.sum(local * reference, axis=-1) < 0
+    local = np.where(flip[..., None], -local, local)
+    return unroll_quaternions(local, axis=1)

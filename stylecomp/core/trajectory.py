@@ -1,0 +1,395 @@
+"""Where the body is and which way it faces: translation joint, ground path, heading.
+
+The style-components method removes each clip's global translation and heading before the
+decomposition (paper, section 3) and gives the result the base clip's back afterwards.
+This module finds the joint that carries the translation, measures its path over the ground
+and the body's facing direction, and moves a motion to the origin facing a fixed direction
+and back again.
+
+Conventions
+-----------
+up axis
+    ``"x"``, ``"y"`` or ``"z"``; BVH is Y-up by convention. The ground plane is the plane
+    perpendicular to it.
+heading
+    radians about the up axis (right-handed), zero when the body faces the *reference
+    forward* axis: ``+Z`` for Y-up, ``+X`` for Z-up, ``+Y`` for X-up (the cyclic successor of
+    the up axis, so that ``heading = atan2(f . lateral, f . forward)`` for every up axis).
+facing
+    the body's forward is ``lateral x up``, where ``lateral`` points from the body's right
+    to its left (BVH characters face ``+Z`` with their left side on ``+X``).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from .errors import StylecompError
+from .kinematics import end_site_positions, forward_kinematics, rest_positions
+from .motion import Motion, unroll_quaternions
+from .quat import cross, qconj, qfrom_axis_angle, qmul, qrot
+from .skeleton import Skeleton
+
+UpAxis = Literal["x", "y", "z"]
+
+#: Names of the up axes and their coordinate index.
+UP_AXES: dict[str, int] = {"x": 0, "y": 1, "z": 2}
+
+# A joint is "static" when its world position never moves further than this fraction of
+# the body's size; the Bandai-Namco ground node moves exactly zero.
+_STATIC_TOLERANCE = 1e-6
+
+
+@dataclass(eq=False)
+class RootMotion:
+    """A clip's ground path and heading, removed from it and re-applicable to another motion.
+
+    Parameters
+    ----------
+    path : ndarray of shape (F, 3)
+        World position of the translation joint with its up component zeroed (file units).
+    heading : ndarray of shape (F,)
+        Smoothed facing angle about the up axis (radians, continuous); zeros when the
+        heading was kept in the data.
+    joint : int
+        The translation joint.
+    up : {"x", "y", "z"}
+        The up axis the path and heading refer to.
+    """
+
+    path: np.ndarray
+    heading: np.ndarray
+    joint: int
+    up: UpAxis = "y"
+
+    @property
+    def num_frames(self) -> int:
+        return len(self.path)
+
+
+def _axis(up: str) -> int:
+    try:
+        return UP_AXES[up]
+    except (KeyError, TypeError):
+        raise StylecompError(f"unknown up axis {up!r}; use one of x, y, z") from None
+
+
+def up_vector(up: UpAxis = "y") -> np.ndarray:
+    """Unit vector of the up axis, shape (3,)."""
+    v = np.zeros(3)
+    v[_axis(up)] = 1.0
+    return v
+
+
+def _static_joints(positions: np.ndarray) -> np.ndarray:
+    """Which joints never move over the clip, bool (J,), from world positions (F, J, 3)."""
+    size = float(np.ptp(positions[0], axis=0).max()) if len(positions) else 0.0
+    travel = np.linalg.norm(positions - positions[:1], axis=-1).max(axis=0)
+    return travel <= _STATIC_TOLERANCE * max(size, 1.0)
+
+
+def find_translation_joint(motion: Motion, override: str | None = None) -> int:
+    """The joint that carries the clip's global translation.
+
+    Starting at the BVH root, descend through *static wrapper* nodes (joints that never move
+    and have a single child, such as the Bandai-Namco ground node ``joint_Root`` above
+    ``Hips``) and stop at the first joint that moves or that the body branches from.
+
+    Parameters
+    ----------
+    motion : Motion
+    override : str, optional
+        A joint name to use instead of detecting one.
+
+    Returns
+    -------
+    int
+        Joint index.
+
+    Raises
+    ------
+    StylecompError
+        If ``override`` names no joint of the skeleton.
+    """
+    sk = motion.skeleton
+    if override is not None:
+        if override not in sk:
+            few = ", ".join(sk.names[:6]) + (", ..." if sk.num_joints > 6 else "")
+            raise StylecompError(f"no joint named {override!r} for the translation joint; joints are {few}")
+        return sk.index(override)
+    static = _static_joints(forward_kinematics(motion)[0]) if motion.num_frames else np.ones(sk.num_joints, bool)
+    joint = 0
+    while static[joint]:
+        kids = sk.children(joint)
+        if len(kids) != 1:
+            break
+        joint = int(kids[0])
+    return joint
+
+
+# ----------------------------------------------------------------------------- facing
+
+_LEFT = (re.compile(r"left", re.I), re.compile(r"^L(?=[A-Z0-9_.\- ])"), re.compile(r"^l(?=[_.\- ])"),
+         re.compile(r"(?<=[_.\- ])[Ll]$"))
+_RIGHT = (re.compile(r"right", re.I), re.compile(r"^R(?=[A-Z0-9_.\- ])"), re.compile(r"^r(?=[_.\- ])"),
+          re.compile(r"(?<=[_.\- ])[Rr]$"))
+
+
+def _side_stem(name: str, patterns) -> str | None:
+    """The name with its side marker replaced by ``#``, or None if it has none."""
+    for pat in patterns:
+        stem, n = pat.subn("#", name, count=1)
+        if n:
+            return stem
+    return None
+
+
+def side_pairs(skeleton: Skeleton, joints=None) -> list[tuple[int, int]]:
+    """Left/right joint pairs told apart by their names, e.g. ``LeftHip``/``RightHip``,
+    ``UpperLeg_L``/``UpperLeg_R``, ``LHipJoint``/``RHipJoint``.
+
+    Parameters
+    ----------
+    skeleton : Skeleton
+    joints : iterable of int, optional
+        Restrict the search to these joints.
+
+    Returns
+    -------
+    list of (left, right) joint indices, shallowest first.
+    """
+    joints = range(skeleton.num_joints) if joints is None else joints
+    lefts, rights = {}, {}
+    for j in joints:
+        name = skeleton.names[j]
+        left, right = _side_stem(name, _LEFT), _side_stem(name, _RIGHT)
+        if left is not None and right is None:
+            lefts[left] = j
+        elif right is not None and left is None:
+            rights[right] = j
+    depth = skeleton.depth()
+    pairs = [(lefts[s], rights[s]) for s in lefts if s in rights]
+    return sorted(pairs, key=lambda lr: (max(depth[lr[0]], depth[lr[1]]), lr))
+
+
+def _descendants(skeleton: Skeleton, joint: int) -> list[int]:
+    inside = np.zeros(skeleton.num_joints, bool)
+    inside[joint] = True
+    for i in range(joint + 1, skeleton.num_joints):
+        inside[i] = inside[skeleton.parents[i]]
+    inside[joint] = False
+    return list(np.flatnonzero(inside))
+
+
+def _local_lateral(skeleton: Skeleton, joint: int, positions: np.ndarray, rotations: np.ndarray) -> np.ndarray | None:
+    """Right-to-left direction in ``joint``'s own frame, shape (3,), or None if unknown.
+
+    Measured on the motion itself (mean over frames of the shallowest left/right pair below
+    the joint, in the joint's frame) rather than on the rest pose, because a rest pose need
+    not be upright (the Bandai-Namco one lies on its side) and zero-length bones such as
+    CMU's ``LHipJoint`` put their own pair on top of each other. It only depends on the
+    joints below ``joint``, so turning the whole clip leaves it unchanged.
+    """
+    depth = skeleton.depth()
+    size = max(float(np.ptp(rest_positions(skeleton), axis=0).max()), 1e-12)
+    inv = qconj(rotations[:, joint])
+    best_depth, lateral = None, np.zeros(3)
+    for left, right in side_pairs(skeleton, _descendants(skeleton, joint)):
+        d = max(depth[left], depth[right])
+        if best_depth is not None and d > best_depth:
+            break
+        v = qrot(inv, positions[:, left] - positions[:, right]).mean(axis=0)
+        if np.linalg.norm(v) > 1e-6 * size:
+            best_depth, lateral = d, lateral + v
+    n = np.linalg.norm(lateral)
+    return lateral / n if best_depth is not None and n > 0 else None
+
+
+def facing_directions(motion: Motion, joint: int | None = None, up: UpAxis = "y") -> np.ndarray:
+    """The body's forward direction on every frame, in the ground plane, shape (F, 3).
+
+    Not normalised; its length is near 1 when the body is upright.
+    """
+    a = _axis(up)
+    j = find_translation_joint(motion) if joint is None else joint
+    pos, rot = forward_kinematics(motion)
+    lateral = _local_lateral(motion.skeleton, j, pos, rot)
+    if lateral is None:
+        # No left/right joints to go by: assume the joint's own frame faces the reference
+        # forward axis (+Z for Y-up, as BVH rest poses do).
+        forward_local = np.zeros(3)
+        forward_local[(a + 1) % 3] = 1.0
+        f = qrot(rot[:, j], forward_local)
+    else:
+        f = cross(qrot(rot[:, j], lateral), up_vector(up))
+    f[:, a] = 0.0
+    return f
+
+
+def _smooth_angle(theta: np.ndarray, frames: int) -> np.ndarray:
+    """Zero-phase moving average of a continuous angle over ``frames`` frames.
+
+    A box filter run forwards and backwards (a triangle of ``2 * frames - 1`` taps) has
+    zeros at the gait frequency when ``frames`` spans one cycle, so the pelvis's yaw swing
+    vanishes. Each end is padded by point reflection about the centre and mean of its first
+    (last) ``frames`` samples: that continues a steady turn straight through the end and a
+    swing of that period in phase, so the end frames are smoothed as well as the middle
+    (reflecting about the end sample itself leaves the end frames unsmoothed; a constant
+    pad bends a turn). A clip shorter than two windows gets a window of half its length.
+    """
+    frames = min(frames, (len(theta) + 1) // 2)
+    if frames < 2:
+        return theta
+    box = np.ones(frames) / frames
+    kernel = np.convolve(box, box)
+    k = np.arange(1, frames)  # pad samples, outwards from each end
+    before = 2.0 * theta[:frames].mean() - theta[frames - 1 + k]
+    after = 2.0 * theta[-frames:].mean() - theta[len(theta) - frames - k]
+    padded = np.concatenate([before[::-1], theta, after])
+    return np.convolve(padded, kernel, mode="valid")
+
+
+def heading(
+    motion: Motion, joint: int | None = None, up: UpAxis = "y", smooth_seconds: float | None = 1.0
+) -> np.ndarray:
+    """The facing angle about the up axis on every frame, radians, shape (F,).
+
+    Parameters
+    ----------
+    motion : Motion
+    joint : int, optional
+        The translation joint; detected when omitted.
+    up : {"x", "y", "z"}
+    smooth_seconds : float or None
+        Width of the zero-phase smoothing window, seconds: one gait cycle (about a second)
+        removes the pelvis's swing from step to step. ``None`` or 0 keeps the raw angle.
+
+    Returns
+    -------
+    ndarray of shape (F,)
+        Continuous (unwrapped) angle; 0 faces the reference forward axis (module docstring).
+    """
+    a = _axis(up)
+    f = facing_directions(motion, joint, up)
+    theta = np.unwrap(np.arctan2(f[:, (a + 2) % 3], f[:, (a + 1) % 3]))
+    if smooth_seconds:
+        n = int(round(smooth_seconds / motion.frame_time))
+        theta = _smooth_angle(theta, n)
+    return theta
+
+
+_heading = heading
+
+
+def ground_path(motion: Motion, joint: int | None = None, up: UpAxis = "y") -> np.ndarray:
+    """World position of the translation joint with the up component zeroed, shape (F, 3)."""
+    a = _axis(up)
+    j = find_translation_joint(motion) if joint is None else joint
+    path = forward_kinematics(motion)[0][:, j].copy()
+    path[:, a] = 0.0
+    return path
+
+
+def body_height(motion: Motion, up: UpAxis = "y") -> float:
+    """Height of the character in file units.
+
+    The extent along the up axis of the first frame's joints and End Sites (the rest pose
+    when the motion has no frames). It is a scale for tolerances and thresholds, not an
+    anthropometric measurement.
+    """
+    a = _axis(up)
+    if motion.num_frames == 0:
+        return float(np.ptp(rest_positions(motion.skeleton)[:, a]))
+    first = motion[:1]
+    pos, rot = forward_kinematics(first)
+    points = np.concatenate([pos, end_site_positions(first, pos, rot)], axis=1)
+    return float(np.ptp(points[0, :, a]))
+
+
+# ------------------------------------------------------------------ remove / restore
+
+
+def _move_joint(motion: Motion, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray) -> Motion:
+    """Move ``joint`` (and so the body under it) rigidly in world space on every frame.
+
+    New world position ``turn * (p + before) + after`` and world rotation ``turn * R``, written
+    back as the joint's local translation and rotation, so its parent (a static ground node,
+    say) stays as it was. ``turn`` (F, 4), ``before`` and ``after`` (F, 3).
+    """
+    pos, rot = forward_kinematics(motion)
+    new_pos = qrot(turn, pos[:, joint] + before) + after
+    new_rot = qmul(turn, rot[:, joint])
+    parent = motion.skeleton.parents[joint]
+    if parent >= 0:
+        inv = qconj(rot[:, parent])
+        new_pos = qrot(inv, new_pos - pos[:, parent])
+        new_rot = qmul(inv, new_rot)
+    rotations = motion.rotations.copy()
+    translations = motion.translations.copy()
+    rotations[:, joint] = unroll_quaternions(new_rot)
+    translations[:, joint] = new_pos
+    return motion.with_arrays(rotations, translations)
+
+
+def remove_root_motion(
+    motion: Motion,
+    joint: int | None = None,
+    up: UpAxis = "y",
+    heading: bool = True,
+    smooth_seconds: float | None = 1.0,
+) -> tuple[Motion, RootMotion]:
+    """Move the clip to the origin of the ground plane, facing the reference forward axis.
+
+    Only the translation joint's local translation and rotation change: its ground position
+    becomes the origin on every frame (its height stays in the data, so a crouch stays a
+    crouch) and the whole body turns by minus the *smoothed* heading, so the step-to-step
+    swing of the pelvis stays in the motion. A static parent (a ground node) stays static.
+
+    Parameters
+    ----------
+    motion : Motion
+    joint : int, optional
+        The translation joint; detected when omitted.
+    up : {"x", "y", "z"}
+    heading : bool
+        Also remove the heading; if False only the ground path is removed.
+    smooth_seconds : float or None
+        Heading smoothing window (see :func:`heading`).
+
+    Returns
+    -------
+    Motion
+        The motion in place, same skeleton and timeline.
+    RootMotion
+        What was removed, for :func:`restore_root_motion`.
+    """
+    j = find_translation_joint(motion) if joint is None else int(joint)
+    path = ground_path(motion, j, up)
+    # The parameter ``heading`` shadows the function of that name here.
+    angle = _heading(motion, j, up, smooth_seconds) if heading else np.zeros(motion.num_frames)
+    root = RootMotion(path, angle, j, up)
+    turn = qfrom_axis_angle(up_vector(up), -angle)
+    return _move_joint(motion, j, turn, -path, np.zeros_like(path)), root
+
+
+def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
+    """Give a motion in place (as :func:`remove_root_motion` leaves it) a ground path and heading.
+
+    Typically the base clip's, after an edit on the same timeline: the translation joint is
+    turned by ``root.heading`` about the up axis and moved by ``root.path``.
+
+    Raises
+    ------
+    StylecompError
+        If the frame counts differ.
+    """
+    if motion.num_frames != root.num_frames:
+        raise StylecompError(
+            f"cannot restore a root motion of {root.num_frames} frames onto a motion of {motion.num_frames} frames"
+        )
+    turn = qfrom_axis_angle(up_vector(root.up), root.heading)
+    return _move_joint(motion, root.joint, turn, np.zeros_like(root.path), root.path)
