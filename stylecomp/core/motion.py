@@ -44,7 +44,8 @@ def unroll_quaternions(q: np.ndarray, axis: int = 0) -> np.ndarray:
 
 
 def _euler_to_quat(angles_deg: np.ndarray, order: str) -> np.ndarray:
-    flat = angles_deg.reshape(-1, 3)
+    # ``order`` may name one or two axes: BVH joints animated about fewer than three axes.
+    flat = angles_deg.reshape(-1, len(order))
     return Rotation.from_euler(order, flat, degrees=True).as_quat().reshape(angles_deg.shape[:-1] + (4,))
 
 
