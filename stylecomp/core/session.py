@@ -1,0 +1,897 @@
+"""The editing session: one Qt-free model of everything the editor shows and edits.
+
+An :class:`EditSession` holds the two clips, the decomposition parameters and the fitted
+:class:`~stylecomp.core.decompose.StyleDecomposition`, the ticked and merged components,
+the transfer settings, per-component scales, the current frame and the playing state.
+Widgets observe it through :attr:`EditSession.events` and change it only through its
+methods, so the same model drives the editor, the tests and scripts (napari keeps its
+evented models free of Qt in the same way).
+
+Every edit replaces an immutable :class:`EditState`; undo and redo are a stack of those
+states (a memento stack). A decomposition is not part of the state but a function of it:
+fits are cached by their :class:`FitParams` and clip paths, so undoing a refit finds the
+old decomposition in the cache, and only a state whose fit was never computed (or fell out
+of the cache) needs a new fit.
+
+Fits are slow (seconds), so they are split in two: :meth:`EditSession.fit_request`
+(GUI thread) snapshots what to fit, :meth:`EditSession.compute_decomposition` (any thread)
+is pure, and :meth:`EditSession.apply_decomposition` (GUI thread) installs the result. The
+editor runs the middle step in a worker; scripts call :meth:`EditSession.refit`.
+
+File formats live in :mod:`stylecomp.io`, which this layer may not import (imports point one
+way), so the session is given a :class:`ClipIO` (the BVH reader and writer) when it is made.
+
+Events
+------
+Each callback receives the new value, unless noted.
+
+``clips``              paths or motions changed (value: ``(path_a, path_b)``)
+``fit``                the decomposition parameters changed (:class:`FitParams`)
+``fit_needed``         the state's decomposition is not computed yet (:class:`FitRequest`)
+``decomposition``      a decomposition was installed (the decomposition or None)
+``ticked``             the ticked components (tuple of int)
+``merges``             the merged components (tuple of tuples of int)
+``transfer``           warp DOF, direction, cutoff, feet or mask changed (the state)
+``amount``             the amount slider (float)
+``scales``             per-component scales (dict ``{(clip, component): factor}``)
+``results``            anything a result viewport shows changed (no argument)
+``frame``              the current frame on the joined timeline (int)
+``playing``            playback started or stopped (bool)
+``history``            undo/redo availability (``(can_undo, can_redo)``)
+``modified``           the session differs from its saved file (bool)
+``project``            the project file path changed (path or None)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections import OrderedDict
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any, Literal, Protocol, get_args
+
+import numpy as np
+
+from . import samples
+from .errors import StylecompError
+from .kinematics import world_positions
+from .motion import Motion
+
+SessionDirection = Literal["a_gets_b", "b_gets_a", "both"]
+Representation = Literal["points", "quaternions", "euler"]
+ResultName = Literal["a_gets_b", "b_gets_a", "scaled_a", "scaled_b"]
+Clip = Literal["a", "b"]
+
+PROJECT_FORMAT = "stylecomp-session"
+PROJECT_VERSION = 1
+PROJECT_SUFFIX = ".stylecomp"
+
+# Cache sizes: a fit of two few-hundred-frame clips holds a few MB; a LiveTransfer a little more.
+_FIT_CACHE = 8
+# Body-mask presets TransferSettings understands besides joint names.
+MASK_PRESETS = ("upper", "lower")
+_LIVE_CACHE = 8
+
+
+# ---------------------------------------------------------------------------- events
+class Events:
+    """Callbacks per event name: a minimal psygnal. Hand-written because it is 20 lines.
+
+    Unknown names raise ``KeyError`` on connect and emit, so a typo fails loudly.
+    """
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self._callbacks: dict[str, list[Callable[..., Any]]] = {n: [] for n in names}
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return tuple(self._callbacks)
+
+    def connect(self, name: str, callback: Callable[..., Any]) -> Callable[..., Any]:
+        self._callbacks[name].append(callback)
+        return callback
+
+    def disconnect(self, name: str, callback: Callable[..., Any]) -> None:
+        self._callbacks[name].remove(callback)
+
+    def emit(self, name: str, *args: Any) -> None:
+        # Copy: a callback may disconnect itself.
+        for callback in list(self._callbacks[name]):
+            callback(*args)
+
+
+EVENT_NAMES = (
+    "clips", "fit", "fit_needed", "decomposition", "ticked", "merges", "transfer", "amount",
+    "scales", "results", "frame", "playing", "history", "modified", "project",
+)
+
+
+# ---------------------------------------------------------------------------- state
+class ClipIO(Protocol):
+    """Reads and writes clips; :mod:`stylecomp.io.bvh` provides both."""
+
+    def load_motion(self, path: str | os.PathLike) -> Motion: ...
+
+    def save_motion(self, path: str | os.PathLike, motion: Motion) -> None: ...
+
+
+@dataclass(frozen=True)
+class FitParams:
+    """The decomposition parameters the user controls (paper section 4.2).
+
+    Parameters
+    ----------
+    n_components : int or None
+        Number of style components k; None lets ``variance`` decide.
+    variance : float or None
+        Share of the variance to keep (0, 1], e.g. 0.95; used when ``n_components`` is None.
+    representation : {"points", "quaternions", "euler"}
+    seed : int
+        FastICA's initial guess ("try another initial guess" increments it).
+    """
+
+    n_components: int | None = 5
+    variance: float | None = None
+    representation: Representation = "points"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.n_components is None and self.variance is None:
+            raise StylecompError("give a number of components or a variance target")
+        if self.n_components is not None and not 1 <= self.n_components <= 64:
+            raise StylecompError(f"number of components must be 1 to 64, got {self.n_components}")
+        if self.variance is not None and not 0.0 < self.variance <= 1.0:
+            raise StylecompError(f"variance target must be in (0, 1], got {self.variance}")
+        if self.representation not in get_args(Representation):
+            raise StylecompError(f"unknown representation {self.representation!r}")
+
+
+@dataclass(frozen=True)
+class EditState:
+    """Every parameter an edit can change; undo and redo swap whole states.
+
+    ``ticked`` and ``merges`` index the components of the decomposition of ``fit``;
+    ``ticked`` is None until that decomposition is installed, which replaces it with the
+    decomposition's suggested style components (so a new fit starts from its suggestion).
+    ``scales`` holds ``(clip, component, factor)`` for factors other than 1.
+    ``mask`` is a tuple of joint names (their subtrees get the style), ``("upper",)`` or
+    ``("lower",)``, or None for the whole body.
+    """
+
+    path_a: str | None = None
+    path_b: str | None = None
+    fit: FitParams = field(default_factory=FitParams)
+    ticked: tuple[int, ...] | None = None
+    merges: tuple[tuple[int, ...], ...] = ()
+    warp_dof: str = "auto"
+    direction: SessionDirection = "a_gets_b"
+    amount: float = 1.0
+    cutoff_hz: float | None = 6.0
+    keep_feet: bool = True
+    mask: tuple[str, ...] | None = None
+    scales: tuple[tuple[Clip, int, float], ...] = ()
+
+    def fit_key(self) -> tuple:
+        return (self.path_a, self.path_b, self.fit)
+
+
+# Fields whose change alters what the result viewports show.
+_RESULT_FIELDS = {"ticked", "warp_dof", "direction", "amount", "cutoff_hz", "keep_feet", "mask", "scales"}
+_TRANSFER_FIELDS = {"warp_dof", "direction", "cutoff_hz", "keep_feet", "mask"}
+
+
+@dataclass(frozen=True)
+class FitRequest:
+    """A snapshot of what to fit, safe to hand to a worker thread."""
+
+    key: tuple
+    motion_a: Motion
+    motion_b: Motion
+    params: FitParams
+
+
+# ---------------------------------------------------------------------------- session
+class EditSession:
+    """The editor's model. See the module docstring for the events it emits.
+
+    Parameters
+    ----------
+    clip_io : ClipIO
+        Reads the clips and writes exports (normally :mod:`stylecomp.io.bvh`).
+    """
+
+    def __init__(self, clip_io: ClipIO) -> None:
+        self.events = Events(EVENT_NAMES)
+        self._io = clip_io
+        self._state = EditState()
+        self._undo: list[EditState] = []
+        self._redo: list[EditState] = []
+        self._saved_state: EditState | None = self._state
+        self._project_path: Path | None = None
+        self._motions: dict[str, Motion] = {}
+        self._fits: OrderedDict[tuple, Any] = OrderedDict()
+        self._live: OrderedDict[tuple, Any] = OrderedDict()
+        self._scale_deltas: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+        self._decomposition = None
+        self._decomposition_key: tuple | None = None
+        self._preview_from: EditState | None = None
+        self._frame = 0
+        self._playing = False
+
+    # ------------------------------------------------------------------ read access
+    @property
+    def state(self) -> EditState:
+        return self._state
+
+    @property
+    def decomposition(self):
+        """The installed :class:`StyleDecomposition`, or None before the first fit.
+
+        While a refit runs this is still the previous fit (the editor keeps showing it).
+        """
+        return self._decomposition
+
+    @property
+    def fit_pending(self) -> bool:
+        """True when the installed decomposition is not the one the state asks for."""
+        return self.has_clips and self._decomposition_key != self._state.fit_key()
+
+    @property
+    def has_clips(self) -> bool:
+        return self._state.path_a is not None and self._state.path_b is not None
+
+    def motion(self, clip: Clip) -> Motion | None:
+        path = self._state.path_a if clip == "a" else self._state.path_b
+        return None if path is None else self._motions.get(path)
+
+    @property
+    def frame(self) -> int:
+        return self._frame
+
+    @property
+    def playing(self) -> bool:
+        return self._playing
+
+    @property
+    def project_path(self) -> Path | None:
+        return self._project_path
+
+    @property
+    def modified(self) -> bool:
+        return self._saved_state != self._state
+
+    @property
+    def can_undo(self) -> bool:
+        return bool(self._undo)
+
+    @property
+    def can_redo(self) -> bool:
+        return bool(self._redo)
+
+    # ------------------------------------------------------------------ state machinery
+    def _commit(self, new: EditState) -> None:
+        """Make ``new`` the state as one undoable edit."""
+        self._settle_preview()
+        if new == self._state:
+            return
+        self._undo.append(self._state)
+        self._redo.clear()
+        self._install(new)
+
+    def _settle_preview(self) -> None:
+        """Turn a pending slider drag into one undo entry (the state before the drag)."""
+        anchor, self._preview_from = self._preview_from, None
+        if anchor is not None and anchor != self._state:
+            self._undo.append(anchor)
+            self._redo.clear()
+            self.events.emit("history", (self.can_undo, self.can_redo))
+
+    def _install(self, new: EditState) -> None:
+        """Replace the state (no history entry) and emit what changed."""
+        old, self._state = self._state, new
+        was_modified = self._saved_state != old
+        changed = {f.name for f in fields(EditState) if getattr(old, f.name) != getattr(new, f.name)}
+        if changed & {"path_a", "path_b"}:
+            self._motions_changed()
+            self.events.emit("clips", (new.path_a, new.path_b))
+        if "fit" in changed:
+            self.events.emit("fit", new.fit)
+        for name in ("ticked", "merges", "amount"):
+            if name in changed:
+                self.events.emit(name, getattr(new, name))
+        if "scales" in changed:
+            self.events.emit("scales", self.scales)
+        if changed & _TRANSFER_FIELDS:
+            self.events.emit("transfer", new)
+        if changed & _RESULT_FIELDS:
+            self.events.emit("results")
+        self.events.emit("history", (self.can_undo, self.can_redo))
+        if was_modified != self.modified:
+            self.events.emit("modified", self.modified)
+        if old.fit_key() != new.fit_key():
+            self._use_cached_fit()
+
+    def _motions_changed(self) -> None:
+        # Keep only the motions the state and the history refer to.
+        keep = {p for s in (self._state, *self._undo, *self._redo) for p in (s.path_a, s.path_b)}
+        self._motions = {p: m for p, m in self._motions.items() if p in keep}
+        self.set_frame(self._frame)
+
+    def _use_cached_fit(self) -> None:
+        """Install the state's decomposition from the cache, or announce that one is needed."""
+        key = self._state.fit_key()
+        if key in self._fits:
+            self._fits.move_to_end(key)
+            self._set_decomposition(self._fits[key], key)
+        elif self.has_clips:
+            self.events.emit("fit_needed", self.fit_request())
+
+    def _set_decomposition(self, decomp, key: tuple | None) -> None:
+        self._decomposition, self._decomposition_key = decomp, key
+        self._live.clear()
+        self._scale_deltas.clear()
+        self.events.emit("decomposition", decomp)
+        self.events.emit("results")
+        self.set_frame(self._frame)
+        if decomp is not None and self._state.ticked is None:
+            # Complete the edit that asked for this fit rather than add one: undo steps over
+            # both at once, and a session that was saved stays unmodified.
+            self._amend(replace(self._state, ticked=tuple(int(i) for i in decomp.suggested_)))
+
+    def _amend(self, new: EditState) -> None:
+        was_saved = self._saved_state == self._state
+        if was_saved:
+            self._saved_state = new
+        self._install(new)
+
+    # ------------------------------------------------------------------ undo / redo
+    def undo(self) -> bool:
+        """Go back one edit; False when there is nothing to undo."""
+        self._settle_preview()
+        if not self._undo:
+            return False
+        self._redo.append(self._state)
+        self._install(self._undo.pop())
+        return True
+
+    def redo(self) -> bool:
+        """Re-apply the last undone edit; False when there is nothing to redo."""
+        self._settle_preview()
+        if not self._redo:
+            return False
+        self._undo.append(self._state)
+        self._install(self._redo.pop())
+        return True
+
+    # ------------------------------------------------------------------ clips
+    def _load(self, path: str | os.PathLike) -> str:
+        """Read a clip (cached by its absolute path); returns that path."""
+        key = str(Path(path).expanduser().resolve())
+        if key not in self._motions:
+            self._motions[key] = self._io.load_motion(key)
+        return key
+
+    def open_clips(self, path_a: str | os.PathLike | None = None, path_b: str | os.PathLike | None = None) -> None:
+        """Load clip A and/or clip B (one undoable edit). Raises before changing anything.
+
+        A new pair of clips keeps the decomposition parameters and the transfer settings;
+        ticks, merges and scales start afresh (they referred to the old components).
+        """
+        a = self._load(path_a) if path_a is not None else self._state.path_a
+        b = self._load(path_b) if path_b is not None else self._state.path_b
+        dof = self._state.warp_dof
+        if dof != "auto" and dof not in self._shared_dofs(a, b):
+            dof = "auto"
+        self._commit(replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof))
+
+    def _shared_dofs(self, a: str | None, b: str | None) -> set[str]:
+        from .dtw import warp_dof_names
+
+        names = [set(warp_dof_names(self._motions[p])) for p in (a, b) if p in self._motions]
+        return set.intersection(*names) if names else set()
+
+    def swap_clips(self) -> None:
+        """Make clip A clip B and vice versa (a new decomposition)."""
+        s = self._state
+        self._commit(replace(s, path_a=s.path_b, path_b=s.path_a, ticked=None, merges=(), scales=()))
+
+    def warp_dof_names(self) -> list[str]:
+        """Every DOF both clips have (for the warp DOF chooser), in clip A's order."""
+        from .dtw import warp_dof_names
+
+        a = self.motion("a")
+        if a is None or self.motion("b") is None:
+            return []
+        shared = self._shared_dofs(self._state.path_a, self._state.path_b)
+        return [n for n in warp_dof_names(a) if n in shared]
+
+    # ------------------------------------------------------------------ fitting
+    def set_fit_params(self, **changes: Any) -> None:
+        """Change k, the variance target, the representation or the seed (one edit).
+
+        ``n_components=None`` with a ``variance`` selects components by variance. The new
+        fit's ticks default to its suggested style components once it is installed.
+        """
+        fit = replace(self._state.fit, **changes)
+        if fit == self._state.fit:
+            return
+        self._commit(replace(self._state, fit=fit, ticked=None, merges=(), scales=()))
+
+    def next_seed(self) -> None:
+        """Rerun the decomposition from another initial guess (paper section 4.3)."""
+        self.set_fit_params(seed=self._state.fit.seed + 1)
+
+    def fit_request(self) -> FitRequest:
+        """What the state asks to fit; build it on the GUI thread, fit it anywhere."""
+        a, b = self.motion("a"), self.motion("b")
+        if a is None or b is None:
+            raise StylecompError("open two clips before decomposing")
+        return FitRequest(self._state.fit_key(), a, b, self._state.fit)
+
+    @staticmethod
+    def compute_decomposition(request: FitRequest):
+        """Fit a :class:`StyleDecomposition` for ``request``. Pure: touches no session state."""
+        from .decompose import StyleDecomposition
+
+        p = request.params
+        model = StyleDecomposition(
+            n_components=p.n_components, variance=p.variance, representation=p.representation, seed=p.seed
+        )
+        return model.fit(request.motion_a, request.motion_b)
+
+    def apply_decomposition(self, decomp, request: FitRequest | None = None) -> bool:
+        """Install a fitted decomposition (GUI thread). Returns False if it is stale.
+
+        A fit for parameters the state no longer asks for (the user changed them while it
+        ran) is cached for undo but not shown.
+        """
+        key = self._state.fit_key() if request is None else request.key
+        self._fits[key] = decomp
+        self._fits.move_to_end(key)
+        while len(self._fits) > _FIT_CACHE:
+            self._fits.popitem(last=False)
+        if key != self._state.fit_key():
+            return False
+        self._set_decomposition(decomp, key)
+        return True
+
+    def refit(self):
+        """Fit the state's decomposition now, on this thread, and install it."""
+        request = self.fit_request()
+        decomp = self._fits.get(request.key) or self.compute_decomposition(request)
+        self.apply_decomposition(decomp, request)
+        return decomp
+
+    # ------------------------------------------------------------------ components
+    def _check_components(self, components: Sequence[int]) -> tuple[int, ...]:
+        if self.fit_pending or self._decomposition is None:
+            raise StylecompError("wait for the decomposition to finish")
+        k = self.num_components
+        out = tuple(sorted({int(i) for i in components}))
+        bad = [i for i in out if not 0 <= i < k]
+        if bad:
+            raise StylecompError(f"no component {bad[0] + 1}: the decomposition has {k}")
+        return out
+
+    @property
+    def num_components(self) -> int:
+        return 0 if self._decomposition is None else int(self._decomposition.n_components_)
+
+    def set_ticked(self, components: Sequence[int]) -> None:
+        """Choose the style components to transfer (indices from 0)."""
+        self._commit(replace(self._state, ticked=self._check_components(components)))
+
+    @property
+    def ticked(self) -> tuple[int, ...]:
+        """The ticked components (empty while a new fit's suggestion is pending)."""
+        return self._state.ticked or ()
+
+    def tick(self, component: int, on: bool = True) -> None:
+        """Tick or untick one component."""
+        ticked = set(self.ticked)
+        ticked = ticked | {component} if on else ticked - {component}
+        self.set_ticked(sorted(ticked))
+
+    def merge_ticked(self) -> tuple[int, ...]:
+        """Add a merged view of the ticked components (paper eq. 4); returns the merge."""
+        if len(self.ticked) < 2:
+            raise StylecompError("tick two or more components to merge them")
+        merge = self.ticked
+        if merge not in self._state.merges:
+            self._commit(replace(self._state, merges=self._state.merges + (merge,)))
+        return merge
+
+    def remove_merge(self, merge: Sequence[int]) -> None:
+        merge = tuple(sorted(merge))
+        self._commit(replace(self._state, merges=tuple(m for m in self._state.merges if m != merge)))
+
+    # ------------------------------------------------------------------ transfer settings
+    def set_warp_dof(self, dof: str) -> None:
+        """The DOF the clips are aligned on: "auto" or a name from :meth:`warp_dof_names`."""
+        dof = dof.strip() or "auto"
+        if dof != "auto" and self.has_clips and dof not in self._shared_dofs(self._state.path_a, self._state.path_b):
+            raise StylecompError(f"no degree of freedom {dof!r} in both clips")
+        self._commit(replace(self._state, warp_dof=dof))
+
+    def set_direction(self, direction: SessionDirection) -> None:
+        """Which clip gets the other's style: "a_gets_b", "b_gets_a" or "both"."""
+        if direction not in get_args(SessionDirection):
+            raise StylecompError(f"unknown direction {direction!r}")
+        self._commit(replace(self._state, direction=direction))
+
+    def preview_amount(self, amount: float) -> None:
+        """Move the amount slider during a drag: shown at once, one undo entry per drag."""
+        if self._preview_from is None:
+            self._preview_from = self._state
+        self._install(replace(self._state, amount=float(amount)))
+
+    def set_amount(self, amount: float) -> None:
+        """Settle the amount (typed, or the slider released) as one undoable edit."""
+        if self._preview_from is None:
+            self._commit(replace(self._state, amount=float(amount)))
+            return
+        self._install(replace(self._state, amount=float(amount)))
+        self._settle_preview()
+
+    def set_cutoff(self, cutoff_hz: float | None) -> None:
+        """Low-pass cutoff of the transferred change in Hz; None or 0 switches it off."""
+        cutoff = None if not cutoff_hz else float(cutoff_hz)
+        if cutoff is not None and cutoff < 0:
+            raise StylecompError(f"cutoff must be positive, got {cutoff_hz}")
+        self._commit(replace(self._state, cutoff_hz=cutoff))
+
+    def set_keep_feet(self, keep: bool) -> None:
+        """Keep the base's foot contacts in the result."""
+        self._commit(replace(self._state, keep_feet=bool(keep)))
+
+    def set_mask(self, mask: Sequence[str] | None) -> None:
+        """Joints whose subtrees get the style, a preset ``["upper"]``/``["lower"]``, or None."""
+        mask = None if not mask else tuple(mask)
+        motion = self.motion("a")
+        if mask and motion is not None:
+            bad = [m for m in mask if m not in MASK_PRESETS and m not in motion.skeleton]
+            if bad:
+                raise StylecompError(f"no joint named {bad[0]!r} in clip A")
+        self._commit(replace(self._state, mask=mask))
+
+    def set_scale(self, clip: Clip, component: int, factor: float) -> None:
+        """Scale a component within its own clip (1 = unchanged, 0 = removed, 2 = doubled)."""
+        if clip not in ("a", "b"):
+            raise StylecompError(f"clip must be 'a' or 'b', got {clip!r}")
+        (component,) = self._check_components([component])
+        rest = tuple(s for s in self._state.scales if (s[0], s[1]) != (clip, component))
+        entry = () if float(factor) == 1.0 else ((clip, component, float(factor)),)
+        self._commit(replace(self._state, scales=tuple(sorted(rest + entry))))
+
+    @property
+    def scales(self) -> dict[tuple[Clip, int], float]:
+        """Factors other than 1, keyed by ``(clip, component)``."""
+        return {(c, i): s for c, i, s in self._state.scales}
+
+    # ------------------------------------------------------------------ results
+    def result_names(self) -> list[ResultName]:
+        """The results the state produces: one per transfer direction, one per scaled clip."""
+        d = self._state.direction
+        names: list[ResultName] = [n for n in ("a_gets_b", "b_gets_a") if d in (n, "both")]
+        names += [f"scaled_{c}" for c in ("a", "b") if any(s[0] == c for s in self._state.scales)]
+        return names
+
+    @staticmethod
+    def result_timing(name: ResultName) -> Clip:
+        """Whose frames a result has: a transfer keeps its base's timing, a scale its clip's."""
+        return "a" if name in ("a_gets_b", "scaled_a") else "b"
+
+    def transfer_settings(self, direction: Literal["a_gets_b", "b_gets_a"]):
+        """The :class:`TransferSettings` for one direction of the current state."""
+        from .pipeline import TransferSettings
+
+        s = self._state
+        return TransferSettings(
+            components=list(self.ticked), amount=s.amount, direction=direction, warp_dof=s.warp_dof,
+            cutoff_hz=s.cutoff_hz, keep_feet=s.keep_feet, mask=None if s.mask is None else list(s.mask),
+        )
+
+    def live(self, direction: Literal["a_gets_b", "b_gets_a"]):
+        """The :class:`LiveTransfer` for ``direction``, built once per settings change.
+
+        None before a decomposition or while no component is ticked. The amount is not part
+        of the key: a slider move only evaluates the cached transfer.
+        """
+        s = self._state
+        if self._decomposition is None or self.fit_pending or not self.ticked:
+            return None
+        key = (self._decomposition_key, direction, self.ticked, s.warp_dof, s.cutoff_hz, s.keep_feet, s.mask)
+        if key not in self._live:
+            from .pipeline import LiveTransfer
+
+            self._live[key] = LiveTransfer(self._decomposition, self.transfer_settings(direction))
+            while len(self._live) > _LIVE_CACHE:
+                self._live.popitem(last=False)
+        self._live.move_to_end(key)
+        return self._live[key]
+
+    def base_motion(self, clip: Clip) -> Motion:
+        """Clip A or B as the decomposition sees it (B resampled to A's rate if needed)."""
+        d = self._decomposition
+        if d is not None:
+            return d.motion_a_ if clip == "a" else d.motion_b_
+        motion = self.motion(clip)
+        if motion is None:
+            raise StylecompError(f"no clip {clip.upper()} is open")
+        return motion
+
+    def result_motion(self, name: ResultName, amount: float | None = None) -> Motion:
+        """The post-processed result as a motion on the base clip's skeleton."""
+        amount = self._state.amount if amount is None else amount
+        if name in ("scaled_a", "scaled_b"):
+            return self._scaled_motion(self.result_timing(name))
+        live = self.live(name)
+        if live is None:  # nothing ticked: the transfer leaves the base as it was
+            return self.base_motion(self.result_timing(name))
+        return live.evaluate(amount)
+
+    def result_points(self, name: ResultName, amount: float | None = None) -> np.ndarray:
+        """World points (joints then End Sites) of a result for drawing, shape (F, P, 3)."""
+        amount = self._state.amount if amount is None else amount
+        live = self.live(name) if name in ("a_gets_b", "b_gets_a") else None
+        if live is not None:
+            return live.points(amount)
+        return world_positions(self.result_motion(name, amount), end_sites=True)
+
+    def _scaled_motion(self, clip: Clip) -> Motion:
+        """Clip ``clip`` with its components scaled: X + sum_i (s_i - 1) PA(u^i e_i), decoded."""
+        d = self._decomposition
+        if d is None:
+            raise StylecompError("decompose the clips before scaling a component")
+        X = d.X_a_ if clip == "a" else d.X_b_
+        X = X.copy()
+        for c, i, factor in self._state.scales:
+            if c == clip:
+                X += (factor - 1.0) * self._scale_delta(clip, i)
+        like, root = (d.motion_a_, d.root_a_) if clip == "a" else (d.motion_b_, d.root_b_)
+        return d.features_.decode(X, like=like, root=root)
+
+    def _scale_delta(self, clip: Clip, component: int) -> np.ndarray:
+        key = (clip, component)
+        if key not in self._scale_deltas:
+            from .transfer import scale_delta
+
+            self._scale_deltas[key] = scale_delta(self._decomposition, [component], clip)
+        return self._scale_deltas[key][1]
+
+    def component_points(self, components: Sequence[int]) -> np.ndarray:
+        """Reconstruction of the joined clip from ``components`` (eq. 3/4), (Fa + Fb, P, 3)."""
+        if self._decomposition is None:
+            raise StylecompError("decompose the clips first")
+        return self._decomposition.component_points(list(components), clip="ab")
+
+    # ------------------------------------------------------------------ timeline
+    @property
+    def clip_frames(self) -> tuple[int, int]:
+        """Frames of clip A and clip B on the joined timeline (B at A's rate once fitted)."""
+        try:
+            return self.base_motion("a").num_frames, self.base_motion("b").num_frames
+        except StylecompError:
+            return 0, 0
+
+    @property
+    def num_frames(self) -> int:
+        """Length of the joined timeline (A then B), which the component viewports play."""
+        return sum(self.clip_frames)
+
+    def local_frame(self, timing: Literal["a", "b", "ab"], frame: int | None = None) -> int:
+        """The frame a viewport with ``timing`` shows at joined frame ``frame``.
+
+        The joined viewports play ``frame`` itself. During A's half, clip A (and results with
+        A's timing) play in step with it and clip B loops; during B's half the other way round.
+        """
+        t = self._frame if frame is None else frame
+        fa, fb = self.clip_frames
+        if timing == "ab" or fa == 0 or fb == 0:
+            return t
+        return t % fa if timing == "a" else (t - fa) % fb
+
+    def half(self, frame: int | None = None) -> Clip:
+        """Which clip's half of the joined timeline ``frame`` lies in."""
+        return "a" if (self._frame if frame is None else frame) < self.clip_frames[0] else "b"
+
+    def set_frame(self, frame: int) -> None:
+        """Move the current frame (clamped to the joined timeline)."""
+        frame = int(np.clip(int(frame), 0, max(self.num_frames - 1, 0)))
+        if frame != self._frame:
+            self._frame = frame
+            self.events.emit("frame", frame)
+
+    def step(self, frames: int = 1, loop: bool = True) -> None:
+        """Advance by ``frames`` (negative goes back); wraps when ``loop``, else stops at the end."""
+        n = self.num_frames
+        if n == 0:
+            return
+        target = self._frame + int(frames)
+        if loop:
+            target %= n
+        elif not 0 <= target < n:
+            self.set_playing(False)
+        self.set_frame(target)
+
+    def set_playing(self, playing: bool) -> None:
+        if bool(playing) != self._playing:
+            self._playing = bool(playing)
+            self.events.emit("playing", self._playing)
+
+    # ------------------------------------------------------------------ export
+    def export(self, name: ResultName, path: str | os.PathLike, *, allow_source: bool = False) -> Path:
+        """Write one result as BVH (atomically, by ``ClipIO.save_motion``).
+
+        Refuses to write over clip A or B unless ``allow_source`` (the user confirmed).
+        """
+        return self.export_job(name, path, allow_source=allow_source)()
+
+    def export_job(self, name: ResultName, path: str | os.PathLike, *, allow_source: bool = False) -> Callable[[], Path]:
+        """Check and evaluate an export now; return the file write, which may run in a worker."""
+        path = Path(path).expanduser()
+        self._refuse_source(path, allow_source)
+        motion = self.result_motion(name)
+        save = self._io.save_motion
+
+        def write() -> Path:
+            save(path, motion)
+            return path
+
+        return write
+
+    def export_all(self, stem: str | os.PathLike, *, allow_source: bool = False) -> list[Path]:
+        """Write every result as ``<stem>_<result>.bvh`` (both directions at once)."""
+        stem = Path(stem).expanduser()
+        if stem.suffix.lower() == ".bvh":
+            stem = stem.with_suffix("")
+        targets = [stem.with_name(f"{stem.name}_{n}.bvh") for n in self.result_names()]
+        for target in targets:
+            self._refuse_source(target, allow_source)
+        return [self.export(n, t, allow_source=allow_source) for n, t in zip(self.result_names(), targets)]
+
+    def is_source(self, path: str | os.PathLike) -> bool:
+        """True when ``path`` is clip A's or clip B's file."""
+        target = Path(path).expanduser().resolve()
+        return any(p is not None and Path(p) == target for p in (self._state.path_a, self._state.path_b))
+
+    def _refuse_source(self, path: Path, allow_source: bool) -> None:
+        if not allow_source and self.is_source(path):
+            raise StylecompError(f"{path}: is a source clip; export under another name")
+
+    # ------------------------------------------------------------------ project files
+    def save_project(self, path: str | os.PathLike) -> Path:
+        """Write the session as a JSON project file (``.stylecomp``), atomically.
+
+        Clip paths are stored relative to the project file where possible (and absolute as
+        a fallback), bundled samples by name, so a project travels with its clips.
+        """
+        path = Path(path).expanduser()
+        if path.suffix != PROJECT_SUFFIX:
+            path = path.with_name(path.name + PROJECT_SUFFIX)
+        if self.is_source(path):
+            raise StylecompError(f"{path}: is a source clip; save the session under another name")
+        text = json.dumps(self._project_dict(path.resolve().parent), indent=2)
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(text + "\n", encoding="utf-8")
+        os.replace(tmp, path)  # atomic: a crash mid-write never leaves half a project
+        self._project_path = path
+        was_modified, self._saved_state = self.modified, self._state
+        self.events.emit("project", path)
+        if was_modified:
+            self.events.emit("modified", False)
+        return path
+
+    def _project_dict(self, folder: Path) -> dict:
+        s = self._state
+        return {
+            "format": PROJECT_FORMAT,
+            "version": PROJECT_VERSION,
+            "clips": {"a": _clip_ref(s.path_a, folder), "b": _clip_ref(s.path_b, folder)},
+            "decomposition": asdict(s.fit),
+            "ticked": None if s.ticked is None else list(s.ticked),
+            "merges": [list(m) for m in s.merges],
+            "transfer": {
+                "warp_dof": s.warp_dof, "direction": s.direction, "amount": s.amount,
+                "cutoff_hz": s.cutoff_hz, "keep_feet": s.keep_feet,
+                "mask": None if s.mask is None else list(s.mask),
+            },
+            "scales": [{"clip": c, "component": i, "factor": f} for c, i, f in s.scales],
+            "frame": self._frame,
+        }
+
+    def open_project(self, path: str | os.PathLike) -> None:
+        """Replace the session with a saved project. Raises, changing nothing, on a bad file."""
+        path = Path(path).expanduser()
+        data = _read_project(path)
+        state = _state_from_project(data, path)
+        for clip_path in (state.path_a, state.path_b):
+            if clip_path is not None:
+                self._load(clip_path)
+        self._preview_from = None
+        self._undo.clear()
+        self._redo.clear()
+        self._saved_state = state
+        self._project_path = path
+        self._install(state)
+        self.events.emit("project", path)
+        frame = data.get("frame", 0)
+        self.set_frame(frame if isinstance(frame, int) else 0)
+
+
+def _clip_ref(path: str | None, folder: Path) -> dict | None:
+    """How a project file names a clip: a bundled sample by name, else a relative path."""
+    if path is None:
+        return None
+    for name in samples.SAMPLES:
+        if Path(samples.sample_path(name)).resolve() == Path(path):
+            return {"sample": name}
+    try:
+        relative = os.path.relpath(path, folder)
+    except ValueError:  # another drive on Windows: no relative path exists
+        relative = path
+    return {"path": Path(relative).as_posix(), "absolute": path}
+
+
+def _read_project(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except UnicodeDecodeError:
+        raise StylecompError(f"{path}: not a stylecomp session (not UTF-8 text)") from None
+    except json.JSONDecodeError as exc:
+        raise StylecompError(f"{path}: line {exc.lineno}: not a stylecomp session ({exc.msg})") from None
+    if not isinstance(data, dict) or data.get("format") != PROJECT_FORMAT:
+        raise StylecompError(f"{path}: not a stylecomp session (no \"format\": \"{PROJECT_FORMAT}\")")
+    if not isinstance(data.get("version"), int) or data["version"] > PROJECT_VERSION:
+        raise StylecompError(f"{path}: session version {data.get('version')!r} is newer than this stylecomp")
+    return data
+
+
+def _resolve_clip(ref: Any, folder: Path, where: str) -> str | None:
+    if ref is None:
+        return None
+    if not isinstance(ref, dict):
+        raise StylecompError(f"{where}: a clip must be an object with \"path\" or \"sample\"")
+    if "sample" in ref:
+        if ref["sample"] not in samples.SAMPLES:
+            raise StylecompError(f"{where}: no bundled sample {ref['sample']!r}")
+        return str(Path(samples.sample_path(ref["sample"])).resolve())
+    candidates = [folder / str(ref.get("path", "")), Path(str(ref.get("absolute", "")))]
+    for candidate in candidates:
+        if candidate.is_file():
+            return str(candidate.resolve())
+    raise StylecompError(f"{where}: clip {ref.get('path')!r} not found next to the session or at its old place")
+
+
+def _state_from_project(data: dict, path: Path) -> EditState:
+    """Build and validate the state a project file describes; errors name the file and key."""
+    folder = path.resolve().parent
+    clips = data.get("clips") or {}
+    transfer = data.get("transfer") or {}
+    try:
+        fit = FitParams(**data.get("decomposition", {}))
+        state = EditState(
+            path_a=_resolve_clip(clips.get("a"), folder, f"{path}: clips.a"),
+            path_b=_resolve_clip(clips.get("b"), folder, f"{path}: clips.b"),
+            fit=fit,
+            ticked=None if data.get("ticked") is None else tuple(int(i) for i in data["ticked"]),
+            merges=tuple(tuple(sorted(int(i) for i in m)) for m in data.get("merges", [])),
+            warp_dof=str(transfer.get("warp_dof", "auto")),
+            direction=transfer.get("direction", "a_gets_b"),
+            amount=float(transfer.get("amount", 1.0)),
+            cutoff_hz=None if transfer.get("cutoff_hz") is None else float(transfer["cutoff_hz"]),
+            keep_feet=bool(transfer.get("keep_feet", True)),
+            mask=None if transfer.get("mask") is None else tuple(str(m) for m in transfer["mask"]),
+            scales=tuple(sorted((s["clip"], int(s["component"]), float(s["factor"])) for s in data.get("scales", []))),
+        )
+    except StylecompError as exc:
+        if str(exc).startswith(str(path)):
+            raise
+        raise StylecompError(f"{path}: {exc}") from None
+    except (TypeError, ValueError, KeyError) as exc:
+        raise StylecompError(f"{path}: malformed session ({exc})") from None
+    if state.direction not in get_args(SessionDirection):
+        raise StylecompError(f"{path}: transfer.direction {state.direction!r} is not one of {get_args(SessionDirection)}")
+    return state
