@@ -704,8 +704,8 @@ def _fixed(value: float) -> str:
 
 def _format_row(row: list[float]) -> str:
     line = " ".join(map(repr, row))
-    if "e" in line:  # rare: |v| < 1e-4 or >= 1e16; only those tokens need the slow formatter
-        line = " ".join(_fixed(v) for v in row)
+    if "e" in line:  # |v| < 1e-4 or >= 1e16: only those tokens need the slower formatter
+        line = " ".join(_fixed(v) if "e" in t else t for v, t in zip(row, line.split(" ")))
     return line
 
 
@@ -719,9 +719,13 @@ def _round(values: np.ndarray, decimals: int | None) -> np.ndarray:
 
 
 def _check_name(name: str) -> None:
+    try:
+        name.encode("utf-8")
+    except UnicodeEncodeError:
+        raise BVHError(f"joint name {name!r} cannot be written as UTF-8") from None
     if not name or name != name.strip() or any(c in name for c in "\r\n\0"):
         raise BVHError(f"joint name {name!r} cannot be written to BVH (empty, surrounding "
-                       "whitespace or a line break)")
+                       "whitespace, a line break or a NUL)")
 
 
 def _preorder(skeleton: Skeleton) -> list[int]:
@@ -738,6 +742,11 @@ def _preorder(skeleton: Skeleton) -> list[int]:
     return order
 
 
+# Indentation stops growing here: it is cosmetic, and a tab per level would make a
+# 5,000-deep chain a 60 MB file.
+_MAX_INDENT = 32
+
+
 def _hierarchy_lines(skeleton: Skeleton) -> list[str]:
     """``HIERARCHY`` ... closing brace, iteratively (no recursion limit on depth)."""
     ends: list[list[int]] = [[] for _ in range(skeleton.num_joints)]
@@ -746,10 +755,11 @@ def _hierarchy_lines(skeleton: Skeleton) -> list[str]:
     out = ["HIERARCHY"]
     open_depths: list[int] = []  # depth of each open joint block
     depth = skeleton.depth()
+    indent = np.minimum(depth, _MAX_INDENT)
     for j in _preorder(skeleton):
         while open_depths and open_depths[-1] >= depth[j]:
-            out.append("\t" * open_depths.pop() + "}")
-        tab = "\t" * depth[j]
+            out.append("\t" * min(open_depths.pop(), _MAX_INDENT) + "}")
+        tab = "\t" * indent[j]
         name = skeleton.names[j]
         _check_name(name)
         out.append(f"{tab}{'ROOT' if skeleton.parents[j] < 0 else 'JOINT'} {name}")
@@ -762,7 +772,7 @@ def _hierarchy_lines(skeleton: Skeleton) -> list[str]:
             out += [f"{tab}\tEnd Site", f"{tab}\t{{", f"{tab}\t\tOFFSET {offset}", f"{tab}\t}}"]
         open_depths.append(depth[j])
     while open_depths:
-        out.append("\t" * open_depths.pop() + "}")
+        out.append("\t" * min(open_depths.pop(), _MAX_INDENT) + "}")
     return out
 
 
