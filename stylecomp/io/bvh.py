@@ -605,11 +605,13 @@ def _rows_slow(rd: _Reader, start: int, num_channels: int) -> np.ndarray:
         tokens = list(_TOKEN.finditer(text))
         if not tokens:
             continue
-        if len(tokens) != num_channels:
-            col = tokens[num_channels].start() + 1 if len(tokens) > num_channels else len(text) + 1
+        # Tokens first: a bad token (glued numbers, a keyword) explains a wrong count.
+        row = [_data_value(rd, m, i + 1) for m in tokens]
+        if len(row) != num_channels:
+            col = tokens[num_channels].start() + 1 if len(row) > num_channels else len(text) + 1
             raise rd.error(f"expected {num_channels} values on frame {len(rows) + 1}, "
-                           f"found {len(tokens)}", i + 1, col)
-        rows.append([_data_value(rd, m, i + 1) for m in tokens])
+                           f"found {len(row)}", i + 1, col)
+        rows.append(row)
     return np.array(rows, dtype=np.float64).reshape(-1, num_channels)
 
 
