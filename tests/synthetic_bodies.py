@@ -118,3 +118,15 @@ def ground_node_version(motion: Motion) -> Motion:
         translations[:, child + 1] = offsets[child + 1]
         rotations[:, child + 1] = (c.inv() * Rotation.from_quat(motion.rotations[:, child])).as_quat()
     return Motion(skeleton, motion.frame_time, rotations, translations)
+
+
+def turned(motion: Motion, degrees: float, up: str = "y") -> Motion:
+    """The whole clip turned about the world up axis through the origin, by moving the
+    BVH root (joint 0): its local rotation and translation are world transforms."""
+    axis = np.eye(3)["xyz".index(up)]
+    turn = Rotation.from_rotvec(np.deg2rad(degrees) * axis)
+    rotations = motion.rotations.copy()
+    translations = motion.translations.copy()
+    rotations[:, 0] = (turn * Rotation.from_quat(rotations[:, 0])).as_quat()
+    translations[:, 0] = turn.apply(translations[:, 0])
+    return motion.with_arrays(rotations, translations)

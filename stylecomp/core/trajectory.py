@@ -31,7 +31,7 @@ import numpy as np
 from .errors import StylecompError
 from .kinematics import end_site_positions, forward_kinematics, rest_positions
 from .motion import Motion, unroll_quaternions
-from .quat import cross, qconj, qfrom_axis_angle, qmul, qrot
+from .quat import IDENTITY, cross, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
 from .skeleton import Skeleton
 
 UpAxis = Literal["x", "y", "z"]
@@ -59,12 +59,24 @@ class RootMotion:
         The translation joint.
     up : {"x", "y", "z"}
         The up axis the path and heading refer to.
+    ancestor_rotations, ancestor_translations : ndarray of shape (F, A, 4) and (F, A, 3)
+        Local tracks of the joints above the translation joint (root first), e.g. the
+        Bandai-Namco ground node; empty (A = 0) when the translation joint is the root.
     """
 
     path: np.ndarray
     heading: np.ndarray
     joint: int
     up: UpAxis = "y"
+    ancestor_rotations: np.ndarray | None = None
+    ancestor_translations: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        f = len(self.path)
+        if self.ancestor_rotations is None:
+            self.ancestor_rotations = np.zeros((f, 0, 4))
+        if self.ancestor_translations is None:
+            self.ancestor_translations = np.zeros((f, 0, 3))
 
     @property
     def num_frames(self) -> int:
@@ -93,11 +105,14 @@ def _static_joints(positions: np.ndarray) -> np.ndarray:
 
 
 def find_translation_joint(motion: Motion, override: str | None = None) -> int:
-    """The joint that carries the clip's global translation.
+    """The joint that carries the clip's global translation: the root of the body.
 
-    Starting at the BVH root, descend through *static wrapper* nodes (joints that never move
-    and have a single child, such as the Bandai-Namco ground node ``joint_Root`` above
-    ``Hips``) and stop at the first joint that moves or that the body branches from.
+    Starting at the BVH root, descend through *wrapper* nodes, joints with a single child,
+    as long as that child can carry a translation itself (it has position channels) or the
+    wrapper never moves. That passes the Bandai-Namco ground node ``joint_Root`` above
+    ``Hips``, which is static in most of their clips but carries the translation in a few
+    (``dash``, ``run_normal``, ``walk-back``), so all of them get ``Hips``; and it stops at the
+    first joint the body branches from (CMU's ``Hips``).
 
     Parameters
     ----------
@@ -121,14 +136,27 @@ def find_translation_joint(motion: Motion, override: str | None = None) -> int:
             few = ", ".join(sk.names[:6]) + (", ..." if sk.num_joints > 6 else "")
             raise StylecompError(f"no joint named {override!r} for the translation joint; joints are {few}")
         return sk.index(override)
-    static = _static_joints(forward_kinematics(motion)[0]) if motion.num_frames else np.ones(sk.num_joints, bool)
+    static = None
     joint = 0
-    while static[joint]:
-        kids = sk.children(joint)
-        if len(kids) != 1:
-            break
-        joint = int(kids[0])
+    while len(kids := sk.children(joint)) == 1:
+        child = int(kids[0])
+        if not sk.has_positions(child):
+            if static is None:
+                static = _static_joints(forward_kinematics(motion)[0]) if motion.num_frames else np.ones(sk.num_joints, bool)
+            if not static[joint]:
+                break
+        joint = child
     return joint
+
+
+def ancestors(skeleton: Skeleton, joint: int) -> list[int]:
+    """The joints above ``joint``, root first."""
+    chain = []
+    j = skeleton.parents[joint]
+    while j >= 0:
+        chain.append(int(j))
+        j = skeleton.parents[j]
+    return chain[::-1]
 
 
 # ----------------------------------------------------------------------------- facing
@@ -313,23 +341,33 @@ def body_height(motion: Motion, up: UpAxis = "y") -> float:
 # ------------------------------------------------------------------ remove / restore
 
 
-def _move_joint(motion: Motion, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray) -> Motion:
+def _move_joint(
+    motion: Motion, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray,
+    above_rot: np.ndarray, above_trans: np.ndarray,
+) -> Motion:
     """Move ``joint`` (and so the body under it) rigidly in world space on every frame.
 
-    New world position ``turn * (p + before) + after`` and world rotation ``turn * R``, written
-    back as the joint's local translation and rotation, so its parent (a static ground node,
-    say) stays as it was. ``turn`` (F, 4), ``before`` and ``after`` (F, 3).
+    Its new world position is ``turn * (p + before) + after`` and its world rotation
+    ``turn * R`` (``turn`` (F, 4), ``before`` and ``after`` (F, 3)); the joints above it take
+    the local tracks ``above_rot`` (F, A, 4) and ``above_trans`` (F, A, 3), and the joint's own
+    local translation and rotation are solved under them.
     """
     pos, rot = forward_kinematics(motion)
     new_pos = qrot(turn, pos[:, joint] + before) + after
     new_rot = qmul(turn, rot[:, joint])
-    parent = motion.skeleton.parents[joint]
-    if parent >= 0:
-        inv = qconj(rot[:, parent])
-        new_pos = qrot(inv, new_pos - pos[:, parent])
-        new_rot = qmul(inv, new_rot)
     rotations = motion.rotations.copy()
     translations = motion.translations.copy()
+    chain = ancestors(motion.skeleton, joint)
+    if chain:
+        rotations[:, chain] = above_rot
+        translations[:, chain] = above_trans
+        parent_pos, parent_rot = translations[:, chain[0]], rotations[:, chain[0]]
+        for a in chain[1:]:
+            parent_pos = parent_pos + qrot(parent_rot, translations[:, a])
+            parent_rot = qmul(parent_rot, rotations[:, a])
+        inv = qconj(qnormalize(parent_rot))
+        new_pos = qrot(inv, new_pos - parent_pos)
+        new_rot = qmul(inv, new_rot)
     rotations[:, joint] = unroll_quaternions(new_rot)
     translations[:, joint] = new_pos
     return motion.with_arrays(rotations, translations)
@@ -344,10 +382,13 @@ def remove_root_motion(
 ) -> tuple[Motion, RootMotion]:
     """Move the clip to the origin of the ground plane, facing the reference forward axis.
 
-    Only the translation joint's local translation and rotation change: its ground position
-    becomes the origin on every frame (its height stays in the data, so a crouch stays a
-    crouch) and the whole body turns by minus the *smoothed* heading, so the step-to-step
-    swing of the pelvis stays in the motion. A static parent (a ground node) stays static.
+    The translation joint's ground position becomes the origin on every frame (its height
+    stays in the data, so a crouch stays a crouch) and the whole body turns by minus the
+    *smoothed* heading, so the step-to-step swing of the pelvis stays in the motion. Joints
+    above the translation joint (a ground node) are set to their rest offset and no
+    rotation, so they are static and the same in every clip, even in clips whose ground
+    node carried part of the translation; their tracks are kept in the returned
+    :class:`RootMotion`. Only those joints and the translation joint change.
 
     Parameters
     ----------
@@ -371,25 +412,34 @@ def remove_root_motion(
     path = ground_path(motion, j, up)
     # The parameter ``heading`` shadows the function of that name here.
     angle = _heading(motion, j, up, smooth_seconds) if heading else np.zeros(motion.num_frames)
-    root = RootMotion(path, angle, j, up)
+    chain = ancestors(motion.skeleton, j)
+    root = RootMotion(path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy())
+    f = motion.num_frames
+    rest_rot = np.broadcast_to(IDENTITY, (f, len(chain), 4))
+    rest_trans = np.broadcast_to(motion.skeleton.offsets[chain], (f, len(chain), 3))
     turn = qfrom_axis_angle(up_vector(up), -angle)
-    return _move_joint(motion, j, turn, -path, np.zeros_like(path)), root
+    return _move_joint(motion, j, turn, -path, np.zeros_like(path), rest_rot, rest_trans), root
 
 
 def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
     """Give a motion in place (as :func:`remove_root_motion` leaves it) a ground path and heading.
 
     Typically the base clip's, after an edit on the same timeline: the translation joint is
-    turned by ``root.heading`` about the up axis and moved by ``root.path``.
+    turned by ``root.heading`` about the up axis and moved by ``root.path``, and the joints
+    above it get their recorded tracks back.
 
     Raises
     ------
     StylecompError
-        If the frame counts differ.
+        If the frame counts or the joints above the translation joint differ.
     """
     if motion.num_frames != root.num_frames:
         raise StylecompError(
             f"cannot restore a root motion of {root.num_frames} frames onto a motion of {motion.num_frames} frames"
         )
+    if len(ancestors(motion.skeleton, root.joint)) != root.ancestor_rotations.shape[1]:
+        raise StylecompError("the root motion was recorded on a skeleton with other joints above the translation joint")
     turn = qfrom_axis_angle(up_vector(root.up), root.heading)
-    return _move_joint(motion, root.joint, turn, np.zeros_like(root.path), root.path)
+    return _move_joint(
+        motion, root.joint, turn, np.zeros_like(root.path), root.path, root.ancestor_rotations, root.ancestor_translations
+    )
