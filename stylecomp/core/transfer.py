@@ -1,0 +1,121 @@
+"""Style transfer and style scaling in the data matrix (the paper's section 4.5, eq. 5).
+
+Eq. 5 replaces the base's style sources by the (time-aligned) style clip's::
+
+    x = E{x} + PA(u_base + (u_style^s - u_base^s) e_s)
+
+Written as ``X_base + amount * delta`` with ``delta = PA((u_style^s - u_base^s) e_s)`` and
+``X_base`` the base's *own* data matrix rather than its k-component reconstruction, the base's
+residual (whatever the k components do not explain) is kept, so ``amount = 0`` returns the
+base exactly, ``amount = 1`` is eq. 5 plus that residual, and the result is linear in the
+slider. Both functions return the two matrices; the caller forms the sum, decodes and
+post-processes.
+"""
+
+from __future__ import annotations
+
+from typing import Literal, Sequence
+
+import numpy as np
+
+from .decompose import StyleDecomposition
+from .errors import StylecompError
+
+Direction = Literal["a_gets_b", "b_gets_a"]
+
+
+def style_delta(
+    decomp: StyleDecomposition,
+    components: Sequence[int],
+    direction: Direction,
+    style_time: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The base's data matrix and the change that gives it the style clip's components.
+
+    Parameters
+    ----------
+    decomp : StyleDecomposition
+        A fitted decomposition.
+    components : sequence of int
+        The style component(s) ``s``; empty gives a zero change.
+    direction : {"a_gets_b", "b_gets_a"}
+        ``"a_gets_b"``: clip A is the base and takes B's style; ``"b_gets_a"`` the reverse.
+    style_time : ndarray of shape (Fbase,)
+        For every base frame, the (fractional) frame of the style clip it is aligned with,
+        e.g. :attr:`stylecomp.core.dtw.Warp.style_time`; within ``[0, Fstyle - 1]``.
+
+    Returns
+    -------
+    X_base : ndarray of shape (Fbase, D)
+        The base's own data matrix (a copy).
+    delta : ndarray of shape (Fbase, D)
+        ``PA((u_style^s(style_time) - u_base^s) e_s)``, the style sources interpolated
+        linearly between frames.
+    """
+    idx = decomp.components_index(components)
+    base, style = _clips(direction)
+    X_base = _matrix(decomp, base)
+    u_base = decomp.sources(base)[:, idx]
+    u_style = decomp.sources(style)[:, idx]
+    t = _check_time(style_time, len(X_base), len(u_style))
+    delta = (interpolate_rows(u_style, t) - u_base) @ decomp.mixing_[:, idx].T
+    return X_base, delta
+
+
+def scale_delta(
+    decomp: StyleDecomposition, components: Sequence[int], clip: Literal["a", "b"]
+) -> tuple[np.ndarray, np.ndarray]:
+    """A clip's data matrix and its own style components' contribution.
+
+    ``X_clip + (s - 1) * delta`` scales the chosen components of the clip by ``s``: 0 removes
+    them (leaving the joined mean's share), 1 is the clip unchanged, 2 exaggerates them.
+
+    Returns
+    -------
+    X_clip : ndarray of shape (F, D)
+        The clip's own data matrix (a copy).
+    delta : ndarray of shape (F, D)
+        ``PA(u^s e_s)`` over the clip's frames.
+    """
+    if clip not in ("a", "b"):
+        raise ValueError(f"clip must be 'a' or 'b', got {clip!r}")
+    idx = decomp.components_index(components)
+    X_clip = _matrix(decomp, clip)
+    delta = decomp.sources(clip)[:, idx] @ decomp.mixing_[:, idx].T
+    return X_clip, delta
+
+
+def interpolate_rows(values: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """Rows of ``values`` (F, k) at fractional row indices ``t`` (n,), linearly; shape (n, k)."""
+    if len(values) == 1:
+        return np.repeat(values, len(t), axis=0)
+    i0 = np.clip(np.floor(t).astype(np.intp), 0, len(values) - 2)
+    w = (t - i0)[:, None]
+    return (1.0 - w) * values[i0] + w * values[i0 + 1]
+
+
+def _clips(direction: Direction) -> tuple[Literal["a", "b"], Literal["a", "b"]]:
+    if direction == "a_gets_b":
+        return "a", "b"
+    if direction == "b_gets_a":
+        return "b", "a"
+    raise StylecompError(f"unknown direction {direction!r}; choose a_gets_b or b_gets_a")
+
+
+def _matrix(decomp: StyleDecomposition, clip: Literal["a", "b"]) -> np.ndarray:
+    return (decomp.X_a_ if clip == "a" else decomp.X_b_).copy()
+
+
+def _check_time(style_time: np.ndarray, n_base: int, n_style: int) -> np.ndarray:
+    t = np.asarray(style_time, dtype=np.float64).reshape(-1)
+    if len(t) != n_base:
+        raise ValueError(f"style_time has {len(t)} entries, expected one per base frame ({n_base})")
+    if not np.all(np.isfinite(t)):
+        raise ValueError("style_time contains NaN or infinite values")
+    # Float noise from a warp's interpolation may land a hair outside the clip.
+    if len(t) and (t.min() < -1e-6 or t.max() > n_style - 1 + 1e-6):
+        raise ValueError(
+            f"style_time runs from {t.min():.6g} to {t.max():.6g}, outside the style clip's "
+            f"frames 0 to {n_style - 1}"
+        )
+    return np.clip(t, 0.0, n_style - 1)
