@@ -14,8 +14,8 @@ import numpy as np
 # A bone is thinner at its child end so the skeleton reads its hierarchy at a glance.
 BONE_TAPER = 0.7
 # Joint spheres are a little wider than the bones so they cap the cylinders' open ends.
-JOINT_SCALE = 1.2
-LEAF_SCALE = 0.9
+JOINT_SCALE = 1.3
+LEAF_SCALE = 1.0
 # Bone radius relative to the skeleton's size (the largest extent of its bounding box).
 RADIUS_PER_SIZE = 0.016
 
@@ -90,12 +90,15 @@ def sphere_mesh(subdivisions: int = 1) -> tuple[np.ndarray, np.ndarray]:
     return np.array(pts, dtype=np.float32), np.array(faces, dtype=np.int32).reshape(-1)
 
 
-def skeleton_size(points: np.ndarray) -> float:
+def skeleton_size(points: np.ndarray, parents: np.ndarray | None = None) -> float:
     """The largest extent of the bounding box of one pose, averaged over frames.
 
     Parameters
     ----------
     points : ndarray of shape (P, 3) or (F, P, 3)
+    parents : ndarray of int, shape (P,), optional
+        With it, only the drawn points count (see :func:`drawn_mask`): a ground node at the
+        origin is no part of the body's size.
 
     Returns
     -------
@@ -105,15 +108,17 @@ def skeleton_size(points: np.ndarray) -> float:
     pts = np.asarray(points, dtype=np.float64)
     if pts.ndim == 2:
         pts = pts[None]
+    if parents is not None:
+        pts = pts[:, drawn_mask(pts, parents)]
     pts = np.where(np.isfinite(pts), pts, np.nan)
     extent = np.nanmax(pts, axis=1) - np.nanmin(pts, axis=1)
     size = float(np.nanmean(np.nanmax(extent, axis=1))) if np.isfinite(extent).any() else 0.0
     return size if size > 0 else 1.0
 
 
-def bone_radius(points: np.ndarray) -> float:
+def bone_radius(points: np.ndarray, parents: np.ndarray | None = None) -> float:
     """The default bone radius for a skeleton of these points (scene units)."""
-    return RADIUS_PER_SIZE * skeleton_size(points)
+    return RADIUS_PER_SIZE * skeleton_size(points, parents)
 
 
 def display_parents(points: np.ndarray, parents: np.ndarray, rel_tol: float = 1e-3) -> np.ndarray:

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..core.errors import StylecompError
 from . import geometry
-from .camera import OrbitCamera, UpAxis, ground_basis
+from .camera import OrbitCamera, UpAxis
+from .framing import auto_camera, floor_height
 from .palette import PALETTE, as_rgba
 from .renderer import SkeletonRenderer, release_programs
 
@@ -35,16 +36,19 @@ class GLUnavailableError(StylecompError):
 def create_standalone_context() -> moderngl.Context:
     """A headless OpenGL 3.3 context.
 
-    EGL is tried first because it needs no display (a server, CI without Xvfb); GLX (or
-    the platform default) second, which works where a display exists but EGL does not.
+    With a display, GLX (moderngl's default) comes first: Qt's xcb windows use GLX, and a
+    thread that has had an EGL context current fails to make a GLX one current
+    (``BadAccess`` in ``X_GLXMakeCurrent``), which would take the editor down. Without a
+    display (a server, CI without Xvfb), EGL first, which needs none.
 
     Raises
     ------
     GLUnavailableError
         Naming what each backend answered.
     """
+    backends = (None, "egl") if os.environ.get("DISPLAY") else ("egl", None)
     failures = []
-    for backend in ("egl", None):
+    for backend in backends:
         kwargs = {"backend": backend} if backend else {}
         try:
             ctx = moderngl.create_standalone_context(require=REQUIRED_GL, **kwargs)
@@ -57,9 +61,14 @@ def create_standalone_context() -> moderngl.Context:
 
 @contextlib.contextmanager
 def _context(ctx: moderngl.Context | None) -> Iterator[moderngl.Context]:
-    """The given context, or a standalone one released afterwards."""
+    """The given standalone context made current for the block, or a new one released after.
+
+    Making the given one current matters when another standalone context was created (and
+    made current) since: creating a context switches the thread to it.
+    """
     if ctx is not None:
-        yield ctx
+        with ctx:
+            yield ctx
         return
     own = create_standalone_context()
     try:
@@ -87,56 +96,13 @@ class OffscreenTarget:
         return np.frombuffer(data, dtype=np.uint8).reshape(h, w, 3)[::-1].copy()
 
     def release(self) -> None:
+        ctx = self.framebuffer.ctx
+        if ctx.fbo is self.framebuffer:
+            # moderngl rebinds its current framebuffer after creating another; left pointing
+            # at a released one, the next OffscreenTarget would fail with GL_INVALID_OPERATION.
+            ctx.detect_framebuffer(0).use()
         for obj in (self.framebuffer, self._colour, self._depth):
             obj.release()
-
-
-def floor_height(points: np.ndarray, up: UpAxis = "y") -> float:
-    """Where the floor is: the median over frames of the lowest point along ``up``.
-
-    The median keeps the floor under the feet through jumps and flight phases.
-    Points ``(F, P, 3)`` or ``(P, 3)``; scene units.
-    """
-    pts = np.asarray(points, dtype=np.float64)
-    pts = pts[None] if pts.ndim == 2 else pts
-    heights = pts @ ground_basis(up)[1]
-    return float(np.nanmedian(np.nanmin(heights, axis=1)))
-
-
-def auto_camera(points: np.ndarray, parents: np.ndarray, aspect: float, up: UpAxis = "y") -> OrbitCamera:
-    """A camera that shows a clip well.
-
-    An in-place clip is fitted whole, from a three-quarter front view. A clip that travels
-    further than the body's size is followed (see :meth:`OrbitCamera.track`) at the distance
-    that fits one pose, seen from the side of its travel, so the figure stays large.
-
-    Parameters
-    ----------
-    points : ndarray of shape (F, P, 3)
-    parents : ndarray of int, shape (P,)
-    aspect : float
-        Width over height of the images.
-    up : {"y", "z"}
-    """
-    pts = np.asarray(points, dtype=np.float64)
-    pts = pts[None] if pts.ndim == 2 else pts
-    g1, upv, g2 = ground_basis(up)
-    root = pts[:, geometry.track_index(pts, parents)]
-    pts = pts[:, geometry.drawn_mask(pts, parents)]
-    ground = np.stack([root @ g1, root @ g2], axis=1)
-    travel = ground[-1] - ground[0]
-    size = geometry.skeleton_size(pts)
-    cam = OrbitCamera(up=up, yaw=35.0, pitch=16.0)
-    if np.linalg.norm(np.ptp(ground, axis=0)) <= size:
-        cam.fit(pts, aspect)
-        return cam
-    # Heading of the travel in the camera's yaw convention (yaw = heading puts the eye in
-    # front); 60 degrees off the front shows the face and the stride.
-    cam.yaw = float(np.degrees(np.arctan2(travel[0], travel[1]))) + 60.0
-    root_ground = root - (root @ upv)[:, None] * upv
-    cam.fit(pts - root_ground[:, None, :] + root_ground[0], aspect)
-    cam.set_follow(True, root[0])
-    return cam
 
 
 def _frame_indices(frames, count: int) -> np.ndarray:
@@ -321,7 +287,8 @@ def export_animation(
     path : path-like
         ``.gif`` or ``.mp4``.
     fps : float
-        Playback rate; a GIF plays at most 50 fps.
+        The frames' rate. A GIF plays at most 50 fps: above that every k-th frame is kept
+        (a 120 fps clip becomes a 40 fps GIF of the same duration).
     size : (int, int)
         Width and height in pixels (even, for MP4).
     camera : OrbitCamera, optional
@@ -338,9 +305,11 @@ def export_animation(
     if not np.isfinite(fps) or fps <= 0:
         raise StylecompError(f"fps must be positive, got {fps}")
     if suffix == ".gif":
-        if fps > GIF_MAX_FPS:
-            raise StylecompError(f"a GIF plays at most {GIF_MAX_FPS:g} fps, asked for {fps:g}")
-        _write_gif(path, iter_frames(points, parents, size, None, camera, **kwargs), fps)
+        # Faster than a GIF can play (a 120 fps capture): keep every k-th frame, so the
+        # preview still plays in real time.
+        step = int(np.ceil(fps / GIF_MAX_FPS - 1e-9))
+        frames = slice(None, None, step)
+        _write_gif(path, iter_frames(points, parents, size, frames, camera, **kwargs), fps / step)
     elif suffix == ".mp4":
         writer = _mp4_writer(path, size, fps)
         _write_mp4(writer, iter_frames(points, parents, size, None, camera, **kwargs))
@@ -368,9 +337,20 @@ def _write_gif(path: Path, frames: Iterator[np.ndarray], fps: float) -> None:
         format="GIF",
         save_all=True,
         append_images=quantized[1:],
-        duration=round(1000.0 / fps),
+        duration=gif_delays(len(quantized), fps),
         loop=0,
     )
+
+
+def gif_delays(count: int, fps: float) -> list[int]:
+    """Per-frame GIF delays in milliseconds that keep ``count`` frames at ``fps`` in real time.
+
+    GIF stores delays in whole centiseconds, so one fixed delay would play 30 fps at
+    33.3 fps (3 cs). Rounding each frame's start time instead gives 3, 3, 4, 3, 3, 4 cs: the
+    clip keeps its duration.
+    """
+    starts = np.round(np.arange(count + 1) * 100.0 / fps)
+    return [int(d) * 10 for d in np.diff(starts)]
 
 
 def _mp4_writer(path: Path, size: tuple[int, int], fps: float):

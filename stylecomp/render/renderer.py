@@ -140,6 +140,7 @@ class SkeletonRenderer:
         self.floor_height = 0.0
         self.floor_cell: float | None = None
         self._skeletons: dict[str, _Skeleton] = {}
+        self._trash: list = []
         self._label: np.ndarray | None = None
         self._label_dirty = False
         self._gpu: dict = {}
@@ -186,17 +187,20 @@ class SkeletonRenderer:
         joint_rows = geometry.joint_instances(par, pairs)
         joints = np.zeros(len(joint_rows), dtype=[("index", "i4"), ("scale", "f4")])
         joints["index"], joints["scale"] = joint_rows[:, 0], joint_rows[:, 1]
-        old = self._skeletons.get(key)
-        if old is not None:
-            old.release()
-        self._skeletons[key] = _Skeleton(
+        new = _Skeleton(
             points=pts,
             pairs=pairs,
             joints=joints,
             colour=as_rgba(colour, GHOST_ALPHA if ghost else 1.0),
-            radius=float(radius) if radius is not None else geometry.bone_radius(whole),
+            radius=float(radius) if radius is not None else geometry.bone_radius(whole, parents),
             ghost=ghost,
         )
+        old = self._skeletons.get(key)
+        if old is not None and _same_topology(old, new):
+            new.gpu, new.dirty_topology = old.gpu, old.dirty_topology  # reuse the buffers
+        elif old is not None:
+            self._discard(old)
+        self._skeletons[key] = new
 
     def set_points(self, key: str, points: np.ndarray) -> None:
         """Move skeleton ``key`` to a new pose ``(P, 3)``: a copy and a flag, no GL work."""
@@ -212,11 +216,16 @@ class SkeletonRenderer:
         sk.colour = as_rgba(colour, GHOST_ALPHA if sk.ghost else 1.0)
 
     def remove(self, key: str) -> None:
-        """Forget skeleton ``key`` (its GPU objects are freed now; the context must be current
-        if it was ever drawn)."""
+        """Forget skeleton ``key``; its GPU objects go at the next draw or release."""
         sk = self._skeletons.pop(key, None)
         if sk is not None:
-            sk.release()
+            self._discard(sk)
+
+    def _discard(self, sk: _Skeleton) -> None:
+        # GL objects can only be freed with the context current, which it need not be now.
+        self._trash.extend(sk.gpu.values())
+        sk.gpu = {}
+        sk.dirty_topology = True
 
     def keys(self) -> list[str]:
         return list(self._skeletons)
@@ -242,7 +251,7 @@ class SkeletonRenderer:
 
     @staticmethod
     def _as_points(points: np.ndarray) -> np.ndarray:
-        pts = np.array(points, dtype=np.float32, copy=True)
+        pts = np.array(points, dtype=np.float32, copy=True, order="C")
         if pts.ndim != 2 or pts.shape[1] != 3:
             raise ValueError(f"points must have shape (P, 3), got {pts.shape}")
         return pts
@@ -259,6 +268,8 @@ class SkeletonRenderer:
         framebuffer : moderngl.Framebuffer, optional
             In a Qt widget: ``ctx.detect_framebuffer(widget.defaultFramebufferObject())``.
         """
+        if camera.up != self.up:
+            raise ValueError(f"camera is {camera.up}-up but the renderer is {self.up}-up")
         w, h = max(int(size[0]), 1), max(int(size[1]), 1)
         ctx = self.ctx
         fb = framebuffer if framebuffer is not None else ctx.fbo
@@ -266,6 +277,7 @@ class SkeletonRenderer:
         ctx.viewport = (0, 0, w, h)
         bg = self.palette.background
         fb.clear(bg[0], bg[1], bg[2], 1.0, depth=1.0, viewport=(0, 0, w, h))
+        self._empty_trash()
         progs = programs(ctx)
         self._ensure_static(progs)
         shared = self._shared_uniforms(camera, (w, h))
@@ -295,8 +307,6 @@ class SkeletonRenderer:
         self._draw_label(progs, (w, h))
 
     def _shared_uniforms(self, camera: OrbitCamera, size: tuple[int, int]) -> dict:
-        if camera.up != self.up:
-            raise ValueError(f"camera is {camera.up}-up but the renderer is {self.up}-up")
         _, upv, _ = ground_basis(self.up)
         target_ground = camera.target - np.dot(camera.target, upv) * upv
         g1, _, g2 = ground_basis(self.up)
@@ -388,7 +398,7 @@ class SkeletonRenderer:
         if self._label_dirty:
             old = self._gpu.pop("label_tex", None)
             if old is not None:
-                old.release()
+                old.release()  # draw runs with the context current
             if self._label is not None:
                 h, w = self._label.shape[:2]
                 tex = self.ctx.texture((w, h), 4, self._label.tobytes())
@@ -417,6 +427,7 @@ class SkeletonRenderer:
         Data stays, so the next :meth:`draw` (possibly on a new context, after
         :meth:`rebind`) recreates what it needs.
         """
+        self._empty_trash()
         for sk in self._skeletons.values():
             sk.release()
         for obj in self._gpu.values():
@@ -424,9 +435,22 @@ class SkeletonRenderer:
         self._gpu.clear()
         self._label_dirty = self._label is not None
 
+    def _empty_trash(self) -> None:
+        for obj in self._trash:
+            obj.release()
+        self._trash.clear()
+
     def rebind(self, ctx: moderngl.Context) -> None:
         """Use a new context from now on (after :meth:`release` on the old one)."""
         self.ctx = ctx
+
+
+def _same_topology(a: _Skeleton, b: _Skeleton) -> bool:
+    return (
+        a.points.shape == b.points.shape
+        and np.array_equal(a.pairs, b.pairs)
+        and np.array_equal(a.joints, b.joints)
+    )
 
 
 def _nice_cell(size: float) -> float:
