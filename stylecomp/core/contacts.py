@@ -1,0 +1,493 @@
+"""Legs, foot contacts and foot pinning.
+
+A transfer changes the pose under the base's own ground path, so a foot that the base keeps
+planted may slide in the result. Post-processing finds where the base's feet are planted and
+pins the result's feet there with analytic two-bone leg IK, blended in and out over a few
+frames, so the result slides no more than the base does.
+
+Glossary
+--------
+leg
+    hip, knee and ankle joints (the two bones whose rotations the IK changes) and the toe
+    joint when the skeleton has one, found from the motion itself (:func:`find_legs`).
+contact point
+    the ankle and the toe of each leg; each has its own contact intervals.
+contact
+    a frame on which a point is low (within a fraction of the body height of its own lowest
+    height in the clip) and slow (horizontal speed below a fraction of the body height per
+    second). Two thresholds give hysteresis: a contact starts below the strict ones and lasts
+    while the point stays below the loose ones; contacts shorter than ``min_seconds`` are
+    dropped.
+pin
+    during a contact the result's point follows the base's point plus a constant offset (the
+    mean difference over that contact), so the result's point moves exactly as the base's does
+    while keeping the style's posture; around it the pin is blended in and out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from scipy import ndimage
+
+from .errors import StylecompError
+from .kinematics import forward_kinematics
+from .motion import Motion, unroll_quaternions
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
+from .trajectory import UP_AXES, facing_directions, find_translation_joint, side_pairs
+
+Side = Literal["left", "right"]
+
+# Thresholds as fractions of the body height (heights) and body heights per second (speeds).
+ENTER_HEIGHT, STAY_HEIGHT = 0.04, 0.06
+ENTER_SPEED, STAY_SPEED = 0.25, 0.40
+MIN_CONTACT_SECONDS = 0.1
+# Gaps in a contact up to this long are closed (mocap jitter crossing a threshold).
+MAX_GAP_SECONDS = 0.05
+# Pins are blended in and out over this long on either side of a contact.
+BLEND_SECONDS = 0.1
+# Frames used to find the legs (evenly spread over the clip).
+_LEG_FRAMES = 64
+# A bone shorter than this fraction of the body height is zero-length (CMU's LHipJoint).
+_ZERO_BONE = 1e-3
+# The two legs must branch at least this fraction of the body height above the lowest foot.
+_BRANCH_HEIGHT = 0.3
+
+
+@dataclass(frozen=True)
+class Leg:
+    """The joints of one leg.
+
+    Attributes
+    ----------
+    side : {"left", "right"}
+    top : int
+        The first joint of the leg's own subtree (its subtree is the whole leg).
+    hip, knee, ankle : int
+        The joints at the hip, the knee and the ankle; the IK turns ``hip`` and ``knee``.
+    toe : int or None
+        The joint at the ball of the foot, when the skeleton has one.
+    """
+
+    side: Side
+    top: int
+    hip: int
+    knee: int
+    ankle: int
+    toe: int | None
+
+
+def _sample(motion: Motion) -> Motion:
+    step = max(1, motion.num_frames // _LEG_FRAMES)
+    return motion[::step]
+
+
+def _ancestors(parents: np.ndarray, joint: int) -> list[int]:
+    """``joint`` and its ancestors, from the joint up to the root."""
+    out = [joint]
+    while parents[out[-1]] >= 0:
+        out.append(int(parents[out[-1]]))
+    return out
+
+
+def find_legs(motion: Motion, up: str = "y") -> tuple[Leg, Leg]:
+    """The left and the right leg of a clip.
+
+    The feet are the two lowest leaf joints (mean height over the clip) whose chains branch
+    well above the ground; each leg's hip, knee, ankle and toe are the last joints with
+    length on the chain from the branch down to its foot (zero-length bones such as CMU's
+    ``LHipJoint`` are looked through). Left and right come from the joint names
+    (:func:`stylecomp.core.trajectory.side_pairs`), else from the body's facing direction.
+
+    Raises
+    ------
+    StylecompError
+        When the skeleton has no two legs of at least three joints.
+    """
+    sk = motion.skeleton
+    if motion.num_frames == 0:
+        raise StylecompError("cannot find the legs of an empty clip")
+    sample = _sample(motion)
+    pos, _ = forward_kinematics(sample)
+    u = UP_AXES[up]
+    height = pos[..., u].mean(axis=0)
+    body = max(float(np.ptp(height)), 1e-9)
+    leaves = [j for j in range(sk.num_joints) if len(sk.children(j)) == 0]
+    leaves.sort(key=lambda j: height[j])
+    if len(leaves) < 2:
+        raise StylecompError("the skeleton has no two legs (fewer than two leaf joints)")
+    first = leaves[0]
+    chain_first = _ancestors(sk.parents, first)
+    second = branch = None
+    for leaf in leaves[1:]:
+        common = next((j for j in _ancestors(sk.parents, leaf) if j in chain_first), None)
+        if common is not None and height[common] - height[first] >= _BRANCH_HEIGHT * body:
+            second, branch = leaf, common
+            break
+    if second is None:
+        raise StylecompError("cannot find two legs: no two low leaf joints branch from the body")
+    lengths = np.linalg.norm(pos - pos[:, np.maximum(sk.parents, 0)], axis=-1).mean(axis=0)
+    legs = [_leg(sk.parents, foot, branch, lengths > _ZERO_BONE * body, sk.names) for foot in (first, second)]
+    return _order_sides(motion, legs, up)
+
+
+def _leg(parents, foot: int, branch: int, has_length: np.ndarray, names) -> dict:
+    chain = _ancestors(parents, foot)
+    chain = chain[: chain.index(branch)][::-1]  # from below the branch down to the foot
+    joints = [j for j in chain if has_length[j]]
+    if len(joints) < 3:
+        raise StylecompError(f"the leg ending in {names[foot]!r} has fewer than three bones")
+    if len(joints) >= 4:
+        hip, knee, ankle, toe = joints[-4:]
+    else:
+        (hip, knee, ankle), toe = joints, None
+    return {"top": chain[0], "hip": hip, "knee": knee, "ankle": ankle, "toe": toe}
+
+
+def _order_sides(motion: Motion, legs: list[dict], up: str) -> tuple[Leg, Leg]:
+    """Label the two legs left and right: by name, or by which side of the body they are on."""
+    sk = motion.skeleton
+    one, two = legs
+    pairs = set(side_pairs(sk))
+    for key in ("hip", "knee", "ankle", "toe", "top"):
+        a, b = one[key], two[key]
+        if (a, b) in pairs:
+            return Leg("left", **one), Leg("right", **two)
+        if (b, a) in pairs:
+            return Leg("left", **two), Leg("right", **one)
+    # No names to go by: the left hip is on the left of the facing direction.
+    sample = _sample(motion)
+    pos, _ = forward_kinematics(sample)
+    up_vec = np.eye(3)[UP_AXES[up]]
+    forward = facing_directions(sample, up=up)
+    lateral = cross(np.broadcast_to(up_vec, forward.shape), forward)
+    side = np.mean(np.sum((pos[:, one["hip"]] - pos[:, two["hip"]]) * lateral, axis=-1))
+    if side >= 0:
+        return Leg("left", **one), Leg("right", **two)
+    return Leg("left", **two), Leg("right", **one)
+
+
+# ============================================================================ contacts
+@dataclass
+class Contacts:
+    """Where the feet of a clip are planted.
+
+    Attributes
+    ----------
+    legs : tuple of Leg
+        The left and the right leg.
+    points : ndarray of int, shape (n,)
+        Joint index of every contact point: each leg's ankle, then its toe when it has one.
+    leg : ndarray of int, shape (n,)
+        Which leg (0 left, 1 right) each point belongs to.
+    is_toe : ndarray of bool, shape (n,)
+    mask : ndarray of bool, shape (F, n)
+        True while the point is planted.
+    positions : ndarray of shape (F, n, 3)
+        World positions of the points in the clip the contacts were found in (file units).
+    body_height : float
+        The scale the thresholds were relative to (file units).
+    """
+
+    legs: tuple[Leg, Leg]
+    points: np.ndarray
+    leg: np.ndarray
+    is_toe: np.ndarray
+    mask: np.ndarray
+    positions: np.ndarray
+    body_height: float
+
+    @property
+    def fraction(self) -> np.ndarray:
+        """Fraction of frames each point is planted, shape (n,)."""
+        return self.mask.mean(axis=0) if len(self.mask) else np.zeros(len(self.points))
+
+
+def _contact_points(legs: tuple[Leg, Leg]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    points, which, toe = [], [], []
+    for i, leg in enumerate(legs):
+        for joint, is_toe in ((leg.ankle, False), (leg.toe, True)):
+            if joint is not None:
+                points.append(joint)
+                which.append(i)
+                toe.append(is_toe)
+    return np.array(points, dtype=np.intp), np.array(which, dtype=np.intp), np.array(toe, dtype=bool)
+
+
+def horizontal_speed(positions: np.ndarray, frame_time: float, up: str = "y") -> np.ndarray:
+    """Speed in the ground plane of points (F, n, 3), file units per second, shape (F, n)."""
+    if len(positions) < 2:
+        return np.zeros(positions.shape[:2])
+    flat = positions.copy()
+    flat[..., UP_AXES[up]] = 0.0
+    return np.linalg.norm(np.gradient(flat, frame_time, axis=0), axis=-1)
+
+
+def detect_contacts(motion: Motion, up: str = "y", legs: tuple[Leg, Leg] | None = None,
+                    body_height: float | None = None) -> Contacts:
+    """Find the frames on which each foot point is planted (module glossary).
+
+    Parameters
+    ----------
+    motion : Motion
+    up : {"x", "y", "z"}
+    legs : tuple of Leg, optional
+        From :func:`find_legs`; found when omitted.
+    body_height : float, optional
+        The scale of the thresholds (file units); measured when omitted.
+
+    Returns
+    -------
+    Contacts
+    """
+    from .trajectory import body_height as measure_height
+
+    legs = find_legs(motion, up) if legs is None else legs
+    h = float(measure_height(motion, up=up)) if body_height is None else float(body_height)
+    h = max(h, 1e-9)
+    points, which, toe = _contact_points(legs)
+    pos, _ = forward_kinematics(motion)
+    p = pos[:, points]
+    height = p[..., UP_AXES[up]]
+    floor = np.percentile(height, 5, axis=0) if len(height) else np.zeros(len(points))
+    above = (height - floor) / h
+    speed = ndimage.gaussian_filter1d(horizontal_speed(p, motion.frame_time, up), 1.0, axis=0) / h \
+        if len(p) > 2 else horizontal_speed(p, motion.frame_time, up) / h
+    enter = (above < ENTER_HEIGHT) & (speed < ENTER_SPEED)
+    stay = (above < STAY_HEIGHT) & (speed < STAY_SPEED)
+    mask = np.stack([_hysteresis(enter[:, i], stay[:, i], motion.fps) for i in range(len(points))], axis=1) \
+        if len(points) else np.zeros((motion.num_frames, 0), bool)
+    return Contacts(legs, points, which, toe, mask.reshape(motion.num_frames, len(points)), p, h)
+
+
+def _hysteresis(enter: np.ndarray, stay: np.ndarray, fps: float) -> np.ndarray:
+    """Runs of ``stay`` that contain an ``enter`` frame, gaps closed, short runs dropped."""
+    gap = int(round(MAX_GAP_SECONDS * fps))
+    if gap > 0 and len(stay) > 2 * gap:
+        closed = ndimage.binary_closing(stay, structure=np.ones(2 * gap + 1, bool))
+        # binary_closing erodes the clip's ends; they keep their own values.
+        closed[:gap], closed[-gap:] = stay[:gap], stay[-gap:]
+        stay = closed | stay
+    labels, n = ndimage.label(stay)
+    if n == 0:
+        return np.zeros_like(stay)
+    hit = np.zeros(n + 1, bool)
+    hit[np.unique(labels[enter & stay])] = True
+    hit[0] = False
+    sizes = np.bincount(labels, minlength=n + 1)
+    hit &= sizes >= max(1, int(round(MIN_CONTACT_SECONDS * fps)))
+    return hit[labels]
+
+
+# ============================================================================ pinning
+@dataclass
+class FootPlan:
+    """What pinning needs from the base, computed once per transfer.
+
+    Attributes
+    ----------
+    contacts : Contacts
+        The base's contacts.
+    weight : ndarray of shape (F, n)
+        Pin weight per frame and point: 1 during a contact, easing to 0 outside.
+    interval : ndarray of int, shape (F, n)
+        The contact each frame's pin refers to (the nearest one), -1 where the weight is 0.
+    n_intervals : int
+        Number of contacts over all points (``interval`` indexes them).
+    """
+
+    contacts: Contacts
+    weight: np.ndarray
+    interval: np.ndarray
+    n_intervals: int
+
+
+def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEND_SECONDS) -> FootPlan:
+    """Pin weights and contact ids of every frame from a clip's contacts."""
+    mask = contacts.mask
+    f, n = mask.shape
+    ramp = max(1, int(round(blend_seconds / frame_time)))
+    weight = np.zeros((f, n))
+    interval = np.full((f, n), -1, dtype=np.intp)
+    count = 0
+    for i in range(n):
+        labels, k = ndimage.label(mask[:, i])
+        if k == 0:
+            continue
+        # Distance to the nearest contact frame and which contact that is.
+        dist, idx = ndimage.distance_transform_edt(~mask[:, i], return_indices=True)
+        near = labels[idx[0]]
+        w = np.clip(1.0 - dist / (ramp + 1), 0.0, 1.0)
+        w = w * w * (3.0 - 2.0 * w)  # smoothstep: no kink where the blend starts
+        weight[:, i] = w
+        interval[:, i] = np.where(w > 0, near - 1 + count, -1)
+        count += k
+    return FootPlan(contacts, weight, interval, count)
+
+
+def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
+    """Pin the feet of ``motion`` (the result, on the base's timeline) where the base's are.
+
+    During each base contact the result's ankle (and toe) follows the base's point plus the
+    mean offset between them over that contact. While the ankle is planted the leg reaches
+    its pin by analytic two-bone IK (hip and knee; the knee's bend plane is the result's own)
+    and the foot keeps the result's orientation, turning only to put a planted toe on its pin;
+    while only the toe is planted (the heel is up) the leg carries the whole foot, orientation
+    kept, so the toe lands on its pin.
+
+    Returns
+    -------
+    Motion
+        A new motion; only the legs' hip, knee and ankle rotations change, and only on frames
+        with a pin weight above zero.
+    """
+    c = plan.contacts
+    if plan.n_intervals == 0 or not np.any(plan.weight > 0):
+        return motion
+    pos, rot = _legs_kinematics(motion, c.legs)
+    pins = _pins(pos[:, c.points], c.positions, plan)
+    rotations = motion.rotations.copy()
+    lateral = pos[:, c.legs[0].hip] - pos[:, c.legs[1].hip]
+    for i, leg in enumerate(c.legs):
+        _pin_leg(rotations, pos, rot, motion.skeleton.parents, leg, plan, pins, i, lateral)
+    return motion.with_arrays(rotations=unroll_quaternions(rotations))
+
+
+def _legs_kinematics(motion: Motion, legs: tuple[Leg, Leg]) -> tuple[np.ndarray, np.ndarray]:
+    """World positions and rotations (F, J, 3), (F, J, 4) of the legs and the joints above them.
+
+    Forward kinematics restricted to the chains from the root down to the toes: on the
+    slider path the other two thirds of the skeleton would be computed for nothing. Entries
+    of other joints are left zero.
+    """
+    sk = motion.skeleton
+    needed = np.zeros(sk.num_joints, dtype=bool)
+    for leg in legs:
+        for j in _ancestors(sk.parents, leg.toe if leg.toe is not None else leg.ankle):
+            needed[j] = True
+    f = motion.num_frames
+    pos = np.zeros((f, sk.num_joints, 3))
+    rot = np.zeros((f, sk.num_joints, 4))
+    local = qnormalize(motion.rotations)
+    for j in np.flatnonzero(needed):
+        p = sk.parents[j]
+        if p < 0:
+            rot[:, j], pos[:, j] = local[:, j], motion.translations[:, j]
+        else:
+            rot[:, j] = qmul(rot[:, p], local[:, j])
+            pos[:, j] = pos[:, p] + qrot(rot[:, p], motion.translations[:, j])
+    return pos, rot
+
+
+def _pins(current: np.ndarray, base: np.ndarray, plan: FootPlan) -> np.ndarray:
+    """Where each contact point is pinned on every frame, shape (F, n, 3).
+
+    The base's point plus the mean of (current - base) over the contact the frame refers to;
+    meaningless where the weight is 0.
+    """
+    on = plan.contacts.mask
+    ids = plan.interval[on]
+    sums = np.zeros((plan.n_intervals, 3))
+    np.add.at(sums, ids, (current - base)[on])
+    counts = np.bincount(ids, minlength=plan.n_intervals)[:, None]
+    offset = sums / np.maximum(counts, 1)
+    return base + offset[np.maximum(plan.interval, 0)]
+
+
+def _pin_leg(rotations, pos, rot, parents, leg: Leg, plan: FootPlan, pins, index: int, lateral) -> None:
+    """Two-bone IK of one leg on the frames it is pinned, writing local rotations in place."""
+    c = plan.contacts
+    zero = np.zeros(len(pos))
+    k_a = np.flatnonzero((c.leg == index) & ~c.is_toe)
+    k_t = np.flatnonzero((c.leg == index) & c.is_toe)
+    w_a = plan.weight[:, k_a[0]] if len(k_a) else zero
+    w_t = plan.weight[:, k_t[0]] if len(k_t) and leg.toe is not None else zero
+    frames = np.flatnonzero((w_a > 0) | (w_t > 0))
+    if len(frames) == 0:
+        return
+    w_a, w_t = w_a[frames, None], w_t[frames, None]
+    a, b, ankle = pos[frames, leg.hip], pos[frames, leg.knee], pos[frames, leg.ankle]
+    foot = pos[frames, leg.toe] - ankle if leg.toe is not None else np.zeros_like(ankle)
+    pin_a = pins[frames, k_a[0]] if len(k_a) else ankle
+    pin_t = pins[frames, k_t[0]] if len(k_t) and leg.toe is not None else ankle + foot
+    # Ankle planted: to its pin. Only the toe planted: the whole foot moves so the toe lands.
+    goal = ankle + w_a * (pin_a - ankle) + (1.0 - w_a) * w_t * (pin_t - ankle - foot)
+    r_hip, r_knee = two_bone_ik(a, b, ankle, goal, -lateral[frames])
+    ankle_w = rot[frames, leg.ankle]
+    if leg.toe is not None:
+        new_ankle = a + qrot(r_hip, b - a) + qrot(r_knee, ankle - b)
+        toe_goal = new_ankle + foot + w_a * w_t * (pin_t - new_ankle - foot)
+        ankle_w = qmul(qbetween(foot, toe_goal - new_ankle), ankle_w)
+    _set_world(rotations, rot, parents, leg.hip, frames, qmul(r_hip, rot[frames, leg.hip]), None)
+    _set_world(rotations, rot, parents, leg.knee, frames, qmul(r_knee, rot[frames, leg.knee]), r_hip)
+    _set_world(rotations, rot, parents, leg.ankle, frames, ankle_w, r_knee)
+
+
+def _set_world(rotations, rot, parents, joint, frames, world, r_parent) -> None:
+    """Write the local rotation that gives ``joint`` world rotation ``world``.
+
+    ``r_parent`` is the world rotation the IK applied to the joint's parent (and every joint
+    between it and the IK joint above), None when the parent is unchanged.
+    """
+    parent = parents[joint]
+    parent_w = rot[frames, parent] if parent >= 0 else np.broadcast_to(IDENTITY, world.shape)
+    if r_parent is not None:
+        parent_w = qmul(r_parent, parent_w)
+    rotations[frames, joint] = qnormalize(qmul(qconj(parent_w), world))
+
+
+def two_bone_ik(a: np.ndarray, b: np.ndarray, c: np.ndarray, target: np.ndarray,
+                fallback_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World rotations that bring the ankle of a hip-knee-ankle chain onto a target.
+
+    The knee bends in the plane the chain already lies in (the result's own knee is the
+    pole); the law of cosines gives the hip and knee angles for the target distance, then
+    the whole chain swings about the hip onto the target. A target out of reach is
+    approached as closely as the bone lengths allow.
+
+    Parameters
+    ----------
+    a, b, c : ndarray of shape (N, 3)
+        World positions of hip, knee and ankle.
+    target : ndarray of shape (N, 3)
+        Wanted ankle positions.
+    fallback_axis : ndarray of shape (N, 3)
+        Bend axis where the chain is straight (its plane undefined), e.g. the body's
+        right-pointing lateral axis.
+
+    Returns
+    -------
+    r_hip, r_knee : ndarray of shape (N, 4)
+        World rotations to apply: the hip's new world rotation is ``r_hip * hip``, the knee's
+        ``r_knee * knee`` (``r_knee`` includes ``r_hip``).
+    """
+    ab, bc, ac, at = b - a, c - b, c - a, target - a
+    l1 = np.linalg.norm(ab, axis=-1)
+    l2 = np.linalg.norm(bc, axis=-1)
+    eps = 1e-6 * (l1 + l2)
+    reach = np.clip(np.linalg.norm(at, axis=-1), np.abs(l1 - l2) + eps, l1 + l2 - eps)
+    axis = cross(ac, ab)
+    norm = np.linalg.norm(axis, axis=-1)
+    straight = norm <= 1e-6 * l1 * np.maximum(np.linalg.norm(ac, axis=-1), eps)
+    axis = np.where(straight[:, None], fallback_axis, axis)
+    axis = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
+    hip_now = _angle(ac, ab)
+    knee_now = _angle(-ab, bc)
+    hip_want = np.arccos(np.clip((l2**2 - l1**2 - reach**2) / (-2.0 * l1 * reach), -1.0, 1.0))
+    knee_want = np.arccos(np.clip((reach**2 - l1**2 - l2**2) / (-2.0 * l1 * l2), -1.0, 1.0))
+    r0 = qfrom_axis_angle(axis, hip_want - hip_now)
+    r1 = qfrom_axis_angle(axis, knee_want - knee_now)
+    # After bending, the ankle lies on the old hip-ankle line at distance ``reach``.
+    c1 = qrot(r0, ab) + qrot(qmul(r0, r1), bc)
+    swing = qbetween(c1, at)
+    r_hip = qmul(swing, r0)
+    return r_hip, qmul(r_hip, r1)
+
+
+def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    nu = np.linalg.norm(u, axis=-1)
+    nv = np.linalg.norm(v, axis=-1)
+    cos = np.sum(u * v, axis=-1) / np.maximum(nu * nv, 1e-300)
+    return np.arccos(np.clip(cos, -1.0, 1.0))

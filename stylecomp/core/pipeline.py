@@ -1,0 +1,312 @@
+"""The transfer pipeline: time warp, eq. 5, post-processing and the quality report.
+
+:class:`LiveTransfer` does everything that does not depend on the amount once (the warp,
+the base's data matrix and the filtered delta, the body mask, the base's foot contacts), so
+the editor's slider only runs::
+
+    X = X_base + amount * delta  ->  decode (root re-added, bone lengths)  ->  mask  ->  feet
+
+:class:`LiveScale` is the same for scaling a clip's own style (``X + (factor - 1) * delta``),
+through the same post-processing. :func:`transfer` decomposes two clips and transfers in one
+call, for the command line.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from .contacts import FootPlan, detect_contacts, find_legs, pin_feet, plan_feet
+from .decompose import StyleDecomposition
+from .dtw import Warp, time_warp
+from .errors import StylecompError
+from .kinematics import world_positions
+from .motion import Motion
+from .postprocess import apply_mask, body_mask, lowpass
+from .report import quality_report
+from .transfer import Direction, scale_delta, style_delta
+
+Clip = Literal["a", "b"]
+DIRECTIONS: tuple[str, ...] = ("a_gets_b", "b_gets_a")
+
+
+@dataclass
+class TransferSettings:
+    """What a transfer does besides the decomposition.
+
+    Attributes
+    ----------
+    components : sequence of int or "auto"
+        The style component(s); ``"auto"`` takes the decomposition's suggestion.
+    amount : float
+        0 is the base, 1 the full transfer, above 1 exaggerates, below 0 pushes away.
+        For a :class:`LiveScale` it is the scale factor (1 leaves the clip as it is).
+    direction : {"a_gets_b", "b_gets_a"}
+        Which clip is the base (keeps its timing, skeleton and path) and which gives style.
+    warp_dof : str
+        The DOF to time-warp on (:mod:`stylecomp.core.dtw`).
+    cutoff_hz : float or None
+        Zero-phase low-pass of the transferred change; None turns it off.
+    keep_feet : bool
+        Pin the result's feet where the base's are planted.
+    mask : sequence of str or None
+        Joint names whose subtrees take the style, or the presets ``"upper"``/``"lower"``;
+        None is the whole body.
+    """
+
+    components: Sequence[int] | Literal["auto"] = "auto"
+    amount: float = 1.0
+    direction: Direction = "a_gets_b"
+    warp_dof: str = "auto"
+    cutoff_hz: float | None = 6.0
+    keep_feet: bool = True
+    mask: Sequence[str] | None = None
+
+    def to_dict(self) -> dict:
+        """The settings as JSON types."""
+        d = asdict(self)
+        d["components"] = d["components"] if d["components"] == "auto" else [int(c) for c in d["components"]]
+        d["mask"] = None if d["mask"] is None else list(d["mask"])
+        return d
+
+
+@dataclass
+class TransferResult:
+    """A post-processed result with its quality report."""
+
+    motion: Motion
+    report: dict
+    warp: Warp | None
+    settings: TransferSettings
+
+
+def resolve_components(decomp: StyleDecomposition, components) -> list[int]:
+    """``"auto"`` -> the decomposition's suggestion; otherwise the checked index list."""
+    if isinstance(components, str):
+        if components != "auto":
+            raise StylecompError(f"components must be 'auto' or a list of indices, got {components!r}")
+        return list(decomp.suggested_)
+    return [int(i) for i in decomp.components_index(components)]
+
+
+class _Live:
+    """What LiveTransfer and LiveScale share: post-processing of ``X_base + t * delta``."""
+
+    def _prepare(self, decomp: StyleDecomposition, settings: TransferSettings, clip: Clip,
+                 X: np.ndarray, delta: np.ndarray) -> None:
+        self.decomp = decomp
+        self.settings = settings
+        self.base = decomp.motion_a_ if clip == "a" else decomp.motion_b_
+        self.root = decomp.root_a_ if clip == "a" else decomp.root_b_
+        self.notes: list[str] = list(decomp.notes_)
+        start = time.perf_counter()
+        delta, note = lowpass(delta, self.base.fps, settings.cutoff_hz)
+        if note:
+            self.notes.append(note)
+        self.X_base, self.delta = X, delta
+        self.timings["filter"] = _ms(start)
+        start = time.perf_counter()
+        up = decomp.up
+        joint = decomp.features_.translation_joint_
+        needs_legs = settings.keep_feet or _uses_preset(settings.mask)
+        self.legs = _legs_or_note(self.base, up, self.notes) if needs_legs else None
+        self.inside = body_mask(self.base, settings.mask, self.legs, joint)
+        self.timings["mask"] = _ms(start)
+        start = time.perf_counter()
+        self.contacts = detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None
+        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time) if self.contacts else None
+        self.timings["contacts"] = _ms(start)
+
+    def matrix(self, t: float) -> np.ndarray:
+        """The data matrix before post-processing, ``X_base + t * delta``, shape (F, D)."""
+        return self.X_base + t * self.delta
+
+    def _evaluate(self, t: float, identity: float) -> Motion:
+        if t == identity:
+            return self.base
+        return self._postprocess(self.matrix(t - identity))
+
+    def _postprocess(self, X: np.ndarray) -> Motion:
+        motion = self.decomp.features_.decode(X, like=self.base, root=self.root)
+        motion = apply_mask(motion, self.base, self.inside)
+        if self.plan is not None:
+            motion = pin_feet(motion, self.plan)
+        return motion
+
+    def _result(self, t: float, identity: float, style: Motion | None, components: list[int],
+                warp: Warp | None) -> TransferResult:
+        timings = dict(self.timings)
+        start = time.perf_counter()
+        motion = self._evaluate(t, identity)
+        timings["evaluate"] = _ms(start)
+        start = time.perf_counter()
+        d = self.decomp
+        comps = [{"index": i, "variance_share": float(d.variance_share_[i]),
+                  "separation": float(d.separation_[i])} for i in components]
+        warp_info = {"dof": warp.dof, "path_length": int(len(warp.path))} if warp is not None else {}
+        settings = self.settings.to_dict()
+        settings["amount"] = float(t)
+        settings["components"] = components
+        report = quality_report(motion, self.base, style, up=d.up, contacts=self.contacts,
+                                translation_joint=d.features_.translation_joint_, components=comps,
+                                warp=warp_info, notes=self.notes, settings=settings)
+        timings["report"] = _ms(start)
+        report["timings_ms"] = {k: round(v, 3) for k, v in timings.items()}
+        return TransferResult(motion, report, warp, self.settings)
+
+
+class LiveTransfer(_Live):
+    """A transfer whose amount can be changed cheaply (the editor's slider path).
+
+    Parameters
+    ----------
+    decomp : StyleDecomposition
+        A fitted decomposition of the two clips.
+    settings : TransferSettings
+
+    Attributes
+    ----------
+    warp : Warp
+        The base-to-style time warp.
+    components : list of int
+        The style components used.
+    base, style : Motion
+        The base clip (whose timing, skeleton and path the result keeps) and the style clip.
+    timings : dict
+        Milliseconds each precomputed stage took.
+    """
+
+    def __init__(self, decomp: StyleDecomposition, settings: TransferSettings | None = None) -> None:
+        settings = TransferSettings() if settings is None else settings
+        if settings.direction not in DIRECTIONS:
+            raise StylecompError(f"unknown direction {settings.direction!r}; choose a_gets_b or b_gets_a")
+        self.timings: dict[str, float] = {}
+        base_clip: Clip = "a" if settings.direction == "a_gets_b" else "b"
+        base = decomp.motion_a_ if base_clip == "a" else decomp.motion_b_
+        self.style = decomp.motion_b_ if base_clip == "a" else decomp.motion_a_
+        self.components = resolve_components(decomp, settings.components)
+        start = time.perf_counter()
+        self.warp = time_warp(base, self.style, settings.warp_dof, up=decomp.up)
+        self.timings["warp"] = _ms(start)
+        start = time.perf_counter()
+        X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time)
+        self.timings["delta"] = _ms(start)
+        self._prepare(decomp, settings, base_clip, X, delta)
+
+    def evaluate(self, amount: float | None = None) -> Motion:
+        """The post-processed result at ``amount`` (the settings' amount when None).
+
+        ``amount == 0`` returns the base motion itself.
+        """
+        return self._evaluate(self.settings.amount if amount is None else float(amount), 0.0)
+
+    def points(self, amount: float | None = None) -> np.ndarray:
+        """World points (joints then End Sites) of the result, shape (F, J + E, 3)."""
+        return world_positions(self.evaluate(amount), end_sites=True)
+
+    def result(self, amount: float | None = None) -> TransferResult:
+        """The result with its quality report."""
+        t = self.settings.amount if amount is None else float(amount)
+        return self._result(t, 0.0, self.style, self.components, self.warp)
+
+
+class LiveScale(_Live):
+    """Scaling of one clip's own style components, through the transfer's post-processing.
+
+    ``X_clip + (factor - 1) * PA(u^s e_s)``: 0 removes the components (leaving the joined
+    mean's share), 1 is the clip unchanged (returned as it is), 2 exaggerates them. The clip
+    keeps its own timing, so there is no warp.
+
+    Parameters
+    ----------
+    decomp : StyleDecomposition
+    clip : {"a", "b"}
+    settings : TransferSettings
+        ``components``, ``cutoff_hz``, ``keep_feet`` and ``mask`` apply; ``amount`` is the
+        default factor; ``direction`` and ``warp_dof`` are ignored.
+    """
+
+    def __init__(self, decomp: StyleDecomposition, clip: Clip, settings: TransferSettings | None = None) -> None:
+        if clip not in ("a", "b"):
+            raise StylecompError(f"clip must be 'a' or 'b', got {clip!r}")
+        settings = TransferSettings() if settings is None else settings
+        self.timings = {}
+        self.clip = clip
+        self.components = resolve_components(decomp, settings.components)
+        start = time.perf_counter()
+        X, delta = scale_delta(decomp, self.components, clip)
+        self.timings["delta"] = _ms(start)
+        self._prepare(decomp, settings, clip, X, delta)
+        self.warp = None
+
+    def evaluate(self, factor: float | None = None) -> Motion:
+        """The clip with its components scaled by ``factor``; 1 returns the clip itself."""
+        return self._evaluate(self.settings.amount if factor is None else float(factor), 1.0)
+
+    def points(self, factor: float | None = None) -> np.ndarray:
+        """World points (joints then End Sites) of the result, shape (F, J + E, 3)."""
+        return world_positions(self.evaluate(factor), end_sites=True)
+
+    def result(self, factor: float | None = None) -> TransferResult:
+        """The scaled clip with its quality report (against the clip itself)."""
+        t = self.settings.amount if factor is None else float(factor)
+        return self._result(t, 1.0, None, self.components, None)
+
+
+def scale_style(decomp: StyleDecomposition, components: Sequence[int] | Literal["auto"], clip: Clip,
+                factor: float, settings: TransferSettings | None = None) -> TransferResult:
+    """Scale ``clip``'s own style components by ``factor``, post-processed, with a report."""
+    settings = TransferSettings() if settings is None else settings
+    settings = TransferSettings(components=components, amount=factor, direction=settings.direction,
+                                warp_dof=settings.warp_dof, cutoff_hz=settings.cutoff_hz,
+                                keep_feet=settings.keep_feet, mask=settings.mask)
+    return LiveScale(decomp, clip, settings).result()
+
+
+def decompose_pair(base: Motion, style: Motion, *, n_components: int | None = 5, variance: float | None = None,
+                   representation: str = "points", seed: int = 0, up: str = "y") -> StyleDecomposition:
+    """Fit the decomposition of ``base`` (clip A) and ``style`` (clip B)."""
+    return StyleDecomposition(n_components=n_components, variance=variance, representation=representation,
+                              seed=seed, up=up).fit(base, style)
+
+
+def transfer(base: Motion, style: Motion, settings: TransferSettings | None = None, *, n_components=5,
+             variance=None, representation="points", seed=0) -> TransferResult:
+    """Decompose ``base`` (as clip A) with ``style`` (clip B) and transfer.
+
+    With the default direction the result is ``base`` with ``style``'s style; with
+    ``"b_gets_a"`` it is ``style`` with ``base``'s style. The report's timings include the
+    decomposition.
+    """
+    settings = TransferSettings() if settings is None else settings
+    start = time.perf_counter()
+    decomp = decompose_pair(base, style, n_components=n_components, variance=variance,
+                            representation=representation, seed=seed)
+    fit_ms = _ms(start)
+    result = LiveTransfer(decomp, settings).result()
+    result.report["timings_ms"] = {"decompose": round(fit_ms, 3), **result.report["timings_ms"]}
+    return result
+
+
+def _uses_preset(mask) -> bool:
+    if mask is None:
+        return False
+    names = mask.split(",") if isinstance(mask, str) else mask
+    return any(n.strip() in ("upper", "lower") for n in names)
+
+
+def _legs_or_note(motion: Motion, up: str, notes: list[str]):
+    """The clip's legs, or None with a note saying why feet are not kept."""
+    try:
+        return find_legs(motion, up)
+    except StylecompError as exc:
+        notes.append(f"feet not kept: {exc}")
+        return None
+
+
+def _ms(start: float) -> float:
+    return 1000.0 * (time.perf_counter() - start)

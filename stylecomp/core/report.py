@@ -1,0 +1,189 @@
+"""The quality report of a transfer: what a user checks before trusting a result.
+
+Every measure compares the result with the base clip whose skeleton, timing and ground path
+it keeps; the report is a plain dict of JSON types (``json.dumps`` takes it as it is).
+
+Measures
+--------
+bone length error
+    the largest relative change of a bone's length (joint to parent, world positions) against
+    the base on the same frame, over the translation joint's subtree.
+root path deviation
+    the largest horizontal distance between the translation joint's ground path in the
+    result and in the base (file units and percent of the body height); the mean change of
+    its height is reported beside it (a sneak carries the hips lower on purpose).
+foot skating
+    mean horizontal speed of the base's contact points (ankles, toes) over the frames the base
+    has them planted, in the result and in the base (file units per second).
+jerk
+    mean magnitude of the third time derivative of the joint positions (file units / s^3).
+posture distance
+    the posture of a clip is the mean over its frames of its root-removed, heading-aligned
+    joint positions; the distance of two postures is the root-mean-square over joints of the
+    difference (file units). A transfer should bring the base's posture closer to the style's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .contacts import Contacts, horizontal_speed
+from .kinematics import forward_kinematics
+from .motion import Motion
+from .postprocess import subtree
+from .trajectory import UP_AXES, body_height, find_translation_joint, ground_path, remove_root_motion
+
+
+def bone_length_error(result: Motion, base: Motion, joint: int) -> float:
+    """Largest relative change of a bone length in ``joint``'s subtree (0 = exact)."""
+    p_r = forward_kinematics(result)[0]
+    p_b = forward_kinematics(base)[0]
+    return _bone_error(p_r, p_b, result.skeleton, joint)
+
+
+def _bone_error(p_r: np.ndarray, p_b: np.ndarray, skeleton, joint: int) -> float:
+    inside = subtree(skeleton, joint)
+    inside[joint] = False  # its "bone" to a ground node is the global translation
+    kids = np.flatnonzero(inside)
+    if len(kids) == 0 or len(p_r) == 0:
+        return 0.0
+    par = skeleton.parents[kids]
+    l_r = np.linalg.norm(p_r[:, kids] - p_r[:, par], axis=-1)
+    l_b = np.linalg.norm(p_b[:, kids] - p_b[:, par], axis=-1)
+    scale = max(float(l_b.max()), 1e-12)
+    real = l_b > 1e-6 * scale  # zero-length bones have no relative error
+    if not real.any():
+        return 0.0
+    return float(np.max(np.abs(l_r[real] - l_b[real]) / l_b[real]))
+
+
+def jerk(positions: np.ndarray, frame_time: float) -> float:
+    """Mean magnitude of the third derivative of positions (F, P, 3), units / s^3."""
+    if len(positions) < 4:
+        return 0.0
+    d3 = np.diff(positions, n=3, axis=0) / frame_time**3
+    return float(np.mean(np.linalg.norm(d3, axis=-1)))
+
+
+def foot_skating(positions: np.ndarray, mask: np.ndarray, frame_time: float, up: str = "y") -> float:
+    """Mean horizontal speed of contact points (F, n, 3) over their contact frames (F, n)."""
+    if not mask.any():
+        return 0.0
+    return float(horizontal_speed(positions, frame_time, up)[mask].mean())
+
+
+def posture(motion: Motion, up: str = "y") -> np.ndarray:
+    """Mean root-removed, heading-aligned joint positions over the clip, shape (J, 3)."""
+    local, _ = remove_root_motion(motion, up=up)
+    return forward_kinematics(local)[0].mean(axis=0)
+
+
+def posture_distance(p: np.ndarray, q: np.ndarray, joints: np.ndarray | None = None) -> float:
+    """Root-mean-square distance between two postures (J, 3) over ``joints`` (all if None)."""
+    d = p - q if joints is None else p[joints] - q[joints]
+    return float(np.sqrt(np.mean(np.sum(d * d, axis=-1))))
+
+
+def _ratio(value: float, reference: float, floor: float) -> float:
+    return float(value / max(reference, floor))
+
+
+def quality_report(result: Motion, base: Motion, style: Motion | None = None, *, up: str = "y",
+                   contacts: Contacts | None = None, translation_joint: int | None = None,
+                   components: Sequence[dict] | None = None, warp: dict | None = None,
+                   notes: Sequence[str] = (), timings_ms: dict | None = None,
+                   settings: dict | None = None) -> dict:
+    """The quality report of ``result`` against its ``base`` (module docstring).
+
+    Parameters
+    ----------
+    result, base : Motion
+        The transfer and the clip whose skeleton and timing it keeps.
+    style : Motion, optional
+        The clip whose style was transferred, for the posture distances.
+    up : {"x", "y", "z"}
+    contacts : Contacts, optional
+        The base's contacts (found when omitted).
+    translation_joint : int, optional
+    components : sequence of dict, optional
+        ``{"index", "variance_share", "separation"}`` of the components used.
+    warp : dict, optional
+        ``{"dof": ...}`` and whatever else describes the time warp.
+    notes : sequence of str
+    timings_ms : dict, optional
+        Milliseconds per stage.
+    settings : dict, optional
+        The transfer settings, JSON-able.
+
+    Returns
+    -------
+    dict
+    """
+    from .contacts import detect_contacts
+
+    joint = find_translation_joint(base) if translation_joint is None else translation_joint
+    height = float(body_height(base, up=up))
+    p_r, _ = forward_kinematics(result)
+    p_b, _ = forward_kinematics(base)
+    same = result.num_frames == base.num_frames
+    report: dict = {
+        "frames": {"base": base.num_frames, "result": result.num_frames, "kept": same},
+        "frame_time": {"base": base.frame_time, "result": result.frame_time,
+                       "kept": result.frame_time == base.frame_time},
+        "body_height": height,
+    }
+    if same:
+        report.update(_shape_measures(result, base, p_r, p_b, joint, height, up, contacts or detect_contacts(base, up)))
+    if style is not None:
+        report["posture"] = _posture_measures(result, base, style, joint, height, up)
+    report["components"] = [dict(c) for c in components or []]
+    report["warp"] = dict(warp or {})
+    report["notes"] = list(notes)
+    report["timings_ms"] = {k: round(float(v), 3) for k, v in (timings_ms or {}).items()}
+    if settings is not None:
+        report["settings"] = settings
+    return report
+
+
+def _shape_measures(result, base, p_r, p_b, joint, height, up, contacts: Contacts) -> dict:
+    ft = base.frame_time
+    path_r = ground_path(result, joint, up)
+    path_b = ground_path(base, joint, up)
+    dev = float(np.max(np.linalg.norm(path_r - path_b, axis=-1))) if len(path_r) else 0.0
+    u = UP_AXES[up]
+    skate_b = foot_skating(p_b[:, contacts.points], contacts.mask, ft, up)
+    skate_r = foot_skating(p_r[:, contacts.points], contacts.mask, ft, up)
+    jerk_b, jerk_r = jerk(p_b, ft), jerk(p_r, ft)
+    # Floors for the ratios: a base whose feet never slide (a synthetic clip) would divide by
+    # zero; a millimetre per second per metre of body is far below what anyone can see.
+    return {
+        "bone_length": {"max_relative_error": _bone_error(p_r, p_b, base.skeleton, joint)},
+        "root_path": {
+            "max_deviation": dev,
+            "max_deviation_percent_height": 100.0 * dev / max(height, 1e-12),
+            "height_change_mean": float(np.mean(p_r[:, joint, u] - p_b[:, joint, u])),
+        },
+        "foot_skating": {
+            "result": skate_r, "base": skate_b,
+            "ratio": _ratio(skate_r, skate_b, 1e-3 * height),
+            "contact_fraction": float(contacts.mask.mean()) if contacts.mask.size else 0.0,
+            "units": "file units per second",
+        },
+        "jerk": {"result": jerk_r, "base": jerk_b, "ratio": _ratio(jerk_r, jerk_b, 1e-9 * height),
+                 "units": "file units per second cubed"},
+    }
+
+
+def _posture_measures(result, base, style, joint, height, up) -> dict:
+    joints = np.flatnonzero(subtree(base.skeleton, joint))
+    p_style = posture(style, up)
+    d_base = posture_distance(posture(base, up), p_style, joints)
+    d_result = posture_distance(posture(result, up), p_style, joints)
+    return {
+        "base_to_style": d_base,
+        "result_to_style": d_result,
+        "ratio": _ratio(d_result, d_base, 1e-9 * height),
+        "units": "file units (RMS over joints)",
+    }
