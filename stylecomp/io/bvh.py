@@ -597,10 +597,13 @@ def _rows_fast(lines: list[str], num_channels: int) -> np.ndarray | None:
     return values
 
 
-def _rows_slow(rd: _Reader, start: int, num_channels: int) -> np.ndarray:
-    """The data block token by token: the reference behaviour, with exact error positions."""
+def _rows_slow(rd: _Reader, lines: range, num_channels: int, frame: int) -> np.ndarray:
+    """Rows of ``lines`` token by token: the reference behaviour, with exact error positions.
+
+    ``frame`` is the number of frames before the first of these lines (for messages).
+    """
     rows = []
-    for i in range(start, len(rd.lines)):
+    for i in lines:
         text = rd.lines[i]
         tokens = list(_TOKEN.finditer(text))
         if not tokens:
@@ -609,10 +612,29 @@ def _rows_slow(rd: _Reader, start: int, num_channels: int) -> np.ndarray:
         row = [_data_value(rd, m, i + 1) for m in tokens]
         if len(row) != num_channels:
             col = tokens[num_channels].start() + 1 if len(row) > num_channels else len(text) + 1
-            raise rd.error(f"expected {num_channels} values on frame {len(rows) + 1}, "
+            raise rd.error(f"expected {num_channels} values on frame {frame + len(rows) + 1}, "
                            f"found {len(row)}", i + 1, col)
         rows.append(row)
     return np.array(rows, dtype=np.float64).reshape(-1, num_channels)
+
+
+# Lines per chunk when the one-shot parse failed: chunks parse in C until the one holding the
+# problem, which alone is scanned token by token, so a bad value near the end of a 40 MB
+# file is reported in about the time a good file takes to read.
+_CHUNK_LINES = 256
+
+
+def _rows_chunked(rd: _Reader, start: int, num_channels: int) -> np.ndarray:
+    parts: list[np.ndarray] = []
+    frame = 0
+    for first in range(start, len(rd.lines), _CHUNK_LINES):
+        last = min(first + _CHUNK_LINES, len(rd.lines))
+        part = _rows_fast(rd.lines[first:last], num_channels)
+        if part is None:
+            part = _rows_slow(rd, range(first, last), num_channels, frame)
+        parts.append(part)
+        frame += len(part)
+    return np.concatenate(parts) if parts else np.zeros((0, num_channels))
 
 
 def _data_value(rd: _Reader, match: re.Match, line: int) -> float:
@@ -647,7 +669,7 @@ def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
         return np.zeros((0, 0))
     values = _rows_fast(rd.lines[start:], num_channels)
     if values is None:
-        values = _rows_slow(rd, start, num_channels)
+        values = _rows_chunked(rd, start, num_channels)
     _check_frame_count(rd, start, declared, len(values))
     return values
 
@@ -794,6 +816,9 @@ def format_bvh(clip: BVHFile | Motion, decimals: int | None = None) -> str:
     sk = clip.skeleton
     if not (np.isfinite(sk.offsets).all() and np.isfinite(sk.end_offsets).all()):
         raise BVHError("cannot write a skeleton with non-finite offsets")
+    if sk.num_channels == 0 and clip.num_frames:
+        raise BVHError("cannot write frames for a skeleton without channels: BVH rows would "
+                       "be empty lines, which no reader counts")
     bad = np.argwhere(~np.isfinite(clip.values))
     if len(bad):
         f, c = bad[0]
