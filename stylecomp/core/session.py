@@ -61,7 +61,10 @@ from .motion import Motion
 
 SessionDirection = Literal["a_gets_b", "b_gets_a", "both"]
 Representation = Literal["points", "quaternions", "euler"]
-ResultName = Literal["a_gets_b", "b_gets_a", "scaled_a", "scaled_b"]
+# A result is a transfer direction ("a_gets_b", "b_gets_a") or a scaled component,
+# "scaled_<clip>_<component>" (e.g. "scaled_b_0"): see EditSession.result_names.
+ResultName = str
+TRANSFERS = ("a_gets_b", "b_gets_a")
 Clip = Literal["a", "b"]
 
 PROJECT_FORMAT = "stylecomp-session"
@@ -213,7 +216,6 @@ class EditSession:
         self._motions: dict[str, Motion] = {}
         self._fits: OrderedDict[tuple, Any] = OrderedDict()
         self._live: OrderedDict[tuple, Any] = OrderedDict()
-        self._scale_deltas: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
         self._decomposition = None
         self._decomposition_key: tuple | None = None
         self._preview_from: EditState | None = None
@@ -331,7 +333,6 @@ class EditSession:
     def _set_decomposition(self, decomp, key: tuple | None) -> None:
         self._decomposition, self._decomposition_key = decomp, key
         self._live.clear()
-        self._scale_deltas.clear()
         self.events.emit("decomposition", decomp)
         self.events.emit("results")
         self.set_frame(self._frame)
@@ -572,41 +573,60 @@ class EditSession:
 
     # ------------------------------------------------------------------ results
     def result_names(self) -> list[ResultName]:
-        """The results the state produces: one per transfer direction, one per scaled clip."""
+        """The results the state produces: one per transfer direction, one per scaled component."""
         d = self._state.direction
-        names: list[ResultName] = [n for n in ("a_gets_b", "b_gets_a") if d in (n, "both")]
-        names += [f"scaled_{c}" for c in ("a", "b") if any(s[0] == c for s in self._state.scales)]
+        names: list[ResultName] = [n for n in TRANSFERS if d in (n, "both")]
+        names += [f"scaled_{c}_{i}" for c, i, _ in self._state.scales]
         return names
 
     @staticmethod
     def result_timing(name: ResultName) -> Clip:
         """Whose frames a result has: a transfer keeps its base's timing, a scale its clip's."""
-        return "a" if name in ("a_gets_b", "scaled_a") else "b"
+        if name in TRANSFERS:
+            return "a" if name == "a_gets_b" else "b"
+        return _scaled(name)[0]
 
-    def transfer_settings(self, direction: Literal["a_gets_b", "b_gets_a"]):
-        """The :class:`TransferSettings` for one direction of the current state."""
+    def result_amount(self, name: ResultName) -> float:
+        """The slider amount of a transfer, or the factor of a scaled component."""
+        if name in TRANSFERS:
+            return self._state.amount
+        return self.scales.get(_scaled(name), 1.0)
+
+    def transfer_settings(self, direction: str, components: Sequence[int] | None = None, amount: float | None = None):
+        """The :class:`TransferSettings` of the current state for ``direction``."""
         from .pipeline import TransferSettings
 
         s = self._state
         return TransferSettings(
-            components=list(self.ticked), amount=s.amount, direction=direction, warp_dof=s.warp_dof,
-            cutoff_hz=s.cutoff_hz, keep_feet=s.keep_feet, mask=None if s.mask is None else list(s.mask),
+            components=list(self.ticked if components is None else components),
+            amount=s.amount if amount is None else amount,
+            direction=direction if direction in TRANSFERS else "a_gets_b",
+            warp_dof=s.warp_dof, cutoff_hz=s.cutoff_hz, keep_feet=s.keep_feet,
+            mask=None if s.mask is None else list(s.mask),
         )
 
-    def live(self, direction: Literal["a_gets_b", "b_gets_a"]):
-        """The :class:`LiveTransfer` for ``direction``, built once per settings change.
+    def live(self, name: ResultName):
+        """The :class:`LiveTransfer` (or :class:`LiveScale`) behind a result, built once per settings change.
 
-        None before a decomposition or while no component is ticked. The amount is not part
-        of the key: a slider move only evaluates the cached transfer.
+        None before a decomposition, while a refit is pending, or for a transfer while no
+        component is ticked. The amount is not part of the key: a slider move only
+        evaluates the cached object.
         """
         s = self._state
-        if self._decomposition is None or self.fit_pending or not self.ticked:
+        if self._decomposition is None or self.fit_pending or (name in TRANSFERS and not self.ticked):
             return None
-        key = (self._decomposition_key, direction, self.ticked, s.warp_dof, s.cutoff_hz, s.keep_feet, s.mask)
+        scaled = None if name in TRANSFERS else _scaled(name)
+        key = (self._decomposition_key, name, self.ticked if scaled is None else (), s.warp_dof if scaled is None
+               else None, s.cutoff_hz, s.keep_feet, s.mask)
         if key not in self._live:
-            from .pipeline import LiveTransfer
+            from .pipeline import LiveScale, LiveTransfer
 
-            self._live[key] = LiveTransfer(self._decomposition, self.transfer_settings(direction))
+            if scaled is None:
+                made = LiveTransfer(self._decomposition, self.transfer_settings(name))
+            else:
+                settings = self.transfer_settings("a_gets_b", [scaled[1]], self.result_amount(name))
+                made = LiveScale(self._decomposition, scaled[0], settings)
+            self._live[key] = made
             while len(self._live) > _LIVE_CACHE:
                 self._live.popitem(last=False)
         self._live.move_to_end(key)
@@ -623,43 +643,26 @@ class EditSession:
         return motion
 
     def result_motion(self, name: ResultName, amount: float | None = None) -> Motion:
-        """The post-processed result as a motion on the base clip's skeleton."""
-        amount = self._state.amount if amount is None else amount
-        if name in ("scaled_a", "scaled_b"):
-            return self._scaled_motion(self.result_timing(name))
+        """The post-processed result as a motion on the base clip's skeleton.
+
+        ``amount`` overrides the slider (a transfer) or the factor (a scaled component).
+        """
         live = self.live(name)
         if live is None:  # nothing ticked: the transfer leaves the base as it was
             return self.base_motion(self.result_timing(name))
-        return live.evaluate(amount)
+        return live.evaluate(self.result_amount(name) if amount is None else amount)
 
     def result_points(self, name: ResultName, amount: float | None = None) -> np.ndarray:
         """World points (joints then End Sites) of a result for drawing, shape (F, P, 3)."""
-        amount = self._state.amount if amount is None else amount
-        live = self.live(name) if name in ("a_gets_b", "b_gets_a") else None
-        if live is not None:
-            return live.points(amount)
-        return world_positions(self.result_motion(name, amount), end_sites=True)
+        live = self.live(name)
+        if live is None:
+            return world_positions(self.base_motion(self.result_timing(name)), end_sites=True)
+        return live.points(self.result_amount(name) if amount is None else amount)
 
-    def _scaled_motion(self, clip: Clip) -> Motion:
-        """Clip ``clip`` with its components scaled: X + sum_i (s_i - 1) PA(u^i e_i), decoded."""
-        d = self._decomposition
-        if d is None:
-            raise StylecompError("decompose the clips before scaling a component")
-        X = d.X_a_ if clip == "a" else d.X_b_
-        X = X.copy()
-        for c, i, factor in self._state.scales:
-            if c == clip:
-                X += (factor - 1.0) * self._scale_delta(clip, i)
-        like, root = (d.motion_a_, d.root_a_) if clip == "a" else (d.motion_b_, d.root_b_)
-        return d.features_.decode(X, like=like, root=root)
-
-    def _scale_delta(self, clip: Clip, component: int) -> np.ndarray:
-        key = (clip, component)
-        if key not in self._scale_deltas:
-            from .transfer import scale_delta
-
-            self._scale_deltas[key] = scale_delta(self._decomposition, [component], clip)
-        return self._scale_deltas[key][1]
+    def result_report(self, name: ResultName) -> dict | None:
+        """The quality report of a result (None while it is the base unchanged)."""
+        live = self.live(name)
+        return None if live is None else live.result(self.result_amount(name)).report
 
     def component_points(self, components: Sequence[int]) -> np.ndarray:
         """Reconstruction of the joined clip from ``components`` (eq. 3/4), (Fa + Fb, P, 3)."""
@@ -819,6 +822,17 @@ class EditSession:
         self.events.emit("project", path)
         frame = data.get("frame", 0)
         self.set_frame(frame if isinstance(frame, int) else 0)
+
+
+def _scaled(name: str) -> tuple[Clip, int]:
+    """``"scaled_b_2"`` -> ``("b", 2)``."""
+    try:
+        _, clip, index = name.split("_")
+        if clip in ("a", "b"):
+            return clip, int(index)  # type: ignore[return-value]
+    except ValueError:
+        pass
+    raise StylecompError(f"no result named {name!r}")
 
 
 def _clip_ref(path: str | None, folder: Path) -> dict | None:

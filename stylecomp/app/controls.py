@@ -1,0 +1,523 @@
+"""The side panel: decomposition, component, transfer and scale controls.
+
+Thin widgets: each control calls one session method, and each session event updates the
+controls that show it with their signals blocked, so a model change never echoes back as an
+edit (napari's ``QtDims`` does the same). A session method that refuses an edit raises
+:class:`~stylecomp.core.errors.StylecompError`; the panel hands it to ``on_error`` and then
+shows the model's state again, so the control never disagrees with the model.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QComboBox,
+    QCompleter,
+    QDialog,
+    QDialogButtonBox,
+    QDoubleSpinBox,
+    QFormLayout,
+    QGroupBox,
+    QHBoxLayout,
+    QLabel,
+    QListWidget,
+    QListWidgetItem,
+    QProgressBar,
+    QPushButton,
+    QSizePolicy,
+    QSlider,
+    QSpinBox,
+    QVBoxLayout,
+    QWidget,
+)
+
+from stylecomp.core.errors import StylecompError
+from stylecomp.core.session import EditSession
+from stylecomp.render.palette import PALETTE
+
+from .viewgrid import css
+
+DIRECTIONS = (
+    ("a_gets_b", "A gets B's style"),
+    ("b_gets_a", "B gets A's style"),
+    ("both", "Both directions"),
+)
+REPRESENTATIONS = (
+    ("points", "Points (joint positions)"),
+    ("quaternions", "Quaternions"),
+    ("euler", "Euler angles"),
+)
+MASKS = (("", "Whole body"), ("upper", "Upper body"), ("lower", "Lower body"), ("joints", "Chosen joints\u2026"))
+# The amount slider works in hundredths: -1 .. 2 as -100 .. 200.
+_AMOUNT_STEPS = 100
+
+
+def blocked(widget, setter: Callable, *args) -> None:
+    """Call ``setter(*args)`` with ``widget``'s signals blocked (a model-to-view update)."""
+    old = widget.blockSignals(True)
+    try:
+        setter(*args)
+    finally:
+        widget.blockSignals(old)
+
+
+class _Group(QGroupBox):
+    def __init__(self, title: str, parent: QWidget | None = None) -> None:
+        super().__init__(title, parent)
+        self.form = QFormLayout(self)
+        self.form.setContentsMargins(8, 6, 8, 6)
+        self.form.setVerticalSpacing(5)
+        self.form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+
+
+class ControlPanel(QWidget):
+    """Every editing control of the session, in four groups."""
+
+    open_requested = Signal(str)  # "a", "b"
+    export_requested = Signal(bool)  # every result at once
+    save_requested = Signal()
+
+    def __init__(self, session: EditSession, on_error: Callable[[str], None], parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.session = session
+        self.on_error = on_error
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(4, 4, 4, 4)
+        layout.setSpacing(6)
+        layout.addWidget(self._clips_group())
+        layout.addWidget(self._decomposition_group())
+        layout.addWidget(self._components_group())
+        layout.addWidget(self._transfer_group())
+        layout.addWidget(self._scale_group())
+        layout.addWidget(self._output_group())
+        layout.addStretch(1)
+        ev = session.events
+        ev.connect("fit", lambda _f: self.show_fit())
+        ev.connect("decomposition", lambda _d: self.show_decomposition())
+        ev.connect("ticked", lambda _t: self.show_components())
+        ev.connect("merges", lambda _m: self.show_components())
+        ev.connect("transfer", lambda _s: self.show_transfer())
+        ev.connect("clips", lambda _c: self.show_clips())
+        ev.connect("amount", self.show_amount)
+        ev.connect("scales", lambda _s: self.show_scale())
+        self.show_all()
+
+    def _guard(self, fn: Callable, *args) -> None:
+        """Run an edit; a refusal reaches the user and the controls show the model again."""
+        try:
+            fn(*args)
+        except StylecompError as exc:
+            self.on_error(str(exc))
+            self.show_all()
+
+    # ------------------------------------------------------------------ clips and output
+    def _clips_group(self) -> QGroupBox:
+        g = _Group("Clips")
+        self.clip_labels = {}
+        for clip in ("a", "b"):
+            label = QLabel()
+            label.setTextFormat(Qt.TextFormat.RichText)
+            label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+            button = QPushButton("Open\u2026")
+            button.setToolTip(f"Replace clip {clip.upper()} with another BVH file (or drop one on its viewport)")
+            button.clicked.connect(lambda _c=False, c=clip: self.open_requested.emit(c))
+            row = QHBoxLayout()
+            row.addWidget(label, 1)
+            row.addWidget(button)
+            g.form.addRow(f"Clip {clip.upper()}", row)
+            self.clip_labels[clip] = label
+        self.swap_button = QPushButton("Swap A and B")
+        self.swap_button.setToolTip("Make clip A clip B and the other way round (a new decomposition)")
+        self.swap_button.clicked.connect(lambda: self._guard(self.session.swap_clips))
+        g.form.addRow(self.swap_button)
+        return g
+
+    def _output_group(self) -> QGroupBox:
+        g = _Group("Output")
+        row = QHBoxLayout()
+        self.export_button = QPushButton("Export BVH\u2026")
+        self.export_button.setToolTip("Write the result as BVH (Ctrl+E); never over a source clip without asking")
+        self.export_button.clicked.connect(lambda: self.export_requested.emit(False))
+        self.export_all_button = QPushButton("Export all\u2026")
+        self.export_all_button.setToolTip("Write every result (both directions, scaled components) at once")
+        self.export_all_button.clicked.connect(lambda: self.export_requested.emit(True))
+        self.save_button = QPushButton("Save session")
+        self.save_button.setToolTip("Save clips, parameters and selections as a .stylecomp project (Ctrl+S)")
+        self.save_button.clicked.connect(self.save_requested.emit)
+        for b in (self.export_button, self.export_all_button, self.save_button):
+            row.addWidget(b)
+        g.form.addRow(row)
+        return g
+
+    # ------------------------------------------------------------------ decomposition
+    def _decomposition_group(self) -> QGroupBox:
+        g = _Group("Decomposition")
+        self.k_spin = QSpinBox()
+        self.k_spin.setRange(1, 10)
+        self.k_spin.setToolTip("Number of style components k (the paper uses 3 to 5)")
+        self.k_spin.valueChanged.connect(lambda k: self._guard(self.session.set_fit_params, n_components=k))
+        self.variance_box = QCheckBox("by variance")
+        self.variance_box.setToolTip("Choose k as the fewest components covering a share of the variance")
+        self.variance_box.toggled.connect(self._variance_toggled)
+        self.variance_spin = QDoubleSpinBox()
+        self.variance_spin.setRange(50.0, 100.0)
+        self.variance_spin.setDecimals(1)
+        self.variance_spin.setSuffix(" %")
+        self.variance_spin.setToolTip("Variance target: the paper keeps 95 %")
+        self.variance_spin.valueChanged.connect(
+            lambda v: self._guard(self.session.set_fit_params, variance=v / 100.0)
+        )
+        row = QHBoxLayout()
+        row.addWidget(self.k_spin)
+        row.addWidget(self.variance_box)
+        row.addWidget(self.variance_spin)
+        g.form.addRow("Components", row)
+        self.representation_combo = QComboBox()
+        for value, text in REPRESENTATIONS:
+            self.representation_combo.addItem(text, value)
+        self.representation_combo.setToolTip(
+            "What ICA decomposes: joint positions (the paper's choice, bone lengths restored after),"
+            " quaternions, or Euler angles"
+        )
+        self.representation_combo.currentIndexChanged.connect(
+            lambda i: self._guard(self.session.set_fit_params, representation=REPRESENTATIONS[i][0])
+        )
+        g.form.addRow("Representation", self.representation_combo)
+        self.seed_spin = QSpinBox()
+        self.seed_spin.setRange(0, 2**31 - 1)
+        self.seed_spin.setToolTip("FastICA's initial guess; the same seed gives the same components")
+        self.seed_spin.valueChanged.connect(lambda s: self._guard(self.session.set_fit_params, seed=s))
+        self.seed_button = QPushButton("Try another guess")
+        self.seed_button.setToolTip("Rerun the decomposition from another initial guess (next seed)")
+        self.seed_button.clicked.connect(lambda: self._guard(self.session.next_seed))
+        row = QHBoxLayout()
+        row.addWidget(self.seed_spin, 1)
+        row.addWidget(self.seed_button)
+        g.form.addRow("Seed", row)
+        self.progress = QProgressBar()
+        self.progress.setRange(0, 0)  # indeterminate: FastICA reports no progress
+        self.progress.setMaximumHeight(10)
+        self.progress.setTextVisible(False)
+        self.progress.setToolTip("Decomposing in the background; the old components stay until it is done")
+        self.progress.hide()
+        g.form.addRow(self.progress)
+        self.fit_label = QLabel()
+        self.fit_label.setWordWrap(True)
+        self.fit_label.setObjectName("Note")
+        self.fit_label.setToolTip("The fitted decomposition: variance explained, convergence, notes")
+        g.form.addRow(self.fit_label)
+        return g
+
+    def _variance_toggled(self, on: bool) -> None:
+        if on:
+            self._guard(self.session.set_fit_params, n_components=None, variance=self.variance_spin.value() / 100)
+        else:
+            self._guard(self.session.set_fit_params, n_components=self.k_spin.value(), variance=None)
+
+    def set_busy(self, busy: bool) -> None:
+        self.progress.setVisible(busy)
+        self.show_decomposition()
+
+    def show_fit(self) -> None:
+        fit = self.session.state.fit
+        by_variance = fit.n_components is None
+        blocked(self.variance_box, self.variance_box.setChecked, by_variance)
+        blocked(self.k_spin, self.k_spin.setValue, fit.n_components or self.session.num_components or 5)
+        self.k_spin.setEnabled(not by_variance)
+        self.variance_spin.setEnabled(by_variance)
+        blocked(self.variance_spin, self.variance_spin.setValue, 100.0 * (fit.variance or 0.95))
+        index = [v for v, _ in REPRESENTATIONS].index(fit.representation)
+        blocked(self.representation_combo, self.representation_combo.setCurrentIndex, index)
+        blocked(self.seed_spin, self.seed_spin.setValue, fit.seed)
+
+    def show_decomposition(self) -> None:
+        s, d = self.session, self.session.decomposition
+        if s.fit_pending:
+            text = "Decomposing\u2026" if self.progress.isVisible() else "Waiting for the decomposition"
+        elif d is None:
+            text = "Open two clips to decompose them"
+        else:
+            state = "converged" if d.converged_ else "did NOT converge"
+            text = (
+                f"{d.n_components_} components explain {100 * d.explained_variance_:.1f} % of the variance;"
+                f" FastICA {state} in {d.n_iter_} iterations."
+            )
+            if d.notes_:
+                text += "<br><i>" + "<br>".join(d.notes_) + "</i>"
+        self.fit_label.setText(text)
+        self.show_components()
+        self.show_scale()
+
+    # ------------------------------------------------------------------ components
+    def _components_group(self) -> QGroupBox:
+        g = _Group("Style components")
+        self.ticked_label = QLabel()
+        self.ticked_label.setWordWrap(True)
+        self.ticked_label.setToolTip("Tick components in their viewports; the ticked ones are transferred")
+        g.form.addRow(self.ticked_label)
+        row = QHBoxLayout()
+        self.suggest_button = QPushButton("Tick suggested")
+        self.suggest_button.setToolTip("Tick the components marked \u2605, which separate the clips most")
+        self.suggest_button.clicked.connect(self._tick_suggested)
+        self.merge_button = QPushButton("Merge ticked")
+        self.merge_button.setToolTip("Show the ticked components together in a new viewport (paper eq. 4)")
+        self.merge_button.clicked.connect(lambda: self._guard(self.session.merge_ticked))
+        row.addWidget(self.suggest_button)
+        row.addWidget(self.merge_button)
+        g.form.addRow(row)
+        return g
+
+    def _tick_suggested(self) -> None:
+        d = self.session.decomposition
+        if d is not None:
+            self._guard(self.session.set_ticked, d.suggested_)
+
+    def show_components(self) -> None:
+        s = self.session
+        ready = s.decomposition is not None and not s.fit_pending
+        ticked = s.ticked
+        if not ready:
+            self.ticked_label.setText("\u2014")
+        elif ticked:
+            names = ", ".join(str(i + 1) for i in ticked)
+            self.ticked_label.setText(f"Transferring component{'s' if len(ticked) > 1 else ''} <b>{names}</b>")
+        else:
+            self.ticked_label.setText("Nothing ticked: the results are the clips unchanged")
+        self.suggest_button.setEnabled(ready)
+        self.merge_button.setEnabled(ready and len(ticked) >= 2)
+
+    # ------------------------------------------------------------------ transfer
+    def _transfer_group(self) -> QGroupBox:
+        g = _Group("Transfer")
+        self.direction_combo = QComboBox()
+        for value, text in DIRECTIONS:
+            self.direction_combo.addItem(text, value)
+        self.direction_combo.setToolTip("Which clip receives the other's style; the result keeps its base's timing")
+        self.direction_combo.currentIndexChanged.connect(
+            lambda i: self._guard(self.session.set_direction, DIRECTIONS[i][0])
+        )
+        g.form.addRow("Direction", self.direction_combo)
+        self.warp_combo = QComboBox()
+        self.warp_combo.setEditable(True)
+        self.warp_combo.setInsertPolicy(QComboBox.InsertPolicy.NoInsert)
+        self.warp_combo.setToolTip(
+            "Degree of freedom the clips are aligned on by dynamic time warping; auto picks the"
+            " hip swing. Type to search."
+        )
+        self.warp_combo.activated.connect(lambda _i: self._warp_chosen())
+        self.warp_combo.lineEdit().editingFinished.connect(self._warp_chosen)
+        g.form.addRow("Warp DOF", self.warp_combo)
+        g.form.addRow("Amount", self._amount_row())
+        self.cutoff_spin = QDoubleSpinBox()
+        self.cutoff_spin.setRange(0.0, 30.0)
+        self.cutoff_spin.setSingleStep(0.5)
+        self.cutoff_spin.setDecimals(1)
+        self.cutoff_spin.setSuffix(" Hz")
+        self.cutoff_spin.setSpecialValueText("off")
+        self.cutoff_spin.setKeyboardTracking(False)
+        self.cutoff_spin.setToolTip("Zero-phase low-pass of the transferred change (removes warp jitter); 0 = off")
+        self.cutoff_spin.valueChanged.connect(lambda v: self._guard(self.session.set_cutoff, v or None))
+        self.feet_box = QCheckBox("Keep foot contacts")
+        self.feet_box.setToolTip("Pin the base's planted feet so the result does not skate")
+        self.feet_box.toggled.connect(lambda on: self._guard(self.session.set_keep_feet, on))
+        row = QHBoxLayout()
+        row.addWidget(self.cutoff_spin)
+        row.addWidget(self.feet_box)
+        g.form.addRow("Low-pass", row)
+        self.mask_combo = QComboBox()
+        for value, text in MASKS:
+            self.mask_combo.addItem(text, value)
+        self.mask_combo.setToolTip("Apply the style to the whole body, the upper or lower body, or chosen joints")
+        self.mask_combo.activated.connect(self._mask_chosen)
+        g.form.addRow("Body", self.mask_combo)
+        self.report_label = QLabel()
+        self.report_label.setWordWrap(True)
+        self.report_label.setObjectName("Note")
+        self.report_label.setToolTip("Quality report of the result")
+        g.form.addRow(self.report_label)
+        return g
+
+    def _amount_row(self) -> QWidget:
+        w = QWidget()
+        row = QHBoxLayout(w)
+        row.setContentsMargins(0, 0, 0, 0)
+        self.amount_slider = QSlider(Qt.Orientation.Horizontal)
+        self.amount_slider.setRange(-_AMOUNT_STEPS, 2 * _AMOUNT_STEPS)
+        self.amount_slider.setTickPosition(QSlider.TickPosition.TicksBelow)
+        self.amount_slider.setTickInterval(_AMOUNT_STEPS // 2)
+        self.amount_slider.setToolTip(
+            "How much style: 0 = the base unchanged, 1 = full transfer, above 1 exaggerates,"
+            " below 0 moves away from the style"
+        )
+        self.amount_slider.valueChanged.connect(self._slider_moved)
+        self.amount_slider.sliderReleased.connect(
+            lambda: self._guard(self.session.set_amount, self.amount_slider.value() / _AMOUNT_STEPS)
+        )
+        self.amount_spin = QDoubleSpinBox()
+        self.amount_spin.setRange(-1.0, 2.0)
+        self.amount_spin.setSingleStep(0.05)
+        self.amount_spin.setDecimals(2)
+        self.amount_spin.setKeyboardTracking(False)
+        self.amount_spin.setToolTip("Amount of style, -1 to 2")
+        self.amount_spin.valueChanged.connect(lambda v: self._guard(self.session.set_amount, v))
+        row.addWidget(self.amount_slider, 1)
+        row.addWidget(self.amount_spin)
+        return w
+
+    def _slider_moved(self, value: int) -> None:
+        amount = value / _AMOUNT_STEPS
+        if self.amount_slider.isSliderDown():
+            self._guard(self.session.preview_amount, amount)  # one undo entry per drag
+        else:
+            self._guard(self.session.set_amount, amount)
+
+    def _warp_chosen(self) -> None:
+        text = self.warp_combo.currentText().strip()
+        if text != self.session.state.warp_dof:
+            self._guard(self.session.set_warp_dof, text)
+
+    def _mask_chosen(self, index: int) -> None:
+        value = MASKS[index][0]
+        if value == "joints":
+            self._pick_joints()
+        else:
+            self._guard(self.session.set_mask, [value] if value else None)
+
+    def _pick_joints(self) -> None:
+        motion = self.session.motion("a")
+        if motion is None:
+            return
+        current = self.session.state.mask or ()
+        dialog = JointPicker(motion.skeleton.names, current, self)
+        dialog.accepted.connect(lambda: self._guard(self.session.set_mask, dialog.chosen()))
+        dialog.rejected.connect(self.show_transfer)
+        dialog.open()
+        self.joint_picker = dialog
+
+    def show_amount(self, amount: float) -> None:
+        blocked(self.amount_slider, self.amount_slider.setValue, int(round(amount * _AMOUNT_STEPS)))
+        blocked(self.amount_spin, self.amount_spin.setValue, amount)
+
+    def show_clips(self) -> None:
+        for clip, label in self.clip_labels.items():
+            path = self.session.state.path_a if clip == "a" else self.session.state.path_b
+            colour = css(PALETTE.a if clip == "a" else PALETTE.b)
+            name = Path(path).name if path else "<i>none</i>"
+            label.setText(f"<span style='color:{colour}'>\u25cf</span> {name}")
+            label.setToolTip(path or "No clip open")
+        ready = self.session.has_clips
+        for w in (self.swap_button, self.export_button, self.export_all_button, self.save_button):
+            w.setEnabled(ready)
+        names = ["auto"] + self.session.warp_dof_names()
+        self.warp_combo.blockSignals(True)
+        self.warp_combo.clear()
+        self.warp_combo.addItems(names)
+        completer = QCompleter(names, self.warp_combo)
+        completer.setCaseSensitivity(Qt.CaseSensitivity.CaseInsensitive)
+        completer.setFilterMode(Qt.MatchFlag.MatchContains)
+        self.warp_combo.setCompleter(completer)
+        self.warp_combo.blockSignals(False)
+        self.show_transfer()
+
+    def show_transfer(self) -> None:
+        st = self.session.state
+        index = [v for v, _ in DIRECTIONS].index(st.direction)
+        blocked(self.direction_combo, self.direction_combo.setCurrentIndex, index)
+        blocked(self.warp_combo, self.warp_combo.setCurrentText, st.warp_dof)
+        blocked(self.cutoff_spin, self.cutoff_spin.setValue, st.cutoff_hz or 0.0)
+        blocked(self.feet_box, self.feet_box.setChecked, st.keep_feet)
+        if st.mask is None:
+            mask_index = 0
+        elif st.mask in (("upper",), ("lower",)):
+            mask_index = 1 if st.mask == ("upper",) else 2
+        else:
+            mask_index = 3
+        blocked(self.mask_combo, self.mask_combo.setCurrentIndex, mask_index)
+        tip = "Joints: " + ", ".join(st.mask) if mask_index == 3 else MASKS[mask_index][1]
+        self.mask_combo.setToolTip(f"{tip}. Apply the style to the whole body, the upper or lower body, or chosen joints")
+
+    def show_report(self, text: str) -> None:
+        self.report_label.setText(text)
+
+    # ------------------------------------------------------------------ scale
+    def _scale_group(self) -> QGroupBox:
+        g = _Group("Scale a component within its clip")
+        row = QHBoxLayout()
+        self.scale_component = QComboBox()
+        self.scale_component.setToolTip("The component to scale")
+        self.scale_clip = QComboBox()
+        self.scale_clip.addItem("in A", "a")
+        self.scale_clip.addItem("in B", "b")
+        self.scale_clip.setToolTip("The clip whose own component is scaled; the result appears as a new viewport")
+        self.scale_spin = QDoubleSpinBox()
+        self.scale_spin.setRange(-1.0, 3.0)
+        self.scale_spin.setSingleStep(0.1)
+        self.scale_spin.setDecimals(2)
+        self.scale_spin.setPrefix("\u00d7 ")
+        self.scale_spin.setKeyboardTracking(False)
+        self.scale_spin.setToolTip("1 = unchanged, 0 = the component removed, 2 = doubled")
+        self.scale_spin.valueChanged.connect(self._scale_changed)
+        self.scale_component.currentIndexChanged.connect(lambda _i: self.show_scale())
+        self.scale_clip.currentIndexChanged.connect(lambda _i: self.show_scale())
+        for w in (self.scale_component, self.scale_clip, self.scale_spin):
+            row.addWidget(w)
+        g.form.addRow(row)
+        self.scale_label = QLabel()
+        self.scale_label.setObjectName("Note")
+        self.scale_label.setWordWrap(True)
+        g.form.addRow(self.scale_label)
+        return g
+
+    def _scale_changed(self, factor: float) -> None:
+        i = self.scale_component.currentIndex()
+        if i >= 0:
+            self._guard(self.session.set_scale, self.scale_clip.currentData(), i, factor)
+
+    def show_scale(self) -> None:
+        s = self.session
+        k = 0 if s.fit_pending else s.num_components
+        if self.scale_component.count() != k:
+            self.scale_component.blockSignals(True)
+            self.scale_component.clear()
+            self.scale_component.addItems([f"Component {i + 1}" for i in range(k)])
+            self.scale_component.blockSignals(False)
+        for w in (self.scale_component, self.scale_clip, self.scale_spin):
+            w.setEnabled(k > 0)
+        factor = s.scales.get((self.scale_clip.currentData(), self.scale_component.currentIndex()), 1.0)
+        blocked(self.scale_spin, self.scale_spin.setValue, factor)
+        active = [f"{i + 1} in {c.upper()} \u00d7{f:g}" for (c, i), f in sorted(s.scales.items())]
+        self.scale_label.setText("Scaled: " + ", ".join(active) if active else "No component scaled")
+
+    def show_all(self) -> None:
+        self.show_fit()
+        self.show_clips()
+        self.show_amount(self.session.state.amount)
+        self.show_decomposition()
+
+
+class JointPicker(QDialog):
+    """Tick the joints whose subtrees receive the style."""
+
+    def __init__(self, names: list[str], chosen: tuple[str, ...], parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setWindowTitle("Joints that get the style")
+        layout = QVBoxLayout(self)
+        layout.addWidget(QLabel("Each ticked joint's whole subtree gets the style:"))
+        self.list = QListWidget(self)
+        for name in names:
+            item = QListWidgetItem(name, self.list)
+            item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
+            item.setCheckState(Qt.CheckState.Checked if name in chosen else Qt.CheckState.Unchecked)
+        layout.addWidget(self.list)
+        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
+        buttons.accepted.connect(self.accept)
+        buttons.rejected.connect(self.reject)
+        layout.addWidget(buttons)
+
+    def chosen(self) -> list[str]:
+        items = (self.list.item(i) for i in range(self.list.count()))
+        return [it.text() for it in items if it.checkState() == Qt.CheckState.Checked]

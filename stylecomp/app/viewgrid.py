@@ -1,0 +1,239 @@
+"""The grid of skeleton viewports: clips, results, the sum, every component and every merge.
+
+Each :class:`ViewTile` is a header (tick box, title, variance share and separation, a badge
+for suggested style components, which half of the joined clip is playing) over one
+:class:`~stylecomp.app.viewport.SkeletonViewport`. :class:`ViewGrid` keeps one tile per
+:class:`ViewKey` and reflows them into the number of columns that gives the largest tiles,
+so 2 to 10 components fit a 1600x1000 window without scrolling. Tiles are reused across
+refits (a GL context per tile is expensive to make).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import (
+    QCheckBox,
+    QFrame,
+    QGridLayout,
+    QHBoxLayout,
+    QLabel,
+    QMenu,
+    QSizePolicy,
+    QToolButton,
+    QVBoxLayout,
+    QWidget,
+)
+
+from stylecomp.render.palette import PALETTE, RGB
+
+from .viewport import SkeletonViewport
+
+Kind = Literal["clip", "result", "sum", "component", "merge"]
+Timing = Literal["a", "b", "ab"]
+
+# Tiles aim at this width:height; the reflow picks the column count that makes them largest.
+TILE_ASPECT = 1.25
+# Below this a tile is too small to read a pose; the grid then shrinks the header instead.
+MIN_TILE = 150
+
+
+@dataclass(frozen=True)
+class ViewKey:
+    """Identifies a tile: ``ViewKey("component", 2)``, ``ViewKey("merge", (0, 1))``, ..."""
+
+    kind: Kind
+    ident: object = None
+
+
+def css(rgb: RGB) -> str:
+    return "#%02x%02x%02x" % tuple(int(round(255 * c)) for c in rgb)
+
+
+class ViewTile(QFrame):
+    """One viewport with its header. Signals carry the tile's key."""
+
+    ticked = Signal(object, bool)
+    gif_requested = Signal(object)
+    remove_requested = Signal(object)
+
+    def __init__(self, key: ViewKey, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.key = key
+        self.timing: Timing = "ab"
+        self.colour: RGB = PALETTE.sum
+        self.setObjectName("ViewTile")
+        self.setFrameShape(QFrame.Shape.StyledPanel)
+        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Ignored)
+        self._build()
+
+    def _build(self) -> None:
+        self.view = SkeletonViewport(self)
+        self.view.setMinimumSize(60, 60)
+        layout = QVBoxLayout(self)
+        layout.setContentsMargins(3, 3, 3, 3)
+        layout.setSpacing(2)
+        header = QHBoxLayout()
+        header.setSpacing(6)
+        self.check = QCheckBox(self)
+        self.check.setToolTip("Tick to transfer this component (its style) between the clips")
+        self.check.toggled.connect(lambda on: self.ticked.emit(self.key, on))
+        self.check.setVisible(self.key.kind in ("component", "merge"))
+        header.addWidget(self.check)
+        self.title = QLabel(self)
+        self.title.setTextFormat(Qt.TextFormat.RichText)
+        self.title.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.title.setMinimumWidth(40)
+        header.addWidget(self.title, 1)
+        self.badge = QLabel("\u2605 style", self)
+        self.badge.setObjectName("Badge")
+        self.badge.setToolTip("Suggested style component: it separates the two clips most clearly")
+        self.badge.hide()
+        header.addWidget(self.badge)
+        self.half = QLabel(self)
+        self.half.setObjectName("Half")
+        self.half.setToolTip("Which clip's half of the joined motion is playing")
+        self.half.setVisible(self.key.kind in ("component", "merge", "sum"))
+        header.addWidget(self.half)
+        self.menu_button = QToolButton(self)
+        self.menu_button.setText("\u22ef")
+        self.menu_button.setAutoRaise(True)
+        self.menu_button.setToolTip("View options: fit, follow, export a GIF preview")
+        self.menu_button.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
+        self.menu_button.setMenu(self._menu())
+        header.addWidget(self.menu_button)
+        layout.addLayout(header)
+        # Numbers go on their own line: beside the title they overflow a tile 250 px wide.
+        self.stats = QLabel(self)
+        self.stats.setObjectName("Stats")
+        self.stats.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        layout.addWidget(self.stats)
+        layout.addWidget(self.view, 1)
+
+    def _menu(self) -> QMenu:
+        menu = QMenu(self)
+        menu.addAction("Fit view", lambda: self.view.fit()).setToolTip("Frame the whole clip")
+        self.follow_action = menu.addAction("Follow the character")
+        self.follow_action.setCheckable(True)
+        self.follow_action.toggled.connect(self.view.set_follow)
+        menu.addAction("Export GIF preview\u2026", lambda: self.gif_requested.emit(self.key))
+        if self.key.kind == "merge":
+            menu.addAction("Remove this merge", lambda: self.remove_requested.emit(self.key))
+        return menu
+
+    # ------------------------------------------------------------------ content
+    def set_title(self, text: str, colour: RGB, tip: str) -> None:
+        self.colour = colour
+        self.title.setText(f"<span style='color:{css(colour)}'>\u25cf</span> <b>{text}</b>")
+        self.setToolTip(tip)
+        self.title.setToolTip(tip)
+
+    def set_stats(self, text: str, tip: str = "") -> None:
+        self.stats.setText(text)
+        self.stats.setToolTip(tip)
+
+    def set_checked(self, on: bool) -> None:
+        """Show the model's tick without echoing it back."""
+        self.check.blockSignals(True)
+        self.check.setChecked(on)
+        self.check.blockSignals(False)
+        self.setProperty("ticked", on)
+        self.style().unpolish(self)
+        self.style().polish(self)
+
+    def set_suggested(self, on: bool) -> None:
+        self.badge.setVisible(on)
+
+    def set_points(self, points: np.ndarray, parents: np.ndarray, follow: bool, fit: bool) -> None:
+        self.view.set_skeleton(parents)
+        self.view.set_clip(points, self.colour)
+        self.follow_action.blockSignals(True)
+        self.follow_action.setChecked(follow)
+        self.follow_action.blockSignals(False)
+        self.view.set_follow(follow)
+        if fit:
+            self.view.fit()
+
+    def set_frame(self, frame: int, half: str | None) -> None:
+        self.view.set_frame(frame)
+        if half is not None:
+            colour = PALETTE.a if half == "a" else PALETTE.b
+            self.half.setText(f"<span style='color:{css(colour)}'>\u25b6 {half.upper()}</span>")
+
+
+class ViewGrid(QWidget):
+    """Tiles in a grid that reflows to the space it has."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._layout = QGridLayout(self)
+        self._layout.setContentsMargins(0, 0, 0, 0)
+        self._layout.setSpacing(4)
+        self.tiles: dict[ViewKey, ViewTile] = {}
+        self._order: list[ViewKey] = []
+        self._columns = 0
+
+    def sync(self, keys: list[ViewKey]) -> tuple[list[ViewTile], list[ViewKey]]:
+        """Show exactly ``keys`` in this order; returns (new tiles, removed keys)."""
+        new = []
+        for key in keys:
+            if key not in self.tiles:
+                self.tiles[key] = ViewTile(key, self)
+                new.append(self.tiles[key])
+        removed = [k for k in self.tiles if k not in keys]
+        for key in removed:
+            tile = self.tiles.pop(key)
+            self._layout.removeWidget(tile)
+            tile.hide()
+            tile.deleteLater()
+        if keys != self._order or new or removed:
+            self._order = list(keys)
+            self._columns = 0
+            self._reflow()
+        return new, removed
+
+    @staticmethod
+    def best_columns(n: int, width: float, height: float, aspect: float = TILE_ASPECT) -> int:
+        """Column count giving the largest tiles of ``aspect`` for ``n`` tiles in width x height."""
+        best, best_size = 1, -1.0
+        if n <= 0:
+            return 1
+        for cols in range(1, n + 1):
+            rows = math.ceil(n / cols)
+            size = min(width / cols / aspect, height / rows)
+            if size > best_size + 1e-9:
+                best, best_size = cols, size
+        return best
+
+    def _reflow(self) -> None:
+        n = len(self._order)
+        cols = self.best_columns(n, max(self.width(), 1), max(self.height(), 1))
+        if cols == self._columns:
+            return
+        self._columns = cols
+        for tile in self.tiles.values():
+            self._layout.removeWidget(tile)
+        for i in range(self._layout.columnCount()):
+            self._layout.setColumnStretch(i, 0)
+        for i in range(self._layout.rowCount()):
+            self._layout.setRowStretch(i, 0)
+        for i, key in enumerate(self._order):
+            r, c = divmod(i, cols)
+            self._layout.addWidget(self.tiles[key], r, c)
+            self.tiles[key].show()
+        for c in range(cols):
+            self._layout.setColumnStretch(c, 1)
+        for r in range(math.ceil(n / cols) if n else 0):
+            self._layout.setRowStretch(r, 1)
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 - Qt override
+        super().resizeEvent(event)
+        self._reflow()
+
+    @property
+    def columns(self) -> int:
+        return self._columns

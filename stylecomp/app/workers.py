@@ -1,0 +1,79 @@
+"""Run slow work (fits, exports) off the GUI thread and hand the result back to it.
+
+A :class:`Task` is a ``QRunnable`` on the global ``QThreadPool``; its ``done`` and ``failed``
+signals live on a ``QObject`` created on the GUI thread, so Qt queues their delivery to the
+GUI thread, where the session model may be touched. The function itself must not touch the
+session or any widget.
+"""
+
+from __future__ import annotations
+
+import traceback
+from collections.abc import Callable
+from typing import Any
+
+from PySide6.QtCore import QObject, QRunnable, QThreadPool, Signal
+
+
+class _Signals(QObject):
+    done = Signal(object)
+    failed = Signal(object)  # the exception
+    finished = Signal()
+
+
+class Task(QRunnable):
+    """``fn()`` in a worker thread; ``done(result)`` or ``failed(exception)`` on the GUI thread."""
+
+    def __init__(self, fn: Callable[[], Any]) -> None:
+        super().__init__()
+        self._fn = fn
+        self.signals = _Signals()
+        # The pool must not delete the runnable while its signals may still be queued.
+        self.setAutoDelete(False)
+
+    def run(self) -> None:  # worker thread
+        try:
+            result = self._fn()
+        except Exception as exc:  # noqa: BLE001 - every failure must reach the user
+            exc.__traceback_text__ = traceback.format_exc()
+            self.signals.failed.emit(exc)
+        else:
+            self.signals.done.emit(result)
+        finally:
+            self.signals.finished.emit()
+
+
+class TaskRunner(QObject):
+    """Starts tasks and keeps them alive until they finish; counts the ones running."""
+
+    busy_changed = Signal(bool)
+
+    def __init__(self, parent: QObject | None = None) -> None:
+        super().__init__(parent)
+        self._running: set[Task] = set()
+        self._pool = QThreadPool.globalInstance()
+
+    @property
+    def busy(self) -> bool:
+        return bool(self._running)
+
+    def start(self, fn: Callable[[], Any], done: Callable[[Any], None], failed: Callable[[Exception], None]) -> Task:
+        task = Task(fn)
+        task.signals.done.connect(done)
+        task.signals.failed.connect(failed)
+        task.signals.finished.connect(lambda: self._finish(task))
+        was_busy = self.busy
+        self._running.add(task)
+        if not was_busy:
+            self.busy_changed.emit(True)
+        self._pool.start(task)
+        return task
+
+    def _finish(self, task: Task) -> None:
+        self._running.discard(task)
+        if not self._running:
+            self.busy_changed.emit(False)
+
+    def wait(self, msecs: int = 30000) -> bool:
+        """Block until every task is done (for shutdown and tests)."""
+        return self._pool.waitForDone(msecs)
