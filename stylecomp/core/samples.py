@@ -208,7 +208,7 @@ class Gait:
 
 GAITS: dict[str, Gait] = {
     "walk": Gait(
-        cycle_frames=33, cycles=4, stride=128.0, duty=0.61, hip_height=91.5, bob=2.5, sway=2.0,
+        cycle_frames=33, cycles=4, stride=128.0, duty=0.61, hip_height=91.0, bob=2.5, sway=2.0,
         step_width=14.0, toe_out=6.0, knee_out=0.0, lift=5.0, lift_peak=0.4, swing_lag=1.0,
         heel_strike=18.0, toe_off=35.0, heel_roll=0.15, toe_roll=0.4, foot_reach=-6.0,
         pelvis_tilt=4.0, pelvis_yaw=5.0, pelvis_roll=3.0,
@@ -218,9 +218,9 @@ GAITS: dict[str, Gait] = {
         pronation=0.0, wrist=8.0, finger_curl=15.0,
     ),
     "sneak": Gait(
-        cycle_frames=51, cycles=3, stride=88.0, duty=0.7, hip_height=81.0, bob=1.2, sway=3.0,
-        step_width=18.0, toe_out=8.0, knee_out=8.0, lift=4.0, lift_peak=0.4, swing_lag=1.0,
-        heel_strike=6.0, toe_off=28.0, heel_roll=0.1, toe_roll=0.35, foot_reach=-2.0,
+        cycle_frames=51, cycles=3, stride=88.0, duty=0.7, hip_height=80.5, bob=1.2, sway=3.0,
+        step_width=18.0, toe_out=8.0, knee_out=8.0, lift=3.0, lift_peak=0.4, swing_lag=1.0,
+        heel_strike=6.0, toe_off=22.0, heel_roll=0.1, toe_roll=0.35, foot_reach=-2.0,
         pelvis_tilt=14.0, pelvis_yaw=6.0, pelvis_roll=2.0,
         spine_bend=26.0, spine_bounce=1.0, thorax_yaw=5.0, neck_bend=-14.0, head_bend=-12.0,
         clavicle_lift=10.0, clavicle_forward=12.0,
@@ -229,12 +229,12 @@ GAITS: dict[str, Gait] = {
     ),
     "run": Gait(
         cycle_frames=21, cycles=7, stride=220.0, duty=0.32, hip_height=88.0, bob=3.0, sway=1.5,
-        step_width=8.0, toe_out=4.0, knee_out=0.0, lift=13.0, lift_peak=0.4, swing_lag=1.3,
+        step_width=8.0, toe_out=4.0, knee_out=0.0, lift=4.0, lift_peak=0.4, swing_lag=1.0,
         heel_strike=4.0, toe_off=32.0, heel_roll=0.1, toe_roll=0.45, foot_reach=-8.0,
         pelvis_tilt=10.0, pelvis_yaw=8.0, pelvis_roll=4.0,
         spine_bend=12.0, spine_bounce=1.5, thorax_yaw=8.0, neck_bend=-6.0, head_bend=-4.0,
         clavicle_lift=4.0, clavicle_forward=4.0,
-        arm_down=75.0, arm_forward=0.0, arm_swing=32.0, elbow=90.0, elbow_swing=14.0,
+        arm_down=75.0, arm_forward=0.0, arm_swing=36.0, elbow=90.0, elbow_swing=14.0,
         pronation=0.0, wrist=10.0, finger_curl=55.0,
     ),
     "oldwalk": Gait(
@@ -245,7 +245,7 @@ GAITS: dict[str, Gait] = {
         spine_bend=30.0, spine_bounce=0.5, thorax_yaw=2.0, neck_bend=12.0, head_bend=-34.0,
         clavicle_lift=2.0, clavicle_forward=8.0,
         arm_down=78.0, arm_forward=0.0, arm_swing=6.0, elbow=25.0, elbow_swing=4.0,
-        pronation=0.0, wrist=15.0, finger_curl=35.0, tremor_hz=5.0, tremor=5.0,
+        pronation=0.0, wrist=15.0, finger_curl=35.0, tremor_hz=5.0, tremor=7.0,
     ),
 }
 
@@ -258,7 +258,8 @@ def _joint_table() -> list[tuple[str, str | None, tuple[float, float, float]]]:
         for side, sign in (("Left", 1.0), ("Right", -1.0)):
             for name, parent, (x, y, z) in part:
                 parent_name = parent if parent in {"Hips", "Spine2"} else side + parent
-                table.append((side + name, parent_name, (sign * x, y, z)))
+                # + 0.0 keeps a mirrored zero from being written as -0.0.
+                table.append((side + name, parent_name, (sign * x + 0.0, y, z)))
     return table
 
 
@@ -279,7 +280,7 @@ def sample_skeleton() -> Skeleton:
         if base in _ENDS:
             x, y, z = _ENDS[base]
             end_parents.append(names.index(name))
-            end_offsets.append((-x if name.startswith("Right") else x, y, z))
+            end_offsets.append((-x + 0.0 if name.startswith("Right") else x, y, z))
     return Skeleton(names, parents, [o for _, _, o in table], channels, end_parents, end_offsets)
 
 
@@ -359,10 +360,13 @@ def _footprint(g: Gait, side: float, offset: float, step: np.ndarray) -> np.ndar
     return ankle + _rot("Y", side * g.toe_out).apply(_BALL)
 
 
-def _foot(g: Gait, side: float, phase: np.ndarray) -> tuple[np.ndarray, Rotation, np.ndarray]:
+def _foot(
+    g: Gait, side: float, phase: np.ndarray, hip: np.ndarray, leg: float
+) -> tuple[np.ndarray, Rotation, np.ndarray]:
     """Ankle target (F, 3), world foot rotation, and toe pitch (F,) of one foot.
 
-    ``side`` is +1 for the left foot (heel strike at phase 0), -1 for the right (phase 0.5).
+    ``side`` is +1 for the left foot (heel strike at phase 0), -1 for the right (phase 0.5);
+    ``hip`` (F, 3) is that side's hip joint and ``leg`` the thigh plus shin length, cm.
     """
     offset = 0.0 if side > 0 else 0.5
     tau = phase - offset
@@ -378,7 +382,9 @@ def _foot(g: Gait, side: float, phase: np.ndarray) -> tuple[np.ndarray, Rotation
     u = np.where(stance, 0.0, (local - g.duty) / (1.0 - g.duty))
     heel_pitch = g.heel_strike * (1.0 - _ease(s / g.heel_roll))
     toe_pitch = -g.toe_off * _ease((s - (1.0 - g.toe_roll)) / g.toe_roll)
-    swing_pitch = -g.toe_off + (g.heel_strike + g.toe_off) * _ease(u)
+    # The ankle pulls the toes up early in the swing, for clearance, then sets the heel-strike
+    # angle by landing.
+    swing_pitch = -g.toe_off * (1.0 - _ease(u / 0.45)) + g.heel_strike * _ease(u)
     on_heel = stance & (s < g.heel_roll)
     pitch = np.where(stance, np.where(on_heel, heel_pitch, toe_pitch), swing_pitch)
     rotation = _foot_rotation(yaw, pitch)
@@ -391,11 +397,31 @@ def _foot(g: Gait, side: float, phase: np.ndarray) -> tuple[np.ndarray, Rotation
     # The foot travels late in the swing, as the hip is still catching up.
     ankle_swing = toe_off + (strike - toe_off) * _ease(u**g.swing_lag)[:, None]
     ankle_swing[:, 1] += _lift(g, u)
+    ankle_swing[:, 1] = _within_reach(ankle_swing, hip, REACH * leg, np.sin(np.pi * u))
     ankle = np.where(stance[:, None], ankle_stance, ankle_swing)
 
     # The toes stay flat on the ground while the heel is up, then relax early in the swing.
     toes = np.where(stance, np.minimum(pitch, 0.0), -g.toe_off * (1.0 - _ease(u / 0.35)))
     return ankle, rotation, toes
+
+
+REACH = 0.97  # the swing foot stays within this fraction of the leg's length from the hip
+
+
+def _within_reach(ankle: np.ndarray, hip: np.ndarray, reach: float, window: np.ndarray) -> np.ndarray:
+    """Heights (F,) of swing ankles raised where needed to lie within ``reach`` of the hip.
+
+    Early in the swing the hip has moved on while the foot is still behind; late in the
+    swing the foot is ahead. A pendulum leg lifts the foot then (the heel kick of a run)
+    instead of overstretching, so the height becomes a smooth maximum of the planned one and
+    the lowest within reach. ``window`` (F,) is 0 at the swing's ends, where the plain
+    maximum keeps the foot continuous with the stance.
+    """
+    flat = np.square(ankle[:, [0, 2]] - hip[:, [0, 2]]).sum(axis=1)
+    lowest = hip[:, 1] - np.sqrt(np.maximum(reach**2 - flat, 0.0))
+    planned = ankle[:, 1]
+    soft = 2.0 * window  # cm of rounding at the corner of the maximum
+    return 0.5 * (planned + lowest + np.sqrt((planned - lowest) ** 2 + soft**2))
 
 
 def _lift(g: Gait, u: np.ndarray) -> np.ndarray:
@@ -481,8 +507,8 @@ def _legs(
     thigh_len = float(np.linalg.norm(sk.offsets[sk.index("LeftLeg")]))
     shin_len = float(np.linalg.norm(sk.offsets[sk.index("LeftFoot")]))
     for prefix, side in (("Left", 1.0), ("Right", -1.0)):
-        ankle, foot, toes = _foot(g, side, phase)
         hip = root + hips.apply(sk.offsets[sk.index(prefix + "UpLeg")])
+        ankle, foot, toes = _foot(g, side, phase, hip, thigh_len + shin_len)
         pole_yaw = np.full_like(phase, side * (g.toe_out + g.knee_out))
         pole = _rot("Y", pole_yaw).apply([0.0, 0.0, 1.0])
         thigh, shin, ratio = two_bone_ik(hip, ankle, pole, thigh_len, shin_len)
