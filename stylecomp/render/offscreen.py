@@ -305,17 +305,25 @@ def export_animation(
     if not np.isfinite(fps) or fps <= 0:
         raise StylecompError(f"fps must be positive, got {fps}")
     if suffix == ".gif":
-        # Faster than a GIF can play (a 120 fps capture): keep every k-th frame, so the
-        # preview still plays in real time.
-        step = int(np.ceil(fps / GIF_MAX_FPS - 1e-9))
+        step, gif_fps = gif_rate(fps)
         frames = slice(None, None, step)
-        _write_gif(path, iter_frames(points, parents, size, frames, camera, **kwargs), fps / step)
+        _write_gif(path, iter_frames(points, parents, size, frames, camera, **kwargs), gif_fps)
     elif suffix == ".mp4":
         writer = _mp4_writer(path, size, fps)
         _write_mp4(writer, iter_frames(points, parents, size, None, camera, **kwargs))
     else:
         raise StylecompError(f"{path}: unsupported animation format {suffix or '(none)'!r}; use .gif or .mp4")
     return path
+
+
+def gif_rate(fps: float) -> tuple[int, float]:
+    """``(k, rate)``: a GIF of a clip at ``fps`` keeps every k-th frame and plays at ``rate``.
+
+    Faster than a GIF can play (a 120 fps capture), every k-th frame is kept so the preview
+    still plays in real time: 120 fps -> every 3rd frame at 40 fps.
+    """
+    step = max(int(np.ceil(fps / GIF_MAX_FPS - 1e-9)), 1)
+    return step, fps / step
 
 
 def _write_gif(path: Path, frames: Iterator[np.ndarray], fps: float) -> None:

@@ -1,0 +1,92 @@
+"""``stylecomp render``: a clip as an animated GIF (or MP4) preview, headless.
+
+Renders on a standalone OpenGL context (EGL or GLX, Mesa's software GL is enough); no
+window and no Qt. The camera follows a travelling clip from the side and fits an in-place
+one whole (see :func:`stylecomp.render.framing.auto_camera`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+
+import numpy as np
+
+from stylecomp.core.errors import StylecompError
+
+HELP = "render a clip to an animated GIF or MP4 preview"
+
+DEFAULT_FPS = 30.0  # preview rate when --fps is not given (never above the clip's own)
+MAX_SIDE = 4096
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("clip", type=Path, help="the BVH file to render")
+    parser.add_argument("-o", "--output", type=Path, required=True, help="the .gif or .mp4 to write")
+    parser.add_argument(
+        "--fps", type=float, default=None,
+        help=f"frames per second of the preview (default: the clip's, at most {DEFAULT_FPS:g}); "
+        "the clip is resampled to it",
+    )
+    parser.add_argument("--size", default="480x360", help="image size WIDTHxHEIGHT in pixels (default 480x360)")
+    parser.add_argument(
+        "--frames", default=None, metavar="A:B",
+        help="only frames A to B-1 of the clip, Python slice style (0:120, 30:, :-10)",
+    )
+    parser.add_argument("--up", choices=("y", "z"), default="y", help="the clip's up axis (default y)")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``"640x480"`` -> ``(640, 480)``; a :class:`StylecompError` naming the value otherwise."""
+    match = re.fullmatch(r"\s*(\d+)\s*[xX×]\s*(\d+)\s*", text)
+    if not match:
+        raise StylecompError(f"--size expects WIDTHxHEIGHT such as 480x360, got {text!r}")
+    w, h = int(match.group(1)), int(match.group(2))
+    if not (16 <= w <= MAX_SIDE and 16 <= h <= MAX_SIDE):
+        raise StylecompError(f"--size {w}x{h}: each side must be between 16 and {MAX_SIDE} pixels")
+    return w, h
+
+
+def parse_frames(text: str | None, count: int) -> slice:
+    """``"A:B"`` (either end optional, negatives from the end) -> a slice of ``count`` frames."""
+    if text is None:
+        return slice(None)
+    match = re.fullmatch(r"\s*(-?\d+)?\s*:\s*(-?\d+)?\s*", text)
+    if not match:
+        raise StylecompError(f"--frames expects A:B such as 0:120, got {text!r}")
+    start, stop = (int(g) if g is not None else None for g in match.groups())
+    frames = slice(start, stop)
+    if len(range(count)[frames]) == 0:
+        raise StylecompError(f"--frames {text} selects no frames of a clip of {count} frames")
+    return frames
+
+
+def run(args: argparse.Namespace) -> int:
+    from stylecomp.core.kinematics import point_parents, world_positions
+    from stylecomp.core.resample import resample
+    from stylecomp.io.bvh import load_motion
+    from stylecomp.render import export_animation
+    from stylecomp.render.offscreen import gif_rate
+
+    size = parse_size(args.size)
+    if args.output.suffix.lower() not in (".gif", ".mp4"):
+        raise StylecompError(f"{args.output}: unsupported output format; use .gif or .mp4")
+    if args.fps is not None and not (np.isfinite(args.fps) and args.fps > 0):
+        raise StylecompError(f"--fps must be a positive number, got {args.fps:g}")
+    motion = load_motion(args.clip)
+    if motion.num_frames == 0:
+        raise StylecompError(f"{args.clip}: the clip has no frames")
+    motion = motion[parse_frames(args.frames, motion.num_frames)]
+    fps = args.fps if args.fps is not None else min(motion.fps, DEFAULT_FPS)
+    if abs(fps - motion.fps) > 1e-6 * motion.fps and motion.num_frames > 1:
+        motion = resample(motion, fps)
+    points = world_positions(motion, end_sites=True)
+    parents = point_parents(motion.skeleton)
+    export_animation(points, parents, args.output, fps, size, up=args.up)
+    count, rate = len(points), fps
+    if args.output.suffix.lower() == ".gif":
+        step, rate = gif_rate(fps)
+        count = len(range(0, count, step))
+    print(f"wrote {args.output}: {count} frames at {rate:.4g} fps, {size[0]}x{size[1]}")
+    return 0
