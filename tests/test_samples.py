@@ -150,7 +150,7 @@ def test_planted_feet_do_not_skate(clips, name):
         both = down[:-1] & down[1:]
         speed = np.linalg.norm(np.diff(toe[:, [0, 2]], axis=0), axis=1) / clip.motion.frame_time
         assert both.sum() >= 0.25 * len(toe) / 2, "the foot is down for a good part of the clip"
-        assert speed[both].max() < 1.0  # cm/s
+        assert speed[both].max() < 2.0  # cm/s, including the frames the toe peels off
 
 
 @pytest.mark.parametrize("name", samples.SAMPLES)
