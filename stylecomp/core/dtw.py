@@ -35,6 +35,7 @@ import difflib
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 from scipy.spatial.distance import cdist
 from scipy.ndimage import gaussian_filter1d, maximum_filter1d, minimum_filter1d
 
@@ -49,6 +50,14 @@ VELOCITY_WEIGHT = 0.5
 _EXACT_CELLS = 1 << 20
 # A side is halved only while it is longer than this (a very short side stays as it is).
 _MIN_COARSE = 32
+# Coarsening keeps at least this many samples per period of the content it keeps ...
+_SAMPLES_PER_PERIOD = 8
+# ... allowing this share of the signal's energy at shorter periods to be averaged away.
+_ALIAS_ENERGY = 0.25
+# The coarsest level of a long pair is solved inside a band of at most this many cells ...
+_BAND_CELLS = 1 << 24
+# ... but never narrower than this fraction of the longer side.
+_MIN_BAND = 0.02
 # Half-width (frames) by which a projected coarse path is widened at each finer level.
 _RADIUS = 8
 # Rows per pinned segment at the finer levels.
@@ -229,8 +238,12 @@ def style_time_from_path(path: np.ndarray, num_base: int, smoothing: float = _TI
     counts = np.bincount(path[:, 0], minlength=num_base)
     sums = np.bincount(path[:, 0], weights=path[:, 1], minlength=num_base)
     t = sums / np.maximum(counts, 1)
-    if smoothing > 0 and num_base > 2:
-        t = gaussian_filter1d(t, smoothing, mode="nearest")
+    pad = int(np.ceil(4 * smoothing))
+    if smoothing > 0 and num_base > pad + 1:
+        # Point reflection at the ends keeps a straight run straight up to the last frame
+        # (an even reflection would bend it); it keeps a monotonic sequence monotonic.
+        ext = np.concatenate([2 * t[0] - t[pad:0:-1], t, 2 * t[-1] - t[-2:-pad - 2:-1]])
+        t = gaussian_filter1d(ext, smoothing, mode="nearest")[pad:-pad]
     t = np.maximum.accumulate(t)
     return np.clip(t, 0.0, float(path[-1, 1]))
 
@@ -240,13 +253,21 @@ def dtw_path(x: np.ndarray, y: np.ndarray, band: float | None = None,
              radius: int = _RADIUS, exact_cells: int = _EXACT_CELLS) -> np.ndarray:
     """Optimal monotone alignment of two multi-dimensional signals.
 
+    Small problems are solved exactly. Larger ones are solved coarse-to-fine: both signals
+    are averaged down by a power of two, but only as far as their spectra allow (a gait
+    averaged over more than an eighth of its cycle aliases, and a coarse path would then slip
+    whole cycles that no later level can repair); the coarsest level is solved exactly,
+    within a Sakoe-Chiba band around the diagonal when it is still large, and each finer
+    level only near the projected path.
+
     Parameters
     ----------
     x : ndarray of shape (N, d)
     y : ndarray of shape (M, d)
     band : float, optional
         Sakoe-Chiba half-width around the straight diagonal as a fraction of ``max(N, M)``,
-        applied to the exact (coarsest) level.
+        applied to the coarsest level. Long clips get one anyway, as wide as
+        ``_BAND_CELLS`` allows and at least ``_MIN_BAND`` of their length.
     radius : int
         Frames by which a coarse path is widened at each finer level.
     exact_cells : int
@@ -263,14 +284,23 @@ def dtw_path(x: np.ndarray, y: np.ndarray, band: float | None = None,
     n, m = len(x), len(y)
     if n == 0 or m == 0:
         raise ValueError("dtw_path needs two non-empty signals")
-    if n * m <= exact_cells or (n <= _MIN_COARSE and m <= _MIN_COARSE):
-        if band is None:
+    halvings = int(np.log2(min(_max_coarsening(x), _max_coarsening(y))))
+    return _multiscale(x, y, band, radius, exact_cells, halvings)
+
+
+def _multiscale(x, y, band, radius, exact_cells, halvings) -> np.ndarray:
+    n, m = len(x), len(y)
+    small = n * m <= exact_cells or (n <= _MIN_COARSE and m <= _MIN_COARSE)
+    if small or halvings == 0:
+        if band is None and small:
             return _solve_full(x, y)
-        lo, hi = _band_window(n, m, band)
-        return _solve_window(x, y, lo, hi, np.array([0, n - 1]), np.array([0, m - 1]))
+        if not small:
+            # Still too large and no coarser level to be had: a band bounds time and memory.
+            band = max(band or 0.0, _MIN_BAND, 0.5 * _BAND_CELLS / (n * max(n, m)))
+        return _solve_band(x, y, *_band_window(n, m, band))
     fx = 2 if n > _MIN_COARSE else 1
     fy = 2 if m > _MIN_COARSE else 1
-    coarse = dtw_path(_coarsen(x, fx), _coarsen(y, fy), band, radius, exact_cells)
+    coarse = _multiscale(_coarsen(x, fx), _coarsen(y, fy), band, radius, exact_cells, halvings - 1)
     lo_core, hi_core = _project(coarse, fx, fy, n, m)
     lo = np.maximum(minimum_filter1d(lo_core, 2 * radius + 1, mode="nearest") - radius, 0)
     hi = np.minimum(maximum_filter1d(hi_core, 2 * radius + 1, mode="nearest") + radius, m - 1)
@@ -278,6 +308,24 @@ def dtw_path(x: np.ndarray, y: np.ndarray, band: float | None = None,
     pins = lo_core[rows]
     pins[0], pins[-1] = 0, m - 1
     return _solve_window(x, y, lo, hi, rows, pins)
+
+
+def _max_coarsening(x: np.ndarray) -> int:
+    """The largest power-of-two averaging that keeps at least 8 samples per period of the
+    signal's main content: at most ``_ALIAS_ENERGY`` of the first column's energy may lie at
+    shorter periods."""
+    n = len(x)
+    if n < 2 * _MIN_COARSE:
+        return 1
+    spectrum = np.abs(np.fft.rfft(x[:, 0] - x[:, 0].mean())) ** 2
+    total = spectrum[1:].sum()
+    if total <= 0:
+        return 1 << 30  # constant: any averaging keeps it
+    freq = np.fft.rfftfreq(n)
+    factor = 1
+    while factor < n and spectrum[freq > 1.0 / (_SAMPLES_PER_PERIOD * 2 * factor)].sum() <= _ALIAS_ENERGY * total:
+        factor *= 2
+    return factor
 
 
 def _coarsen(x: np.ndarray, factor: int) -> np.ndarray:
@@ -341,6 +389,46 @@ def _solve_full(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return _backtrack_one(from_left, from_diag, np.zeros(n, dtype=np.intp), n - 1, 0, m - 1)
 
 
+def _solve_band(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Exact DTW inside a per-row column window ``[lo[i], hi[i]]`` (monotonic), 1-D rows.
+
+    Each row is stored from its own ``lo``; the previous row is read through a view shifted
+    by how far the window moved, so a row costs a handful of slices.
+    """
+    n, m = len(x), len(y)
+    width = int(np.max(hi - lo)) + 1
+    cols = np.arange(width)
+    shift = np.diff(lo, prepend=lo[0])
+    pad = int(shift.max()) + 1
+    from_left = np.zeros((n, width), dtype=bool)
+    from_diag = np.zeros((n, width), dtype=bool)
+    prev = np.full(width + pad + 1, np.inf)   # prev[1:width+1] is the previous row; inf around
+    padded = np.concatenate([y, np.repeat(y[-1:], width, axis=0)])
+    last = hi - lo                          # last valid compact column of every row
+    for i in range(n):
+        # A contiguous slice per row: cheaper than gathering the whole band's windows.
+        diff = padded[lo[i]: lo[i] + width] - x[i]
+        cost = np.einsum("wd,wd->w", diff, diff)
+        cost[last[i] + 1:] = 0.0
+        run = np.cumsum(cost)
+        if i == 0:
+            gap = np.full(width, np.inf)
+            gap[0] = 0.0
+            from_diag[0] = True
+        else:
+            s = int(shift[i])
+            p_up = prev[1 + s: 1 + s + width]
+            p_dg = prev[s: s + width]
+            np.less_equal(p_dg, p_up, out=from_diag[i])
+            gap = np.minimum(p_dg, p_up) - run + cost
+        acc = np.minimum.accumulate(gap)
+        np.less(acc, gap, out=from_left[i])
+        row = run + acc
+        row[last[i] + 1:] = np.inf
+        prev[1: width + 1] = row
+    return _backtrack_one(from_left, from_diag, lo, n - 1, 0, m - 1)
+
+
 def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
                   rows: np.ndarray, pins: np.ndarray) -> np.ndarray:
     """DTW inside a per-row column window, pinned at ``(rows[k], pins[k])``.
@@ -385,9 +473,10 @@ def _forward(x, y, row, w_lo, w_hi, width) -> tuple[np.ndarray, np.ndarray]:
     prev = np.full((k, width + 1), np.inf)
     start = np.full((k, width), np.inf)
     start[:, 0] = 0.0
+    windows = _windows(y, width)
     for t0 in range(0, length, _COST_CHUNK):
         chunk = slice(t0, t0 + _COST_CHUNK)
-        costs, valids = _cost_chunk(x, y, row[:, chunk], w_lo[:, chunk], w_hi[:, chunk], cols)
+        costs, valids = _cost_chunk(x, windows, row[:, chunk], w_lo[:, chunk], w_hi[:, chunk], cols)
         ups, diags = _predecessors(w_lo, chunk, cols)
         for dt in range(costs.shape[1]):
             t = t0 + dt
@@ -425,16 +514,28 @@ def _predecessors(w_lo, chunk: slice, cols) -> tuple[np.ndarray, np.ndarray]:
     return up, dg
 
 
-def _cost_chunk(x, y, row, w_lo, w_hi, cols) -> tuple[np.ndarray, np.ndarray]:
-    """Squared distances of a few rows' window cells (0 outside the window), (K, t, W)."""
-    j = w_lo[..., None] + cols
-    valid = j <= w_hi[..., None]
-    j = np.minimum(j, len(y) - 1)
-    xr = x[row]
-    total = np.zeros(j.shape)
-    for d in range(x.shape[1]):  # one contiguous gather per dimension beats a (..., d) gather
-        diff = np.take(np.ascontiguousarray(y[:, d]), j) - xr[..., d, None]
-        total += diff * diff
+def _windows(y: np.ndarray, width: int) -> np.ndarray:
+    """Every run of ``width`` consecutive frames of ``y``, a view of shape (M, d, width).
+
+    ``y`` is padded at the end with its last frame, so a window may start at any frame.
+    """
+    padded = np.concatenate([y, np.repeat(y[-1:], width, axis=0)])
+    return sliding_window_view(padded, width, axis=0)[: len(y)]
+
+
+def _cost_chunk(x, windows, row, w_lo, w_hi, cols) -> tuple[np.ndarray, np.ndarray]:
+    """Squared distances of a few rows' window cells (0 outside the window), (..., W).
+
+    Parameters
+    ----------
+    windows : ndarray of shape (M, d, W)
+        :func:`_windows` of the style signal.
+    row, w_lo, w_hi : ndarray of int, shape (...)
+        Base frame, first and last style frame of each window.
+    """
+    diff = windows[w_lo] - x[row][..., None]
+    total = np.einsum("...dw,...dw->...w", diff, diff)
+    valid = cols <= (w_hi - w_lo)[..., None]
     return np.where(valid, total, 0.0), valid
 
 
