@@ -31,9 +31,9 @@ COLOURS = {"Left": (40, 90, 220), "Right": (220, 50, 40), "": (30, 30, 30)}
 def load(name: str, from_files: bool):
     if not from_files:
         return samples.generate(name)
-    from stylecomp.io.bvh import read_bvh
+    from stylecomp.io.bvh import load_motion
 
-    return read_bvh(samples.sample_path(name))
+    return load_motion(samples.sample_path(name))
 
 
 def side_of(name: str) -> str:

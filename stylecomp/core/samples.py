@@ -16,9 +16,10 @@ the last frame flows into the first. The clips are built, not keyframed:
   foot to its world orientation and the toes stay flat on the ground while the heel is up;
 * spine, neck, head, arms and fingers follow smooth periodic angle curves in the gait phase.
 
-Generation is deterministic (no random numbers). :func:`write_samples` writes the BVH files;
-``data/samples`` in the source tree holds the committed copies and :func:`sample_path` finds
-them.
+Generation is deterministic (no random numbers). This module builds the motions in memory
+(:func:`generate`); ``stylecomp samples`` (:mod:`stylecomp.commands.samples`) writes them as
+BVH into ``data/samples`` of the source tree, which holds the committed copies, and
+:func:`sample_path` finds those.
 
 Glossary
 --------
@@ -145,7 +146,8 @@ class Gait:
     arm_down : float
         Upper arm angle below the T-pose horizontal.
     arm_forward, arm_swing : float
-        Mean shoulder flexion (forward) and its swing amplitude, opposite to the legs.
+        Mean shoulder flexion (forward, measured from the vertical: the trunk's lean is
+        added for it) and its swing amplitude, opposite to the legs.
     elbow, elbow_swing : float
         Mean elbow flexion and its amplitude (more bent when the arm is forward).
     pronation : float
