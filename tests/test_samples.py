@@ -96,7 +96,9 @@ def test_file_length_rate_and_layout(name):
     assert sk.num_joints == 30
     assert set(STANDARD_NAMES) <= set(sk.names)
     assert sk.names[0] == "Hips" and sk.parents[0] == -1
-    assert sk.channels[0] == ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+    assert sk.channels[0] == (
+        "Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation"
+    )
     assert all(c == ("Zrotation", "Xrotation", "Yrotation") for c in sk.channels[1:])
     leaves = {sk.names[j] for j in range(sk.num_joints) if len(sk.children(j)) == 0}
     assert leaves == {sk.names[j] for j in sk.end_parents}, "every leaf ends in an End Site"
@@ -199,7 +201,9 @@ def test_clip_loops_seamlessly(clips, name):
     assert np.abs(hips[0] - hips[-1]).max() <= 1.5 * np.abs(np.diff(hips, axis=0)).max()
     q = clip.motion.rotations
     turn = Rotation.from_quat(q[0]) * Rotation.from_quat(q[-1]).inv()
-    turns = Rotation.from_quat(q[1:].reshape(-1, 4)) * Rotation.from_quat(q[:-1].reshape(-1, 4)).inv()
+    turns = Rotation.from_quat(q[1:].reshape(-1, 4)) * Rotation.from_quat(
+        q[:-1].reshape(-1, 4)
+    ).inv()
     assert turn.magnitude().max() <= 1.5 * turns.magnitude().max()
 
 
@@ -278,7 +282,8 @@ def high_frequency_energy(clip: Clip, joint: str, above_hz: float = 3.0) -> floa
 def test_old_man_hands_tremble_at_a_few_hertz(clips):
     old, walk = clips["oldwalk"], clips["walk"]
     for side in ("Left", "Right"):
-        assert high_frequency_energy(old, side + "Hand") > 100.0 * high_frequency_energy(walk, side + "Hand")
+        tremor = high_frequency_energy(old, side + "Hand")
+        assert tremor > 100.0 * high_frequency_energy(walk, side + "Hand")
         rel = old.joint(side + "Hand") - old.joint("Hips")
         spectrum = (np.abs(np.fft.rfft(rel - rel.mean(axis=0), axis=0)) ** 2).sum(axis=1)
         freqs = np.fft.rfftfreq(len(rel), old.motion.frame_time)
@@ -327,7 +332,8 @@ def test_two_bone_ik_reaches_reachable_targets_with_the_knee_towards_the_pole():
 def test_two_bone_ik_eases_towards_straight_out_of_reach():
     hip = np.zeros((3, 3))
     ankle = np.array([[0.0, -81.0, 0.0], [0.0, -90.0, 0.0], [0.0, -200.0, 0.0]])
-    thigh, shin, stretch = samples.two_bone_ik(hip, ankle, np.tile([0.0, 0.0, 1.0], (3, 1)), 40.0, 40.0)
+    pole = np.tile([0.0, 0.0, 1.0], (3, 1))
+    thigh, shin, stretch = samples.two_bone_ik(hip, ankle, pole, 40.0, 40.0)
     end = thigh.apply([0.0, -40.0, 0.0]) + shin.apply([0.0, -40.0, 0.0])
     assert np.allclose(stretch, [81 / 80, 90 / 80, 200 / 80])
     reach = -end[:, 1]

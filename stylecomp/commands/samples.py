@@ -70,7 +70,8 @@ def write_samples(folder: str | Path, names: tuple[str, ...] = samples.SAMPLES) 
 def _default_folder() -> Path:
     folder = samples.samples_dir()
     tree = folder.parents[1]
-    if not (folder.is_dir() and (tree / "pyproject.toml").is_file() and (tree / "stylecomp").is_dir()):
+    looks_right = folder.is_dir() and (tree / "pyproject.toml").is_file()
+    if not (looks_right and (tree / "stylecomp").is_dir()):
         raise StylecompError(
             f"{folder} is not the data/samples folder of a stylecomp source tree; "
             "pass --out DIR to write the samples somewhere else"

@@ -122,9 +122,6 @@ class Gait:
         Peak height the ankle rises above its straight path in swing.
     lift_peak : float
         Fraction of the swing at which the lift peaks (0.5 symmetric; lower kicks up early).
-    swing_lag : float
-        Exponent warping the swing's forward travel (1 symmetric; above 1 the foot goes
-        forward late, keeping the leg bent until the landing).
     heel_strike, toe_off : float
         Foot pitch at landing (toes up) and at lift-off (heel up).
     heel_roll, toe_roll : float
@@ -171,7 +168,6 @@ class Gait:
     knee_out: float
     lift: float
     lift_peak: float
-    swing_lag: float
     heel_strike: float
     toe_off: float
     heel_roll: float
@@ -211,7 +207,7 @@ class Gait:
 GAITS: dict[str, Gait] = {
     "walk": Gait(
         cycle_frames=33, cycles=4, stride=128.0, duty=0.61, hip_height=91.0, bob=2.5, sway=2.0,
-        step_width=14.0, toe_out=6.0, knee_out=0.0, lift=5.0, lift_peak=0.4, swing_lag=1.0,
+        step_width=14.0, toe_out=6.0, knee_out=0.0, lift=5.0, lift_peak=0.4,
         heel_strike=18.0, toe_off=35.0, heel_roll=0.15, toe_roll=0.4, foot_reach=-6.0,
         pelvis_tilt=4.0, pelvis_yaw=5.0, pelvis_roll=3.0,
         spine_bend=2.0, spine_bounce=0.5, thorax_yaw=4.0, neck_bend=-2.0, head_bend=0.0,
@@ -221,7 +217,7 @@ GAITS: dict[str, Gait] = {
     ),
     "sneak": Gait(
         cycle_frames=51, cycles=3, stride=88.0, duty=0.7, hip_height=80.5, bob=1.2, sway=3.0,
-        step_width=18.0, toe_out=8.0, knee_out=8.0, lift=3.0, lift_peak=0.4, swing_lag=1.0,
+        step_width=18.0, toe_out=8.0, knee_out=8.0, lift=3.0, lift_peak=0.4,
         heel_strike=6.0, toe_off=22.0, heel_roll=0.1, toe_roll=0.35, foot_reach=-2.0,
         pelvis_tilt=14.0, pelvis_yaw=6.0, pelvis_roll=2.0,
         spine_bend=26.0, spine_bounce=1.0, thorax_yaw=5.0, neck_bend=-14.0, head_bend=-12.0,
@@ -231,7 +227,7 @@ GAITS: dict[str, Gait] = {
     ),
     "run": Gait(
         cycle_frames=21, cycles=7, stride=220.0, duty=0.32, hip_height=88.0, bob=3.0, sway=1.5,
-        step_width=8.0, toe_out=4.0, knee_out=0.0, lift=4.0, lift_peak=0.4, swing_lag=1.0,
+        step_width=8.0, toe_out=4.0, knee_out=0.0, lift=4.0, lift_peak=0.4,
         heel_strike=4.0, toe_off=32.0, heel_roll=0.1, toe_roll=0.45, foot_reach=-8.0,
         pelvis_tilt=10.0, pelvis_yaw=8.0, pelvis_roll=4.0,
         spine_bend=12.0, spine_bounce=1.5, thorax_yaw=8.0, neck_bend=-6.0, head_bend=-4.0,
@@ -241,7 +237,7 @@ GAITS: dict[str, Gait] = {
     ),
     "oldwalk": Gait(
         cycle_frames=42, cycles=3, stride=78.0, duty=0.68, hip_height=87.5, bob=1.0, sway=3.5,
-        step_width=20.0, toe_out=12.0, knee_out=30.0, lift=3.5, lift_peak=0.5, swing_lag=1.0,
+        step_width=20.0, toe_out=12.0, knee_out=30.0, lift=3.5, lift_peak=0.5,
         heel_strike=8.0, toe_off=18.0, heel_roll=0.12, toe_roll=0.3, foot_reach=0.0,
         pelvis_tilt=5.0, pelvis_yaw=3.0, pelvis_roll=2.0,
         spine_bend=30.0, spine_bounce=0.5, thorax_yaw=2.0, neck_bend=12.0, head_bend=-34.0,
@@ -371,33 +367,25 @@ def _foot(
     ``hip`` (F, 3) is that side's hip joint and ``leg`` the thigh plus shin length, cm.
     """
     offset = 0.0 if side > 0 else 0.5
-    tau = phase - offset
-    step = np.floor(tau)
-    local = tau - step
-    yaw = side * g.toe_out
-    ball = _footprint(g, side, offset, step)
-    heel_next = _footprint(g, side, offset, step + 1) + _rot("Y", yaw).apply(_HEEL - _BALL)
-    heel = ball + _rot("Y", yaw).apply(_HEEL - _BALL)
-
+    step = np.floor(phase - offset)
+    local = phase - offset - step
     stance = local < g.duty
-    s = np.where(stance, local / g.duty, 0.0)
-    u = np.where(stance, 0.0, (local - g.duty) / (1.0 - g.duty))
-    heel_pitch = g.heel_strike * (1.0 - _ease(s / g.heel_roll))
-    toe_pitch = -g.toe_off * _ease((s - (1.0 - g.toe_roll)) / g.toe_roll)
-    # The ankle pulls the toes up early in the swing, for clearance, then sets the heel-strike
-    # angle by landing.
-    swing_pitch = -g.toe_off * (1.0 - _ease(u / 0.45)) + g.heel_strike * _ease(u)
+    s = np.where(stance, local / g.duty, 0.0)  # progress through the stance
+    u = np.where(stance, 0.0, (local - g.duty) / (1.0 - g.duty))  # through the swing
     on_heel = stance & (s < g.heel_roll)
-    pitch = np.where(stance, np.where(on_heel, heel_pitch, toe_pitch), swing_pitch)
+    pitch = _foot_pitch(g, stance, on_heel, s, u)
+    yaw = side * g.toe_out
     rotation = _foot_rotation(yaw, pitch)
 
+    ball = _footprint(g, side, offset, step)
+    heel = ball + _rot("Y", yaw).apply(_HEEL - _BALL)
     ankle_stance = np.where(
         on_heel[:, None], heel + rotation.apply(-_HEEL), ball + rotation.apply(-_BALL)
     )
-    toe_off = ball + _foot_rotation(yaw, np.full_like(u, -g.toe_off)).apply(-_BALL)
-    strike = heel_next + _foot_rotation(yaw, np.full_like(u, g.heel_strike)).apply(-_HEEL)
-    # The foot travels late in the swing, as the hip is still catching up.
-    ankle_swing = toe_off + (strike - toe_off) * _ease(u**g.swing_lag)[:, None]
+    lift_off = ball + _foot_rotation(yaw, np.full_like(u, -g.toe_off)).apply(-_BALL)
+    next_heel = _footprint(g, side, offset, step + 1) + _rot("Y", yaw).apply(_HEEL - _BALL)
+    landing = next_heel + _foot_rotation(yaw, np.full_like(u, g.heel_strike)).apply(-_HEEL)
+    ankle_swing = lift_off + (landing - lift_off) * _ease(u)[:, None]
     ankle_swing[:, 1] += _lift(g, u)
     ankle_swing[:, 1] = _within_reach(ankle_swing, hip, REACH * leg, np.sin(np.pi * u))
     ankle = np.where(stance[:, None], ankle_stance, ankle_swing)
@@ -407,10 +395,27 @@ def _foot(
     return ankle, rotation, toes
 
 
+def _foot_pitch(
+    g: Gait, stance: np.ndarray, on_heel: np.ndarray, s: np.ndarray, u: np.ndarray
+) -> np.ndarray:
+    """Foot pitch (F,) in degrees, positive lifting the toes: heel strike, flat, toe-off, swing.
+
+    Every segment eases in and out, so the pitch is smooth where they meet.
+    """
+    heel = g.heel_strike * (1.0 - _ease(s / g.heel_roll))
+    toe = -g.toe_off * _ease((s - (1.0 - g.toe_roll)) / g.toe_roll)
+    # The ankle pulls the toes up early in the swing, for clearance, then sets the heel-strike
+    # angle by the landing.
+    swing = -g.toe_off * (1.0 - _ease(u / 0.45)) + g.heel_strike * _ease(u)
+    return np.where(stance, np.where(on_heel, heel, toe), swing)
+
+
 REACH = 0.97  # the swing foot stays within this fraction of the leg's length from the hip
 
 
-def _within_reach(ankle: np.ndarray, hip: np.ndarray, reach: float, window: np.ndarray) -> np.ndarray:
+def _within_reach(
+    ankle: np.ndarray, hip: np.ndarray, reach: float, window: np.ndarray
+) -> np.ndarray:
     """Heights (F,) of swing ankles raised where needed to lie within ``reach`` of the hip.
 
     Early in the swing the hip has moved on while the foot is still behind; late in the
@@ -536,7 +541,8 @@ def _spine(g: Gait, phase: np.ndarray) -> dict[str, Rotation]:
         local[name] = _rot("X", share * bend) * _rot("Y", share * twist) * _rot("Z", share * roll)
     # The head steadies against the thorax's yaw so the gaze stays on the path.
     local["Neck"] = _rot("X", np.full_like(phase, g.neck_bend))
-    local["Head"] = _rot("X", np.full_like(phase, g.head_bend)) * _rot("Y", -0.8 * g.thorax_yaw * _wave(phase))
+    steady = -0.8 * g.thorax_yaw * _wave(phase)
+    local["Head"] = _rot("X", np.full_like(phase, g.head_bend)) * _rot("Y", steady)
     return local
 
 
@@ -589,7 +595,8 @@ def _gait(name: str) -> Gait:
     try:
         return GAITS[name]
     except KeyError:
-        raise StylecompError(f"no sample clip named {name!r}; choose from {', '.join(SAMPLES)}") from None
+        choices = ", ".join(SAMPLES)
+        raise StylecompError(f"no sample clip named {name!r}; choose from {choices}") from None
 
 
 def _build(g: Gait) -> tuple[Motion, np.ndarray]:
