@@ -1,0 +1,57 @@
+"""``stylecomp convert``: rewrite a clip through reader, motion model and writer.
+
+The clip keeps its skeleton, channel layout and End Sites; without ``--fps`` the channel
+values are written back as they were read (Euler angles kept near the file's own), so the
+joints' positions are unchanged. With ``--fps`` the motion is resampled first (rotations by
+spherical interpolation).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+from stylecomp.core.errors import StylecompError
+
+HELP = "rewrite a BVH clip through the motion model, optionally resampled"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("input", type=Path, metavar="IN", help="the BVH file to read")
+    parser.add_argument("output", type=Path, metavar="OUT", help="the BVH file to write")
+    parser.add_argument("--fps", type=float, default=None,
+                        help="resample to this many frames per second")
+    parser.add_argument("--decimals", type=int, default=None,
+                        help="round channel values to this many decimal places "
+                        "(default: exact)")
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # the output does not exist yet
+        return False
+
+
+def run(args: argparse.Namespace) -> int:
+    from stylecomp.core.resample import resample
+    from stylecomp.io.bvh import read_bvh, save_motion
+
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
+        raise StylecompError(f"--fps must be a positive number, got {args.fps:g}")
+    if args.decimals is not None and not 0 <= args.decimals <= 17:
+        raise StylecompError(f"--decimals must be between 0 and 17, got {args.decimals}")
+    if _same_file(args.input, args.output):
+        raise StylecompError(f"{args.output}: refusing to overwrite the input file; "
+                             "choose another output")
+    clip = read_bvh(args.input)
+    motion = clip.to_motion()
+    reference = clip.values
+    if args.fps is not None:
+        motion = resample(motion, args.fps)
+        reference = None  # other frames: there are no file angles to stay near
+    save_motion(args.output, motion, reference, decimals=args.decimals)
+    print(f"wrote {args.output}: {motion.num_frames} frames at {motion.fps:.7g} fps")
+    return 0
