@@ -29,7 +29,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from .errors import StylecompError
-from .motion import Motion, unroll_quaternions
+from .motion import Motion
 from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
 from .skeleton import Skeleton
 from .trajectory import find_translation_joint
@@ -108,15 +108,25 @@ def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """
     if current.shape[1] == 1:
         return qbetween(current[:, 0], goal[:, 0])
-    h = np.einsum("fki,fkj->fij", goal, current)
+    h = goal.transpose(0, 2, 1) @ current  # sum over k of goal_k current_k^T, (F, 3, 3)
     u, s, vt = np.linalg.svd(h)
-    d = np.sign(np.linalg.det(u @ vt))
+    r = u @ vt
+    # A reflection is the best orthogonal fit where the data are degenerate: flip the
+    # least significant axis to make it a rotation.
+    d = np.sign(_det3(r))
     u[:, :, 2] *= np.where(d == 0, 1.0, d)[:, None]
-    q = Rotation.from_matrix(u @ vt).as_quat()
+    q = Rotation.from_matrix(u @ vt, assume_valid=True).as_quat()
     collinear = s[:, 1] <= _COLLINEAR * s[:, 0]
     if np.any(collinear):
         q[collinear] = qbetween(current[collinear].sum(axis=1), goal[collinear].sum(axis=1))
     return q
+
+
+def _det3(m: np.ndarray) -> np.ndarray:
+    """Determinants of (F, 3, 3) matrices, written out (``np.linalg.det`` is 10x slower here)."""
+    return (m[:, 0, 0] * (m[:, 1, 1] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 1])
+            - m[:, 0, 1] * (m[:, 1, 0] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 0])
+            + m[:, 0, 2] * (m[:, 1, 0] * m[:, 2, 1] - m[:, 1, 1] * m[:, 2, 0]))
 
 
 def _twist(axis: np.ndarray, current: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -196,44 +206,45 @@ def positions_to_rotations(
     goal = {"joint": _joint_major(targets, frames)}
     if end_sites is not None:
         goal["end"] = _joint_major(end_sites, frames)
-    offset = {"end": sk.end_offsets}
     pinned = _pinned_joints(reference, translation_joint)
     zero = np.linalg.norm(trans, axis=-1).max(axis=1, initial=0.0) <= _ZERO_LENGTH * _scale(sk)
 
+    plan = [_points_below(sk, j, zero, pinned, end_sites is not None) for j in range(sk.num_joints)]
     world_rot = np.empty_like(ref_rot)
     world_pos = np.empty_like(trans)
     local = ref_rot.copy()
     for j, p in enumerate(sk.parents):
-        parent_rot = world_rot[p] if p >= 0 else np.broadcast_to(IDENTITY, (frames, 4))
-        parent_pos = world_pos[p] if p >= 0 else 0.0
+        # Everything below is in the parent's frame, where the joint's rotation is local.
+        inv_parent = qconj(world_rot[p]) if p >= 0 else None
         if pinned[j]:
-            trans[j] = qrot(qconj(parent_rot), goal["joint"][j] - parent_pos)
-        world_pos[j] = parent_pos + qrot(parent_rot, trans[j])
-        start = qmul(parent_rot, ref_rot[j])
-        items = _points_below(sk, j, zero, pinned, end_sites is not None)
-        if not items:
-            world_rot[j] = start
-            continue
-        hard = [it for it in items if not it[0]]
-        soft = [it for it in items if it[0]]
-        pairs = []
-        for group in (hard, soft):
-            current = np.empty((frames, len(group), 3))
-            wanted = np.empty((frames, len(group), 3))
-            for k, (chain, kind, idx) in enumerate(group):
-                v = trans[idx] if kind == "joint" else offset["end"][idx]
+            to = goal["joint"][j] - world_pos[p] if p >= 0 else goal["joint"][j]
+            trans[j] = qrot(inv_parent, to) if p >= 0 else to
+        world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
+        if plan[j]:
+            items = plan[j]
+            bones = np.empty((frames, len(items), 3))
+            wanted = np.empty((frames, len(items), 3))
+            for k, (chain, kind, idx) in enumerate(items):
+                v = trans[idx] if kind == "joint" else sk.end_offsets[idx]
                 for c in reversed(chain):
                     v = qrot(ref_rot[c], v)
-                current[:, k] = qrot(start, v)
+                bones[:, k] = v
                 wanted[:, k] = goal[kind][idx] - world_pos[j]
-            pairs.append((current, wanted))
-        world_rot[j] = qmul(_align(*pairs), start)
-        local[j] = qmul(qconj(parent_rot), world_rot[j])
+            current = qrot(ref_rot[j][:, None], bones)
+            if p >= 0:
+                wanted = qrot(inv_parent[:, None], wanted)
+            hard = np.array([not chain for chain, _, _ in items])
+            local[j] = qmul(_align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard])), ref_rot[j])
+        world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 
 
 def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """Flip solved quaternions (J, F, 4) into the reference's hemisphere, then unroll."""
-    flip = np.sum(local * reference, axis=-1) < 0
-    local = np.where(flip[..., None], -local, local)
-    return unroll_quaternions(local, axis=1)
+    """Flip solved quaternions (J, F, 4) into the reference's hemisphere, then make them
+    sign-continuous over frames (as :func:`~stylecomp.core.motion.unroll_quaternions`, in
+    place on the joint-major layout)."""
+    local[np.sum(local * reference, axis=-1) < 0] *= -1.0
+    if local.shape[1] > 1:
+        flips = np.cumsum(np.sum(local[:, 1:] * local[:, :-1], axis=-1) < 0, axis=1) % 2 == 1
+        local[:, 1:][flips] *= -1.0
+    return local

@@ -84,21 +84,25 @@ def qbetween(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
-    na = np.linalg.norm(a, axis=-1, keepdims=True)
-    nb = np.linalg.norm(b, axis=-1, keepdims=True)
-    q = np.concatenate([cross(a, b), na * nb + np.sum(a * b, axis=-1, keepdims=True)], axis=-1)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
-    # Near-opposite vectors make the half-way construction vanish: turn about any axis
-    # perpendicular to a (cross with the coordinate axis least aligned with a).
-    opposite = (n[..., 0] <= 1e-12 * (na * nb)[..., 0]) & ((na * nb)[..., 0] > 0)
+    # The half-way construction: q = (a x b, |a||b| + a.b), normalised.
+    q = np.empty(np.broadcast_shapes(a.shape, b.shape)[:-1] + (4,))
+    q[..., :3] = cross(a, b)
+    lengths = np.sqrt(np.sum(a * a, axis=-1) * np.sum(b * b, axis=-1))
+    q[..., 3] = lengths + np.sum(a * b, axis=-1)
+    n = np.sqrt(np.sum(q * q, axis=-1))
+    # Near-opposite vectors make it vanish: turn about any axis perpendicular to a (cross
+    # with the coordinate axis least aligned with a).
+    opposite = (n <= 1e-12 * lengths) & (lengths > 0)
     if np.any(opposite):
-        ao = a[opposite]
-        helper = np.eye(3)[np.argmin(np.abs(ao), axis=-1)]
-        axis = cross(ao, helper)
-        axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
-        q[opposite] = np.concatenate([axis, np.zeros(axis.shape[:-1] + (1,))], axis=-1)
-        n = np.linalg.norm(q, axis=-1, keepdims=True)
-    return np.where(n > 0, q / np.where(n > 0, n, 1.0), IDENTITY)
+        ao = np.broadcast_to(a, q.shape[:-1] + (3,))[opposite]
+        axis = cross(ao, np.eye(3)[np.argmin(np.abs(ao), axis=-1)])
+        q[opposite] = np.concatenate([axis / np.linalg.norm(axis, axis=-1, keepdims=True), np.zeros((len(ao), 1))], -1)
+        n = np.sqrt(np.sum(q * q, axis=-1))
+    zero = n == 0
+    q /= np.where(zero, 1.0, n)[..., None]
+    if np.any(zero):
+        q[zero] = IDENTITY
+    return q
 
 
 def qfrom_axis_angle(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
