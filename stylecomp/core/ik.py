@@ -99,7 +99,7 @@ def _joint_major(a: np.ndarray, frames: int) -> np.ndarray:
 
 
 def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
-    """The world rotation (F, 4) that best turns vectors ``current`` onto ``goal`` (F, K, 3).
+    """The rotation (F, 4) that best turns vectors ``current`` onto ``goal`` (F, K, 3).
 
     One vector: the minimal rotation (swing). Several: Kabsch's least-squares rotation;
     frames where they are collinear (the twist about their line is undetermined) swing.
@@ -142,7 +142,7 @@ def _twist(axis: np.ndarray, current: np.ndarray, goal: np.ndarray) -> np.ndarra
 
 
 def _align(hard: tuple[np.ndarray, np.ndarray], soft: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """The world turn (F, 4) of a joint from its bones' current and wanted directions.
+    """The turn (F, 4), in the parent's frame, of a joint's bones onto their wanted directions.
 
     ``hard`` are the joint's own bones (only its rotation moves them); ``soft`` are points
     behind zero-length bones, which those joints can still correct. Two or more own bones
