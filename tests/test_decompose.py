@@ -275,3 +275,11 @@ def test_separation_measures_mean_shift_and_spread():
 )
 def test_suggestion_rule(separation, share, expected):
     assert suggest_components(np.array(separation), np.array(share)) == expected
+
+
+def test_fit_leaves_the_blas_thread_pools_as_it_found_them():
+    from threadpoolctl import threadpool_info
+
+    before = [p["num_threads"] for p in threadpool_info()]
+    StyleDecomposition(n_components=3).fit(gait(0.0, frames=30), gait(1.0, frames=30))
+    assert [p["num_threads"] for p in threadpool_info()] == before

@@ -18,12 +18,15 @@ are in ``docs/method.md``.
 
 from __future__ import annotations
 
+import threading
 import warnings
+from contextlib import contextmanager
 from typing import Literal, Sequence
 
 import numpy as np
 from sklearn.decomposition import FastICA
 from sklearn.exceptions import ConvergenceWarning
+from threadpoolctl import ThreadpoolController
 
 from .errors import StylecompError
 from .features import FeatureSpace, Representation, Up, require_same_joints
@@ -44,10 +47,49 @@ RANK_RTOL = 1e-6
 # (0.0083333 and 0.008333 are both 120 fps).
 FPS_RTOL = 1e-3
 
+# FastICA's "eigh" whitening warns when the data has directions of (near) zero variance, as
+# data with duplicate columns (zero-length bones) always has. Harmless here: k is clipped to
+# the numerical rank first, so whitening keeps only directions far above them.
+_DEGENERATE_WARNING = "There are some small singular values"
+
 # Suggestion rule (docs/method.md): a component must explain at least this share of the
 # variance to be visible, and must separate the clips at least this well to count as style.
 MIN_SHARE = 0.02
 MIN_SEPARATION = 0.5
+
+# The BLAS thread pools, found once (finding them walks the loaded libraries, ~1 ms), and how
+# many fits are inside the one-thread limit: fits may run in several worker threads, and only
+# the last one out may restore the pools' own sizes.
+_THREADPOOLS: ThreadpoolController | None = None
+_BLAS_LOCK = threading.Lock()
+_BLAS_USERS = 0
+_BLAS_LIMIT = None
+
+
+@contextmanager
+def _single_blas_thread():
+    """A context in which BLAS runs on one thread.
+
+    The decomposition's matrices are a few hundred frames by ~100 columns: far below the size
+    where BLAS threads pay, and when other work competes for the cores (the editor's GUI
+    thread, a test run) OpenBLAS threads spin waiting for each other; measured on two busy
+    cores, a fit took 100-900 ms with two BLAS threads against 40-80 ms with one.
+    """
+    global _THREADPOOLS, _BLAS_USERS, _BLAS_LIMIT
+    with _BLAS_LOCK:
+        if _THREADPOOLS is None:
+            _THREADPOOLS = ThreadpoolController()
+        if _BLAS_USERS == 0:
+            _BLAS_LIMIT = _THREADPOOLS.limit(limits=1, user_api="blas")
+        _BLAS_USERS += 1
+    try:
+        yield
+    finally:
+        with _BLAS_LOCK:
+            _BLAS_USERS -= 1
+            if _BLAS_USERS == 0:
+                _BLAS_LIMIT.restore_original_limits()
+
 
 # Canonical sign: below this difference of clip means (sources have unit variance) the
 # difference is noise and the sign follows the skewness instead, then the largest loading.
@@ -176,8 +218,9 @@ class StyleDecomposition:
         total = float(np.sum(centred**2))
         if X.shape[1] == 0 or total <= 0.0:
             raise StylecompError("neither clip moves: every column of the data is constant")
-        k = self._choose_k(centred)
-        sources, mixing = self._run_fastica(X, k)
+        with _single_blas_thread():
+            k = self._choose_k(centred)
+            sources, mixing = self._run_fastica(X, k)
         sources, mixing, share = canonicalise(sources, mixing, n_a, total / len(X))
         self.mixing_ = mixing
         self.sources_a_, self.sources_b_ = sources[:n_a], sources[n_a:]
@@ -236,8 +279,11 @@ class StyleDecomposition:
         """One FastICA fit; (converged, negentropy, sources, mixing, n_iter)."""
         # The generator instance (not the seed) so each restart draws the next initial guess;
         # the first one is the guess FastICA(random_state=seed) would make.
+        # Whitening from the (D, D) scatter matrix ("eigh") rather than an SVD of the (F, D)
+        # data: a few hundred frames by ~100 columns, where it is twice as fast.
         ica = FastICA(
-            n_components=k, whiten="unit-variance", random_state=rng, max_iter=self.max_iter, tol=self.tol
+            n_components=k, whiten="unit-variance", whiten_solver="eigh", random_state=rng,
+            max_iter=self.max_iter, tol=self.tol,
         )
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -246,7 +292,7 @@ class StyleDecomposition:
         for w in caught:
             if issubclass(w.category, ConvergenceWarning):
                 converged = False
-            else:
+            elif not str(w.message).startswith(_DEGENERATE_WARNING):
                 warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         # FastICA centres with its own mean, which is ours: X = sources @ mixing.T + mean_.
         return converged, negentropy(sources), sources, ica.mixing_, int(ica.n_iter_)
