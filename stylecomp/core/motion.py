@@ -69,8 +69,32 @@ def quat_to_euler(q: np.ndarray, order: str, reference: np.ndarray | None = None
         use_alt = np.abs(alt - ref).sum(axis=1) < np.abs(ang - ref).sum(axis=1)
         ang[use_alt] = alt[use_alt]
     elif len(ang) > 1:
+        ang = _continuous_branch(ang)
         ang = np.unwrap(ang, period=360.0, axis=0)
     return ang
+
+
+def _wrap180(a: np.ndarray) -> np.ndarray:
+    return (a + 180.0) % 360.0 - 180.0
+
+
+def _continuous_branch(ang: np.ndarray) -> np.ndarray:
+    """Switch between the two Euler solutions so the angles stay continuous.
+
+    scipy returns the solution whose middle angle lies in [-90, 90]. A joint whose middle
+    axis really passes 90 degrees (a knee bent past a right angle about the middle axis of a
+    Z X Y order) then jumps by 180 degrees on its other two axes. Between two frames,
+    switching to the other solution is right when it lies nearer; the choice is symmetric
+    in the two solutions, so the branch of every frame is the parity of the switches before
+    it, computed for all frames at once.
+    """
+    alt = ang * np.array([1.0, -1.0, 1.0]) + 180.0
+    stay = np.abs(_wrap180(ang[1:] - ang[:-1])).sum(axis=1)
+    switch = np.abs(_wrap180(alt[1:] - ang[:-1])).sum(axis=1)
+    use_alt = np.concatenate([[False], np.cumsum(switch < stay) % 2 == 1])
+    out = ang.copy()
+    out[use_alt] = alt[use_alt]
+    return out
 
 
 @dataclass(eq=False)
