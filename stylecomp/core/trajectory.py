@@ -237,14 +237,18 @@ def _local_lateral(skeleton: Skeleton, joint: int, positions: np.ndarray, rotati
     return lateral / n if best_depth is not None and n > 0 else None
 
 
-def facing_directions(motion: Motion, joint: int | None = None, up: UpAxis = "y") -> np.ndarray:
+FK = tuple[np.ndarray, np.ndarray]
+
+
+def facing_directions(motion: Motion, joint: int | None = None, up: UpAxis = "y", *, fk: FK | None = None) -> np.ndarray:
     """The body's forward direction on every frame, in the ground plane, shape (F, 3).
 
-    Not normalised; its length is near 1 when the body is upright.
+    Not normalised; its length is near 1 when the body is upright. ``fk`` is
+    ``forward_kinematics(motion)`` if the caller has it already.
     """
     a = _axis(up)
     j = find_translation_joint(motion) if joint is None else joint
-    pos, rot = forward_kinematics(motion)
+    pos, rot = forward_kinematics(motion) if fk is None else fk
     lateral = _local_lateral(motion.skeleton, j, pos, rot)
     if lateral is None:
         # No left/right joints to go by: assume the joint's own frame faces the reference
@@ -282,7 +286,8 @@ def _smooth_angle(theta: np.ndarray, frames: int) -> np.ndarray:
 
 
 def heading(
-    motion: Motion, joint: int | None = None, up: UpAxis = "y", smooth_seconds: float | None = 1.0
+    motion: Motion, joint: int | None = None, up: UpAxis = "y", smooth_seconds: float | None = 1.0,
+    *, fk: FK | None = None,
 ) -> np.ndarray:
     """The facing angle about the up axis on every frame, radians, shape (F,).
 
@@ -295,6 +300,8 @@ def heading(
     smooth_seconds : float or None
         Width of the zero-phase smoothing window, seconds: one gait cycle (about a second)
         removes the pelvis's swing from step to step. ``None`` or 0 keeps the raw angle.
+    fk : (positions, rotations), optional
+        ``forward_kinematics(motion)``, if the caller has it already.
 
     Returns
     -------
@@ -302,7 +309,7 @@ def heading(
         Continuous (unwrapped) angle; 0 faces the reference forward axis (module docstring).
     """
     a = _axis(up)
-    f = facing_directions(motion, joint, up)
+    f = facing_directions(motion, joint, up, fk=fk)
     theta = np.unwrap(np.arctan2(f[:, (a + 2) % 3], f[:, (a + 1) % 3]))
     if smooth_seconds:
         n = int(round(smooth_seconds / motion.frame_time))
@@ -313,11 +320,14 @@ def heading(
 _heading = heading
 
 
-def ground_path(motion: Motion, joint: int | None = None, up: UpAxis = "y") -> np.ndarray:
-    """World position of the translation joint with the up component zeroed, shape (F, 3)."""
+def ground_path(motion: Motion, joint: int | None = None, up: UpAxis = "y", *, fk: FK | None = None) -> np.ndarray:
+    """World position of the translation joint with the up component zeroed, shape (F, 3).
+
+    ``fk`` is ``forward_kinematics(motion)`` if the caller has it already.
+    """
     a = _axis(up)
     j = find_translation_joint(motion) if joint is None else joint
-    path = forward_kinematics(motion)[0][:, j].copy()
+    path = (forward_kinematics(motion) if fk is None else fk)[0][:, j].copy()
     path[:, a] = 0.0
     return path
 
@@ -342,7 +352,7 @@ def body_height(motion: Motion, up: UpAxis = "y") -> float:
 
 
 def _move_joint(
-    motion: Motion, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray,
+    motion: Motion, fk: FK, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray,
     above_rot: np.ndarray, above_trans: np.ndarray,
 ) -> Motion:
     """Move ``joint`` (and so the body under it) rigidly in world space on every frame.
@@ -350,9 +360,9 @@ def _move_joint(
     Its new world position is ``turn * (p + before) + after`` and its world rotation
     ``turn * R`` (``turn`` (F, 4), ``before`` and ``after`` (F, 3)); the joints above it take
     the local tracks ``above_rot`` (F, A, 4) and ``above_trans`` (F, A, 3), and the joint's own
-    local translation and rotation are solved under them.
+    local translation and rotation are solved under them. ``fk`` is the motion's FK.
     """
-    pos, rot = forward_kinematics(motion)
+    pos, rot = fk
     new_pos = qrot(turn, pos[:, joint] + before) + after
     new_rot = qmul(turn, rot[:, joint])
     rotations = motion.rotations.copy()
@@ -409,16 +419,17 @@ def remove_root_motion(
         What was removed, for :func:`restore_root_motion`.
     """
     j = find_translation_joint(motion) if joint is None else int(joint)
-    path = ground_path(motion, j, up)
+    fk = forward_kinematics(motion)
+    path = ground_path(motion, j, up, fk=fk)
     # The parameter ``heading`` shadows the function of that name here.
-    angle = _heading(motion, j, up, smooth_seconds) if heading else np.zeros(motion.num_frames)
+    angle = _heading(motion, j, up, smooth_seconds, fk=fk) if heading else np.zeros(motion.num_frames)
     chain = ancestors(motion.skeleton, j)
     root = RootMotion(path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy())
     f = motion.num_frames
     rest_rot = np.broadcast_to(IDENTITY, (f, len(chain), 4))
     rest_trans = np.broadcast_to(motion.skeleton.offsets[chain], (f, len(chain), 3))
     turn = qfrom_axis_angle(up_vector(up), -angle)
-    return _move_joint(motion, j, turn, -path, np.zeros_like(path), rest_rot, rest_trans), root
+    return _move_joint(motion, fk, j, turn, -path, np.zeros_like(path), rest_rot, rest_trans), root
 
 
 def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
@@ -441,5 +452,5 @@ def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
         raise StylecompError("the root motion was recorded on a skeleton with other joints above the translation joint")
     turn = qfrom_axis_angle(up_vector(root.up), root.heading)
     return _move_joint(
-        motion, root.joint, turn, np.zeros_like(root.path), root.path, root.ancestor_rotations, root.ancestor_translations
+        motion, forward_kinematics(motion), root.joint, turn, np.zeros_like(root.path), root.path, root.ancestor_rotations, root.ancestor_translations
     )
