@@ -66,7 +66,8 @@ def _points_below(
 
 
 def _scale(sk: Skeleton) -> float:
-    return max(float(np.abs(sk.offsets).max(initial=0.0)), float(np.abs(sk.end_offsets).max(initial=0.0)), 1.0)
+    largest = max(np.abs(sk.offsets).max(initial=0.0), np.abs(sk.end_offsets).max(initial=0.0))
+    return max(float(largest), 1.0)
 
 
 def _pinned_joints(reference: Motion, translation_joint: int | None) -> np.ndarray:
@@ -234,7 +235,8 @@ def positions_to_rotations(
             if p >= 0:
                 wanted = qrot(inv_parent[:, None], wanted)
             hard = np.array([not chain for chain, _, _ in items])
-            local[j] = qmul(_align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard])), ref_rot[j])
+            turn = _align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard]))
+            local[j] = qmul(turn, ref_rot[j])
         world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 

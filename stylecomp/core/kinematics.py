@@ -46,7 +46,9 @@ def forward_kinematics(motion: Motion) -> tuple[np.ndarray, np.ndarray]:
         else:
             rotations[i] = qmul(rotations[p], local[i])
             positions[i] = positions[p] + qrot(rotations[p], trans[i])
-    return np.ascontiguousarray(positions.transpose(1, 0, 2)), np.ascontiguousarray(rotations.transpose(1, 0, 2))
+    frame_major = (1, 0, 2)
+    return (np.ascontiguousarray(positions.transpose(frame_major)),
+            np.ascontiguousarray(rotations.transpose(frame_major)))
 
 
 def end_site_positions(motion: Motion, positions: np.ndarray, rotations: np.ndarray) -> np.ndarray:

@@ -96,7 +96,8 @@ def qbetween(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     if np.any(opposite):
         ao = np.broadcast_to(a, q.shape[:-1] + (3,))[opposite]
         axis = cross(ao, np.eye(3)[np.argmin(np.abs(ao), axis=-1)])
-        q[opposite] = np.concatenate([axis / np.linalg.norm(axis, axis=-1, keepdims=True), np.zeros((len(ao), 1))], -1)
+        q[opposite, :3] = axis / np.linalg.norm(axis, axis=-1, keepdims=True)
+        q[opposite, 3] = 0.0
         n = np.sqrt(np.sum(q * q, axis=-1))
     zero = n == 0
     q /= np.where(zero, 1.0, n)[..., None]

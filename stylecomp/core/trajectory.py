@@ -141,8 +141,9 @@ def find_translation_joint(motion: Motion, override: str | None = None) -> int:
     while len(kids := sk.children(joint)) == 1:
         child = int(kids[0])
         if not sk.has_positions(child):
-            if static is None:
-                static = _static_joints(forward_kinematics(motion)[0]) if motion.num_frames else np.ones(sk.num_joints, bool)
+            if static is None:  # computed only for skeletons that need it
+                static = (_static_joints(forward_kinematics(motion)[0]) if motion.num_frames
+                          else np.ones(sk.num_joints, bool))
             if not static[joint]:
                 break
         joint = child
@@ -213,7 +214,9 @@ def _descendants(skeleton: Skeleton, joint: int) -> list[int]:
     return list(np.flatnonzero(inside))
 
 
-def _local_lateral(skeleton: Skeleton, joint: int, positions: np.ndarray, rotations: np.ndarray) -> np.ndarray | None:
+def _local_lateral(
+    skeleton: Skeleton, joint: int, positions: np.ndarray, rotations: np.ndarray
+) -> np.ndarray | None:
     """Right-to-left direction in ``joint``'s own frame, shape (3,), or None if unknown.
 
     Measured on the motion itself (mean over frames of the shallowest left/right pair below
@@ -240,7 +243,9 @@ def _local_lateral(skeleton: Skeleton, joint: int, positions: np.ndarray, rotati
 FK = tuple[np.ndarray, np.ndarray]
 
 
-def facing_directions(motion: Motion, joint: int | None = None, up: UpAxis = "y", *, fk: FK | None = None) -> np.ndarray:
+def facing_directions(
+    motion: Motion, joint: int | None = None, up: UpAxis = "y", *, fk: FK | None = None
+) -> np.ndarray:
     """The body's forward direction on every frame, in the ground plane, shape (F, 3).
 
     Not normalised; its length is near 1 when the body is upright. ``fk`` is
@@ -320,7 +325,9 @@ def heading(
 _heading = heading
 
 
-def ground_path(motion: Motion, joint: int | None = None, up: UpAxis = "y", *, fk: FK | None = None) -> np.ndarray:
+def ground_path(
+    motion: Motion, joint: int | None = None, up: UpAxis = "y", *, fk: FK | None = None
+) -> np.ndarray:
     """World position of the translation joint with the up component zeroed, shape (F, 3).
 
     ``fk`` is ``forward_kinematics(motion)`` if the caller has it already.
@@ -424,7 +431,9 @@ def remove_root_motion(
     # The parameter ``heading`` shadows the function of that name here.
     angle = _heading(motion, j, up, smooth_seconds, fk=fk) if heading else np.zeros(motion.num_frames)
     chain = ancestors(motion.skeleton, j)
-    root = RootMotion(path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy())
+    root = RootMotion(
+        path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy()
+    )
     f = motion.num_frames
     rest_rot = np.broadcast_to(IDENTITY, (f, len(chain), 4))
     rest_trans = np.broadcast_to(motion.skeleton.offsets[chain], (f, len(chain), 3))
@@ -446,11 +455,15 @@ def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
     """
     if motion.num_frames != root.num_frames:
         raise StylecompError(
-            f"cannot restore a root motion of {root.num_frames} frames onto a motion of {motion.num_frames} frames"
+            f"cannot restore a root motion of {root.num_frames} frames "
+            f"onto a motion of {motion.num_frames} frames"
         )
     if len(ancestors(motion.skeleton, root.joint)) != root.ancestor_rotations.shape[1]:
-        raise StylecompError("the root motion was recorded on a skeleton with other joints above the translation joint")
+        raise StylecompError(
+            "the root motion was recorded on a skeleton with other joints above the translation joint"
+        )
     turn = qfrom_axis_angle(up_vector(root.up), root.heading)
     return _move_joint(
-        motion, forward_kinematics(motion), root.joint, turn, np.zeros_like(root.path), root.path, root.ancestor_rotations, root.ancestor_translations
+        motion, forward_kinematics(motion), root.joint, turn, np.zeros_like(root.path), root.path,
+        root.ancestor_rotations, root.ancestor_translations,
     )
