@@ -1,0 +1,114 @@
+"""Options and helpers shared by ``stylecomp decompose``, ``transfer`` and ``demo``.
+
+Nothing here imports Qt or the renderer: these commands run on machines without either.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import tempfile
+from pathlib import Path
+
+from stylecomp.core.errors import StylecompError
+
+REPRESENTATIONS = ("points", "quaternions", "euler")
+
+
+def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
+    """``-k``/``--variance``, ``--representation``, ``--seed``, ``--up``."""
+    size = parser.add_mutually_exclusive_group()
+    size.add_argument("-k", dest="k", type=int, default=5, metavar="K",
+                      help="number of style components (default 5)")
+    size.add_argument("--variance", type=float, default=None, metavar="FRACTION",
+                      help="instead of -k: as many components as cover this fraction of the "
+                      "variance, e.g. 0.95")
+    parser.add_argument("--representation", choices=REPRESENTATIONS, default="points",
+                        help="what the decomposition sees (default points)")
+    parser.add_argument("--seed", type=int, default=0, help="FastICA's random seed (default 0)")
+    parser.add_argument("--up", choices=("x", "y", "z"), default="y", help="the clips' up axis (default y)")
+
+
+def decomposition_options(args: argparse.Namespace) -> dict:
+    """Keyword arguments of :class:`StyleDecomposition` from the parsed options."""
+    if args.variance is not None and not 0.0 < args.variance <= 1.0:
+        raise StylecompError(f"--variance must lie in (0, 1], got {args.variance:g}")
+    if args.variance is None and args.k < 1:
+        raise StylecompError(f"-k must be at least 1, got {args.k}")
+    return {"n_components": None if args.variance is not None else args.k, "variance": args.variance,
+            "representation": args.representation, "seed": args.seed, "up": args.up}
+
+
+def same_file(a: Path, b: Path) -> bool:
+    """True when both paths name one file (or one path that does not exist yet)."""
+    try:
+        return os.path.samefile(a, b)
+    except OSError:
+        return os.path.abspath(a) == os.path.abspath(b)
+
+
+def refuse_overwrite(output: Path, inputs: list[Path], what: str = "output") -> None:
+    """StylecompError when ``output`` is one of ``inputs``."""
+    for path in inputs:
+        if same_file(output, path):
+            raise StylecompError(f"{output}: refusing to overwrite the input file {path} with the "
+                                 f"{what}; choose another name")
+
+
+def parse_cutoff(text: str) -> float | None:
+    """``"6"`` -> 6.0; ``"none"``/``"off"`` -> None."""
+    if text.strip().lower() in ("none", "off", "0"):
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise StylecompError(f"--cutoff expects a frequency in Hz or 'none', got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise StylecompError(f"--cutoff must be a positive frequency in Hz, got {text!r}")
+    return value
+
+
+def parse_components(text: str) -> list[int] | str:
+    """``"auto"`` or a comma-separated list of component indices such as ``"0,2"``."""
+    if text.strip().lower() == "auto":
+        return "auto"
+    try:
+        values = [int(part) for part in text.split(",") if part.strip()]
+    except ValueError:
+        raise StylecompError(f"--components expects 'auto' or indices such as 0,2; got {text!r}") from None
+    if not values:
+        raise StylecompError("--components needs at least one index (or 'auto')")
+    return values
+
+
+def parse_mask(text: str | None) -> list[str] | None:
+    """``"upper"``, ``"lower"`` or comma-separated joint names; None for the whole body."""
+    if text is None:
+        return None
+    names = [part.strip() for part in text.split(",") if part.strip()]
+    return names or None
+
+
+def finite(value: float, option: str) -> float:
+    if not math.isfinite(value):
+        raise StylecompError(f"{option} must be a finite number, got {value}")
+    return value
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write a text file all at once: a reader never sees half of it, a failure leaves the
+    old file as it was."""
+    folder = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{Path(path).name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+            f.write(text)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise

@@ -1,0 +1,83 @@
+"""``stylecomp decompose``: split two clips into style components and print them.
+
+For every component: its share of the joined clips' variance, how strongly it separates the
+two clips (0 = not at all, 1 = never overlapping) and whether it is suggested as the style
+component. ``--json`` prints the same as JSON for scripts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from stylecomp.commands._engine import add_decomposition_arguments, decomposition_options
+
+HELP = "split two clips into style components and print them"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("a", type=Path, metavar="A.bvh", help="clip A")
+    parser.add_argument("b", type=Path, metavar="B.bvh", help="clip B (resampled to A's rate if needed)")
+    add_decomposition_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+
+
+def run(args: argparse.Namespace) -> int:
+    from stylecomp.core.decompose import StyleDecomposition
+    from stylecomp.io.bvh import load_motion
+
+    options = decomposition_options(args)
+    a, b = load_motion(args.a), load_motion(args.b)
+    decomp = StyleDecomposition(**options).fit(a, b)
+    summary = describe(decomp, args.a, args.b)
+    print(json.dumps(summary, indent=2) if args.json else format_table(summary))
+    return 0
+
+
+def describe(decomp, path_a: Path, path_b: Path) -> dict:
+    """The decomposition as JSON types."""
+    effect = getattr(decomp, "effect_size_", None)
+    components = []
+    for i in range(decomp.n_components_):
+        entry = {"index": i, "variance_share": float(decomp.variance_share_[i]),
+                 "separation": float(decomp.separation_[i]), "suggested": i in decomp.suggested_}
+        if effect is not None:
+            entry["effect_size"] = float(effect[i])
+        components.append(entry)
+    clips = {}
+    for label, path, motion in (("a", path_a, decomp.motion_a_), ("b", path_b, decomp.motion_b_)):
+        clips[label] = {"file": str(path), "frames": motion.num_frames, "frame_time": motion.frame_time}
+    return {
+        **clips,
+        "representation": decomp.representation,
+        "n_components": int(decomp.n_components_),
+        "explained_variance": float(getattr(decomp, "explained_variance_", float("nan"))),
+        "converged": bool(decomp.converged_),
+        "n_iter": int(decomp.n_iter_),
+        "components": components,
+        "suggested": [int(i) for i in decomp.suggested_],
+        "notes": list(decomp.notes_),
+    }
+
+
+def format_table(summary: dict) -> str:
+    """A readable table of :func:`describe`'s output."""
+    a, b = summary["a"], summary["b"]
+    lines = [
+        f"A: {Path(a['file']).name} ({a['frames']} frames), B: {Path(b['file']).name} ({b['frames']} frames)",
+        f"{summary['representation']} representation, {summary['n_components']} components explaining "
+        f"{100 * summary['explained_variance']:.1f} % of the variance; FastICA "
+        + ("converged" if summary["converged"] else "did NOT converge") + f" in {summary['n_iter']} iterations",
+        "",
+        "  #  variance  separation    effect  suggested",
+    ]
+    for c in summary["components"]:
+        effect = f"{c['effect_size']:+8.2f}" if "effect_size" in c else "       -"
+        mark = "*" if c["suggested"] else ""
+        lines.append(f"{c['index']:3d}  {100 * c['variance_share']:6.1f} %  {c['separation']:10.2f}  {effect}  {mark:^9}".rstrip())
+    lines.append("")
+    lines.append("suggested style component(s): " + ", ".join(str(i) for i in summary["suggested"]))
+    lines += [f"note: {n}" for n in summary["notes"]]
+    return "\n".join(lines)
+
