@@ -203,3 +203,26 @@ def test_real_clip_channels_round_trip_without_reference(name):
     original = world_positions(motion, end_sites=True)
     scale = np.ptp(original[0], axis=0).max()
     assert np.abs(world_positions(rebuilt, end_sites=True) - original).max() <= 1e-9 * scale
+
+
+# ------------------------------------------------------------------ quaternion helpers
+
+
+def test_quaternion_helpers_agree_with_scipy():
+    from stylecomp.core.quat import qbetween, qconj, qmul, qrot
+
+    a, b = Rotation.random(50, random_state=1), Rotation.random(50, random_state=2)
+    v = np.random.default_rng(3).normal(size=(50, 3))
+    np.testing.assert_allclose(np.abs(np.sum(qmul(a.as_quat(), b.as_quat()) * (a * b).as_quat(), -1)), 1, atol=1e-12)
+    np.testing.assert_allclose(qrot(a.as_quat(), v), a.apply(v), atol=1e-12)
+    np.testing.assert_allclose(qrot(qconj(a.as_quat()), a.apply(v)), v, atol=1e-12)
+    # the minimal rotation between two directions maps one onto the other, about their normal
+    w = np.random.default_rng(4).normal(size=(50, 3))
+    q = qbetween(v, w)
+    unit = lambda x: x / np.linalg.norm(x, axis=-1, keepdims=True)  # noqa: E731
+    np.testing.assert_allclose(unit(qrot(q, v)), unit(w), atol=1e-12)
+    np.testing.assert_allclose(np.abs(np.sum(q[:, :3] * v, -1)), 0, atol=1e-12)
+    # opposite directions: half a turn; a zero vector: no turn
+    q = qbetween(np.array([[0.0, 2, 0], [0, 0, 0]]), np.array([[0.0, -1, 0], [1, 0, 0]]))
+    np.testing.assert_allclose(qrot(q[0], np.array([0.0, 1, 0])), [0, -1, 0], atol=1e-12)
+    np.testing.assert_allclose(q[1], [0, 0, 0, 1])
