@@ -164,6 +164,14 @@ def test_heading_of_a_clip_turned_half_a_turn(kind):
     np.testing.assert_allclose(heading(turned(m, 30.0)) - heading(m), np.deg2rad(30.0), atol=1e-9)
 
 
+def test_heading_smoothing_must_be_non_negative_and_empty_clips_have_none():
+    m = walking(frames=20)
+    with pytest.raises(StylecompError, match="non-negative"):
+        heading(m, smooth_seconds=-1.0)
+    np.testing.assert_array_equal(heading(m, smooth_seconds=0), heading(m, smooth_seconds=None))
+    assert heading(m[:0]).shape == (0,)
+
+
 @real_clips()
 def test_real_clip_heading_turns_with_the_clip(name):
     m = clip(name)

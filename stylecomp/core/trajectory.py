@@ -314,6 +314,10 @@ def heading(
         Continuous (unwrapped) angle; 0 faces the reference forward axis (module docstring).
     """
     a = _axis(up)
+    if smooth_seconds is not None and not smooth_seconds >= 0:
+        raise StylecompError(f"heading smoothing must be a non-negative number of seconds, got {smooth_seconds}")
+    if motion.num_frames == 0:
+        return np.zeros(0)
     f = facing_directions(motion, joint, up, fk=fk)
     theta = np.unwrap(np.arctan2(f[:, (a + 2) % 3], f[:, (a + 1) % 3]))
     if smooth_seconds:
