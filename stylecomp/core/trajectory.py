@@ -315,7 +315,9 @@ def heading(
     """
     a = _axis(up)
     if smooth_seconds is not None and not smooth_seconds >= 0:
-        raise StylecompError(f"heading smoothing must be a non-negative number of seconds, got {smooth_seconds}")
+        raise StylecompError(
+            f"heading smoothing must be a non-negative number of seconds, got {smooth_seconds}"
+        )
     if motion.num_frames == 0:
         return np.zeros(0)
     f = facing_directions(motion, joint, up, fk=fk)
