@@ -340,12 +340,33 @@ class FeatureSpace:
         full = self._restore_constants(X)
         if len(full) != like.num_frames:
             raise ValueError(f"X has {len(full)} frames but the motion it decodes onto has {like.num_frames}")
-        like_rr, _ = self._remove_root(like)
-        decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr)
+        like_rr, like_points = self._decoding_reference(like)
+        if self.representation == "points":
+            decoded = self._decode_points(full, like_rr, like_points)
+        else:
+            decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr)
         return restore_root_motion(decoded, root)
 
-    def _decode_points(self, full: np.ndarray, like_rr: Motion) -> Motion:
-        targets = world_positions(like_rr, end_sites=True)
+    def _decoding_reference(self, like: Motion) -> tuple[Motion, np.ndarray | None]:
+        """``like`` with its root motion removed (and its points, for points), memoised.
+
+        The editor decodes onto the same base clip on every slider move; removing its root
+        motion again each time is a quarter of the decode. Motions are not modified in place,
+        so the object itself is the key (held, so its id cannot be reused).
+        """
+        cache = self.__dict__.setdefault("_reference_cache", {})
+        hit = cache.get(id(like))
+        if hit is not None and hit[0] is like:
+            return hit[1], hit[2]
+        like_rr, _ = self._remove_root(like)
+        points = world_positions(like_rr, end_sites=True) if self.representation == "points" else None
+        cache[id(like)] = (like, like_rr, points)
+        while len(cache) > 4:
+            cache.pop(next(iter(cache)))
+        return like_rr, points
+
+    def _decode_points(self, full: np.ndarray, like_rr: Motion, like_points: np.ndarray | None = None) -> Motion:
+        targets = world_positions(like_rr, end_sites=True) if like_points is None else like_points.copy()
         targets[:, self._point_index] = full.reshape(len(full), -1, 3)
         j = self.skeleton_.num_joints
         ends = targets[:, j:] if len(self.skeleton_.end_parents) else None
