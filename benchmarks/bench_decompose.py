@@ -12,7 +12,8 @@ Columns: ``D`` data columns; ``features`` the encoding of both clips (FeatureSpa
 forward kinematics, root and heading removal); ``FastICA`` one plain
 ``FastICA(k, whiten="unit-variance", random_state=0).fit_transform`` of the same matrix and its
 iterations; ``fit`` the whole StyleDecomposition.fit (median and best of the runs; it makes
-``n_init`` = 4 FastICA starts and keeps the best) and the iterations of the run it kept;
+``n_init`` = 4 FastICA starts and keeps the best), its median CPU time, and the iterations of
+the run it kept;
 ``fit/FastICA`` the overhead ratio of the medians. FastICA is timed with BLAS on one thread, as
 the fit runs it.
 """
@@ -55,15 +56,20 @@ def cases() -> list[tuple[str, object, object]]:
     return out
 
 
-def timed(fn, repeat: int) -> tuple[float, float]:
-    """(median, best) wall time of ``fn`` in milliseconds, after one warm-up call."""
+def timed(fn, repeat: int) -> tuple[float, float, float]:
+    """(median wall, best wall, median CPU) time of ``fn`` in milliseconds, after a warm-up.
+
+    The fit runs on one thread, so its CPU time is what it would take on an idle core; on a
+    machine shared with other work the wall times are that plus waiting.
+    """
     fn()  # warm caches and lazy imports
-    times = []
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t0)
-    return 1e3 * statistics.median(times), 1e3 * min(times)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return 1e3 * statistics.median(wall), 1e3 * min(wall), 1e3 * statistics.median(cpu)
 
 
 def measure(label, a, b, representation: str, k: int, repeat: int) -> dict:
@@ -91,7 +97,7 @@ def measure(label, a, b, representation: str, k: int, repeat: int) -> dict:
         row["features"] = timed(features, repeat)[0]
         row["fastica"] = timed(plain, repeat)[0]
     row["plain_iter"] = plain_iter[0]
-    row["fit"], row["best"] = timed(fit, repeat)
+    row["fit"], row["best"], row["cpu"] = timed(fit, repeat)
     row["ratio"] = row["fit"] / row["fastica"]
     return row
 
@@ -106,18 +112,18 @@ def main(argv=None) -> int:
         for rep in ("points", "quaternions", "euler"):
             rows.append(measure(label, a, b, rep, args.k, args.repeat))
     head = (f"{'case':26} {'rep':11} {'frames':>9} {'D':>4} {'k':>2} {'features':>9} {'FastICA':>8} "
-            f"{'iter':>5} {'fit':>8} {'best':>8} {'iter':>5} {'fit/FastICA':>11}")
+            f"{'iter':>5} {'fit':>8} {'best':>8} {'CPU':>8} {'iter':>5} {'fit/FastICA':>11}")
     print(head)
     print("-" * len(head))
     for r in rows:
         print(f"{r['case']:26} {r['rep']:11} {r['frames']:>9} {r['D']:>4} {r['k']:>2} "
               f"{r['features']:7.1f}ms {r['fastica']:6.1f}ms {r['plain_iter']:>5} {r['fit']:6.1f}ms "
-              f"{r['best']:6.1f}ms {r['n_iter']:>5} {r['ratio']:11.1f}")
+              f"{r['best']:6.1f}ms {r['cpu']:6.1f}ms {r['n_iter']:>5} {r['ratio']:11.1f}")
     big = [r for r in rows if r["frames"].startswith(f"{FRAMES}+")]
     if big:
-        worst = max(big, key=lambda r: r["fit"])
-        print(f"\nslowest ~2 x {FRAMES}-frame fit: {worst['fit']:.1f} ms median, {worst['best']:.1f} ms best "
-              f"({worst['case']}, {worst['rep']}; target < 50 ms)")
+        worst = max(big, key=lambda r: r["cpu"])
+        print(f"\nslowest ~2 x {FRAMES}-frame fit: {worst['cpu']:.1f} ms CPU, {worst['fit']:.1f} ms wall median, "
+              f"{worst['best']:.1f} ms wall best ({worst['case']}, {worst['rep']}; target < 50 ms)")
     return 0
 
 

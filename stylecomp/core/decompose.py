@@ -47,6 +47,12 @@ RANK_RTOL = 1e-6
 # (0.0083333 and 0.008333 are both 120 fps).
 FPS_RTOL = 1e-3
 
+# Iteration limit of the restarts after the first FastICA start. Where the sources are well
+# defined FastICA converges in 6-40 iterations (the bundled samples, the CMU and Bandai-Namco
+# clips); a start still going after 100 is wandering a flat region of the objective, and
+# letting it run to max_iter would multiply the fit's cost for nothing.
+RESTART_MAX_ITER = 100
+
 # FastICA's "eigh" whitening warns when the data has directions of (near) zero variance, as
 # data with duplicate columns (zero-length bones) always has. Harmless here: k is clipped to
 # the numerical rank first, so whitening keeps only directions far above them.
@@ -256,15 +262,18 @@ class StyleDecomposition:
         """Best of ``n_init`` FastICA runs: converged first, then most non-Gaussian.
 
         FastICA is a fixed-point iteration and can stop at a poor local optimum (the paper
-        says so in 5.6); on the bundled walk and sneak one start in five spreads the sneak's
-        hunch over four components. Restarting from the next initial guesses of the same
-        seeded generator and keeping the run with the largest negentropy, the objective
-        FastICA itself maximises, makes that rare while a seed still gives one answer.
+        says so in 5.6); on the bundled walk and sneak about one start in four spreads the
+        sneak's hunch over four components. Restarting from the next initial guesses of the
+        same seeded generator and keeping the run with the largest negentropy, the objective
+        FastICA itself maximises, makes that rare while a seed still gives one answer. The
+        first start is plain ``FastICA(random_state=seed)`` with ``max_iter``; the others are
+        insurance and stop after :data:`RESTART_MAX_ITER` iterations.
         """
         rng = np.random.RandomState(self.seed)
         best = None
-        for _ in range(max(1, int(self.n_init))):
-            run = self._fastica_once(X, k, rng)
+        for attempt in range(max(1, int(self.n_init))):
+            limit = self.max_iter if attempt == 0 else min(self.max_iter, RESTART_MAX_ITER)
+            run = self._fastica_once(X, k, rng, limit)
             if best is None or run[:2] > best[:2]:
                 best = run
         self.converged_, _, sources, mixing, self.n_iter_ = best
@@ -275,7 +284,7 @@ class StyleDecomposition:
             )
         return sources, mixing
 
-    def _fastica_once(self, X: np.ndarray, k: int, rng: np.random.RandomState):
+    def _fastica_once(self, X: np.ndarray, k: int, rng: np.random.RandomState, max_iter: int):
         """One FastICA fit; (converged, negentropy, sources, mixing, n_iter)."""
         # The generator instance (not the seed) so each restart draws the next initial guess;
         # the first one is the guess FastICA(random_state=seed) would make.
@@ -283,7 +292,7 @@ class StyleDecomposition:
         # data: a few hundred frames by ~100 columns, where it is twice as fast.
         ica = FastICA(
             n_components=k, whiten="unit-variance", whiten_solver="eigh", random_state=rng,
-            max_iter=self.max_iter, tol=self.tol,
+            max_iter=max_iter, tol=self.tol,
         )
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
