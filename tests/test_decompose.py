@@ -209,6 +209,24 @@ def test_a_clip_turned_half_a_turn_decomposes_like_the_original():
     assert t.suggested_ == d.suggested_
 
 
+def test_z_up_clips_decompose_like_y_up_ones():
+    from scipy.spatial.transform import Rotation
+
+    def stood_on_z(m: Motion) -> Motion:
+        r = Rotation.from_euler("x", 90.0, degrees=True)  # +Y becomes +Z
+        rot, trans = m.rotations.copy(), m.translations.copy()
+        rot[:, 0] = (r * Rotation.from_quat(rot[:, 0])).as_quat()
+        trans[:, 0] = r.apply(trans[:, 0])
+        return m.with_arrays(rotations=rot, translations=trans)
+
+    walk, sneak = gait(0.0, frames=90), gait(1.0, frames=90, phase0=0.25)
+    y = StyleDecomposition(n_components=5).fit(walk, sneak)
+    z = StyleDecomposition(n_components=5, up="z").fit(stood_on_z(walk), stood_on_z(sneak))
+    assert "Hips.z" in z.features_.column_names and "Hips.y" not in z.features_.column_names
+    np.testing.assert_allclose(z.sources_a_, y.sources_a_, atol=1e-6)
+    np.testing.assert_allclose(z.sources_b_, y.sources_b_, atol=1e-6)
+
+
 def test_the_walk_sneak_style_component_lowers_the_hips():
     walk, sneak = gait(0.0, frames=90), gait(1.0, frames=90, phase0=0.3)
     d = StyleDecomposition(n_components=5).fit(walk, sneak)
