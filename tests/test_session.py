@@ -31,12 +31,12 @@ class CountingIO:
     def __init__(self) -> None:
         self.reads = 0
 
-    def load_motion(self, path):
+    def read_bvh(self, path):
         self.reads += 1
-        return bvh.load_motion(path)
+        return bvh.read_bvh(path)
 
-    def save_motion(self, path, motion):
-        bvh.save_motion(path, motion)
+    def save_motion(self, path, motion, reference=None):
+        bvh.save_motion(path, motion, reference)
 
 
 @pytest.fixture(scope="module")
@@ -330,13 +330,17 @@ def test_bad_project_files_are_refused_naming_file_and_line(session, tmp_path):
 
 
 def test_modified_tracks_edits_against_the_saved_file(session, tmp_path):
+    assert not session.modified  # freshly opened clips are no work to lose
     log = record(session, "modified")
+    session.set_amount(0.4)
     session.save_project(tmp_path / "m.stylecomp")
     session.set_amount(0.2)
     assert session.modified
     session.undo()
     assert not session.modified
-    assert [e[1] for e in log] == [False, True, False]
+    session.open_clips(path_b=CLIP_A)  # with a project file, a new clip is an edit of it
+    assert session.modified
+    assert [e[1] for e in log] == [True, False, True, False, True]
 
 
 # ---------------------------------------------------------------------------- export
@@ -355,17 +359,18 @@ def test_export_all_writes_both_directions(session, tmp_path):
     assert [bvh.load_motion(p).num_frames for p in written] == [fa, fb]
 
 
-@pytest.mark.parametrize("direction", ["a_gets_b", "b_gets_a"])
-def test_export_equals_the_command_line_transfer(session, tmp_path, direction):
+def test_export_equals_the_command_line_transfer(session, tmp_path):
+    """Both directions, as ``stylecomp transfer A B -o X --both Y`` writes them."""
     d = session.decomposition
     session.set_ticked(d.suggested_)
-    session.set_direction(direction)
+    session.set_direction("both")
     session.set_amount(0.8)
     session.set_cutoff(5.0)
-    ours = session.export(direction, tmp_path / "editor.bvh")
-    cli_out = tmp_path / "cli.bvh"
-    args = ["transfer", str(CLIP_A), str(CLIP_B), "-o", str(cli_out), "--direction", direction,
+    ours = session.export_all(tmp_path / "editor")
+    theirs = [tmp_path / "cli_a_gets_b.bvh", tmp_path / "cli_b_gets_a.bvh"]
+    args = ["transfer", str(CLIP_A), str(CLIP_B), "-o", str(theirs[0]), "--both", str(theirs[1]),
             "--components", ",".join(str(i) for i in session.ticked), "--amount", "0.8",
             "--cutoff", "5", "-k", "5", "--seed", "0"]
     assert cli.main(args) == 0
-    assert ours.read_text() == cli_out.read_text()
+    for mine, cli_file in zip(ours, theirs):
+        assert mine.read_text() == cli_file.read_text(), mine.name

@@ -106,10 +106,10 @@ class ControlPanel(QWidget):
         ev.connect("scales", lambda _s: self.show_scale())
         self.show_all()
 
-    def _guard(self, fn: Callable, *args) -> None:
+    def _guard(self, fn: Callable, *args, **kwargs) -> None:
         """Run an edit; a refusal reaches the user and the controls show the model again."""
         try:
-            fn(*args)
+            fn(*args, **kwargs)
         except StylecompError as exc:
             self.on_error(str(exc))
             self.show_all()

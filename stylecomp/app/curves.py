@@ -63,8 +63,11 @@ class CurvesPanel(QWidget):
         self.warp_plot.getAxis("left").setStyle(showValues=False)
         layout.addWidget(self.sources_plot, 3)
         layout.addWidget(self.warp_plot, 2)
-        self.legend = self.sources_plot.addLegend(offset=(-8, 4), labelTextColor="#c8ccd4", labelTextSize="8pt")
-        self.warp_legend = self.warp_plot.addLegend(offset=(-8, 4), labelTextColor="#c8ccd4", labelTextSize="8pt")
+        self.sources_plot.setLabel("left", "source u")
+        legend = {"labelTextColor": "#c8ccd4", "labelTextSize": "8pt", "brush": pg.mkBrush(35, 38, 45, 200),
+                  "pen": pg.mkPen("#4a4f5a"), "verSpacing": -6}
+        self.legend = self.sources_plot.addLegend(offset=(-6, 4), colCount=5, **legend)
+        self.warp_legend = self.warp_plot.addLegend(offset=(-6, 4), **legend)
         self.source_curves: list[pg.PlotDataItem] = []
         self.boundary = pg.InfiniteLine(angle=90, movable=False, pen=_pen((0.6, 0.64, 0.7), 1, Qt.PenStyle.DashLine))
         self.frame_line = pg.InfiniteLine(angle=90, movable=True, pen=_pen((1, 1, 1), 1.5))
@@ -96,13 +99,22 @@ class CurvesPanel(QWidget):
             self.boundary.setValue(len(d.sources_a_) - 0.5)
             plot.addItem(self.boundary)
             self._boundary_labels(plot, len(d.sources_a_), len(u))
+            # Headroom above the curves for the clip names and the legend.
+            plot.setYRange(float(u.min()) - 0.1, float(u.max()) + 1.3, padding=0)
         plot.addItem(self.frame_line)
         self.show_frame(self.session.frame)
 
     def _boundary_labels(self, plot: pg.PlotItem, fa: int, n: int) -> None:
-        for text, x, rgb in (("A", fa / 2, PALETTE.a), ("B", fa + (n - fa) / 2, PALETTE.b)):
-            label = pg.TextItem(text, color=css(rgb), anchor=(0.5, 0))
-            label.setPos(x, float(np.max(self.session.decomposition.sources("ab"))) + 0.2)
+        """Tint each clip's half of the joined axis in its colour and name it at the top."""
+        top = float(np.max(self.session.decomposition.sources("ab")))
+        for text, lo, hi, rgb in (("clip A", 0, fa, PALETTE.a), ("clip B", fa, n, PALETTE.b)):
+            tint = pg.LinearRegionItem((lo - 0.5, hi - 0.5), movable=False, brush=pg.mkBrush(*_rgb255(rgb), 18),
+                                       pen=pg.mkPen(None))
+            tint.setZValue(-10)
+            plot.addItem(tint)
+            label = pg.TextItem(text, color=css(rgb), anchor=(0, 0))
+            label.setFont(pg.QtGui.QFont("", 9, pg.QtGui.QFont.Weight.Bold))
+            label.setPos(lo + 2, top + 0.45)
             plot.addItem(label)
 
     def show_frame(self, frame: int) -> None:
@@ -135,6 +147,7 @@ class CurvesPanel(QWidget):
         plot.plot(top, pen=_pen(base_rgb, 2), name=f"base {base_clip.upper()}")
         plot.plot(bottom, pen=_pen(style_rgb, 2), name=f"style {style_clip.upper()}")
         plot.setTitle(f"Time warp on {warp.dof}", color="#c8ccd4", size="9pt")
+        plot.setYRange(-2.4, 3.3, padding=0)  # headroom for the legend
         plot.addItem(self.warp_frame_line)
         self.show_frame(self.session.frame)
 
@@ -145,6 +158,10 @@ class CurvesPanel(QWidget):
         x = np.stack([pairs[:, 0], pairs[:, 1]], axis=1).reshape(-1).astype(float)
         y = np.stack([top[pairs[:, 0]], bottom[pairs[:, 1]]], axis=1).reshape(-1)
         plot.plot(x, y, connect="pairs", pen=_pen((0.55, 0.58, 0.64), 0.8))
+
+
+def _rgb255(rgb) -> tuple[int, int, int]:
+    return tuple(int(round(255 * c)) for c in rgb)
 
 
 def _normalise(signal: np.ndarray) -> np.ndarray:

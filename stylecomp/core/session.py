@@ -112,12 +112,25 @@ EVENT_NAMES = (
 
 
 # ---------------------------------------------------------------------------- state
+class ClipFile(Protocol):
+    """A clip as read: its motion, and the channel values (F, C) the file holds."""
+
+    values: np.ndarray
+
+    def to_motion(self) -> Motion: ...
+
+
 class ClipIO(Protocol):
-    """Reads and writes clips; :mod:`stylecomp.io.bvh` provides both."""
+    """Reads and writes clips; :mod:`stylecomp.io.bvh` provides both.
 
-    def load_motion(self, path: str | os.PathLike) -> Motion: ...
+    ``save_motion``'s ``reference`` is the channel matrix the Euler angles should stay near:
+    the base clip's own file values, so an export writes the angles the file had wherever
+    the style left a joint alone (as ``stylecomp transfer`` does).
+    """
 
-    def save_motion(self, path: str | os.PathLike, motion: Motion) -> None: ...
+    def read_bvh(self, path: str | os.PathLike) -> ClipFile: ...
+
+    def save_motion(self, path: str | os.PathLike, motion: Motion, reference: np.ndarray | None = None) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -214,6 +227,7 @@ class EditSession:
         self._saved_state: EditState | None = self._state
         self._project_path: Path | None = None
         self._motions: dict[str, Motion] = {}
+        self._channels: dict[str, np.ndarray] = {}  # each file's own values, for exports
         self._fits: OrderedDict[tuple, Any] = OrderedDict()
         self._live: OrderedDict[tuple, Any] = OrderedDict()
         self._decomposition = None
@@ -262,6 +276,8 @@ class EditSession:
 
     @property
     def modified(self) -> bool:
+        """True when there is work to lose: the state differs from its saved file or, in a
+        session never saved, from the clips as they were opened."""
         return self._saved_state != self._state
 
     @property
@@ -319,6 +335,7 @@ class EditSession:
         # Keep only the motions the state and the history refer to.
         keep = {p for s in (self._state, *self._undo, *self._redo) for p in (s.path_a, s.path_b)}
         self._motions = {p: m for p, m in self._motions.items() if p in keep}
+        self._channels = {p: v for p, v in self._channels.items() if p in keep}
         self.set_frame(self._frame)
 
     def _use_cached_fit(self) -> None:
@@ -371,7 +388,9 @@ class EditSession:
         """Read a clip (cached by its absolute path); returns that path."""
         key = str(Path(path).expanduser().resolve())
         if key not in self._motions:
-            self._motions[key] = self._io.load_motion(key)
+            clip = self._io.read_bvh(key)
+            self._motions[key] = clip.to_motion()
+            self._channels[key] = clip.values
         return key
 
     def open_clips(self, path_a: str | os.PathLike | None = None, path_b: str | os.PathLike | None = None) -> None:
@@ -386,6 +405,13 @@ class EditSession:
         if dof != "auto" and dof not in self._shared_dofs(a, b):
             dof = "auto"
         self._commit(replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof))
+        if self._project_path is None:
+            self._mark_clean()  # a session that was never saved starts afresh from its clips
+
+    def _mark_clean(self) -> None:
+        if self._saved_state != self._state:
+            self._saved_state = self._state
+            self.events.emit("modified", False)
 
     def _shared_dofs(self, a: str | None, b: str | None) -> set[str]:
         from .dtw import warp_dof_names
@@ -737,13 +763,24 @@ class EditSession:
         path = Path(path).expanduser()
         self._refuse_source(path, allow_source)
         motion = self.result_motion(name)
+        reference = self._reference(self.result_timing(name), motion)
         save = self._io.save_motion
 
         def write() -> Path:
-            save(path, motion)
+            save(path, motion, reference)
             return path
 
         return write
+
+    def _reference(self, clip: Clip, motion: Motion) -> np.ndarray | None:
+        """The base file's channel values, where the result has its frames (not resampled)."""
+        path = self._state.path_a if clip == "a" else self._state.path_b
+        values = self._channels.get(path)
+        source = self._motions.get(path)
+        if values is None or source is None:
+            return None
+        same = motion.num_frames == source.num_frames and motion.frame_time == source.frame_time
+        return values if same else None
 
     def export_all(self, stem: str | os.PathLike, *, allow_source: bool = False) -> list[Path]:
         """Write every result as ``<stem>_<result>.bvh`` (both directions at once)."""
@@ -781,10 +818,8 @@ class EditSession:
         tmp.write_text(text + "\n", encoding="utf-8")
         os.replace(tmp, path)  # atomic: a crash mid-write never leaves half a project
         self._project_path = path
-        was_modified, self._saved_state = self.modified, self._state
+        self._mark_clean()
         self.events.emit("project", path)
-        if was_modified:
-            self.events.emit("modified", False)
         return path
 
     def _project_dict(self, folder: Path) -> dict:

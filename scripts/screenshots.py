@@ -1,0 +1,102 @@
+#!/usr/bin/env python
+"""Screenshots of the editor for the docs, taken from the real window.
+
+Opens the editor on the bundled walk and sneak, decomposes them (in the editor's worker),
+ticks the suggested style component, transfers it both ways, and saves
+
+- ``docs/screenshot-main.png``: the whole window (1600x1000);
+- ``docs/screenshot-curves.png``: the curve panel (sources and time warp).
+
+Run it from anywhere: ``python scripts/screenshots.py [--out DIR]``. With no display it
+starts a private Xvfb (Debian package ``xvfb``); Mesa's software GL draws the viewports.
+"""
+
+from __future__ import annotations
+
+import argparse
+import atexit
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SIZE = (1600, 1000)
+
+
+def ensure_display() -> None:
+    """Use the display we have, or start an Xvfb; the xcb platform either way (GL needs it)."""
+    if not os.environ.get("DISPLAY"):
+        xvfb = shutil.which("Xvfb")
+        if xvfb is None:
+            sys.exit("screenshots: no display and no Xvfb (install the xvfb package)")
+        read, write = os.pipe()
+        proc = subprocess.Popen(
+            [xvfb, "-displayfd", str(write), "-screen", "0", f"{SIZE[0]}x{SIZE[1]}x24", "-nolisten", "tcp"],
+            pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )
+        os.close(write)
+        with os.fdopen(read) as pipe:
+            os.environ["DISPLAY"] = ":" + pipe.readline().strip()
+        atexit.register(proc.terminate)
+    os.environ["QT_QPA_PLATFORM"] = "xcb"
+
+
+def settle(app, rounds: int = 10) -> None:
+    for _ in range(rounds):
+        app.processEvents()
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "docs", help="folder for the PNG files")
+    args = parser.parse_args()
+    ensure_display()
+
+    from PySide6.QtCore import QSettings
+    from PySide6.QtWidgets import QApplication
+
+    from stylecomp.app.viewport import configure_gl
+
+    configure_gl()
+    app = QApplication(["stylecomp"])
+    from stylecomp.app.main_window import MainWindow
+    from stylecomp.app.theme import apply_theme
+
+    apply_theme(app)
+    # A throw-away settings file: the screenshots must not touch the user's recent files.
+    scratch = tempfile.TemporaryDirectory()
+    settings = QSettings(str(Path(scratch.name) / "settings.ini"), QSettings.Format.IniFormat)
+    window = MainWindow(settings=settings)
+    window.resize(*SIZE)
+    window.show()
+    window.open_samples()
+    window.wait_for_fit()
+    s = window.session
+    s.set_ticked(s.decomposition.suggested_)
+    s.set_direction("both")
+    s.set_amount(1.0)
+    window.wait_for_fit()
+    window._show_report()
+    s.set_frame(s.clip_frames[0] + 40)  # in clip B's half: the sneak and the walk-like sneak
+    settle(app)
+    args.out.mkdir(parents=True, exist_ok=True)
+    shots = {
+        "screenshot-main.png": window.grab(),
+        "screenshot-curves.png": window.curves.grab(),
+    }
+    for name, pixmap in shots.items():
+        path = args.out / name
+        if not pixmap.save(str(path)):
+            sys.exit(f"screenshots: could not write {path}")
+        print(f"wrote {path} ({pixmap.width()}x{pixmap.height()})")
+    if window.errors:
+        print("errors shown in the window:", *window.errors, sep="\n  ")
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

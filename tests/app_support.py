@@ -1,0 +1,116 @@
+"""What the editor tests share: a display, the window fixtures and pixel probes.
+
+The editor's viewports are ``QOpenGLWidget``\\ s, and ``QT_QPA_PLATFORM=offscreen`` cannot
+make a GL context for them, so the app tests run on the ``xcb`` platform: under
+``xvfb-run`` (``scripts/test`` does that when there is no display) or, with no display at
+all, on an Xvfb started here. Importing this module sets that up (or skips the importing
+test module when no display can be had), so a test module imports it before anything else
+from Qt, and imports the fixtures it uses by name.
+
+Most tests start from the bundled walk and sneak with a decomposition fitted once per
+module (the worker's fit path is tested on its own). No test opens a blocking dialog:
+errors go to ``window.errors`` and the status bar, and the questions the window asks
+(``confirm``, ``ask_save``) are replaced.
+"""
+
+from __future__ import annotations
+
+import atexit
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+SCREEN = "1600x1000x24"
+
+
+def _start_xvfb() -> str | None:
+    xvfb = shutil.which("Xvfb")
+    if xvfb is None:
+        return None
+    read, write = os.pipe()
+    proc = subprocess.Popen(
+        [xvfb, "-displayfd", str(write), "-screen", "0", SCREEN, "-nolisten", "tcp"],
+        pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )
+    os.close(write)
+    with os.fdopen(read) as pipe:
+        number = pipe.readline().strip()
+    atexit.register(lambda: (proc.terminate(), proc.wait(5)))
+    return f":{number}" if number else None
+
+
+if not os.environ.get("DISPLAY"):
+    _display = _start_xvfb()
+    if _display is None:
+        pytest.skip("no X display and no Xvfb to start one", allow_module_level=True)
+    os.environ["DISPLAY"] = _display
+os.environ["QT_QPA_PLATFORM"] = "xcb"
+
+from PySide6.QtCore import QSettings  # noqa: E402
+from PySide6.QtWidgets import QMessageBox  # noqa: E402
+
+from stylecomp.app.main_window import MainWindow  # noqa: E402
+from stylecomp.app.theme import apply_theme  # noqa: E402
+from stylecomp.app.viewport import configure_gl  # noqa: E402
+from stylecomp.core import samples  # noqa: E402
+from stylecomp.core.session import EditSession  # noqa: E402
+from stylecomp.io import bvh  # noqa: E402
+from stylecomp.render import PALETTE  # noqa: E402
+
+configure_gl()  # before pytest-qt makes the QApplication
+BACKGROUND = np.array(PALETTE.background) * 255
+WALK, SNEAK = samples.sample_path("walk"), samples.sample_path("sneak")
+
+
+@pytest.fixture(autouse=True)
+def xcb(qapp):
+    if qapp.platformName() != "xcb":
+        pytest.skip(f"the QApplication runs on {qapp.platformName()!r}; GL widgets need xcb")
+    apply_theme(qapp)
+
+
+@pytest.fixture(scope="module")
+def fitted():
+    """One fit of the walk and sneak with the default parameters: (request, decomposition)."""
+    s = EditSession(bvh)
+    s.open_clips(WALK, SNEAK)
+    request = s.fit_request()
+    return request, EditSession.compute_decomposition(request)
+
+
+def make_window(qtbot, tmp_path, session: EditSession | None = None) -> MainWindow:
+    settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
+    window = MainWindow(session=session, settings=settings)
+    window.ask_save = lambda: QMessageBox.StandardButton.Discard  # never block on a question
+    qtbot.addWidget(window)
+    window.show()
+    qtbot.waitExposed(window)
+    return window
+
+
+@pytest.fixture
+def window(qtbot, tmp_path, fitted) -> MainWindow:
+    """The editor on the walk and sneak, decomposed (the module's fit)."""
+    session = EditSession(bvh)
+    session.open_clips(WALK, SNEAK)
+    session.apply_decomposition(fitted[1], fitted[0])
+    w = make_window(qtbot, tmp_path, session)
+    w.wait_for_fit()
+    yield w
+    w.session.set_playing(False)
+    w._error_box.done(0)
+
+
+def tiles(window: MainWindow, kind: str) -> list:
+    return [t for k, t in window.grid.tiles.items() if k.kind == kind]
+
+
+def colour_pixels(image: np.ndarray, colour) -> int:
+    """Pixels of ``image`` (H, W, 3) that are shades of ``colour`` and not the background."""
+    rgb = image.astype(float)
+    c = np.asarray(colour, dtype=float) * 255
+    cos = rgb @ c / (np.linalg.norm(rgb, axis=-1) * np.linalg.norm(c) + 1e-9)
+    return int(((cos > 0.98) & (np.linalg.norm(rgb - BACKGROUND, axis=-1) > 40)).sum())

@@ -1,0 +1,79 @@
+"""The editor's files: export, bad files, sessions, drops (pytest-qt, Xvfb, software GL).
+
+See ``app_support`` for the display, the fixtures and why no test blocks on a dialog.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from app_support import SNEAK, WALK, fitted, make_window, window, xcb  # noqa: F401
+
+from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl  # noqa: E402
+from PySide6.QtGui import QDropEvent  # noqa: E402
+
+from stylecomp import cli  # noqa: E402
+from stylecomp.app.viewgrid import ViewKey  # noqa: E402
+from stylecomp.core import samples  # noqa: E402
+
+
+def test_a_bad_file_shows_its_line_and_the_window_stays_usable(window, tmp_path):
+    bad = tmp_path / "broken.bvh"
+    bad.write_text(WALK.read_text().replace("OFFSET", "OFFSET x", 1))
+    before = window.session.state
+    assert window.guard(window.open_files, [bad]) is None
+    message = window.errors[-1]
+    assert "broken.bvh" in message and "line" in message
+    assert window.statusBar().currentMessage() == message
+    assert window.session.state == before
+    window.controls.amount_spin.setValue(0.5)
+    assert window.session.state.amount == 0.5
+
+
+def test_export_writes_what_the_command_line_writes(window, tmp_path):
+    window.controls.amount_spin.setValue(0.75)
+    ours = tmp_path / "editor.bvh"
+    assert window.export("a_gets_b", ours, wait=True)
+    theirs = tmp_path / "cli.bvh"
+    ticked = ",".join(str(i) for i in window.session.ticked)
+    assert cli.main(["transfer", str(WALK), str(SNEAK), "-o", str(theirs), "--components", ticked,
+                     "--amount", "0.75", "-k", "5", "--seed", "0"]) == 0
+    assert ours.read_text() == theirs.read_text()
+
+
+def test_export_never_overwrites_a_source_clip_without_asking(window, tmp_path):
+    source = tmp_path / "walk.bvh"
+    source.write_text(WALK.read_text())
+    window.guard(window.open_files, [source, SNEAK])
+    window.wait_for_fit()
+    asked = []
+    window.confirm = lambda question: asked.append(question) or False
+    assert not window.export("a_gets_b", source, wait=True)
+    assert asked and "walk.bvh" in asked[0]
+    assert source.read_text() == WALK.read_text()
+
+
+def test_a_saved_session_reopens_to_the_same_result(window, qtbot, tmp_path):
+    window.controls.direction_combo.setCurrentIndex(1)
+    window.controls.amount_spin.setValue(1.4)
+    path = window.session.save_project(tmp_path / "mine.stylecomp")
+    expected = window.session.result_points("b_gets_a")
+    other = make_window(qtbot, tmp_path)
+    assert other.open_files([path])
+    other.wait_for_fit()
+    tile = other.grid.tiles[ViewKey("result", "b_gets_a")]
+    np.testing.assert_allclose(tile.view._clip, expected, atol=1e-4)
+    assert other.controls.amount_spin.value() == 1.4 and other.controls.direction_combo.currentIndex() == 1
+    assert "mine.stylecomp" in other.windowTitle()
+
+
+def test_dropping_a_clip_on_clip_a_replaces_it(window, qtbot):
+    tile = window.grid.tiles[ViewKey("clip", "a")]
+    mime = QMimeData()
+    mime.setUrls([QUrl.fromLocalFile(str(samples.sample_path("run")))])
+    pos = QPointF(tile.mapTo(window, tile.rect().center()))
+    event = QDropEvent(pos, Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
+    window.dropEvent(event)
+    assert window.session.state.path_a.endswith("run.bvh")
+    assert window.session.state.path_b.endswith("sneak.bvh")
+    assert window._recent()[0].endswith("run.bvh")
