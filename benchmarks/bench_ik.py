@@ -9,8 +9,8 @@ Run from the project root::
 
 Each clip is cut or looped to 300 frames. The targets are the clip's own positions after every
 joint below the hips turned by a random 10 degrees (a pose the bones can reach, as an edit
-gives). Columns (best and median of the runs): ``ik`` one ``positions_to_rotations`` call given the translation joint (as
-a caller that solves repeatedly passes it), ``ik+detect`` the same call detecting the
+gives). Columns: ``ik`` (best and median wall time, median CPU time) one ``positions_to_rotations`` call given the translation joint (as
+a caller that solves repeatedly passes it), ``ik+detect`` (best wall time) the same call detecting the
 translation joint itself, ``fk`` one ``forward_kinematics`` of the result for scale (best of the runs), ``error``
 the largest distance between the solved and the target positions over the body height.
 """
@@ -63,23 +63,27 @@ def cases():
         yield "synthetic walk", walking(frames=FRAMES)
 
 
-def _times_ms(fn, repeat: int) -> tuple[float, float]:
-    """Best and median wall time of ``repeat`` calls, ms (the best is the steadier figure on
-    a shared machine: other processes only ever add time)."""
+def _times_ms(fn, repeat: int) -> tuple[float, float, float]:
+    """Best and median wall time and median CPU time of ``repeat`` calls, ms.
+
+    On a shared machine the best wall time and the CPU time (which leaves out the time the
+    process waited for a core) are the steadier figures: other processes only add time.
+    """
     fn()
-    times = []
+    wall, cpu = [], []
     for _ in range(repeat):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fn()
-        times.append(time.perf_counter() - t)
-    return 1e3 * min(times), 1e3 * statistics.median(times)
+        wall.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
+    return 1e3 * min(wall), 1e3 * statistics.median(wall), 1e3 * statistics.median(cpu)
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args()
-    print("| clip | frames | joints | ik best / median (ms) | ik+detect (ms) | fk (ms) | error / height |")
+    print("| clip | frames | joints | ik best / median / cpu (ms) | ik+detect (ms) | fk (ms) | error / height |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for name, motion in cases():
         joint = find_translation_joint(motion)
@@ -89,7 +93,7 @@ def main() -> None:
         ik = _times_ms(lambda: positions_to_rotations(targets, motion, translation_joint=joint), args.repeat)
         detect = _times_ms(lambda: positions_to_rotations(targets, motion), args.repeat)[0]
         fk = _times_ms(lambda: forward_kinematics(solved), args.repeat)[0]
-        print(f"| {name} | {motion.num_frames} | {motion.skeleton.num_joints} | {ik[0]:.2f} / {ik[1]:.2f} "
+        print(f"| {name} | {motion.num_frames} | {motion.skeleton.num_joints} | {ik[0]:.2f} / {ik[1]:.2f} / {ik[2]:.2f} "
               f"| {detect:.2f} | {fk:.2f} | {error:.1e} |")
 
 

@@ -159,6 +159,41 @@ def _align(hard: tuple[np.ndarray, np.ndarray], soft: tuple[np.ndarray, np.ndarr
     return qmul(_twist(hard_goal[:, 0], qrot(swing[:, None], soft_cur), soft_goal), swing)
 
 
+def _bone(sk: Skeleton, item: _Item, ref_rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
+    """The vector (F, 3) or (3,) from a joint to an aimed point, in the joint's own frame."""
+    chain, kind, idx = item
+    v = trans[idx] if kind == "joint" else sk.end_offsets[idx]
+    for c in reversed(chain):
+        v = qrot(ref_rot[c], v)
+    return v
+
+
+def _solve_joint(
+    sk: Skeleton, items: list[_Item], ref_rot: np.ndarray, trans: np.ndarray, goal: dict[str, np.ndarray],
+    position: np.ndarray, start: np.ndarray, inv_parent: np.ndarray | None,
+) -> np.ndarray:
+    """One joint's local rotation (F, 4): ``start`` (the reference's) turned so that its bones
+    point at their targets, all in the parent's frame (``inv_parent`` undoes the parent's
+    world rotation; None for a root). ``position`` is the joint's solved world position."""
+    if len(items) == 1:  # the common case, kept free of the general path's copies
+        _, kind, idx = items[0]
+        wanted = goal[kind][idx] - position
+        wanted = qrot(inv_parent, wanted) if inv_parent is not None else wanted
+        return qmul(qbetween(qrot(start, _bone(sk, items[0], ref_rot, trans)), wanted), start)
+    frames = len(start)
+    bones = np.empty((frames, len(items), 3))
+    wanted = np.empty((frames, len(items), 3))
+    for k, item in enumerate(items):
+        bones[:, k] = _bone(sk, item, ref_rot, trans)
+        wanted[:, k] = goal[item[1]][item[2]] - position
+    current = qrot(start[:, None], bones)
+    if inv_parent is not None:
+        wanted = qrot(inv_parent[:, None], wanted)
+    hard = np.array([not chain for chain, _, _ in items])
+    turn = _align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard]))
+    return qmul(turn, start)
+
+
 def positions_to_rotations(
     targets: np.ndarray,
     reference: Motion,
@@ -222,21 +257,7 @@ def positions_to_rotations(
             trans[j] = qrot(inv_parent, to) if p >= 0 else to
         world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
         if plan[j]:
-            items = plan[j]
-            bones = np.empty((frames, len(items), 3))
-            wanted = np.empty((frames, len(items), 3))
-            for k, (chain, kind, idx) in enumerate(items):
-                v = trans[idx] if kind == "joint" else sk.end_offsets[idx]
-                for c in reversed(chain):
-                    v = qrot(ref_rot[c], v)
-                bones[:, k] = v
-                wanted[:, k] = goal[kind][idx] - world_pos[j]
-            current = qrot(ref_rot[j][:, None], bones)
-            if p >= 0:
-                wanted = qrot(inv_parent[:, None], wanted)
-            hard = np.array([not chain for chain, _, _ in items])
-            turn = _align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard]))
-            local[j] = qmul(turn, ref_rot[j])
+            local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, world_pos[j], ref_rot[j], inv_parent)
         world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 
