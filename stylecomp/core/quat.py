@@ -25,6 +25,12 @@ import numpy as np
 IDENTITY = np.array([0.0, 0.0, 0.0, 1.0])
 
 
+def _out_shape(a: tuple[int, ...], b: tuple[int, ...]) -> tuple[int, ...]:
+    # np.broadcast_shapes costs a microsecond or two, as much as the arithmetic on a short
+    # batch; the shapes are usually equal.
+    return a if a == b else np.broadcast_shapes(a, b)
+
+
 def qnormalize(q: np.ndarray) -> np.ndarray:
     """Unit quaternions; a zero quaternion becomes the identity."""
     q = np.asarray(q, dtype=np.float64)
@@ -41,7 +47,7 @@ def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product ``a * b`` (apply ``b`` first), broadcast over leading axes."""
     ax, ay, az, aw = a[..., 0], a[..., 1], a[..., 2], a[..., 3]
     bx, by, bz, bw = b[..., 0], b[..., 1], b[..., 2], b[..., 3]
-    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
+    out = np.empty(_out_shape(a.shape, b.shape))
     out[..., 0] = aw * bx + ax * bw + ay * bz - az * by
     out[..., 1] = aw * by - ax * bz + ay * bw + az * bx
     out[..., 2] = aw * bz + ax * by - ay * bx + az * bw
@@ -54,7 +60,7 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     several times slower on short batches."""
     a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
     b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
-    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
+    out = np.empty(_out_shape(a.shape, b.shape))
     out[..., 0] = a1 * b2 - a2 * b1
     out[..., 1] = a2 * b0 - a0 * b2
     out[..., 2] = a0 * b1 - a1 * b0
@@ -69,7 +75,7 @@ def qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     tx = 2.0 * (y * vz - z * vy)
     ty = 2.0 * (z * vx - x * vz)
     tz = 2.0 * (x * vy - y * vx)
-    out = np.empty(np.broadcast_shapes(np.shape(q)[:-1] + (3,), np.shape(v)))
+    out = np.empty(_out_shape(q.shape[:-1] + (3,), v.shape))
     out[..., 0] = vx + w * tx + y * tz - z * ty
     out[..., 1] = vy + w * ty + z * tx - x * tz
     out[..., 2] = vz + w * tz + x * ty - y * tx
@@ -85,11 +91,13 @@ def qbetween(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a = np.asarray(a, dtype=np.float64)
     b = np.asarray(b, dtype=np.float64)
     # The half-way construction: q = (a x b, |a||b| + a.b), normalised.
-    q = np.empty(np.broadcast_shapes(a.shape, b.shape)[:-1] + (4,))
+    q = np.empty(_out_shape(a.shape, b.shape)[:-1] + (4,))
     q[..., :3] = cross(a, b)
-    lengths = np.sqrt(np.sum(a * a, axis=-1) * np.sum(b * b, axis=-1))
-    q[..., 3] = lengths + np.sum(a * b, axis=-1)
-    n = np.sqrt(np.sum(q * q, axis=-1))
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    lengths = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+    q[..., 3] = lengths + ax * bx + ay * by + az * bz
+    n = np.sqrt(np.einsum("...i,...i->...", q, q))
     # Near-opposite vectors make it vanish: turn about any axis perpendicular to a (cross
     # with the coordinate axis least aligned with a).
     opposite = (n <= 1e-12 * lengths) & (lengths > 0)
