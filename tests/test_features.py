@@ -246,3 +246,29 @@ def test_decode_checks_the_frame_count():
     X, root = space.encode(walk)
     with pytest.raises(ValueError, match="frames"):
         space.decode(X[:20], like=walk, root=root)
+
+
+@pytest.mark.parametrize("representation", REPRESENTATIONS)
+def test_repeated_decodes_onto_one_base_agree(representation):
+    # decode memoises the root-removed base; an edit in between must not leak into it.
+    walk, sneak = gait(0.0, frames=40, heading=20.0), gait(1.0, frames=40)
+    space = FeatureSpace(representation).fit([walk, sneak])
+    Xw, root = space.encode(walk)
+    Xs, _ = space.encode(sneak)
+    first = world_positions(space.decode(Xw, like=walk, root=root))
+    world_positions(space.decode(Xs, like=walk, root=root))
+    again = world_positions(space.decode(Xw, like=walk, root=root))
+    np.testing.assert_array_equal(again, first)
+
+
+def test_a_refit_forgets_the_memoised_references():
+    walk = gait(0.0, frames=40, heading=60.0, ground_root=True)
+    space = FeatureSpace("points").fit([walk])
+    X, root = space.encode(walk)
+    space.decode(X, like=walk, root=root)  # memoises walk with the hips' root motion removed
+    space.translation_joint = "joint_Root"  # now nothing is removed: the ground node is static
+    space.fit([walk])
+    X, root = space.encode(walk)
+    assert roundtrip_error(space, walk) < 1e-6
+    back = space.decode(X, like=walk, root=root)
+    np.testing.assert_allclose(world_positions(back), world_positions(walk), atol=1e-6 * body_height(walk))

@@ -166,6 +166,7 @@ class FeatureSpace:
         if not motions:
             raise ValueError("fit needs at least one motion")
         require_same_joints(motions)
+        self.__dict__.pop("_reference_cache", None)  # decoding references of an earlier fit
         self._fit_layout(motions[0])
         removed = [self._remove_root(m) for m in motions]
         self._fit_references(removed[0][0])
@@ -340,30 +341,33 @@ class FeatureSpace:
         full = self._restore_constants(X)
         if len(full) != like.num_frames:
             raise ValueError(f"X has {len(full)} frames but the motion it decodes onto has {like.num_frames}")
-        like_rr, like_points = self._decoding_reference(like)
-        if self.representation == "points":
-            decoded = self._decode_points(full, like_rr, like_points)
-        else:
-            decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr)
+        like_rr, extra = self._decoding_reference(like)
+        decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr, extra)
         return restore_root_motion(decoded, root)
 
     def _decoding_reference(self, like: Motion) -> tuple[Motion, np.ndarray | None]:
-        """``like`` with its root motion removed (and its points, for points), memoised.
+        """``like`` with its root motion removed, and what decoding reads from it, memoised.
 
-        The editor decodes onto the same base clip on every slider move; removing its root
-        motion again each time is a quarter of the decode. Motions are not modified in place,
-        so the object itself is the key (held, so its id cannot be reused).
+        The extra array is the root-removed points (points) or channel matrix (euler). The
+        editor decodes onto the same base clip on every slider move; removing its root motion
+        and running forward kinematics or Euler conversion again each time is a third to a
+        half of the decode. Motions are not modified in place, so the object itself is the
+        key (held, so its id cannot be reused); :meth:`fit` empties the cache.
         """
         cache = self.__dict__.setdefault("_reference_cache", {})
         hit = cache.get(id(like))
         if hit is not None and hit[0] is like:
             return hit[1], hit[2]
         like_rr, _ = self._remove_root(like)
-        points = world_positions(like_rr, end_sites=True) if self.representation == "points" else None
-        cache[id(like)] = (like, like_rr, points)
+        extra = None
+        if self.representation == "points":
+            extra = world_positions(like_rr, end_sites=True)
+        elif self.representation == "euler":
+            extra = like_rr.to_channels()
+        cache[id(like)] = (like, like_rr, extra)
         while len(cache) > 4:
             cache.pop(next(iter(cache)))
-        return like_rr, points
+        return like_rr, extra
 
     def _decode_points(self, full: np.ndarray, like_rr: Motion, like_points: np.ndarray | None = None) -> Motion:
         targets = world_positions(like_rr, end_sites=True) if like_points is None else like_points.copy()
@@ -374,7 +378,7 @@ class FeatureSpace:
             targets[:, :j], reference=like_rr, end_sites=ends, translation_joint=self.translation_joint_
         )
 
-    def _decode_quaternions(self, full: np.ndarray, like_rr: Motion) -> Motion:
+    def _decode_quaternions(self, full: np.ndarray, like_rr: Motion, extra: None = None) -> Motion:
         rotations, translations = self._quaternion_arrays(full, like_rr.rotations, like_rr.translations)
         return like_rr.with_arrays(rotations=rotations, translations=translations)
 
@@ -394,8 +398,9 @@ class FeatureSpace:
         translations[:, self._pos_joints] = t
         return unroll_quaternions(rotations), translations
 
-    def _decode_euler(self, full: np.ndarray, like_rr: Motion) -> Motion:
-        channels = like_rr.to_channels()
+    def _decode_euler(self, full: np.ndarray, like_rr: Motion, channels: np.ndarray | None = None) -> Motion:
+        if channels is None:
+            channels = like_rr.to_channels()
         return self._euler_motion(full, channels, like_rr.frame_time)
 
     def _euler_motion(self, full: np.ndarray, channels: np.ndarray, frame_time: float) -> Motion:
