@@ -9,10 +9,11 @@ Run from the project root::
 
 Each clip is cut or looped to 300 frames. The targets are the clip's own positions after every
 joint below the hips turned by a random 10 degrees (a pose the bones can reach, as an edit
-gives). Columns: ``ik`` (best and median wall time, median CPU time) one ``positions_to_rotations`` call given the translation joint (as
-a caller that solves repeatedly passes it), ``ik+detect`` (best wall time) the same call detecting the
-translation joint itself, ``fk`` one ``forward_kinematics`` of the result for scale (best of the runs), ``error``
-the largest distance between the solved and the target positions over the body height.
+gives). Columns: ``ik`` one ``positions_to_rotations`` call given the translation joint (as a
+caller that solves repeatedly passes it): best and median wall time, median CPU time;
+``ik+detect`` the same call detecting the translation joint itself (best wall time); ``fk`` one
+``forward_kinematics`` of the result, for scale (best wall time); ``error`` the largest
+distance between the solved and the target positions over the body height.
 """
 
 from __future__ import annotations
@@ -83,7 +84,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args()
-    print("| clip | frames | joints | ik best / median / cpu (ms) | ik+detect (ms) | fk (ms) | error / height |")
+    print("| clip | frames | joints | ik best / median / cpu (ms) | ik+detect (ms) | fk (ms) "
+          "| error / height |")
     print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for name, motion in cases():
         joint = find_translation_joint(motion)
