@@ -92,11 +92,13 @@ def main() -> None:
         targets = _targets(motion, joint)
         solved = positions_to_rotations(targets, motion, translation_joint=joint)
         error = np.abs(world_positions(solved) - targets).max() / body_height(motion)
-        ik = _times_ms(lambda: positions_to_rotations(targets, motion, translation_joint=joint), args.repeat)
+        best, median, cpu = _times_ms(
+            lambda: positions_to_rotations(targets, motion, translation_joint=joint), args.repeat
+        )
         detect = _times_ms(lambda: positions_to_rotations(targets, motion), args.repeat)[0]
         fk = _times_ms(lambda: forward_kinematics(solved), args.repeat)[0]
-        print(f"| {name} | {motion.num_frames} | {motion.skeleton.num_joints} | {ik[0]:.2f} / {ik[1]:.2f} / {ik[2]:.2f} "
-              f"| {detect:.2f} | {fk:.2f} | {error:.1e} |")
+        print(f"| {name} | {motion.num_frames} | {motion.skeleton.num_joints} "
+              f"| {best:.2f} / {median:.2f} / {cpu:.2f} | {detect:.2f} | {fk:.2f} | {error:.1e} |")
 
 
 if __name__ == "__main__":
