@@ -105,6 +105,22 @@ def test_coarse_to_fine_cost_is_close_to_exact():
     assert exact <= approx <= 1.05 * exact + 1e-9
 
 
+def test_coarse_to_fine_keeps_the_phase_of_a_periodic_gait(walk):
+    """Averaging a gait over more than a fraction of its cycle loses its phase; a coarse
+    path found there slips whole steps. Coarsening must stop before that."""
+    from stylecomp.core.dtw import dof_signal, warp_features
+
+    _, one = dof_signal(walk, "auto")
+    n = 3000
+    base = np.tile(one, n // len(one) + 1)[:n]
+    s = np.arange(int(1.15 * n))
+    clock = np.clip(s / 1.15 + 40 * np.sin(2 * np.pi * s / len(s) * 3), 0, n - 1)
+    style = np.interp(clock, np.arange(n), base)
+    x, y = warp_features(base, "base", "auto"), warp_features(style, "style", "auto")
+    exact = _path_cost(x, y, dtw_path(x, y, exact_cells=10**9))
+    assert _path_cost(x, y, dtw_path(x, y, exact_cells=20_000)) <= 1.05 * exact
+
+
 def test_long_clips_never_build_the_full_matrix():
     n = 72_000
     x, y, truth = _warped_pair(n, np.random.default_rng(4), period=60.0)

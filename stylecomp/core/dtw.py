@@ -51,11 +51,11 @@ _EXACT_CELLS = 1 << 20
 # A side is halved only while it is longer than this (a very short side stays as it is).
 _MIN_COARSE = 32
 # Coarsening keeps at least this many samples per period of the content it keeps ...
-_SAMPLES_PER_PERIOD = 8
+_SAMPLES_PER_PERIOD = 6
 # ... allowing this share of the signal's energy at shorter periods to be averaged away.
 _ALIAS_ENERGY = 0.25
 # The coarsest level of a long pair is solved inside a band of at most this many cells ...
-_BAND_CELLS = 1 << 24
+_BAND_CELLS = 1 << 23
 # ... but never narrower than this fraction of the longer side.
 _MIN_BAND = 0.02
 # Half-width (frames) by which a projected coarse path is widened at each finer level.
@@ -183,7 +183,7 @@ def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
     return f"auto: {names[left.ankle]}-{names[right.ankle]} forward offset", offset
 
 
-def _features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
+def warp_features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
     """Z-scored value and velocity, shape (F, 2); ``StylecompError`` if the DOF is constant."""
     signal = np.asarray(signal, dtype=np.float64)
     scale = np.std(signal)
@@ -223,8 +223,8 @@ def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None
         raise StylecompError("cannot time-warp an empty clip")
     name, base_signal = dof_signal(base, dof, up)
     style_name, style_signal = dof_signal(style, name if dof != "auto" else "auto", up)
-    x = _features(base_signal, "base", name)
-    y = _features(style_signal, "style", style_name)
+    x = warp_features(base_signal, "base", name)
+    y = warp_features(style_signal, "style", style_name)
     path = dtw_path(x, y, band=band)
     return Warp(name, path, style_time_from_path(path, base.num_frames), base_signal, style_signal)
 
