@@ -222,3 +222,17 @@ def test_a_dof_that_never_moves_is_refused(walk):
     assert constant, "the sample should have a channel that never moves"
     with pytest.raises(StylecompError, match="does not move"):
         time_warp(walk, walk, constant[0])
+
+
+def test_auto_falls_back_to_the_pose_without_a_gait(walk):
+    """Feet that never pass each other (a clip that stands and sways) give no gait signal."""
+    sk = walk.skeleton
+    legs = [sk.index(n) for n in ("LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot")]
+    rotations = walk.rotations.copy()
+    rotations[:, legs] = walk.rotations[:1, legs]       # legs frozen in the first pose
+    translations = walk.translations.copy()
+    translations[:, 0, 2] = walk.translations[0, 0, 2]  # no travel
+    standing = walk.with_arrays(rotations, translations)
+    warp = time_warp(standing, standing[3:], "auto")
+    assert warp.dof == "auto: pose (principal component)"
+    assert np.all(np.diff(warp.style_time) >= 0)

@@ -6,7 +6,9 @@ every channel of the file (``"LeftUpLeg.Xrotation"``), every joint coordinate in
 root-removed, heading-aligned frame (``"LeftFoot.y"``) and ``"auto"``.
 
 ``auto`` warps on the left-minus-right ankle offset along the body's forward direction (plus
-its velocity). The hips' height alone rises and falls twice per gait cycle, once per step,
+its velocity); for clips without a gait (no legs found, or feet that hardly pass each other)
+it falls back to the pose: both clips projected on the base's first principal component of
+root-relative joint positions. The hips' height alone rises and falls twice per gait cycle, once per step,
 so it cannot tell a left step from a right one and may warp half a cycle out of phase; the
 left-minus-right offset has one period per cycle and changes sign between the two steps.
 
@@ -62,6 +64,9 @@ _MIN_BAND = 0.02
 _RADIUS = 8
 # Rows per pinned segment at the finer levels.
 _SEGMENT = 192
+# Below this spread of the left-minus-right foot offset (fraction of the leg length) a clip
+# has no gait to warp on, and the auto DOF falls back to the pose.
+_MIN_GAIT = 0.05
 # Gaussian smoothing (frames) of the base-to-style time map.
 _TIME_SMOOTHING = 1.0
 
@@ -183,6 +188,44 @@ def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
     return f"auto: {names[left.ankle]}-{names[right.ankle]} forward offset", offset
 
 
+def _auto_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray, np.ndarray]:
+    """The gait signal of both clips, or the pose fallback when either has no gait.
+
+    A clip has no gait when its legs cannot be found or its feet hardly pass each other (the
+    offset's spread is under ``_MIN_GAIT`` of the leg length: standing, dancing on the spot).
+    """
+    from .contacts import find_legs
+
+    signals = []
+    for motion in (base, style):
+        try:
+            name, signal = _auto_signal(motion, up)
+            left, _ = find_legs(motion, up=up)
+        except StylecompError:
+            return _pose_signals(base, style, up)
+        pos, _ = forward_kinematics(motion[:: max(1, motion.num_frames // 64)])
+        leg = np.mean(np.linalg.norm(pos[:, left.hip] - pos[:, left.ankle], axis=-1))
+        if np.std(signal) < _MIN_GAIT * leg:
+            return _pose_signals(base, style, up)
+        signals.append(signal)
+    return name, signals[0], signals[1]
+
+
+def _pose_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray, np.ndarray]:
+    """Both clips' root-relative poses projected on the base's first principal component."""
+    from .trajectory import remove_root_motion
+
+    flat = []
+    for motion in (base, style):
+        local, _ = remove_root_motion(motion, up=up)
+        pos, _ = forward_kinematics(local)
+        flat.append(pos.reshape(len(pos), -1))
+    centred = [f - f.mean(axis=0) for f in flat]
+    _, _, vt = np.linalg.svd(centred[0], full_matrices=False)
+    # One axis for both clips, so their curves have the same sign and meaning.
+    return "auto: pose (principal component)", centred[0] @ vt[0], centred[1] @ vt[0]
+
+
 def warp_features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
     """Z-scored value and velocity, shape (F, 2); ``StylecompError`` if the DOF is constant."""
     signal = np.asarray(signal, dtype=np.float64)
@@ -221,10 +264,13 @@ def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None
     """
     if base.num_frames == 0 or style.num_frames == 0:
         raise StylecompError("cannot time-warp an empty clip")
-    name, base_signal = dof_signal(base, dof, up)
-    style_name, style_signal = dof_signal(style, name if dof != "auto" else "auto", up)
+    if dof == "auto":
+        name, base_signal, style_signal = _auto_signals(base, style, up)
+    else:
+        name, base_signal = dof_signal(base, dof, up)
+        _, style_signal = dof_signal(style, name, up)
     x = warp_features(base_signal, "base", name)
-    y = warp_features(style_signal, "style", style_name)
+    y = warp_features(style_signal, "style", name)
     path = dtw_path(x, y, band=band)
     return Warp(name, path, style_time_from_path(path, base.num_frames), base_signal, style_signal)
 
