@@ -218,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
             rejected += not ok
             continue
         findings += 1
-        print(f"finding {findings}: {paths[k].name} + {' + '.join(ops)}: {problem}")
+        print(f"finding {findings}: {paths[k].name} + {' + '.join(ops)}: {problem}", flush=True)
         if args.save_dir:
             args.save_dir.mkdir(parents=True, exist_ok=True)
             (args.save_dir / f"finding_{seed}_{cases}.bvh").write_bytes(data)

@@ -87,7 +87,9 @@ CASES = [
     ("channel count too high", sub("CHANNELS 3 Zrotation", "CHANNELS 4 Zrotation"), 9, 12,
      "CHANNELS 4 but 3 channel names follow"),
     ("channel count absurd", sub("CHANNELS 3 Zrotation", "CHANNELS 99999999999999999999999 "
-                                 "Zrotation"), 9, 12, "but 3 channel names follow"),
+                                 "Zrotation"), 9, 12, "count '99999999999999999999999' after "
+     "CHANNELS is absurdly large"),
+    ("frames absurd", sub("Frames: 3", "Frames: " + "7" * 5000), 31, 9, "absurdly large"),
     ("channel count not a number", sub("CHANNELS 3 Zrotation", "CHANNELS three Zrotation"), 9, 12,
      "expected a whole number after CHANNELS, found 'three'"),
     ("second CHANNELS", sub("\t\tOFFSET 0 10 0\n", "\t\tOFFSET 0 10 0\n\t\tCHANNELS 0\n"), 10, 3,

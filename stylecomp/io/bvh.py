@@ -47,7 +47,6 @@ import math
 import os
 import re
 import tempfile
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -81,7 +80,8 @@ _CHANNEL_NAMES = {name.lower(): name for name in ALL_CHANNELS}
 # of other characters goes to the slow line-by-line scan, which either names the bad token or
 # (for exotic but valid whitespace) reads it all the same.
 _DATA_BYTES = b"0123456789eE+-. \t\n"
-# Python's int() refuses strings over 4300 digits; a count this long is absurd anyway.
+# No file holds 10**18 frames or channels; refusing longer counts also keeps int() away from
+# the strings of over 4300 digits it refuses.
 _MAX_COUNT_DIGITS = 18
 
 
@@ -304,12 +304,14 @@ def _number(rd: _Reader, token: str | None, where: _Where, what: str) -> float:
 
 
 def _whole_number(rd: _Reader, token: str | None, where: _Where, what: str) -> int:
-    """The non-negative integer ``token``; absurdly long ones become a huge value."""
+    """The non-negative integer ``token`` (at most 18 digits)."""
     if token is None or not _WHOLE.fullmatch(token):
         found = "the end of the line" if token is None else repr(_clip(token))
         raise rd.error(f"expected a whole number {what}, found {found}", *_at(where))
     digits = token.lstrip("0") or "0"
-    return int(digits) if len(digits) <= _MAX_COUNT_DIGITS else 10**_MAX_COUNT_DIGITS
+    if len(digits) > _MAX_COUNT_DIGITS:
+        raise rd.error(f"count {_clip(token)!r} {what} is absurdly large", *_at(where))
+    return int(digits)
 
 
 def _token(line: _Line, index: int) -> tuple[str | None, _Where]:
@@ -587,9 +589,9 @@ def _rows_fast(lines: list[str], num_channels: int) -> np.ndarray | None:
     if not raw.strip():
         return np.zeros((0, num_channels))
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            values = np.loadtxt(lines, dtype=np.float64, comments=None, ndmin=2)
+        # Not empty (checked above), so loadtxt has no "input contained no data" warning to
+        # give; catch_warnings() is avoided because it is not thread-safe.
+        values = np.loadtxt(lines, dtype=np.float64, comments=None, ndmin=2)
     except ValueError:
         return None
     if values.shape[1] != num_channels or not np.isfinite(values).all():
