@@ -125,23 +125,29 @@ class _Live:
         """The data matrix before post-processing, ``X_base + t * delta``, shape (F, D)."""
         return self.X_base + t * self.delta
 
-    def _evaluate(self, t: float, identity: float) -> Motion:
+    def _evaluate(self, t: float, identity: float, timings: dict | None = None) -> Motion:
         if t == identity:
             return self.base
-        return self._postprocess(self.matrix(t - identity))
+        return self._postprocess(self.matrix(t - identity), {} if timings is None else timings)
 
-    def _postprocess(self, X: np.ndarray) -> Motion:
+    def _postprocess(self, X: np.ndarray, timings: dict) -> Motion:
+        start = time.perf_counter()
         motion = self.decomp.features_.decode(X, like=self.base, root=self.root)
+        timings["decode"] = _ms(start)
+        start = time.perf_counter()
         motion = apply_mask(motion, self.base, self.inside)
+        timings["apply_mask"] = _ms(start)
+        start = time.perf_counter()
         if self.plan is not None:
             motion = pin_feet(motion, self.plan)
+        timings["feet"] = _ms(start)
         return motion
 
     def _result(self, t: float, identity: float, style: Motion | None, components: list[int],
                 warp: Warp | None) -> TransferResult:
         timings = dict(self.timings)
         start = time.perf_counter()
-        motion = self._evaluate(t, identity)
+        motion = self._evaluate(t, identity, timings)
         timings["evaluate"] = _ms(start)
         start = time.perf_counter()
         d = self.decomp
