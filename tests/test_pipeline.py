@@ -179,3 +179,8 @@ def test_transfer_in_one_call(clips):
     assert result.motion.num_frames == walk.num_frames
     assert "decompose" in result.report["timings_ms"]
     assert hips_height(result.motion) < hips_height(walk) - 5.0
+
+
+def test_a_non_finite_amount_is_refused(sneaky_walk):
+    with pytest.raises(StylecompError, match="finite"):
+        sneaky_walk.evaluate(float("nan"))

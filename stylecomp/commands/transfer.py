@@ -78,7 +78,8 @@ def run(args: argparse.Namespace) -> int:
                                   "output": str(out)}
         reports[direction] = result.report
         print(summary_line(out, result.report))
-    for note in decomp.notes_:
+    notes = dict.fromkeys(n for report in reports.values() for n in report["notes"])
+    for note in notes:
         print(f"note: {note}")
     if args.report is not None:
         payload = reports["a_gets_b"] if len(reports) == 1 else reports

@@ -126,6 +126,8 @@ class _Live:
         return self.X_base + t * self.delta
 
     def _evaluate(self, t: float, identity: float, timings: dict | None = None) -> Motion:
+        if not np.isfinite(t):
+            raise StylecompError(f"the amount must be a finite number, got {t}")
         if t == identity:
             return self.base
         return self._postprocess(self.matrix(t - identity), {} if timings is None else timings)
