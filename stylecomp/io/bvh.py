@@ -863,7 +863,7 @@ def _write_atomic(path: str | os.PathLike, text: str) -> None:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
-            os.fchmod(f.fileno(), mode)
+        os.chmod(tmp, mode)  # by path: os.fchmod is missing on Windows before Python 3.13
         os.replace(tmp, target)
     except BaseException:
         try:
