@@ -184,3 +184,15 @@ def test_transfer_in_one_call(clips):
 def test_a_non_finite_amount_is_refused(sneaky_walk):
     with pytest.raises(StylecompError, match="finite"):
         sneaky_walk.evaluate(float("nan"))
+
+
+def test_a_style_clip_at_another_rate(clips):
+    """The style clip is resampled to the base's rate; the result keeps the base's timing."""
+    from stylecomp.core.resample import resample
+
+    walk, sneak = clips
+    decomp = decompose_pair(walk, resample(sneak, 60.0))
+    result = LiveTransfer(decomp, TransferSettings()).result()
+    assert result.motion.num_frames == walk.num_frames and result.motion.frame_time == walk.frame_time
+    assert any("resampled" in note for note in result.report["notes"])
+    assert hips_height(result.motion) < hips_height(walk) - 5.0
