@@ -81,10 +81,11 @@ def fitted():
     return request, EditSession.compute_decomposition(request)
 
 
-def make_window(qtbot, tmp_path, session: EditSession | None = None) -> MainWindow:
+def make_window(qtbot, tmp_path, session: EditSession | None = None, size=(1200, 760)) -> MainWindow:
     settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
     window = MainWindow(session=session, settings=settings)
     window.ask_save = lambda: QMessageBox.StandardButton.Discard  # never block on a question
+    window.resize(*size)  # software GL pays per pixel: tests that need no full window use less
     qtbot.addWidget(window)
     window.show()
     qtbot.waitExposed(window)

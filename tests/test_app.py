@@ -52,7 +52,7 @@ def test_every_component_viewport_draws_its_skeleton(window):
 
 
 def test_ten_components_fit_the_window_without_scrolling(window, qtbot):
-    window.resize(1600, 1000)
+    window.resize(1600, 1000)  # the smallest screen the editor is designed for
     window.controls.k_spin.setValue(10)
     window.wait_for_fit()
     comps = tiles(window, "component")

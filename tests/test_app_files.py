@@ -77,3 +77,27 @@ def test_dropping_a_clip_on_clip_a_replaces_it(window, qtbot):
     assert window.session.state.path_a.endswith("run.bvh")
     assert window.session.state.path_b.endswith("sneak.bvh")
     assert window._recent()[0].endswith("run.bvh")
+
+
+def test_any_viewport_exports_an_animated_gif_preview(window, tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "component.gif"
+    window.export_gif(ViewKey("component", 0), out, wait=True)
+    window.runner.wait()
+    assert not window.errors
+    with Image.open(out) as gif:
+        assert gif.format == "GIF" and gif.n_frames == window.session.num_frames
+
+
+def test_opening_other_clips_offers_to_save_the_edits_first(window, tmp_path):
+    from PySide6.QtWidgets import QMessageBox
+
+    window.controls.amount_spin.setValue(0.3)
+    asked = []
+    window.ask_save = lambda: asked.append(True) or QMessageBox.StandardButton.Cancel
+    assert not window.open_files([samples.sample_path("run"), samples.sample_path("oldwalk")])
+    assert asked and window.session.state.path_a.endswith("walk.bvh")
+    window.ask_save = lambda: QMessageBox.StandardButton.Discard
+    assert window.open_files([samples.sample_path("run"), samples.sample_path("oldwalk")])
+    assert window.session.state.path_b.endswith("oldwalk.bvh") and not window.session.modified

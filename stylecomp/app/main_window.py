@@ -55,6 +55,7 @@ TRANSFER_TITLES = {
 }
 # The quality report is computed once the slider settles, not on every drag step (ms).
 REPORT_DELAY_MS = 200
+GIF_FPS = 30
 FILE_FILTER = "Motion capture or session (*.bvh *.stylecomp);;BVH motion (*.bvh);;stylecomp session (*.stylecomp)"
 
 
@@ -75,7 +76,7 @@ class MainWindow(QMainWindow):
         self.settings = settings or QSettings("stylecomp", "stylecomp")
         self.errors: list[str] = []
         self.runner = TaskRunner(self)
-        self.player = Player(self.session)
+        self.player = Player(self.session, self)
         self._filled: dict[ViewKey, object] = {}
         self._points_cache: dict[str, tuple] = {}
         self._fit_again = False
@@ -278,10 +279,9 @@ class MainWindow(QMainWindow):
         return True
 
     def _keep_or_discard_changes(self) -> bool:
-        """Before replacing the session's clips: offer to save a modified saved session."""
-        s = self.session
-        if s.project_path is None or not s.modified:
-            return True  # unsaved edits of an unsaved session stay undoable
+        """Before other clips or a session replace these: offer to save the edits made."""
+        if not self.session.modified:
+            return True
         answer = self.ask_save()
         if answer == QMessageBox.StandardButton.Cancel:
             return False
@@ -411,14 +411,16 @@ class MainWindow(QMainWindow):
         if wait:
             self.runner.wait()
 
-    def export_gif(self, key: ViewKey, path: str | os.PathLike) -> None:
-        """Write an animated GIF preview of one viewport's clip."""
+    def export_gif(self, key: ViewKey, path: str | os.PathLike, wait: bool = False) -> None:
+        """Write an animated GIF preview of one viewport's clip (rendered in a worker)."""
         from stylecomp.render import export_animation
 
         tile = self.grid.tiles[key]
         points, parents, colour = self._tile_points(key), self._parents(), tile.colour
-        self._write(lambda: export_animation(path, points, parents, colour=colour,
-                                             fps=self.session.base_motion("a").fps) or Path(path), False)
+        # A GIF plays at most 50 fps: keep every n-th frame of a 120 fps clip.
+        fps = self.session.base_motion("a").fps
+        step = max(1, int(np.ceil(fps / GIF_FPS)))
+        self._write(lambda: export_animation(points[::step], parents, path, fps / step, colour=colour), wait)
 
     def _gif_dialog(self, key: ViewKey) -> None:
         tile = self.grid.tiles[key]

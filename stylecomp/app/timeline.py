@@ -7,7 +7,7 @@ slow repaint drops frames instead of slowing the animation down.
 
 from __future__ import annotations
 
-from PySide6.QtCore import QElapsedTimer, Qt, QTimer
+from PySide6.QtCore import QElapsedTimer, QObject, Qt, QTimer
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -29,11 +29,11 @@ _TICK_MS = 16
 class Player:
     """Advances the session's frame while it is playing."""
 
-    def __init__(self, session: EditSession) -> None:
+    def __init__(self, session: EditSession, parent: QObject | None = None) -> None:
         self.session = session
         self.speed = 1.0
         self.loop = True
-        self._timer = QTimer()
+        self._timer = QTimer(parent)  # dies with its window: no tick reaches a closed one
         self._timer.setInterval(_TICK_MS)
         self._timer.timeout.connect(self._tick)
         self._clock = QElapsedTimer()

@@ -44,13 +44,18 @@ class Task(QRunnable):
 
 
 class TaskRunner(QObject):
-    """Starts tasks and keeps them alive until they finish; counts the ones running."""
+    """Starts tasks, keeps them alive until they finish, and hands their results on.
+
+    Results pass through the runner's own slots, so when the runner (a child of the window)
+    is destroyed Qt drops the queued deliveries with it: a fit that finishes after its window
+    closed reaches nobody, instead of widgets that no longer exist.
+    """
 
     busy_changed = Signal(bool)
 
     def __init__(self, parent: QObject | None = None) -> None:
         super().__init__(parent)
-        self._running: set[Task] = set()
+        self._running: dict[_Signals, tuple[Task, Callable, Callable]] = {}
         self._pool = QThreadPool.globalInstance()
 
     @property
@@ -59,18 +64,31 @@ class TaskRunner(QObject):
 
     def start(self, fn: Callable[[], Any], done: Callable[[Any], None], failed: Callable[[Exception], None]) -> Task:
         task = Task(fn)
-        task.signals.done.connect(done)
-        task.signals.failed.connect(failed)
-        task.signals.finished.connect(lambda: self._finish(task))
+        task.signals.done.connect(self._done)
+        task.signals.failed.connect(self._failed)
+        task.signals.finished.connect(self._finished)
         was_busy = self.busy
-        self._running.add(task)
+        self._running[task.signals] = (task, done, failed)
         if not was_busy:
             self.busy_changed.emit(True)
         self._pool.start(task)
         return task
 
-    def _finish(self, task: Task) -> None:
-        self._running.discard(task)
+    def _entry(self):
+        return self._running.get(self.sender())
+
+    def _done(self, result: Any) -> None:
+        entry = self._entry()
+        if entry is not None:
+            entry[1](result)
+
+    def _failed(self, exc: Exception) -> None:
+        entry = self._entry()
+        if entry is not None:
+            entry[2](exc)
+
+    def _finished(self) -> None:
+        self._running.pop(self.sender(), None)
         if not self._running:
             self.busy_changed.emit(False)
 
