@@ -511,17 +511,20 @@ class _HierarchyParser:
         if count != len(names):
             raise self.rd.error(f"CHANNELS {line.tokens[1]} but {len(names)} channel names "
                                 "follow", line.number, line.column(1))
-        node.channels = tuple(self._channel_name(line, k) for k in range(2, len(line.tokens)))
+        channels = tuple(_CHANNEL_NAMES.get(tok.lower()) for tok in names)
+        if None in channels or len(set(channels)) != len(channels):
+            self._channel_error(line, channels)
+        node.channels = channels
 
-    def _channel_name(self, line: _Line, index: int) -> str:
-        token = line.tokens[index]
-        name = _CHANNEL_NAMES.get(token.lower())
-        if name is None:
-            raise self.rd.error(f"unknown channel {_clip(token)!r}: expected one of "
-                                + ", ".join(ALL_CHANNELS), line.number, line.column(index))
-        if any(tok.lower() == token.lower() for tok in line.tokens[2:index]):
-            raise self.rd.error(f"duplicate channel {token!r}", line.number, line.column(index))
-        return name
+    def _channel_error(self, line: _Line, channels: tuple[str | None, ...]) -> None:
+        """Raise for the first unknown or repeated channel name of a CHANNELS line."""
+        for k, name in enumerate(channels):
+            token, column = line.tokens[k + 2], line.column(k + 2)
+            if name is None:
+                raise self.rd.error(f"unknown channel {_clip(token)!r}: expected one of "
+                                    + ", ".join(ALL_CHANNELS), line.number, column)
+            if name in channels[:k]:
+                raise self.rd.error(f"duplicate channel {token!r}", line.number, column)
 
     def _finish(self, line: _Line) -> Skeleton:
         if not self.names:
