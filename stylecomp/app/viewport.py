@@ -38,7 +38,7 @@ from PySide6.QtWidgets import QLabel, QWidget
 from stylecomp.render import OrbitCamera, SkeletonRenderer, release_programs
 from stylecomp.render.camera import UpAxis
 from stylecomp.render.framing import fit_clip, floor_height
-from stylecomp.render.geometry import track_index
+from stylecomp.render.geometry import analyse
 from stylecomp.render.palette import PALETTE, RGB
 
 REQUIRED_GL = (3, 3)
@@ -268,7 +268,7 @@ class SkeletonViewport(QOpenGLWidget):
             return
         clip, parents = self._clip, self._parents
         r.set_floor(height=floor_height(clip, self.camera.up))
-        self._track = track_index(clip, parents)
+        self._track = analyse(clip, parents).track
         r.set_skeleton("clip", clip[self._clamped(self._frame)], parents, self._colour, clip=clip)
         if self._ghost is not None and self._ghost.shape[1:] == clip.shape[1:]:
             r.set_skeleton("ghost", self._ghost[0], parents, self._ghost_colour, ghost=True, clip=self._ghost)
@@ -298,7 +298,7 @@ class SkeletonViewport(QOpenGLWidget):
     def _root_now(self) -> np.ndarray | None:
         if self._clip is None or self._parents is None or len(self._parents) != self._clip.shape[1]:
             return None
-        return self._clip[self._clamped(self._frame), track_index(self._clip, self._parents)]
+        return self._clip[self._clamped(self._frame), analyse(self._clip, self._parents).track]
 
     def _aspect(self) -> float:
         return max(self.width(), 1) / max(self.height(), 1)

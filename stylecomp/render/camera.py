@@ -48,13 +48,19 @@ def gl_bytes(matrix: np.ndarray) -> bytes:
     return np.asarray(matrix, dtype=np.float32).T.tobytes()
 
 
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    # np.cross costs ~40 us on 3-vectors (axis handling); a camera matrix needs two a frame
+    # per viewport.
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
 def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray) -> np.ndarray:
     """The view matrix ``(4, 4)`` of a camera at ``eye`` looking at ``target``."""
     forward = target - eye
     forward = forward / np.linalg.norm(forward)
-    side = np.cross(forward, up)
+    side = _cross(forward, up)
     side = side / np.linalg.norm(side)
-    true_up = np.cross(side, forward)
+    true_up = _cross(side, forward)
     view = np.eye(4)
     view[0, :3], view[1, :3], view[2, :3] = side, true_up, -forward
     view[:3, 3] = -view[:3, :3] @ eye

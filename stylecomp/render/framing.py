@@ -42,10 +42,11 @@ def auto_camera(points: np.ndarray, parents: np.ndarray, aspect: float, up: UpAx
     pts = np.asarray(points, dtype=np.float64)
     pts = pts[None] if pts.ndim == 2 else pts
     g1, _, g2 = ground_basis(up)
-    root = pts[:, geometry.track_index(pts, parents)]
+    topo = geometry.analyse(pts, parents)
+    root = pts[:, topo.track]
     ground = np.stack([root @ g1, root @ g2], axis=1)
     cam = OrbitCamera(up=up, yaw=35.0, pitch=16.0)
-    travels = np.linalg.norm(np.ptp(ground, axis=0)) > geometry.skeleton_size(pts, parents)
+    travels = np.linalg.norm(np.ptp(ground, axis=0)) > topo.size
     if travels:
         # Heading of the travel in the camera's yaw convention (yaw = heading puts the eye
         # in front); 60 degrees off the front shows the face and the stride.
@@ -85,8 +86,9 @@ def fit_clip(
     pts = pts[None] if pts.ndim == 2 else pts
     follow = camera.follow if follow is None else follow
     upv = ground_basis(camera.up)[1]
-    root = pts[:, geometry.track_index(pts, parents)]
-    drawn = pts[:, geometry.drawn_mask(pts, parents)]
+    topo = geometry.analyse(pts, parents)
+    root = pts[:, topo.track]
+    drawn = pts[:, topo.drawn]
     frame = int(np.clip(frame, 0, len(pts) - 1))
     if not follow:
         camera.set_follow(False)

@@ -6,10 +6,10 @@ cheap and does no GL work: arrays are copied into float32 buffers and marked dir
 :meth:`SkeletonRenderer.draw` uploads what changed (pyqtgraph's ``GLLinePlotItem`` does the
 same), so a slider burst or a seek costs nothing until the next paint.
 
-Drawing order: floor (blended over the background, no depth), planar shadows (opaque, no
-depth, so overlapping shadows never double up), skeletons (depth tested), translucent ghosts,
-then the label. No multisampling: under software GL it costs several times the frame; the
-floor's grid lines are anti-aliased in the shader instead.
+Drawing order: floor (opaque, coloured per vertex, fading into the background), grid lines
+(aliased, low contrast), planar shadows (opaque, so overlapping shadows never double up), skeletons
+(depth tested), translucent ghosts, then the label; only the skeletons use the depth buffer.
+No multisampling: under software GL it costs several times the frame.
 """
 
 from __future__ import annotations
@@ -20,9 +20,9 @@ import moderngl
 import numpy as np
 
 from . import geometry
-from .camera import OrbitCamera, UpAxis, ground_basis, gl_bytes
+from .camera import OrbitCamera, UpAxis, ground_basis
 from .palette import PALETTE, Palette, as_rgba
-from .shaders import PROGRAMS
+from .shaders import PROGRAMS, SCENE_BLOCK, SCENE_LAYOUT
 
 # Programs live per context, never on the class: a Qt widget re-parented into a floating
 # dock gets a new context, and a program from the old one would be invalid there (pyqtgraph
@@ -30,6 +30,7 @@ from .shaders import PROGRAMS
 # when the context goes.
 _CACHE_KEY = "stylecomp.render.programs"
 
+SCENE_BINDING = 0
 GHOST_ALPHA = 0.35
 SHADOW_STRENGTH = 0.45
 # Towards the light: high and a little to the front-left, so shadows fall back and right.
@@ -45,13 +46,20 @@ def _context_store(ctx: moderngl.Context) -> dict:
 
 
 def programs(ctx: moderngl.Context) -> dict[str, moderngl.Program]:
-    """The renderer's compiled programs for ``ctx``, compiled on first use."""
+    """The renderer's compiled programs for ``ctx``, compiled on first use.
+
+    Each program's ``Scene`` uniform block reads binding point :data:`SCENE_BINDING`.
+    """
     store = _context_store(ctx)
     cache = store.get(_CACHE_KEY)
     if cache is None:
-        cache = {
-            name: ctx.program(vertex_shader=vs, fragment_shader=fs) for name, (vs, fs) in PROGRAMS.items()
-        }
+        cache = {}
+        for name, (vs, fs) in PROGRAMS.items():
+            prog = ctx.program(vertex_shader=vs, fragment_shader=fs)
+            block = prog.get(SCENE_BLOCK, None)
+            if block is not None:
+                block.binding = SCENE_BINDING
+            cache[name] = prog
         store[_CACHE_KEY] = cache
     return cache
 
@@ -74,9 +82,16 @@ def _set_uniform(prog: moderngl.Program, name: str, value) -> None:
         member.value = value
 
 
-def _ground_uniforms(up: UpAxis) -> dict[str, tuple[float, ...]]:
-    g1, upv, g2 = ground_basis(up)
-    return {"u_g1": tuple(g1), "u_g2": tuple(g2), "u_up": tuple(upv)}
+def _scene_offsets() -> dict[str, slice]:
+    offsets, at = {}, 0
+    for name, count in SCENE_LAYOUT:
+        offsets[name] = slice(at, at + count)
+        at += count
+    return offsets
+
+
+_SCENE_SLICES = _scene_offsets()
+_SCENE_FLOATS = sum(count for _, count in SCENE_LAYOUT)
 
 
 def _light(up: UpAxis) -> np.ndarray:
@@ -140,6 +155,7 @@ class SkeletonRenderer:
         self.floor_height = 0.0
         self.floor_cell: float | None = None
         self._skeletons: dict[str, _Skeleton] = {}
+        self._scene = np.zeros(_SCENE_FLOATS, dtype=np.float32)
         self._trash: list = []
         self._label: np.ndarray | None = None
         self._label_dirty = False
@@ -179,20 +195,18 @@ class SkeletonRenderer:
             clip rather than for one pose.
         """
         pts = self._as_points(points)
-        whole = pts if clip is None else np.asarray(clip, dtype=np.float64)
-        if whole.shape[-2] != len(pts):
-            raise ValueError(f"clip has {whole.shape[-2]} points per frame, points has {len(pts)}")
-        par = geometry.display_parents(whole, parents)
-        pairs = geometry.bone_pairs(par, whole)
-        joint_rows = geometry.joint_instances(par, pairs)
-        joints = np.zeros(len(joint_rows), dtype=[("index", "i4"), ("scale", "f4")])
-        joints["index"], joints["scale"] = joint_rows[:, 0], joint_rows[:, 1]
+        whole = pts if clip is None else clip
+        if np.shape(whole)[-2] != len(pts):
+            raise ValueError(f"clip has {np.shape(whole)[-2]} points per frame, points has {len(pts)}")
+        topo = geometry.analyse(whole, parents)
+        joints = np.zeros(len(topo.joints), dtype=[("index", "i4"), ("scale", "f4")])
+        joints["index"], joints["scale"] = topo.joints[:, 0], topo.joints[:, 1]
         new = _Skeleton(
             points=pts,
-            pairs=pairs,
+            pairs=topo.pairs,
             joints=joints,
             colour=as_rgba(colour, GHOST_ALPHA if ghost else 1.0),
-            radius=float(radius) if radius is not None else geometry.bone_radius(whole, parents),
+            radius=float(radius) if radius is not None else geometry.RADIUS_PER_SIZE * topo.size,
             ghost=ghost,
         )
         old = self._skeletons.get(key)
@@ -280,18 +294,18 @@ class SkeletonRenderer:
         self._empty_trash()
         progs = programs(ctx)
         self._ensure_static(progs)
-        shared = self._shared_uniforms(camera, (w, h))
-        for prog in progs.values():
-            for name, value in shared.items():
-                _set_uniform(prog, name, value)
+        self._gpu["scene"].write(self._scene_block(camera, (w, h)))
+        self._gpu["scene"].bind_to_uniform_block(SCENE_BINDING)
         solid = [s for s in self._skeletons.values() if not s.ghost]
         ghosts = [s for s in self._skeletons.values() if s.ghost]
         for sk in self._skeletons.values():
             self._upload(sk, progs)
         if self.floor:
-            ctx.enable_only(moderngl.BLEND)
-            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-            self._gpu["floor_vao"].render(moderngl.TRIANGLE_STRIP)
+            ctx.enable_only(moderngl.NOTHING)
+            self._gpu["floor_vao"].render(moderngl.TRIANGLES)
+            # Plain one-pixel lines, low in contrast so their stairs do not show:
+            # GL_LINE_SMOOTH cost five times as much (1.6 ms a view) under llvmpipe.
+            self._gpu["grid_vao"].render(moderngl.LINES)
             if self.shadows:
                 ctx.enable_only(moderngl.CULL_FACE)
                 for sk in solid:
@@ -306,27 +320,31 @@ class SkeletonRenderer:
                 self._render(sk, "lit")
         self._draw_label(progs, (w, h))
 
-    def _shared_uniforms(self, camera: OrbitCamera, size: tuple[int, int]) -> dict:
-        _, upv, _ = ground_basis(self.up)
-        target_ground = camera.target - np.dot(camera.target, upv) * upv
-        g1, _, g2 = ground_basis(self.up)
+    def _scene_block(self, camera: OrbitCamera, size: tuple[int, int]) -> bytes:
+        """The ``Scene`` uniform block for this draw (see :data:`SCENE_LAYOUT`)."""
+        g1, upv, g2 = ground_basis(self.up)
+        target = camera.target
+        centre = np.array([target @ g1, target @ g2])
         scale = self._scene_size()
-        values = {
-            "u_view_proj": gl_bytes(camera.view_projection(size[0] / size[1])),
-            "u_eye": tuple(camera.eye()),
-            "u_light": tuple(_light(self.up)),
-            "u_floor_height": self.floor_height,
-            "u_background": tuple(self.palette.background),
-            "u_floor_colour": tuple(self.palette.floor),
-            "u_grid_colour": tuple(self.palette.grid),
-            "u_cell": self.floor_cell or _nice_cell(scale),
-            "u_floor_centre": (float(np.dot(target_ground, g1)), float(np.dot(target_ground, g2))),
-            "u_floor_extent": max(3.0 * scale, 0.8 * camera.distance),
-            "u_shadow_strength": SHADOW_STRENGTH,
-            "u_taper": geometry.BONE_TAPER,
-        }
-        values.update(_ground_uniforms(self.up))
-        return values
+        extent = max(3.0 * scale, 0.8 * camera.distance)
+        cell = _grid_cell(self.floor_cell or _nice_cell(scale), extent)
+        block = self._scene
+        put = _SCENE_SLICES
+        block[put["u_view_proj"]] = camera.view_projection(size[0] / size[1]).T.ravel()
+        block[put["u_eye"]] = camera.eye()
+        block[put["u_light"]] = _light(self.up)
+        block[put["u_g1"]], block[put["u_g2"]], block[put["u_up"]] = g1, g2, upv
+        block[put["u_floor_height"]] = self.floor_height
+        block[put["u_floor_extent"]] = extent
+        block[put["u_cell"]] = cell
+        block[put["u_shadow_strength"]] = SHADOW_STRENGTH
+        block[put["u_taper"]] = geometry.BONE_TAPER
+        block[put["u_background"]] = self.palette.background
+        block[put["u_floor_colour"]] = self.palette.floor
+        block[put["u_grid_colour"]] = self.palette.grid
+        block[put["u_floor_centre"]] = centre
+        block[put["u_grid_origin"]] = np.round(centre / cell) * cell
+        return block.tobytes()
 
     def _scene_size(self) -> float:
         radii = [s.radius for s in self._skeletons.values()]
@@ -339,15 +357,27 @@ class SkeletonRenderer:
         ctx = self.ctx
         cyl_v, cyl_i = geometry.cylinder_mesh()
         sph_v, sph_i = geometry.sphere_mesh(1)
-        quad = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], dtype=np.float32)
+        # A shadow is a dark blot: an icosahedron's (12 vertices, not 42) is round enough,
+        # and llvmpipe shades vertices on one thread.
+        ico_v, ico_i = geometry.sphere_mesh(0)
+        disc_v, disc_i = geometry.disc_mesh()
         unit = np.array([[0, 0], [1, 0], [0, 1], [1, 1]], dtype=np.float32)
         self._gpu["cyl_vbo"] = ctx.buffer(cyl_v.tobytes())
         self._gpu["cyl_ibo"] = ctx.buffer(cyl_i.tobytes())
         self._gpu["sph_vbo"] = ctx.buffer(sph_v.tobytes())
         self._gpu["sph_ibo"] = ctx.buffer(sph_i.tobytes())
-        self._gpu["quad"] = ctx.buffer(quad.tobytes())
+        self._gpu["ico_vbo"] = ctx.buffer(ico_v.tobytes())
+        self._gpu["ico_ibo"] = ctx.buffer(ico_i.tobytes())
+        self._gpu["disc_vbo"] = ctx.buffer(disc_v.tobytes())
+        self._gpu["disc_ibo"] = ctx.buffer(disc_i.tobytes())
+        self._gpu["grid_vbo"] = ctx.buffer(geometry.grid_lines().tobytes())
         self._gpu["unit"] = ctx.buffer(unit.tobytes())
-        self._gpu["floor_vao"] = ctx.vertex_array(progs["floor"], [(self._gpu["quad"], "2f", "in_pos")])
+        self._gpu["scene"] = ctx.buffer(reserve=4 * _SCENE_FLOATS)
+        self._gpu["floor_vao"] = ctx.vertex_array(
+            progs["floor"], [(self._gpu["disc_vbo"], "2f", "in_pos")], index_buffer=self._gpu["disc_ibo"],
+            index_element_size=4,
+        )
+        self._gpu["grid_vao"] = ctx.vertex_array(progs["grid"], [(self._gpu["grid_vbo"], "2f", "in_pos")])
         self._gpu["label_vao"] = ctx.vertex_array(progs["label"], [(self._gpu["unit"], "2f", "in_pos")])
 
     def _upload(self, sk: _Skeleton, progs: dict[str, moderngl.Program]) -> None:
@@ -361,7 +391,7 @@ class SkeletonRenderer:
             # instance that is never drawn.
             sk.gpu["bones"] = ctx.buffer(sk.pairs.tobytes() or bytes(8))
             sk.gpu["joints"] = ctx.buffer(sk.joints.tobytes() or bytes(8))
-            for mode, suffix in (("lit", ""), ("shadow", "_shadow")):
+            for mode, suffix, sphere in (("lit", "", "sph"), ("shadow", "_shadow", "ico")):
                 sk.gpu[f"bone_vao_{mode}"] = ctx.vertex_array(
                     progs["bone" + suffix],
                     [(self._gpu["cyl_vbo"], "3f 3f", "in_pos", "in_normal"), (sk.gpu["bones"], "2i/i", "in_bone")],
@@ -371,8 +401,8 @@ class SkeletonRenderer:
                 )
                 sk.gpu[f"joint_vao_{mode}"] = ctx.vertex_array(
                     progs["joint" + suffix],
-                    [(self._gpu["sph_vbo"], "3f", "in_pos"), (sk.gpu["joints"], "1i 1f/i", "in_index", "in_scale")],
-                    index_buffer=self._gpu["sph_ibo"],
+                    [(self._gpu[f"{sphere}_vbo"], "3f", "in_pos"), (sk.gpu["joints"], "1i 1f/i", "in_index", "in_scale")],
+                    index_buffer=self._gpu[f"{sphere}_ibo"],
                     index_element_size=4,
                     skip_errors=True,
                 )
@@ -451,6 +481,20 @@ def _same_topology(a: _Skeleton, b: _Skeleton) -> bool:
         and np.array_equal(a.pairs, b.pairs)
         and np.array_equal(a.joints, b.joints)
     )
+
+
+def _grid_cell(cell: float, extent: float) -> float:
+    """The grid cell to draw: ``cell``, coarsened 1-2-5 until the grid mesh spans ``extent``.
+
+    Zoomed out, the fine grid would need more lines than the mesh has and would only make
+    moire at the horizon.
+    """
+    steps = (2.0, 2.5, 2.0)
+    k = 0
+    while extent / cell > geometry.GRID_HALF - 1:
+        cell *= steps[k % 3]
+        k += 1
+    return cell
 
 
 def _nice_cell(size: float) -> float:

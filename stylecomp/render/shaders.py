@@ -4,60 +4,83 @@ Bones and joints are instanced: the vertex shader reads the skeleton's points fr
 ``(P, 1)`` RGB32F texture by index (``texelFetch``), so a new frame uploads ``P`` points and
 nothing else. The same vertex code, compiled with ``SHADOW`` defined, flattens the skeleton
 onto the floor along the light for a planar shadow.
+
+Everything that is the same for the whole scene (camera, light, floor, colours) is one
+``std140`` uniform block, ``Scene``, written once per draw (:data:`SCENE_LAYOUT` gives its
+layout); only a skeleton's radius and colour are set per skeleton.
+
+The floor fades into the background with distance from the camera's target. Everything on
+it (the floor disc, its grid lines, the shadows) computes its colour per vertex and is drawn
+opaque: under software GL a per-pixel floor shader with blending cost several times the
+skeleton itself, and opaque shadows never double up where they overlap.
 """
 
 VERSION = "#version 330 core\n"
+
+SCENE_BLOCK = "Scene"
+
+# (name, number of floats) in block order; every row is 16 bytes, as std140 lays out a vec3
+# followed by a float (or two vec2s), so the block is a plain float32 array.
+SCENE_LAYOUT: tuple[tuple[str, int], ...] = (
+    ("u_view_proj", 16),
+    ("u_eye", 3), ("u_floor_height", 1),
+    ("u_light", 3), ("u_floor_extent", 1),
+    ("u_g1", 3), ("u_cell", 1),
+    ("u_g2", 3), ("u_shadow_strength", 1),
+    ("u_up", 3), ("u_taper", 1),
+    ("u_background", 3), ("_pad0", 1),
+    ("u_floor_colour", 3), ("_pad1", 1),
+    ("u_grid_colour", 3), ("_pad2", 1),
+    ("u_floor_centre", 2), ("u_grid_origin", 2),
+)  # fmt: skip
+
+_SCENE = """
+layout(std140) uniform Scene {
+    mat4 u_view_proj;
+    vec3 u_eye; float u_floor_height;
+    vec3 u_light; float u_floor_extent;  // u_light: unit vector towards the light
+    vec3 u_g1; float u_cell;             // g1, up, g2: the ground frame
+    vec3 u_g2; float u_shadow_strength;
+    vec3 u_up; float u_taper;
+    vec3 u_background; float _pad0;
+    vec3 u_floor_colour; float _pad1;
+    vec3 u_grid_colour; float _pad2;
+    vec2 u_floor_centre; vec2 u_grid_origin;
+};
+float floor_fade(vec2 g) {
+    float r = length(g - u_floor_centre) / u_floor_extent;
+    return 1.0 - smoothstep(0.3, 1.0, r);
+}
+vec3 ground_point(vec2 g) {
+    return u_g1 * g.x + u_g2 * g.y + u_up * u_floor_height;
+}
+"""
 
 _FETCH = """
 uniform sampler2D u_points;
 vec3 fetch_point(int i) { return texelFetch(u_points, ivec2(i, 0), 0).xyz; }
 """
 
-# Floor colour and coverage as a function of the ground coordinates, shared by the floor
-# and the shadow (which is the floor, darkened, drawn opaque so overlaps never double up).
-_FLOOR_UNIFORMS = """
-uniform vec3 u_background;
-uniform vec3 u_floor_colour;
-uniform vec3 u_grid_colour;
-uniform float u_cell;
-uniform vec2 u_floor_centre;
-uniform float u_floor_extent;
-"""
-
-_FLOOR_SHADE = """
-vec4 floor_shade(vec2 g) {
-    vec2 c = g / u_cell;
-    vec2 fw = max(fwidth(c), vec2(1e-6));
-    // Distance to the nearest grid line in pixels, so lines stay one pixel wide and
-    // anti-aliased at any distance without multisampling.
-    vec2 d = abs(fract(c - 0.5) - 0.5) / fw;
-    float line = 1.0 - min(min(d.x, d.y), 1.0);
-    // Lines closer together than a few pixels only make moire: fade them out.
-    line *= 1.0 - smoothstep(0.12, 0.4, max(fw.x, fw.y));
-    vec3 rgb = mix(u_floor_colour, u_grid_colour, 0.85 * line);
-    float r = length(g - u_floor_centre) / u_floor_extent;
-    float alpha = 1.0 - smoothstep(0.3, 1.0, r);
-    return vec4(rgb, alpha);
+# Flattens a point onto the floor along the light, and colours it as shaded floor.
+_SHADOW_POINT = """
+out vec3 v_colour;
+vec3 shadow_point(vec3 p) {
+    vec3 q = p - ((dot(p, u_up) - u_floor_height) / dot(u_light, u_up)) * u_light;
+    vec2 g = vec2(dot(q, u_g1), dot(q, u_g2));
+    v_colour = mix(u_background, u_floor_colour * (1.0 - u_shadow_strength), floor_fade(g));
+    return q;
 }
 """
 
-_GROUND = """
-uniform vec3 u_g1;
-uniform vec3 u_g2;
-uniform vec3 u_up;
-uniform float u_floor_height;
-"""
-
 BONE_VERTEX = """
-uniform mat4 u_view_proj;
 uniform float u_radius;
-uniform float u_taper;
-uniform vec3 u_light;
 in vec3 in_pos;
 in vec3 in_normal;
 in ivec2 in_bone;  // (child, parent) point indices
+#ifndef SHADOW
 out vec3 v_world;
 out vec3 v_normal;
+#endif
 void main() {
     vec3 a = fetch_point(in_bone.y);
     vec3 b = fetch_point(in_bone.x);
@@ -66,8 +89,12 @@ void main() {
     if (!(len > 1e-6 * u_radius)) {
         // A bone of zero length on this frame (or a NaN point): a degenerate triangle, culled.
         gl_Position = vec4(0.0);
+#ifdef SHADOW
+        v_colour = u_background;
+#else
         v_world = a;
         v_normal = u_up;
+#endif
         return;
     }
     vec3 w = d / len;
@@ -77,41 +104,40 @@ void main() {
     vec3 radial = u * in_pos.x + v * in_pos.y;
     float r = u_radius * mix(1.0, u_taper, in_pos.z);
     vec3 world = a + radial * r + d * in_pos.z;
+#ifdef SHADOW
+    world = shadow_point(world);
+#else
     // A cone's normal leans towards its narrow end by the slope of its side.
     v_normal = normalize(radial + w * (u_radius * (1.0 - u_taper) / len));
-#ifdef SHADOW
-    world -= ((dot(world, u_up) - u_floor_height) / dot(u_light, u_up)) * u_light;
-#endif
     v_world = world;
+#endif
     gl_Position = u_view_proj * vec4(world, 1.0);
 }
 """
 
 JOINT_VERTEX = """
-uniform mat4 u_view_proj;
 uniform float u_radius;
-uniform vec3 u_light;
 in vec3 in_pos;
 in int in_index;
 in float in_scale;
+#ifndef SHADOW
 out vec3 v_world;
 out vec3 v_normal;
+#endif
 void main() {
     vec3 world = fetch_point(in_index) + in_pos * (u_radius * in_scale);
 #ifdef SHADOW
-    world -= ((dot(world, u_up) - u_floor_height) / dot(u_light, u_up)) * u_light;
-#endif
+    world = shadow_point(world);
+#else
     v_world = world;
     v_normal = in_pos;
+#endif
     gl_Position = u_view_proj * vec4(world, 1.0);
 }
 """
 
 LIT_FRAGMENT = """
 uniform vec4 u_colour;
-uniform vec3 u_light;  // unit vector towards the light
-uniform vec3 u_eye;
-uniform vec3 u_up;
 in vec3 v_world;
 in vec3 v_normal;
 out vec4 f_colour;
@@ -130,35 +156,31 @@ void main() {
 }
 """
 
-SHADOW_FRAGMENT = """
-uniform float u_shadow_strength;
-in vec3 v_world;
-in vec3 v_normal;
+FLAT_FRAGMENT = """
+in vec3 v_colour;
 out vec4 f_colour;
 void main() {
-    vec2 g = vec2(dot(v_world, u_g1), dot(v_world, u_g2));
-    vec4 floor_rgba = floor_shade(g);
-    vec3 shaded = floor_rgba.rgb * (1.0 - u_shadow_strength);
-    f_colour = vec4(mix(u_background, shaded, floor_rgba.a), 1.0);
+    f_colour = vec4(v_colour, 1.0);
 }
 """
 
 FLOOR_VERTEX = """
-uniform mat4 u_view_proj;
-in vec2 in_pos;  // unit square corners in [-1, 1]
-out vec2 v_ground;
+in vec2 in_pos;  // the unit disc
+out vec3 v_colour;
 void main() {
-    v_ground = u_floor_centre + in_pos * u_floor_extent;
-    vec3 world = u_g1 * v_ground.x + u_g2 * v_ground.y + u_up * u_floor_height;
-    gl_Position = u_view_proj * vec4(world, 1.0);
+    vec2 g = u_floor_centre + in_pos * u_floor_extent;
+    v_colour = mix(u_background, u_floor_colour, floor_fade(g));
+    gl_Position = u_view_proj * vec4(ground_point(g), 1.0);
 }
 """
 
-FLOOR_FRAGMENT = """
-in vec2 v_ground;
-out vec4 f_colour;
+GRID_VERTEX = """
+in vec2 in_pos;  // in cells from u_grid_origin, a grid crossing near the target
+out vec3 v_colour;
 void main() {
-    f_colour = floor_shade(v_ground);
+    vec2 g = u_grid_origin + in_pos * u_cell;
+    v_colour = mix(u_background, u_grid_colour, floor_fade(g));
+    gl_Position = u_view_proj * vec4(ground_point(g), 1.0);
 }
 """
 
@@ -187,20 +209,12 @@ def _source(*parts: str, shadow: bool = False) -> str:
 
 
 PROGRAMS: dict[str, tuple[str, str]] = {
-    "bone": (_source(_FETCH, _GROUND, BONE_VERTEX), _source(LIT_FRAGMENT)),
-    "joint": (_source(_FETCH, _GROUND, JOINT_VERTEX), _source(LIT_FRAGMENT)),
-    "bone_shadow": (
-        _source(_FETCH, _GROUND, BONE_VERTEX, shadow=True),
-        _source(_GROUND, _FLOOR_UNIFORMS, _FLOOR_SHADE, SHADOW_FRAGMENT),
-    ),
-    "joint_shadow": (
-        _source(_FETCH, _GROUND, JOINT_VERTEX, shadow=True),
-        _source(_GROUND, _FLOOR_UNIFORMS, _FLOOR_SHADE, SHADOW_FRAGMENT),
-    ),
-    "floor": (
-        _source(_GROUND, _FLOOR_UNIFORMS, FLOOR_VERTEX),
-        _source(_GROUND, _FLOOR_UNIFORMS, _FLOOR_SHADE, FLOOR_FRAGMENT),
-    ),
+    "bone": (_source(_SCENE, _FETCH, BONE_VERTEX), _source(_SCENE, LIT_FRAGMENT)),
+    "joint": (_source(_SCENE, _FETCH, JOINT_VERTEX), _source(_SCENE, LIT_FRAGMENT)),
+    "bone_shadow": (_source(_SCENE, _FETCH, _SHADOW_POINT, BONE_VERTEX, shadow=True), _source(FLAT_FRAGMENT)),
+    "joint_shadow": (_source(_SCENE, _FETCH, _SHADOW_POINT, JOINT_VERTEX, shadow=True), _source(FLAT_FRAGMENT)),
+    "floor": (_source(_SCENE, FLOOR_VERTEX), _source(FLAT_FRAGMENT)),
+    "grid": (_source(_SCENE, GRID_VERTEX), _source(FLAT_FRAGMENT)),
     "label": (_source(LABEL_VERTEX), _source(LABEL_FRAGMENT)),
 }
 """Program name -> (vertex source, fragment source)."""
