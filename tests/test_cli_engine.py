@@ -65,13 +65,15 @@ def test_transfer_options_and_both(walk_path, sneak_path, tmp_path, capsys):
     out, back, report = tmp_path / "a.bvh", tmp_path / "b.bvh", tmp_path / "r.json"
     code = main(["transfer", str(walk_path), str(sneak_path), "-o", str(out), "--both", str(back),
                  "--components", "0", "--amount", "0.5", "--cutoff", "none", "--no-keep-feet",
-                 "--mask", "upper", "--warp-dof", "LeftUpLeg.Xrotation", "--report", str(report)])
+                 "--mask", "upper", "--warp-dof", "LeftUpLeg.Xrotation", "--warp-band", "0.2",
+                 "--report", str(report)])
     assert code == 0
     data = json.loads(report.read_text())
     assert set(data) == {"a_gets_b", "b_gets_a"}
     settings = data["a_gets_b"]["settings"]
     assert settings["amount"] == 0.5 and settings["cutoff_hz"] is None
     assert settings["keep_feet"] is False and settings["mask"] == ["upper"]
+    assert settings["warp_band"] == 0.2
     assert data["a_gets_b"]["warp"]["dof"] == "LeftUpLeg.Xrotation"
     assert load_motion(back).num_frames == load_motion(sneak_path).num_frames
     # The upper mask leaves the walk's legs exactly as they were.
@@ -112,6 +114,7 @@ def test_bad_input_is_one_line_naming_the_file_and_line(walk_path, tmp_path, cap
     (["--cutoff", "-3"], "--cutoff"),
     (["--mask", "LeftArn"], "LeftArm"),
     (["--variance", "1.5"], "--variance"),
+    (["--warp-band", "-1"], "--warp-band"),
 ])
 def test_bad_options_are_one_line_errors(walk_path, sneak_path, tmp_path, capsys, option, message):
     out = tmp_path / "o.bvh"

@@ -196,3 +196,11 @@ def test_a_style_clip_at_another_rate(clips):
     assert result.motion.num_frames == walk.num_frames and result.motion.frame_time == walk.frame_time
     assert any("resampled" in note for note in result.report["notes"])
     assert hips_height(result.motion) < hips_height(walk) - 5.0
+
+
+def test_the_warp_band_reaches_the_warp(decomp):
+    live = LiveTransfer(decomp, TransferSettings(warp_band=0.02))
+    path = live.warp.path
+    n, m = decomp.motion_a_.num_frames, decomp.motion_b_.num_frames
+    diagonal = path[:, 0] * (m - 1) / (n - 1)
+    assert np.max(np.abs(path[:, 1] - diagonal)) <= max(0.02 * max(n, m), (m - 1) / (n - 1)) + 2

@@ -34,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--warp-dof", default="auto", metavar="auto|NAME",
                         help="the DOF to time-warp on: 'auto' (left/right-aware gait phase), a channel "
                         "such as LeftUpLeg.Xrotation or a coordinate such as LeftFoot.y")
+    parser.add_argument("--warp-band", type=float, default=None, metavar="FRACTION",
+                        help="keep the time warp within this fraction of the longer clip of the "
+                        "straight diagonal (Sakoe-Chiba band; default: free)")
     parser.add_argument("--cutoff", default="6", metavar="HZ|none",
                         help="low-pass cutoff of the transferred change in Hz, or 'none' (default 6)")
     parser.add_argument("--keep-feet", action=argparse.BooleanOptionalAction, default=True,
@@ -61,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     settings = TransferSettings(
         components=parse_components(args.components), amount=finite(args.amount, "--amount"),
         warp_dof=args.warp_dof, cutoff_hz=parse_cutoff(args.cutoff), keep_feet=args.keep_feet,
-        mask=parse_mask(args.mask))
+        mask=parse_mask(args.mask), warp_band=_band(args.warp_band))
     options = decomposition_options(args)
     base_file, style_file = read_bvh(args.base), read_bvh(args.style)
     decomp = StyleDecomposition(**options).fit(base_file.to_motion(), style_file.to_motion())
@@ -85,6 +88,12 @@ def run(args: argparse.Namespace) -> int:
         payload = reports["a_gets_b"] if len(reports) == 1 else reports
         write_text_atomic(args.report, json.dumps(payload, indent=2) + "\n")
     return 0
+
+
+def _band(value: float | None) -> float | None:
+    if value is not None and not (finite(value, "--warp-band") >= 0):
+        raise StylecompError(f"--warp-band must be a fraction of at least 0, got {value:g}")
+    return value
 
 
 def _save(path: Path, motion, source) -> None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -56,6 +56,9 @@ class TransferSettings:
     mask : sequence of str or None
         Joint names whose subtrees take the style, or the presets ``"upper"``/``"lower"``;
         None is the whole body.
+    warp_band : float or None
+        Sakoe-Chiba band of the time warp, as a fraction of the longer clip; None leaves the
+        warp free (:func:`stylecomp.core.dtw.time_warp`).
     """
 
     components: Sequence[int] | Literal["auto"] = "auto"
@@ -65,6 +68,7 @@ class TransferSettings:
     cutoff_hz: float | None = 6.0
     keep_feet: bool = True
     mask: Sequence[str] | None = None
+    warp_band: float | None = None
 
     def to_dict(self) -> dict:
         """The settings as JSON types."""
@@ -198,7 +202,7 @@ class LiveTransfer(_Live):
         self.style = decomp.motion_b_ if base_clip == "a" else decomp.motion_a_
         self.components = resolve_components(decomp, settings.components)
         start = time.perf_counter()
-        self.warp = time_warp(base, self.style, settings.warp_dof, up=decomp.up)
+        self.warp = time_warp(base, self.style, settings.warp_dof, band=settings.warp_band, up=decomp.up)
         self.timings["warp"] = _ms(start)
         start = time.perf_counter()
         X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time)
@@ -269,9 +273,7 @@ def scale_style(decomp: StyleDecomposition, components: Sequence[int] | Literal[
                 factor: float, settings: TransferSettings | None = None) -> TransferResult:
     """Scale ``clip``'s own style components by ``factor``, post-processed, with a report."""
     settings = TransferSettings() if settings is None else settings
-    settings = TransferSettings(components=components, amount=factor, direction=settings.direction,
-                                warp_dof=settings.warp_dof, cutoff_hz=settings.cutoff_hz,
-                                keep_feet=settings.keep_feet, mask=settings.mask)
+    settings = replace(settings, components=components, amount=factor)
     return LiveScale(decomp, clip, settings).result()
 
 
