@@ -36,7 +36,7 @@ from .errors import StylecompError
 from .kinematics import forward_kinematics
 from .motion import Motion, unroll_quaternions
 from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
-from .trajectory import UP_AXES, facing_directions, find_translation_joint, side_pairs
+from .trajectory import UP_AXES, facing_directions, side_pairs
 
 Side = Literal["left", "right"]
 
