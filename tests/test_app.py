@@ -150,3 +150,77 @@ def test_keyboard_plays_steps_and_jumps(window, qtbot):
     qtbot.waitUntil(lambda: window.session.frame > 3, timeout=5000)
     QTest.keyClick(window, Qt.Key.Key_Space)
     assert not window.session.playing
+
+
+def test_the_gui_command_opens_the_samples_or_says_why_not(qtbot, tmp_path, capsys):
+    from PySide6.QtCore import QSettings
+
+    from stylecomp import cli
+    from stylecomp.app import open_editor
+
+    settings = QSettings(str(tmp_path / "s.ini"), QSettings.Format.IniFormat)
+    w = open_editor([tmp_path / "missing.bvh"], settings=settings)
+    qtbot.addWidget(w)
+    w.ask_save = lambda: None
+    assert "missing.bvh" in w.errors[0]  # the user is told, and lands on the samples
+    w.wait_for_fit()
+    assert len(tiles(w, "component")) == 5
+    assert cli.main(["gui", str(tmp_path / "missing.bvh")]) == 2
+    assert cli.main(["gui", "a.bvh", "b.bvh", "c.bvh"]) == 2
+    err = capsys.readouterr().err
+    assert "missing.bvh: no such file" in err and "two BVH clips" in err
+
+
+def test_every_control_explains_itself(window):
+    from PySide6.QtWidgets import (QAbstractButton, QAbstractSlider, QAbstractSpinBox, QComboBox, QScrollBar,
+                                   QWidget)
+
+    kinds = (QAbstractButton, QAbstractSlider, QAbstractSpinBox, QComboBox)
+    silent = []
+    for panel in (window.controls, window.timeline, window.grid):
+        for widget in panel.findChildren(QWidget):
+            if isinstance(widget, QScrollBar):  # Qt's own, inside lists and combo pop-ups
+                continue
+            if isinstance(widget, kinds) and not widget.toolTip() and not isinstance(widget.parent(), kinds):
+                silent.append(f"{type(widget).__name__} {widget.objectName() or getattr(widget, 'text', str)()}")
+    assert not silent
+    assert all(a.toolTip() for a in window.actions())
+
+
+def test_choosing_a_warp_dof_realigns_and_shows_the_new_warp(window, qtbot):
+    combo = window.controls.warp_combo
+    names = [combo.itemText(i) for i in range(combo.count())]
+    assert names[0] == "auto" and "LeftUpLeg.Xrotation" in names
+    before = window.session.live("a_gets_b").warp.path.copy()
+    combo.setCurrentText("LeftUpLeg.Xrotation")
+    combo.lineEdit().editingFinished.emit()
+    assert window.session.state.warp_dof == "LeftUpLeg.Xrotation"
+    qtbot.waitUntil(lambda: "LeftUpLeg.Xrotation" in window.curves.warp_plot.plotItem.titleLabel.text, timeout=5000)
+    assert not np.array_equal(window.session.live("a_gets_b").warp.path, before)
+    combo.setCurrentText("NoSuchJoint.Xrotation")
+    combo.lineEdit().editingFinished.emit()
+    assert "NoSuchJoint" in window.errors[-1] and combo.currentText() == "LeftUpLeg.Xrotation"
+
+
+def test_scaling_a_component_in_its_clip_adds_a_result_viewport(window, qtbot):
+    c = window.controls
+    c.scale_component.setCurrentIndex(0)
+    c.scale_clip.setCurrentIndex(1)  # in B
+    c.scale_spin.setValue(0.0)
+    key = ViewKey("result", "scaled_b_0")
+    assert key in window.grid.tiles
+    tile = window.grid.tiles[key]
+    assert "B, component 1" in tile.title.text()
+    qtbot.waitUntil(lambda: tile.view._clip is not None, timeout=5000)
+    np.testing.assert_allclose(tile.view._clip, window.session.result_points("scaled_b_0"), atol=1e-4)
+    assert colour_pixels(tile.view.grab_array(), PALETTE.result) > 150
+
+
+def test_dragging_the_frame_line_in_the_curves_scrubs(window):
+    window.curves.frame_line.setValue(200.2)
+    assert window.session.frame == 200
+    assert window.timeline.slider.value() == 200
+    assert window.grid.tiles[ViewKey("component", 0)].view.frame == 200
+    fa = window.session.clip_frames[0]
+    assert window.grid.tiles[ViewKey("clip", "b")].view.frame == 200 - fa
+    assert "B" in window.grid.tiles[ViewKey("component", 0)].half.text()
