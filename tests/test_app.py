@@ -84,6 +84,8 @@ def test_a_failed_fit_reaches_the_user_and_the_editor_stays_usable(window, qtbot
     window.controls.k_spin.setValue(4)
     qtbot.waitUntil(lambda: bool(window.errors), timeout=10000)
     assert "FastICA blew up" in window.errors[-1]
+    window.wait_for_fit()  # returns: the failed fit is not retried until something changes
+    assert len(window.errors) == 1
     assert len(tiles(window, "component")) == 5  # the previous components stay
     window.session.undo()  # back to the fit that worked
     assert not window.session.fit_pending

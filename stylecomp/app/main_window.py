@@ -80,6 +80,7 @@ class MainWindow(QMainWindow):
         self._filled: dict[ViewKey, object] = {}
         self._points_cache: dict[str, tuple] = {}
         self._fit_again = False
+        self._failed_key: tuple | None = None
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
         self._report_timer = self._single_shot(REPORT_DELAY_MS, self._show_report)
@@ -416,7 +417,7 @@ class MainWindow(QMainWindow):
         from stylecomp.render import export_animation
 
         tile = self.grid.tiles[key]
-        points, parents, colour = self._tile_points(key), self._parents(), tile.colour
+        points, parents, colour = self._tile_points(key), self._parents(key), tile.colour
         # A GIF plays at most 50 fps: keep every n-th frame of a 120 fps clip.
         fps = self.session.base_motion("a").fps
         step = max(1, int(np.ceil(fps / GIF_FPS)))
@@ -445,15 +446,15 @@ class MainWindow(QMainWindow):
     # ------------------------------------------------------------------ fitting
     def _start_fit(self) -> None:
         s = self.session
-        if not s.fit_pending:
-            return
+        if not s.fit_pending or s.state.fit_key() == self._failed_key:
+            return  # nothing to fit, or this very fit just failed: wait for another edit
         if self.runner.busy:
             self._fit_again = True  # one fit at a time; the newest parameters go next
             return
         request = s.fit_request()
         self.statusBar().showMessage("Decomposing\u2026")
         self.runner.start(lambda: EditSession.compute_decomposition(request),
-                          lambda decomp: self._fit_done(decomp, request), self._fit_failed)
+                          lambda decomp: self._fit_done(decomp, request), lambda exc: self._fit_failed(exc, request))
 
     def _fit_done(self, decomp, request) -> None:
         applied = self.session.apply_decomposition(decomp, request)
@@ -463,8 +464,9 @@ class MainWindow(QMainWindow):
             self._fit_again = False
             self._fit_timer.start()
 
-    def _fit_failed(self, exc: Exception) -> None:
+    def _fit_failed(self, exc: Exception, request) -> None:
         self._fit_again = False
+        self._failed_key = request.key
         self.show_error(f"Decomposition failed: {_message(exc)}. The previous components are kept; undo to go back.")
         self.controls.show_decomposition()
 
@@ -474,7 +476,11 @@ class MainWindow(QMainWindow):
 
         clock = QElapsedTimer()
         clock.start()
-        while (self.session.fit_pending or self.runner.busy) and clock.elapsed() < timeout_ms:
+        def waiting() -> bool:
+            failed = self.session.state.fit_key() == self._failed_key
+            return self.runner.busy or (self.session.fit_pending and not failed)
+
+        while waiting() and clock.elapsed() < timeout_ms:
             if self.session.fit_pending and not self.runner.busy:
                 self._fit_timer.stop()
                 self._start_fit()
@@ -531,10 +537,18 @@ class MainWindow(QMainWindow):
             return  # results load in _refresh_results
         first = key not in self._filled
         self._filled[key] = token
-        tile.set_points(self._tile_points(key), self._parents(), follow=key.kind == "clip", fit=first or key.kind == "clip")
+        tile.set_points(self._tile_points(key), self._parents(key), follow=key.kind == "clip", fit=first or key.kind == "clip")
 
-    def _parents(self) -> np.ndarray:
-        return point_parents(self.session.base_motion("a").skeleton)
+    def _parents(self, key: ViewKey) -> np.ndarray:
+        """Parents of the points a tile draws: its clip's skeleton (A's for the joined views)."""
+        s = self.session
+        if key.kind == "clip":
+            clip = key.ident
+        elif key.kind == "result":
+            clip = s.result_timing(key.ident)
+        else:
+            clip = "a"
+        return point_parents(s.base_motion(clip).skeleton)
 
     def _tile_points(self, key: ViewKey) -> np.ndarray:
         s = self.session
@@ -611,7 +625,7 @@ class MainWindow(QMainWindow):
             first = key not in self._filled
             self._filled[key] = self._content_token(key)
             self._describe(key, tile)
-            tile.set_points(s.result_points(name), self._parents(), follow=True, fit=first)
+            tile.set_points(s.result_points(name), self._parents(key), follow=True, fit=first)
             changed = s.live(name) is not None
             tile.view.set_ghost(self._clip_points(tile.timing) if changed else None)
             label = "amount" if name in TRANSFER_TITLES else "factor"

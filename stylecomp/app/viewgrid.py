@@ -190,6 +190,7 @@ class ViewGrid(QWidget):
             self._layout.removeWidget(tile)
             tile.hide()
             tile.deleteLater()
+        self.tiles = {key: self.tiles[key] for key in keys}  # in display order
         if keys != self._order or new or removed:
             self._order = list(keys)
             self._columns = 0
