@@ -275,3 +275,30 @@ def test_no_usable_gl_shows_what_is_missing(qtbot):
     view.set_clip(clip)  # data still accepted; painting stays a no-op
     view.set_frame(3)
     view.repaint()
+
+
+def test_unchanged_updates_schedule_no_repaint(qtbot):
+    """A repaint of one viewport recomposes the whole window: repeats must not cause one."""
+    clip, parents = walk()
+    view = make_viewport(qtbot)
+    view.set_skeleton(parents)
+    view.set_clip(clip, PALETTE.a)
+    ghost = clip + [80.0, 0, 0]
+    view.set_ghost(ghost)
+    view.set_follow(True)
+    view.set_frame(3)
+    view.grab_array()
+    qtbot.wait(50)
+    painted = []
+    original = view.paintGL
+    view.paintGL = lambda: (painted.append(1), original())
+    target = view.camera.target.copy()
+    view.set_frame(3)
+    view.set_skeleton(parents.copy())
+    view.set_ghost(ghost)
+    view.set_follow(True)  # already following: the camera stays where it is
+    qtbot.wait(100)
+    assert painted == []
+    np.testing.assert_array_equal(view.camera.target, target)
+    view.set_frame(4)
+    qtbot.waitUntil(lambda: len(painted) > 0, timeout=2000)

@@ -106,10 +106,11 @@ class SkeletonViewport(QOpenGLWidget):
         self._clip: np.ndarray | None = None
         self._colour: RGB = PALETTE.a
         self._ghost: np.ndarray | None = None
+        self._ghost_source: object = None
         self._ghost_colour: RGB = PALETTE.ghost
         self._frame = 0
         self._track = 0
-        self._scene_dirty = True
+        self._clip_dirty = self._ghost_dirty = True
         self._label_dirty = True
         self._fitted = False
         self._drag: tuple[Qt.MouseButton, QPointF] | None = None
@@ -132,7 +133,7 @@ class SkeletonViewport(QOpenGLWidget):
         parents = np.asarray(parents, dtype=np.intp).reshape(-1)
         if self._parents is None or not np.array_equal(parents, self._parents):
             self._parents = parents
-            self._scene_dirty = True
+            self._clip_dirty = self._ghost_dirty = True
             self.update()
 
     def set_clip(self, points: np.ndarray, colour: RGB | None = None) -> None:
@@ -147,27 +148,41 @@ class SkeletonViewport(QOpenGLWidget):
         self._clip = clip
         if colour is not None:
             self._colour = colour
-        self._scene_dirty = True
+        self._clip_dirty = True
         if not self._fitted and self._parents is not None and len(self._parents) == clip.shape[1]:
             self.fit()
         self.update()
 
     def set_colour(self, colour: RGB) -> None:
         self._colour = colour
-        self._scene_dirty = True
+        self._clip_dirty = True
         self.update()
 
     def set_ghost(self, points: np.ndarray | None, colour: RGB | None = None) -> None:
-        """A second clip (F2, P, 3) drawn translucent behind the first, or None for none."""
+        """A second clip (F2, P, 3) drawn translucent behind the first, or None for none.
+
+        Passing the array already shown (the same object) changes nothing, so a caller may
+        set the ghost on every slider move at no cost.
+        """
+        if points is self._ghost_source and (colour is None or colour == self._ghost_colour):
+            return
+        self._ghost_source = points
         self._ghost = None if points is None else np.ascontiguousarray(points, dtype=np.float32)
         if colour is not None:
             self._ghost_colour = colour
-        self._scene_dirty = True
+        self._ghost_dirty = True
         self.update()
 
     def set_frame(self, frame: int) -> None:
-        """Show frame ``frame`` (clamped to the clip): stores it and schedules a repaint."""
-        self._frame = int(frame)
+        """Show frame ``frame`` (clamped to the clip): stores it and schedules a repaint.
+
+        Setting the frame shown already schedules nothing: every repaint of one viewport
+        recomposes the whole window, which is most of a frame's cost under software GL.
+        """
+        frame = int(frame)
+        if frame == self._frame:
+            return
+        self._frame = frame
         self.update()
 
     @property
@@ -175,9 +190,14 @@ class SkeletonViewport(QOpenGLWidget):
         return self._frame
 
     def set_follow(self, follow: bool) -> None:
-        """Keep the character's root in view as it walks (the target tracks its ground position)."""
-        root = self._root_now()
-        self.camera.set_follow(follow, root)
+        """Keep the character's root in view as it walks (the target tracks its ground position).
+
+        Switching it on centres the view on the root; asking for the mode already on keeps
+        the camera where the user put it.
+        """
+        if bool(follow) == self.camera.follow:
+            return
+        self.camera.set_follow(follow, self._root_now())
         self.update()
 
     def fit(self) -> None:
@@ -208,7 +228,7 @@ class SkeletonViewport(QOpenGLWidget):
             self.renderer = SkeletonRenderer(ctx, up=self.camera.up)
         else:
             self.renderer.rebind(ctx)
-        self._scene_dirty = self._label_dirty = True
+        self._clip_dirty = self._ghost_dirty = self._label_dirty = True
         qctx.aboutToBeDestroyed.connect(self._release_gl)
 
     def _release_gl(self) -> None:
@@ -244,7 +264,7 @@ class SkeletonViewport(QOpenGLWidget):
             return
         ratio = self.devicePixelRatioF()
         size = (max(int(round(self.width() * ratio)), 1), max(int(round(self.height() * ratio)), 1))
-        if self._scene_dirty:
+        if self._clip_dirty or self._ghost_dirty:
             self._push_scene()
         if self._label_dirty:
             self.renderer.set_label(self._title_image(ratio) if self._title else None)
@@ -260,20 +280,25 @@ class SkeletonViewport(QOpenGLWidget):
 
     def _push_scene(self) -> None:
         # Skeletons are replaced under the same keys, so an unchanged topology (a new result
-        # of the same skeleton) keeps its GPU buffers.
+        # of the same skeleton) keeps its GPU buffers; the ghost is re-read only when it
+        # changed, not on every slider move that replaces the clip.
         r = self.renderer
-        self._scene_dirty = False
-        if self._clip is None or self._parents is None or len(self._parents) != self._clip.shape[1]:
-            r.clear()
-            return
         clip, parents = self._clip, self._parents
-        r.set_floor(height=floor_height(clip, self.camera.up))
-        self._track = analyse(clip, parents).track
-        r.set_skeleton("clip", clip[self._clamped(self._frame)], parents, self._colour, clip=clip)
-        if self._ghost is not None and self._ghost.shape[1:] == clip.shape[1:]:
-            r.set_skeleton("ghost", self._ghost[0], parents, self._ghost_colour, ghost=True, clip=self._ghost)
-        else:
-            r.remove("ghost")
+        if clip is None or parents is None or len(parents) != clip.shape[1]:
+            r.clear()
+            self._clip_dirty = self._ghost_dirty = False
+            return
+        if self._clip_dirty or "clip" not in r.keys():
+            r.set_floor(height=floor_height(clip, self.camera.up))
+            self._track = analyse(clip, parents).track
+            r.set_skeleton("clip", clip[self._clamped(self._frame)], parents, self._colour, clip=clip)
+        if self._ghost_dirty or (self._ghost is not None and "ghost" not in r.keys()):
+            ghost = self._ghost
+            if ghost is not None and ghost.shape[1:] == clip.shape[1:]:
+                r.set_skeleton("ghost", ghost[0], parents, self._ghost_colour, ghost=True, clip=ghost)
+            else:
+                r.remove("ghost")
+        self._clip_dirty = self._ghost_dirty = False
 
     def _title_image(self, ratio: float) -> np.ndarray:
         """The title rasterised by Qt (the system font, HiDPI aware) as RGBA (h, w, 4)."""
