@@ -15,6 +15,7 @@ import pytest
 
 from stylecomp import cli
 from stylecomp.core.errors import StylecompError
+from stylecomp.core.kinematics import world_positions
 from stylecomp.core.session import EditSession, EditState, Events, FitParams
 from stylecomp.io import bvh
 
@@ -244,6 +245,18 @@ def test_amount_zero_gives_the_base_and_the_result_keeps_the_base_timing(session
     pts0, pts1 = session.result_points("a_gets_b", 0.0), session.result_points("a_gets_b", 1.0)
     assert pts0.shape == pts1.shape
     assert np.abs(pts1 - pts0).max() > 1.0  # the style moves the body by centimetres
+
+
+def test_a_body_mask_keeps_the_style_to_the_chosen_subtree(session):
+    session.set_keep_feet(False)  # pinned feet would move the legs
+    session.set_mask(["Neck"])
+    result = world_positions(session.result_motion("a_gets_b"))
+    base = world_positions(session.base_motion("a"))
+    moved = np.abs(result - base).max(axis=(0, 2)) > 1e-6
+    names = session.motion("a").skeleton.names
+    assert {names[j] for j in np.flatnonzero(moved)} == {"Head"}  # the neck turns, only the head moves
+    session.set_mask(None)
+    assert np.abs(world_positions(session.result_motion("a_gets_b")) - base).max() > 1.0
 
 
 def test_nothing_ticked_leaves_the_base_unchanged(session):

@@ -487,7 +487,9 @@ class EditSession:
     def refit(self):
         """Fit the state's decomposition now, on this thread, and install it."""
         request = self.fit_request()
-        decomp = self._fits.get(request.key) or self.compute_decomposition(request)
+        decomp = self._fits.get(request.key)
+        if decomp is None:
+            decomp = self.compute_decomposition(request)
         self.apply_decomposition(decomp, request)
         return decomp
 
