@@ -19,6 +19,7 @@ pixels
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -117,17 +118,18 @@ class OrbitCamera:
     def forward_axis(self) -> np.ndarray:
         """Unit vector from the eye towards the target."""
         g1, up, g2 = ground_basis(self.up)
-        yaw, pitch = np.radians(self.yaw), np.radians(self.pitch)
-        towards_eye = np.cos(pitch) * (np.sin(yaw) * g1 + np.cos(yaw) * g2) + np.sin(pitch) * up
+        yaw, pitch = math.radians(self.yaw), math.radians(self.pitch)
+        cp = math.cos(pitch)
+        towards_eye = (cp * math.sin(yaw)) * g1 + (cp * math.cos(yaw)) * g2 + math.sin(pitch) * up
         return -towards_eye
 
     def eye(self) -> np.ndarray:
         """The eye position, shape (3,)."""
         return self.target - self.distance * self.forward_axis()
 
-    def view_matrix(self) -> np.ndarray:
-        """World to eye coordinates, ``(4, 4)``."""
-        return look_at(self.eye(), self.target, ground_basis(self.up)[1])
+    def view_matrix(self, eye: np.ndarray | None = None) -> np.ndarray:
+        """World to eye coordinates, ``(4, 4)`` (``eye``: :meth:`eye`, if already known)."""
+        return look_at(self.eye() if eye is None else eye, self.target, ground_basis(self.up)[1])
 
     def clip_range(self) -> tuple[float, float]:
         """Near and far planes: relative to the distance, so zooming never clips the subject."""
@@ -138,9 +140,9 @@ class OrbitCamera:
         near, far = self.clip_range()
         return perspective(self.fov_y, aspect, near, far)
 
-    def view_projection(self, aspect: float) -> np.ndarray:
+    def view_projection(self, aspect: float, eye: np.ndarray | None = None) -> np.ndarray:
         """World to clip coordinates, ``(4, 4)``."""
-        return self.projection_matrix(aspect) @ self.view_matrix()
+        return self.projection_matrix(aspect) @ self.view_matrix(eye)
 
     def project(self, points: np.ndarray, size: tuple[int, int]) -> np.ndarray:
         """Pixel coordinates of world points in an image of ``size = (width, height)``.

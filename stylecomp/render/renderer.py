@@ -156,6 +156,7 @@ class SkeletonRenderer:
         self.floor_cell: float | None = None
         self._skeletons: dict[str, _Skeleton] = {}
         self._scene = np.zeros(_SCENE_FLOATS, dtype=np.float32)
+        self._scene_constant = False
         self._trash: list = []
         self._label: np.ndarray | None = None
         self._label_dirty = False
@@ -321,27 +322,33 @@ class SkeletonRenderer:
         self._draw_label(progs, (w, h))
 
     def _scene_block(self, camera: OrbitCamera, size: tuple[int, int]) -> bytes:
-        """The ``Scene`` uniform block for this draw (see :data:`SCENE_LAYOUT`)."""
+        """The ``Scene`` uniform block for this draw (see :data:`SCENE_LAYOUT`).
+
+        The constant part (axes, light, colours) is written once; a draw fills in the camera
+        and the floor's placement only (this runs per viewport per frame).
+        """
         g1, upv, g2 = ground_basis(self.up)
+        block, put = self._scene, _SCENE_SLICES
+        if not self._scene_constant:
+            block[put["u_light"]] = _light(self.up)
+            block[put["u_g1"]], block[put["u_g2"]], block[put["u_up"]] = g1, g2, upv
+            block[put["u_shadow_strength"]] = SHADOW_STRENGTH
+            block[put["u_taper"]] = geometry.BONE_TAPER
+            block[put["u_background"]] = self.palette.background
+            block[put["u_floor_colour"]] = self.palette.floor
+            block[put["u_grid_colour"]] = self.palette.grid
+            self._scene_constant = True
         target = camera.target
         centre = np.array([target @ g1, target @ g2])
         scale = self._scene_size()
         extent = max(3.0 * scale, 0.8 * camera.distance)
         cell = _grid_cell(self.floor_cell or _nice_cell(scale), extent)
-        block = self._scene
-        put = _SCENE_SLICES
-        block[put["u_view_proj"]] = camera.view_projection(size[0] / size[1]).T.ravel()
-        block[put["u_eye"]] = camera.eye()
-        block[put["u_light"]] = _light(self.up)
-        block[put["u_g1"]], block[put["u_g2"]], block[put["u_up"]] = g1, g2, upv
+        eye = camera.eye()
+        block[put["u_view_proj"]] = camera.view_projection(size[0] / size[1], eye).T.ravel()
+        block[put["u_eye"]] = eye
         block[put["u_floor_height"]] = self.floor_height
         block[put["u_floor_extent"]] = extent
         block[put["u_cell"]] = cell
-        block[put["u_shadow_strength"]] = SHADOW_STRENGTH
-        block[put["u_taper"]] = geometry.BONE_TAPER
-        block[put["u_background"]] = self.palette.background
-        block[put["u_floor_colour"]] = self.palette.floor
-        block[put["u_grid_colour"]] = self.palette.grid
         block[put["u_floor_centre"]] = centre
         block[put["u_grid_origin"]] = np.round(centre / cell) * cell
         return block.tobytes()
