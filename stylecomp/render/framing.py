@@ -96,4 +96,7 @@ def fit_clip(
         return
     root_ground = root - (root @ upv)[:, None] * upv
     camera.fit(drawn - root_ground[:, None, :] + root_ground[frame], aspect)
-    camera.set_follow(True, root[frame])
+    # Follow from here without re-centring on the root: the poses' centre (a sneak leans
+    # well ahead of its hips) stays in the middle of the view.
+    camera.set_follow(True)
+    camera.track(root[frame])
