@@ -217,3 +217,29 @@ def test_apply_mask_keeps_the_base_outside(walk):
     np.testing.assert_array_equal(mixed.rotations[:, ~inside], walk.rotations[:, ~inside])
     np.testing.assert_array_equal(mixed.translations[:, ~inside], walk.translations[:, ~inside])
     np.testing.assert_array_equal(mixed.rotations[:, inside], other.rotations[:, inside])
+
+
+def test_hips_come_down_where_the_legs_cannot_reach(walk):
+    """A result whose hips bob higher than the base's cannot reach the base's footprints
+    with straight legs: the hips are lowered there, and the feet stay planted."""
+    contacts = detect_contacts(walk)
+    plan = plan_feet(contacts, walk.frame_time, root=0)
+    translations = walk.translations.copy()
+    t = np.arange(walk.num_frames) * walk.frame_time
+    lift = 4.0 * (1.0 + np.sin(2 * np.pi * t / (33 * walk.frame_time) * 2))
+    translations[:, 0, 1] += lift
+    raised = walk.with_arrays(translations=translations)
+    pinned = pin_feet(raised, plan)
+    p = forward_kinematics(pinned)[0]
+    skate = foot_skating(p[:, contacts.points], contacts.mask, walk.frame_time)
+    base_skate = foot_skating(contacts.positions, contacts.mask, walk.frame_time)
+    assert skate <= 1.01 * base_skate
+    lowered = translations[:, 0, 1] - pinned.translations[:, 0, 1]
+    assert lowered.max() > 0.5 and lowered.min() >= -1e-9   # only ever down
+    assert lowered.max() <= lift.max() + 1e-9
+    np.testing.assert_allclose(ground_xz(pinned), ground_xz(raised), atol=1e-9)
+    assert bone_length_error(pinned, walk, 0) < 1e-9
+
+
+def ground_xz(motion):
+    return forward_kinematics(motion)[0][:, 0][:, [0, 2]]

@@ -107,7 +107,8 @@ def _save(path: Path, motion, source) -> None:
 def summary_line(out: Path, report: dict) -> str:
     """One line: what was written and how it measures against its base."""
     comps = ", ".join(str(c["index"]) for c in report["components"]) or "none"
-    skate = report.get("foot_skating", {}).get("ratio")
+    skating = report.get("foot_skating")
+    skate = skating.get("ratio") if skating else None
     bones = report.get("bone_length", {}).get("max_relative_error")
     parts = [f"wrote {out}: {report['frames']['result']} frames at {1.0 / report['frame_time']['result']:.6g} fps",
              f"components {comps}", f"amount {report['settings']['amount']:g}"]
@@ -115,4 +116,6 @@ def summary_line(out: Path, report: dict) -> str:
         parts.append(f"bone lengths within {100 * bones:.2g} %")
     if skate is not None:
         parts.append(f"foot skating {skate:.2f}x the base's")
+    elif skating is not None:
+        parts.append("no foot contacts found in the base")
     return "; ".join(parts)

@@ -19,9 +19,10 @@ contact
     while the point stays below the loose ones; contacts shorter than ``min_seconds`` are
     dropped.
 pin
-    during a contact the result's point follows the base's point plus a constant offset (the
-    mean difference over that contact), so the result's point moves exactly as the base's does
-    while keeping the style's posture; around it the pin is blended in and out.
+    a foot is planted while its ankle or its toe is; during such a contact the result's foot
+    follows the base's foot plus a constant offset (the mean difference of the ankles over that
+    contact), so it moves exactly as the base's does (heel strike, roll, toe-off) while keeping
+    the style's posture; around it the pin is blended in and out.
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ MIN_CONTACT_SECONDS = 0.1
 MAX_GAP_SECONDS = 0.05
 # Pins are blended in and out over this long on either side of a contact.
 BLEND_SECONDS = 0.1
+# A pin further from the hip than this fraction of the leg's length lowers the hips.
+_REACH = 0.995
 # Frames used to find the legs (evenly spread over the clip).
 _LEG_FRAMES = 64
 # A bone shorter than this fraction of the body height is zero-length (CMU's LHipJoint).
@@ -189,6 +192,8 @@ class Contacts:
         World positions of the points in the clip the contacts were found in (file units).
     body_height : float
         The scale the thresholds were relative to (file units).
+    up : {"x", "y", "z"}
+        The up axis.
     """
 
     legs: tuple[Leg, Leg]
@@ -198,6 +203,7 @@ class Contacts:
     mask: np.ndarray
     positions: np.ndarray
     body_height: float
+    up: str = "y"
 
     @property
     def fraction(self) -> np.ndarray:
@@ -259,7 +265,7 @@ def detect_contacts(motion: Motion, up: str = "y", legs: tuple[Leg, Leg] | None 
     stay = (above < STAY_HEIGHT) & (speed < STAY_SPEED)
     mask = np.stack([_hysteresis(enter[:, i], stay[:, i], motion.fps) for i in range(len(points))], axis=1) \
         if len(points) else np.zeros((motion.num_frames, 0), bool)
-    return Contacts(legs, points, which, toe, mask.reshape(motion.num_frames, len(points)), p, h)
+    return Contacts(legs, points, which, toe, mask.reshape(motion.num_frames, len(points)), p, h, up)
 
 
 def _hysteresis(enter: np.ndarray, stay: np.ndarray, fps: float) -> np.ndarray:
@@ -286,56 +292,76 @@ def _hysteresis(enter: np.ndarray, stay: np.ndarray, fps: float) -> np.ndarray:
 class FootPlan:
     """What pinning needs from the base, computed once per transfer.
 
+    A foot is planted while its ankle or its toe is (the union of their contacts), and it is
+    pinned as a rigid whole: during a contact the result's foot follows the base's foot moved
+    by a constant offset, so heel strike, roll and toe-off stay as the base has them.
+
     Attributes
     ----------
     contacts : Contacts
         The base's contacts.
-    weight : ndarray of shape (F, n)
-        Pin weight per frame and point: 1 during a contact, easing to 0 outside.
-    interval : ndarray of int, shape (F, n)
+    weight : ndarray of shape (F, 2)
+        Pin weight of each foot (left, right) per frame: 1 while planted, easing to 0 outside.
+    interval : ndarray of int, shape (F, 2)
         The contact each frame's pin refers to (the nearest one), -1 where the weight is 0.
+    planted : ndarray of bool, shape (F, 2)
+        The feet's contacts (ankle or toe planted).
     n_intervals : int
-        Number of contacts over all points (``interval`` indexes them).
+        Number of contacts of both feet (``interval`` indexes them).
+    root : int or None
+        The joint lowered where a leg is too short to reach its pin (the translation joint);
+        None never lowers it.
+    ramp : int
+        Blend length in frames.
     """
 
     contacts: Contacts
     weight: np.ndarray
     interval: np.ndarray
+    planted: np.ndarray
     n_intervals: int
+    root: int | None = None
+    ramp: int = 1
 
 
-def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEND_SECONDS) -> FootPlan:
-    """Pin weights and contact ids of every frame from a clip's contacts."""
-    mask = contacts.mask
-    f, n = mask.shape
+def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEND_SECONDS,
+              root: int | None = None) -> FootPlan:
+    """Pin weights and contact ids of every frame from a clip's contacts.
+
+    ``root`` is the joint to lower where a leg cannot reach its pin (the translation joint).
+    """
+    f = len(contacts.mask)
+    planted = np.stack([contacts.mask[:, contacts.leg == i].any(axis=1) for i in range(2)], axis=1) \
+        if f else np.zeros((0, 2), bool)
     ramp = max(1, int(round(blend_seconds / frame_time)))
-    weight = np.zeros((f, n))
-    interval = np.full((f, n), -1, dtype=np.intp)
+    weight = np.zeros((f, 2))
+    interval = np.full((f, 2), -1, dtype=np.intp)
     count = 0
-    for i in range(n):
-        labels, k = ndimage.label(mask[:, i])
+    for i in range(2):
+        labels, k = ndimage.label(planted[:, i])
         if k == 0:
             continue
-        # Distance to the nearest contact frame and which contact that is.
-        dist, idx = ndimage.distance_transform_edt(~mask[:, i], return_indices=True)
+        # Distance to the nearest planted frame and which contact that is.
+        dist, idx = ndimage.distance_transform_edt(~planted[:, i], return_indices=True)
         near = labels[idx[0]]
-        w = np.clip(1.0 - dist / (ramp + 1), 0.0, 1.0)
+        # Fully pinned one frame beyond the contact, so a velocity taken across its first or
+        # last frame (a central difference) sees the pin on both sides.
+        w = np.clip(1.0 - np.maximum(dist - 1.0, 0.0) / (ramp + 1), 0.0, 1.0)
         w = w * w * (3.0 - 2.0 * w)  # smoothstep: no kink where the blend starts
         weight[:, i] = w
         interval[:, i] = np.where(w > 0, near - 1 + count, -1)
         count += k
-    return FootPlan(contacts, weight, interval, count)
+    return FootPlan(contacts, weight, interval, planted, count, root, ramp)
 
 
 def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
     """Pin the feet of ``motion`` (the result, on the base's timeline) where the base's are.
 
-    During each base contact the result's ankle (and toe) follows the base's point plus the
-    mean offset between them over that contact. While the ankle is planted the leg reaches
-    its pin by analytic two-bone IK (hip and knee; the knee's bend plane is the result's own)
-    and the foot keeps the result's orientation, turning only to put a planted toe on its pin;
-    while only the toe is planted (the heel is up) the leg carries the whole foot, orientation
-    kept, so the toe lands on its pin.
+    During each base contact of a foot the result's ankle and toe follow the base's plus the
+    mean offset of the result's ankle from the base's over that contact. The leg reaches the
+    ankle's pin by analytic two-bone IK (hip and knee; the knee's bend plane is the result's
+    own) and the foot turns so the toe meets its pin; outside contacts the pin is blended
+    out and the foot keeps the result's orientation.
 
     Returns
     -------
@@ -347,12 +373,70 @@ def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
     if plan.n_intervals == 0 or not np.any(plan.weight > 0):
         return motion
     pos, rot = _legs_kinematics(motion, c.legs)
-    pins = _pins(pos[:, c.points], c.positions, plan)
+    goals = [_ankle_goal(pos, plan, i, leg) for i, leg in enumerate(c.legs)]
+    translations = motion.translations
+    if plan.root is not None:
+        drop = _root_drop(pos, plan, goals)
+        if drop is not None:
+            translations = _lower(motion, rot, plan.root, drop, UP_AXES[c.up])
+            pos = pos - drop[:, None, None] * np.eye(3)[UP_AXES[c.up]]
     rotations = motion.rotations.copy()
     lateral = pos[:, c.legs[0].hip] - pos[:, c.legs[1].hip]
     for i, leg in enumerate(c.legs):
-        _pin_leg(rotations, pos, rot, motion.skeleton.parents, leg, plan, pins, i, lateral)
-    return motion.with_arrays(rotations=unroll_quaternions(rotations))
+        _pin_leg(rotations, pos, rot, motion.skeleton.parents, leg, plan, i, goals[i], lateral)
+    return motion.with_arrays(rotations=unroll_quaternions(rotations), translations=translations)
+
+
+def _ankle_goal(pos: np.ndarray, plan: FootPlan, index: int, leg: Leg) -> tuple[np.ndarray, np.ndarray]:
+    """Pinned frames of a foot and its ankle's constant offset from the base's there."""
+    c = plan.contacts
+    frames = np.flatnonzero(plan.weight[:, index] > 0)
+    base_ankle = c.positions[:, c.points.tolist().index(leg.ankle)]
+    offset = _offsets(pos[:, leg.ankle], base_ankle, plan, index)[frames]
+    return frames, offset
+
+
+def _root_drop(pos: np.ndarray, plan: FootPlan, goals) -> np.ndarray | None:
+    """How far to lower the root on each frame so both legs reach their pins, (F,) or None.
+
+    A style can lengthen the legs' reach beyond what the bones allow (higher hips over the
+    base's footprints); lowering the hips there (Kovar et al.'s footskate cleanup does the
+    same) keeps the feet planted. Smoothed over the blend length so it eases in and out.
+    """
+    c = plan.contacts
+    u = UP_AXES[c.up]
+    drop = np.zeros(len(pos))
+    for i, (leg, (frames, offset)) in enumerate(zip(c.legs, goals)):
+        if len(frames) == 0:
+            continue
+        w = plan.weight[frames, i]
+        base_ankle = c.positions[frames, c.points.tolist().index(leg.ankle)]
+        goal = pos[frames, leg.ankle] + w[:, None] * (base_ankle + offset - pos[frames, leg.ankle])
+        reach = _REACH * (np.linalg.norm(pos[frames, leg.knee] - pos[frames, leg.hip], axis=-1)
+                          + np.linalg.norm(pos[frames, leg.ankle] - pos[frames, leg.knee], axis=-1))
+        v = goal - pos[frames, leg.hip]
+        # Smallest drop d with |v + d up| = reach; where none exists, the lowest the hip can go.
+        vu = v[:, u]
+        disc = vu**2 - (np.sum(v * v, axis=-1) - reach**2)
+        need = np.where(disc >= 0, -vu - np.sqrt(np.maximum(disc, 0.0)), -vu)
+        too_far = np.sum(v * v, axis=-1) > reach**2
+        drop[frames] = np.maximum(drop[frames], np.where(too_far, np.maximum(need, 0.0), 0.0))
+    if not np.any(drop > 0):
+        return None
+    r = plan.ramp
+    wide = ndimage.maximum_filter1d(drop, 2 * r + 1, mode="nearest")
+    return ndimage.gaussian_filter1d(wide, max(r / 2.0, 0.5), mode="nearest")
+
+
+def _lower(motion: Motion, rot: np.ndarray, joint: int, drop: np.ndarray, u: int) -> np.ndarray:
+    """Translations with ``joint`` moved down by ``drop`` (F,) in world space."""
+    world = np.zeros((len(drop), 3))
+    world[:, u] = -drop
+    parent = motion.skeleton.parents[joint]
+    local = qrot(qconj(rot[:, parent]), world) if parent >= 0 else world
+    translations = motion.translations.copy()
+    translations[:, joint] += local
+    return translations
 
 
 def _legs_kinematics(motion: Motion, legs: tuple[Leg, Leg]) -> tuple[np.ndarray, np.ndarray]:
@@ -386,44 +470,33 @@ def _legs_kinematics(motion: Motion, legs: tuple[Leg, Leg]) -> tuple[np.ndarray,
     return pos, rot
 
 
-def _pins(current: np.ndarray, base: np.ndarray, plan: FootPlan) -> np.ndarray:
-    """Where each contact point is pinned on every frame, shape (F, n, 3).
-
-    The base's point plus the mean of (current - base) over the contact the frame refers to;
-    meaningless where the weight is 0.
-    """
-    on = plan.contacts.mask
-    ids = plan.interval[on]
+def _offsets(current: np.ndarray, base: np.ndarray, plan: FootPlan, foot: int) -> np.ndarray:
+    """Per frame, the mean of (current - base) ankle positions over its contact, (F, 3)."""
+    on = plan.planted[:, foot]
+    ids = plan.interval[on, foot]
     sums = np.zeros((plan.n_intervals, 3))
     np.add.at(sums, ids, (current - base)[on])
     counts = np.bincount(ids, minlength=plan.n_intervals)[:, None]
-    offset = sums / np.maximum(counts, 1)
-    return base + offset[np.maximum(plan.interval, 0)]
+    return (sums / np.maximum(counts, 1))[np.maximum(plan.interval[:, foot], 0)]
 
 
-def _pin_leg(rotations, pos, rot, parents, leg: Leg, plan: FootPlan, pins, index: int, lateral) -> None:
+def _pin_leg(rotations, pos, rot, parents, leg: Leg, plan: FootPlan, index: int, goal, lateral) -> None:
     """Two-bone IK of one leg on the frames it is pinned, writing local rotations in place."""
     c = plan.contacts
-    zero = np.zeros(len(pos))
-    k_a = np.flatnonzero((c.leg == index) & ~c.is_toe)
-    k_t = np.flatnonzero((c.leg == index) & c.is_toe)
-    w_a = plan.weight[:, k_a[0]] if len(k_a) else zero
-    w_t = plan.weight[:, k_t[0]] if len(k_t) and leg.toe is not None else zero
-    frames = np.flatnonzero((w_a > 0) | (w_t > 0))
+    frames, offset = goal
     if len(frames) == 0:
         return
-    w_a, w_t = w_a[frames, None], w_t[frames, None]
+    points = c.points.tolist()
+    w = plan.weight[frames, index, None]
     a, b, ankle = pos[frames, leg.hip], pos[frames, leg.knee], pos[frames, leg.ankle]
-    foot = pos[frames, leg.toe] - ankle if leg.toe is not None else np.zeros_like(ankle)
-    pin_a = pins[frames, k_a[0]] if len(k_a) else ankle
-    pin_t = pins[frames, k_t[0]] if len(k_t) and leg.toe is not None else ankle + foot
-    # Ankle planted: to its pin. Only the toe planted: the whole foot moves so the toe lands.
-    goal = ankle + w_a * (pin_a - ankle) + (1.0 - w_a) * w_t * (pin_t - ankle - foot)
-    r_hip, r_knee = two_bone_ik(a, b, ankle, goal, -lateral[frames])
+    target = ankle + w * (c.positions[frames, points.index(leg.ankle)] + offset - ankle)
+    r_hip, r_knee = two_bone_ik(a, b, ankle, target, -lateral[frames])
     ankle_w = rot[frames, leg.ankle]
-    if leg.toe is not None:
+    if leg.toe is not None and leg.toe in points:
+        foot = pos[frames, leg.toe] - ankle
         new_ankle = a + qrot(r_hip, b - a) + qrot(r_knee, ankle - b)
-        toe_goal = new_ankle + foot + w_a * w_t * (pin_t - new_ankle - foot)
+        pin_toe = c.positions[frames, points.index(leg.toe)] + offset
+        toe_goal = new_ankle + foot + w * (pin_toe - new_ankle - foot)
         ankle_w = qmul(qbetween(foot, toe_goal - new_ankle), ankle_w)
     _set_world(rotations, rot, parents, leg.hip, frames, qmul(r_hip, rot[frames, leg.hip]), None)
     _set_world(rotations, rot, parents, leg.knee, frames, qmul(r_knee, rot[frames, leg.knee]), r_hip)

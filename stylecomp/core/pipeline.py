@@ -122,7 +122,8 @@ class _Live:
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
         self.contacts = detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None
-        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time) if self.contacts else None
+        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time, root=joint) \
+            if self.contacts else None
         self.timings["contacts"] = _ms(start)
 
     def matrix(self, t: float) -> np.ndarray:

@@ -14,7 +14,8 @@ root path deviation
     its height is reported beside it (a sneak carries the hips lower on purpose).
 foot skating
     mean horizontal speed of the base's contact points (ankles, toes) over the frames the base
-    has them planted, in the result and in the base (file units per second).
+    has them planted, in the result and in the base (file units per second); the ratio is None
+    when the base has no planted frame.
 jerk
     mean magnitude of the third time derivative of the joint positions (file units / s^3).
 posture distance
@@ -167,7 +168,8 @@ def _shape_measures(result, base, p_r, p_b, joint, height, up, contacts: Contact
         },
         "foot_skating": {
             "result": skate_r, "base": skate_b,
-            "ratio": _ratio(skate_r, skate_b, 1e-3 * height),
+            # No planted frame in the base: nothing to compare (None, JSON null).
+            "ratio": _ratio(skate_r, skate_b, 1e-3 * height) if contacts.mask.any() else None,
             "contact_fraction": float(contacts.mask.mean()) if contacts.mask.size else 0.0,
             "units": "file units per second",
         },
