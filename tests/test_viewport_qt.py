@@ -302,3 +302,21 @@ def test_unchanged_updates_schedule_no_repaint(qtbot):
     np.testing.assert_array_equal(view.camera.target, target)
     view.set_frame(4)
     qtbot.waitUntil(lambda: len(painted) > 0, timeout=2000)
+
+
+def test_refits_to_its_real_shape_until_the_user_moves_the_camera(qtbot):
+    clip, parents = walk()
+    view = SkeletonViewport()
+    qtbot.addWidget(view)
+    view.set_skeleton(parents)
+    view.set_clip(clip, PALETTE.a)  # fitted before the layout has sized it
+    view.resize(120, 300)  # a tall, narrow tile
+    view.show()
+    qtbot.waitExposed(view)
+    every_point = view.camera.project(clip.reshape(-1, 3), (120, 300))
+    assert np.all((every_point >= 0) & (every_point <= (120, 300)))
+    distance = view.camera.distance
+    send_drag(view, Qt.MouseButton.LeftButton, (60, 150), (80, 150))
+    view.resize(300, 120)
+    qtbot.wait(20)
+    assert view.camera.distance == distance  # the user's view is kept

@@ -113,6 +113,7 @@ class SkeletonViewport(QOpenGLWidget):
         self._clip_dirty = self._ghost_dirty = True
         self._label_dirty = True
         self._fitted = False
+        self._untouched = True  # no orbit, pan or zoom since the last fit
         self._drag: tuple[Qt.MouseButton, QPointF] | None = None
         self._message = QLabel(self)
         self._message.setWordWrap(True)
@@ -134,6 +135,8 @@ class SkeletonViewport(QOpenGLWidget):
         if self._parents is None or not np.array_equal(parents, self._parents):
             self._parents = parents
             self._clip_dirty = self._ghost_dirty = True
+            if not self._fitted and self._clip is not None:
+                self.fit()
             self.update()
 
     def set_clip(self, points: np.ndarray, colour: RGB | None = None) -> None:
@@ -206,6 +209,7 @@ class SkeletonViewport(QOpenGLWidget):
             return
         fit_clip(self.camera, self._clip, self._parents, self._aspect(), frame=self._clamped(self._frame))
         self._fitted = True
+        self._untouched = True
         self.update()
 
     # ----------------------------------------------------------------- GL lifetime
@@ -337,6 +341,10 @@ class SkeletonViewport(QOpenGLWidget):
     def resizeEvent(self, event) -> None:  # noqa: N802 - Qt override
         super().resizeEvent(event)
         self._message.setGeometry(self.rect())
+        # A tile is often filled before the layout has sized it: refit to the real shape
+        # unless the user has moved the camera since.
+        if self._fitted and self._untouched:
+            self.fit()
 
     def mousePressEvent(self, event: QMouseEvent) -> None:  # noqa: N802 - Qt override
         self._drag = (event.button(), event.position())
@@ -348,6 +356,7 @@ class SkeletonViewport(QOpenGLWidget):
         button, last = self._drag
         delta = event.position() - last
         self._drag = (button, event.position())
+        self._untouched = False
         if button == Qt.MouseButton.LeftButton:
             self.camera.orbit(-ORBIT_PER_PIXEL * delta.x(), ORBIT_PER_PIXEL * delta.y())
         elif button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton):
@@ -367,6 +376,7 @@ class SkeletonViewport(QOpenGLWidget):
     def wheelEvent(self, event: QWheelEvent) -> None:  # noqa: N802 - Qt override
         notches = event.angleDelta().y() / 120.0
         if notches:
+            self._untouched = False
             self.camera.zoom(ZOOM_PER_NOTCH**notches)
             self.update()
         event.accept()
