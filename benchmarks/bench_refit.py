@@ -64,6 +64,9 @@ def refit(app, window, k: int) -> tuple[float, float, float, float]:
     timer = QTimer()
     timer.setInterval(5)
     timer.timeout.connect(tick)
+    # The worker's result is installed inside the event loop below: from then on a stall
+    # belongs to installing, not to fitting.
+    installing = window.session.events.connect("decomposition", lambda _d: phase.__setitem__(0, "install"))
     clock.start()
     timer.start()
     start = time.perf_counter()
@@ -75,11 +78,11 @@ def refit(app, window, k: int) -> tuple[float, float, float, float]:
         app.processEvents()
         time.sleep(0.002)
     fitted = time.perf_counter() - start
-    phase[0] = "install"
     for _ in range(3):
         app.processEvents()
     draw(app, list(window.grid.tiles.values()))
     timer.stop()
+    window.session.events.disconnect("decomposition", installing)
     return fitted, time.perf_counter() - start, max(stalls["fit"], default=0.0), max(stalls["install"], default=0.0)
 
 

@@ -387,3 +387,21 @@ def test_export_equals_the_command_line_transfer(session, tmp_path):
     assert cli.main(args) == 0
     for mine, cli_file in zip(ours, theirs):
         assert mine.read_text() == cli_file.read_text(), mine.name
+
+
+def test_a_worker_can_build_the_new_fits_transfers_for_the_gui_thread(fitted, monkeypatch):
+    s = EditSession(bvh)
+    s.set_direction("both")
+    s.open_clips(CLIP_A, CLIP_B)
+    decomp = fitted[1]  # fitted for the same clips and parameters
+    request = s.fit_request()
+    prepared = EditSession.prepare_results(request, decomp)
+    assert len(prepared) == 2  # both directions, with the suggested components
+    import stylecomp.core.session as module
+
+    def no_build(*_args):
+        raise AssertionError("the GUI thread rebuilt a prepared transfer")
+
+    monkeypatch.setattr(module, "_build_live", no_build)
+    s.apply_decomposition(decomp, request, prepared)
+    assert s.live("a_gets_b") is not None and s.live("b_gets_a") is not None

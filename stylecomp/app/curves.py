@@ -78,7 +78,7 @@ class CurvesPanel(QWidget):
         self.warp_items: list[pg.GraphicsObject] = []
         self.warp_direction: str | None = None
         session.events.connect("decomposition", lambda _d: self.show_sources())
-        session.events.connect("ticked", lambda _t: self.show_sources())
+        session.events.connect("ticked", lambda _t: self._restyle())
         session.events.connect("frame", self.show_frame)
         self.show_sources()
 
@@ -91,11 +91,9 @@ class CurvesPanel(QWidget):
         d = self.session.decomposition
         if d is not None:
             u = d.sources("ab")
-            ticked = set(self.session.ticked)
             for i in range(u.shape[1]):
-                width = 2.6 if i in ticked else 1.1
-                curve = plot.plot(u[:, i], pen=_pen(PALETTE.component(i), width), name=f"{i + 1}")
-                self.source_curves.append(curve)
+                self.source_curves.append(plot.plot(u[:, i], name=f"{i + 1}"))
+            self._restyle()
             self.boundary.setValue(len(d.sources_a_) - 0.5)
             plot.addItem(self.boundary)
             self._boundary_labels(plot, len(d.sources_a_), len(u))
@@ -103,6 +101,12 @@ class CurvesPanel(QWidget):
             plot.setYRange(float(u.min()) - 0.1, float(u.max()) + 1.3, padding=0)
         plot.addItem(self.frame_line)
         self.show_frame(self.session.frame)
+
+    def _restyle(self) -> None:
+        """Ticked components' curves thick, the others thin (no rebuild: a tick is cheap)."""
+        ticked = set(self.session.ticked)
+        for i, curve in enumerate(self.source_curves):
+            curve.setPen(_pen(PALETTE.component(i), 2.6 if i in ticked else 1.1))
 
     def _boundary_labels(self, plot: pg.PlotItem, fa: int, n: int) -> None:
         """Tint each clip's half of the joined axis in its colour and name it at the top."""

@@ -453,11 +453,12 @@ class MainWindow(QMainWindow):
             return
         request = s.fit_request()
         self.statusBar().showMessage("Decomposing\u2026")
-        self.runner.start(lambda: EditSession.compute_decomposition(request),
-                          lambda decomp: self._fit_done(decomp, request), lambda exc: self._fit_failed(exc, request))
+        self.runner.start(lambda: _fit_and_prepare(request),
+                          lambda done: self._fit_done(done, request), lambda exc: self._fit_failed(exc, request))
 
-    def _fit_done(self, decomp, request) -> None:
-        applied = self.session.apply_decomposition(decomp, request)
+    def _fit_done(self, done, request) -> None:
+        decomp, prepared = done
+        applied = self.session.apply_decomposition(decomp, request, prepared)
         if applied:
             self.statusBar().showMessage(f"Decomposed into {decomp.n_components_} components", 5000)
         if self._fit_again or self.session.fit_pending:
@@ -524,8 +525,8 @@ class MainWindow(QMainWindow):
     def _content_token(self, key: ViewKey) -> object:
         """What a tile shows; a tile is reloaded only when this changes."""
         s = self.session
-        if key.kind == "clip":
-            return (s.state.path_a if key.ident == "a" else s.state.path_b, id(s.decomposition))
+        if key.kind == "clip":  # the clip as decomposed: the same object across refits
+            return id(s.base_motion(key.ident))
         return id(s.decomposition)
 
     def _fill(self, key: ViewKey, tile: ViewTile) -> None:
@@ -638,10 +639,11 @@ class MainWindow(QMainWindow):
 
     def _clip_points(self, clip: str) -> np.ndarray:
         """World points of a clip as decomposed, cached per decomposition."""
-        key = (clip, id(self.session.decomposition), self.session.state.path_a, self.session.state.path_b)
-        if self._points_cache.get(clip, (None,))[0] != key:
-            self._points_cache[clip] = (key, world_positions(self.session.base_motion(clip), end_sites=True))
-        return self._points_cache[clip][1]
+        motion = self.session.base_motion(clip)
+        cached = self._points_cache.get(clip)
+        if cached is None or cached[0] is not motion:  # identity: a refit keeps the clip's motion
+            self._points_cache[clip] = cached = (motion, world_positions(motion, end_sites=True))
+        return cached[1]
 
     def _transfer_shown(self) -> str | None:
         """The transfer whose warp and report the panels show (the first direction)."""
@@ -684,6 +686,12 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{title}[*] \u2014 stylecomp")
         self.setWindowModified(s.modified)
         self.status_label.setText(title)
+
+
+def _fit_and_prepare(request):
+    """The worker's job: the fit, and the transfers it will show first (off the GUI thread)."""
+    decomp = EditSession.compute_decomposition(request)
+    return decomp, EditSession.prepare_results(request, decomp)
 
 
 def _message(exc: BaseException) -> str:

@@ -206,6 +206,7 @@ class FitRequest:
     motion_a: Motion
     motion_b: Motion
     params: FitParams
+    state: EditState
 
 
 # ---------------------------------------------------------------------------- session
@@ -347,9 +348,10 @@ class EditSession:
         elif self.has_clips:
             self.events.emit("fit_needed", self.fit_request())
 
-    def _set_decomposition(self, decomp, key: tuple | None) -> None:
+    def _set_decomposition(self, decomp, key: tuple | None, prepared: dict | None = None) -> None:
         self._decomposition, self._decomposition_key = decomp, key
         self._live.clear()
+        self._live.update(prepared or {})
         self.events.emit("decomposition", decomp)
         self.events.emit("results")
         self.set_frame(self._frame)
@@ -455,7 +457,7 @@ class EditSession:
         a, b = self.motion("a"), self.motion("b")
         if a is None or b is None:
             raise StylecompError("open two clips before decomposing")
-        return FitRequest(self._state.fit_key(), a, b, self._state.fit)
+        return FitRequest(self._state.fit_key(), a, b, self._state.fit, self._state)
 
     @staticmethod
     def compute_decomposition(request: FitRequest):
@@ -468,11 +470,21 @@ class EditSession:
         )
         return model.fit(request.motion_a, request.motion_b)
 
-    def apply_decomposition(self, decomp, request: FitRequest | None = None) -> bool:
+    @staticmethod
+    def prepare_results(request: FitRequest, decomp) -> dict:
+        """Build the transfers a new fit will show first (its suggested components), so the
+        worker that fitted it does this too and the GUI thread only installs them. Pure."""
+        state = request.state
+        ticked = tuple(int(i) for i in (decomp.suggested_ if state.ticked is None else state.ticked))
+        names = [n for n in _result_names(state) if n in TRANSFERS] if ticked else []
+        return {_live_key(request.key, n, state, ticked): _build_live(decomp, n, state, ticked) for n in names}
+
+    def apply_decomposition(self, decomp, request: FitRequest | None = None, prepared: dict | None = None) -> bool:
         """Install a fitted decomposition (GUI thread). Returns False if it is stale.
 
         A fit for parameters the state no longer asks for (the user changed them while it
-        ran) is cached for undo but not shown.
+        ran) is cached for undo but not shown. ``prepared`` holds transfers built for it by
+        :meth:`prepare_results`.
         """
         key = self._state.fit_key() if request is None else request.key
         self._fits[key] = decomp
@@ -481,7 +493,7 @@ class EditSession:
             self._fits.popitem(last=False)
         if key != self._state.fit_key():
             return False
-        self._set_decomposition(decomp, key)
+        self._set_decomposition(decomp, key, prepared)
         return True
 
     def refit(self):
@@ -602,10 +614,7 @@ class EditSession:
     # ------------------------------------------------------------------ results
     def result_names(self) -> list[ResultName]:
         """The results the state produces: one per transfer direction, one per scaled component."""
-        d = self._state.direction
-        names: list[ResultName] = [n for n in TRANSFERS if d in (n, "both")]
-        names += [f"scaled_{c}_{i}" for c, i, _ in self._state.scales]
-        return names
+        return _result_names(self._state)
 
     @staticmethod
     def result_timing(name: ResultName) -> Clip:
@@ -622,16 +631,8 @@ class EditSession:
 
     def transfer_settings(self, direction: str, components: Sequence[int] | None = None, amount: float | None = None):
         """The :class:`TransferSettings` of the current state for ``direction``."""
-        from .pipeline import TransferSettings
-
-        s = self._state
-        return TransferSettings(
-            components=list(self.ticked if components is None else components),
-            amount=s.amount if amount is None else amount,
-            direction=direction if direction in TRANSFERS else "a_gets_b",
-            warp_dof=s.warp_dof, cutoff_hz=s.cutoff_hz, keep_feet=s.keep_feet,
-            mask=None if s.mask is None else list(s.mask),
-        )
+        ticked = self.ticked if components is None else components
+        return _settings(self._state, direction, ticked, self._state.amount if amount is None else amount)
 
     def live(self, name: ResultName):
         """The :class:`LiveTransfer` (or :class:`LiveScale`) behind a result, built once per settings change.
@@ -640,21 +641,11 @@ class EditSession:
         component is ticked. The amount is not part of the key: a slider move only
         evaluates the cached object.
         """
-        s = self._state
         if self._decomposition is None or self.fit_pending or (name in TRANSFERS and not self.ticked):
             return None
-        scaled = None if name in TRANSFERS else _scaled(name)
-        key = (self._decomposition_key, name, self.ticked if scaled is None else (), s.warp_dof if scaled is None
-               else None, s.cutoff_hz, s.keep_feet, s.mask)
+        key = _live_key(self._decomposition_key, name, self._state, self.ticked)
         if key not in self._live:
-            from .pipeline import LiveScale, LiveTransfer
-
-            if scaled is None:
-                made = LiveTransfer(self._decomposition, self.transfer_settings(name))
-            else:
-                settings = self.transfer_settings("a_gets_b", [scaled[1]], self.result_amount(name))
-                made = LiveScale(self._decomposition, scaled[0], settings)
-            self._live[key] = made
+            self._live[key] = _build_live(self._decomposition, name, self._state, self.ticked)
             while len(self._live) > _LIVE_CACHE:
                 self._live.popitem(last=False)
         self._live.move_to_end(key)
@@ -859,6 +850,40 @@ class EditSession:
         self.events.emit("project", path)
         frame = data.get("frame", 0)
         self.set_frame(frame if isinstance(frame, int) else 0)
+
+
+def _result_names(state: EditState) -> list[ResultName]:
+    names: list[ResultName] = [n for n in TRANSFERS if state.direction in (n, "both")]
+    return names + [f"scaled_{c}_{i}" for c, i, _ in state.scales]
+
+
+def _settings(state: EditState, direction: str, components: Sequence[int], amount: float):
+    from .pipeline import TransferSettings
+
+    return TransferSettings(
+        components=list(components), amount=amount,
+        direction=direction if direction in TRANSFERS else "a_gets_b",
+        warp_dof=state.warp_dof, cutoff_hz=state.cutoff_hz, keep_feet=state.keep_feet,
+        mask=None if state.mask is None else list(state.mask),
+    )
+
+
+def _live_key(fit_key: tuple | None, name: ResultName, state: EditState, ticked: tuple[int, ...]) -> tuple:
+    """What a result's LiveTransfer/LiveScale depends on, besides the amount."""
+    if name in TRANSFERS:
+        return (fit_key, name, ticked, state.warp_dof, state.cutoff_hz, state.keep_feet, state.mask)
+    return (fit_key, name, (), None, state.cutoff_hz, state.keep_feet, state.mask)
+
+
+def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, ...]):
+    """The LiveTransfer (a direction) or LiveScale (a scaled component) of a result. Pure."""
+    from .pipeline import LiveScale, LiveTransfer
+
+    if name in TRANSFERS:
+        return LiveTransfer(decomp, _settings(state, name, ticked, state.amount))
+    clip, component = _scaled(name)
+    factor = dict(((c, i), f) for c, i, f in state.scales).get((clip, component), 1.0)
+    return LiveScale(decomp, clip, _settings(state, "a_gets_b", [component], factor))
 
 
 def _scaled(name: str) -> tuple[Clip, int]:
