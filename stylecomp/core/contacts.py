@@ -384,7 +384,9 @@ def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
     lateral = pos[:, c.legs[0].hip] - pos[:, c.legs[1].hip]
     for i, leg in enumerate(c.legs):
         _pin_leg(rotations, pos, rot, motion.skeleton.parents, leg, plan, i, goals[i], lateral)
-    return motion.with_arrays(rotations=unroll_quaternions(rotations), translations=translations)
+    changed = [j for leg in c.legs for j in (leg.hip, leg.knee, leg.ankle)]
+    rotations[:, changed] = unroll_quaternions(rotations[:, changed])  # only these were solved
+    return motion.with_arrays(rotations=rotations, translations=translations)
 
 
 def _ankle_goal(pos: np.ndarray, plan: FootPlan, index: int, leg: Leg) -> tuple[np.ndarray, np.ndarray]:
