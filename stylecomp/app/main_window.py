@@ -514,6 +514,7 @@ class MainWindow(QMainWindow):
             tile.ticked.connect(self._tile_ticked)
             tile.gif_requested.connect(lambda key: self.guard(self._gif_dialog, key))
             tile.remove_requested.connect(lambda key: self.guard(self.session.remove_merge, key.ident))
+            tile.view.gl_failed.connect(self._gl_failed)
         for key in removed:
             self._filled.pop(key, None)
         for key, tile in self.grid.tiles.items():
@@ -666,6 +667,11 @@ class MainWindow(QMainWindow):
         half = s.half(frame)
         for tile in self.grid.tiles.values():
             tile.set_frame(s.local_frame(tile.timing, frame), half if tile.timing == "ab" else None)
+
+    def _gl_failed(self, message: str) -> None:
+        """Say once that the viewports cannot draw (each shows the reason in place too)."""
+        if message not in self.errors:
+            self.show_error(message)
 
     def _fit_all(self) -> None:
         for tile in self.grid.tiles.values():
