@@ -16,7 +16,7 @@ import pytest
 from stylecomp import cli
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
-from stylecomp.core.session import EditSession, EditState, Events, FitParams
+from stylecomp.core.session import EditSession, EditState, Events
 from stylecomp.io import bvh
 
 MOCAP = Path(__file__).resolve().parents[1].parent / "shared" / "mocap"

@@ -56,11 +56,11 @@ import numpy as np
 
 from . import samples
 from .errors import StylecompError
+from .features import Representation
 from .kinematics import world_positions
 from .motion import Motion
 
 SessionDirection = Literal["a_gets_b", "b_gets_a", "both"]
-Representation = Literal["points", "quaternions", "euler"]
 # A result is a transfer direction ("a_gets_b", "b_gets_a") or a scaled component,
 # "scaled_<clip>_<component>" (e.g. "scaled_b_0"): see EditSession.result_names.
 ResultName = str
