@@ -152,6 +152,14 @@ def main() -> None:
         playback(window, watch, 10)  # warm up
         fps, play_cpu = playback(window, watch, args.frames)
         load_play = os.getloadavg()[0]
+        # The same with the curves panel hidden: what the raster widgets around the
+        # viewports (the plots' moving cursor) add to a frame.
+        window.curves.hide()
+        pump(lambda: False, 200)
+        fps_bare, bare_cpu = playback(window, watch, args.frames)
+        load_bare = os.getloadavg()[0]
+        window.curves.show()
+        pump(lambda: False, 200)
         slider(window, watch, 5)
         latencies, slide_cpu = slider(window, watch, args.moves)
         load_slide = os.getloadavg()[0]
@@ -165,6 +173,7 @@ def main() -> None:
         print("| measure | value | target | CPU ms / step | load average |")
         print("| --- | ---: | ---: | ---: | ---: |")
         print(f"| playback, whole window | {fps:.1f} fps ({1000 / fps:.1f} ms a frame) | >= 30 fps | {play_cpu:.1f} | {load_play:.1f} |")
+        print(f"| playback, curves panel hidden | {fps_bare:.1f} fps ({1000 / fps_bare:.1f} ms a frame) | | {bare_cpu:.1f} | {load_bare:.1f} |")
         print(f"| slider move to repainted result, median | {statistics.median(latencies):.1f} ms | < 33 ms | {slide_cpu:.1f} | {load_slide:.1f} |")
         print(f"| slider move to repainted result, 90th percentile | {statistics.quantiles(latencies, n=10)[-1]:.1f} ms | | | |")
         if ctx is not None:
