@@ -204,3 +204,11 @@ def test_the_warp_band_reaches_the_warp(decomp):
     n, m = decomp.motion_a_.num_frames, decomp.motion_b_.num_frames
     diagonal = path[:, 0] * (m - 1) / (n - 1)
     assert np.max(np.abs(path[:, 1] - diagonal)) <= max(0.02 * max(n, m), (m - 1) / (n - 1)) + 2
+
+
+def test_asking_again_at_the_same_amount_reuses_the_result(decomp):
+    live = LiveTransfer(decomp, TransferSettings())
+    first = live.evaluate(0.4)
+    assert live.evaluate(0.4) is first
+    assert live.points(0.4) is live.points(0.4)
+    assert live.evaluate(0.5) is not first

@@ -135,7 +135,21 @@ class _Live:
             raise StylecompError(f"the amount must be a finite number, got {t}")
         if t == identity:
             return self.base
-        return self._postprocess(self.matrix(t - identity), {} if timings is None else timings)
+        last = getattr(self, "_last", None)
+        if last is not None and last[0] == t and timings is None:
+            return last[1]   # the same amount again (points after evaluate, a redraw)
+        motion = self._postprocess(self.matrix(t - identity), {} if timings is None else timings)
+        self._last = (t, motion)
+        return motion
+
+    def _points(self, t: float, identity: float) -> np.ndarray:
+        motion = self._evaluate(t, identity)
+        cached = getattr(self, "_last_points", None)
+        if cached is not None and cached[0] is motion:
+            return cached[1]
+        points = world_positions(motion, end_sites=True)
+        self._last_points = (motion, points)
+        return points
 
     def _postprocess(self, X: np.ndarray, timings: dict) -> Motion:
         start = time.perf_counter()
@@ -218,8 +232,12 @@ class LiveTransfer(_Live):
         return self._evaluate(self.settings.amount if amount is None else float(amount), 0.0)
 
     def points(self, amount: float | None = None) -> np.ndarray:
-        """World points (joints then End Sites) of the result, shape (F, J + E, 3)."""
-        return world_positions(self.evaluate(amount), end_sites=True)
+        """World points (joints then End Sites) of the result, shape (F, J + E, 3).
+
+        The last result is remembered, so asking again at the same amount costs nothing; the
+        array is shared, do not modify it.
+        """
+        return self._points(self.settings.amount if amount is None else float(amount), 0.0)
 
     def result(self, amount: float | None = None) -> TransferResult:
         """The result with its quality report."""
@@ -262,7 +280,7 @@ class LiveScale(_Live):
 
     def points(self, factor: float | None = None) -> np.ndarray:
         """World points (joints then End Sites) of the result, shape (F, J + E, 3)."""
-        return world_positions(self.evaluate(factor), end_sites=True)
+        return self._points(self.settings.amount if factor is None else float(factor), 1.0)
 
     def result(self, factor: float | None = None) -> TransferResult:
         """The scaled clip with its quality report (against the clip itself)."""
