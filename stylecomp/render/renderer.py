@@ -156,7 +156,7 @@ class SkeletonRenderer:
         self.floor_cell: float | None = None
         self._skeletons: dict[str, _Skeleton] = {}
         self._scene = np.zeros(_SCENE_FLOATS, dtype=np.float32)
-        self._scene_constant = False
+        self._scene_constant: Palette | None = None  # the palette the block's colours are from
         self._trash: list = []
         self._label: np.ndarray | None = None
         self._label_dirty = False
@@ -297,20 +297,28 @@ class SkeletonRenderer:
         self._ensure_static(progs)
         self._gpu["scene"].write(self._scene_block(camera, (w, h)))
         self._gpu["scene"].bind_to_uniform_block(SCENE_BINDING)
-        solid = [s for s in self._skeletons.values() if not s.ghost]
-        ghosts = [s for s in self._skeletons.values() if s.ghost]
         for sk in self._skeletons.values():
             self._upload(sk, progs)
+        solid = [s for s in self._skeletons.values() if not s.ghost]
         if self.floor:
-            ctx.enable_only(moderngl.NOTHING)
-            self._gpu["floor_vao"].render(moderngl.TRIANGLES)
-            # Plain one-pixel lines, low in contrast so their stairs do not show:
-            # GL_LINE_SMOOTH cost five times as much (1.6 ms a view) under llvmpipe.
-            self._gpu["grid_vao"].render(moderngl.LINES)
-            if self.shadows:
-                ctx.enable_only(moderngl.CULL_FACE)
-                for sk in solid:
-                    self._render(sk, "shadow")
+            self._draw_floor(solid)
+        self._draw_skeletons(solid, [s for s in self._skeletons.values() if s.ghost])
+        self._draw_label(progs, (w, h))
+
+    def _draw_floor(self, casters: list[_Skeleton]) -> None:
+        ctx = self.ctx
+        ctx.enable_only(moderngl.NOTHING)
+        self._gpu["floor_vao"].render(moderngl.TRIANGLES)
+        # Plain one-pixel lines, low in contrast so their stairs do not show:
+        # GL_LINE_SMOOTH cost five times as much (1.6 ms a view) under llvmpipe.
+        self._gpu["grid_vao"].render(moderngl.LINES)
+        if self.shadows:
+            ctx.enable_only(moderngl.CULL_FACE)
+            for sk in casters:
+                self._render(sk, "shadow")
+
+    def _draw_skeletons(self, solid: list[_Skeleton], ghosts: list[_Skeleton]) -> None:
+        ctx = self.ctx
         ctx.enable_only(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         for sk in solid:
             self._render(sk, "lit")
@@ -319,7 +327,6 @@ class SkeletonRenderer:
             ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
             for sk in ghosts:
                 self._render(sk, "lit")
-        self._draw_label(progs, (w, h))
 
     def _scene_block(self, camera: OrbitCamera, size: tuple[int, int]) -> bytes:
         """The ``Scene`` uniform block for this draw (see :data:`SCENE_LAYOUT`).
@@ -329,7 +336,7 @@ class SkeletonRenderer:
         """
         g1, upv, g2 = ground_basis(self.up)
         block, put = self._scene, _SCENE_SLICES
-        if not self._scene_constant:
+        if self._scene_constant is not self.palette:  # first draw, or a new palette
             block[put["u_light"]] = _light(self.up)
             block[put["u_g1"]], block[put["u_g2"]], block[put["u_up"]] = g1, g2, upv
             block[put["u_shadow_strength"]] = SHADOW_STRENGTH
@@ -337,7 +344,7 @@ class SkeletonRenderer:
             block[put["u_background"]] = self.palette.background
             block[put["u_floor_colour"]] = self.palette.floor
             block[put["u_grid_colour"]] = self.palette.grid
-            self._scene_constant = True
+            self._scene_constant = self.palette
         target = camera.target
         centre = np.array([target @ g1, target @ g2])
         scale = self._scene_size()
