@@ -18,7 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
-from PySide6.QtCore import QSettings, Qt, QTimer
+from PySide6.QtCore import QCoreApplication, QElapsedTimer, QSettings, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
     QFileDialog,
@@ -473,10 +473,9 @@ class MainWindow(QMainWindow):
 
     def wait_for_fit(self, timeout_ms: int = 60000) -> None:
         """Start a pending fit now and wait for it (tests and scripts)."""
-        from PySide6.QtCore import QCoreApplication, QElapsedTimer
-
         clock = QElapsedTimer()
         clock.start()
+
         def waiting() -> bool:
             failed = self.session.state.fit_key() == self._failed_key
             return self.runner.busy or (self.session.fit_pending and not failed)
