@@ -4,6 +4,8 @@ the real clips' skeletons."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -17,7 +19,7 @@ from stylecomp.core.quat import qfrom_axis_angle, qmul, qrot
 from stylecomp.core.report import bone_length_error, foot_skating
 from stylecomp.core.samples import generate
 
-MOCAP = __import__("pathlib").Path(__file__).resolve().parents[1].parent / "shared" / "mocap"
+MOCAP = Path(__file__).resolve().parents[1].parent / "shared" / "mocap"
 
 
 @pytest.fixture(scope="module")
