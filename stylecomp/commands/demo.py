@@ -60,7 +60,11 @@ def run(args: argparse.Namespace) -> int:
               f"{posture['base_to_style']:.1f} -> {posture['result_to_style']:.1f} cm, "
               f"foot skating {result.report['foot_skating']['ratio']:.2f}x the {base}'s")
         if not args.no_images:
-            _sheet(out / f"{stem}.png", [(base, clips[base]), (style, clips[style]), (label, result.motion)])
+            # Each clip keeps its colour on both sheets: the walk is clip A, the sneak clip B.
+            colours = {"walk": "a", "sneak": "b"}
+            _sheet(out / f"{stem}.png",
+                   [(base, clips[base], colours[base]), (style, clips[style], colours[style]),
+                    (label, result.motion, "result")])
     return 0
 
 
@@ -73,9 +77,13 @@ def _sheet(path: Path, rows) -> None:
     except ImportError as exc:  # moderngl or Pillow missing: the rest of the demo stands
         print(f"note: {path.name} skipped: the renderer is not available ({exc})", file=sys.stderr)
         return
-    points = [(label, world_positions(motion, end_sites=True)) for label, motion in rows]
+    from stylecomp.render.palette import PALETTE
+
+    points = [(label, world_positions(motion, end_sites=True)) for label, motion, _ in rows]
+    colours = [PALETTE.role(role) for _, _, role in rows]
     try:
-        contact_sheet(points, point_parents(rows[0][1].skeleton), path, frames=SHEET_FRAMES)
+        contact_sheet(points, point_parents(rows[0][1].skeleton), path, frames=SHEET_FRAMES,
+                      colours=colours)
     except StylecompError as exc:  # GLUnavailableError: no OpenGL context on this machine
         print(f"note: {path.name} skipped: {exc}", file=sys.stderr)
         return
