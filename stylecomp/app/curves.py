@@ -99,7 +99,9 @@ class CurvesPanel(QWidget):
             self._boundary_labels(plot, len(d.sources_a_), len(u))
             # Headroom above the curves for the clip names and the legend.
             plot.setYRange(float(u.min()) - 0.1, float(u.max()) + 1.3, padding=0)
-        plot.addItem(self.frame_line)
+        # ignoreBounds: a moving frame line must not make the view re-measure its contents
+        # every frame (the auto-range pass cost more than drawing the skeletons).
+        plot.addItem(self.frame_line, ignoreBounds=True)
         self.show_frame(self.session.frame)
 
     def _restyle(self) -> None:
@@ -152,7 +154,7 @@ class CurvesPanel(QWidget):
         plot.plot(bottom, pen=_pen(style_rgb, 2), name=f"style {style_clip.upper()}")
         plot.setTitle(f"Time warp on {warp.dof}", color="#c8ccd4", size="9pt")
         plot.setYRange(-2.4, 3.3, padding=0)  # headroom for the legend
-        plot.addItem(self.warp_frame_line)
+        plot.addItem(self.warp_frame_line, ignoreBounds=True)
         self.show_frame(self.session.frame)
 
     @staticmethod
