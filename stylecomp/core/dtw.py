@@ -93,6 +93,9 @@ class Warp:
         The DOF curve of the base (file units or degrees), for drawing.
     style_signal : ndarray of float, shape (Fstyle,)
         The DOF curve of the style clip.
+    note : str or None
+        What the user should know about this warp (a clip that does not move, so the clips
+        were aligned linearly in time); None when nothing.
     """
 
     dof: str
@@ -100,6 +103,7 @@ class Warp:
     style_time: np.ndarray
     base_signal: np.ndarray
     style_signal: np.ndarray
+    note: str | None = None
 
 
 # ============================================================================ DOF signals
@@ -221,16 +225,25 @@ def _pose_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray
         pos, _ = forward_kinematics(local)
         flat.append(pos.reshape(len(pos), -1))
     centred = [f - f.mean(axis=0) for f in flat]
-    _, _, vt = np.linalg.svd(centred[0], full_matrices=False)
-    # One axis for both clips, so their curves have the same sign and meaning.
+    # One axis for both clips, so their curves have the same sign and meaning; the style's
+    # when the base holds still (the base's would be arbitrary and hide the style's motion).
+    source = centred[0] if np.any(centred[0]) else centred[1]
+    _, _, vt = np.linalg.svd(source, full_matrices=False)
     return "auto: pose (principal component)", centred[0] @ vt[0], centred[1] @ vt[0]
+
+
+def _moves(signal: np.ndarray) -> bool:
+    """Whether a DOF curve changes at all (beyond float noise relative to its size)."""
+    signal = np.asarray(signal, dtype=np.float64)
+    scale = np.std(signal)
+    return bool(np.isfinite(scale) and scale > 1e-9 * max(1.0, float(np.max(np.abs(signal)))))
 
 
 def warp_features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
     """Z-scored value and velocity, shape (F, 2); ``StylecompError`` if the DOF is constant."""
     signal = np.asarray(signal, dtype=np.float64)
     scale = np.std(signal)
-    if not np.isfinite(scale) or scale <= 1e-9 * max(1.0, float(np.max(np.abs(signal)))):
+    if not _moves(signal):
         raise StylecompError(
             f"warp DOF {dof!r} does not move in the {what} clip; choose one that does (or 'auto')"
         )
@@ -266,6 +279,9 @@ def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None
         raise StylecompError("cannot time-warp an empty clip")
     if dof == "auto":
         name, base_signal, style_signal = _auto_signals(base, style, up)
+        still = [what for what, s in (("base", base_signal), ("style", style_signal)) if not _moves(s)]
+        if still:
+            return _linear_warp(base_signal, style_signal, " and ".join(still))
     else:
         name, base_signal = dof_signal(base, dof, up)
         _, style_signal = dof_signal(style, name, up)
@@ -273,6 +289,22 @@ def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None
     y = warp_features(style_signal, "style", name)
     path = dtw_path(x, y, band=band)
     return Warp(name, path, style_time_from_path(path, base.num_frames), base_signal, style_signal)
+
+
+def _linear_warp(base_signal: np.ndarray, style_signal: np.ndarray, still: str) -> Warp:
+    """The straight alignment, for ``auto`` when a clip does not move (nothing to match on).
+
+    A motionless clip (a held pose, a single frame) has no curve to warp on, whatever the
+    DOF; refusing would leave the user no way to transfer onto or from a pose. Uniform time
+    is the alignment that assumes nothing.
+    """
+    n, m = len(base_signal), len(style_signal)
+    # The DTW path of two identical ramps is the staircase along the diagonal.
+    path = dtw_path(np.linspace(0.0, 1.0, n)[:, None], np.linspace(0.0, 1.0, m)[:, None])
+    clips = "clips do" if " and " in still else "clip does"
+    note = f"the {still} {clips} not move: the clips are aligned linearly in time"
+    return Warp(f"auto: linear in time ({still} still)", path, np.linspace(0.0, m - 1.0, n),
+                base_signal, style_signal, note)
 
 
 def style_time_from_path(path: np.ndarray, num_base: int, smoothing: float = _TIME_SMOOTHING) -> np.ndarray:
@@ -401,7 +433,7 @@ def _band_window(n: int, m: int, band: float | None) -> tuple[np.ndarray, np.nda
     """Columns allowed per row: all, or a slanted Sakoe-Chiba band that keeps a path."""
     if band is None:
         return np.zeros(n, dtype=np.intp), np.full(n, m - 1, dtype=np.intp)
-    if band < 0:
+    if not band >= 0:  # written so that NaN is refused too
         raise StylecompError(f"the warp band must be a non-negative fraction, got {band}")
     slope = (m - 1) / max(n - 1, 1)
     # At least one step's worth either side, or the band would have no connected path.

@@ -223,6 +223,8 @@ class LiveTransfer(_Live):
         X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
+        if self.warp.note:
+            self.notes.append(self.warp.note)
 
     def evaluate(self, amount: float | None = None) -> Motion:
         """The post-processed result at ``amount`` (the settings' amount when None).
