@@ -33,6 +33,12 @@ from .transfer import Direction, scale_delta, style_delta
 Clip = Literal["a", "b"]
 DIRECTIONS: tuple[str, ...] = ("a_gets_b", "b_gets_a")
 
+# The largest amount (or scale factor) accepted. The change grows with the amount (a hips
+# height change of 14 cm puts the root 140 km away at 1e6): up to here world positions
+# still hold the bones to 1e-10 of their length; at 1e15 they are 7 % off and at 1e300 the
+# arithmetic overflows. A slider never goes near it: this guards against a typing slip.
+MAX_AMOUNT = 1e6
+
 
 @dataclass
 class TransferSettings:
@@ -133,6 +139,8 @@ class _Live:
     def _evaluate(self, t: float, identity: float, timings: dict | None = None) -> Motion:
         if not np.isfinite(t):
             raise StylecompError(f"the amount must be a finite number, got {t}")
+        if abs(t) > MAX_AMOUNT:
+            raise StylecompError(f"the amount must lie between {-MAX_AMOUNT:g} and {MAX_AMOUNT:g}, got {t:g}")
         if t == identity:
             return self.base
         last = getattr(self, "_last", None)
