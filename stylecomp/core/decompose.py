@@ -202,8 +202,17 @@ class StyleDecomposition:
         (self.X_a_, self.root_a_), (self.X_b_, self.root_b_) = self.features_.fit_encode(
             [self.motion_a_, self.motion_b_]
         )
+        self._note_identical()
         self._fit_ica(np.concatenate([self.X_a_, self.X_b_], axis=0))
         return self
+
+    def _note_identical(self) -> None:
+        """Say so when both clips are one motion (a clip against itself, a copy)."""
+        a, b = self.X_a_, self.X_b_
+        scale = float(np.max(np.abs(a), initial=0.0))
+        if a.shape == b.shape and np.allclose(a, b, rtol=0.0, atol=1e-9 * max(scale, 1e-300)):
+            self.notes_.append("clips A and B are the same motion: no component separates them, "
+                               "and a transfer between them leaves the base as it is")
 
     def _check_params(self) -> None:
         if self.variance is not None and not 0.0 < float(self.variance) <= 1.0:
