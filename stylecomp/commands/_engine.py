@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 import tempfile
 from pathlib import Path
 
@@ -28,6 +29,9 @@ def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
                         help="what the decomposition sees (default points)")
     parser.add_argument("--seed", type=int, default=0, help="FastICA's random seed (default 0)")
     parser.add_argument("--up", choices=("x", "y", "z"), default="y", help="the clips' up axis (default y)")
+    parser.add_argument("--max-iter", type=int, default=1000, metavar="N",
+                        help="FastICA's iteration limit (default 1000); a fit that reaches it is "
+                        "kept, with a warning")
 
 
 def decomposition_options(args: argparse.Namespace) -> dict:
@@ -36,8 +40,12 @@ def decomposition_options(args: argparse.Namespace) -> dict:
         raise StylecompError(f"--variance must lie in (0, 1], got {args.variance:g}")
     if args.variance is None and args.k < 1:
         raise StylecompError(f"-k must be at least 1, got {args.k}")
+    max_iter = args.max_iter
+    if max_iter < 1:
+        raise StylecompError(f"--max-iter must be at least 1, got {max_iter}")
     return {"n_components": None if args.variance is not None else args.k, "variance": args.variance,
-            "representation": args.representation, "seed": args.seed, "up": args.up}
+            "representation": args.representation, "seed": args.seed, "up": args.up,
+            "max_iter": max_iter}
 
 
 def same_file(a: Path, b: Path) -> bool:
@@ -88,6 +96,21 @@ def parse_mask(text: str | None) -> list[str] | None:
         return None
     names = [part.strip() for part in text.split(",") if part.strip()]
     return names or None
+
+
+def warn(notes) -> list[str]:
+    """Print the notes that are warnings (a fit that did not converge) on stderr as
+    ``stylecomp: warning: ...`` lines, where a script or a terminal sees them even when
+    stdout is redirected; return the other notes, without duplicates, in order."""
+    from stylecomp.core.decompose import NOT_CONVERGED
+
+    rest = []
+    for note in dict.fromkeys(notes):
+        if note.startswith(NOT_CONVERGED):
+            print(f"stylecomp: warning: {note}", file=sys.stderr)
+        else:
+            rest.append(note)
+    return rest
 
 
 def finite(value: float, option: str) -> float:

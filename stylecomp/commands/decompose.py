@@ -11,7 +11,7 @@ import argparse
 import json
 from pathlib import Path
 
-from stylecomp.commands._engine import add_decomposition_arguments, decomposition_options
+from stylecomp.commands._engine import add_decomposition_arguments, decomposition_options, warn
 
 HELP = "split two clips into style components and print them"
 
@@ -31,7 +31,8 @@ def run(args: argparse.Namespace) -> int:
     a, b = load_motion(args.a), load_motion(args.b)
     decomp = StyleDecomposition(**options).fit(a, b)
     summary = describe(decomp, args.a, args.b)
-    print(json.dumps(summary, indent=2) if args.json else format_table(summary))
+    rest = warn(summary["notes"])
+    print(json.dumps(summary, indent=2) if args.json else format_table({**summary, "notes": rest}))
     return 0
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from stylecomp.commands._engine import (
     add_decomposition_arguments, decomposition_options, finite, parse_components, parse_cutoff,
-    parse_mask, refuse_overwrite, same_file, write_text_atomic,
+    parse_mask, refuse_overwrite, same_file, warn, write_text_atomic,
 )
 from stylecomp.core.errors import StylecompError
 
@@ -81,8 +81,7 @@ def run(args: argparse.Namespace) -> int:
                                   "output": str(out)}
         reports[direction] = result.report
         print(summary_line(out, result.report))
-    notes = dict.fromkeys(n for report in reports.values() for n in report["notes"])
-    for note in notes:
+    for note in warn(n for report in reports.values() for n in report["notes"]):
         print(f"note: {note}")
     if args.report is not None:
         payload = reports["a_gets_b"] if len(reports) == 1 else reports

@@ -58,6 +58,9 @@ RESTART_MAX_ITER = 100
 # the numerical rank first, so whitening keeps only directions far above them.
 _DEGENERATE_WARNING = "There are some small singular values"
 
+# The start of the note a fit that hit max_iter leaves; the command line prints it as a warning.
+NOT_CONVERGED = "FastICA did not converge"
+
 # Suggestion rule (docs/method.md): a component must explain at least this share of the
 # variance to be visible, and must separate the clips at least this well to count as style.
 MIN_SHARE = 0.02
@@ -288,7 +291,7 @@ class StyleDecomposition:
         self.converged_, _, sources, mixing, self.n_iter_ = best
         if not self.converged_:
             self.notes_.append(
-                f"FastICA did not converge in {self.max_iter} iterations; the components shown are "
+                f"{NOT_CONVERGED} in {self.max_iter} iterations; the components shown are "
                 "its last estimate - try another seed or fewer components"
             )
         return sources, mixing
