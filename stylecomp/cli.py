@@ -79,8 +79,9 @@ def _run(module, args) -> int:
         print(f"stylecomp: error: {exc}", file=sys.stderr)
         return 2
     except OSError as exc:
-        where = f": {exc.filename}" if getattr(exc, "filename", None) else ""
-        print(f"stylecomp: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        # "FILE: why", as BVH errors, ``info`` and the editor put it.
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"stylecomp: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("stylecomp: interrupted", file=sys.stderr)

@@ -9,10 +9,10 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 from pathlib import Path
 
 from stylecomp.core.errors import StylecompError
+from stylecomp.io.files import write_text_atomic  # re-exported for the commands
 
 REPRESENTATIONS = ("points", "quaternions", "euler")
 
@@ -62,6 +62,16 @@ def refuse_overwrite(output: Path, inputs: list[Path], what: str = "output") -> 
         if same_file(output, path):
             raise StylecompError(f"{output}: refusing to overwrite the input file {path} with the "
                                  f"{what}; choose another name")
+
+
+def require_folders(outputs: list[Path]) -> None:
+    """StylecompError unless every output's folder exists: checked before any work, so a
+    typo in the last of several outputs does not leave the first ones written."""
+    for out in outputs:
+        folder = os.path.dirname(os.path.realpath(out))
+        if not os.path.isdir(folder):
+            raise StylecompError(f"{out}: cannot write: the folder {os.path.dirname(out) or folder} "
+                                 "does not exist; nothing was written")
 
 
 def parse_cutoff(text: str) -> float | None:
@@ -117,21 +127,3 @@ def finite(value: float, option: str) -> float:
     if not math.isfinite(value):
         raise StylecompError(f"{option} must be a finite number, got {value}")
     return value
-
-
-def write_text_atomic(path: Path, text: str) -> None:
-    """Write a text file all at once: a reader never sees half of it, a failure leaves the
-    old file as it was."""
-    folder = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{Path(path).name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from stylecomp.commands._engine import (
     add_decomposition_arguments, decomposition_options, finite, parse_components, parse_cutoff,
-    parse_mask, refuse_overwrite, same_file, warn, write_text_atomic,
+    parse_mask, refuse_overwrite, require_folders, same_file, warn, write_text_atomic,
 )
 from stylecomp.core.errors import StylecompError
 
@@ -58,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     outputs = [p for p in (args.output, args.both, args.report) if p is not None]
     for out in outputs:
         refuse_overwrite(out, inputs)
+    require_folders(outputs)
     if len(outputs) != len({str(p.resolve()) for p in outputs}) or any(
             same_file(p, q) for i, p in enumerate(outputs) for q in outputs[i + 1:]):
         raise StylecompError("the output, --both and --report files must all be different")

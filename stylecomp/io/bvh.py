@@ -46,7 +46,6 @@ import codecs
 import math
 import os
 import re
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -55,6 +54,7 @@ import numpy as np
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.motion import Motion
 from stylecomp.core.skeleton import ALL_CHANNELS, Skeleton
+from stylecomp.io.files import write_text_atomic as _write_atomic
 
 __all__ = [
     "BVHError",
@@ -837,43 +837,6 @@ def format_bvh(clip: BVHFile | Motion, decimals: int | None = None) -> str:
     lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {_fixed(clip.frame_time)}"]
     lines += [_format_row(row) for row in values.tolist()]
     return "\n".join(lines) + "\n"
-
-
-def _new_file_mode() -> int:
-    """Permissions a plain ``open(path, "w")`` would give (mkstemp makes files 0600)."""
-    try:
-        with open("/proc/self/status", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("Umask:"):
-                    return 0o666 & ~int(line.split()[1], 8)
-    except OSError:
-        pass
-    return 0o644  # the usual umask 022, where the process's umask cannot be read safely
-
-
-def _write_atomic(path: str | os.PathLike, text: str) -> None:
-    """Replace ``path`` with ``text`` all at once; an existing file survives any failure."""
-    target = os.path.realpath(path)  # through a symlink, replace the file it points to
-    folder = os.path.dirname(target)
-    try:
-        mode = os.stat(target).st_mode & 0o777
-    except FileNotFoundError:
-        mode = _new_file_mode()
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix="." + os.path.basename(target) + ".",
-                               suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, mode)  # by path: os.fchmod is missing on Windows before Python 3.13
-        os.replace(tmp, target)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def write_bvh(path: str | os.PathLike, clip: BVHFile | Motion, *,
