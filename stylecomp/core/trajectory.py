@@ -29,7 +29,7 @@ from typing import Literal
 import numpy as np
 
 from .errors import StylecompError
-from .kinematics import end_site_positions, forward_kinematics, rest_positions
+from .kinematics import end_site_positions, forward_kinematics, joint_positions, rest_positions
 from .motion import Motion, unroll_quaternions
 from .quat import IDENTITY, cross, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
 from .skeleton import Skeleton
@@ -365,7 +365,7 @@ def body_height(motion: Motion, up: UpAxis = "y") -> float:
 
 
 def _move_joint(
-    motion: Motion, fk: FK, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray,
+    motion: Motion, at: FK, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray,
     above_rot: np.ndarray, above_trans: np.ndarray,
 ) -> Motion:
     """Move ``joint`` (and so the body under it) rigidly in world space on every frame.
@@ -373,11 +373,12 @@ def _move_joint(
     Its new world position is ``turn * (p + before) + after`` and its world rotation
     ``turn * R`` (``turn`` (F, 4), ``before`` and ``after`` (F, 3)); the joints above it take
     the local tracks ``above_rot`` (F, A, 4) and ``above_trans`` (F, A, 3), and the joint's own
-    local translation and rotation are solved under them. ``fk`` is the motion's FK.
+    local translation and rotation are solved under them. ``at`` is the joint's own world
+    position (F, 3) and rotation (F, 4) in the motion: nothing else of its FK is needed.
     """
-    pos, rot = fk
-    new_pos = qrot(turn, pos[:, joint] + before) + after
-    new_rot = qmul(turn, rot[:, joint])
+    pos, rot = at
+    new_pos = qrot(turn, pos + before) + after
+    new_rot = qmul(turn, rot)
     rotations = motion.rotations.copy()
     translations = motion.translations.copy()
     chain = ancestors(motion.skeleton, joint)
@@ -402,6 +403,8 @@ def remove_root_motion(
     up: UpAxis = "y",
     heading: bool = True,
     smooth_seconds: float | None = 1.0,
+    *,
+    fk: FK | None = None,
 ) -> tuple[Motion, RootMotion]:
     """Move the clip to the origin of the ground plane, facing the reference forward axis.
 
@@ -423,6 +426,8 @@ def remove_root_motion(
         Also remove the heading; if False only the ground path is removed.
     smooth_seconds : float or None
         Heading smoothing window (see :func:`heading`).
+    fk : (positions, rotations), optional
+        ``forward_kinematics(motion)``, if the caller has it already.
 
     Returns
     -------
@@ -432,7 +437,7 @@ def remove_root_motion(
         What was removed, for :func:`restore_root_motion`.
     """
     j = find_translation_joint(motion) if joint is None else int(joint)
-    fk = forward_kinematics(motion)
+    fk = forward_kinematics(motion) if fk is None else fk
     path = ground_path(motion, j, up, fk=fk)
     # The parameter ``heading`` shadows the function of that name here.
     angle = _heading(motion, j, up, smooth_seconds, fk=fk) if heading else np.zeros(motion.num_frames)
@@ -444,7 +449,8 @@ def remove_root_motion(
     rest_rot = np.broadcast_to(IDENTITY, (f, len(chain), 4))
     rest_trans = np.broadcast_to(motion.skeleton.offsets[chain], (f, len(chain), 3))
     turn = qfrom_axis_angle(up_vector(up), -angle)
-    return _move_joint(motion, fk, j, turn, -path, np.zeros_like(path), rest_rot, rest_trans), root
+    at = (fk[0][:, j], fk[1][:, j])
+    return _move_joint(motion, at, j, turn, -path, np.zeros_like(path), rest_rot, rest_trans), root
 
 
 def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
@@ -469,7 +475,49 @@ def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
             "the root motion was recorded on a skeleton with other joints above the translation joint"
         )
     turn = qfrom_axis_angle(up_vector(root.up), root.heading)
+    pos, rot = joint_positions(motion, [root.joint])
     return _move_joint(
-        motion, forward_kinematics(motion), root.joint, turn, np.zeros_like(root.path), root.path,
+        motion, (pos[:, 0], rot[:, 0]), root.joint, turn, np.zeros_like(root.path), root.path,
         root.ancestor_rotations, root.ancestor_translations,
     )
+
+
+def in_place_points(in_place: Motion, root: RootMotion, points: np.ndarray) -> np.ndarray:
+    """World points of a root-removed motion, from the points of the motion it came from.
+
+    :func:`remove_root_motion` moves the translation joint's subtree rigidly (``turn * (p -
+    path)`` on each frame), so the subtree's points follow from the original ones without a
+    second forward kinematics pass, which on a long take costs as much as the removal itself.
+    The joints outside the subtree (a ground node above it) are computed on ``in_place``.
+
+    Parameters
+    ----------
+    in_place, root : Motion, RootMotion
+        ``remove_root_motion(motion, ...)``.
+    points : ndarray of shape (F, J, 3) or (F, J + E, 3)
+        ``world_positions(motion)`` of the original motion, End Sites appended or not.
+
+    Returns
+    -------
+    ndarray, shape of ``points``
+        ``world_positions(in_place)`` likewise, equal up to rounding.
+    """
+    sk = in_place.skeleton
+    j = sk.num_joints
+    inside = np.zeros(j, bool)
+    inside[root.joint] = True
+    for i in range(root.joint + 1, j):
+        inside[i] = inside[sk.parents[i]]
+    if points.shape[1] > j:
+        inside = np.concatenate([inside, inside[sk.end_parents]])
+    turn = qfrom_axis_angle(up_vector(root.up), -root.heading)[:, None]
+    out = np.empty(points.shape)
+    out[:, inside] = qrot(turn, points[:, inside] - root.path[:, None])
+    outside = np.flatnonzero(~inside)
+    if len(outside):
+        joints = outside[outside < j]
+        pos, rot = joint_positions(in_place, np.concatenate([joints, sk.end_parents[outside[outside >= j] - j]]))
+        out[:, joints] = pos[:, : len(joints)]
+        ends = outside[outside >= j] - j
+        out[:, j + ends] = pos[:, len(joints):] + qrot(rot[:, len(joints):], sk.end_offsets[ends])
+    return out
