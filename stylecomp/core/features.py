@@ -36,10 +36,12 @@ import numpy as np
 
 from .errors import StylecompError
 from .ik import positions_to_rotations
-from .kinematics import world_positions
+from .kinematics import end_site_positions, forward_kinematics, world_positions
 from .motion import Motion, unroll_quaternions
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
-from .trajectory import RootMotion, body_height, find_translation_joint, remove_root_motion, restore_root_motion
+from .trajectory import (
+    RootMotion, body_height, find_translation_joint, in_place_points, remove_root_motion, restore_root_motion,
+)
 
 Representation = Literal["points", "quaternions", "euler"]
 Up = Literal["x", "y", "z"]
@@ -168,12 +170,11 @@ class FeatureSpace:
         require_same_joints(motions)
         self.__dict__.pop("_reference_cache", None)  # decoding references of an earlier fit
         self._fit_layout(motions[0])
-        removed = [self._remove_root(m) for m in motions]
-        self._fit_references(removed[0][0])
         # Points need every point's position once: for the columns and for the joints that
-        # take no part (drawn where they are); forward kinematics is the costly step.
-        every = [world_positions(m_rr, end_sites=True) if self.representation == "points" else None
-                 for m_rr, _ in removed]
+        # take no part (drawn where they are); forward kinematics is the costly step, so the
+        # pass that removes the root motion gives the root-removed points as well.
+        removed, every = zip(*[self._remove_root_points(m) for m in motions])
+        self._fit_references(removed[0][0])
         full = [self._encode_full(m_rr, pts) for (m_rr, _), pts in zip(removed, every)]
         self._fit_constants(np.concatenate(full, axis=0))
         self._fit_fill(removed[0][0], every)
@@ -285,8 +286,18 @@ class FeatureSpace:
             raise RuntimeError("FeatureSpace is not fitted; call fit first")
         check_skeletons(self.skeleton_, motion.skeleton, "the fitted clips", "this clip")
 
-    def _remove_root(self, motion: Motion) -> tuple[Motion, RootMotion]:
-        return remove_root_motion(motion, joint=self.translation_joint_, up=self.up, heading=True)
+    def _remove_root(self, motion: Motion, fk=None) -> tuple[Motion, RootMotion]:
+        return remove_root_motion(motion, joint=self.translation_joint_, up=self.up, heading=True, fk=fk)
+
+    def _remove_root_points(self, motion: Motion) -> tuple[tuple[Motion, RootMotion], np.ndarray | None]:
+        """``_remove_root(motion)`` and, for points, the root-removed points (F, J + E, 3) from
+        the same forward kinematics pass (None for the other representations)."""
+        if self.representation != "points":
+            return self._remove_root(motion), None
+        fk = forward_kinematics(motion)
+        m_rr, root = self._remove_root(motion, fk)
+        points = np.concatenate([fk[0], end_site_positions(motion, *fk)], axis=1)
+        return (m_rr, root), in_place_points(m_rr, root, points)
 
     def _encode_full(self, m_rr: Motion, every_point: np.ndarray | None = None) -> np.ndarray:
         """All columns, constant ones included; ``every_point`` is ``world_positions`` of
@@ -358,11 +369,8 @@ class FeatureSpace:
         hit = cache.get(id(like))
         if hit is not None and hit[0] is like:
             return hit[1], hit[2]
-        like_rr, _ = self._remove_root(like)
-        extra = None
-        if self.representation == "points":
-            extra = world_positions(like_rr, end_sites=True)
-        elif self.representation == "euler":
+        (like_rr, _), extra = self._remove_root_points(like)
+        if self.representation == "euler":
             extra = like_rr.to_channels()
         cache[id(like)] = (like, like_rr, extra)
         while len(cache) > 4:
