@@ -251,7 +251,10 @@ def test_a_folder_as_the_output_is_one_line(clips, capsys, tmp_path):
 def test_the_report_is_written_atomically_and_failures_keep_the_old_one(tmp_path, monkeypatch):
     report = tmp_path / "r.json"
     report.write_text('{"old": true}\n')
-    monkeypatch.setattr(files_module.os, "fsync", lambda fd: (_ for _ in ()).throw(OSError(errno.EIO, "I/O error")))
+    def failing(fd):
+        raise OSError(errno.EIO, "I/O error")
+
+    monkeypatch.setattr(files_module.os, "fsync", failing)
     with pytest.raises(OSError, match="cannot write .I/O error.; the existing file is unchanged") as info:
         write_text_atomic(report, '{"new": true}\n')
     assert info.value.filename == str(report)
