@@ -34,7 +34,7 @@ from .contacts import Contacts, horizontal_speed
 from .kinematics import forward_kinematics
 from .motion import Motion
 from .postprocess import subtree
-from .trajectory import UP_AXES, body_height, find_translation_joint, ground_path, remove_root_motion
+from .trajectory import UP_AXES, body_height, find_translation_joint, ground_path, in_place_points, remove_root_motion
 
 
 def bone_length_error(result: Motion, base: Motion, joint: int) -> float:
@@ -75,10 +75,16 @@ def foot_skating(positions: np.ndarray, mask: np.ndarray, frame_time: float, up:
     return float(horizontal_speed(positions, frame_time, up)[mask].mean())
 
 
-def posture(motion: Motion, up: str = "y") -> np.ndarray:
-    """Mean root-removed, heading-aligned joint positions over the clip, shape (J, 3)."""
-    local, _ = remove_root_motion(motion, up=up)
-    return forward_kinematics(local)[0].mean(axis=0)
+def posture(motion: Motion, up: str = "y", *, fk: tuple[np.ndarray, np.ndarray] | None = None,
+            joint: int | None = None) -> np.ndarray:
+    """Mean root-removed, heading-aligned joint positions over the clip, shape (J, 3).
+
+    ``fk`` is ``forward_kinematics(motion)`` and ``joint`` the translation joint, if the
+    caller has them already.
+    """
+    fk = forward_kinematics(motion) if fk is None else fk
+    local, root = remove_root_motion(motion, joint=joint, up=up, fk=fk)
+    return in_place_points(local, root, fk[0]).mean(axis=0)
 
 
 def posture_distance(p: np.ndarray, q: np.ndarray, joints: np.ndarray | None = None) -> float:
@@ -126,8 +132,8 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
 
     joint = find_translation_joint(base) if translation_joint is None else translation_joint
     height = float(body_height(base, up=up))
-    p_r, _ = forward_kinematics(result)
-    p_b, _ = forward_kinematics(base)
+    fk_r, fk_b = forward_kinematics(result), forward_kinematics(base)
+    p_r, p_b = fk_r[0], fk_b[0]
     same = result.num_frames == base.num_frames
     report: dict = {
         "frames": {"base": base.num_frames, "result": result.num_frames, "kept": same},
@@ -136,9 +142,10 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
         "body_height": height,
     }
     if same:
-        report.update(_shape_measures(result, base, p_r, p_b, joint, height, up, contacts or detect_contacts(base, up)))
+        report.update(_shape_measures(result, base, fk_r, fk_b, joint, height, up,
+                                      contacts or detect_contacts(base, up)))
     if style is not None:
-        report["posture"] = _posture_measures(result, base, style, joint, height, up)
+        report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b)
     report["components"] = [dict(c) for c in components or []]
     report["warp"] = dict(warp or {})
     report["notes"] = list(notes)
@@ -148,10 +155,11 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
     return report
 
 
-def _shape_measures(result, base, p_r, p_b, joint, height, up, contacts: Contacts) -> dict:
+def _shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts: Contacts) -> dict:
     ft = base.frame_time
-    path_r = ground_path(result, joint, up)
-    path_b = ground_path(base, joint, up)
+    p_r, p_b = fk_r[0], fk_b[0]
+    path_r = ground_path(result, joint, up, fk=fk_r)
+    path_b = ground_path(base, joint, up, fk=fk_b)
     dev = float(np.max(np.linalg.norm(path_r - path_b, axis=-1))) if len(path_r) else 0.0
     u = UP_AXES[up]
     skate_b = foot_skating(p_b[:, contacts.points], contacts.mask, ft, up)
@@ -178,11 +186,11 @@ def _shape_measures(result, base, p_r, p_b, joint, height, up, contacts: Contact
     }
 
 
-def _posture_measures(result, base, style, joint, height, up) -> dict:
+def _posture_measures(result, base, style, joint, height, up, fk_r=None, fk_b=None) -> dict:
     joints = np.flatnonzero(subtree(base.skeleton, joint))
     p_style = posture(style, up)
-    d_base = posture_distance(posture(base, up), p_style, joints)
-    d_result = posture_distance(posture(result, up), p_style, joints)
+    d_base = posture_distance(posture(base, up, fk=fk_b), p_style, joints)
+    d_result = posture_distance(posture(result, up, fk=fk_r), p_style, joints)
     return {
         "base_to_style": d_base,
         "result_to_style": d_result,
