@@ -42,7 +42,7 @@ from scipy.spatial.distance import cdist
 from scipy.ndimage import gaussian_filter1d, maximum_filter1d, minimum_filter1d
 
 from .errors import StylecompError
-from .kinematics import forward_kinematics
+from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion
 
 AXES = "xyz"
@@ -179,15 +179,16 @@ def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
     from .contacts import find_legs
 
     left, right = find_legs(motion, up=up)
-    pos, _ = forward_kinematics(motion)
+    # Only the hips' and ankles' chains: a third of the skeleton's forward kinematics.
+    pos, _ = joint_positions(motion, [left.hip, right.hip, left.ankle, right.ankle])
     u = AXES.index(up)
-    lateral = pos[:, left.hip] - pos[:, right.hip]
+    lateral = pos[:, 0] - pos[:, 1]
     up_vec = np.zeros(3)
     up_vec[u] = 1.0
     forward = np.cross(lateral, up_vec)
     forward[:, u] = 0.0
     forward /= np.maximum(np.linalg.norm(forward, axis=1, keepdims=True), 1e-12)
-    offset = np.sum((pos[:, left.ankle] - pos[:, right.ankle]) * forward, axis=1)
+    offset = np.sum((pos[:, 2] - pos[:, 3]) * forward, axis=1)
     names = motion.skeleton.names
     return f"auto: {names[left.ankle]}-{names[right.ankle]} forward offset", offset
 
