@@ -34,7 +34,7 @@ import numpy as np
 from scipy import ndimage
 
 from .errors import StylecompError
-from .kinematics import forward_kinematics
+from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion, unroll_quaternions
 from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
 from .trajectory import UP_AXES, facing_directions, side_pairs
@@ -254,8 +254,7 @@ def detect_contacts(motion: Motion, up: str = "y", legs: tuple[Leg, Leg] | None 
     h = float(measure_height(motion, up=up)) if body_height is None else float(body_height)
     h = max(h, 1e-9)
     points, which, toe = _contact_points(legs)
-    pos, _ = forward_kinematics(motion)
-    p = pos[:, points]
+    p, _ = joint_positions(motion, points)  # only the legs' chains
     height = p[..., UP_AXES[up]]
     floor = np.percentile(height, 5, axis=0) if len(height) else np.zeros(len(points))
     above = (height - floor) / h
@@ -457,18 +456,7 @@ def _legs_kinematics(motion: Motion, legs: tuple[Leg, Leg]) -> tuple[np.ndarray,
     pos = np.zeros((f, sk.num_joints, 3))
     rot = np.zeros((f, sk.num_joints, 4))
     joints = np.flatnonzero(needed)
-    # Joint-major contiguous copies: the per-joint products run twice as fast on them.
-    local = np.ascontiguousarray(qnormalize(motion.rotations[:, joints]).transpose(1, 0, 2))
-    trans = np.ascontiguousarray(motion.translations[:, joints].transpose(1, 0, 2))
-    w_rot, w_pos = {}, {}
-    for k, j in enumerate(joints):
-        p = sk.parents[j]
-        if p < 0:
-            w_rot[j], w_pos[j] = local[k], trans[k]
-        else:
-            w_rot[j] = qmul(w_rot[p], local[k])
-            w_pos[j] = w_pos[p] + qrot(w_rot[p], trans[k])
-        rot[:, j], pos[:, j] = w_rot[j], w_pos[j]
+    pos[:, joints], rot[:, joints] = joint_positions(motion, joints)
     return pos, rot
 
 
