@@ -15,7 +15,7 @@ root path deviation
 foot skating
     mean horizontal speed of the base's contact points (ankles, toes) over the frames the base
     has them planted, in the result and in the base (file units per second); the ratio is None
-    when the base has no planted frame.
+    when the base has no planted frame, the whole entry None when it has no two legs.
 jerk
     mean magnitude of the third time derivative of the joint positions (file units / s^3).
 posture distance
@@ -128,8 +128,6 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
     -------
     dict
     """
-    from .contacts import detect_contacts
-
     joint = find_translation_joint(base) if translation_joint is None else translation_joint
     height = float(body_height(base, up=up))
     fk_r, fk_b = forward_kinematics(result), forward_kinematics(base)
@@ -142,8 +140,9 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
         "body_height": height,
     }
     if same:
-        report.update(_shape_measures(result, base, fk_r, fk_b, joint, height, up,
-                                      contacts or detect_contacts(base, up)))
+        if contacts is None:
+            contacts = _contacts_if_legs(base, up)
+        report.update(_shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts))
     if style is not None:
         report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b)
     report["components"] = [dict(c) for c in components or []]
@@ -155,15 +154,39 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
     return report
 
 
-def _shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts: Contacts) -> dict:
+def _contacts_if_legs(base: Motion, up: str) -> Contacts | None:
+    """The base's foot contacts, or None for a body without two legs (a single joint, two
+    separate roots): the other measures still apply."""
+    from .contacts import detect_contacts
+    from .errors import StylecompError
+
+    try:
+        return detect_contacts(base, up)
+    except StylecompError:
+        return None
+
+
+def _skating_measures(p_r, p_b, contacts: Contacts | None, ft: float, up: str, height: float) -> dict | None:
+    if contacts is None:
+        return None
+    skate_b = foot_skating(p_b[:, contacts.points], contacts.mask, ft, up)
+    skate_r = foot_skating(p_r[:, contacts.points], contacts.mask, ft, up)
+    return {
+        "result": skate_r, "base": skate_b,
+        # No planted frame in the base: nothing to compare (None, JSON null).
+        "ratio": _ratio(skate_r, skate_b, 1e-3 * height) if contacts.mask.any() else None,
+        "contact_fraction": float(contacts.mask.mean()) if contacts.mask.size else 0.0,
+        "units": "file units per second",
+    }
+
+
+def _shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts: Contacts | None) -> dict:
     ft = base.frame_time
     p_r, p_b = fk_r[0], fk_b[0]
     path_r = ground_path(result, joint, up, fk=fk_r)
     path_b = ground_path(base, joint, up, fk=fk_b)
     dev = float(np.max(np.linalg.norm(path_r - path_b, axis=-1))) if len(path_r) else 0.0
     u = UP_AXES[up]
-    skate_b = foot_skating(p_b[:, contacts.points], contacts.mask, ft, up)
-    skate_r = foot_skating(p_r[:, contacts.points], contacts.mask, ft, up)
     jerk_b, jerk_r = jerk(p_b, ft), jerk(p_r, ft)
     # Floors for the ratios: a base whose feet never slide (a synthetic clip) would divide by
     # zero; a millimetre per second per metre of body is far below what anyone can see.
@@ -174,13 +197,7 @@ def _shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts: Conta
             "max_deviation_percent_height": 100.0 * dev / max(height, 1e-12),
             "height_change_mean": float(np.mean(p_r[:, joint, u] - p_b[:, joint, u])),
         },
-        "foot_skating": {
-            "result": skate_r, "base": skate_b,
-            # No planted frame in the base: nothing to compare (None, JSON null).
-            "ratio": _ratio(skate_r, skate_b, 1e-3 * height) if contacts.mask.any() else None,
-            "contact_fraction": float(contacts.mask.mean()) if contacts.mask.size else 0.0,
-            "units": "file units per second",
-        },
+        "foot_skating": _skating_measures(p_r, p_b, contacts, ft, up, height),
         "jerk": {"result": jerk_r, "base": jerk_b, "ratio": _ratio(jerk_r, jerk_b, 1e-9 * height),
                  "units": "file units per second cubed"},
     }
