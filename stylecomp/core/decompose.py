@@ -200,6 +200,7 @@ class StyleDecomposition:
         for label, m in (("A", a), ("B", b)):
             if m.num_frames < 2:
                 raise StylecompError(f"clip {label} has {m.num_frames} frame(s); a decomposition needs at least 2")
+            require_valid_arrays(m, label)
         self.motion_a_, self.motion_b_ = a, self._match_rate(a, b)
         self.features_ = FeatureSpace(self.representation, self.up, self.translation_joint)
         (self.X_a_, self.root_a_), (self.X_b_, self.root_b_) = self.features_.fit_encode(
@@ -374,6 +375,22 @@ class StyleDecomposition:
 
 
 # ---------------------------------------------------------------------------- rules
+def require_valid_arrays(motion: Motion, label: str) -> None:
+    """StylecompError naming the first frame and joint whose rotation or translation is not
+    finite, or whose quaternion has no length.
+
+    A BVH file cannot hold such values (the reader refuses them), but a Motion built in code
+    can; unchecked, a NaN spreads through the whole data matrix and whitening fails with a
+    linear-algebra error that names nothing.
+    """
+    finite = np.isfinite(motion.rotations).all(axis=-1) & np.isfinite(motion.translations).all(axis=-1)
+    unit = np.linalg.norm(np.where(finite[..., None], motion.rotations, 1.0), axis=-1) > 1e-9
+    for bad, what in ((~finite, "a non-finite rotation or translation"), (~unit, "a zero-length quaternion")):
+        if bad.any():
+            f, j = np.argwhere(bad)[0]
+            raise StylecompError(f"clip {label} has {what} at frame {f}, joint {motion.skeleton.names[j]}")
+
+
 def canonicalise(
     sources: np.ndarray, mixing: np.ndarray, n_a: int, total_variance: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
