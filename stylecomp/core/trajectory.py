@@ -482,6 +482,22 @@ def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
     )
 
 
+def _turn_about_up(v: np.ndarray, angle: np.ndarray, up: UpAxis) -> np.ndarray:
+    """Vectors (F, P, 3) turned by ``angle`` (F,) radians about the up axis, right-handed.
+
+    A turn about a coordinate axis mixes only the two other coordinates; written out, it is
+    several times cheaper than a general quaternion rotation of every point.
+    """
+    a = _axis(up)
+    u, w = (a + 1) % 3, (a + 2) % 3  # the turn takes u towards w
+    c, s = np.cos(angle)[:, None], np.sin(angle)[:, None]
+    out = np.empty(v.shape)
+    out[..., a] = v[..., a]
+    out[..., u] = c * v[..., u] - s * v[..., w]
+    out[..., w] = s * v[..., u] + c * v[..., w]
+    return out
+
+
 def in_place_points(in_place: Motion, root: RootMotion, points: np.ndarray) -> np.ndarray:
     """World points of a root-removed motion, from the points of the motion it came from.
 
@@ -510,14 +526,12 @@ def in_place_points(in_place: Motion, root: RootMotion, points: np.ndarray) -> n
         inside[i] = inside[sk.parents[i]]
     if points.shape[1] > j:
         inside = np.concatenate([inside, inside[sk.end_parents]])
-    turn = qfrom_axis_angle(up_vector(root.up), -root.heading)[:, None]
-    out = np.empty(points.shape)
-    out[:, inside] = qrot(turn, points[:, inside] - root.path[:, None])
+    out = _turn_about_up(points - root.path[:, None], -root.heading, root.up)
     outside = np.flatnonzero(~inside)
     if len(outside):
-        joints = outside[outside < j]
-        pos, rot = joint_positions(in_place, np.concatenate([joints, sk.end_parents[outside[outside >= j] - j]]))
-        out[:, joints] = pos[:, : len(joints)]
-        ends = outside[outside >= j] - j
-        out[:, j + ends] = pos[:, len(joints):] + qrot(rot[:, len(joints):], sk.end_offsets[ends])
+        joints, ends = outside[outside < j], outside[outside >= j] - j
+        pos, rot = joint_positions(in_place, np.concatenate([joints, sk.end_parents[ends]]))
+        n = len(joints)
+        out[:, joints] = pos[:, :n]
+        out[:, j + ends] = pos[:, n:] + qrot(rot[:, n:], sk.end_offsets[ends])
     return out
