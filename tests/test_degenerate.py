@@ -96,7 +96,7 @@ def bone_error(result: Motion) -> float:
     sk = result.skeleton
     child = np.flatnonzero((sk.parents >= 0) & (sk.bone_lengths() > 0))
     lengths = np.linalg.norm(p[:, child] - p[:, sk.parents[child]], axis=-1)
-    return float(np.max(np.abs(lengths / sk.bone_lengths()[child] - 1.0)))
+    return float(np.max(np.abs(lengths / sk.bone_lengths()[child] - 1.0), initial=0.0))
 
 
 def assert_valid(motion: Motion, like: Motion) -> None:
@@ -270,6 +270,56 @@ def test_a_warp_dof_that_never_moves_is_refused(walk, sneak):
 def test_a_bad_warp_band_is_refused(walk, sneak, band):
     with pytest.raises(StylecompError, match="warp band"):
         time_warp(walk, sneak, band=band)
+
+
+@pytest.mark.parametrize("damage, message", [
+    ("nan rotation", "a non-finite rotation or translation at frame 5, joint Neck"),
+    ("inf translation", "a non-finite rotation or translation at frame 5, joint Hips"),
+    ("zero quaternion", "a zero-length quaternion at frame 5, joint Neck"),
+])
+def test_a_motion_built_in_code_with_broken_arrays_is_refused(walk, sneak, damage, message):
+    bad = walk.copy()
+    if damage == "nan rotation":
+        bad.rotations[5, 3] = np.nan
+    elif damage == "inf translation":
+        bad.translations[5, 0, 1] = np.inf
+    else:
+        bad.rotations[5, 3] = 0.0
+    with pytest.raises(StylecompError, match=f"clip B has {message}"):
+        StyleDecomposition().fit(sneak, bad)
+
+
+def _single_joint(seed: int) -> Motion:
+    sk = Skeleton(["Hips"], [-1], [[0, 0, 0]],
+                  [("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")], [0], [[0, 10, 0]])
+    values = np.cumsum(np.random.default_rng(seed).normal(size=(60, 6)), axis=0)
+    return Motion.from_channels(sk, values, 1 / 30)
+
+
+def _two_roots(seed: int) -> Motion:
+    pos_rot = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+    sk = Skeleton(["A", "A1", "B", "B1"], [-1, 0, -1, 2], [[0, 0, 0], [0, 10, 0], [50, 0, 0], [0, 10, 0]],
+                  [pos_rot, ROT3, pos_rot, ROT3], [1, 3], [[0, 5, 0], [0, 5, 0]])
+    values = np.cumsum(np.random.default_rng(seed).normal(size=(60, 18)), axis=0)
+    return Motion.from_channels(sk, values, 1 / 30)
+
+
+@pytest.mark.parametrize("make", [_single_joint, _two_roots], ids=["single joint", "two roots"])
+def test_a_body_without_legs_is_transferred_without_keeping_feet(make):
+    base = make(0)
+    result = transfer(base, make(1))
+    assert_valid(result.motion, base)
+    assert any(n.startswith("feet not kept") for n in result.report["notes"])
+    assert result.report["foot_skating"] is None
+
+
+@pytest.mark.parametrize("base_frames, style_frames", [(60, 3), (3, 600), (60, 3000)])
+def test_clips_of_very_different_lengths(base_frames, style_frames):
+    base = gait(0.0, frames=base_frames)
+    result = transfer(base, gait(1.0, frames=style_frames))
+    assert_valid(result.motion, base)
+    t = result.warp.style_time
+    assert np.all(np.diff(t) >= 0) and t[0] >= 0 and t[-1] <= style_frames - 1
 
 
 # ----------------------------------------------------------------- units and bones
