@@ -74,7 +74,17 @@ def _run(module, args) -> int:
     from stylecomp.core.errors import StylecompError
 
     try:
-        return int(module.run(args) or 0)
+        code = int(module.run(args) or 0)
+        sys.stdout.flush()  # here, where a closed pipe is caught, not at the interpreter's exit
+        return code
+    except BrokenPipeError:
+        # The reader of stdout went away (``stylecomp info *.bvh | head``): stop quietly, as
+        # the Python documentation's note on SIGPIPE does, pointing stdout at devnull so the
+        # interpreter's final flush does not fail again.
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
     except StylecompError as exc:
         print(f"stylecomp: error: {exc}", file=sys.stderr)
         return 2

@@ -357,3 +357,14 @@ def test_a_fresh_temporary_file_of_another_writer_is_left_alone(tmp_path):
     os.utime(unrelated, (time.time() - 2 * STALE_SECONDS,) * 2)
     write_bvh(target, parse_bvh(SMALL))
     assert busy.exists() and unrelated.exists()
+
+
+# ---------------------------------------------------------------- closed stdout
+def test_a_reader_that_goes_away_ends_the_command_quietly(clips):
+    """``stylecomp decompose a b | head -1``: no traceback and no error line for a closed pipe."""
+    child = subprocess.Popen([sys.executable, "-m", "stylecomp", "decompose", str(clips / "walk.bvh"),
+                              str(clips / "sneak.bvh"), "-k", "40"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    child.stdout.close()   # before the command prints anything
+    err = child.stderr.read()
+    assert child.wait(timeout=60) == 1
+    assert err == b""
