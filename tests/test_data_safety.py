@@ -368,3 +368,47 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(clips):
     err = child.stderr.read()
     assert child.wait(timeout=60) == 1
     assert err == b""
+
+
+# ------------------------------------------------------------ previews and sheets
+@pytest.mark.parametrize("failure", ["disk full", "no OpenGL"])
+def test_a_failed_render_keeps_the_earlier_preview(clips, tmp_path, capsys, monkeypatch, failure):
+    import stylecomp.render as render_module
+    from stylecomp.core.errors import StylecompError
+
+    preview = tmp_path / "walk.gif"
+    preview.write_bytes(b"GIF89a an earlier preview")
+    written = []
+
+    def half_then_fail(points, parents, path, *args, **kwargs):
+        written.append(Path(path))
+        Path(path).write_bytes(b"GIF89a half")
+        if failure == "disk full":
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        raise StylecompError("no OpenGL 3.3 context could be created")
+
+    monkeypatch.setattr(render_module, "export_animation", half_then_fail)
+    code, _, err = _cli(capsys, "render", clips / "walk.bvh", "-o", preview)
+    _one_line_error(code, err, "No space left on device" if failure == "disk full" else "OpenGL")
+    if failure == "disk full":
+        assert f"{preview}: cannot write" in err and "unchanged" in err
+    # The renderer wrote a hidden file with the target's suffix (it picks the format by it).
+    assert written[0].parent == tmp_path and written[0].name.startswith(".walk.gif.")
+    assert written[0].suffix == ".gif"
+    assert preview.read_bytes() == b"GIF89a an earlier preview"
+    assert os.listdir(tmp_path) == ["walk.gif"]
+
+
+def test_a_render_replaces_the_preview_whole(clips, tmp_path, capsys, monkeypatch):
+    import stylecomp.render as render_module
+
+    preview = tmp_path / "walk.gif"
+    preview.write_bytes(b"old")
+    os.chmod(preview, 0o640)
+    monkeypatch.setattr(render_module, "export_animation",
+                        lambda points, parents, path, *a, **k: Path(path).write_bytes(b"GIF89a new"))
+    code, out, _ = _cli(capsys, "render", clips / "walk.bvh", "-o", preview)
+    assert code == 0 and "wrote" in out
+    assert preview.read_bytes() == b"GIF89a new"
+    assert (preview.stat().st_mode & 0o777) == 0o640   # an existing file keeps its permissions
+    assert os.listdir(tmp_path) == ["walk.gif"]

@@ -81,9 +81,12 @@ def _sheet(path: Path, rows) -> None:
 
     points = [(label, world_positions(motion, end_sites=True)) for label, motion, _ in rows]
     colours = [PALETTE.role(role) for _, _, role in rows]
+    from stylecomp.io.files import replacing
+
     try:
-        contact_sheet(points, point_parents(rows[0][1].skeleton), path, frames=SHEET_FRAMES,
-                      colours=colours)
+        with replacing(path) as tmp:  # an earlier sheet stays whole if this one fails
+            contact_sheet(points, point_parents(rows[0][1].skeleton), tmp, frames=SHEET_FRAMES,
+                          colours=colours)
     except StylecompError as exc:  # GLUnavailableError: no OpenGL context on this machine
         print(f"note: {path.name} skipped: {exc}", file=sys.stderr)
         return

@@ -66,12 +66,15 @@ def run(args: argparse.Namespace) -> int:
     from stylecomp.core.kinematics import point_parents, world_positions
     from stylecomp.core.resample import resample
     from stylecomp.io.bvh import load_motion
+    from stylecomp.io.files import replacing
     from stylecomp.render import export_animation
     from stylecomp.render.offscreen import gif_rate
 
     size = parse_size(args.size)
     if args.output.suffix.lower() not in (".gif", ".mp4"):
         raise StylecompError(f"{args.output}: unsupported output format; use .gif or .mp4")
+    if args.output.suffix.lower() == ".mp4":
+        _require_mp4(args.output)
     if args.fps is not None and not (np.isfinite(args.fps) and args.fps > 0):
         raise StylecompError(f"--fps must be a positive number, got {args.fps:g}")
     motion = load_motion(args.clip)
@@ -83,10 +86,23 @@ def run(args: argparse.Namespace) -> int:
         motion = resample(motion, fps)
     points = world_positions(motion, end_sites=True)
     parents = point_parents(motion.skeleton)
-    export_animation(points, parents, args.output, fps, size, up=args.up)
+    # Rendered beside the target and renamed over it: a failed or killed render keeps an
+    # earlier preview as it was.
+    with replacing(args.output, keep_suffix=True) as tmp:
+        export_animation(points, parents, tmp, fps, size, up=args.up)
     count, rate = len(points), fps
     if args.output.suffix.lower() == ".gif":
         step, rate = gif_rate(fps)
         count = len(range(0, count, step))
     print(f"wrote {args.output}: {count} frames at {rate:.4g} fps, {size[0]}x{size[1]}")
     return 0
+
+
+def _require_mp4(path: Path) -> None:
+    """Checked before any rendering, and naming the file asked for (the render itself writes
+    a hidden temporary file beside it)."""
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        raise StylecompError(f"{path}: MP4 export needs the optional package imageio-ffmpeg "
+                             "(pip install imageio-ffmpeg); GIF export needs nothing extra") from None

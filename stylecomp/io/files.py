@@ -8,6 +8,7 @@ a full disk, a read-only folder, a missing folder or a killed process leaves the
 as it was. A process killed between creating the temporary file and renaming it leaves
 that hidden file behind; the next successful write of the same target removes such
 leftovers once they are an hour old (a live writer keeps its own file fresh).
+:func:`replacing` gives the same guarantee to writers that want a file name (Pillow, ffmpeg).
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ import os
 import re
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 # A leftover temporary file untouched for this long belongs to a writer that died: even a
 # 100 MB export is written in seconds, and a live writer's file changes as it writes.
@@ -45,8 +48,9 @@ def _write_error(exc: OSError, path: str | os.PathLike, folder: str, existed: bo
 
 
 def _temp_pattern(name: str) -> re.Pattern:
-    # mkstemp's random part is 8 characters of [a-z0-9_].
-    return re.compile(rf"\.{re.escape(name)}\.[a-z0-9_]{{8}}\.tmp")
+    # mkstemp's random part is 8 characters of [a-z0-9_]; :func:`replacing` may add the
+    # target's own suffix, for writers that choose the format by it.
+    return re.compile(rf"\.{re.escape(name)}\.[a-z0-9_]{{8}}\.tmp(\.[A-Za-z0-9]+)?")
 
 
 def _remove_stale(folder: str, name: str) -> None:
@@ -107,6 +111,55 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
             f.flush()
             os.fsync(f.fileno())
         os.chmod(tmp, mode)  # by path: os.fchmod is missing on Windows before Python 3.13
+        os.replace(tmp, target)
+    except BaseException as exc:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        if isinstance(exc, OSError):
+            raise _write_error(exc, path, folder, existed) from None
+        raise
+    _sync_folder(folder)
+    _remove_stale(folder, name)
+
+
+@contextmanager
+def replacing(path: str | os.PathLike, keep_suffix: bool = False) -> Iterator[str]:
+    """A hidden temporary path beside ``path``, renamed over it when the block succeeds.
+
+    For writers that take a file name rather than text (Pillow, ffmpeg): they write the
+    temporary file by whatever means, and ``path`` changes only by the final rename, so a
+    failure or a killed process leaves an existing file as it was.
+
+    Parameters
+    ----------
+    path : path-like
+        The file to replace (through a symbolic link, the file it points to).
+    keep_suffix : bool
+        End the temporary name with ``path``'s own suffix (``.tmp.gif``), for writers that
+        pick the format from it.
+
+    Raises
+    ------
+    OSError
+        As :func:`write_text_atomic`: naming ``path``, saying why and that nothing was lost.
+    """
+    target = os.path.realpath(path)
+    folder, name = os.path.split(target)
+    existed = os.path.isfile(target)
+    mode = os.stat(target).st_mode & 0o777 if existed else _new_file_mode()
+    suffix = ".tmp" + (os.path.splitext(name)[1] if keep_suffix else "")
+    try:
+        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=suffix)
+        os.close(fd)
+    except OSError as exc:
+        raise _write_error(exc, path, folder, existed) from None
+    try:
+        yield tmp
+        with open(tmp, "rb+") as f:
+            os.fsync(f.fileno())
+        os.chmod(tmp, mode)
         os.replace(tmp, target)
     except BaseException as exc:
         try:
