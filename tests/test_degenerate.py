@@ -462,9 +462,10 @@ def test_the_cli_refuses_bad_settings_in_one_line(files, capsys, tmp_path, args,
     assert not out.exists()
 
 
-def test_the_cli_takes_a_huge_finite_amount(files, capsys, tmp_path):
+@pytest.mark.parametrize("amount", ["-100", "1e6"])
+def test_the_cli_takes_a_huge_finite_amount(files, capsys, tmp_path, amount):
     out = tmp_path / "out.bvh"
-    code, _, err = _cli(capsys, "transfer", files / "walk.bvh", files / "sneak.bvh", "-o", out, "--amount", "-100")
+    code, _, err = _cli(capsys, "transfer", files / "walk.bvh", files / "sneak.bvh", "-o", out, "--amount", amount)
     assert code == 0 and err == ""
     assert_valid(load_motion(out), load_motion(files / "walk.bvh"))
 
