@@ -205,6 +205,8 @@ class FeatureSpace:
         names += [f"{sk.names[j]}.{c}" for j in self._pos_joints for c in POSITION_CHANNELS]
         self._full_names = names
         self._full_joints = np.concatenate([np.repeat(self._joints, 4), np.repeat(self._pos_joints, 3)])
+        self._pos_col_joints = np.repeat(self._pos_joints, 3)
+        self._pos_col_axes = np.tile(np.arange(3), len(self._pos_joints))
 
     def _layout_euler(self, sk: Skeleton) -> None:
         cols = [sk.channel_slice(j) for j in self._joints]
@@ -214,6 +216,9 @@ class FeatureSpace:
         owner = np.repeat(np.arange(sk.num_joints), [len(c) for c in sk.channels])
         self._full_joints = owner[self._channel_cols]
         self._is_rotation = np.array([n.rsplit(".", 1)[1] in ROTATION_CHANNELS for n in self._full_names])
+        self._pos_col_joints = self._full_joints[~self._is_rotation]
+        self._pos_col_axes = np.array([POSITION_CHANNELS.index(n.rsplit(".", 1)[1])
+                                       for n, r in zip(self._full_names, self._is_rotation) if not r], dtype=np.intp)
 
     def _fit_references(self, first_rr: Motion) -> None:
         """Conventions every clip is brought to, taken from the first fitted clip."""
@@ -312,17 +317,32 @@ class FeatureSpace:
             # Both clips' quaternions on the reference's side of the sphere, joint by joint.
             flip = np.sum(q.mean(axis=0) * self._quat_ref, axis=-1) < 0
             q[:, flip] *= -1.0
-            t = m_rr.translations[:, self._pos_joints] * self._translation_factor()
-            return np.concatenate([q.reshape(f, -1), t.reshape(f, -1)], axis=1)
-        ch = m_rr.to_channels()[:, self._channel_cols]
+            t = m_rr.translations[:, self._pos_joints].reshape(f, -1) - self._rest(m_rr.skeleton)
+            return np.concatenate([q.reshape(f, -1), t * self._translation_factor()], axis=1)
+        ch = self._in_layout(m_rr).to_channels()[:, self._channel_cols]
         rot = self._is_rotation
         # Whole turns so each angle's mean lies within half a turn of the first clip's.
         ch[:, rot] += 360.0 * np.round((self._angle_ref[rot] - ch[:, rot].mean(axis=0)) / 360.0)
-        ch[:, ~rot] *= self._translation_factor()
+        ch[:, ~rot] = (ch[:, ~rot] - self._rest(m_rr.skeleton)) * self._translation_factor()
         return ch
 
     def _translation_factor(self) -> float:
         return _TRANSLATION_UNIT[self.representation] / self.length_scale_
+
+    def _rest(self, skeleton: Skeleton) -> np.ndarray:
+        """What each translation column is measured from: the clip's own offset of its joint,
+        zero for the translation joint; shape (T,), file units.
+
+        A joint below the translation joint with position channels mostly just restates its
+        offset (Bandai-Namco gives every joint six channels). Taken as they are, those columns
+        would carry the two performers' proportions, not their motion: the first component of
+        two such clips was their bone lengths, and a transfer changed the base's bones by
+        10-20 %. Measured from each clip's own offsets they are zero wherever nothing slides.
+        The translation joint's translation (the hips' height and sway) is motion, kept whole.
+        """
+        offsets = skeleton.offsets.copy()
+        offsets[self.translation_joint_] = 0.0
+        return offsets[self._pos_col_joints, self._pos_col_axes]
 
     def _restore_constants(self, X: np.ndarray) -> np.ndarray:
         X = np.asarray(X, dtype=np.float64)
@@ -371,7 +391,7 @@ class FeatureSpace:
             return hit[1], hit[2]
         (like_rr, _), extra = self._remove_root_points(like)
         if self.representation == "euler":
-            extra = like_rr.to_channels()
+            extra = self._in_layout(like_rr).to_channels()
         cache[id(like)] = (like, like_rr, extra)
         while len(cache) > 4:
             cache.pop(next(iter(cache)))
@@ -387,10 +407,11 @@ class FeatureSpace:
         )
 
     def _decode_quaternions(self, full: np.ndarray, like_rr: Motion, extra: None = None) -> Motion:
-        rotations, translations = self._quaternion_arrays(full, like_rr.rotations, like_rr.translations)
+        rotations, translations = self._quaternion_arrays(full, like_rr.rotations, like_rr.translations,
+                                                          like_rr.skeleton)
         return like_rr.with_arrays(rotations=rotations, translations=translations)
 
-    def _quaternion_arrays(self, full, rotations, translations) -> tuple[np.ndarray, np.ndarray]:
+    def _quaternion_arrays(self, full, rotations, translations, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray]:
         f, n = len(full), len(self._joints)
         q = full[:, : 4 * n].reshape(f, n, 4)
         norm = np.linalg.norm(q, axis=-1, keepdims=True)
@@ -402,21 +423,44 @@ class FeatureSpace:
         sub[ok] = q[ok] / norm[ok]
         rotations[:, self._joints] = sub
         translations = np.broadcast_to(translations, (f,) + translations.shape[1:]).copy()
-        t = full[:, 4 * n :].reshape(f, len(self._pos_joints), 3) / self._translation_factor()
-        translations[:, self._pos_joints] = t
+        t = full[:, 4 * n :] / self._translation_factor() + self._rest(skeleton)
+        translations[:, self._pos_joints] = t.reshape(f, len(self._pos_joints), 3)
         return unroll_quaternions(rotations), translations
 
     def _decode_euler(self, full: np.ndarray, like_rr: Motion, channels: np.ndarray | None = None) -> Motion:
         if channels is None:
-            channels = like_rr.to_channels()
-        return self._euler_motion(full, channels, like_rr.frame_time)
+            channels = self._in_layout(like_rr).to_channels()
+        return self._euler_motion(full, channels, like_rr)
 
-    def _euler_motion(self, full: np.ndarray, channels: np.ndarray, frame_time: float) -> Motion:
+    def _in_layout(self, motion: Motion) -> Motion:
+        """``motion`` on the fitted skeleton, so its channels come in the fitted clip's layout.
+
+        Two files of one rig may list a joint's channels in different orders (CMU's two BVH
+        releases do) or carry position channels on different joints; the Euler columns are
+        angles about the fitted clip's axes in its order, so every clip is read in that layout.
+        The joints are the same (checked), so rotations and translations carry over as they are.
+        """
+        if motion.skeleton is self.skeleton_:
+            return motion
+        return Motion(self.skeleton_, motion.frame_time, motion.rotations, motion.translations)
+
+    def _euler_motion(self, full: np.ndarray, channels: np.ndarray, like: Motion) -> Motion:
+        """The motion of Euler columns ``full`` over ``channels`` (F, C) in the fitted layout,
+        on ``like``'s skeleton: its bone lengths and layout, whichever clip it is."""
         channels = np.broadcast_to(channels, (len(full), channels.shape[1])).copy()
         values = full.copy()
-        values[:, ~self._is_rotation] /= self._translation_factor()
+        pos = ~self._is_rotation
+        values[:, pos] = values[:, pos] / self._translation_factor() + self._rest(like.skeleton)
         channels[:, self._channel_cols] = values
-        return Motion.from_channels(self.skeleton_, channels, frame_time)
+        decoded = Motion.from_channels(self.skeleton_, channels, like.frame_time)
+        if like.skeleton is self.skeleton_:
+            return decoded
+        # from_channels puts the fitted skeleton's offsets where there are no position
+        # channels; the other clip keeps its own bone lengths there.
+        moved = [j for j in range(self.skeleton_.num_joints) if self.skeleton_.has_positions(j)]
+        translations = np.broadcast_to(like.translations, decoded.translations.shape).copy()
+        translations[:, moved] = decoded.translations[:, moved]
+        return Motion(like.skeleton, like.frame_time, decoded.rotations, translations)
 
     # ----------------------------------------------------------------- drawing
     def points(self, X: np.ndarray) -> np.ndarray:
@@ -439,8 +483,8 @@ class FeatureSpace:
             return out
         t = self._template
         if self.representation == "quaternions":
-            rot, trans = self._quaternion_arrays(full, t.rotations, t.translations)
+            rot, trans = self._quaternion_arrays(full, t.rotations, t.translations, t.skeleton)
             motion = Motion(self.skeleton_, t.frame_time, rot, trans)
         else:
-            motion = self._euler_motion(full, t.to_channels(), t.frame_time)
+            motion = self._euler_motion(full, t.to_channels(), t)
         return world_positions(motion, end_sites=True)
