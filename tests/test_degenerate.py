@@ -322,6 +322,49 @@ def test_clips_of_very_different_lengths(base_frames, style_frames):
     assert np.all(np.diff(t) >= 0) and t[0] >= 0 and t[-1] <= style_frames - 1
 
 
+def _relaid(motion: Motion, changes: dict[str, tuple[str, ...]]) -> Motion:
+    """The same motion written with other channel orders for some joints."""
+    sk = motion.skeleton
+    channels = [changes.get(name, c) for name, c in zip(sk.names, sk.channels)]
+    skeleton = Skeleton(sk.names, sk.parents, sk.offsets, channels, sk.end_parents, sk.end_offsets)
+    return Motion(skeleton, motion.frame_time, motion.rotations, motion.translations)
+
+
+def _taller(motion: Motion, factor: float = 1.2) -> Motion:
+    """Another performer on the same rig: every bone ``factor`` times as long."""
+    sk = motion.skeleton
+    skeleton = Skeleton(sk.names, sk.parents, sk.offsets * factor, sk.channels, sk.end_parents,
+                        sk.end_offsets * factor)
+    return Motion(skeleton, motion.frame_time, motion.rotations, motion.translations * factor)
+
+
+@pytest.mark.parametrize("representation", ["points", "quaternions", "euler"])
+@pytest.mark.parametrize("direction", ["a_gets_b", "b_gets_a"])
+def test_another_performer_on_the_same_rig_keeps_each_clips_bones(representation, direction):
+    # Six channels on every joint, as Bandai-Namco writes: the translations restate the
+    # offsets, which differ between the performers. They are proportions, not style.
+    a = gait(0.0, frames=60, ground_root=True)
+    b = _taller(gait(1.0, frames=66, ground_root=True))
+    result = transfer(a, b, TransferSettings(direction=direction), representation=representation)
+    base = a if direction == "a_gets_b" else b
+    assert result.motion.skeleton is base.skeleton
+    assert result.report["bone_length"]["max_relative_error"] < 1e-9
+
+
+@pytest.mark.parametrize("representation", ["points", "quaternions", "euler"])
+@pytest.mark.parametrize("direction", ["a_gets_b", "b_gets_a"])
+def test_the_same_motion_in_another_channel_layout_transfers_the_same(walk, sneak, representation, direction):
+    # Two releases of one rig (CMU's BVH releases list some joints' rotations in other orders).
+    other = _relaid(sneak, {"Spine": ("Yrotation", "Xrotation", "Zrotation"),
+                            "LeftForeArm": ("Xrotation", "Yrotation", "Zrotation")})
+    settings = TransferSettings(direction=direction)
+    same = transfer(walk, sneak, settings, representation=representation).motion
+    relaid = transfer(walk, other, settings, representation=representation).motion
+    assert np.abs(world_positions(relaid) - world_positions(same)).max() < 1e-9
+    base = walk if direction == "a_gets_b" else other
+    assert relaid.skeleton.channels == base.skeleton.channels   # written as the base's file was
+
+
 # ----------------------------------------------------------------- units and bones
 @pytest.fixture(scope="module")
 def samples() -> tuple[Motion, Motion]:
