@@ -30,6 +30,7 @@ whitening step singular.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Literal, Sequence, get_args
 
 import numpy as np
@@ -354,7 +355,7 @@ class FeatureSpace:
         return full
 
     # ---------------------------------------------------------------- decoding
-    def decode(self, X: np.ndarray, like: Motion, root: RootMotion) -> Motion:
+    def decode(self, X: np.ndarray, like: Motion, root: RootMotion, frames: slice | None = None) -> Motion:
         """The motion whose data matrix is ``X``, on ``like``'s skeleton, with ``root`` re-added.
 
         Parameters
@@ -367,12 +368,22 @@ class FeatureSpace:
             points, the twist about each bone that positions cannot determine.
         root : RootMotion
             The ground path and heading to give the result (the base's, from :meth:`encode`).
+        frames : slice, optional
+            ``X`` holds only these frames of ``like``'s timeline (and ``root``'s): the result
+            is those frames of the whole decoding, for a fraction of its cost. Decoding is
+            frame by frame once ``like``'s root motion is removed (memoised for the whole clip).
         """
         self._check_motion(like)
         full = self._restore_constants(X)
-        if len(full) != like.num_frames:
-            raise ValueError(f"X has {len(full)} frames but the motion it decodes onto has {like.num_frames}")
+        expected = like.num_frames if frames is None else len(range(like.num_frames)[frames])
+        if len(full) != expected:
+            raise ValueError(f"X has {len(full)} frames but the motion it decodes onto has {expected}")
         like_rr, extra = self._decoding_reference(like)
+        if frames is not None:
+            like_rr, extra = like_rr[frames], None if extra is None else extra[frames]
+            root = replace(root, path=root.path[frames], heading=root.heading[frames],
+                           ancestor_rotations=root.ancestor_rotations[frames],
+                           ancestor_translations=root.ancestor_translations[frames])
         decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr, extra)
         return restore_root_motion(decoded, root)
 
