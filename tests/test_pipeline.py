@@ -212,3 +212,31 @@ def test_asking_again_at_the_same_amount_reuses_the_result(decomp):
     assert live.evaluate(0.4) is first
     assert live.points(0.4) is live.points(0.4)
     assert live.evaluate(0.5) is not first
+
+
+# At 2.0 the sneak reaches further than its legs allow: the hips are lowered (smoothed over
+# frames), the furthest-reaching part of the feet pinning.
+@pytest.mark.parametrize("direction, amount", [("a_gets_b", 1.0), ("b_gets_a", 2.0)])
+def test_a_few_frames_are_the_full_results_frames(decomp, direction, amount):
+    """The editor's slider shows the frame on screen first: frame by frame, the subset path
+    must give what the whole clip's evaluation gives there, feet pinning included."""
+    live = LiveTransfer(decomp, TransferSettings(direction=direction))
+    assert live.plan is not None and live.plan.n_intervals > 0  # the feet are pinned
+    n = live.base.num_frames
+    alone = np.concatenate([live.points(amount, frames=[f]) for f in range(n)])  # before any full result
+    some = live.points(amount, frames=[n - 1, 0, n // 2])
+    full = live.points(amount)
+    np.testing.assert_allclose(alone, full, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(some, full[[n - 1, 0, n // 2]], rtol=0, atol=1e-9)
+    assert live.points(amount, frames=[3]).shape == (1,) + full.shape[1:]
+    np.testing.assert_array_equal(live.points(0.0, frames=[5]), live.points(0.0)[[5]])
+
+
+def test_a_few_frames_of_a_masked_or_scaled_result(decomp):
+    masked = LiveTransfer(decomp, TransferSettings(mask=["upper"], keep_feet=False))
+    frames = [0, 7, 40]
+    np.testing.assert_allclose(masked.points(1.5, frames=frames), masked.points(1.5)[frames], rtol=0, atol=1e-9)
+    scaled = LiveScale(decomp, "b", TransferSettings(components=[0]))
+    np.testing.assert_allclose(scaled.points(0.0, frames=frames), scaled.points(0.0)[frames], rtol=0, atol=1e-9)
+    with pytest.raises(StylecompError, match="frames must be integers"):
+        masked.points(1.0, frames=[masked.base.num_frames])

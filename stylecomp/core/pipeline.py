@@ -136,11 +136,15 @@ class _Live:
         """The data matrix before post-processing, ``X_base + t * delta``, shape (F, D)."""
         return self.X_base + t * self.delta
 
-    def _evaluate(self, t: float, identity: float, timings: dict | None = None) -> Motion:
+    @staticmethod
+    def _check_amount(t: float) -> None:
         if not np.isfinite(t):
             raise StylecompError(f"the amount must be a finite number, got {t}")
         if abs(t) > MAX_AMOUNT:
             raise StylecompError(f"the amount must lie between {-MAX_AMOUNT:g} and {MAX_AMOUNT:g}, got {t:g}")
+
+    def _evaluate(self, t: float, identity: float, timings: dict | None = None) -> Motion:
+        self._check_amount(t)
         if t == identity:
             return self.base
         last = getattr(self, "_last", None)
@@ -159,18 +163,86 @@ class _Live:
         self._last_points = (motion, points)
         return points
 
-    def _postprocess(self, X: np.ndarray, timings: dict) -> Motion:
+    def _postprocess(self, X: np.ndarray, timings: dict, frames: slice | None = None) -> Motion:
+        """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only."""
         start = time.perf_counter()
-        motion = self.decomp.features_.decode(X, like=self.base, root=self.root)
+        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames)
         timings["decode"] = _ms(start)
         start = time.perf_counter()
-        motion = apply_mask(motion, self.base, self.inside)
+        motion = apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
         timings["apply_mask"] = _ms(start)
         start = time.perf_counter()
         if self.plan is not None:
-            motion = pin_feet(motion, self.plan)
+            motion = pin_feet(motion, self.plan if frames is None else _plan_slice(self.plan, frames))
         timings["feet"] = _ms(start)
         return motion
+
+    # ------------------------------------------------------------------ a few frames
+    def _points_at(self, t: float, identity: float, frames) -> np.ndarray:
+        """World points of the result at ``frames`` only, exactly the full evaluation's there.
+
+        Decoding, the body mask and the re-added root motion work frame by frame; only the
+        feet look further (:meth:`_support`), so a few frames cost a short stretch of the
+        clip instead of all of it: the editor shows the frame on screen at once.
+        """
+        self._check_amount(t)
+        index = self._frame_index(frames)
+        if t == identity:
+            return world_positions(self.base[index], end_sites=True)
+        last, cached = getattr(self, "_last", None), getattr(self, "_last_points", None)
+        if last is not None and last[0] == t and cached is not None and cached[0] is last[1]:
+            return cached[1][index]  # the whole clip at this amount is at hand
+        if len(index) == 0:
+            return np.zeros((0, self.base.skeleton.num_joints + len(self.base.skeleton.end_parents), 3))
+        span = self._support(index)
+        X = self.X_base[span] + (t - identity) * self.delta[span]
+        motion = self._postprocess(X, {}, span)
+        return world_positions(motion, end_sites=True)[index - span.start]
+
+    def _frame_index(self, frames) -> np.ndarray:
+        index = np.asarray(frames).reshape(-1)
+        n = self.base.num_frames
+        if index.size and (not np.issubdtype(index.dtype, np.integer) or index.min() < -n or index.max() >= n):
+            raise StylecompError(f"frames must be integers from 0 to {n - 1}")
+        return np.where(index < 0, index + n, index).astype(np.intp)
+
+    def _support(self, index: np.ndarray) -> slice:
+        """The stretch of frames whose post-processing the results at ``index`` depend on.
+
+        Pinning a foot moves its ankle by the mean offset over the whole contact, and the
+        hips' drop where a leg cannot reach is smoothed over the blend length (a maximum
+        filter of radius ``ramp``, then a Gaussian of sigma ``max(ramp / 2, 0.5)`` cut at 4
+        sigma: :func:`stylecomp.core.contacts.pin_feet`). So the stretch reaches that far on
+        either side, and over every contact those frames refer to; the filters' edges then
+        fall outside the frames asked for (or on the clip's own ends).
+        """
+        lo, hi = int(index.min()), int(index.max())
+        plan = self.plan
+        if plan is None:
+            return slice(lo, hi + 1)
+        reach = plan.ramp + int(4.0 * max(plan.ramp / 2.0, 0.5) + 0.5)
+        lo, hi = max(lo - reach, 0), min(hi + reach, self.base.num_frames - 1)
+        ids = plan.interval[lo:hi + 1]
+        ids = np.unique(ids[ids >= 0])
+        if len(ids):
+            first, last = self._contact_extents()
+            lo, hi = min(lo, int(first[ids].min())), max(hi, int(last[ids].max()))
+        return slice(lo, hi + 1)
+
+    def _contact_extents(self) -> tuple[np.ndarray, np.ndarray]:
+        """First and last planted frame of every contact of the plan, (n_intervals,) each."""
+        extents = getattr(self, "_extents", None)
+        if extents is None:
+            plan = self.plan
+            first = np.full(plan.n_intervals, plan.weight.shape[0], dtype=np.intp)
+            last = np.full(plan.n_intervals, -1, dtype=np.intp)
+            for foot in range(plan.planted.shape[1]):
+                frames = np.flatnonzero(plan.planted[:, foot])
+                ids = plan.interval[frames, foot]
+                np.minimum.at(first, ids, frames)
+                np.maximum.at(last, ids, frames)
+            self._extents = extents = (first, last)
+        return extents
 
     def _result(self, t: float, identity: float, style: Motion | None, components: list[int],
                 warp: Warp | None) -> TransferResult:
@@ -241,13 +313,18 @@ class LiveTransfer(_Live):
         """
         return self._evaluate(self.settings.amount if amount is None else float(amount), 0.0)
 
-    def points(self, amount: float | None = None) -> np.ndarray:
+    def points(self, amount: float | None = None, frames=None) -> np.ndarray:
         """World points (joints then End Sites) of the result, shape (F, J + E, 3).
 
         The last result is remembered, so asking again at the same amount costs nothing; the
         array is shared, do not modify it.
+
+        ``frames`` (int indices into the base's frames) asks for those frames only, shape
+        (len(frames), J + E, 3): the same values as ``points(amount)[frames]``, for a few
+        frames' worth of work (the editor's slider shows the frame on screen first).
         """
-        return self._points(self.settings.amount if amount is None else float(amount), 0.0)
+        t = self.settings.amount if amount is None else float(amount)
+        return self._points(t, 0.0) if frames is None else self._points_at(t, 0.0, frames)
 
     def result(self, amount: float | None = None) -> TransferResult:
         """The result with its quality report."""
@@ -288,9 +365,11 @@ class LiveScale(_Live):
         """The clip with its components scaled by ``factor``; 1 returns the clip itself."""
         return self._evaluate(self.settings.amount if factor is None else float(factor), 1.0)
 
-    def points(self, factor: float | None = None) -> np.ndarray:
-        """World points (joints then End Sites) of the result, shape (F, J + E, 3)."""
-        return self._points(self.settings.amount if factor is None else float(factor), 1.0)
+    def points(self, factor: float | None = None, frames=None) -> np.ndarray:
+        """World points (joints then End Sites) of the result, shape (F, J + E, 3), or of
+        ``frames`` only (as :meth:`LiveTransfer.points`)."""
+        t = self.settings.amount if factor is None else float(factor)
+        return self._points(t, 1.0) if frames is None else self._points_at(t, 1.0, frames)
 
     def result(self, factor: float | None = None) -> TransferResult:
         """The scaled clip with its quality report (against the clip itself)."""
@@ -329,6 +408,14 @@ def transfer(base: Motion, style: Motion, settings: TransferSettings | None = No
     result = LiveTransfer(decomp, settings).result()
     result.report["timings_ms"] = {"decompose": round(fit_ms, 3), **result.report["timings_ms"]}
     return result
+
+
+def _plan_slice(plan: FootPlan, frames: slice) -> FootPlan:
+    """The foot plan of a stretch of the clip (contact ids and their count kept)."""
+    c = plan.contacts
+    contacts = replace(c, mask=c.mask[frames], positions=c.positions[frames])
+    return replace(plan, contacts=contacts, weight=plan.weight[frames], interval=plan.interval[frames],
+                   planted=plan.planted[frames])
 
 
 def _uses_preset(mask) -> bool:
