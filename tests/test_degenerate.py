@@ -131,11 +131,12 @@ def test_clips_of_different_skeletons_are_refused_naming_the_joints(walk):
         transfer(walk, gait(1.0, frames=60, ground_root=True))
 
 
+@pytest.mark.parametrize("frames", [0, 1])
 @pytest.mark.parametrize("short", ["a", "b"])
-def test_a_one_frame_clip_needs_two_frames(walk, sneak, short):
-    a, b = (walk[:1], sneak) if short == "a" else (walk, sneak[:1])
+def test_a_one_frame_clip_needs_two_frames(walk, sneak, short, frames):
+    a, b = (walk[:frames], sneak) if short == "a" else (walk, sneak[:frames])
     label = short.upper()
-    with pytest.raises(StylecompError, match=f"clip {label} has 1 frame.*at least 2"):
+    with pytest.raises(StylecompError, match=rf"clip {label} has {frames} frame\(s\); a decomposition needs at least 2"):
         StyleDecomposition().fit(a, b)
 
 
