@@ -34,7 +34,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
 
-from PySide6.QtCore import QCoreApplication, QElapsedTimer, QSettings  # noqa: E402
+from PySide6.QtCore import QCoreApplication, QElapsedTimer, QEventLoop, QSettings, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication, QMessageBox  # noqa: E402
 
 from stylecomp.app.main_window import MainWindow  # noqa: E402
@@ -49,10 +49,14 @@ SIZE = (1600, 1000)
 
 
 def pump(until, timeout_ms: int = 10000) -> None:
+    """Process events until ``until()``; sleeps while none are due, so CPU time is work."""
     clock = QElapsedTimer()
     clock.start()
+    wake = QTimer()  # bounds each wait, so a timeout is noticed with nothing else due
+    wake.start(20)
     while not until() and clock.elapsed() < timeout_ms:
-        QCoreApplication.processEvents()
+        QCoreApplication.processEvents(QEventLoop.ProcessEventsFlag.WaitForMoreEvents)
+    wake.stop()
 
 
 class Watch:
@@ -75,13 +79,17 @@ class Watch:
                 continue
             self._hooked.add(id(view))
             view.frameSwapped.connect(lambda key=key: self._swap(key))
-            original = view.set_clip
+            clip, pose = view.set_clip, view.set_pose
 
-            def set_clip(points, colour=None, key=key, original=original):
+            def set_clip(points, colour=None, key=key, original=clip):
                 original(points, colour)
                 self.pending.add(key)  # new points: the next swap shows them
 
-            view.set_clip = set_clip
+            def set_pose(points, frame=None, key=key, original=pose):
+                original(points, frame)
+                self.pending.add(key)  # the new result at the frame on screen
+
+            view.set_clip, view.set_pose = set_clip, set_pose
 
     def _swap(self, key) -> None:
         self.swapped.add(key)

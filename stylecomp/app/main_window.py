@@ -55,6 +55,9 @@ TRANSFER_TITLES = {
 }
 # The quality report is computed once the slider settles, not on every drag step (ms).
 REPORT_DELAY_MS = 200
+# A slider move shows the result at the frame on screen at once; the whole clip at the new
+# amount is evaluated when the drag pauses this long (ms), or at once when it is released.
+COMPLETE_DELAY_MS = 150
 GIF_FPS = 30
 FILE_FILTER = "Motion capture or session (*.bvh *.stylecomp);;BVH motion (*.bvh);;stylecomp session (*.stylecomp)"
 
@@ -79,11 +82,17 @@ class MainWindow(QMainWindow):
         self.player = Player(self.session, self)
         self._filled: dict[ViewKey, object] = {}
         self._points_cache: dict[str, tuple] = {}
+        # Per result: the LiveTransfer/LiveScale and amount whose whole clip its tile holds,
+        # and, while the slider moves, the amount shown with the poses computed so far.
+        self._shown: dict[str, tuple[object, float]] = {}
+        self._preview: dict[str, tuple[float, dict[int, np.ndarray]]] = {}
+        self._warp_shown: tuple = (None, None)
         self._fit_again = False
         self._failed_key: tuple | None = None
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
         self._report_timer = self._single_shot(REPORT_DELAY_MS, self._show_report)
+        self._complete_timer = self._single_shot(COMPLETE_DELAY_MS, self._complete_results)
         self._build_ui()
         self._build_actions()
         self._observe()
@@ -516,6 +525,9 @@ class MainWindow(QMainWindow):
             tile.view.gl_failed.connect(self._gl_failed)
         for key in removed:
             self._filled.pop(key, None)
+            if key.kind == "result":
+                self._shown.pop(key.ident, None)
+                self._preview.pop(key.ident, None)
         for key, tile in self.grid.tiles.items():
             self._fill(key, tile)
         self._show_ticks()
@@ -623,19 +635,63 @@ class MainWindow(QMainWindow):
             tile = self.grid.tiles.get(key)
             if tile is None:
                 continue
-            first = key not in self._filled
-            self._filled[key] = self._content_token(key)
             self._describe(key, tile)
-            tile.set_points(s.result_points(name), self._parents(key), follow=True, fit=first)
-            changed = s.live(name) is not None
-            tile.view.set_ghost(self._clip_points(tile.timing) if changed else None)
+            live, amount = s.live(name), s.result_amount(name)
+            shown = self._shown.get(name)
+            if key not in self._filled or shown is None or shown[0] is not live:
+                self._load_result(key, tile, live, amount)
+            elif live is not None and shown[1] != amount:
+                self._preview_result(name, amount)
             label = "amount" if name in TRANSFER_TITLES else "factor"
             timing = f"clip {tile.timing.upper()}'s timing and path"
-            tile.set_stats(f"{label} {s.result_amount(name):.2f} \u00b7 {timing}" if changed
+            tile.set_stats(f"{label} {amount:.2f} \u00b7 {timing}" if live is not None
                            else "unchanged: tick a style component")
         self._show_warp()
         self._show_frame(s.frame)
         self._report_timer.start()
+
+    def _load_result(self, key: ViewKey, tile: ViewTile, live, amount: float) -> None:
+        """Load a result's whole clip: new settings, components or decomposition."""
+        first = key not in self._filled
+        self._filled[key] = self._content_token(key)
+        tile.set_points(self.session.result_points(key.ident), self._parents(key), follow=True, fit=first)
+        tile.view.set_ghost(self._clip_points(tile.timing) if live is not None else None)
+        self._shown[key.ident] = (live, amount)
+        self._preview.pop(key.ident, None)
+
+    def _preview_result(self, name: str, amount: float) -> None:
+        """A slider move: the new amount at the frame on screen now, the whole clip later."""
+        if self._preview.get(name, (None,))[0] != amount:
+            self._preview[name] = (amount, {})
+        dragging = self.controls.amount_slider.isSliderDown()
+        self._complete_timer.start(COMPLETE_DELAY_MS if dragging else 0)
+        # The pose itself is set by _show_frame, which _refresh_results calls next.
+
+    def _show_preview_poses(self) -> None:
+        """Give every previewed result's tile its pose at the frame it shows (cached per frame)."""
+        s = self.session
+        for name, (amount, poses) in self._preview.items():
+            tile = self.grid.tiles.get(ViewKey("result", name))
+            if tile is None:
+                continue
+            frame = min(tile.view.frame, s.base_motion(s.result_timing(name)).num_frames - 1)
+            pose = poses.get(frame)
+            if pose is None:
+                pose = poses[frame] = s.result_points(name, amount, frames=[frame])[0]
+            tile.view.set_pose(pose, frame)
+
+    def _complete_results(self) -> None:
+        """Evaluate the previewed results' whole clips, so playback needs no engine work."""
+        s = self.session
+        if s.decomposition is None or s.fit_pending:
+            return
+        for name, (amount, _) in list(self._preview.items()):
+            tile = self.grid.tiles.get(ViewKey("result", name))
+            live = s.live(name)
+            if tile is not None and live is not None and s.result_amount(name) == amount:
+                tile.set_points(s.result_points(name), self._parents(tile.key), follow=True, fit=False)
+                self._shown[name] = (live, amount)
+        self._preview.clear()
 
     def _clip_points(self, clip: str) -> np.ndarray:
         """World points of a clip as decomposed, cached per decomposition."""
@@ -651,12 +707,19 @@ class MainWindow(QMainWindow):
         return names[0] if names else None
 
     def _show_warp(self) -> None:
+        """Draw the warp when it changed (it does not depend on the amount)."""
         name = self._transfer_shown()
         live = self.session.live(name) if name else None
-        self.curves.show_warp(name if live else None, live.warp if live else None)
+        shown = (name if live else None, live.warp if live else None)
+        if shown[0] != self._warp_shown[0] or shown[1] is not self._warp_shown[1]:
+            self._warp_shown = shown
+            self.curves.show_warp(*shown)
 
     def _show_report(self) -> None:
         s = self.session
+        if self.controls.amount_slider.isSliderDown():
+            self._report_timer.start()  # not during a drag: it evaluates the whole clip
+            return
         name = self._transfer_shown()
         report = s.result_report(name) if name and not s.fit_pending else None
         self.controls.show_report(_report_text(report) if report else "")
@@ -666,6 +729,8 @@ class MainWindow(QMainWindow):
         half = s.half(frame)
         for tile in self.grid.tiles.values():
             tile.set_frame(s.local_frame(tile.timing, frame), half if tile.timing == "ab" else None)
+        if self._preview:
+            self._show_preview_poses()
 
     def _gl_failed(self, message: str) -> None:
         """Say once that the viewports cannot draw (each shows the reason in place too)."""

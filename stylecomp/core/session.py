@@ -671,12 +671,17 @@ class EditSession:
             return self.base_motion(self.result_timing(name))
         return live.evaluate(self.result_amount(name) if amount is None else amount)
 
-    def result_points(self, name: ResultName, amount: float | None = None) -> np.ndarray:
-        """World points (joints then End Sites) of a result for drawing, shape (F, P, 3)."""
+    def result_points(self, name: ResultName, amount: float | None = None, frames=None) -> np.ndarray:
+        """World points (joints then End Sites) of a result for drawing, shape (F, P, 3).
+
+        ``frames`` (indices on the result's own timeline) asks for those frames only, shape
+        (len(frames), P, 3), with the same values: what a slider move needs first.
+        """
         live = self.live(name)
         if live is None:
-            return world_positions(self.base_motion(self.result_timing(name)), end_sites=True)
-        return live.points(self.result_amount(name) if amount is None else amount)
+            base = self.base_motion(self.result_timing(name))
+            return world_positions(base if frames is None else base[np.asarray(frames, dtype=np.intp)], end_sites=True)
+        return live.points(self.result_amount(name) if amount is None else amount, frames=frames)
 
     def result_report(self, name: ResultName) -> dict | None:
         """The quality report of a result (None while it is the base unchanged)."""
@@ -832,6 +837,20 @@ class EditSession:
             "scales": [{"clip": c, "component": i, "factor": f} for c, i, f in s.scales],
             "frame": self._frame,
         }
+
+    def project_data(self, folder: str | os.PathLike) -> dict:
+        """What :meth:`save_project` writes, for a file in ``folder`` (autosaves add to it)."""
+        return self._project_dict(Path(folder).resolve())
+
+    def recover_project(self, path: str | os.PathLike, project_path: str | os.PathLike | None = None) -> None:
+        """Open the autosave of unsaved work: as :meth:`open_project`, but the session stays
+        modified, and *Save session* writes ``project_path`` (the project the work came from;
+        None for a session never saved), never the autosave itself."""
+        self.open_project(path)
+        self._project_path = None if project_path is None else Path(project_path)
+        self._saved_state = None  # nothing on the disk holds this state but the autosave
+        self.events.emit("modified", True)
+        self.events.emit("project", self._project_path)
 
     def open_project(self, path: str | os.PathLike) -> None:
         """Replace the session with a saved project. Raises, changing nothing, on a bad file."""
