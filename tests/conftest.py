@@ -11,6 +11,8 @@ mocap_dir
     The folder of real clips; the test is skipped where it is absent.
 sample_dir
     ``data/samples``; the test is skipped where it is absent.
+private_state_dir
+    Every test gets its own ``STYLECOMP_STATE_DIR`` (where the editor autosaves).
 bvh_path
     A test that takes ``bvh_path`` runs once per ``*.bvh`` in both folders (whatever is
     there when the tests are collected), or is skipped when there are none.
@@ -56,3 +58,11 @@ def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
         metafunc.parametrize(
             "bvh_path", [pytest.param(None, marks=pytest.mark.skip(reason="no BVH clips found"))]
         )
+
+
+@pytest.fixture(autouse=True)
+def private_state_dir(tmp_path_factory, monkeypatch) -> Path:
+    """A state folder of the test's own: no test autosaves into the user's real one."""
+    folder = tmp_path_factory.mktemp("state")
+    monkeypatch.setenv("STYLECOMP_STATE_DIR", str(folder))
+    return folder
