@@ -31,10 +31,13 @@ from collections.abc import Sequence
 import numpy as np
 
 from .contacts import Contacts, horizontal_speed
-from .kinematics import forward_kinematics
+from .kinematics import forward_kinematics, rest_positions
 from .motion import Motion
 from .postprocess import subtree
-from .trajectory import UP_AXES, body_height, find_translation_joint, ground_path, in_place_points, remove_root_motion
+from .trajectory import (
+    UP_AXES, ancestors, body_height, find_translation_joint, ground_path, in_place_points, measure_root_motion,
+    remove_root_motion, to_root_frame,
+)
 
 
 def bone_length_error(result: Motion, base: Motion, joint: int) -> float:
@@ -83,7 +86,17 @@ def posture(motion: Motion, up: str = "y", *, fk: tuple[np.ndarray, np.ndarray] 
     caller has them already.
     """
     fk = forward_kinematics(motion) if fk is None else fk
-    local, root = remove_root_motion(motion, joint=joint, up=up, fk=fk)
+    root = measure_root_motion(motion, joint, up, fk=fk)
+    sk = motion.skeleton
+    outside = np.flatnonzero(~subtree(sk, root.joint))
+    chain = ancestors(sk, root.joint)
+    if set(outside.tolist()) <= set(chain):
+        # The joints above the translation joint rest at their offsets once the root motion
+        # is removed: no need to build the root-removed motion (two copies of the clip).
+        mean = to_root_frame(fk[0], root).mean(axis=0)
+        mean[outside] = rest_positions(sk)[outside]
+        return mean
+    local, root = remove_root_motion(motion, joint=root.joint, up=up, fk=fk)
     return in_place_points(local, root, fk[0]).mean(axis=0)
 
 

@@ -436,21 +436,37 @@ def remove_root_motion(
     RootMotion
         What was removed, for :func:`restore_root_motion`.
     """
+    fk = forward_kinematics(motion) if fk is None else fk
+    root = measure_root_motion(motion, joint, up, heading, smooth_seconds, fk=fk)
+    j, chain, f = root.joint, ancestors(motion.skeleton, root.joint), motion.num_frames
+    rest_rot = np.broadcast_to(IDENTITY, (f, len(chain), 4))
+    rest_trans = np.broadcast_to(motion.skeleton.offsets[chain], (f, len(chain), 3))
+    turn = qfrom_axis_angle(up_vector(up), -root.heading)
+    at = (fk[0][:, j], fk[1][:, j])
+    return _move_joint(motion, at, j, turn, -root.path, np.zeros_like(root.path), rest_rot, rest_trans), root
+
+
+def measure_root_motion(
+    motion: Motion,
+    joint: int | None = None,
+    up: UpAxis = "y",
+    heading: bool = True,
+    smooth_seconds: float | None = 1.0,
+    *,
+    fk: FK | None = None,
+) -> RootMotion:
+    """What :func:`remove_root_motion` removes (same parameters), without moving the motion.
+
+    For a caller that needs only the root motion, or only root-removed points
+    (:func:`to_root_frame`): it saves building the root-removed motion.
+    """
     j = find_translation_joint(motion) if joint is None else int(joint)
     fk = forward_kinematics(motion) if fk is None else fk
     path = ground_path(motion, j, up, fk=fk)
     # The parameter ``heading`` shadows the function of that name here.
     angle = _heading(motion, j, up, smooth_seconds, fk=fk) if heading else np.zeros(motion.num_frames)
     chain = ancestors(motion.skeleton, j)
-    root = RootMotion(
-        path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy()
-    )
-    f = motion.num_frames
-    rest_rot = np.broadcast_to(IDENTITY, (f, len(chain), 4))
-    rest_trans = np.broadcast_to(motion.skeleton.offsets[chain], (f, len(chain), 3))
-    turn = qfrom_axis_angle(up_vector(up), -angle)
-    at = (fk[0][:, j], fk[1][:, j])
-    return _move_joint(motion, at, j, turn, -path, np.zeros_like(path), rest_rot, rest_trans), root
+    return RootMotion(path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy())
 
 
 def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
@@ -498,6 +514,25 @@ def _turn_about_up(v: np.ndarray, angle: np.ndarray, up: UpAxis) -> np.ndarray:
     return out
 
 
+def to_root_frame(points: np.ndarray, root: RootMotion) -> np.ndarray:
+    """Points (F, P, 3) moved as :func:`remove_root_motion` moves the translation joint's
+    subtree: ``turn * (p - path)`` on each frame, ``turn`` the heading undone."""
+    out = np.empty(points.shape)
+    for start in range(0, len(points), 4096):  # blocks that stay in cache: twice as fast
+        f = slice(start, start + 4096)
+        out[f] = _turn_about_up(points[f] - root.path[f, None], -root.heading[f], root.up)
+    return out
+
+
+def _inside(sk: Skeleton, joint: int, end_sites: bool) -> np.ndarray:
+    """Which points (joints, then End Sites if ``end_sites``) lie in ``joint``'s subtree."""
+    inside = np.zeros(sk.num_joints, bool)
+    inside[joint] = True
+    for i in range(joint + 1, sk.num_joints):
+        inside[i] = inside[sk.parents[i]]
+    return np.concatenate([inside, inside[sk.end_parents]]) if end_sites else inside
+
+
 def in_place_points(in_place: Motion, root: RootMotion, points: np.ndarray) -> np.ndarray:
     """World points of a root-removed motion, from the points of the motion it came from.
 
@@ -520,17 +555,8 @@ def in_place_points(in_place: Motion, root: RootMotion, points: np.ndarray) -> n
     """
     sk = in_place.skeleton
     j = sk.num_joints
-    inside = np.zeros(j, bool)
-    inside[root.joint] = True
-    for i in range(root.joint + 1, j):
-        inside[i] = inside[sk.parents[i]]
-    if points.shape[1] > j:
-        inside = np.concatenate([inside, inside[sk.end_parents]])
-    out = np.empty(points.shape)
-    for start in range(0, len(points), 4096):  # blocks that stay in cache: twice as fast
-        f = slice(start, start + 4096)
-        out[f] = _turn_about_up(points[f] - root.path[f, None], -root.heading[f], root.up)
-    outside = np.flatnonzero(~inside)
+    out = to_root_frame(points, root)
+    outside = np.flatnonzero(~_inside(sk, root.joint, points.shape[1] > j))
     if len(outside):
         joints, ends = outside[outside < j], outside[outside >= j] - j
         pos, rot = joint_positions(in_place, np.concatenate([joints, sk.end_parents[ends]]))
