@@ -31,12 +31,12 @@ from collections.abc import Sequence
 import numpy as np
 
 from .contacts import Contacts, horizontal_speed
-from .kinematics import forward_kinematics, rest_positions
+from .kinematics import forward_kinematics
 from .motion import Motion
 from .postprocess import subtree
 from .trajectory import (
-    UP_AXES, ancestors, body_height, find_translation_joint, ground_path, in_place_points, measure_root_motion,
-    remove_root_motion, to_root_frame,
+    UP_AXES, body_height, find_translation_joint, ground_path, in_place_points, measure_root_motion,
+    remove_root_motion,
 )
 
 
@@ -87,17 +87,12 @@ def posture(motion: Motion, up: str = "y", *, fk: tuple[np.ndarray, np.ndarray] 
     """
     fk = forward_kinematics(motion) if fk is None else fk
     root = measure_root_motion(motion, joint, up, fk=fk)
-    sk = motion.skeleton
-    outside = np.flatnonzero(~subtree(sk, root.joint))
-    chain = ancestors(sk, root.joint)
-    if set(outside.tolist()) <= set(chain):
-        # The joints above the translation joint rest at their offsets once the root motion
-        # is removed: no need to build the root-removed motion (two copies of the clip).
-        mean = to_root_frame(fk[0], root).mean(axis=0)
-        mean[outside] = rest_positions(sk)[outside]
-        return mean
-    local, root = remove_root_motion(motion, joint=root.joint, up=up, fk=fk)
-    return in_place_points(local, root, fk[0]).mean(axis=0)
+    try:
+        # Without building the root-removed motion (two copies of the clip) where it can.
+        return in_place_points(motion.skeleton, root, fk[0]).mean(axis=0)
+    except ValueError:
+        local, root = remove_root_motion(motion, joint=root.joint, up=up, fk=fk)
+        return in_place_points(local, root, fk[0]).mean(axis=0)
 
 
 def posture_distance(p: np.ndarray, q: np.ndarray, joints: np.ndarray | None = None) -> float:

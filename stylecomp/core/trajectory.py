@@ -533,18 +533,23 @@ def _inside(sk: Skeleton, joint: int, end_sites: bool) -> np.ndarray:
     return np.concatenate([inside, inside[sk.end_parents]]) if end_sites else inside
 
 
-def in_place_points(in_place: Motion, root: RootMotion, points: np.ndarray) -> np.ndarray:
+def in_place_points(in_place: Motion | Skeleton, root: RootMotion, points: np.ndarray) -> np.ndarray:
     """World points of a root-removed motion, from the points of the motion it came from.
 
     :func:`remove_root_motion` moves the translation joint's subtree rigidly (``turn * (p -
     path)`` on each frame), so the subtree's points follow from the original ones without a
     second forward kinematics pass, which on a long take costs as much as the removal itself.
-    The joints outside the subtree (a ground node above it) are computed on ``in_place``.
+    The joints above the translation joint rest at their offsets; any other joint outside its
+    subtree is computed on ``in_place``.
 
     Parameters
     ----------
-    in_place, root : Motion, RootMotion
-        ``remove_root_motion(motion, ...)``.
+    in_place : Motion or Skeleton
+        ``remove_root_motion(motion, ...)[0]``, or just the skeleton when every joint outside
+        the translation joint's subtree is above it (then the root-removed motion, two copies
+        of the clip, need not be built: :func:`measure_root_motion` gives ``root``).
+    root : RootMotion
+        What was removed.
     points : ndarray of shape (F, J, 3) or (F, J + E, 3)
         ``world_positions(motion)`` of the original motion, End Sites appended or not.
 
@@ -552,13 +557,23 @@ def in_place_points(in_place: Motion, root: RootMotion, points: np.ndarray) -> n
     -------
     ndarray, shape of ``points``
         ``world_positions(in_place)`` likewise, equal up to rounding.
+
+    Raises
+    ------
+    ValueError
+        Given a skeleton with joints outside the subtree that are not above it.
     """
-    sk = in_place.skeleton
+    sk = in_place if isinstance(in_place, Skeleton) else in_place.skeleton
     j = sk.num_joints
     out = to_root_frame(points, root)
     outside = np.flatnonzero(~_inside(sk, root.joint, points.shape[1] > j))
-    if len(outside):
-        joints, ends = outside[outside < j], outside[outside >= j] - j
+    joints, ends = outside[outside < j], outside[outside >= j] - j
+    above = set(ancestors(sk, root.joint))
+    if len(ends) == 0 and above.issuperset(joints.tolist()):
+        out[:, joints] = rest_positions(sk)[joints]  # remove_root_motion rests them
+    elif isinstance(in_place, Skeleton):
+        raise ValueError("joints outside the translation joint's subtree need the root-removed motion")
+    else:
         pos, rot = joint_positions(in_place, np.concatenate([joints, sk.end_parents[ends]]))
         n = len(joints)
         out[:, joints] = pos[:, :n]
