@@ -41,7 +41,8 @@ from .kinematics import end_site_positions, forward_kinematics, world_positions
 from .motion import Motion, unroll_quaternions
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
 from .trajectory import (
-    RootMotion, body_height, find_translation_joint, in_place_points, remove_root_motion, restore_root_motion,
+    RootMotion, body_height, find_translation_joint, in_place_points, measure_root_motion, remove_root_motion,
+    restore_root_motion,
 )
 
 Representation = Literal["points", "quaternions", "euler"]
@@ -171,15 +172,21 @@ class FeatureSpace:
         require_same_joints(motions)
         self.__dict__.pop("_reference_cache", None)  # decoding references of an earlier fit
         self._fit_layout(motions[0])
-        # Points need every point's position once: for the columns and for the joints that
-        # take no part (drawn where they are); forward kinematics is the costly step, so the
-        # pass that removes the root motion gives the root-removed points as well.
-        removed, every = zip(*[self._remove_root_points(m) for m in motions])
-        self._fit_references(removed[0][0])
-        full = [self._encode_full(m_rr, pts) for (m_rr, _), pts in zip(removed, every)]
-        self._fit_constants(np.concatenate(full, axis=0))
-        self._fit_fill(removed[0][0], every)
-        return [(f[:, ~self.constant_mask_], root) for f, (_, root) in zip(full, removed)]
+        first_rr, full, roots, outside = None, [], [], []
+        # One clip at a time, keeping only its columns, its root motion and the points of the
+        # joints that take no part (drawn where they are): on long takes every clip's
+        # root-removed motion and points at once would double the fit's memory.
+        for i, motion in enumerate(motions):
+            (m_rr, root), points = self._remove_root_points(motion, need_motion=i == 0)
+            if i == 0:
+                first_rr = m_rr
+                self._fit_references(m_rr)
+            full.append(self._encode_full(m_rr, points))
+            roots.append(root)
+            outside.append(None if points is None else points[:, self._outside])
+        self._fit_constants(full)
+        self._fit_fill(first_rr, outside)
+        return [(f[:, ~self.constant_mask_], root) for f, root in zip(full, roots)]
 
     def _fit_layout(self, motion: Motion) -> None:
         sk = motion.skeleton
@@ -199,6 +206,7 @@ class FeatureSpace:
         point_joints = np.concatenate([self._joints, sk.end_parents[self._ends]])
         self._full_names = [f"{n}.{a}" for n in point_names for a in "xyz"]
         self._full_joints = np.repeat(point_joints, 3)
+        self._outside = np.setdiff1d(np.arange(self._n_points()), self._point_index)
 
     def _layout_quaternions(self, sk: Skeleton) -> None:
         self._pos_joints = np.array([j for j in self._joints if sk.has_positions(j)], dtype=np.intp)
@@ -234,19 +242,21 @@ class FeatureSpace:
         elif self.representation == "euler":
             self._angle_ref = first_rr.to_channels()[:, self._channel_cols].mean(axis=0)
 
-    def _fit_constants(self, full: np.ndarray) -> None:
-        ptp = np.ptp(full, axis=0)
-        scale = 1.0 + np.abs(full).max(axis=0)
-        self.constant_mask_ = ptp <= CONSTANT_RTOL * scale
-        self.constant_values_ = full[0, self.constant_mask_].copy()
+    def _fit_constants(self, full: list[np.ndarray]) -> None:
+        """Constant columns over all clips' matrices ``full`` (each (F_i, D_full))."""
+        low = np.min([f.min(axis=0) for f in full], axis=0)
+        high = np.max([f.max(axis=0) for f in full], axis=0)
+        scale = 1.0 + np.maximum(np.abs(low), np.abs(high))
+        self.constant_mask_ = high - low <= CONSTANT_RTOL * scale
+        self.constant_values_ = full[0][0, self.constant_mask_].copy()
         self._kept = np.flatnonzero(~self.constant_mask_)
 
-    def _fit_fill(self, first_rr: Motion, every: list[np.ndarray | None]) -> None:
-        """A rest-of-body template for :meth:`points`, which gets no motion to take it from."""
+    def _fit_fill(self, first_rr: Motion, outside: list[np.ndarray | None]) -> None:
+        """A rest-of-body template for :meth:`points`, which gets no motion to take it from;
+        ``outside`` are the root-removed points of the joints that take no part, per clip."""
         self._template = first_rr[0:1]
         if self.representation == "points":
-            self._outside = np.setdiff1d(np.arange(self._n_points()), self._point_index)
-            self._outside_points = np.concatenate([pts[:, self._outside] for pts in every]).mean(axis=0)
+            self._outside_points = np.concatenate(outside).mean(axis=0)
 
     def _n_points(self) -> int:
         return self.skeleton_.num_joints + len(self.skeleton_.end_parents)
@@ -295,24 +305,35 @@ class FeatureSpace:
     def _remove_root(self, motion: Motion, fk=None) -> tuple[Motion, RootMotion]:
         return remove_root_motion(motion, joint=self.translation_joint_, up=self.up, heading=True, fk=fk)
 
-    def _remove_root_points(self, motion: Motion) -> tuple[tuple[Motion, RootMotion], np.ndarray | None]:
+    def _remove_root_points(self, motion: Motion, need_motion: bool = True
+                            ) -> tuple[tuple[Motion | None, RootMotion], np.ndarray | None]:
         """``_remove_root(motion)`` and, for points, the root-removed points (F, J + E, 3) from
-        the same forward kinematics pass (None for the other representations)."""
+        the same forward kinematics pass (None for the other representations).
+
+        For points, ``need_motion=False`` skips building the root-removed motion where the
+        points do not need it (it is then None).
+        """
         if self.representation != "points":
             return self._remove_root(motion), None
         fk = forward_kinematics(motion)
-        m_rr, root = self._remove_root(motion, fk)
         points = np.concatenate([fk[0], end_site_positions(motion, *fk)], axis=1)
+        if not need_motion:
+            root = measure_root_motion(motion, self.translation_joint_, self.up, heading=True, fk=fk)
+            try:
+                return (None, root), in_place_points(motion.skeleton, root, points)
+            except ValueError:
+                pass  # joints beside the body: they are computed on the root-removed motion
+        m_rr, root = self._remove_root(motion, fk)
         return (m_rr, root), in_place_points(m_rr, root, points)
 
     def _encode_full(self, m_rr: Motion, every_point: np.ndarray | None = None) -> np.ndarray:
         """All columns, constant ones included; ``every_point`` is ``world_positions`` of
-        ``m_rr`` with End Sites when the caller has it already."""
-        f = m_rr.num_frames
+        ``m_rr`` with End Sites when the caller has it already (``m_rr`` may then be None)."""
         if self.representation == "points":
             if every_point is None:
                 every_point = world_positions(m_rr, end_sites=True)
-            return every_point[:, self._point_index].reshape(f, -1)
+            return every_point[:, self._point_index].reshape(len(every_point), -1)
+        f = m_rr.num_frames
         if self.representation == "quaternions":
             q = unroll_quaternions(m_rr.rotations[:, self._joints])
             # Both clips' quaternions on the reference's side of the sphere, joint by joint.
