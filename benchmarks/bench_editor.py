@@ -150,6 +150,8 @@ def main() -> None:
     parser.add_argument("--clips", nargs=2, type=Path, default=(samples.sample_path("walk"), samples.sample_path("sneak")))
     parser.add_argument("--frames", type=int, default=150, help="frames to play")
     parser.add_argument("--moves", type=int, default=30, help="slider moves")
+    parser.add_argument("--profile", type=int, default=0, metavar="N",
+                        help="also profile the playback (Python functions, by own time) and print the top N")
     args = parser.parse_args()
     configure_gl()
     app = QApplication.instance() or QApplication(sys.argv[:1])
@@ -188,8 +190,28 @@ def main() -> None:
             print()
             print(f"GL: {ctx.info['GL_RENDERER']}, {ctx.info['GL_VERSION']}; Qt platform {app.platformName()}; "
                   f"{os.cpu_count()} CPUs")
+        if args.profile:
+            profile_playback(window, watch, args.frames, args.profile)
         window.session.set_playing(False)
         window.close()
+
+
+def profile_playback(window: MainWindow, watch: Watch, frames: int, top: int) -> None:
+    """Where a playback frame's Python time goes: the paint pass, pyqtgraph's items, ..."""
+    import cProfile
+    import pstats
+
+    profiler = cProfile.Profile()
+    profiler.enable()
+    playback(window, watch, frames)
+    profiler.disable()
+    print()
+    print(f"Profile of {frames} playback frames (ms per frame, own time; C++ work shows in its caller):")
+    stats = pstats.Stats(profiler)
+    rows = sorted(stats.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:top]
+    for (path, line, name), (_cc, calls, own, cumulative, _callers) in rows:
+        where = f"{Path(path).name}:{line}" if line else path
+        print(f"  {1000 * own / frames:7.2f} own {1000 * cumulative / frames:7.2f} cum  {calls / frames:6.1f} calls  {name}  {where}")
 
 
 if __name__ == "__main__":

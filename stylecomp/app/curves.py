@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt
-from PySide6.QtWidgets import QHBoxLayout, QWidget
+from PySide6.QtWidgets import QGraphicsItem, QHBoxLayout, QWidget
 
 from stylecomp.core.session import EditSession
 from stylecomp.render.palette import PALETTE
@@ -77,6 +77,7 @@ class CurvesPanel(QWidget):
         self.warp_frame_line = pg.InfiniteLine(angle=90, movable=False, pen=_pen((1, 1, 1), 1))
         self.warp_items: list[pg.GraphicsObject] = []
         self.warp_direction: str | None = None
+        self._shown_frame: tuple | None = None
         session.events.connect("decomposition", lambda _d: self.show_sources())
         session.events.connect("ticked", lambda _t: self._restyle())
         session.events.connect("frame", self.show_frame)
@@ -97,11 +98,15 @@ class CurvesPanel(QWidget):
             self.boundary.setValue(len(d.sources_a_) - 0.5)
             plot.addItem(self.boundary)
             self._boundary_labels(plot, len(d.sources_a_), len(u))
-            # Headroom above the curves for the clip names and the legend.
+            # Headroom above the curves for the clip names and the legend. Both ranges are
+            # set: a view left to auto-range measures its items again before every repaint.
             plot.setYRange(float(u.min()) - 0.1, float(u.max()) + 1.3, padding=0)
+            plot.setXRange(0, len(u) - 1, padding=0.01)
         # ignoreBounds: a moving frame line must not make the view re-measure its contents
         # every frame (the auto-range pass cost more than drawing the skeletons).
         plot.addItem(self.frame_line, ignoreBounds=True)
+        _cache_static(plot, self.frame_line)
+        self._shown_frame = None
         self.show_frame(self.session.frame)
 
     def _restyle(self) -> None:
@@ -109,6 +114,7 @@ class CurvesPanel(QWidget):
         ticked = set(self.session.ticked)
         for i, curve in enumerate(self.source_curves):
             curve.setPen(_pen(PALETTE.component(i), 2.6 if i in ticked else 1.1))
+            curve.curve.update()  # the pen reaches the cached pixmap
 
     def _boundary_labels(self, plot: pg.PlotItem, fa: int, n: int) -> None:
         """Tint each clip's half of the joined axis in its colour and name it at the top."""
@@ -124,12 +130,19 @@ class CurvesPanel(QWidget):
             plot.addItem(label)
 
     def show_frame(self, frame: int) -> None:
-        self.frame_line.blockSignals(True)
-        self.frame_line.setValue(frame)
-        self.frame_line.blockSignals(False)
+        """Move the frame lines (a line that stays put repaints nothing)."""
+        local = None
         if self.warp_direction is not None:
-            timing = self.session.result_timing(self.warp_direction)
-            self.warp_frame_line.setValue(self.session.local_frame(timing, frame))
+            local = self.session.local_frame(self.session.result_timing(self.warp_direction), frame)
+        if (frame, local) == self._shown_frame:
+            return
+        self._shown_frame = (frame, local)
+        if self.frame_line.value() != frame:
+            self.frame_line.blockSignals(True)
+            self.frame_line.setValue(frame)
+            self.frame_line.blockSignals(False)
+        if local is not None and self.warp_frame_line.value() != local:
+            self.warp_frame_line.setValue(local)
 
     def _dragged(self, line: pg.InfiniteLine) -> None:
         self.session.set_frame(int(round(line.value())))
@@ -154,7 +167,10 @@ class CurvesPanel(QWidget):
         plot.plot(bottom, pen=_pen(style_rgb, 2), name=f"style {style_clip.upper()}")
         plot.setTitle(f"Time warp on {warp.dof}", color="#c8ccd4", size="9pt")
         plot.setYRange(-2.4, 3.3, padding=0)  # headroom for the legend
+        plot.setXRange(0, max(len(base), len(style)) - 1, padding=0.01)  # no auto-range pass per repaint
         plot.addItem(self.warp_frame_line, ignoreBounds=True)
+        _cache_static(plot, self.warp_frame_line)
+        self._shown_frame = None
         self.show_frame(self.session.frame)
 
     @staticmethod
@@ -164,6 +180,20 @@ class CurvesPanel(QWidget):
         x = np.stack([pairs[:, 0], pairs[:, 1]], axis=1).reshape(-1).astype(float)
         y = np.stack([top[pairs[:, 0]], bottom[pairs[:, 1]]], axis=1).reshape(-1)
         plot.plot(x, y, connect="pairs", pen=_pen((0.55, 0.58, 0.64), 0.8))
+
+
+def _cache_static(plot: pg.PlotWidget, moving: pg.InfiniteLine) -> None:
+    """Keep a pixmap of every item of ``plot`` but the moving frame line.
+
+    Moving the line repaints the strip it crossed, and every item there (the curves, the
+    axes with their grid, the tints, the legend) drew itself again: 5 ms of a playback
+    frame for the two plots. From its pixmap an item is a copy; the cache is redrawn when the
+    item changes or the view's range or size does.
+    """
+    skip = {moving, *moving.childItems()}
+    for item in plot.scene().items():
+        if item not in skip:
+            item.setCacheMode(QGraphicsItem.CacheMode.DeviceCoordinateCache)
 
 
 def _rgb255(rgb) -> tuple[int, int, int]:

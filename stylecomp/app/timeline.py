@@ -117,7 +117,11 @@ class TimelineBar(QWidget):
         self.slider.valueChanged.connect(s.set_frame)
         row.addWidget(self.slider, 1)
         self.frame_label = QLabel(self)
-        self.frame_label.setMinimumWidth(190)
+        # A fixed size: the text changes on every frame played, and a label that may change
+        # size asks its window to lay itself out again each time.
+        metrics = self.frame_label.fontMetrics()
+        self.frame_label.setFixedSize(max(190, metrics.horizontalAdvance("00000 / 00000   clip B 00000/00000") + 8),
+                                      metrics.height() + 4)
         self.frame_label.setToolTip("Frame on the joined clip, and which clip's half is playing")
         row.addWidget(self.frame_label)
         self.loop_box = QCheckBox("Loop", self)
@@ -146,12 +150,14 @@ class TimelineBar(QWidget):
         s = self.session
         fa, fb = s.clip_frames
         if fa + fb == 0:
-            self.frame_label.setText("no clips")
-            return
-        half = s.half(frame)
-        local = s.local_frame(half, frame)
-        total = fa if half == "a" else fb
-        self.frame_label.setText(f"{frame + 1} / {fa + fb}   clip {half.upper()} {local + 1}/{total}")
+            text = "no clips"
+        else:
+            half = s.half(frame)
+            local = s.local_frame(half, frame)
+            total = fa if half == "a" else fb
+            text = f"{frame + 1} / {fa + fb}   clip {half.upper()} {local + 1}/{total}"
+        if text != self.frame_label.text():
+            self.frame_label.setText(text)
 
     def _show_playing(self, playing: bool) -> None:
         icon = QStyle.StandardPixmap.SP_MediaPause if playing else QStyle.StandardPixmap.SP_MediaPlay

@@ -96,6 +96,7 @@ class ViewTile(QFrame):
         header.addWidget(self.badge)
         self.half = QLabel(self)
         self.half.setObjectName("Half")
+        self._half_shown: str | None = None
         self.half.setToolTip("Which clip's half of the joined motion is playing")
         self.half.setVisible(self.key.kind in ("component", "merge", "sum"))
         header.addWidget(self.half)
@@ -110,7 +111,10 @@ class ViewTile(QFrame):
         # Numbers go on their own line: beside the title they overflow a tile 250 px wide.
         self.stats = QLabel(self)
         self.stats.setObjectName("Stats")
-        self.stats.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        self.stats.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Fixed)
+        # One line of fixed height: a result's numbers change on every slider move, and a
+        # label that may change height asks the window to lay itself out again.
+        self.stats.setFixedHeight(self.stats.fontMetrics().height() + 2)
         layout.addWidget(self.stats)
         layout.addWidget(self.view, 1)
 
@@ -133,7 +137,8 @@ class ViewTile(QFrame):
         self.title.setToolTip(tip)
 
     def set_stats(self, text: str, tip: str = "") -> None:
-        self.stats.setText(text)
+        if text != self.stats.text():
+            self.stats.setText(text)
         self.stats.setToolTip(tip)
 
     def set_checked(self, on: bool) -> None:
@@ -160,7 +165,8 @@ class ViewTile(QFrame):
 
     def set_frame(self, frame: int, half: str | None) -> None:
         self.view.set_frame(frame)
-        if half is not None:
+        if half is not None and half != self._half_shown:  # it changes twice a loop, not every frame
+            self._half_shown = half
             colour = PALETTE.a if half == "a" else PALETTE.b
             self.half.setText(f"<span style='color:{css(colour)}'>\u25b6 {half.upper()}</span>")
 
