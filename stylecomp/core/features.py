@@ -181,6 +181,10 @@ class FeatureSpace:
             if i == 0:
                 first_rr = m_rr
                 self._fit_references(m_rr)
+                if self.representation == "points":
+                    # The first clip is the base of the default transfer: decoding onto it
+                    # needs exactly this (on a long take a second pass costs a second or more).
+                    self._reference_cache = {id(motion): (motion, m_rr, points)}
             full.append(self._encode_full(m_rr, points))
             roots.append(root)
             outside.append(None if points is None else points[:, self._outside])
@@ -415,7 +419,8 @@ class FeatureSpace:
         editor decodes onto the same base clip on every slider move; removing its root motion
         and running forward kinematics or Euler conversion again each time is a third to a
         half of the decode. Motions are not modified in place, so the object itself is the
-        key (held, so its id cannot be reused); :meth:`fit` empties the cache.
+        key (held, so its id cannot be reused); :meth:`fit` empties the cache and, for
+        points, puts the first fitted clip's in it.
         """
         cache = self.__dict__.setdefault("_reference_cache", {})
         hit = cache.get(id(like))
