@@ -58,7 +58,7 @@ def main() -> int:
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
-    from stylecomp.app.viewport import configure_gl
+    from stylecomp.app.viewport import configure_gl, grab_with_views
 
     configure_gl()
     app = QApplication(["stylecomp"])
@@ -84,7 +84,8 @@ def main() -> int:
     settle(app)
     args.out.mkdir(parents=True, exist_ok=True)
     shots = {
-        "screenshot-main.png": window.grab(),
+        # The viewports are native GL windows, which QWidget.grab leaves empty.
+        "screenshot-main.png": grab_with_views(window),
         "screenshot-curves.png": window.curves.grab(),
     }
     for name, pixmap in shots.items():

@@ -109,6 +109,47 @@ def test_moving_the_amount_slider_changes_the_result_pose_in_one_undo_step(windo
     assert window.session.state.amount == 1.0 and window.controls.amount_slider.value() == 100
 
 
+def test_a_slider_move_shows_the_frame_on_screen_first_then_the_whole_clip(window, qtbot, monkeypatch):
+    s = window.session
+    tile = window.grid.tiles[ViewKey("result", "a_gets_b")]
+    s.set_frame(20)
+    qtbot.wait(50)
+    before = tile.view._clip.copy()
+    warps = []
+    monkeypatch.setattr(window.curves, "show_warp", lambda *a: warps.append(a))
+    slider = window.controls.amount_slider
+    slider.setSliderDown(True)  # a drag
+    slider.setValue(40)
+    qtbot.waitUntil(tile.view.has_pose, timeout=2000)
+    np.testing.assert_array_equal(tile.view._clip, before)  # the whole clip waits for a pause
+    np.testing.assert_allclose(tile.view._pose[1], s.result_points("a_gets_b", 0.4)[20], atol=1e-4)
+    s.set_frame(21)  # playing on during the drag: the next frame shows the new amount too
+    assert tile.view.has_pose()
+    np.testing.assert_allclose(tile.view._pose[1], s.result_points("a_gets_b", 0.4)[21], atol=1e-4)
+    slider.setSliderDown(False)
+    qtbot.waitUntil(lambda: not tile.view.has_pose(), timeout=3000)
+    np.testing.assert_allclose(tile.view._clip, s.result_points("a_gets_b", 0.4), atol=1e-4)
+    assert warps == []  # the warp does not depend on the amount: not redrawn
+
+
+def test_playing_at_a_settled_amount_evaluates_nothing(window, qtbot, monkeypatch):
+    s = window.session
+    drag_slider(window.controls.amount_slider, 50)
+    # Settled: the whole clip evaluated and the quality report made (once, after the drag).
+    qtbot.waitUntil(lambda: not window._preview and not window._report_timer.isActive(), timeout=3000)
+    live = s.live("a_gets_b")
+    calls = []
+    for name in ("points", "evaluate", "result"):
+        original = getattr(live, name)
+        monkeypatch.setattr(live, name, lambda *a, _o=original, **k: (calls.append(a), _o(*a, **k))[1])
+    tile = window.grid.tiles[ViewKey("result", "a_gets_b")]
+    for frame in range(0, 90, 3):
+        s.set_frame(frame)
+        assert tile.view.frame == s.local_frame("a", frame)
+    qtbot.wait(100)
+    assert calls == []
+
+
 def test_ticking_two_components_and_merging_adds_a_viewport(window, qtbot):
     comps = tiles(window, "component")
     for tile in comps:

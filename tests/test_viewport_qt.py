@@ -1,8 +1,9 @@
-"""The GL viewport widget under Xvfb with Mesa's software GL (pytest-qt).
+"""The GL viewport under Xvfb with Mesa's software GL (pytest-qt).
 
-``QT_QPA_PLATFORM=offscreen`` cannot make a GL context for ``QOpenGLWidget``, so these run on
-the ``xcb`` platform: under ``xvfb-run`` (scripts/test does that when there is no display)
-or, with no display at all, on an Xvfb this module starts itself.
+Each viewport draws in a native GL window, which ``QT_QPA_PLATFORM=offscreen`` cannot give a
+context, so these run on the ``xcb`` platform: under ``xvfb-run`` (scripts/test does that when
+there is no display) or, with no display at all, on an Xvfb this module starts itself. Mouse
+events go to the viewport's native window, as a user's do.
 """
 
 from __future__ import annotations
@@ -46,9 +47,9 @@ os.environ["QT_QPA_PLATFORM"] = "xcb"
 
 from PySide6.QtCore import QEvent, QPoint, QPointF, Qt  # noqa: E402
 from PySide6.QtGui import QMouseEvent, QSurfaceFormat, QWheelEvent  # noqa: E402
-from PySide6.QtWidgets import QApplication, QVBoxLayout, QWidget  # noqa: E402
+from PySide6.QtWidgets import QApplication, QLabel, QVBoxLayout, QWidget  # noqa: E402
 
-from stylecomp.app.viewport import SkeletonViewport, configure_gl  # noqa: E402
+from stylecomp.app.viewport import SkeletonViewport, configure_gl, grab_with_views  # noqa: E402
 from stylecomp.render import PALETTE  # noqa: E402
 
 configure_gl()  # before pytest-qt makes the QApplication (a no-op for sharing if it exists)
@@ -107,7 +108,8 @@ def pixel(image, xy) -> np.ndarray:
 
 
 def send_drag(view, button, start, end) -> None:
-    """Press, move with the button held, release: as a user's drag delivers them."""
+    """Press, move with the button held, release: as a user's drag delivers them (to the
+    viewport's native window, which receives the user's input)."""
     for kind, pos, buttons in (
         (QEvent.Type.MouseButtonPress, start, button),
         (QEvent.Type.MouseMove, end, button),
@@ -115,7 +117,7 @@ def send_drag(view, button, start, end) -> None:
     ):
         p = QPointF(*pos)
         event = QMouseEvent(kind, p, view.mapToGlobal(p), button, buttons, Qt.KeyboardModifier.NoModifier)
-        QApplication.sendEvent(view, event)
+        QApplication.sendEvent(view.surface, event)
 
 
 def test_configure_gl_asks_for_core_33_with_depth_and_no_msaa():
@@ -191,11 +193,11 @@ def test_mouse_orbit_pan_zoom_and_fit(qtbot):
         QPointF(120, 90), QPointF(view.mapToGlobal(QPoint(120, 90))), QPoint(0, 0), QPoint(0, 120),
         Qt.MouseButton.NoButton, Qt.KeyboardModifier.NoModifier, Qt.ScrollPhase.NoScrollPhase, False,
     )
-    QApplication.sendEvent(view, wheel)
+    QApplication.sendEvent(view.surface, wheel)
     assert view.camera.distance < distance
     event = QMouseEvent(QEvent.Type.MouseButtonDblClick, QPointF(50, 50), view.mapToGlobal(QPointF(50, 50)),
                         Qt.MouseButton.LeftButton, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
-    QApplication.sendEvent(view, event)
+    QApplication.sendEvent(view.surface, event)
     every_point = view.camera.project(clip.reshape(-1, 3), SIZE)
     assert np.all((every_point >= 0) & (every_point <= SIZE))
 
@@ -278,7 +280,7 @@ def test_no_usable_gl_shows_what_is_missing(qtbot):
 
 
 def test_unchanged_updates_schedule_no_repaint(qtbot):
-    """A repaint of one viewport recomposes the whole window: repeats must not cause one."""
+    """Repeated settings (every tile gets them on every frame) must not cost a repaint."""
     clip, parents = walk()
     view = make_viewport(qtbot)
     view.set_skeleton(parents)
@@ -320,3 +322,75 @@ def test_refits_to_its_real_shape_until_the_user_moves_the_camera(qtbot):
     view.resize(300, 120)
     qtbot.wait(20)
     assert view.camera.distance == distance  # the user's view is kept
+
+
+def test_one_view_repaints_alone_and_swaps_its_window(qtbot):
+    """A frame step of one view draws that view only: no other view (or window) repaints."""
+    clip, parents = walk()
+    window = QWidget()
+    qtbot.addWidget(window)
+    layout = QVBoxLayout(window)
+    views = [SkeletonViewport(window) for _ in range(2)]
+    for view in views:
+        layout.addWidget(view)
+        view.set_skeleton(parents)
+        view.set_clip(clip, PALETTE.a)
+    window.resize(240, 360)
+    window.show()
+    qtbot.waitExposed(window)
+    qtbot.waitUntil(lambda: all(v.renderer is not None for v in views), timeout=3000)
+    qtbot.wait(50)
+    painted = {0: 0, 1: 0}
+    for i, view in enumerate(views):
+        original = view.paintGL
+        view.paintGL = lambda i=i, original=original: (painted.__setitem__(i, painted[i] + 1), original())
+    with qtbot.waitSignal(views[1].frameSwapped, timeout=2000):
+        views[1].set_frame(12)
+    qtbot.wait(50)
+    assert painted == {0: 0, 1: 1}
+
+
+def test_a_pose_replaces_the_current_frame_until_the_next_clip(qtbot):
+    clip, parents = walk()
+    view = make_viewport(qtbot)
+    view.set_skeleton(parents)
+    view.set_clip(clip, PALETTE.a)
+    view.set_frame(7)
+    clip_image = view.grab_array()
+    view.set_pose(clip[7] + [0.0, 0.0, 120.0])  # the same pose, 1.2 m further on
+    assert view.has_pose() and not view.has_pose(8)
+    moved = view.grab_array()
+    assert not np.array_equal(moved, clip_image)
+    shifted = view.camera.project(0.5 * (clip[7, 0] + clip[7, 1]) + [0, 0, 120.0], SIZE)
+    assert looks_like(pixel(moved, shifted), PALETTE.a)
+    view.set_frame(8)  # another frame shows the clip's own pose
+    view.set_frame(7)
+    assert view.has_pose()  # ... and coming back shows the pose again
+    view.set_clip(clip, PALETTE.a)
+    assert not view.has_pose()
+    np.testing.assert_array_equal(view.grab_array(), clip_image)
+    with pytest.raises(ValueError, match="pose must have shape"):
+        view.set_pose(clip[7, :3])
+
+
+def test_a_widgets_grab_shows_its_viewports(qtbot):
+    """QWidget.grab leaves native windows empty; grab_with_views paints them in place."""
+    clip, parents = walk()
+    window = QWidget()
+    qtbot.addWidget(window)
+    layout = QVBoxLayout(window)
+    layout.setContentsMargins(0, 0, 0, 0)
+    layout.addWidget(QLabel("header", window))
+    view = SkeletonViewport(window)
+    layout.addWidget(view, 1)
+    view.set_skeleton(parents)
+    view.set_clip(clip, PALETTE.b)
+    window.resize(*SIZE)
+    window.show()
+    qtbot.waitExposed(window)
+    image = grab_with_views(window).toImage()
+    rgb = np.array([[image.pixelColor(x, y).getRgb()[:3] for x in range(0, SIZE[0], 2)]
+                    for y in range(0, SIZE[1], 2)], dtype=np.uint8)
+    assert colour_mask(rgb, PALETTE.b).sum() > 20
+    top = view.mapTo(window, view.rect().topLeft()).y()
+    assert top > 5  # the label above it kept its own pixels

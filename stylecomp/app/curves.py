@@ -113,8 +113,7 @@ class CurvesPanel(QWidget):
         """Ticked components' curves thick, the others thin (no rebuild: a tick is cheap)."""
         ticked = set(self.session.ticked)
         for i, curve in enumerate(self.source_curves):
-            curve.setPen(_pen(PALETTE.component(i), 2.6 if i in ticked else 1.1))
-            curve.curve.update()  # the pen reaches the cached pixmap
+            curve.setPen(_pen(PALETTE.component(i), 2.6 if i in ticked else 1.1))  # redraws its pixmap
 
     def _boundary_labels(self, plot: pg.PlotItem, fa: int, n: int) -> None:
         """Tint each clip's half of the joined axis in its colour and name it at the top."""
