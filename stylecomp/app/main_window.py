@@ -33,6 +33,7 @@ from PySide6.QtWidgets import (
 )
 
 from stylecomp.core import samples
+from stylecomp.core.autosave import AutosaveStore
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import point_parents, world_positions
 from stylecomp.core.session import PROJECT_SUFFIX, EditSession
@@ -41,6 +42,7 @@ from stylecomp.render.palette import PALETTE
 
 from .controls import ControlPanel
 from .curves import CurvesPanel
+from .recovery import Autosaver
 from .timeline import Player, TimelineBar
 from .viewgrid import ViewGrid, ViewKey, ViewTile
 from .workers import TaskRunner
@@ -71,9 +73,12 @@ class MainWindow(QMainWindow):
         The model to edit (a new one reading and writing BVH by default).
     settings : QSettings, optional
         Where recent files are kept (the user's stylecomp settings by default).
+    autosave : AutosaveStore, optional
+        Where unsaved work is autosaved (:mod:`stylecomp.app.recovery`); None: nowhere.
     """
 
-    def __init__(self, session: EditSession | None = None, settings: QSettings | None = None) -> None:
+    def __init__(self, session: EditSession | None = None, settings: QSettings | None = None,
+                 autosave: AutosaveStore | None = None) -> None:
         super().__init__()
         self.session = session or EditSession(bvh)
         self.settings = settings or QSettings("stylecomp", "stylecomp")
@@ -96,6 +101,7 @@ class MainWindow(QMainWindow):
         self._build_ui()
         self._build_actions()
         self._observe()
+        self.autosave = None if autosave is None else Autosaver(self, autosave)
         self.setAcceptDrops(True)
         self.resize(1600, 1000)
         self._update_title()
@@ -450,6 +456,8 @@ class MainWindow(QMainWindow):
                 return
         self.player.stop()
         self.runner.wait()
+        if self.autosave is not None:
+            self.autosave.close()  # a clean quit: nothing to recover at the next start
         event.accept()
 
     # ------------------------------------------------------------------ fitting

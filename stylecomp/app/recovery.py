@@ -1,0 +1,208 @@
+"""The editor's autosave and crash recovery: timers and the recovery prompt.
+
+The files (where, atomic writes, which editors are alive) are
+:mod:`stylecomp.core.autosave`'s; this module decides when to write and asks the user.
+The session is autosaved :data:`AUTOSAVE_DELAY_MS` after the last edit (every change
+restarts the wait, so a slider drag writes once, after it) and at most
+:data:`AUTOSAVE_INTERVAL_MS` apart while edits keep coming. Only unsaved work is kept: a
+session that matches its saved file has no autosave. A failed autosave is said once (not
+every two seconds) and tried again at the next edit.
+
+At start-up :meth:`Autosaver.offer` looks for the work of editors that did not quit
+cleanly and offers it, newest first, in a prompt that does not block the window: Restore,
+Discard, or Not now (kept for the next start).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from PySide6.QtCore import QObject, Qt, QTimer
+from PySide6.QtWidgets import QMessageBox, QPushButton
+
+from stylecomp.core.autosave import AutosaveStore, Recovery, RecoveryChoice
+from stylecomp.core.errors import StylecompError
+
+if TYPE_CHECKING:
+    from .main_window import MainWindow
+
+AUTOSAVE_DELAY_MS = 2000
+AUTOSAVE_INTERVAL_MS = 60000
+# Session events after which there may be new work to keep (or none left, after a save).
+_EDIT_EVENTS = ("history", "modified", "project")
+
+
+class Autosaver(QObject):
+    """Keeps a window's unsaved work in its :class:`AutosaveStore` and offers dead editors' work.
+
+    Parameters
+    ----------
+    window : MainWindow
+        The editor whose session is kept; its :meth:`~MainWindow.guard` reports errors.
+    store : AutosaveStore
+        This editor's autosave file.
+    """
+
+    def __init__(self, window: MainWindow, store: AutosaveStore) -> None:
+        super().__init__(window)
+        self.window = window
+        self.store = store
+        self.pending = False
+        self._failing = False
+        self._closed = False
+        self.recoveries: list[Recovery] = []
+        self.box: QMessageBox | None = None
+        self.buttons: dict[RecoveryChoice, QPushButton] = {}
+        self._delay = QTimer(self)
+        self._delay.setSingleShot(True)
+        self._delay.setInterval(AUTOSAVE_DELAY_MS)
+        self._delay.timeout.connect(self.save_now)
+        self._clock = QTimer(self)
+        self._clock.setInterval(AUTOSAVE_INTERVAL_MS)
+        self._clock.timeout.connect(self._save_if_pending)
+        self._clock.start()
+        for name in _EDIT_EVENTS:
+            window.session.events.connect(name, self._edited)
+
+    # ------------------------------------------------------------------ writing
+    def _edited(self, *_args) -> None:
+        self.pending = True
+        self._delay.start()
+
+    def _save_if_pending(self) -> None:
+        if self.pending:
+            self.save_now()
+
+    def save_now(self) -> Path | None:
+        """Autosave the session now; remove the autosave when there is no unsaved work.
+
+        Returns the autosave's path, or None when nothing was written (none needed, or the
+        write failed: then the user is told once, and the previous autosave is kept).
+        """
+        self.pending = False
+        self._delay.stop()
+        session = self.window.session
+        try:
+            if not (session.modified and session.has_clips):
+                self.store.discard()
+                return None
+            path = self.store.write(session)
+        except OSError as exc:
+            if not self._failing:
+                self._failing = True
+                self.window.show_error(f"Autosave failed ({exc.strerror or exc}): {self.store.folder}. "
+                                       "Save the session to keep your changes.")
+            return None
+        self._failing = False
+        return path
+
+    def close(self) -> None:
+        """A clean quit: no autosave is left, and unanswered offers wait for the next start."""
+        if self._closed:
+            return
+        self._closed = True
+        self._delay.stop()
+        self._clock.stop()
+        for name in _EDIT_EVENTS:
+            self.window.session.events.disconnect(name, self._edited)
+        for recovery in self.recoveries:
+            recovery.release()
+        self.recoveries.clear()
+        if self.box is not None:
+            self.box.done(0)
+            self.box = None
+        self.store.close()
+
+    # ------------------------------------------------------------------ recovery
+    def offer(self) -> list[Recovery]:
+        """Find the autosaves of editors that did not quit cleanly and offer the newest.
+
+        The prompt (:attr:`box`) does not block; each answer offers the next one. Returns
+        what is offered.
+        """
+        try:
+            self.recoveries = self.store.orphans()
+        except OSError as exc:
+            self.window.show_error(f"Cannot look for autosaved work in {self.store.folder}: {exc.strerror or exc}")
+            return []
+        self._prompt()
+        return list(self.recoveries)
+
+    def _prompt(self) -> None:
+        self.box, self.buttons = None, {}
+        if not self.recoveries:
+            return
+        recovery = self.recoveries[0]
+        box = QMessageBox(QMessageBox.Icon.Question, "stylecomp: recover unsaved work",
+                          f"stylecomp did not quit cleanly. Restore its {recovery.describe()}?", parent=self.window)
+        if recovery.restorable:
+            box.setInformativeText("Not now keeps it for the next start.")
+        else:
+            message = f"The autosaved session cannot be restored: {recovery.problem}."
+            box.setInformativeText(message + " Not now keeps it for when the file is back.")
+            self.window.errors.append(message)
+            self.window.statusBar().showMessage(message, 15000)
+        self.buttons = {
+            "restore": box.addButton("Restore", QMessageBox.ButtonRole.AcceptRole),
+            "discard": box.addButton("Discard", QMessageBox.ButtonRole.DestructiveRole),
+            "later": box.addButton("Not now", QMessageBox.ButtonRole.RejectRole),
+        }
+        self.buttons["restore"].setEnabled(recovery.restorable)
+        box.setDefaultButton(self.buttons["restore" if recovery.restorable else "later"])
+        box.setEscapeButton(self.buttons["later"])
+        box.buttonClicked.connect(self._clicked)
+        self.box = box
+        # Modeless: the editor behind it stays usable (an edit made first is offered for
+        # saving before a restore replaces it).
+        box.setWindowModality(Qt.WindowModality.NonModal)
+        box.show()
+
+    def _clicked(self, button) -> None:
+        choice = next((c for c, b in self.buttons.items() if b is button), "later")
+        self.window.guard(self.answer, choice)
+
+    def answer(self, choice: RecoveryChoice) -> bool:
+        """Act on the prompt's answer for the autosave it shows; True when it was restored.
+
+        ``"restore"`` opens it (asking first to save edits made meanwhile), ``"discard"``
+        deletes it, ``"later"`` keeps it for the next start. The next autosave is offered
+        after.
+        """
+        if not self.recoveries:
+            return False
+        recovery = self.recoveries.pop(0)
+        if self.box is not None:
+            self.box.done(0)
+        try:
+            restored = self._restore(recovery) if choice == "restore" else False
+            if choice == "discard":
+                recovery.discard()
+            elif not restored:
+                recovery.release()
+        except BaseException:
+            recovery.release()
+            raise
+        finally:
+            self._prompt()
+        return restored
+
+    def _restore(self, recovery: Recovery) -> bool:
+        window = self.window
+        kept = f"; the autosave is kept in {recovery.path}"
+        if not recovery.restorable:  # before asking to save anything
+            raise StylecompError(f"cannot restore the autosaved session: {recovery.problem}{kept}")
+        if not window._keep_or_discard_changes():
+            return False
+        try:
+            recovery.restore(window.session)
+        except StylecompError as exc:
+            raise StylecompError(f"{exc}{kept}") from None
+        # The restored work goes into this editor's own autosave before the dead editor's
+        # goes: at no moment is it in neither.
+        if self.save_now() is None:
+            recovery.release()
+        else:
+            recovery.discard()
+        window.statusBar().showMessage(f"Restored the {recovery.describe()}", 8000)
+        return True
