@@ -10,6 +10,7 @@ import errno
 import json
 import os
 import shutil
+import sys
 import time
 
 import numpy as np
@@ -303,11 +304,13 @@ def test_exporting_over_a_source_clip_asks_and_only_a_yes_writes(window, qtbot, 
     stem_source.write_text(SNEAK.read_text())
     window.open_files([source, stem_source])
     window.wait_for_fit()
+    window.controls.direction_combo.setCurrentIndex(2)  # both: mine_a_gets_b.bvh, mine_b_gets_a.bvh
     asked = []
     window.confirm = lambda question: asked.append(question) or False
     assert not window.export_all(tmp_path / "mine.bvh", wait=True)  # one target is clip B
     assert "mine_a_gets_b.bvh is a source clip" in asked[-1]
     assert stem_source.read_text() == SNEAK.read_text()
+    assert not (tmp_path / "mine_b_gets_a.bvh").exists()  # a No writes none of them
     window.confirm = lambda question: True
     assert window.export("a_gets_b", source, wait=True)
     qtbot.waitUntil(lambda: source.read_text() != WALK.read_text(), timeout=5000)
@@ -327,3 +330,21 @@ def test_no_usable_opengl_is_said_once_naming_what_is_missing(qtbot, tmp_path, m
     w.controls.amount_spin.setValue(0.5)  # the rest of the editor works
     assert w.export("a_gets_b", tmp_path / "out.bvh", wait=True)
     qtbot.waitUntil(lambda: (tmp_path / "out.bvh").exists(), timeout=5000)
+
+
+# ---------------------------------------------------------------------------- unexpected errors
+def test_an_unexpected_error_is_shown_and_the_work_autosaved_at_once(window, tmp_path, monkeypatch, capsys):
+    saver = autosaving(window, tmp_path / "state")
+    monkeypatch.setattr(sys, "excepthook", sys.__excepthook__)
+    recovery.report_unexpected_errors(window)
+    window.controls.amount_spin.setValue(0.45)
+    assert not saver.store.exists  # the two-second wait is running
+    try:
+        raise KeyError("a bug in a slot")
+    except KeyError as exc:
+        sys.excepthook(type(exc), exc, exc.__traceback__)  # what PySide6 does with it
+    assert "Unexpected error (KeyError: 'a bug in a slot')" in window.errors[-1]
+    assert "autosaved" in window.errors[-1] and saver.store.exists
+    assert "a bug in a slot" in capsys.readouterr().err  # the traceback for a report
+    window.controls.amount_spin.setValue(0.5)  # the editor goes on
+    assert window.session.state.amount == 0.5

@@ -57,6 +57,9 @@ def run_editor(paths: Sequence[str | os.PathLike] = ()) -> int:
     app.setApplicationName("stylecomp")
     app.setOrganizationName("stylecomp")
     window = open_editor(paths)  # kept alive by this frame while the loop runs
+    from .recovery import report_unexpected_errors
+
+    report_unexpected_errors(window)
     script = os.environ.get(TEST_SCRIPT_ENV)
     if script:
         from PySide6.QtCore import QTimer

@@ -11,10 +11,15 @@ every two seconds) and tried again at the next edit.
 At start-up :meth:`Autosaver.offer` looks for the work of editors that did not quit
 cleanly and offers it, newest first, in a prompt that does not block the window: Restore,
 Discard, or Not now (kept for the next start).
+
+:func:`report_unexpected_errors` is for the bugs no :meth:`MainWindow.guard` expected: an
+exception escaping a Qt slot reaches ``sys.excepthook``, which PySide6 calls and then goes
+on; the hook tells the user and autosaves at once, in case the next one is fatal.
 """
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -206,3 +211,25 @@ class Autosaver(QObject):
             recovery.discard()
         window.statusBar().showMessage(f"Restored the {recovery.describe()}", 8000)
         return True
+
+
+def report_unexpected_errors(window: MainWindow) -> None:
+    """Make ``sys.excepthook`` tell the user of an unexpected error and autosave at once.
+
+    The previous hook still runs first (the traceback on stderr, for a bug report).
+    """
+    previous = sys.excepthook
+
+    def hook(kind, exc, tb) -> None:
+        previous(kind, exc, tb)
+        if issubclass(kind, (KeyboardInterrupt, SystemExit)):
+            return
+        try:
+            kept = window.autosave is not None and window.autosave.save_now() is not None
+            window.show_error(f"Unexpected error ({kind.__name__}: {exc}); the editor goes on"
+                              + ("; your changes are autosaved" if kept else "")
+                              + ". Please report it with the details printed on the terminal.")
+        except Exception:  # noqa: BLE001 - the window itself may be what broke; stderr has it
+            pass
+
+    sys.excepthook = hook
