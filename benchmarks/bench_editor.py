@@ -79,7 +79,8 @@ class Watch:
                 continue
             self._hooked.add(id(view))
             view.frameSwapped.connect(lambda key=key: self._swap(key))
-            clip, pose = view.set_clip, view.set_pose
+            clip = view.set_clip
+            pose = getattr(view, "set_pose", None)  # None: an older viewport (the "before" runs)
 
             def set_clip(points, colour=None, key=key, original=clip):
                 original(points, colour)
@@ -89,7 +90,9 @@ class Watch:
                 original(points, frame)
                 self.pending.add(key)  # the new result at the frame on screen
 
-            view.set_clip, view.set_pose = set_clip, set_pose
+            view.set_clip = set_clip
+            if pose is not None:
+                view.set_pose = set_pose
 
     def _swap(self, key) -> None:
         self.swapped.add(key)
@@ -128,7 +131,7 @@ def playback(window: MainWindow, watch: Watch, frames: int) -> tuple[float, floa
     return frames / elapsed, 1000 * cpu / frames
 
 
-def slider(window: MainWindow, watch: Watch, moves: int) -> tuple[list[float], float]:
+def slider(window: MainWindow, watch: Watch, moves: int) -> tuple[list[float], float, float]:
     s = window.controls.amount_slider
     results = [k for k in watch.views() if k.kind == "result"]
     s.setSliderDown(True)
@@ -141,8 +144,14 @@ def slider(window: MainWindow, watch: Watch, moves: int) -> tuple[list[float], f
         s.setValue(target if target != s.value() else target + 1)
         pump(lambda: all(k in watch.done_at for k in results))
         latencies.append(1000 * (max(watch.done_at.values(), default=t0) - t0))
+    cpu = 1000 * (time.process_time() - cpu) / moves
+    # Released: the editor evaluates the results' whole clips (so playback costs no engine
+    # work); how long until they are in the viewports.
+    pending = (lambda: bool(window._preview)) if hasattr(window, "_preview") else (lambda: False)
+    t0 = time.perf_counter()
     s.setSliderDown(False)
-    return latencies, 1000 * (time.process_time() - cpu) / moves
+    pump(lambda: not pending())
+    return latencies, cpu, 1000 * (time.perf_counter() - t0)
 
 
 def main() -> None:
@@ -171,9 +180,17 @@ def main() -> None:
         window.curves.show()
         pump(lambda: False, 200)
         slider(window, watch, 5)
-        latencies, slide_cpu = slider(window, watch, args.moves)
+        latencies, slide_cpu, release = slider(window, watch, args.moves)
         load_slide = os.getloadavg()[0]
         views = watch.views()
+        # Both directions: two results to evaluate per move (and a ninth viewport).
+        window.session.set_direction("both")
+        window.wait_for_fit()
+        pump(lambda: False, 300)
+        watch.hook()
+        slider(window, watch, 5)
+        both, both_cpu, both_release = slider(window, watch, args.moves)
+        load_both = os.getloadavg()[0]
         kinds = ", ".join(sorted({k.kind for k in views}))
         session = window.session
         ctx = next(iter(views.values()))._ctx
@@ -186,6 +203,10 @@ def main() -> None:
         print(f"| playback, curves panel hidden | {fps_bare:.1f} fps ({1000 / fps_bare:.1f} ms a frame) | | {bare_cpu:.1f} | {load_bare:.1f} |")
         print(f"| slider move to repainted result, median | {statistics.median(latencies):.1f} ms | < 33 ms | {slide_cpu:.1f} | {load_slide:.1f} |")
         print(f"| slider move to repainted result, 90th percentile | {statistics.quantiles(latencies, n=10)[-1]:.1f} ms | | | |")
+        print(f"| slider released to whole result clip shown | {release:.1f} ms | | | |")
+        print(f"| both directions (9 viewports): slider move to repainted results, median | {statistics.median(both):.1f} ms | < 33 ms | {both_cpu:.1f} | {load_both:.1f} |")
+        print(f"| both directions: 90th percentile | {statistics.quantiles(both, n=10)[-1]:.1f} ms | | | |")
+        print(f"| both directions: slider released to whole result clips shown | {both_release:.1f} ms | | | |")
         if ctx is not None:
             print()
             print(f"GL: {ctx.info['GL_RENDERER']}, {ctx.info['GL_VERSION']}; Qt platform {app.platformName()}; "

@@ -1,6 +1,6 @@
 """What the editor tests share: a display, the window fixtures and pixel probes.
 
-The editor's viewports are ``QOpenGLWidget``\\ s, and ``QT_QPA_PLATFORM=offscreen`` cannot
+The editor's viewports are native GL windows, and ``QT_QPA_PLATFORM=offscreen`` cannot
 make a GL context for them, so the app tests run on the ``xcb`` platform: under
 ``xvfb-run`` (``scripts/test`` does that when there is no display) or, with no display at
 all, on an Xvfb started here. Importing this module sets that up (or skips the importing

@@ -228,6 +228,10 @@ class MainWindow(QMainWindow):
         ev.connect("project", lambda _p: self._update_title())
         ev.connect("clips", lambda _c: self._update_title())
         self.runner.busy_changed.connect(self._set_busy)
+        # A release settles the amount the drag already shows: no "results" event follows,
+        # so the whole clips are evaluated now rather than after the drag's pause.
+        self.controls.amount_slider.sliderReleased.connect(
+            lambda: self._complete_timer.start(0) if self._preview else None)
 
     # ------------------------------------------------------------------ errors
     def guard(self, fn: Callable, *args):
