@@ -117,7 +117,10 @@ class Autosaver(QObject):
         if self.box is not None:
             self.box.done(0)
             self.box = None
-        self.store.close()
+        try:
+            self.store.close()
+        except OSError:  # a state folder gone read-only must not keep the editor from quitting
+            pass
 
     # ------------------------------------------------------------------ recovery
     def offer(self) -> list[Recovery]:
