@@ -168,9 +168,11 @@ class AutosaveStore:
         """A clean quit: remove the autosave and the lock file, and release the lock."""
         self.discard()
         if self._lock_fd is not None:
-            _unlink(self.lock_path)
-            os.close(self._lock_fd)  # closing the descriptor drops the lock
+            # Closing the descriptor drops the lock; unlocked first, as Windows cannot delete
+            # an open file. With the autosave gone nobody can mistake the lock for an orphan.
+            os.close(self._lock_fd)
             self._lock_fd = None
+            _unlink(self.lock_path)
 
     @property
     def exists(self) -> bool:
@@ -326,9 +328,8 @@ class Recovery:
         """Delete the autosave (the work was restored elsewhere, or the user declined it)."""
         _unlink(self.path)
         _remove_temporaries(self.path)
-        lock = self.path.with_suffix(LOCK_SUFFIX)
-        _unlink(lock)
-        self.release()
+        self.release()  # before the lock file goes: Windows cannot delete an open file
+        _unlink(self.path.with_suffix(LOCK_SUFFIX))
 
     def release(self) -> None:
         """Let go of the claim and keep the file, to be offered again at the next start."""
