@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from .quat import qmul
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
 
 
@@ -44,9 +45,22 @@ def unroll_quaternions(q: np.ndarray, axis: int = 0) -> np.ndarray:
 
 
 def _euler_to_quat(angles_deg: np.ndarray, order: str) -> np.ndarray:
-    # ``order`` may name one or two axes: BVH joints animated about fewer than three axes.
-    flat = angles_deg.reshape(-1, len(order))
-    return Rotation.from_euler(order, flat, degrees=True).as_quat().reshape(angles_deg.shape[:-1] + (4,))
+    """Quaternions (..., 4) of intrinsic Euler angles (..., len(order)) in degrees.
+
+    ``order`` may name one or two axes: BVH joints animated about fewer than three axes.
+    The product of the per-axis quaternions, written out rather than through scipy's
+    ``Rotation.from_euler``, which (scipy 1.17) costs a microsecond or more per rotation,
+    seconds for a long take; the result is the same to the last bit, signs included.
+    """
+    half = np.radians(angles_deg) * 0.5
+    sin, cos = np.sin(half), np.cos(half)
+    out = None
+    for k, axis in enumerate(order):
+        q = np.zeros(angles_deg.shape[:-1] + (4,))
+        q[..., "XYZ".index(axis)] = sin[..., k]
+        q[..., 3] = cos[..., k]
+        out = q if out is None else qmul(out, q)
+    return out
 
 
 def quat_to_euler(q: np.ndarray, order: str, reference: np.ndarray | None = None) -> np.ndarray:
