@@ -183,6 +183,8 @@ def main() -> None:
         latencies, slide_cpu, release = slider(window, watch, args.moves)
         load_slide = os.getloadavg()[0]
         views = watch.views()
+        if args.profile:
+            profile_playback(window, watch, args.frames, args.profile)
         # Both directions: two results to evaluate per move (and a ninth viewport).
         window.session.set_direction("both")
         window.wait_for_fit()
@@ -211,8 +213,6 @@ def main() -> None:
             print()
             print(f"GL: {ctx.info['GL_RENDERER']}, {ctx.info['GL_VERSION']}; Qt platform {app.platformName()}; "
                   f"{os.cpu_count()} CPUs")
-        if args.profile:
-            profile_playback(window, watch, args.frames, args.profile)
         window.session.set_playing(False)
         window.close()
 
