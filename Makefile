@@ -22,8 +22,15 @@ demo: $(BIN)/.stylecomp-installed
 test: $(BIN)/.stylecomp-installed
 	PATH="$(abspath $(BIN)):$$PATH" scripts/test
 
-bench: $(BIN)/.stylecomp-installed
-	$(BIN)/python -m stylecomp.bench
+# The benchmark suite: prints its tables and rewrites docs/performance.md (benchmarks/run.py;
+# BENCH_ARGS="--quick" or "--only bvh,engine" for less). The peers it compares against (pybvh,
+# bvhio) are tried once; without them their columns say "not installed".
+$(BIN)/.stylecomp-bench: $(BIN)/.stylecomp-installed
+	-$(BIN)/python -m pip install --quiet -e '.[bench]'
+	touch $@
+
+bench: $(BIN)/.stylecomp-bench
+	$(BIN)/python benchmarks/run.py $(BENCH_ARGS)
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis

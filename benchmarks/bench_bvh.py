@@ -1,6 +1,6 @@
 """How fast BVH files read, beside pybvh and bvhio reading the same files in the same run.
 
-Target: read faster than pybvh (about 8 ms for the 0.7 MB CMU clip on the reference machine).
+Target: read faster than pybvh on every shared clip.
 
 Run from the project root::
 
@@ -10,7 +10,9 @@ Run from the project root::
 The peers are optional (``pip install -e '.[bench]'``); one that is not installed, or fails
 on a file, says so in its column. Runs are interleaved (each run times every reader on the
 file in turn) so that a noisy machine slows all of them alike. Each cell is the median time
-over the runs with the fastest and slowest run in brackets, and the median throughput.
+over the runs with the fastest and slowest run in brackets; the read column adds the median
+throughput, and each peer's column the ratio of its median to stylecomp's (above 1:
+stylecomp is faster).
 
 Columns: ``stylecomp`` is :func:`stylecomp.io.bvh.read_bvh` (hierarchy and the full channel
 matrix, every token validated); ``+motion`` adds :meth:`BVHFile.to_motion` (quaternions);
@@ -23,41 +25,38 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import platform
 import re
-import statistics
 import sys
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-MOCAP = ROOT.parent / "shared" / "mocap"
-sys.path.insert(0, str(ROOT))
+from _harness import MOCAP, Stat, Table, print_table, sectioned
 
-import numpy as np  # noqa: E402
+from stylecomp.io.bvh import read_bvh, write_bvh
 
-from stylecomp.io.bvh import read_bvh, write_bvh  # noqa: E402
+COLUMNS = ["file", "MB", "frames x channels", "stylecomp read ms", "+motion ms", "write ms",
+           "pybvh ms (ratio)", "bvhio ms (ratio)"]
+KEYS = ["file", "MB", "frames x channels", "stylecomp", "+motion", "write", "pybvh", "bvhio"]
+PEERS = {"pybvh": ("pybvh", "read_bvh_file"), "bvhio": ("bvhio", "readAsBvh")}
 
 
 def _peer(module: str, function: str) -> Callable[[Path], object] | str:
     """The peer's read function, or why it is unavailable."""
     try:
-        mod = importlib.import_module(module)
-        return getattr(mod, function)
+        return getattr(importlib.import_module(module), function)
     except Exception as exc:  # any import failure just means the column says so
         return f"not installed ({type(exc).__name__})"
 
 
 def peers() -> dict[str, Callable[[Path], object] | str]:
-    return {"pybvh": _peer("pybvh", "read_bvh_file"), "bvhio": _peer("bvhio", "readAsBvh")}
+    return {name: _peer(*where) for name, where in PEERS.items()}
 
 
-def _time(fn: Callable[[], object]) -> float:
-    start = time.perf_counter()
-    fn()
-    return time.perf_counter() - start
+def _short(text: str, limit: int = 60) -> str:
+    text = text.splitlines()[0] if text else ""
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _calls(path: Path, out: Path, others: dict) -> tuple[dict[str, Callable[[], object]], dict[str, str]]:
@@ -84,25 +83,26 @@ def _calls(path: Path, out: Path, others: dict) -> tuple[dict[str, Callable[[], 
     return calls, cells
 
 
-def bench_file(path: Path, runs: int, out: Path, others: dict) -> dict[str, str]:
+def bench_file(path: Path, runs: int, out: Path, others: dict) -> tuple[dict[str, str], dict[str, Stat]]:
+    """The row of one file, and the read times behind it."""
     size_mb = path.stat().st_size / 1e6
     calls, cells = _calls(path, out, others)
     times: dict[str, list[float]] = {name: [] for name in calls}
     for _ in range(runs):
         for name, call in calls.items():
-            times[name].append(_time(call))
-    for name, ts in times.items():
-        med = statistics.median(ts)
-        cells[name] = (f"{med * 1e3:.1f} ms [{min(ts) * 1e3:.1f}-{max(ts) * 1e3:.1f}] "
-                       f"{size_mb / med:.0f} MB/s")
+            start = time.perf_counter()
+            call()
+            times[name].append(time.perf_counter() - start)
+    stats = {name: Stat(ts) for name, ts in times.items()}
+    ours = stats["stylecomp"].median
+    for name, stat in stats.items():
+        cells[name] = stat.ms()
+        if name in PEERS:
+            cells[name] += f" ({stat.median / ours:.2f}x)"
+    cells["stylecomp"] += f", {size_mb / ours:.0f} MB/s"
     cells["file"] = path.name
     cells["MB"] = f"{size_mb:.2f}"
-    return cells
-
-
-def _short(text: str, limit: int = 60) -> str:
-    text = text.splitlines()[0] if text else ""
-    return text if len(text) <= limit else text[: limit - 3] + "..."
+    return cells, stats
 
 
 def big_file(tmp: Path, source: Path, copies: int = 50) -> Path:
@@ -116,7 +116,35 @@ def big_file(tmp: Path, source: Path, copies: int = 50) -> Path:
     return path
 
 
-COLUMNS = ["file", "MB", "frames x channels", "stylecomp", "+motion", "write", "pybvh", "bvhio"]
+def table(runs: int = 15, big: bool = True) -> Table:
+    """The BVH read table over every shared clip (and the big synthetic one)."""
+    def body(t: Table) -> None:
+        if not MOCAP.is_dir():
+            t.notes.append(f"not measured: no shared clips ({MOCAP.name} folder absent)")
+            return
+        slower, failed = [], []
+        with tempfile.TemporaryDirectory() as tmp_name:
+            tmp = Path(tmp_name)
+            others = peers()
+            paths = sorted(MOCAP.glob("*.bvh"))
+            for path in paths:
+                cells, stats = bench_file(path, runs, tmp / "written.bvh", others)
+                t.rows.append([cells.get(k, "") for k in KEYS])
+                if "pybvh" not in stats:
+                    failed.append(path.name)
+                elif stats["pybvh"].median <= stats["stylecomp"].median:
+                    slower.append(path.name)
+            if big and (MOCAP / "cmu_131_01.bvh").exists():
+                cells, _ = bench_file(big_file(tmp, MOCAP / "cmu_131_01.bvh"), 3, tmp / "written.bvh", others)
+                t.rows.append([cells.get(k, "") for k in KEYS])
+        t.notes.append(f"Median of {runs} interleaved runs [fastest-slowest] (3 for the big file); a peer's "
+                       "ratio is its median over stylecomp's read (above 1: stylecomp is faster).")
+        verdict = f"missed on {', '.join(slower)}" if slower else "met"
+        if failed:
+            verdict += f" (pybvh cannot read {len(failed)} of the {len(paths)} files)"
+        t.notes.append(f"Target: faster than pybvh on every shared clip: {verdict}.")
+
+    return sectioned("bvh", "BVH read and write", COLUMNS, body)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -124,24 +152,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--runs", type=int, default=15)
     parser.add_argument("--no-big", action="store_true", help="skip the 35 MB synthetic file")
     args = parser.parse_args(argv)
-    if not MOCAP.is_dir():
-        print(f"no clips: {MOCAP} is absent", file=sys.stderr)
-        return 1
-    rows = []
-    with tempfile.TemporaryDirectory() as tmp_name:
-        tmp = Path(tmp_name)
-        others = peers()
-        for path in sorted(MOCAP.glob("*.bvh")):
-            rows.append(bench_file(path, args.runs, tmp / "written.bvh", others))
-        if not args.no_big and (MOCAP / "cmu_131_01.bvh").exists():
-            big = big_file(tmp, MOCAP / "cmu_131_01.bvh")
-            rows.append(bench_file(big, 3, tmp / "written.bvh", others))
-    print(f"BVH read times, median of {args.runs} runs (3 for the big file) [fastest-slowest] and median throughput; "
-          f"Python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}\n")
-    print("| " + " | ".join(COLUMNS) + " |")
-    print("|" + "|".join(" --- " for _ in COLUMNS) + "|")
-    for row in rows:
-        print("| " + " | ".join(row.get(c, "") for c in COLUMNS) + " |")
+    print_table(table(args.runs, not args.no_big))
     return 0
 
 

@@ -1,129 +1,157 @@
 """How long a decomposition takes, against a plain scikit-learn FastICA fit of the same matrix.
 
 Target: two clips of 300 frames with k = 5 decompose in under 50 ms (forward kinematics, root
-and heading removal, features, FastICA with its restarts, canonicalisation, separation).
+and heading removal, features, FastICA with its restarts, canonicalisation, separation). The
+paper's own figure (section 5, on 2006 hardware) is "decomposed with the ICA algorithm in less
+than 5 seconds", for clips of a length it does not give.
 
 Run from the project root::
 
-    python benchmarks/bench_decompose.py            # every case, median of 15 runs
-    python benchmarks/bench_decompose.py --repeat 5
+    python benchmarks/bench_decompose.py            # every table, median of 9 runs
+    python benchmarks/bench_decompose.py --repeat 5 --quick
 
-Columns: ``D`` data columns; ``features`` the encoding of both clips (FeatureSpace.fit_encode:
-forward kinematics, root and heading removal); ``FastICA`` one plain
-``FastICA(k, whiten="unit-variance", random_state=0).fit_transform`` of the same matrix and its
-iterations; ``fit`` the whole StyleDecomposition.fit (median and best of the runs; it makes
-``n_init`` = 4 FastICA starts and keeps the best), its median CPU time, and the iterations of
-the run it kept;
-``fit/FastICA`` the overhead ratio of the medians. FastICA is timed with BLAS on one thread, as
-the fit runs it.
+Tables:
+
+``representations``
+    Each shared pair (or the bundled samples) cut to 300 frames, in each representation.
+``by k``
+    The Bandai-Namco walk pair (proud, old; 300 + 285 frames), points, k = 2 to 10.
+``by length``
+    Two CMU 131 takes of 300 to 12,000 frames at 120 fps (``tests/long_takes.py``), k = 5.
+
+Columns: ``D`` data columns; ``features`` the encoding of both clips
+(``FeatureSpace.fit_encode``: forward kinematics, root and heading removal); ``FastICA`` one
+plain ``FastICA(k, whiten="unit-variance", random_state=0).fit_transform`` of the same matrix
+with BLAS on one thread, as the fit runs it, and its iterations; ``fit`` the whole
+``StyleDecomposition.fit`` (it makes ``n_init`` = 4 FastICA starts and keeps the best) and its
+median CPU time; ``fit / FastICA`` the overhead ratio of the medians. Times are medians
+[fastest-slowest] in ms.
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 import warnings
-from pathlib import Path
 
 import numpy as np
+from _harness import MOCAP, ROOT, Table, measure, print_table, ratio, sectioned
 from sklearn.decomposition import FastICA
 from sklearn.exceptions import ConvergenceWarning
 from threadpoolctl import threadpool_limits
 
-ROOT = Path(__file__).resolve().parents[1]
-MOCAP = ROOT.parent / "shared" / "mocap"
-sys.path.insert(0, str(ROOT))
+from stylecomp.core.decompose import StyleDecomposition
+from stylecomp.core.features import FeatureSpace
+from stylecomp.core.resample import resample
+from stylecomp.core.samples import generate
+from stylecomp.io.bvh import load_motion
 
-from stylecomp.core.decompose import StyleDecomposition  # noqa: E402
-from stylecomp.core.features import FeatureSpace  # noqa: E402
-from stylecomp.core.resample import resample  # noqa: E402
-from stylecomp.core.samples import generate  # noqa: E402
-from stylecomp.io.bvh import load_motion  # noqa: E402
+sys.path.insert(0, str(ROOT / "tests"))
+from long_takes import long_take  # noqa: E402
 
 FRAMES = 300
+COLUMNS = ["case", "rep", "frames", "D", "k", "features ms", "FastICA ms (iter)", "fit ms", "fit CPU ms",
+           "fit / FastICA", "target"]
 
 
-def cases() -> list[tuple[str, object, object]]:
+def pairs() -> list[tuple[str, object, object]]:
     out = [("samples walk+sneak", generate("walk"), generate("sneak"))]
     if MOCAP.is_dir():
         cmu1, cmu2 = load_motion(MOCAP / "cmu_131_01.bvh"), load_motion(MOCAP / "cmu_131_02.bvh")
         out.append(("CMU 131_01+02 at 120 fps", cmu1[:FRAMES], cmu2[:FRAMES]))
         out.append(("CMU 131_01+02 at 30 fps", resample(cmu1, 30)[:FRAMES], resample(cmu2, 30)[:FRAMES]))
-        out.append(("Bandai walk proud+old", load_motion(MOCAP / "bandai1_walk_proud_001.bvh")[:FRAMES],
-                    load_motion(MOCAP / "bandai1_walk_old_001.bvh")[:FRAMES]))
+        out.append(bandai_pair())
     return out
 
 
-def timed(fn, repeat: int) -> tuple[float, float, float]:
-    """(median wall, best wall, median CPU) time of ``fn`` in milliseconds, after a warm-up.
-
-    The fit runs on one thread, so its CPU time is what it would take on an idle core; on a
-    machine shared with other work the wall times are that plus waiting.
-    """
-    fn()  # warm caches and lazy imports
-    wall, cpu = [], []
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    return 1e3 * statistics.median(wall), 1e3 * min(wall), 1e3 * statistics.median(cpu)
+def bandai_pair() -> tuple[str, object, object]:
+    return ("Bandai walk proud+old", load_motion(MOCAP / "bandai1_walk_proud_001.bvh")[:FRAMES],
+            load_motion(MOCAP / "bandai1_walk_old_001.bvh")[:FRAMES])
 
 
-def measure(label, a, b, representation: str, k: int, repeat: int) -> dict:
+def plain_fastica(X: np.ndarray, k: int) -> int:
+    """One plain scikit-learn fit of ``X``; its iteration count."""
+    ica = FastICA(k, whiten="unit-variance", random_state=0, max_iter=1000, tol=1e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        ica.fit_transform(X)
+    return int(ica.n_iter_)
+
+
+def measure_row(label: str, a, b, representation: str, k: int, repeat: int, target: str = "") -> tuple[list, float]:
+    """A table row for one fit, and the fit's median wall time in seconds."""
     d = StyleDecomposition(n_components=k, representation=representation).fit(a, b)
     X = np.concatenate([d.X_a_, d.X_b_])
-    plain_iter = []
-
-    def features():
-        FeatureSpace(representation).fit_encode([a, b])
-
-    def plain():
-        ica = FastICA(k, whiten="unit-variance", random_state=0, max_iter=1000, tol=1e-4)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            ica.fit_transform(X)
-        plain_iter.append(ica.n_iter_)
-
-    def fit():
-        StyleDecomposition(n_components=k, representation=representation).fit(a, b)
-
-    row = {"case": label, "rep": representation, "frames": f"{a.num_frames}+{b.num_frames}",
-           "D": X.shape[1], "k": d.n_components_, "n_iter": d.n_iter_}
+    iters = plain_fastica(X, d.n_components_)
     # Both sides with BLAS on one thread, as the fit itself runs; the features use no BLAS.
     with threadpool_limits(limits=1, user_api="blas"):
-        row["features"] = timed(features, repeat)[0]
-        row["fastica"] = timed(plain, repeat)[0]
-    row["plain_iter"] = plain_iter[0]
-    row["fit"], row["best"], row["cpu"] = timed(fit, repeat)
-    row["ratio"] = row["fit"] / row["fastica"]
-    return row
+        features = measure(lambda: FeatureSpace(representation).fit_encode([a, b]), repeat)
+        plain = measure(lambda: plain_fastica(X, d.n_components_), repeat)
+    fit = measure(lambda: StyleDecomposition(n_components=k, representation=representation).fit(a, b), repeat)
+    row = [label, representation, f"{a.num_frames}+{b.num_frames}", X.shape[1], d.n_components_,
+           features.wall.ms(), f"{plain.wall.ms()} ({iters})", fit.wall.ms(), f"{fit.cpu.median * 1e3:.1f}",
+           ratio(fit.wall.median, plain.wall.median), target]
+    return row, fit.wall.median
+
+
+def representations(repeat: int) -> Table:
+    def body(t: Table) -> None:
+        worst = 0.0
+        for label, a, b in pairs():
+            for rep in ("points", "quaternions", "euler"):
+                row, wall = measure_row(label, a, b, rep, 5, repeat, "< 50 ms" if rep == "points" else "")
+                t.rows.append(row)
+                if rep == "points":
+                    worst = max(worst, wall)
+        t.notes.append(f"Target 2 x 300 frames, k = 5 (points) < 50 ms: slowest median {worst * 1e3:.1f} ms, "
+                       + ("met." if worst < 0.05 else "missed."))
+        t.notes.append("The paper (section 5, 2006 hardware): decomposition in less than 5 s.")
+
+    return sectioned("decompose", "Decomposition by representation (2 x 300 frames, k = 5)", COLUMNS, body)
+
+
+def by_k(repeat: int) -> Table:
+    def body(t: Table) -> None:
+        if not MOCAP.is_dir():
+            t.notes.append("not measured: no shared clips")
+            return
+        label, a, b = bandai_pair()
+        for k in range(2, 11):
+            t.rows.append(measure_row(label, a, b, "points", k, repeat)[0])
+
+    return sectioned("decompose_k", "Decomposition by number of components (Bandai walk proud + old)",
+                     COLUMNS, body)
+
+
+def by_length(repeat: int, lengths: tuple[int, ...]) -> Table:
+    def body(t: Table) -> None:
+        if not MOCAP.is_dir():
+            t.notes.append("not measured: no shared clips")
+            return
+        one, two = load_motion(MOCAP / "cmu_131_01.bvh"), load_motion(MOCAP / "cmu_131_02.bvh")
+        for n in lengths:
+            a, b = long_take(one, n, seed=1), long_take(two, n, seed=2)
+            runs = repeat if n <= 3000 else max(3, repeat // 3)
+            t.rows.append(measure_row(f"CMU 131 takes, {n:,} frames", a, b, "points", 5, runs)[0])
+        t.notes.append("The takes repeat each clip with tempo, amplitude and heading perturbed "
+                       "(tests/long_takes.py); fewer runs above 3,000 frames.")
+
+    return sectioned("decompose_len", "Decomposition by clip length (CMU 131 takes at 120 fps, k = 5)",
+                     COLUMNS, body)
+
+
+def tables(repeat: int = 9, quick: bool = False) -> list[Table]:
+    lengths = (300, 3000) if quick else (300, 1000, 3000, 12_000)
+    return [representations(repeat), by_k(repeat), by_length(repeat, lengths)]
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--repeat", type=int, default=15)
-    parser.add_argument("-k", type=int, default=5)
+    parser.add_argument("--repeat", type=int, default=9)
+    parser.add_argument("--quick", action="store_true", help="shorter lengths")
     args = parser.parse_args(argv)
-    rows = []
-    for label, a, b in cases():
-        for rep in ("points", "quaternions", "euler"):
-            rows.append(measure(label, a, b, rep, args.k, args.repeat))
-    head = (f"{'case':26} {'rep':11} {'frames':>9} {'D':>4} {'k':>2} {'features':>9} {'FastICA':>8} "
-            f"{'iter':>5} {'fit':>8} {'best':>8} {'CPU':>8} {'iter':>5} {'fit/FastICA':>11}")
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        print(f"{r['case']:26} {r['rep']:11} {r['frames']:>9} {r['D']:>4} {r['k']:>2} "
-              f"{r['features']:7.1f}ms {r['fastica']:6.1f}ms {r['plain_iter']:>5} {r['fit']:6.1f}ms "
-              f"{r['best']:6.1f}ms {r['cpu']:6.1f}ms {r['n_iter']:>5} {r['ratio']:11.1f}")
-    big = [r for r in rows if r["frames"].startswith(f"{FRAMES}+")]
-    if big:
-        worst = max(big, key=lambda r: r["cpu"])
-        print(f"\nslowest ~2 x {FRAMES}-frame fit: {worst['cpu']:.1f} ms CPU, {worst['fit']:.1f} ms wall median, "
-              f"{worst['best']:.1f} ms wall best ({worst['case']}, {worst['rep']}; target < 50 ms)")
+    for table in tables(args.repeat, args.quick):
+        print_table(table)
     return 0
 
 
