@@ -234,7 +234,7 @@ class StyleDecomposition:
         n_a = len(self.X_a_)
         self.mean_ = X.mean(axis=0)
         centred = X - self.mean_
-        total = float(np.sum(centred**2))
+        total = float(np.einsum("ij,ij->", centred, centred))  # no squared copy of the data
         if X.shape[1] == 0 or total <= 0.0:
             raise StylecompError("neither clip moves: every column of the data is constant")
         with _single_blas_thread():

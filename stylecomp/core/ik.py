@@ -102,6 +102,17 @@ def _joint_major(a: np.ndarray, frames: int) -> np.ndarray:
     return np.ascontiguousarray(a.transpose(1, 0, 2))
 
 
+def _unit(q: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) made unit length in place, a zero one the identity (as
+    :func:`~stylecomp.core.quat.qnormalize`, without its three full-size temporaries: on a
+    long take each is tens of megabytes to fault in)."""
+    norm = np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
+    zero = ~(norm[..., 0] > 0)
+    np.divide(q, norm, out=q, where=~zero[..., None])
+    q[zero] = IDENTITY
+    return q
+
+
 def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """The rotation (F, 4) that best turns vectors ``current`` onto ``goal`` (F, K, 3).
 
@@ -240,7 +251,7 @@ def positions_to_rotations(
         end_sites = _check_points(end_sites, len(sk.end_parents), "End Site targets")
         if len(end_sites) != frames:
             raise StylecompError(f"End Site targets have {len(end_sites)} frames, joint targets {frames}")
-    ref_rot = _joint_major(qnormalize(reference.rotations), frames)
+    ref_rot = _unit(_joint_major(reference.rotations, frames))
     trans = _joint_major(reference.translations, frames).copy()
     goal = {"joint": _joint_major(targets, frames)}
     if end_sites is not None:
