@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 
 from .errors import StylecompError
 from .motion import Motion
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot
 from .skeleton import Skeleton
 from .trajectory import find_translation_joint
 
