@@ -433,14 +433,23 @@ class MainWindow(QMainWindow):
 
     def export_gif(self, key: ViewKey, path: str | os.PathLike, wait: bool = False) -> None:
         """Write an animated GIF preview of one viewport's clip (rendered in a worker)."""
-        from stylecomp.render import export_animation
-
         tile = self.grid.tiles[key]
         points, parents, colour = self._tile_points(key), self._parents(key), tile.colour
         # A GIF plays at most 50 fps: keep every n-th frame of a 120 fps clip.
         fps = self.session.base_motion("a").fps
         step = max(1, int(np.ceil(fps / GIF_FPS)))
-        self._write(lambda: export_animation(points[::step], parents, path, fps / step, colour=colour), wait)
+        self._write(lambda: self._write_gif(points[::step], parents, path, fps / step, colour), wait)
+
+    @staticmethod
+    def _write_gif(points, parents, path, fps, colour):
+        """Render to a hidden file beside ``path`` and rename it over, so a failed or killed
+        export leaves an existing preview as it was."""
+        from stylecomp.io.files import replacing
+        from stylecomp.render import export_animation
+
+        with replacing(path, keep_suffix=True) as tmp:
+            export_animation(points, parents, tmp, fps, colour=colour)
+        return path
 
     def _gif_dialog(self, key: ViewKey) -> None:
         tile = self.grid.tiles[key]

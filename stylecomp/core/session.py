@@ -813,7 +813,10 @@ class EditSession:
             raise StylecompError(f"{path}: is a source clip; save the session under another name")
         text = json.dumps(self._project_dict(path.resolve().parent), indent=2)
         tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(text + "\n", encoding="utf-8")
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(text + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())  # the rename must not reach the disk before the data
         os.replace(tmp, path)  # atomic: a crash mid-write never leaves half a project
         self._project_path = path
         self._mark_clean()
