@@ -40,6 +40,10 @@ from .trajectory import (
 )
 
 
+# Frames per block of the measures that would otherwise build several (F, J, 3) temporaries.
+_BLOCK = 4096
+
+
 def bone_length_error(result: Motion, base: Motion, joint: int) -> float:
     """Largest relative change of a bone length in ``joint``'s subtree (0 = exact)."""
     p_r = forward_kinematics(result)[0]
@@ -54,8 +58,7 @@ def _bone_error(p_r: np.ndarray, p_b: np.ndarray, skeleton, joint: int) -> float
     if len(kids) == 0 or len(p_r) == 0:
         return 0.0
     par = skeleton.parents[kids]
-    l_r = np.linalg.norm(p_r[:, kids] - p_r[:, par], axis=-1)
-    l_b = np.linalg.norm(p_b[:, kids] - p_b[:, par], axis=-1)
+    l_r, l_b = _bone_lengths(p_r, kids, par), _bone_lengths(p_b, kids, par)
     scale = max(float(l_b.max()), 1e-12)
     real = l_b > 1e-6 * scale  # zero-length bones have no relative error
     if not real.any():
@@ -63,12 +66,32 @@ def _bone_error(p_r: np.ndarray, p_b: np.ndarray, skeleton, joint: int) -> float
     return float(np.max(np.abs(l_r[real] - l_b[real]) / l_b[real]))
 
 
+def _bone_lengths(p: np.ndarray, kids: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """Lengths (F, K) of the bones from ``parents`` to ``kids`` in positions ``p`` (F, J, 3).
+
+    A block of frames at a time: the (F, K, 3) differences of a long take would be a few
+    full-size temporaries, each tens of megabytes to fault in.
+    """
+    out = np.empty((len(p), len(kids)))
+    for start in range(0, len(p), _BLOCK):
+        rows = slice(start, start + _BLOCK)
+        d = p[rows, kids] - p[rows, parents]
+        out[rows] = np.sqrt(np.einsum("fkc,fkc->fk", d, d))
+    return out
+
+
 def jerk(positions: np.ndarray, frame_time: float) -> float:
     """Mean magnitude of the third derivative of positions (F, P, 3), units / s^3."""
     if len(positions) < 4:
         return 0.0
-    d3 = np.diff(positions, n=3, axis=0) / frame_time**3
-    return float(np.mean(np.linalg.norm(d3, axis=-1)))
+    n = len(positions) - 3
+    if n * positions.shape[1] == 0:
+        return 0.0
+    total = 0.0
+    for start in range(0, n, _BLOCK):  # blocks of frames, overlapping by the three a difference needs
+        d3 = np.diff(positions[start:min(start + _BLOCK, n) + 3], n=3, axis=0)
+        total += float(np.sqrt(np.einsum("fpc,fpc->fp", d3, d3)).sum())
+    return total / (n * positions.shape[1]) / frame_time**3
 
 
 def foot_skating(positions: np.ndarray, mask: np.ndarray, frame_time: float, up: str = "y") -> float:
