@@ -324,11 +324,11 @@ class FeatureSpace:
         if not need_motion:
             root = measure_root_motion(motion, self.translation_joint_, self.up, heading=True, fk=fk)
             try:
-                return (None, root), in_place_points(motion.skeleton, root, points)
+                return (None, root), in_place_points(motion.skeleton, root, points, overwrite=True)
             except ValueError:
                 pass  # joints beside the body: they are computed on the root-removed motion
         m_rr, root = self._remove_root(motion, fk)
-        return (m_rr, root), in_place_points(m_rr, root, points)
+        return (m_rr, root), in_place_points(m_rr, root, points, overwrite=True)
 
     def _encode_full(self, m_rr: Motion, every_point: np.ndarray | None = None) -> np.ndarray:
         """All columns, constant ones included; ``every_point`` is ``world_positions`` of

@@ -514,10 +514,11 @@ def _turn_about_up(v: np.ndarray, angle: np.ndarray, up: UpAxis) -> np.ndarray:
     return out
 
 
-def to_root_frame(points: np.ndarray, root: RootMotion) -> np.ndarray:
+def to_root_frame(points: np.ndarray, root: RootMotion, out: np.ndarray | None = None) -> np.ndarray:
     """Points (F, P, 3) moved as :func:`remove_root_motion` moves the translation joint's
-    subtree: ``turn * (p - path)`` on each frame, ``turn`` the heading undone."""
-    out = np.empty(points.shape)
+    subtree: ``turn * (p - path)`` on each frame, ``turn`` the heading undone; into ``out``
+    (which may be ``points`` itself) when given."""
+    out = np.empty(points.shape) if out is None else out
     for start in range(0, len(points), 4096):  # blocks that stay in cache: twice as fast
         f = slice(start, start + 4096)
         out[f] = _turn_about_up(points[f] - root.path[f, None], -root.heading[f], root.up)
@@ -533,7 +534,8 @@ def _inside(sk: Skeleton, joint: int, end_sites: bool) -> np.ndarray:
     return np.concatenate([inside, inside[sk.end_parents]]) if end_sites else inside
 
 
-def in_place_points(in_place: Motion | Skeleton, root: RootMotion, points: np.ndarray) -> np.ndarray:
+def in_place_points(in_place: Motion | Skeleton, root: RootMotion, points: np.ndarray,
+                    overwrite: bool = False) -> np.ndarray:
     """World points of a root-removed motion, from the points of the motion it came from.
 
     :func:`remove_root_motion` moves the translation joint's subtree rigidly (``turn * (p -
@@ -552,6 +554,8 @@ def in_place_points(in_place: Motion | Skeleton, root: RootMotion, points: np.nd
         What was removed.
     points : ndarray of shape (F, J, 3) or (F, J + E, 3)
         ``world_positions(motion)`` of the original motion, End Sites appended or not.
+    overwrite : bool
+        Write the result into ``points`` (a long take's points are tens of megabytes).
 
     Returns
     -------
@@ -565,14 +569,14 @@ def in_place_points(in_place: Motion | Skeleton, root: RootMotion, points: np.nd
     """
     sk = in_place if isinstance(in_place, Skeleton) else in_place.skeleton
     j = sk.num_joints
-    out = to_root_frame(points, root)
     outside = np.flatnonzero(~_inside(sk, root.joint, points.shape[1] > j))
     joints, ends = outside[outside < j], outside[outside >= j] - j
-    above = set(ancestors(sk, root.joint))
-    if len(ends) == 0 and above.issuperset(joints.tolist()):
-        out[:, joints] = rest_positions(sk)[joints]  # remove_root_motion rests them
-    elif isinstance(in_place, Skeleton):
+    at_rest = len(ends) == 0 and set(ancestors(sk, root.joint)).issuperset(joints.tolist())
+    if isinstance(in_place, Skeleton) and not at_rest:
         raise ValueError("joints outside the translation joint's subtree need the root-removed motion")
+    out = to_root_frame(points, root, out=points if overwrite else None)
+    if at_rest:
+        out[:, joints] = rest_positions(sk)[joints]  # remove_root_motion rests them
     else:
         pos, rot = joint_positions(in_place, np.concatenate([joints, sk.end_parents[ends]]))
         n = len(joints)
