@@ -114,3 +114,19 @@ def test_report_measures_in_blocks_match_the_plain_formulas(monkeypatch):
     monkeypatch.setattr(report, "_BLOCK", 16)  # many blocks
     assert jerk(p_r, base.frame_time) == pytest.approx(plain_jerk, rel=1e-12)
     assert _bone_error(p_r, p_b, base.skeleton, 0) == pytest.approx(plain_bones, rel=1e-9)
+
+
+def test_ik_leaves_its_reference_untouched():
+    from stylecomp.core.ik import positions_to_rotations
+
+    walk = walking(frames=40)
+    for reference, targets in ((walk[:1], world_positions(walk[:1])),  # one frame: no transpose copy
+                               (walk[:1], world_positions(walk)),      # a reference broadcast
+                               (walk, world_positions(walk))):
+        before = reference.with_arrays(rotations=reference.rotations * 2.0,  # not unit length
+                                       translations=reference.translations.copy())
+        kept = before.rotations.copy(), before.translations.copy()
+        solved = positions_to_rotations(targets, before, translation_joint=0)
+        np.testing.assert_array_equal(before.rotations, kept[0])
+        np.testing.assert_array_equal(before.translations, kept[1])
+        np.testing.assert_allclose(world_positions(solved)[:1], targets[:1], atol=1e-6)

@@ -97,9 +97,13 @@ def _check_points(points: np.ndarray, count: int, what: str) -> np.ndarray:
 
 
 def _joint_major(a: np.ndarray, frames: int) -> np.ndarray:
-    """(F or 1, J, k) -> contiguous (J, F, k), broadcasting a one-frame reference."""
+    """(F or 1, J, k) -> a new contiguous (J, F, k), broadcasting a one-frame reference.
+
+    Always a copy (``np.ascontiguousarray`` would return a one-frame input itself), so the
+    solver may write into it.
+    """
     a = np.broadcast_to(a, (frames,) + a.shape[1:])
-    return np.ascontiguousarray(a.transpose(1, 0, 2))
+    return np.array(a.transpose(1, 0, 2), order="C")
 
 
 def _unit(q: np.ndarray) -> np.ndarray:
@@ -252,12 +256,13 @@ def positions_to_rotations(
         if len(end_sites) != frames:
             raise StylecompError(f"End Site targets have {len(end_sites)} frames, joint targets {frames}")
     ref_rot = _unit(_joint_major(reference.rotations, frames))
-    trans = _joint_major(reference.translations, frames).copy()
+    trans = _joint_major(reference.translations, frames)
     goal = {"joint": _joint_major(targets, frames)}
     if end_sites is not None:
         goal["end"] = _joint_major(end_sites, frames)
     pinned = _pinned_joints(reference, translation_joint)
-    zero = np.linalg.norm(trans, axis=-1).max(axis=1, initial=0.0) <= _ZERO_LENGTH * _scale(sk)
+    size = _ZERO_LENGTH * _scale(sk)
+    zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1, initial=0.0) <= size * size
 
     plan = [_points_below(sk, j, zero, pinned, end_sites is not None) for j in range(sk.num_joints)]
     local = ref_rot.copy()
@@ -293,8 +298,9 @@ def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Flip solved quaternions (J, F, 4) into the reference's hemisphere, then make them
     sign-continuous over frames (as :func:`~stylecomp.core.motion.unroll_quaternions`, in
     place on the joint-major layout)."""
-    local[np.sum(local * reference, axis=-1) < 0] *= -1.0
+    # Dot products by einsum: no (J, F, 4) temporaries, each tens of megabytes on a long take.
+    local[np.einsum("jfc,jfc->jf", local, reference) < 0] *= -1.0
     if local.shape[1] > 1:
-        flips = np.cumsum(np.sum(local[:, 1:] * local[:, :-1], axis=-1) < 0, axis=1) % 2 == 1
+        flips = np.cumsum(np.einsum("jfc,jfc->jf", local[:, 1:], local[:, :-1]) < 0, axis=1) % 2 == 1
         local[:, 1:][flips] *= -1.0
     return local
