@@ -2,7 +2,8 @@
 
 ``stylecomp info`` and ``stylecomp transfer`` run on machines without a display or Qt, and
 their start-up time is mostly imports: neither may pull in Qt, pyqtgraph, moderngl, an image
-library or the editor and renderer packages. ``stylecomp --version`` needs not even numpy.
+library or the editor and renderer packages; ``info`` not even scipy or scikit-learn, and
+``stylecomp --version`` not even numpy.
 Each command runs in a fresh interpreter, which then lists what it imported.
 """
 
@@ -62,7 +63,8 @@ def test_info_imports_no_gui_or_learning(walk_sneak):
     status, modules = _imported("info", str(walk_sneak[0]))
     assert status == 0
     assert _offending(modules) == []
-    assert "sklearn" not in modules  # a summary needs no decomposition
+    # A summary needs no decomposition, and reading a clip no scipy (a quarter of a second).
+    assert "sklearn" not in modules and "scipy" not in modules
 
 
 def test_transfer_imports_no_gui(walk_sneak, tmp_path):

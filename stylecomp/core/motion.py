@@ -23,7 +23,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from .quat import qmul
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
@@ -71,6 +70,10 @@ def quat_to_euler(q: np.ndarray, order: str, reference: np.ndarray | None = None
     nearest the reference, so an unedited motion reproduces its file's angles even where
     they exceed +-180 degrees.
     """
+    # Imported here: reading a clip needs no scipy, and ``scipy.spatial`` (which loads
+    # ``scipy.sparse`` and ``scipy.linalg``) is a quarter of a second of ``stylecomp info``.
+    from scipy.spatial.transform import Rotation
+
     q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
     ang = Rotation.from_quat(q).as_euler(order, degrees=True)
     if reference is not None:
