@@ -94,8 +94,8 @@ def _fk_blocks(motion: Motion, chain: np.ndarray, positions: np.ndarray, rotatio
 
 
 def _unit_rows(q: np.ndarray) -> np.ndarray:
-    """Quaternions (B, J, 4) as unit component rows (4, J, B); a zero one becomes the identity
-    (as scipy's ``Rotation`` would refuse it, and :func:`stylecomp.core.quat.qnormalize` does)."""
+    """Quaternions (B, J, 4) as unit component rows (4, J, B); a zero or non-finite one becomes
+    the identity, as :func:`stylecomp.core.quat.qnormalize` makes it."""
     rows = np.ascontiguousarray(q.transpose(2, 1, 0))
     norm = np.sqrt(rows[0] * rows[0] + rows[1] * rows[1] + rows[2] * rows[2] + rows[3] * rows[3])
     zero = ~(norm > 0)
