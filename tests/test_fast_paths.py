@@ -130,3 +130,4 @@ def test_ik_leaves_its_reference_untouched():
         np.testing.assert_array_equal(before.rotations, kept[0])
         np.testing.assert_array_equal(before.translations, kept[1])
         np.testing.assert_allclose(world_positions(solved)[:1], targets[:1], atol=1e-6)
+

@@ -25,6 +25,8 @@ The solve is one pass over the joints, parents first, vectorised over frames:
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from scipy.spatial.transform import Rotation
 
@@ -66,6 +68,22 @@ def _points_below(
             if np.linalg.norm(sk.end_offsets[e]) > size:
                 items.append((chain, "end", int(e)))
     return items
+
+
+def _plan(sk: Skeleton, zero: np.ndarray, pinned: np.ndarray, ends: bool) -> tuple[list[_Item], ...]:
+    """What every joint aims at (:func:`_points_below` of each), remembered: it depends only on
+    the skeleton's structure and the bone and pin masks, and the editor's slider asks again with
+    the same ones on every move (about a millisecond of a 300-frame solve)."""
+    key = (sk.parents.tobytes(), sk.offsets.tobytes(), sk.end_parents.tobytes(), sk.end_offsets.tobytes())
+    return _cached_plan(sk, key, zero.tobytes(), pinned.tobytes(), ends)
+
+
+@lru_cache(maxsize=32)
+def _cached_plan(sk: Skeleton, key: tuple, zero: bytes, pinned: bytes, ends: bool) -> tuple[list[_Item], ...]:
+    # ``sk`` is hashed by identity; ``key`` holds what the plan reads from it, so a skeleton
+    # changed in place gets a new plan.
+    z, p = np.frombuffer(zero, dtype=bool), np.frombuffer(pinned, dtype=bool)
+    return tuple(_points_below(sk, j, z, p, ends) for j in range(sk.num_joints))
 
 
 def _scale(sk: Skeleton) -> float:
@@ -264,7 +282,7 @@ def positions_to_rotations(
     size = _ZERO_LENGTH * _scale(sk)
     zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1, initial=0.0) <= size * size
 
-    plan = [_points_below(sk, j, zero, pinned, end_sites is not None) for j in range(sk.num_joints)]
+    plan = _plan(sk, zero, pinned, end_sites is not None)
     local = ref_rot.copy()
     # Frames are independent, so they are solved a block at a time: a block's arrays stay in
     # cache through the pass over the joints, which on a long take is twice as fast.
