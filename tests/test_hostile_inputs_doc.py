@@ -1,4 +1,4 @@
-"""docs/hostile-inputs.md points only to tests that exist, and every row but the editor's
+"""docs/hostile-inputs.md points only to tests that exist, and every row
 names at least one."""
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ def _tests_in(path: Path) -> set[str]:
     return {n.name for n in tree.body if isinstance(n, ast.FunctionDef) and n.name.startswith("test_")}
 
 
-def test_every_row_names_a_test_or_is_the_editors():
+def test_every_row_names_a_test():
     rows = _rows()
     assert len(rows) > 40
     for row in rows:
-        assert REFERENCE.search(row) or "**editor**" in row, row
+        assert REFERENCE.search(row), row
 
 
 @pytest.mark.parametrize("path, name", sorted(set(REFERENCE.findall(DOC.read_text(encoding="utf-8")))))
