@@ -6,6 +6,7 @@ See ``app_support`` for the display, the fixtures and why no test blocks on a di
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from app_support import SNEAK, WALK, fitted, make_window, window, xcb  # noqa: F401
 
@@ -101,3 +102,16 @@ def test_opening_other_clips_offers_to_save_the_edits_first(window, tmp_path):
     window.ask_save = lambda: QMessageBox.StandardButton.Discard
     assert window.open_files([samples.sample_path("run"), samples.sample_path("oldwalk")])
     assert window.session.state.path_b.endswith("oldwalk.bvh") and not window.session.modified
+
+
+def test_any_viewport_exports_an_mp4_preview(window, tmp_path):
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    import re
+    import subprocess
+
+    out = tmp_path / "result.mp4"
+    window.export_gif(ViewKey("component", 0), out, wait=True)
+    probe = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(out), "-f", "null", "-"],
+                           capture_output=True, text=True, timeout=60)
+    assert probe.returncode == 0, probe.stderr[-500:]
+    assert re.search(rf"frame=\s*{window.session.num_frames}\b", probe.stderr)  # every frame

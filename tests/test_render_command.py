@@ -120,3 +120,17 @@ def test_real_120fps_clip_plays_in_real_time(mocap_dir, tmp_path):
     _, durations = gif_frames(out)
     assert sum(durations) == pytest.approx(400, abs=40)
     assert len(durations) >= 6
+
+
+def test_render_writes_an_mp4_that_ffmpeg_reads_back(tiny, tmp_path, capsys):
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")  # the "video" extra; in the test extra too
+    import re
+    import subprocess
+
+    out = tmp_path / "tiny.mp4"
+    assert main(["render", str(tiny), "-o", str(out), "--size", "96x64"]) == 0
+    probe = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(out), "-f", "null", "-"],
+                           capture_output=True, text=True, timeout=60)
+    assert probe.returncode == 0, probe.stderr[-500:]
+    assert "96x64" in probe.stderr and " 30 fps" in probe.stderr
+    assert re.search(r"frame=\s*8\b", probe.stderr)  # every frame of the clip, decoded

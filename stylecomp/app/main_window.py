@@ -432,7 +432,8 @@ class MainWindow(QMainWindow):
             self.runner.wait()
 
     def export_gif(self, key: ViewKey, path: str | os.PathLike, wait: bool = False) -> None:
-        """Write an animated GIF preview of one viewport's clip (rendered in a worker)."""
+        """Write an animated preview of one viewport's clip, GIF or MP4 by the suffix of
+        ``path`` (rendered in a worker; MP4 needs the optional imageio-ffmpeg)."""
         tile = self.grid.tiles[key]
         points, parents, colour = self._tile_points(key), self._parents(key), tile.colour
         # A GIF plays at most 50 fps: keep every n-th frame of a 120 fps clip.
@@ -454,9 +455,11 @@ class MainWindow(QMainWindow):
     def _gif_dialog(self, key: ViewKey) -> None:
         tile = self.grid.tiles[key]
         tag = tile.title.text().split("</b>")[0].split("<b>")[-1].replace(" ", "_").replace("'", "")
-        path, _ = QFileDialog.getSaveFileName(self, "Export GIF preview", self._default_name(".gif", tag),
-                                              "Animated GIF (*.gif)")
+        path, chosen = QFileDialog.getSaveFileName(self, "Export preview", self._default_name(".gif", tag),
+                                                   "Animated GIF (*.gif);;MP4 video (*.mp4)")
         if path:
+            if Path(path).suffix.lower() not in (".gif", ".mp4"):
+                path += ".mp4" if "mp4" in chosen else ".gif"
             self.export_gif(key, path)
 
     def closeEvent(self, event) -> None:  # noqa: N802 - Qt override

@@ -103,7 +103,7 @@ class ViewTile(QFrame):
         self.menu_button = QToolButton(self)
         self.menu_button.setText("\u22ef")
         self.menu_button.setAutoRaise(True)
-        self.menu_button.setToolTip("View options: fit, follow, export a GIF preview")
+        self.menu_button.setToolTip("View options: fit, follow, export a GIF or MP4 preview")
         self.menu_button.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
         self.menu_button.setMenu(self._menu())
         header.addWidget(self.menu_button)
@@ -124,7 +124,7 @@ class ViewTile(QFrame):
         self.follow_action = menu.addAction("Follow the character")
         self.follow_action.setCheckable(True)
         self.follow_action.toggled.connect(self.view.set_follow)
-        menu.addAction("Export GIF preview\u2026", lambda: self.gif_requested.emit(self.key))
+        menu.addAction("Export preview (GIF, MP4)\u2026", lambda: self.gif_requested.emit(self.key))
         if self.key.kind == "merge":
             menu.addAction("Remove this merge", lambda: self.remove_requested.emit(self.key))
         return menu
