@@ -9,8 +9,9 @@ Run from the project root (no display needed with xvfb-run)::
 
 Each step sets the next frame on every viewport and waits until the window has composed
 and swapped (every viewport's ``frameSwapped``), so a row's fps is the whole pipeline:
-uploading the poses, drawing, Qt's composition of the 8 widget framebuffers into the
-window, and the swap. ``paint ms`` is the mean time spent inside one viewport's
+uploading the poses, drawing, and presenting each view's native GL window (the viewports
+are native windows sharing one context, so Qt composes no framebuffers; see
+``stylecomp/app/viewport.py``). ``paint ms`` is the mean time spent inside one viewport's
 ``paintGL`` (GL calls are queued there; llvmpipe rasterises when the frame is flushed).
 ``CPU ms / frame`` is this process's CPU time (all its threads, llvmpipe's included; not the
 X server's) per frame: on a machine shared with other work it says what a frame costs

@@ -15,39 +15,12 @@ errors go to ``window.errors`` and the status bar, and the questions the window 
 
 from __future__ import annotations
 
-import atexit
-import os
-import shutil
-import subprocess
-
 import numpy as np
 import pytest
 
-SCREEN = "1600x1000x24"
+from xdisplay import require_display
 
-
-def _start_xvfb() -> str | None:
-    xvfb = shutil.which("Xvfb")
-    if xvfb is None:
-        return None
-    read, write = os.pipe()
-    proc = subprocess.Popen(
-        [xvfb, "-displayfd", str(write), "-screen", "0", SCREEN, "-nolisten", "tcp"],
-        pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )
-    os.close(write)
-    with os.fdopen(read) as pipe:
-        number = pipe.readline().strip()
-    atexit.register(lambda: (proc.terminate(), proc.wait(5)))
-    return f":{number}" if number else None
-
-
-if not os.environ.get("DISPLAY"):
-    _display = _start_xvfb()
-    if _display is None:
-        pytest.skip("no X display and no Xvfb to start one", allow_module_level=True)
-    os.environ["DISPLAY"] = _display
-os.environ["QT_QPA_PLATFORM"] = "xcb"
+require_display("1600x1000x24")
 
 from PySide6.QtCore import QSettings  # noqa: E402
 from PySide6.QtWidgets import QMessageBox  # noqa: E402

@@ -8,42 +8,12 @@ events go to the viewport's native window, as a user's do.
 
 from __future__ import annotations
 
-import atexit
-import os
-import shutil
-import subprocess
-
 import numpy as np
 import pytest
 
+from xdisplay import require_display
 
-def _ensure_display() -> str | None:
-    """A display to run on: the one we have, or a private Xvfb. None when neither exists."""
-    if os.environ.get("DISPLAY"):
-        return os.environ["DISPLAY"]
-    xvfb = shutil.which("Xvfb")
-    if xvfb is None:
-        return None
-    read, write = os.pipe()
-    proc = subprocess.Popen(
-        [xvfb, "-displayfd", str(write), "-screen", "0", "1280x1024x24", "-nolisten", "tcp"],
-        pass_fds=(write,),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    os.close(write)
-    with os.fdopen(read) as pipe:
-        number = pipe.readline().strip()
-    atexit.register(lambda: (proc.terminate(), proc.wait(5)))
-    if not number:
-        return None
-    os.environ["DISPLAY"] = f":{number}"
-    return os.environ["DISPLAY"]
-
-
-if _ensure_display() is None:
-    pytest.skip("no X display and no Xvfb to start one", allow_module_level=True)
-os.environ["QT_QPA_PLATFORM"] = "xcb"
+require_display("1280x1024x24")
 
 from PySide6.QtCore import QEvent, QPoint, QPointF, Qt  # noqa: E402
 from PySide6.QtGui import QMouseEvent, QSurfaceFormat, QWheelEvent  # noqa: E402

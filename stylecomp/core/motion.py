@@ -114,8 +114,21 @@ def _continuous_branch(ang: np.ndarray) -> np.ndarray:
     return out
 
 
+class Timed:
+    """Frame rate and duration, for a clip that has ``frame_time`` and ``num_frames``."""
+
+    @property
+    def fps(self) -> float:
+        return 1.0 / self.frame_time
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first frame to the last."""
+        return max(self.num_frames - 1, 0) * self.frame_time
+
+
 @dataclass(eq=False)
-class Motion:
+class Motion(Timed):
     """A clip: skeleton, frame time and per-frame local transforms.
 
     Parameters
@@ -148,15 +161,6 @@ class Motion:
     @property
     def num_frames(self) -> int:
         return len(self.rotations)
-
-    @property
-    def fps(self) -> float:
-        return 1.0 / self.frame_time
-
-    @property
-    def duration(self) -> float:
-        """Seconds from the first frame to the last."""
-        return max(self.num_frames - 1, 0) * self.frame_time
 
     def __len__(self) -> int:
         return self.num_frames

@@ -52,7 +52,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from stylecomp.core.errors import StylecompError
-from stylecomp.core.motion import Motion
+from stylecomp.core.motion import Motion, Timed
 from stylecomp.core.skeleton import ALL_CHANNELS, Skeleton
 from stylecomp.io.files import write_text_atomic as _write_atomic
 
@@ -115,7 +115,7 @@ class BVHError(StylecompError):
 
 
 @dataclass(eq=False)
-class BVHFile:
+class BVHFile(Timed):
     """A BVH clip in its file layout.
 
     Parameters
@@ -147,14 +147,6 @@ class BVHFile:
     def num_frames(self) -> int:
         return len(self.values)
 
-    @property
-    def fps(self) -> float:
-        return 1.0 / self.frame_time
-
-    @property
-    def duration(self) -> float:
-        """Seconds from the first frame to the last."""
-        return max(self.num_frames - 1, 0) * self.frame_time
 
     def to_motion(self) -> Motion:
         """The clip as a :class:`Motion` (quaternions and local translations)."""

@@ -97,31 +97,9 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> None:
         ``filename`` is ``path`` and its ``strerror`` says why and that an existing file is
         unchanged; no temporary file is left behind.
     """
-    target = os.path.realpath(path)
-    folder, name = os.path.split(target)
-    existed = os.path.isfile(target)
-    mode = os.stat(target).st_mode & 0o777 if existed else _new_file_mode()
-    try:
-        fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{name}.", suffix=".tmp")
-    except OSError as exc:
-        raise _write_error(exc, path, folder, existed) from None
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
+    with replacing(path) as tmp:
+        with os.fdopen(os.open(tmp, os.O_WRONLY | os.O_TRUNC), "w", encoding="utf-8", newline="\n") as f:
             f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, mode)  # by path: os.fchmod is missing on Windows before Python 3.13
-        os.replace(tmp, target)
-    except BaseException as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        if isinstance(exc, OSError):
-            raise _write_error(exc, path, folder, existed) from None
-        raise
-    _sync_folder(folder)
-    _remove_stale(folder, name)
 
 
 @contextmanager
