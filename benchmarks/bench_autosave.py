@@ -28,9 +28,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from stylecomp.core import samples  # noqa: E402
-from stylecomp.core.autosave import AutosaveStore  # noqa: E402
-from stylecomp.core.session import EditSession  # noqa: E402
+from stylecomp import samples  # noqa: E402
+from stylecomp.session.autosave import AutosaveStore  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
 from stylecomp.io import bvh  # noqa: E402
 
 

@@ -43,7 +43,7 @@ from threadpoolctl import threadpool_limits
 from stylecomp.core.decompose import StyleDecomposition
 from stylecomp.core.features import FeatureSpace
 from stylecomp.core.resample import resample
-from stylecomp.core.samples import generate
+from stylecomp.samples import generate
 from stylecomp.io.bvh import load_motion
 
 sys.path.insert(0, str(ROOT / "tests"))

@@ -40,8 +40,8 @@ from PySide6.QtWidgets import QApplication, QMessageBox  # noqa: E402
 from stylecomp.app.main_window import MainWindow  # noqa: E402
 from stylecomp.app.theme import apply_theme  # noqa: E402
 from stylecomp.app.viewport import configure_gl  # noqa: E402
-from stylecomp.core import samples  # noqa: E402
-from stylecomp.core.session import EditSession  # noqa: E402
+from stylecomp import samples  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
 from stylecomp.io import bvh  # noqa: E402
 
 VIEWPORTS = 8

@@ -31,7 +31,7 @@ from _harness import MOCAP, Table, measure, print_table, sectioned
 
 from stylecomp.core.dtw import dof_signal, dtw_path, warp_features
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
-from stylecomp.core.samples import generate
+from stylecomp.samples import generate
 from stylecomp.io.bvh import load_motion
 
 FRAMES = 300

@@ -50,7 +50,7 @@ def clip() -> tuple[np.ndarray, np.ndarray, str]:
 
         motion, name = load_motion(MOCAP / "bandai1_walk_normal_001.bvh"), "Bandai walk (27 points)"
     else:
-        from stylecomp.core.samples import generate
+        from stylecomp.samples import generate
 
         motion, name = generate("walk"), "sample walk"
     pts = world_positions(motion, end_sites=True)

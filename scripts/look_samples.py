@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
-from stylecomp.core import samples
+from stylecomp import samples
 from stylecomp.core.kinematics import point_parents, world_positions
 
 ROOT = Path(__file__).resolve().parents[1]

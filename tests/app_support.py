@@ -28,8 +28,8 @@ from PySide6.QtWidgets import QMessageBox  # noqa: E402
 from stylecomp.app.main_window import MainWindow  # noqa: E402
 from stylecomp.app.theme import apply_theme  # noqa: E402
 from stylecomp.app.viewport import configure_gl  # noqa: E402
-from stylecomp.core import samples  # noqa: E402
-from stylecomp.core.session import EditSession  # noqa: E402
+from stylecomp import samples  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
 from stylecomp.io import bvh  # noqa: E402
 from stylecomp.render import PALETTE  # noqa: E402
 

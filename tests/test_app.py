@@ -13,7 +13,7 @@ from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtTest import QTest  # noqa: E402
 
 from stylecomp.app.viewgrid import ViewGrid, ViewKey  # noqa: E402
-from stylecomp.core.session import EditSession  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
 from stylecomp.render import PALETTE  # noqa: E402
 
 

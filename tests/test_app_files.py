@@ -15,7 +15,7 @@ from PySide6.QtGui import QDropEvent  # noqa: E402
 
 from stylecomp import cli  # noqa: E402
 from stylecomp.app.viewgrid import ViewKey  # noqa: E402
-from stylecomp.core import samples  # noqa: E402
+from stylecomp import samples  # noqa: E402
 
 
 def test_a_bad_file_shows_its_line_and_the_window_stays_usable(window, tmp_path):

@@ -24,8 +24,8 @@ from stylecomp.app import recovery  # noqa: E402
 from stylecomp.app.main_window import MainWindow  # noqa: E402
 from stylecomp.app.viewgrid import ViewKey  # noqa: E402
 from stylecomp.app.viewport import SkeletonViewport  # noqa: E402
-from stylecomp.core.autosave import AutosaveStore  # noqa: E402
-from stylecomp.core.session import EditSession  # noqa: E402
+from stylecomp.session.autosave import AutosaveStore  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
 from stylecomp.io import bvh, files  # noqa: E402
 
 Button = QMessageBox.StandardButton

@@ -19,10 +19,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stylecomp.core import autosave, samples
-from stylecomp.core.autosave import AutosaveStore, Recovery, state_dir
+from stylecomp import samples
+from stylecomp.session import autosave
+from stylecomp.session.autosave import AutosaveStore, Recovery, state_dir
 from stylecomp.core.errors import StylecompError
-from stylecomp.core.session import EditSession
+from stylecomp.session import EditSession
 from stylecomp.io import bvh
 
 WALK, SNEAK = samples.sample_path("walk"), samples.sample_path("sneak")
@@ -141,9 +142,9 @@ def test_two_editors_keep_separate_autosaves_and_never_recover_each_other(sessio
 def test_an_editor_killed_with_sigkill_leaves_its_work_to_the_next(tmp_path):
     script = (
         "import sys\n"
-        "from stylecomp.core import samples\n"
-        "from stylecomp.core.autosave import AutosaveStore\n"
-        "from stylecomp.core.session import EditSession\n"
+        "from stylecomp import samples\n"
+        "from stylecomp.session.autosave import AutosaveStore\n"
+        "from stylecomp.session import EditSession\n"
         "from stylecomp.io import bvh\n"
         "s = EditSession(bvh)\n"
         "s.open_clips(samples.sample_path('walk'), samples.sample_path('sneak'))\n"

@@ -13,7 +13,7 @@ import pytest
 
 from stylecomp.cli import main
 from stylecomp.core.kinematics import forward_kinematics
-from stylecomp.core.samples import sample_path
+from stylecomp.samples import sample_path
 from stylecomp.io.bvh import load_motion
 
 BAD_BVH = "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition\n}\n"

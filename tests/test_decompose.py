@@ -238,7 +238,7 @@ def test_the_walk_sneak_style_component_lowers_the_hips():
 
 
 def test_generated_samples_walk_and_sneak():
-    from stylecomp.core.samples import sample_path
+    from stylecomp.samples import sample_path
     from stylecomp.io.bvh import load_motion
 
     walk, sneak = load_motion(sample_path("walk")), load_motion(sample_path("sneak"))

@@ -26,7 +26,7 @@ from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
 from stylecomp.core.pipeline import MAX_AMOUNT, LiveScale, LiveTransfer, TransferSettings, transfer
-from stylecomp.core.samples import sample_path
+from stylecomp.samples import sample_path
 from stylecomp.core.skeleton import Skeleton
 from stylecomp.io.bvh import load_motion, read_bvh, save_motion
 

@@ -11,7 +11,7 @@ import pytest
 from stylecomp.core.dtw import dtw_path, style_time_from_path, time_warp, warp_dof_names
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.quat import qfrom_axis_angle, qmul, qrot
-from stylecomp.core.samples import GAITS, generate
+from stylecomp.samples import GAITS, generate
 
 
 def _brute_force_cost(x: np.ndarray, y: np.ndarray) -> float:

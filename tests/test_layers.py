@@ -19,7 +19,10 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "stylecomp"
 
 FORBIDDEN = {
-    "core": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.io"},
+    "core": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.io",
+             "stylecomp.session", "stylecomp.samples"},
+    "session": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.commands"},
+    "samples": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.session"},
     "io": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render"},
     "render": {"PySide6", "pyqtgraph", "stylecomp.app"},
 }
@@ -84,7 +87,7 @@ def _run_without_gui(code: str) -> subprocess.CompletedProcess:
 def test_every_core_and_io_module_imports_without_qt_or_gl():
     modules = sorted(
         ".".join(p.relative_to(PACKAGE.parent).with_suffix("").parts)
-        for layer in ("core", "io")
+        for layer in ("core", "io", "session", "samples")
         for p in (PACKAGE / layer).rglob("*.py")
         if p.name != "__init__.py"
     )

@@ -14,7 +14,7 @@ from stylecomp.core.kinematics import forward_kinematics
 from stylecomp.core.pipeline import (
     LiveScale, LiveTransfer, TransferSettings, decompose_pair, scale_style, transfer,
 )
-from stylecomp.core.samples import generate
+from stylecomp.samples import generate
 from stylecomp.core.trajectory import ground_path
 
 

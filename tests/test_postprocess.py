@@ -17,7 +17,7 @@ from stylecomp.core.kinematics import forward_kinematics
 from stylecomp.core.postprocess import apply_mask, body_mask, lowpass
 from stylecomp.core.quat import qfrom_axis_angle, qmul, qrot
 from stylecomp.core.report import bone_length_error, foot_skating
-from stylecomp.core.samples import generate
+from stylecomp.samples import generate
 
 MOCAP = Path(__file__).resolve().parents[1].parent / "shared" / "mocap"
 

@@ -16,7 +16,8 @@ from scipy.spatial.transform import Rotation
 
 from stylecomp import cli
 from stylecomp.commands import samples as samples_command
-from stylecomp.core import samples
+from stylecomp import samples
+from stylecomp.samples import generator
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.io.bvh import load_motion, read_bvh
@@ -73,9 +74,10 @@ def test_committed_files_are_exactly_what_the_generator_writes(tmp_path):
     written = samples_command.write_samples(tmp_path)
     assert [p.name for p in written] == [f"{n}.bvh" for n in samples.SAMPLES]
     for path in written:
-        assert path.read_bytes() == (SAMPLE_DIR / path.name).read_bytes(), (
-            f"{path.name} is stale: run 'stylecomp samples' and commit data/samples"
-        )
+        for folder in (SAMPLE_DIR, samples.package_dir()):
+            assert path.read_bytes() == (folder / path.name).read_bytes(), (
+                f"{folder / path.name} is stale: run 'stylecomp samples' and commit both copies"
+            )
 
 
 def test_generation_is_deterministic():
@@ -316,7 +318,7 @@ def test_two_bone_ik_reaches_reachable_targets_with_the_knee_towards_the_pole():
     direction /= np.linalg.norm(direction, axis=1, keepdims=True)
     ankle = hip + direction * rng.uniform(5.0, 0.97 * 80.0, size=(200, 1))
     pole = rng.normal(size=(200, 3))
-    thigh, shin, stretch = samples.two_bone_ik(hip, ankle, pole, 41.0, 39.0)
+    thigh, shin, stretch = generator.two_bone_ik(hip, ankle, pole, 41.0, 39.0)
     knee = hip + thigh.apply([0.0, -41.0, 0.0])
     end = knee + shin.apply([0.0, -39.0, 0.0])
     assert np.allclose(end, ankle, atol=1e-9)
@@ -333,7 +335,7 @@ def test_two_bone_ik_eases_towards_straight_out_of_reach():
     hip = np.zeros((3, 3))
     ankle = np.array([[0.0, -81.0, 0.0], [0.0, -90.0, 0.0], [0.0, -200.0, 0.0]])
     pole = np.tile([0.0, 0.0, 1.0], (3, 1))
-    thigh, shin, stretch = samples.two_bone_ik(hip, ankle, pole, 40.0, 40.0)
+    thigh, shin, stretch = generator.two_bone_ik(hip, ankle, pole, 40.0, 40.0)
     end = thigh.apply([0.0, -40.0, 0.0]) + shin.apply([0.0, -40.0, 0.0])
     assert np.allclose(stretch, [81 / 80, 90 / 80, 200 / 80])
     reach = -end[:, 1]
@@ -345,13 +347,14 @@ def test_two_bone_ik_eases_towards_straight_out_of_reach():
 @pytest.mark.parametrize("name", samples.SAMPLES)
 def test_sample_path_finds_the_bundled_file(name):
     path = samples.sample_path(name)
-    assert path == SAMPLE_DIR.resolve() / f"{name}.bvh" and path.is_file()
+    assert path == samples.package_dir() / f"{name}.bvh" and path.is_file()
+    assert path.read_bytes() == (SAMPLE_DIR / f"{name}.bvh").read_bytes()
 
 
 def test_sample_path_errors_name_the_problem(monkeypatch, tmp_path):
     with pytest.raises(StylecompError, match="no sample clip named 'skip'"):
         samples.sample_path("skip")
-    monkeypatch.setattr(samples, "samples_dir", lambda: tmp_path / "data" / "samples")
+    monkeypatch.setattr(samples, "package_dir", lambda: tmp_path / "clips")
     with pytest.raises(StylecompError, match=r"bundled sample 'walk' not found at .*walk\.bvh"):
         samples.sample_path("walk")
 
@@ -371,13 +374,15 @@ def test_cli_writes_and_checks_samples(tmp_path, capsys):
 
 def test_cli_checks_the_committed_samples(capsys):
     assert cli.main(["samples", "--check"]) == 0
-    assert "4 sample file(s)" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "4 sample file(s)" in out and str(samples.package_dir()) in out and str(SAMPLE_DIR) in out
 
 
 def test_cli_refuses_a_default_folder_outside_a_source_tree(monkeypatch, tmp_path, capsys):
-    fake = tmp_path / "site-packages" / "data" / "samples"
+    fake = tmp_path / "site-packages" / "stylecomp" / "samples" / "clips"
     fake.mkdir(parents=True)
-    monkeypatch.setattr(samples, "samples_dir", lambda: fake)
+    monkeypatch.setattr(samples, "package_dir", lambda: fake)
+    monkeypatch.setattr(samples, "source_tree_dir", lambda: None)
     assert cli.main(["samples"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "pass --out DIR" in err

@@ -16,7 +16,7 @@ import pytest
 from stylecomp import cli
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
-from stylecomp.core.session import EditSession, EditState, Events
+from stylecomp.session import EditSession, EditState, Events
 from stylecomp.io import bvh
 
 MOCAP = Path(__file__).resolve().parents[1].parent / "shared" / "mocap"
@@ -311,7 +311,7 @@ def test_a_saved_session_reopens_to_the_same_result(session, tmp_path):
 
 def test_project_files_name_clips_relative_to_themselves(session, tmp_path):
     folder = MOCAP.parent / "nonexistent-subfolder"
-    data = session._project_dict(folder.resolve())
+    data = session.project_data(folder)
     assert data["clips"]["a"]["path"] == "../mocap/" + CLIP_A.name
     project = tmp_path / "p.stylecomp"
     session.save_project(project)
@@ -397,7 +397,7 @@ def test_a_worker_can_build_the_new_fits_transfers_for_the_gui_thread(fitted, mo
     request = s.fit_request()
     prepared = EditSession.prepare_results(request, decomp)
     assert len(prepared) == 2  # both directions, with the suggested components
-    import stylecomp.core.session as module
+    import stylecomp.session.model as module
 
     def no_build(*_args):
         raise AssertionError("the GUI thread rebuilt a prepared transfer")

@@ -1,4 +1,4 @@
-"""The Qt editor: thin widgets over :class:`stylecomp.core.session.EditSession`.
+"""The Qt editor: thin widgets over :class:`stylecomp.session.EditSession`.
 
 Only this package imports Qt. :func:`run_editor` is what ``stylecomp`` (and
 ``stylecomp gui``) runs; :func:`open_editor` makes the window without entering the event
@@ -26,9 +26,9 @@ def open_editor(paths: Sequence[str | os.PathLike] = (), settings=None, autosave
     samples are opened instead, so the user always lands in a working editor. ``settings``
     (a ``QSettings``) holds the recent files; the user's own by default. With ``autosave``
     unsaved work is autosaved into the state folder, and the work of editors that did not
-    quit cleanly is offered for recovery (see :mod:`stylecomp.core.autosave`).
+    quit cleanly is offered for recovery (see :mod:`stylecomp.session.autosave`).
     """
-    from stylecomp.core.autosave import AutosaveStore
+    from stylecomp.session.autosave import AutosaveStore
 
     from .main_window import MainWindow
     from .theme import apply_theme

@@ -36,7 +36,7 @@ from PySide6.QtWidgets import (
 )
 
 from stylecomp.core.errors import StylecompError
-from stylecomp.core.session import EditSession
+from stylecomp.session import EditSession
 from stylecomp.render.palette import PALETTE
 
 from .viewgrid import css

@@ -13,7 +13,7 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGraphicsItem, QHBoxLayout, QWidget
 
-from stylecomp.core.session import EditSession
+from stylecomp.session import EditSession
 from stylecomp.render.palette import PALETTE
 
 from .viewgrid import css

@@ -32,11 +32,11 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from stylecomp.core import samples
-from stylecomp.core.autosave import AutosaveStore
+from stylecomp import samples
+from stylecomp.session.autosave import AutosaveStore
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import point_parents, world_positions
-from stylecomp.core.session import PROJECT_SUFFIX, EditSession
+from stylecomp.session import PROJECT_SUFFIX, EditSession
 from stylecomp.io import bvh
 from stylecomp.render.palette import PALETTE
 

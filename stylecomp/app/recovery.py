@@ -1,7 +1,7 @@
 """The editor's autosave and crash recovery: timers and the recovery prompt.
 
 The files (where, atomic writes, which editors are alive) are
-:mod:`stylecomp.core.autosave`'s; this module decides when to write and asks the user.
+:mod:`stylecomp.session.autosave`'s; this module decides when to write and asks the user.
 The session is autosaved :data:`AUTOSAVE_DELAY_MS` after the last edit (every change
 restarts the wait, so a slider drag writes once, after it) and at most
 :data:`AUTOSAVE_INTERVAL_MS` apart while edits keep coming. Only unsaved work is kept: a
@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING
 from PySide6.QtCore import QObject, Qt, QTimer
 from PySide6.QtWidgets import QMessageBox, QPushButton
 
-from stylecomp.core.autosave import AutosaveStore, Recovery, RecoveryChoice
+from stylecomp.session.autosave import AutosaveStore, Recovery, RecoveryChoice
 from stylecomp.core.errors import StylecompError
 
 if TYPE_CHECKING:

@@ -19,7 +19,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
-from stylecomp.core.session import EditSession
+from stylecomp.session import EditSession
 
 SPEEDS = (0.25, 0.5, 1.0, 1.5, 2.0)
 # Timer interval in ms: ~60 Hz; the frame shown is derived from the elapsed time.

@@ -37,7 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from stylecomp.core.decompose import StyleDecomposition
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
-    from stylecomp.core.samples import sample_path
+    from stylecomp.samples import sample_path
     from stylecomp.io.bvh import load_motion, save_motion
 
     out = args.out

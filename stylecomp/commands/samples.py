@@ -1,9 +1,10 @@
-"""``stylecomp samples``: regenerate the bundled sample clips (walk, sneak, run, oldwalk).
+"""``stylecomp samples``: regenerate or check the bundled sample clips (walk, sneak, run, oldwalk).
 
-Without ``--out`` it rewrites ``data/samples`` of the source tree the package was loaded from,
-and refuses when that folder is not there (an installed copy has no source tree to write
-into). ``--check`` writes nothing and exits 1 when a committed file differs from what the
-generator makes now.
+The package carries its own copies (:func:`stylecomp.samples.package_dir`); a source checkout
+also has ``data/samples``. Without ``--out`` the command writes both in a source checkout and
+refuses in an installed copy (whose package folder is not the user's to rewrite).
+``--check`` writes nothing and exits 1 when a bundled file differs from what the generator
+makes now: the package's copies always, and ``data/samples`` too in a source checkout.
 """
 
 from __future__ import annotations
@@ -11,23 +12,17 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from stylecomp.core import samples
+from stylecomp import samples
 from stylecomp.core.errors import StylecompError
-import numpy as np
+from stylecomp.io.files import write_text_atomic
 
-from stylecomp.io.bvh import BVHFile, format_bvh, write_bvh
-
-HELP = "regenerate the bundled sample clips"
-
-# Decimal places in the files: 0.0001 degree and 0.001 mm are far below what anyone sees,
-# and rounding keeps the files small and byte-stable across machines.
-DECIMALS = 4
+HELP = "regenerate or check the bundled sample clips"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", type=Path, help="folder to write into (created if missing); default: the "
-        "source tree's data/samples"
+        "package's copies and the source tree's data/samples"
     )
     parser.add_argument(
         "--only", choices=samples.SAMPLES, action="append", metavar="NAME",
@@ -37,19 +32,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--check", action="store_true",
         help="write nothing; exit 1 if a file differs from what the generator makes now",
     )
-
-
-def sample_clip(name: samples.SampleName) -> BVHFile:
-    """Sample ``name`` as the bundled file holds it: channels rounded to :data:`DECIMALS`."""
-    motion = samples.generate(name)
-    # Adding 0.0 turns the -0.0 that rounding leaves on tiny negatives into 0.0.
-    values = np.round(motion.to_channels(), DECIMALS) + 0.0
-    return BVHFile(motion.skeleton, motion.frame_time, values)
-
-
-def sample_text(name: samples.SampleName) -> str:
-    """The exact BVH text of sample ``name``, as the bundled file holds it."""
-    return format_bvh(sample_clip(name))
 
 
 def write_samples(folder: str | Path, names: tuple[str, ...] = samples.SAMPLES) -> list[Path]:
@@ -62,44 +44,47 @@ def write_samples(folder: str | Path, names: tuple[str, ...] = samples.SAMPLES) 
     paths = []
     for name in names:
         path = folder / f"{name}.bvh"
-        write_bvh(path, sample_clip(name))
+        write_text_atomic(path, samples.sample_text(name))
         paths.append(path)
     return paths
 
 
-def _default_folder() -> Path:
-    folder = samples.samples_dir()
-    tree = folder.parents[1]
-    looks_right = folder.is_dir() and (tree / "pyproject.toml").is_file()
-    if not (looks_right and (tree / "stylecomp").is_dir()):
+def _default_folders(check: bool) -> list[Path]:
+    """The bundled copies: the package's, and ``data/samples`` in a source checkout."""
+    tree = samples.source_tree_dir()
+    if tree is None and not check:
         raise StylecompError(
-            f"{folder} is not the data/samples folder of a stylecomp source tree; "
+            f"{samples.package_dir()} belongs to an installed stylecomp, not a source tree; "
             "pass --out DIR to write the samples somewhere else"
         )
-    return folder
+    return [samples.package_dir()] + ([tree] if tree is not None else [])
 
 
-def _check(folder: Path, names: tuple[str, ...]) -> int:
+def _check(folders: list[Path], names: tuple[str, ...]) -> int:
     stale = []
-    for name in names:
-        path = folder / f"{name}.bvh"
-        current = path.read_text(encoding="utf-8") if path.is_file() else None
-        if current != sample_text(name):
-            stale.append(path)
+    texts = {name: samples.sample_text(name) for name in names}
+    for folder in folders:
+        for name in names:
+            path = folder / f"{name}.bvh"
+            current = path.read_text(encoding="utf-8") if path.is_file() else None
+            if current != texts[name]:
+                stale.append(path)
     for path in stale:
         print(f"{path}: differs from the generator's output")
     if not stale:
-        print(f"{len(names)} sample file(s) in {folder} are up to date")
+        where = " and ".join(str(f) for f in folders)
+        print(f"{len(names)} sample file(s) in {where} are up to date")
     return 1 if stale else 0
 
 
 def run(args: argparse.Namespace) -> int:
-    folder = args.out if args.out is not None else _default_folder()
+    folders = [args.out] if args.out is not None else _default_folders(args.check)
     names = tuple(args.only) if args.only else samples.SAMPLES
     if args.check:
-        return _check(folder, names)
-    for path in write_samples(folder, names):
-        gait = samples.GAITS[path.stem]
-        print(f"wrote {path} ({gait.num_frames} frames, "
-              f"{gait.num_frames * samples.FRAME_TIME:g} s at {samples.FPS} fps)")
+        return _check(folders, names)
+    for folder in folders:
+        for path in write_samples(folder, names):
+            gait = samples.GAITS[path.stem]
+            print(f"wrote {path} ({gait.num_frames} frames, "
+                  f"{gait.num_frames * samples.FRAME_TIME:g} s at {samples.FPS} fps)")
     return 0

@@ -15,8 +15,9 @@ The lock, not the pid, says who is alive: a dead editor's pid may already belong
 process. The pid in the name is there for people reading the folder; the start time makes
 every editor's name new even when a pid comes round again.
 
-Writes are atomic (a hidden temporary file beside the target, flushed to the disk, then
-``os.replace``), so a kill in the middle of an autosave leaves the previous autosave whole.
+Writes go through :func:`stylecomp.io.files.write_text_atomic` (a hidden temporary file with
+a random name beside the target, flushed to the disk, then ``os.replace``), so a kill in the
+middle of an autosave leaves the previous autosave whole.
 """
 
 from __future__ import annotations
@@ -24,15 +25,16 @@ from __future__ import annotations
 import json
 import os
 import re
-import tempfile
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from .errors import StylecompError
-from .session import PROJECT_SUFFIX, EditSession
+from stylecomp.core.errors import StylecompError
+from stylecomp.io.files import write_text_atomic
+
+from .model import PROJECT_SUFFIX, EditSession
 
 STATE_DIR_ENV = "STYLECOMP_STATE_DIR"
 """An environment variable naming the state folder itself (tests point it at a temporary one)."""
@@ -74,27 +76,6 @@ def state_dir(environ: Mapping[str, str] = os.environ) -> Path:
     # The XDG specification says a relative XDG_STATE_HOME is invalid and must be ignored.
     root = Path(base) if os.path.isabs(base) else Path.home() / ".local" / "state"
     return root / "stylecomp"
-
-
-def _write_atomic(path: Path, text: str) -> None:
-    """Replace ``path`` with ``text`` in one rename.
-
-    The core may not import :mod:`stylecomp.io` (imports point one way), whose
-    ``write_text_atomic`` does the same for exports; this is its ten-line core.
-    """
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
 
 
 def _unlink(path: Path) -> None:
@@ -157,7 +138,7 @@ class AutosaveStore:
             "saved_at": time.time(),
             "project": None if project is None else str(Path(project).resolve()),
         }
-        _write_atomic(self.path, json.dumps(data, indent=2) + "\n")
+        write_text_atomic(self.path, json.dumps(data, indent=2) + "\n")
         return self.path
 
     def discard(self) -> None:

@@ -18,8 +18,9 @@ Fits are slow (seconds), so they are split in two: :meth:`EditSession.fit_reques
 is pure, and :meth:`EditSession.apply_decomposition` (GUI thread) installs the result. The
 editor runs the middle step in a worker; scripts call :meth:`EditSession.refit`.
 
-File formats live in :mod:`stylecomp.io`, which this layer may not import (imports point one
-way), so the session is given a :class:`ClipIO` (the BVH reader and writer) when it is made.
+Clip files are read and written through a :class:`ClipIO` (the BVH reader and writer of
+:mod:`stylecomp.io` by default), which tests may replace; project files go through
+:mod:`stylecomp.io.files`' one atomic writer.
 
 Events
 ------
@@ -54,27 +55,18 @@ from typing import Any, Literal, Protocol, get_args
 
 import numpy as np
 
-from . import samples
-from .errors import StylecompError
-from .features import Representation
-from .kinematics import world_positions
-from .motion import Motion
+from stylecomp import samples
+from stylecomp.core.errors import StylecompError
+from stylecomp.core.features import Representation
+from stylecomp.core.kinematics import world_positions
+from stylecomp.core.motion import Motion
+from stylecomp.io.files import write_text_atomic
 
-SessionDirection = Literal["a_gets_b", "b_gets_a", "both"]
-# A result is a transfer direction ("a_gets_b", "b_gets_a") or a scaled component,
-# "scaled_<clip>_<component>" (e.g. "scaled_b_0"): see EditSession.result_names.
-ResultName = str
-TRANSFERS = ("a_gets_b", "b_gets_a")
-Clip = Literal["a", "b"]
-
-PROJECT_FORMAT = "stylecomp-session"
-PROJECT_VERSION = 1
-PROJECT_SUFFIX = ".stylecomp"
+from .project import PROJECT_FORMAT, PROJECT_SUFFIX, PROJECT_VERSION, project_dict, read_project, state_from_project
+from .state import MASK_PRESETS, TRANSFERS, Clip, EditState, FitParams, ResultName, SessionDirection
 
 # Cache sizes: a fit of two few-hundred-frame clips holds a few MB; a LiveTransfer a little more.
 _FIT_CACHE = 8
-# Body-mask presets TransferSettings understands besides joint names.
-MASK_PRESETS = ("upper", "lower")
 _LIVE_CACHE = 8
 
 
@@ -131,66 +123,6 @@ class ClipIO(Protocol):
     def read_bvh(self, path: str | os.PathLike) -> ClipFile: ...
 
     def save_motion(self, path: str | os.PathLike, motion: Motion, reference: np.ndarray | None = None) -> None: ...
-
-
-@dataclass(frozen=True)
-class FitParams:
-    """The decomposition parameters the user controls (paper section 4.2).
-
-    Parameters
-    ----------
-    n_components : int or None
-        Number of style components k; None lets ``variance`` decide.
-    variance : float or None
-        Share of the variance to keep (0, 1], e.g. 0.95; used when ``n_components`` is None.
-    representation : {"points", "quaternions", "euler"}
-    seed : int
-        FastICA's initial guess ("try another initial guess" increments it).
-    """
-
-    n_components: int | None = 5
-    variance: float | None = None
-    representation: Representation = "points"
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.n_components is None and self.variance is None:
-            raise StylecompError("give a number of components or a variance target")
-        if self.n_components is not None and not 1 <= self.n_components <= 64:
-            raise StylecompError(f"number of components must be 1 to 64, got {self.n_components}")
-        if self.variance is not None and not 0.0 < self.variance <= 1.0:
-            raise StylecompError(f"variance target must be in (0, 1], got {self.variance}")
-        if self.representation not in get_args(Representation):
-            raise StylecompError(f"unknown representation {self.representation!r}")
-
-
-@dataclass(frozen=True)
-class EditState:
-    """Every parameter an edit can change; undo and redo swap whole states.
-
-    ``ticked`` and ``merges`` index the components of the decomposition of ``fit``;
-    ``ticked`` is None until that decomposition is installed, which replaces it with the
-    decomposition's suggested style components (so a new fit starts from its suggestion).
-    ``scales`` holds ``(clip, component, factor)`` for factors other than 1.
-    ``mask`` is a tuple of joint names (their subtrees get the style), ``("upper",)`` or
-    ``("lower",)``, or None for the whole body.
-    """
-
-    path_a: str | None = None
-    path_b: str | None = None
-    fit: FitParams = field(default_factory=FitParams)
-    ticked: tuple[int, ...] | None = None
-    merges: tuple[tuple[int, ...], ...] = ()
-    warp_dof: str = "auto"
-    direction: SessionDirection = "a_gets_b"
-    amount: float = 1.0
-    cutoff_hz: float | None = 6.0
-    keep_feet: bool = True
-    mask: tuple[str, ...] | None = None
-    scales: tuple[tuple[Clip, int, float], ...] = ()
-
-    def fit_key(self) -> tuple:
-        return (self.path_a, self.path_b, self.fit)
 
 
 # Fields whose change alters what the result viewports show.
@@ -416,7 +348,7 @@ class EditSession:
             self.events.emit("modified", False)
 
     def _shared_dofs(self, a: str | None, b: str | None) -> set[str]:
-        from .dtw import warp_dof_names
+        from stylecomp.core.dtw import warp_dof_names
 
         names = [set(warp_dof_names(self._motions[p])) for p in (a, b) if p in self._motions]
         return set.intersection(*names) if names else set()
@@ -428,7 +360,7 @@ class EditSession:
 
     def warp_dof_names(self) -> list[str]:
         """Every DOF both clips have (for the warp DOF chooser), in clip A's order."""
-        from .dtw import warp_dof_names
+        from stylecomp.core.dtw import warp_dof_names
 
         a = self.motion("a")
         if a is None or self.motion("b") is None:
@@ -462,7 +394,7 @@ class EditSession:
     @staticmethod
     def compute_decomposition(request: FitRequest):
         """Fit a :class:`StyleDecomposition` for ``request``. Pure: touches no session state."""
-        from .decompose import StyleDecomposition
+        from stylecomp.core.decompose import StyleDecomposition
 
         p = request.params
         model = StyleDecomposition(
@@ -811,39 +743,16 @@ class EditSession:
             path = path.with_name(path.name + PROJECT_SUFFIX)
         if self.is_source(path):
             raise StylecompError(f"{path}: is a source clip; save the session under another name")
-        text = json.dumps(self._project_dict(path.resolve().parent), indent=2)
-        tmp = path.with_name(f".{path.name}.tmp")
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())  # the rename must not reach the disk before the data
-        os.replace(tmp, path)  # atomic: a crash mid-write never leaves half a project
+        text = json.dumps(project_dict(self._state, path.resolve().parent, self._frame), indent=2)
+        write_text_atomic(path, text + "\n")  # a crash mid-write never leaves half a project
         self._project_path = path
         self._mark_clean()
         self.events.emit("project", path)
         return path
 
-    def _project_dict(self, folder: Path) -> dict:
-        s = self._state
-        return {
-            "format": PROJECT_FORMAT,
-            "version": PROJECT_VERSION,
-            "clips": {"a": _clip_ref(s.path_a, folder), "b": _clip_ref(s.path_b, folder)},
-            "decomposition": asdict(s.fit),
-            "ticked": None if s.ticked is None else list(s.ticked),
-            "merges": [list(m) for m in s.merges],
-            "transfer": {
-                "warp_dof": s.warp_dof, "direction": s.direction, "amount": s.amount,
-                "cutoff_hz": s.cutoff_hz, "keep_feet": s.keep_feet,
-                "mask": None if s.mask is None else list(s.mask),
-            },
-            "scales": [{"clip": c, "component": i, "factor": f} for c, i, f in s.scales],
-            "frame": self._frame,
-        }
-
     def project_data(self, folder: str | os.PathLike) -> dict:
         """What :meth:`save_project` writes, for a file in ``folder`` (autosaves add to it)."""
-        return self._project_dict(Path(folder).resolve())
+        return project_dict(self._state, Path(folder).resolve(), self._frame)
 
     def recover_project(self, path: str | os.PathLike, project_path: str | os.PathLike | None = None) -> None:
         """Open the autosave of unsaved work: as :meth:`open_project`, but the session stays
@@ -858,8 +767,8 @@ class EditSession:
     def open_project(self, path: str | os.PathLike) -> None:
         """Replace the session with a saved project. Raises, changing nothing, on a bad file."""
         path = Path(path).expanduser()
-        data = _read_project(path)
-        state = _state_from_project(data, path)
+        data = read_project(path)
+        state = state_from_project(data, path)
         for clip_path in (state.path_a, state.path_b):
             if clip_path is not None:
                 self._load(clip_path)
@@ -880,7 +789,7 @@ def _result_names(state: EditState) -> list[ResultName]:
 
 
 def _settings(state: EditState, direction: str, components: Sequence[int], amount: float):
-    from .pipeline import TransferSettings
+    from stylecomp.core.pipeline import TransferSettings
 
     return TransferSettings(
         components=list(components), amount=amount,
@@ -899,7 +808,7 @@ def _live_key(fit_key: tuple | None, name: ResultName, state: EditState, ticked:
 
 def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, ...]):
     """The LiveTransfer (a direction) or LiveScale (a scaled component) of a result. Pure."""
-    from .pipeline import LiveScale, LiveTransfer
+    from stylecomp.core.pipeline import LiveScale, LiveTransfer
 
     if name in TRANSFERS:
         return LiveTransfer(decomp, _settings(state, name, ticked, state.amount))
@@ -917,79 +826,3 @@ def _scaled(name: str) -> tuple[Clip, int]:
     except ValueError:
         pass
     raise StylecompError(f"no result named {name!r}")
-
-
-def _clip_ref(path: str | None, folder: Path) -> dict | None:
-    """How a project file names a clip: a bundled sample by name, else a relative path."""
-    if path is None:
-        return None
-    for name in samples.SAMPLES:
-        if Path(samples.sample_path(name)).resolve() == Path(path):
-            return {"sample": name}
-    try:
-        relative = os.path.relpath(path, folder)
-    except ValueError:  # another drive on Windows: no relative path exists
-        relative = path
-    return {"path": Path(relative).as_posix(), "absolute": path}
-
-
-def _read_project(path: Path) -> dict:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise StylecompError(f"{path}: not a stylecomp session (not UTF-8 text)") from None
-    except json.JSONDecodeError as exc:
-        raise StylecompError(f"{path}: line {exc.lineno}: not a stylecomp session ({exc.msg})") from None
-    if not isinstance(data, dict) or data.get("format") != PROJECT_FORMAT:
-        raise StylecompError(f"{path}: not a stylecomp session (no \"format\": \"{PROJECT_FORMAT}\")")
-    if not isinstance(data.get("version"), int) or data["version"] > PROJECT_VERSION:
-        raise StylecompError(f"{path}: session version {data.get('version')!r} is newer than this stylecomp")
-    return data
-
-
-def _resolve_clip(ref: Any, folder: Path, where: str) -> str | None:
-    if ref is None:
-        return None
-    if not isinstance(ref, dict):
-        raise StylecompError(f"{where}: a clip must be an object with \"path\" or \"sample\"")
-    if "sample" in ref:
-        if ref["sample"] not in samples.SAMPLES:
-            raise StylecompError(f"{where}: no bundled sample {ref['sample']!r}")
-        return str(Path(samples.sample_path(ref["sample"])).resolve())
-    candidates = [folder / str(ref.get("path", "")), Path(str(ref.get("absolute", "")))]
-    for candidate in candidates:
-        if candidate.is_file():
-            return str(candidate.resolve())
-    raise StylecompError(f"{where}: clip {ref.get('path')!r} not found next to the session or at its old place")
-
-
-def _state_from_project(data: dict, path: Path) -> EditState:
-    """Build and validate the state a project file describes; errors name the file and key."""
-    folder = path.resolve().parent
-    clips = data.get("clips") or {}
-    transfer = data.get("transfer") or {}
-    try:
-        fit = FitParams(**data.get("decomposition", {}))
-        state = EditState(
-            path_a=_resolve_clip(clips.get("a"), folder, f"{path}: clips.a"),
-            path_b=_resolve_clip(clips.get("b"), folder, f"{path}: clips.b"),
-            fit=fit,
-            ticked=None if data.get("ticked") is None else tuple(int(i) for i in data["ticked"]),
-            merges=tuple(tuple(sorted(int(i) for i in m)) for m in data.get("merges", [])),
-            warp_dof=str(transfer.get("warp_dof", "auto")),
-            direction=transfer.get("direction", "a_gets_b"),
-            amount=float(transfer.get("amount", 1.0)),
-            cutoff_hz=None if transfer.get("cutoff_hz") is None else float(transfer["cutoff_hz"]),
-            keep_feet=bool(transfer.get("keep_feet", True)),
-            mask=None if transfer.get("mask") is None else tuple(str(m) for m in transfer["mask"]),
-            scales=tuple(sorted((s["clip"], int(s["component"]), float(s["factor"])) for s in data.get("scales", []))),
-        )
-    except StylecompError as exc:
-        if str(exc).startswith(str(path)):
-            raise
-        raise StylecompError(f"{path}: {exc}") from None
-    except (TypeError, ValueError, KeyError) as exc:
-        raise StylecompError(f"{path}: malformed session ({exc})") from None
-    if state.direction not in get_args(SessionDirection):
-        raise StylecompError(f"{path}: transfer.direction {state.direction!r} is not one of {get_args(SessionDirection)}")
-    return state

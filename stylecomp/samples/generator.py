@@ -17,9 +17,8 @@ the last frame flows into the first. The clips are built, not keyframed:
 * spine, neck, head, arms and fingers follow smooth periodic angle curves in the gait phase.
 
 Generation is deterministic (no random numbers). This module builds the motions in memory
-(:func:`generate`); ``stylecomp samples`` (:mod:`stylecomp.commands.samples`) writes them as
-BVH into ``data/samples`` of the source tree, which holds the committed copies, and
-:func:`sample_path` finds those.
+(:func:`generate`); :mod:`stylecomp.samples` formats them as BVH text, finds the copies the
+package carries and writes them (``stylecomp samples``).
 
 Glossary
 --------
@@ -34,15 +33,14 @@ stride
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Literal
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from .errors import StylecompError
-from .motion import Motion, unroll_quaternions
-from .skeleton import Skeleton
+from stylecomp.core.errors import StylecompError
+from stylecomp.core.motion import Motion, unroll_quaternions
+from stylecomp.core.skeleton import Skeleton
 
 SampleName = Literal["walk", "sneak", "run", "oldwalk"]
 SAMPLES: tuple[str, ...] = ("walk", "sneak", "run", "oldwalk")
@@ -626,33 +624,3 @@ def generate(name: SampleName) -> Motion:
         walking along +Z from the origin; positions in centimetres.
     """
     return _build(_gait(name))[0]
-
-
-# ---------------------------------------------------------------------- bundled files
-def samples_dir() -> Path:
-    """``data/samples`` of the source tree this package was loaded from (may not exist).
-
-    The samples are source-tree data, not installed package data: the folder sits beside
-    the ``stylecomp`` package, so an editable install or a checkout finds it.
-    """
-    return Path(__file__).resolve().parents[2] / "data" / "samples"
-
-
-def sample_path(name: SampleName) -> Path:
-    """Path of the bundled BVH file of sample ``name`` (one of :data:`SAMPLES`).
-
-    Raises
-    ------
-    StylecompError
-        If ``name`` is not a sample, or the file is not there (an installed copy of the
-        package without its source tree): the message says where it looked and how to
-        make the files.
-    """
-    _gait(name)
-    path = samples_dir() / f"{name}.bvh"
-    if not path.is_file():
-        raise StylecompError(
-            f"bundled sample {name!r} not found at {path}; run from a source checkout, or "
-            "write the samples elsewhere with 'stylecomp samples --out DIR'"
-        )
-    return path

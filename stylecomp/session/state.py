@@ -1,0 +1,85 @@
+"""The editing session's state: what an edit changes, as immutable values.
+
+:class:`EditState` holds every parameter an edit can change (undo and redo swap whole
+states); :class:`FitParams` the decomposition's. The project format
+(:mod:`stylecomp.session.project`) writes and reads exactly these.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal, get_args
+
+from stylecomp.core.errors import StylecompError
+from stylecomp.core.features import Representation
+
+SessionDirection = Literal["a_gets_b", "b_gets_a", "both"]
+# A result is a transfer direction ("a_gets_b", "b_gets_a") or a scaled component,
+# "scaled_<clip>_<component>" (e.g. "scaled_b_0"): see EditSession.result_names.
+ResultName = str
+TRANSFERS = ("a_gets_b", "b_gets_a")
+Clip = Literal["a", "b"]
+
+
+# Body-mask presets TransferSettings understands besides joint names.
+MASK_PRESETS = ("upper", "lower")
+
+
+@dataclass(frozen=True)
+class FitParams:
+    """The decomposition parameters the user controls (paper section 4.2).
+
+    Parameters
+    ----------
+    n_components : int or None
+        Number of style components k; None lets ``variance`` decide.
+    variance : float or None
+        Share of the variance to keep (0, 1], e.g. 0.95; used when ``n_components`` is None.
+    representation : {"points", "quaternions", "euler"}
+    seed : int
+        FastICA's initial guess ("try another initial guess" increments it).
+    """
+
+    n_components: int | None = 5
+    variance: float | None = None
+    representation: Representation = "points"
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.n_components is None and self.variance is None:
+            raise StylecompError("give a number of components or a variance target")
+        if self.n_components is not None and not 1 <= self.n_components <= 64:
+            raise StylecompError(f"number of components must be 1 to 64, got {self.n_components}")
+        if self.variance is not None and not 0.0 < self.variance <= 1.0:
+            raise StylecompError(f"variance target must be in (0, 1], got {self.variance}")
+        if self.representation not in get_args(Representation):
+            raise StylecompError(f"unknown representation {self.representation!r}")
+
+
+@dataclass(frozen=True)
+class EditState:
+    """Every parameter an edit can change; undo and redo swap whole states.
+
+    ``ticked`` and ``merges`` index the components of the decomposition of ``fit``;
+    ``ticked`` is None until that decomposition is installed, which replaces it with the
+    decomposition's suggested style components (so a new fit starts from its suggestion).
+    ``scales`` holds ``(clip, component, factor)`` for factors other than 1.
+    ``mask`` is a tuple of joint names (their subtrees get the style), ``("upper",)`` or
+    ``("lower",)``, or None for the whole body.
+    """
+
+    path_a: str | None = None
+    path_b: str | None = None
+    fit: FitParams = field(default_factory=FitParams)
+    ticked: tuple[int, ...] | None = None
+    merges: tuple[tuple[int, ...], ...] = ()
+    warp_dof: str = "auto"
+    direction: SessionDirection = "a_gets_b"
+    amount: float = 1.0
+    cutoff_hz: float | None = 6.0
+    keep_feet: bool = True
+    mask: tuple[str, ...] | None = None
+    scales: tuple[tuple[Clip, int, float], ...] = ()
+
+    def fit_key(self) -> tuple:
+        return (self.path_a, self.path_b, self.fit)
