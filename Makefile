@@ -5,7 +5,7 @@ PYTHON ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
 
-.PHONY: run test demo bench clean
+.PHONY: run test lint demo bench clean
 
 $(BIN)/.stylecomp-installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -21,6 +21,18 @@ demo: $(BIN)/.stylecomp-installed
 
 test: $(BIN)/.stylecomp-installed
 	PATH="$(abspath $(BIN)):$$PATH" scripts/test
+
+# The checks CI runs besides the tests: ruff (lint and format), mypy on the engine, formats and
+# session, and the import layers declared in pyproject.toml.
+$(BIN)/.stylecomp-lint: $(BIN)/.stylecomp-installed
+	$(BIN)/python -m pip install --quiet -e '.[test,lint]'
+	touch $@
+
+lint: $(BIN)/.stylecomp-lint
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 # The benchmark suite: prints its tables and rewrites docs/performance.md (benchmarks/run.py;
 # BENCH_ARGS="--quick" or "--only bvh,engine" for less). The peers it compares against (pybvh,

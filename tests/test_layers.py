@@ -1,14 +1,15 @@
-"""The layers' import contracts (STYLE.md): core and io never touch Qt or GL, render never
-touches Qt, and the headless commands work on a machine with no Qt installed at all.
+"""The layers' import contracts: core and io never touch Qt or GL, render never touches Qt,
+imports point one way (app, commands > session > engine and io > the motion model), and the
+headless commands work on a machine with no Qt installed at all.
 
-The static check reads every module's imports with ``ast``; the dynamic check runs the
-engine in a subprocess in which importing Qt, pyqtgraph or moderngl fails, as it would on a
-render-farm node without them.
+The static contracts are import-linter's, declared in pyproject.toml (``[tool.importlinter]``);
+the test runs ``lint-imports`` on them. The dynamic check runs the engine in a subprocess in
+which importing Qt, pyqtgraph or moderngl fails, as it would on a render-farm node without them.
 """
 
 from __future__ import annotations
 
-import ast
+import shutil
 import subprocess
 import sys
 import textwrap
@@ -16,48 +17,17 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1] / "stylecomp"
-
-FORBIDDEN = {
-    "core": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.io",
-             "stylecomp.session", "stylecomp.samples"},
-    "session": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.commands"},
-    "samples": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.session"},
-    "io": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render"},
-    "render": {"PySide6", "pyqtgraph", "stylecomp.app"},
-}
+PROJECT = Path(__file__).resolve().parents[1]
+PACKAGE = PROJECT / "stylecomp"
 
 
-def _imports(path: Path) -> set[str]:
-    tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-    names: set[str] = set()
-    package_parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Import):
-            names.update(alias.name for alias in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:  # resolve relative imports against the module's package
-                base = list(package_parts[: len(package_parts) - node.level])
-                module = ".".join(base + ([node.module] if node.module else []))
-            else:
-                module = node.module or ""
-            names.add(module)
-    return names
-
-
-def _violations(layer: str) -> list[str]:
-    bad = []
-    for path in sorted((PACKAGE / layer).rglob("*.py")):
-        for name in _imports(path):
-            for forbidden in FORBIDDEN[layer]:
-                if name == forbidden or name.startswith(forbidden + "."):
-                    bad.append(f"{path.relative_to(PACKAGE.parent)} imports {name}")
-    return bad
-
-
-@pytest.mark.parametrize("layer", sorted(FORBIDDEN))
-def test_layer_imports_point_one_way(layer):
-    assert _violations(layer) == []
+def test_the_import_contracts_in_pyproject_hold():
+    lint_imports = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
+    if lint_imports is None:
+        pytest.skip("import-linter is not installed (pip install import-linter)")
+    proc = subprocess.run([lint_imports, "--no-cache"], cwd=PROJECT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    assert "broken" in proc.stdout and " 0 broken" in proc.stdout
 
 
 BLOCK_GUI = textwrap.dedent(
