@@ -128,6 +128,7 @@ def test_an_editor_killed_with_sigkill_comes_back_with_the_same_session_and_resu
     finally:
         first.send_signal(signal.SIGKILL)
         first.wait(10)
+        first.stdout.close()
     assert first.returncode == -signal.SIGKILL
 
     second = editor(tmp_path, "recover", RECOVER)

@@ -13,7 +13,7 @@ import pytest
 
 from stylecomp.cli import main
 from stylecomp.core.kinematics import forward_kinematics
-from stylecomp.samples import sample_path
+from stylecomp.samples import GAITS, sample_path
 from stylecomp.io.bvh import load_motion
 
 BAD_BVH = "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition\n}\n"
@@ -41,7 +41,7 @@ def test_decompose_json(walk_path, sneak_path, capsys):
     assert main(["decompose", str(walk_path), str(sneak_path), "--json", "--representation", "quaternions"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["representation"] == "quaternions"
-    assert summary["a"]["frames"] == 132 and summary["b"]["frames"] == 153
+    assert summary["a"]["frames"] == GAITS["walk"].num_frames and summary["b"]["frames"] == GAITS["sneak"].num_frames
     shares = [c["variance_share"] for c in summary["components"]]
     assert shares == sorted(shares, reverse=True)
     assert summary["suggested"] and all(summary["components"][i]["suggested"] for i in summary["suggested"])

@@ -363,7 +363,8 @@ def test_sample_path_errors_name_the_problem(monkeypatch, tmp_path):
 def test_cli_writes_and_checks_samples(tmp_path, capsys):
     out = tmp_path / "new"
     assert cli.main(["samples", "--out", str(out), "--only", "run"]) == 0
-    assert "run.bvh (147 frames, 4.9 s at 30 fps)" in capsys.readouterr().out
+    run = samples.GAITS["run"]
+    assert f"run.bvh ({run.num_frames} frames, {run.num_frames / samples.FPS:g} s at 30 fps)" in capsys.readouterr().out
     assert [p.name for p in out.iterdir()] == ["run.bvh"]
     assert (out / "run.bvh").read_bytes() == (SAMPLE_DIR / "run.bvh").read_bytes()
     assert cli.main(["samples", "--out", str(out), "--only", "run", "--check"]) == 0

@@ -1,29 +1,33 @@
 """The editing session model, without Qt: events, undo/redo, projects, export.
 
-The clips are two real Bandai-Namco walks (normal and old) from ``../shared/mocap``; the
-decomposition is fitted once per module and handed to each session through
+The clips are the bundled walk and old man's walk, copied into a folder of the module's own (as
+a user's clips would be, and so that a test of a refused export can never touch the package's
+copies); the decomposition is fitted once per module and handed to each session through
 ``apply_decomposition``, as the editor's worker does, so the tests stay fast.
 """
 
 from __future__ import annotations
 
+import atexit
 import json
+import shutil
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from stylecomp import cli
+from stylecomp import cli, samples
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.session import EditSession, EditState, Events
 from stylecomp.io import bvh
 
-MOCAP = Path(__file__).resolve().parents[1].parent / "shared" / "mocap"
-CLIP_A = MOCAP / "bandai1_walk_normal_001.bvh"
-CLIP_B = MOCAP / "bandai1_walk_old_001.bvh"
-
-pytestmark = pytest.mark.skipif(not MOCAP.is_dir(), reason="../shared/mocap absent")
+CLIPS = Path(tempfile.mkdtemp(prefix="stylecomp-session-test-")) / "clips"
+CLIPS.mkdir()
+atexit.register(shutil.rmtree, CLIPS.parent, True)
+CLIP_A = Path(shutil.copy(samples.sample_path("walk"), CLIPS / "walk.bvh"))
+CLIP_B = Path(shutil.copy(samples.sample_path("oldwalk"), CLIPS / "oldwalk.bvh"))
 
 
 class CountingIO:
@@ -144,7 +148,8 @@ def test_frames_follow_the_joined_timeline(session):
 # ---------------------------------------------------------------------------- undo / redo
 def test_undo_and_redo_walk_back_and_forth_through_every_kind_of_edit(session):
     before = session.state
-    session.set_ticked([1])
+    other = next(i for i in range(session.num_components) if (i,) != session.ticked)
+    session.set_ticked([other])  # not the suggestion already ticked: a change, so an undo step
     session.set_direction("b_gets_a")
     session.set_cutoff(3.0)
     session.set_keep_feet(False)
@@ -222,7 +227,7 @@ def test_refusals_raise_one_line_errors_and_change_nothing(session):
     assert session.state.mask == state.mask and session.state.fit == state.fit
     fresh = EditSession(bvh)
     with pytest.raises(OSError):
-        fresh.open_clips(CLIP_A, MOCAP / "no_such_clip.bvh")
+        fresh.open_clips(CLIP_A, CLIPS / "no_such_clip.bvh")
     assert fresh.state == EditState() and not fresh.can_undo
 
 
@@ -310,9 +315,9 @@ def test_a_saved_session_reopens_to_the_same_result(session, tmp_path):
 
 
 def test_project_files_name_clips_relative_to_themselves(session, tmp_path):
-    folder = MOCAP.parent / "nonexistent-subfolder"
+    folder = CLIPS.parent / "nonexistent-subfolder"
     data = session.project_data(folder)
-    assert data["clips"]["a"]["path"] == "../mocap/" + CLIP_A.name
+    assert data["clips"]["a"]["path"] == "../clips/" + CLIP_A.name
     project = tmp_path / "p.stylecomp"
     session.save_project(project)
     text = json.loads(project.read_text())

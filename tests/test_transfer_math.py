@@ -8,6 +8,7 @@ import pytest
 from stylecomp.core.decompose import StyleDecomposition
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
+from stylecomp.core.pipeline import LiveTransfer, TransferSettings
 from stylecomp.core.transfer import interpolate_rows, scale_delta, style_delta
 
 from known_sources import known_mixture
@@ -53,13 +54,17 @@ def test_amount_one_is_equation_five_with_the_residual_kept(walk_sneak):
     np.testing.assert_allclose(X + delta, eq5 + residual, atol=1e-10)
 
 
-def test_the_result_is_linear_in_the_amount(walk_sneak):
+def test_the_slider_moves_the_engines_matrix_along_one_line(walk_sneak):
+    """The editor's slider: LiveTransfer's data matrix at any amount lies on the line through
+    the base (amount 0) and eq. 5 (amount 1), and amount 1 is eq. 5 on the engine's own warp."""
     d = walk_sneak
-    X, delta = style_delta(d, [0, 2], "a_gets_b", linear_time(90, 75))
-    result = {a: X + a * delta for a in (-0.5, 0.0, 0.5, 1.0, 2.0)}
-    np.testing.assert_allclose(result[0.5], 0.5 * (result[0.0] + result[1.0]), atol=1e-12)
-    np.testing.assert_allclose(result[2.0] - result[1.0], result[1.0] - result[0.0], atol=1e-12)
-    np.testing.assert_allclose(result[-0.5], 1.5 * result[0.0] - 0.5 * result[1.0], atol=1e-12)
+    live = LiveTransfer(d, TransferSettings(components=[0, 2], cutoff_hz=None))
+    at = {a: live.matrix(a) for a in (-0.5, 0.0, 0.5, 1.0, 2.0)}
+    np.testing.assert_array_equal(at[0.0], d.X_a_)
+    X, delta = style_delta(d, [0, 2], "a_gets_b", live.warp.style_time)
+    np.testing.assert_allclose(at[1.0], X + delta, atol=1e-12)
+    for a in (-0.5, 0.5, 2.0):
+        np.testing.assert_allclose(at[a], at[0.0] + a * (at[1.0] - at[0.0]), atol=1e-9)
 
 
 def test_transferring_every_component_turns_a_into_b(full_rank):
