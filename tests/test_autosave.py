@@ -161,6 +161,8 @@ def test_an_editor_killed_with_sigkill_leaves_its_work_to_the_next(tmp_path):
     finally:
         child.send_signal(signal.SIGKILL)
         child.wait(10)
+        child.stdin.close()
+        child.stdout.close()
     (found,) = AutosaveStore(tmp_path).orphans()
     assert found.path == path and found.pid == child.pid and found.restorable
     assert found.clips == ("walk.bvh", "sneak.bvh")

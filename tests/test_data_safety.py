@@ -291,6 +291,7 @@ def _start(target: Path) -> subprocess.Popen:
 def _kill(child: subprocess.Popen) -> None:
     child.send_signal(signal.SIGKILL)
     child.wait(timeout=30)
+    child.stdout.close()
 
 
 def _write_started(target: Path, old_stat: os.stat_result, before: set[str]) -> bool:
@@ -344,6 +345,7 @@ def test_an_export_killed_at_any_moment_leaves_the_old_file_or_the_new_one(tmp_p
         os.utime(p, (time.time() - 2 * STALE_SECONDS,) * 2)
     child = _start(target)
     assert child.wait(timeout=60) == 0
+    child.stdout.close()
     assert _assert_old_or_complete(target, old) == "new"
     assert os.listdir(tmp_path) == ["result.bvh"]
 
@@ -366,6 +368,7 @@ def test_a_reader_that_goes_away_ends_the_command_quietly(clips):
                               str(clips / "sneak.bvh"), "-k", "40"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     child.stdout.close()   # before the command prints anything
     err = child.stderr.read()
+    child.stderr.close()
     assert child.wait(timeout=60) == 1
     assert err == b""
 
