@@ -149,7 +149,8 @@ def test_the_report_is_json_and_complete(sneaky_walk, decomp):
                 "posture", "components", "warp", "notes", "timings_ms", "settings"):
         assert key in report, key
     assert report["components"][0]["index"] in decomp.suggested_
-    assert report["warp"]["dof"].startswith("auto:")
+    # A gait in both clips: aligned by phase (DTW on the auto DOF where there is none).
+    assert report["warp"]["dof"].startswith(("phase:", "auto:"))
     assert {"warp", "delta", "filter", "contacts", "evaluate", "report"} <= set(report["timings_ms"])
     # The style's posture: much closer after the transfer than before.
     assert report["posture"]["result_to_style"] < 0.3 * report["posture"]["base_to_style"]

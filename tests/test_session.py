@@ -110,14 +110,16 @@ def test_installing_a_fit_ticks_its_suggestion_and_says_so(fitted):
 
 def test_each_edit_fires_its_own_event(session):
     log = record(session, "ticked", "amount", "transfer", "results", "merges", "scales")
-    session.set_ticked([0, 2])
+    # Ticks that differ from the suggestion (ticking what is ticked already fires nothing).
+    ticks = (1, 3) if tuple(session.decomposition.suggested_) == (0, 2) else (0, 2)
+    session.set_ticked(list(ticks))
     session.set_amount(0.5)
     session.set_direction("both")
     session.merge_ticked()
     session.set_scale("a", 1, 1.5)
     names = [e[0] for e in log]
-    assert ("ticked", (0, 2)) in log and ("amount", 0.5) in log
-    assert names.count("transfer") == 1 and ("merges", ((0, 2),)) in log
+    assert ("ticked", ticks) in log and ("amount", 0.5) in log
+    assert names.count("transfer") == 1 and ("merges", (ticks,)) in log
     assert ("scales", {("a", 1): 1.5}) in log
     assert names.count("results") == 4  # ticks, amount, direction, scale; a merge changes no result
 

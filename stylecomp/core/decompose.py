@@ -61,10 +61,24 @@ _DEGENERATE_WARNING = "There are some small singular values"
 # The start of the note a fit that hit max_iter leaves; the command line prints it as a warning.
 NOT_CONVERGED = "FastICA did not converge"
 
-# Suggestion rule (docs/method.md): a component must explain at least this share of the
-# variance to be visible, and must separate the clips at least this well to count as style.
+# The separation rule (docs/method.md, the fallback where the clips do not differ): a component
+# must explain at least this share of the variance to be visible, and must separate the clips
+# at least this well to count as style.
 MIN_SHARE = 0.02
 MIN_SEPARATION = 0.5
+
+# The suggestion (docs/method.md, section 3): the fewest components that together carry this
+# share of the two clips' difference in posture and movement ...
+COVER = 0.8
+# ... or, where no set reaches that, within this much of what the best set covers.
+MIN_GAIN = 0.05
+# Up to this many components every set of them is tried (2^k of them).
+_EXHAUSTIVE = 12
+# A source follows the gait cycle in a clip when the cycle's first two harmonics explain this
+# share of its variance there; one that does in both clips carries the cycle they share.
+CYCLIC_SHARE = 0.5
+# Below this (squared, in body heights) the clips do not differ in posture or movement.
+_NO_DIFFERENCE = 1e-12
 
 # The BLAS thread pools, found once (finding them walks the loaded libraries, ~1 ms), and how
 # many fits are inside the one-thread limit: fits may run in several worker threads, and only
@@ -153,7 +167,27 @@ class StyleDecomposition:
         Mean of the source over B minus its mean over A, in pooled within-clip standard
         deviations (Cohen's d); never negative after canonicalisation, up to the tie rule.
     suggested_ : list of int
-        The suggested style component(s) (:func:`suggest_components`); never empty.
+        The suggested style component(s) (:func:`suggest_by_difference`; where the clips do
+        not differ, :func:`suggest_components`); never empty.
+    phase_a_, phase_b_ : GaitPhase or None
+        Each clip's gait phase (:func:`stylecomp.core.phase.gait_phase`); None without a clear cycle.
+    cycle_share_ : ndarray of shape (k, 2)
+        Share of each source's variance over clip A and over clip B that follows that clip's
+        gait cycle (:func:`stylecomp.core.phase.cyclic_share`); zeros without a phase.
+    cyclic_ : ndarray of bool, shape (k,)
+        Components that carry the gait cycle both clips share (share at least 0.5 in both):
+        a transfer keeps the base's own cycle of them and gives it their change of mean and
+        spread (:func:`stylecomp.core.transfer.cycle_change`).
+    difference_ : ndarray of shape (n,)
+        The clips' difference in the body, B minus A, in body heights: every point's change
+        of mean position (x, y, z), then every point's change of amplitude (RMS distance from
+        its mean position).
+    difference_parts_ : ndarray of shape (k, n)
+        What transferring each component changes of it.
+    coverage_ : ndarray of shape (k,)
+        Share of the difference each component covers alone (:func:`difference_coverage`).
+    suggested_coverage_ : float
+        Share of the difference the suggested set covers together.
     explained_variance_ : float
         Fraction of the joined data's variance the k components explain together.
     converged_ : bool
@@ -242,13 +276,69 @@ class StyleDecomposition:
             sources, mixing = self._run_fastica(X, k)
         sources, mixing, share = canonicalise(sources, mixing, n_a, total / len(X))
         self.mixing_ = mixing
+        self.unmixing_ = np.linalg.pinv(mixing)
         self.sources_a_, self.sources_b_ = sources[:n_a], sources[n_a:]
         self.n_components_ = k
         self.variance_share_ = share
         self.explained_variance_ = self._explained(centred, sources, mixing, total)
         self.separation_ = clip_separation(self.sources_a_, self.sources_b_)
         self.effect_size_ = effect_size(self.sources_a_, self.sources_b_)
-        self.suggested_ = suggest_components(self.separation_, self.variance_share_)
+        self._fit_difference()
+
+    def _fit_difference(self) -> None:
+        """The gait cycles, the difference in the body and the suggestion (docs/method.md, 3)."""
+        from .phase import cyclic_share, gait_phase
+
+        k = self.n_components_
+        self.phase_a_ = gait_phase(self.motion_a_, self.up)
+        self.phase_b_ = gait_phase(self.motion_b_, self.up)
+        self.cycle_share_ = np.zeros((k, 2))
+        if self.phase_a_ is not None and self.phase_b_ is not None:
+            self.cycle_share_[:, 0] = cyclic_share(self.sources_a_, self.phase_a_)
+            self.cycle_share_[:, 1] = cyclic_share(self.sources_b_, self.phase_b_)
+        self.cyclic_ = np.all(self.cycle_share_ >= CYCLIC_SHARE, axis=1)
+        self.difference_, self.difference_parts_ = body_difference(self)
+        self.coverage_ = np.array([difference_coverage(self.difference_, self.difference_parts_, [i])
+                                   for i in range(k)])
+        chosen = suggest_by_difference(self.difference_, self.difference_parts_)
+        if chosen is None:  # the clips do not differ: the separation rule
+            chosen = suggest_components(self.separation_, self.variance_share_)
+        self.suggested_ = chosen
+        self.suggested_coverage_ = difference_coverage(self.difference_, self.difference_parts_, chosen)
+
+    def coverage(self, components: Sequence[int]) -> float:
+        """Share of the clips' difference in posture and movement that transferring
+        ``components`` covers (:func:`difference_coverage`); 0 where the clips do not differ."""
+        return difference_coverage(self.difference_, self.difference_parts_, self.components_index(components))
+
+    def transform(self, motion: Motion) -> tuple[np.ndarray, np.ndarray, RootMotion]:
+        """The sources of a clip the decomposition was not fitted on.
+
+        The clip is encoded with the fitted feature space (its root motion removed, the
+        fitted columns) and projected with the unmixing matrix: ``u = W (x - E{x})``, the
+        pseudo-inverse of ``mixing_`` (FastICA's own unmixing, in the canonical order and
+        signs). For a clip the decomposition was fitted on this gives its sources back.
+
+        Parameters
+        ----------
+        motion : Motion
+            A clip with the fitted clips' joints, at their frame rate.
+
+        Returns
+        -------
+        sources : ndarray of shape (F, k)
+        X : ndarray of shape (F, D)
+            The clip's data matrix.
+        root : RootMotion
+            The root motion removed from it.
+        """
+        self._check_fitted()
+        require_valid_arrays(motion, "to project")
+        if abs(motion.fps - self.motion_a_.fps) > FPS_RTOL * self.motion_a_.fps:
+            raise StylecompError(f"the clip to project runs at {motion.fps:.4g} fps, the decomposition's "
+                                 f"clips at {self.motion_a_.fps:.4g}; resample one of them first")
+        X, root = self.features_.encode(motion)
+        return (X - self.mean_) @ self.unmixing_.T, X, root
 
     def _choose_k(self, centred: np.ndarray) -> int:
         """k from the parameters, clipped to the data's numerical rank (noted)."""
@@ -494,6 +584,137 @@ def effect_size(sources_a: np.ndarray, sources_b: np.ndarray) -> np.ndarray:
     na, nb = len(sources_a), len(sources_b)
     pooled = (na * sources_a.var(axis=0) + nb * sources_b.var(axis=0)) / (na + nb)
     return (sources_b.mean(axis=0) - sources_a.mean(axis=0)) / np.sqrt(pooled + 1e-12)
+
+
+def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarray]:
+    """The clips' difference in posture and movement, and what each component carries of it.
+
+    The posture of a clip is every point's mean position (root removed, heading aligned), its
+    movement every point's amplitude, the RMS distance from that mean; both in body heights.
+    The difference is B's minus A's, shape (n,) = 3 P posture entries then P amplitude ones.
+    Transferring component ``i`` gives the base the style's mean of the source (a posture
+    change ``m_i (mean_B u_i - mean_A u_i)``) and the style's spread of it (on the base's own
+    cycle where the component is cyclic): the amplitude change of a point, linearised about
+    the two clips' pooled amplitude, is ``|m_i|^2 (var_B u_i - var_A u_i) / (2 amp)``.
+    Sources are uncorrelated over the joined clips, so the parts nearly add up.
+
+    Returns
+    -------
+    difference : ndarray of shape (n,)
+    parts : ndarray of shape (k, n)
+    """
+    h = decomp.features_.length_scale_
+    ua, ub = decomp.sources_a_, decomp.sources_b_
+    shift = ub.mean(axis=0) - ua.mean(axis=0)
+    spread = ub.var(axis=0) - ua.var(axis=0)
+    if decomp.representation == "points":
+        # Columns are points' coordinates: everything is exact and cheap in the data matrix.
+        point = np.unique(decomp.features_._kept // 3, return_inverse=True)[1]
+        n = int(point.max()) + 1 if len(point) else 0
+        Xa, Xb, M = decomp.X_a_, decomp.X_b_, decomp.mixing_
+        posture = np.zeros((3 * n,))
+        where = 3 * point + decomp.features_._kept % 3
+        posture[where] = Xb.mean(axis=0) - Xa.mean(axis=0)
+        va, vb = np.bincount(point, Xa.var(axis=0), n), np.bincount(point, Xb.var(axis=0), n)
+        load = np.stack([np.bincount(point, M[:, i] ** 2, n) for i in range(M.shape[1])])
+        parts_posture = np.zeros((M.shape[1], 3 * n))
+        parts_posture[:, where] = (M * shift).T
+    else:
+        # Rotations: the points of the data and of each component's reconstruction.
+        pa, pb = decomp.features_.points(decomp.X_a_), decomp.features_.points(decomp.X_b_)
+        posture = (pb.mean(axis=0) - pa.mean(axis=0)).reshape(-1)
+        va, vb = _point_variance(pa), _point_variance(pb)
+        parts_posture, load = [], []
+        for i in range(decomp.n_components_):
+            qa = decomp.component_points([i], "a")
+            qb = decomp.component_points([i], "b")
+            parts_posture.append((qb.mean(axis=0) - qa.mean(axis=0)).reshape(-1))
+            # |m_i|^2 per point, from the component's own spread over the joined clips.
+            both = np.concatenate([qa, qb])
+            load.append(_point_variance(both) / max(float(np.concatenate([ua[:, i], ub[:, i]]).var()), 1e-300))
+        parts_posture, load = np.array(parts_posture), np.array(load)
+    amplitude = np.sqrt(np.maximum(vb, 0.0)) - np.sqrt(np.maximum(va, 0.0))
+    pooled = np.sqrt(0.5 * (va + vb)) + 1e-9 * h
+    parts_amplitude = load * spread[:, None] / (2.0 * pooled)
+    difference = np.concatenate([posture, amplitude]) / h
+    parts = np.concatenate([parts_posture, parts_amplitude], axis=1) / h
+    return difference, parts
+
+
+def _point_variance(points: np.ndarray) -> np.ndarray:
+    """Mean squared distance of every point (F, P, 3) from its mean position, (P,)."""
+    return points.var(axis=0).sum(axis=-1)
+
+
+def difference_coverage(difference: np.ndarray, parts: np.ndarray, components: Sequence[int]) -> float:
+    """Share of ``difference`` covered by the sum of ``parts[components]``.
+
+    ``1 - |d - sum_i p_i|^2 / |d|^2``: 1 when the components carry all of it, 0 when they
+    carry nothing (or as much away as towards it), negative when they overshoot. 0 for clips
+    that do not differ.
+    """
+    total = float(difference @ difference)
+    if total <= _NO_DIFFERENCE:
+        return 0.0
+    rest = difference - parts[list(components)].sum(axis=0)
+    return float(1.0 - rest @ rest / total)
+
+
+def suggest_by_difference(difference: np.ndarray, parts: np.ndarray, cover: float = COVER,
+                          min_gain: float = MIN_GAIN) -> list[int] | None:
+    """The fewest components that cover most of the clips' difference; None where there is none.
+
+    ICA often splits one change of posture over several components whose parts partly cancel
+    (each alone overshoots, together they carry it), so components are judged as sets, not one
+    by one: of every set of components, the best of each size is found
+    (:func:`difference_coverage`), and the suggestion is the smallest set that covers
+    ``cover`` of the difference, or, where no set does, within ``min_gain`` of the best any set
+    covers. A larger k splits the same difference more finely, so what the best set covers
+    does not fall, and neither does the suggestion's share (up to ``min_gain``). Up to
+    :data:`_EXHAUSTIVE` components every set is tried (2^k, a few matrix products); beyond,
+    sets grow greedily from the best pair.
+
+    Parameters
+    ----------
+    difference : ndarray of shape (n,)
+    parts : ndarray of shape (k, n)
+
+    Returns
+    -------
+    list of int, ascending, never empty; or None when ``difference`` is (numerically) zero.
+    """
+    total = float(difference @ difference)
+    if total <= _NO_DIFFERENCE:
+        return None
+    k = len(parts)
+    gram, along = parts @ parts.T, parts @ difference
+    if k <= _EXHAUSTIVE:
+        sets = (np.arange(1, 2 ** k)[:, None] >> np.arange(k)) & 1
+    else:
+        sets = _greedy_sets(gram, along)
+    sets = sets.astype(np.float64)
+    # |d - sum_S p_i|^2 = |d|^2 - 2 sum_S d.p_i + sum_{i,j in S} p_i.p_j, for every set at once.
+    covered = (2.0 * sets @ along - np.einsum("si,ij,sj->s", sets, gram, sets)) / total
+    size = sets.sum(axis=1)
+    target = min(cover, float(covered.max()) - min_gain)
+    smallest = size[covered >= target].min()
+    pick = np.flatnonzero(size == smallest)
+    best = pick[np.argmax(covered[pick])]
+    return [int(i) for i in np.flatnonzero(sets[best])]
+
+
+def _greedy_sets(gram: np.ndarray, along: np.ndarray) -> np.ndarray:
+    """Nested sets of every size (k, k) as 0/1 rows, each the last plus the component that
+    covers most with it; for k beyond :data:`_EXHAUSTIVE`."""
+    k = len(along)
+    rows, chosen = [], np.zeros(k)
+    for _ in range(k):
+        trial = chosen[None, :] + np.eye(k) * (chosen == 0)[None, :]
+        score = 2.0 * trial @ along - np.einsum("si,ij,sj->s", trial, gram, trial)
+        score[chosen == 1] = -np.inf
+        chosen = trial[int(np.argmax(score))]
+        rows.append(chosen.copy())
+    return np.array(rows)
 
 
 def suggest_components(separation: np.ndarray, share: np.ndarray) -> list[int]:

@@ -26,12 +26,15 @@ from .dtw import Warp, time_warp
 from .errors import StylecompError
 from .kinematics import world_positions
 from .motion import Motion
+from .phase import GaitPhase, phase_warp
 from .postprocess import apply_mask, body_mask, lowpass
 from .report import quality_report
-from .transfer import Direction, scale_delta, style_delta
+from .resample import resample
+from .transfer import Direction, apply_delta, scale_delta, style_delta
 
 Clip = Literal["a", "b"]
 DIRECTIONS: tuple[str, ...] = ("a_gets_b", "b_gets_a")
+ALIGNMENTS: tuple[str, ...] = ("auto", "phase", "dtw")
 
 # The largest amount (or scale factor) accepted. The change grows with the amount (a hips
 # height change of 14 cm puts the root 140 km away at 1e6): up to here world positions
@@ -65,6 +68,15 @@ class TransferSettings:
     warp_band : float or None
         Sakoe-Chiba band of the time warp, as a fraction of the longer clip; None leaves the
         warp free (:func:`stylecomp.core.dtw.time_warp`).
+    align : {"auto", "phase", "dtw"}
+        How the style clip is aligned to the base (:func:`align_clips`): ``"auto"`` by gait
+        phase where both clips have a clear cycle, ``warp_dof`` is ``"auto"`` and there is no
+        ``warp_band``, else DTW;
+        ``"phase"`` by gait phase or an error; ``"dtw"`` by DTW on ``warp_dof``.
+    keep_cycle : bool
+        Components that carry the gait cycle both clips share keep the base's cycle and take
+        only the style's change of mean and spread (``decomp.cyclic_``); False replaces them
+        frame for frame like every other component (the paper's eq. 5).
     """
 
     components: Sequence[int] | Literal["auto"] = "auto"
@@ -75,6 +87,8 @@ class TransferSettings:
     keep_feet: bool = True
     mask: Sequence[str] | None = None
     warp_band: float | None = None
+    align: str = "auto"
+    keep_cycle: bool = True
 
     def to_dict(self) -> dict:
         """The settings as JSON types."""
@@ -110,8 +124,7 @@ class _Live:
                  X: np.ndarray, delta: np.ndarray) -> None:
         self.decomp = decomp
         self.settings = settings
-        self.base = decomp.motion_a_ if clip == "a" else decomp.motion_b_
-        self.root = decomp.root_a_ if clip == "a" else decomp.root_b_
+        self.base, self.root = self._base_and_root(decomp, clip)
         self.notes: list[str] = list(decomp.notes_)
         start = time.perf_counter()
         delta, note = lowpass(delta, self.base.fps, settings.cutoff_hz)
@@ -131,6 +144,11 @@ class _Live:
         self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time, root=joint) \
             if self.contacts else None
         self.timings["contacts"] = _ms(start)
+
+    @staticmethod
+    def _base_and_root(decomp: StyleDecomposition, clip: Clip):
+        """The clip whose skeleton and timing the result keeps, and its removed root motion."""
+        return (decomp.motion_a_, decomp.root_a_) if clip == "a" else (decomp.motion_b_, decomp.root_b_)
 
     def matrix(self, t: float) -> np.ndarray:
         """The data matrix before post-processing, ``X_base + t * delta``, shape (F, D)."""
@@ -297,10 +315,14 @@ class LiveTransfer(_Live):
         self.style = decomp.motion_b_ if base_clip == "a" else decomp.motion_a_
         self.components = resolve_components(decomp, settings.components)
         start = time.perf_counter()
-        self.warp = time_warp(base, self.style, settings.warp_dof, band=settings.warp_band, up=decomp.up)
+        phases = (decomp.phase_a_, decomp.phase_b_)
+        if base_clip == "b":
+            phases = phases[::-1]
+        self.warp = align_clips(base, self.style, settings, decomp.up, *phases)
         self.timings["warp"] = _ms(start)
         start = time.perf_counter()
-        X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time)
+        self.cyclic = cyclic_components(decomp, self.components, settings, base_clip)
+        X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time, self.cyclic)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
         if self.warp.note:
@@ -329,7 +351,9 @@ class LiveTransfer(_Live):
     def result(self, amount: float | None = None) -> TransferResult:
         """The result with its quality report."""
         t = self.settings.amount if amount is None else float(amount)
-        return self._result(t, 0.0, self.style, self.components, self.warp)
+        result = self._result(t, 0.0, self.style, self.components, self.warp)
+        result.report["selection"] = selection_report(self.decomp, self.components, self.cyclic)
+        return result
 
 
 class LiveScale(_Live):
@@ -406,6 +430,156 @@ def transfer(base: Motion, style: Motion, settings: TransferSettings | None = No
                             representation=representation, seed=seed)
     fit_ms = _ms(start)
     result = LiveTransfer(decomp, settings).result()
+    result.report["timings_ms"] = {"decompose": round(fit_ms, 3), **result.report["timings_ms"]}
+    return result
+
+
+# ============================================================ alignment and the gait cycle
+def align_clips(base: Motion, style: Motion, settings: TransferSettings, up: str = "y",
+                base_phase: GaitPhase | None = None, style_phase: GaitPhase | None = None) -> Warp:
+    """The alignment of ``style`` to ``base`` the settings ask for.
+
+    ``align="auto"`` with ``warp_dof="auto"`` and no warp band: by gait phase (:func:`stylecomp.core.phase.phase_warp`:
+    every base frame meets the style frame at the same point of the same leg's step, the
+    style's cycles looped when it has fewer) where both clips have a clear cycle; otherwise,
+    and for any other warp DOF or ``align="dtw"``, DTW (:func:`stylecomp.core.dtw.time_warp`).
+    ``align="phase"`` refuses clips without a clear cycle.
+    """
+    if settings.align not in ALIGNMENTS:
+        raise StylecompError(f"unknown alignment {settings.align!r}; choose {', '.join(ALIGNMENTS)}")
+    auto = settings.align == "auto" and settings.warp_dof == "auto" and settings.warp_band is None
+    if settings.align == "phase" or auto:
+        warp = phase_warp(base, style, up, base_phase, style_phase)
+        if warp is not None:
+            return warp
+        if settings.align == "phase":
+            raise StylecompError("phase alignment needs a clear gait cycle in both clips (and a whole "
+                                 "cycle in the style clip); use --align dtw")
+    return time_warp(base, style, settings.warp_dof, band=settings.warp_band, up=up)
+
+
+def cyclic_components(decomp: StyleDecomposition, components: Sequence[int],
+                      settings: TransferSettings, base_clip: Clip | None = "a") -> list[int]:
+    """Those of ``components`` whose cycle the base keeps, if the settings keep cycles.
+
+    A component follows the base's gait cycle where the cycle's harmonics explain at least
+    half of its variance over the base (``decomp.cycle_share_``); ``base_clip=None`` (a
+    third clip) asks for components cyclic in both fitted clips (``decomp.cyclic_``).
+    """
+    if not settings.keep_cycle:
+        return []
+    share = getattr(decomp, "cycle_share_", None)
+    if share is None:
+        return []
+    from .decompose import CYCLIC_SHARE
+
+    cyclic = decomp.cyclic_ if base_clip is None else share[:, 0 if base_clip == "a" else 1] >= CYCLIC_SHARE
+    return [int(i) for i in components if cyclic[i]]
+
+
+def selection_report(decomp: StyleDecomposition, components: Sequence[int], cyclic: Sequence[int]) -> dict:
+    """What the components used carry of the clips' difference, for the report."""
+    return {
+        "coverage": float(decomp.coverage(components)) if len(components) else 0.0,
+        "suggested": [int(i) for i in decomp.suggested_],
+        "suggested_coverage": float(decomp.suggested_coverage_),
+        "cyclic": [int(i) for i in cyclic],
+        "what": "share of the two clips' difference in posture (mean pose) and movement (amplitude "
+                "per joint) that the components used carry; cyclic components keep the base's cycle",
+    }
+
+
+# ============================================================ a style learnt from a pair, applied to a third clip
+class LiveApply(_Live):
+    """The paper's clumsy run: the change from NEUTRAL to STYLE, applied to another clip.
+
+    ``decomp`` is fitted on NEUTRAL (clip A) and STYLE (clip B), two clips with the same
+    content (two walks), so its style components carry their difference in style and little
+    else. BASE (any clip on the same rig: a run) is projected on those components
+    (:meth:`StyleDecomposition.transform`) and gets, frame by frame, the style components'
+    change from NEUTRAL to STYLE at the same point of its own step
+    (:func:`stylecomp.core.transfer.apply_delta`): NEUTRAL and STYLE are each aligned to BASE
+    (:func:`align_clips`). With BASE = NEUTRAL this is the two-clip transfer of STYLE onto it.
+
+    Parameters
+    ----------
+    decomp : StyleDecomposition
+        Fitted with ``fit(neutral, style)``.
+    base : Motion
+        The clip that takes the style, at the decomposition's frame rate.
+    settings : TransferSettings
+        ``direction`` is ignored (BASE always takes the style).
+    """
+
+    def __init__(self, decomp: StyleDecomposition, base: Motion, settings: TransferSettings | None = None) -> None:
+        settings = TransferSettings() if settings is None else settings
+        self.timings: dict[str, float] = {}
+        self.style, self.neutral = decomp.motion_b_, decomp.motion_a_
+        self.components = resolve_components(decomp, settings.components)
+        start = time.perf_counter()
+        u_base, X, root = decomp.transform(base)
+        self._external = (base, root)
+        self.timings["transform"] = _ms(start)
+        start = time.perf_counter()
+        from .phase import gait_phase
+
+        base_phase = gait_phase(base, decomp.up)
+        self.warp = align_clips(base, self.style, settings, decomp.up, base_phase, decomp.phase_b_)
+        self.neutral_warp = align_clips(base, self.neutral, settings, decomp.up, base_phase, decomp.phase_a_)
+        self.timings["warp"] = _ms(start)
+        start = time.perf_counter()
+        self.cyclic = cyclic_components(decomp, self.components, settings, None)
+        delta = apply_delta(decomp, self.components, u_base, decomp.sources_a_, decomp.sources_b_,
+                            self.neutral_warp.style_time, self.warp.style_time, self.cyclic)
+        self.timings["delta"] = _ms(start)
+        self._prepare(decomp, settings, "a", X, delta)
+        for warp in (self.warp, self.neutral_warp):
+            if warp.note and warp.note not in self.notes:
+                self.notes.append(warp.note)
+
+    def _base_and_root(self, decomp: StyleDecomposition, clip: Clip):
+        return self._external
+
+    def evaluate(self, amount: float | None = None) -> Motion:
+        """The post-processed result at ``amount``; 0 returns the base motion itself."""
+        return self._evaluate(self.settings.amount if amount is None else float(amount), 0.0)
+
+    def points(self, amount: float | None = None, frames=None) -> np.ndarray:
+        """World points of the result, as :meth:`LiveTransfer.points`."""
+        t = self.settings.amount if amount is None else float(amount)
+        return self._points(t, 0.0) if frames is None else self._points_at(t, 0.0, frames)
+
+    def result(self, amount: float | None = None) -> TransferResult:
+        """The result with its quality report (posture distances against STYLE)."""
+        t = self.settings.amount if amount is None else float(amount)
+        result = self._result(t, 0.0, self.style, self.components, self.warp)
+        result.report["selection"] = selection_report(self.decomp, self.components, self.cyclic)
+        result.report["neutral"] = {"frames": self.neutral.num_frames, "warp": self.neutral_warp.dof}
+        return result
+
+
+def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings: TransferSettings | None = None,
+                          *, n_components=5, variance=None, representation="points", seed=0,
+                          up: str = "y") -> TransferResult:
+    """Give ``base`` the change from ``neutral`` to ``style`` (:class:`LiveApply`).
+
+    ``neutral`` and ``style`` are resampled to ``base``'s frame rate where they differ (noted)
+    and decomposed; the report's timings include the decomposition.
+    """
+    settings = TransferSettings() if settings is None else settings
+    start = time.perf_counter()
+    notes = []
+    clips = []
+    for label, clip in (("neutral", neutral), ("style", style)):
+        if abs(clip.fps - base.fps) > 1e-3 * base.fps:
+            notes.append(f"{label} clip resampled from {clip.fps:.4g} to {base.fps:.4g} fps")
+            clip = resample(clip, base.fps)
+        clips.append(clip)
+    decomp = StyleDecomposition(n_components=n_components, variance=variance, representation=representation,
+                                seed=seed, up=up).fit(*clips)
+    fit_ms = _ms(start)
+    result = LiveApply(decomp, base, settings).result()
+    result.report["notes"] = notes + result.report["notes"]
     result.report["timings_ms"] = {"decompose": round(fit_ms, 3), **result.report["timings_ms"]}
     return result
 

@@ -23,12 +23,16 @@ from .errors import StylecompError
 
 Direction = Literal["a_gets_b", "b_gets_a"]
 
+# How far the spread of a cyclic source may be scaled (:func:`cycle_change`).
+SPREAD_LIMITS = (0.7, 1.4)
+
 
 def style_delta(
     decomp: StyleDecomposition,
     components: Sequence[int],
     direction: Direction,
     style_time: np.ndarray,
+    cyclic: Sequence[int] = (),
 ) -> tuple[np.ndarray, np.ndarray]:
     """The base's data matrix and the change that gives it the style clip's components.
 
@@ -43,6 +47,10 @@ def style_delta(
     style_time : ndarray of shape (Fbase,)
         For every base frame, the (fractional) frame of the style clip it is aligned with,
         e.g. :attr:`stylecomp.core.dtw.Warp.style_time`; within ``[0, Fstyle - 1]``.
+    cyclic : sequence of int
+        Those of ``components`` that carry the gait cycle both clips share: the base keeps
+        its own cycle of them and takes only the style's mean and spread
+        (:func:`cycle_change`).
 
     Returns
     -------
@@ -58,8 +66,82 @@ def style_delta(
     u_base = decomp.sources(base)[:, idx]
     u_style = decomp.sources(style)[:, idx]
     t = _check_time(style_time, len(X_base), len(u_style))
-    delta = (interpolate_rows(u_style, t) - u_base) @ decomp.mixing_[:, idx].T
+    change = interpolate_rows(u_style, t) - u_base
+    keep = np.isin(idx, np.asarray(list(cyclic), dtype=np.intp))
+    if keep.any():
+        change[:, keep] = cycle_change(u_base[:, keep], u_base[:, keep], u_style[:, keep])
+    delta = change @ decomp.mixing_[:, idx].T
     return X_base, delta
+
+
+def cycle_change(u_base: np.ndarray, u_from: np.ndarray, u_to: np.ndarray) -> np.ndarray:
+    """The change of sources that carry the gait cycle: the base keeps its own cycle.
+
+    Replacing such a source frame for frame would give the base the other clip's steps (a
+    run given a walk's would walk). Instead the base's own curve is moved by the change of
+    mean from ``u_from`` to ``u_to`` and scaled about its mean by their ratio of spreads::
+
+        (mean u_to - mean u_from) + (std u_to / std u_from - 1) (u_base - mean u_base)
+
+    so its timing (cadence, flight) stays while the posture and the size of the movement
+    change. For a two-clip transfer ``u_from`` is the base itself; with a neutral clip it is
+    the neutral's.
+
+    Parameters
+    ----------
+    u_base : ndarray of shape (F, c)
+    u_from, u_to : ndarray of shape (Ff, c), (Ft, c)
+
+    Returns
+    -------
+    ndarray of shape (F, c)
+    """
+    ratio = np.clip(u_to.std(axis=0) / np.maximum(u_from.std(axis=0), 1e-12), *SPREAD_LIMITS)
+    return (u_to.mean(axis=0) - u_from.mean(axis=0)) + (ratio - 1.0) * (u_base - u_base.mean(axis=0))
+
+
+def apply_delta(
+    decomp: StyleDecomposition,
+    components: Sequence[int],
+    u_base: np.ndarray,
+    u_from: np.ndarray,
+    u_to: np.ndarray,
+    from_time: np.ndarray,
+    to_time: np.ndarray,
+    cyclic: Sequence[int] = (),
+) -> np.ndarray:
+    """The change that gives a clip the difference from one fitted clip to the other (the
+    paper's clumsy run: a style learnt from two walks, applied to a run).
+
+    ``PA((u_to^s(to_time) - u_from^s(from_time)) e_s)``: for every base frame, the style
+    sources' change between the two clips at the same point of the step; ``cyclic``
+    components change as :func:`cycle_change` says, on the base's own cycle.
+
+    Parameters
+    ----------
+    decomp : StyleDecomposition
+        Fitted on the two clips (typically a neutral walk as A and a styled walk as B).
+    components : sequence of int
+    u_base : ndarray of shape (F, k)
+        The base's sources, :meth:`StyleDecomposition.transform`.
+    u_from, u_to : ndarray of shape (Ff, k), (Ft, k)
+        The sources of the clip the style is measured from and of the one it is measured to.
+    from_time, to_time : ndarray of shape (F,)
+        For every base frame, the fractional frame of each of those clips.
+
+    Returns
+    -------
+    ndarray of shape (F, D)
+    """
+    idx = decomp.components_index(components)
+    n = len(u_base)
+    a = interpolate_rows(u_from[:, idx], _check_time(from_time, n, len(u_from)))
+    b = interpolate_rows(u_to[:, idx], _check_time(to_time, n, len(u_to)))
+    change = b - a
+    keep = np.isin(idx, np.asarray(list(cyclic), dtype=np.intp))
+    if keep.any():
+        change[:, keep] = cycle_change(u_base[:, idx[keep]], u_from[:, idx[keep]], u_to[:, idx[keep]])
+    return change @ decomp.mixing_[:, idx].T
 
 
 def scale_delta(
