@@ -1,8 +1,10 @@
 """``stylecomp decompose``: split two clips into style components and print them.
 
 For every component: its share of the joined clips' variance, how strongly it separates the
-two clips (0 = not at all, 1 = never overlapping) and whether it is suggested as the style
-component. ``--json`` prints the same as JSON for scripts.
+two clips (0 = not at all, 1 = never overlapping), the share of the clips' difference in
+posture and movement it covers alone, whether it carries the gait cycle both clips share
+(a transfer keeps the base's cycle of it) and whether it is suggested as the style; then what
+share of the difference the suggested set covers together. ``--json`` prints the same as JSON for scripts.
 """
 
 from __future__ import annotations
@@ -43,6 +45,9 @@ def describe(decomp, path_a: Path, path_b: Path) -> dict:
     for i in range(decomp.n_components_):
         entry = {"index": i, "variance_share": float(decomp.variance_share_[i]),
                  "separation": float(decomp.separation_[i]), "suggested": i in decomp.suggested_}
+        if hasattr(decomp, "coverage_"):
+            entry["covers"] = float(decomp.coverage_[i])
+            entry["cyclic"] = bool(decomp.cyclic_[i])
         if effect is not None:
             entry["effect_size"] = float(effect[i])
         components.append(entry)
@@ -58,6 +63,7 @@ def describe(decomp, path_a: Path, path_b: Path) -> dict:
         "n_iter": int(decomp.n_iter_),
         "components": components,
         "suggested": [int(i) for i in decomp.suggested_],
+        "suggested_coverage": float(getattr(decomp, "suggested_coverage_", float("nan"))),
         "notes": list(decomp.notes_),
     }
 
@@ -71,14 +77,21 @@ def format_table(summary: dict) -> str:
         f"{100 * summary['explained_variance']:.1f} % of the variance; FastICA "
         + ("converged" if summary["converged"] else "did NOT converge") + f" in {summary['n_iter']} iterations",
         "",
-        "  #  variance  separation    effect  suggested",
+        "  #  variance  separation    effect    covers  cycle  suggested",
     ]
     for c in summary["components"]:
         effect = f"{c['effect_size']:+8.2f}" if "effect_size" in c else "       -"
+        covers = f"{100 * c['covers']:6.0f} %" if "covers" in c else "       -"
+        cycle = "yes" if c.get("cyclic") else ""
         mark = "*" if c["suggested"] else ""
-        lines.append(f"{c['index']:3d}  {100 * c['variance_share']:6.1f} %  {c['separation']:10.2f}  {effect}  {mark:^9}".rstrip())
+        lines.append(f"{c['index']:3d}  {100 * c['variance_share']:6.1f} %  {c['separation']:10.2f}  {effect}  "
+                     f"{covers}  {cycle:^5}  {mark:^9}".rstrip())
     lines.append("")
     lines.append("suggested style component(s): " + ", ".join(str(i) for i in summary["suggested"]))
+    coverage = summary.get("suggested_coverage")
+    if coverage is not None and coverage == coverage:
+        lines.append(f"together they cover {100 * coverage:.0f} % of the clips' difference in posture (mean pose) "
+                     "and movement (amplitude per joint)")
     lines += [f"note: {n}" for n in summary["notes"]]
     return "\n".join(lines)
 

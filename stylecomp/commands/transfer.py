@@ -3,7 +3,9 @@
 The result has BASE's skeleton, frame count, frame time and ground path, with STYLE's style
 components (the paper's eq. 5), post-processed: bone lengths exact, the transferred change
 low-pass filtered, BASE's foot contacts kept. ``--both`` also writes the reverse transfer
-(STYLE with BASE's style). Neither input is ever overwritten.
+(STYLE with BASE's style). ``--neutral NEUTRAL`` learns the style as the change from NEUTRAL
+to STYLE (two clips with the same content) and gives it to BASE, a third clip (the paper's
+clumsy run from a clumsy walk). No input is ever overwritten.
 """
 
 from __future__ import annotations
@@ -47,6 +49,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write the quality report as JSON")
     parser.add_argument("--both", type=Path, default=None, metavar="OUT2.bvh",
                         help="also write STYLE with BASE's style to this file")
+    parser.add_argument("--neutral", type=Path, default=None, metavar="NEUTRAL.bvh",
+                        help="learn the style as the change from NEUTRAL to STYLE (two clips with the same "
+                        "content, e.g. a normal and an old walk) and apply it to BASE (any clip on that "
+                        "rig, e.g. a run)")
+    parser.add_argument("--align", choices=("auto", "phase", "dtw"), default="auto",
+                        help="align the clips by gait phase (auto: where both have a clear cycle and the "
+                        "warp DOF is auto) or by DTW on --warp-dof (default auto)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,7 +63,9 @@ def run(args: argparse.Namespace) -> int:
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
     from stylecomp.io.bvh import read_bvh
 
-    inputs = [args.base, args.style]
+    inputs = [args.base, args.style] + ([args.neutral] if args.neutral is not None else [])
+    if args.neutral is not None and args.both is not None:
+        raise StylecompError("--both and --neutral cannot be combined: with a neutral clip only BASE takes the style")
     outputs = [p for p in (args.output, args.both, args.report) if p is not None]
     for out in outputs:
         refuse_overwrite(out, inputs)
@@ -65,8 +76,10 @@ def run(args: argparse.Namespace) -> int:
     settings = TransferSettings(
         components=parse_components(args.components), amount=finite(args.amount, "--amount"),
         warp_dof=args.warp_dof, cutoff_hz=parse_cutoff(args.cutoff), keep_feet=args.keep_feet,
-        mask=parse_mask(args.mask), warp_band=_band(args.warp_band))
+        mask=parse_mask(args.mask), warp_band=_band(args.warp_band), align=args.align)
     options = decomposition_options(args)
+    if args.neutral is not None:
+        return _run_neutral(args, settings, options, read_bvh)
     base_file, style_file = read_bvh(args.base), read_bvh(args.style)
     decomp = StyleDecomposition(**options).fit(base_file.to_motion(), style_file.to_motion())
     jobs = [("a_gets_b", args.output, base_file)]
@@ -87,6 +100,24 @@ def run(args: argparse.Namespace) -> int:
     if args.report is not None:
         payload = reports["a_gets_b"] if len(reports) == 1 else reports
         write_text_atomic(args.report, json.dumps(payload, indent=2) + "\n")
+    return 0
+
+
+def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) -> int:
+    """BASE given the change from NEUTRAL to STYLE (the engine's LiveApply)."""
+    from stylecomp.core.pipeline import transfer_with_neutral
+
+    base_file = read_bvh(args.base)
+    style, neutral = read_bvh(args.style).to_motion(), read_bvh(args.neutral).to_motion()
+    result = transfer_with_neutral(base_file.to_motion(), style, neutral, settings, **options)
+    _save(args.output, result.motion, base_file)
+    result.report["files"] = {"base": str(args.base), "style": str(args.style), "neutral": str(args.neutral),
+                              "output": str(args.output)}
+    print(summary_line(args.output, result.report))
+    for note in warn(result.report["notes"]):
+        print(f"note: {note}")
+    if args.report is not None:
+        write_text_atomic(args.report, json.dumps(result.report, indent=2) + "\n")
     return 0
 
 
@@ -112,6 +143,9 @@ def summary_line(out: Path, report: dict) -> str:
     bones = report.get("bone_length", {}).get("max_relative_error")
     parts = [f"wrote {out}: {report['frames']['result']} frames at {1.0 / report['frame_time']['result']:.6g} fps",
              f"components {comps}", f"amount {report['settings']['amount']:g}"]
+    selection = report.get("selection")
+    if selection:
+        parts.append(f"covering {100 * selection['coverage']:.0f} % of the clips' difference")
     if bones is not None:
         parts.append(f"bone lengths within {100 * bones:.2g} %")
     if skate is not None:

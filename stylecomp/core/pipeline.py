@@ -560,7 +560,7 @@ class LiveApply(_Live):
 
 def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings: TransferSettings | None = None,
                           *, n_components=5, variance=None, representation="points", seed=0,
-                          up: str = "y") -> TransferResult:
+                          up: str = "y", max_iter: int = 1000) -> TransferResult:
     """Give ``base`` the change from ``neutral`` to ``style`` (:class:`LiveApply`).
 
     ``neutral`` and ``style`` are resampled to ``base``'s frame rate where they differ (noted)
@@ -576,7 +576,7 @@ def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings
             clip = resample(clip, base.fps)
         clips.append(clip)
     decomp = StyleDecomposition(n_components=n_components, variance=variance, representation=representation,
-                                seed=seed, up=up).fit(*clips)
+                                seed=seed, up=up, max_iter=max_iter).fit(*clips)
     fit_ms = _ms(start)
     result = LiveApply(decomp, base, settings).result()
     result.report["notes"] = notes + result.report["notes"]
