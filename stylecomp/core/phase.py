@@ -215,18 +215,22 @@ def cyclic_share(sources: np.ndarray, phase: GaitPhase) -> np.ndarray:
     return np.where(var > 1e-12, 1.0 - residual.var(axis=0) / np.maximum(var, 1e-12), 0.0)
 
 
-def phase_warp(base: Motion, style: Motion, up: str = "y", base_phase: GaitPhase | None = None,
-               style_phase: GaitPhase | None = None):
+# Default of :func:`phase_warp`'s phases: not known to the caller, to be measured (None is an
+# answer: the clip has no clear cycle).
+UNKNOWN = object()
+
+
+def phase_warp(base: Motion, style: Motion, up: str = "y", base_phase=UNKNOWN, style_phase=UNKNOWN):
     """A :class:`~stylecomp.core.dtw.Warp` by gait phase, or None where either clip has no
     clear cycle or the style has less than one whole cycle to loop and would need it.
 
-    ``base_phase`` and ``style_phase`` are the clips' :func:`gait_phase` if the caller has
-    them (a decomposition keeps its clips').
+    ``base_phase`` and ``style_phase`` are the clips' :func:`gait_phase` (None included) if
+    the caller has them (a decomposition keeps its clips').
     """
     from .dtw import Warp
 
-    pb = gait_phase(base, up) if base_phase is None else base_phase
-    ps = gait_phase(style, up) if style_phase is None else style_phase
+    pb = gait_phase(base, up) if base_phase is UNKNOWN else base_phase
+    ps = gait_phase(style, up) if style_phase is UNKNOWN else style_phase
     if pb is None or ps is None:
         return None
     mapped = phase_style_time(pb, ps)

@@ -26,7 +26,7 @@ from .dtw import Warp, time_warp
 from .errors import StylecompError
 from .kinematics import world_positions
 from .motion import Motion
-from .phase import GaitPhase, phase_warp
+from .phase import UNKNOWN, phase_warp
 from .postprocess import apply_mask, body_mask, lowpass
 from .report import quality_report
 from .resample import resample
@@ -436,14 +436,16 @@ def transfer(base: Motion, style: Motion, settings: TransferSettings | None = No
 
 # ============================================================ alignment and the gait cycle
 def align_clips(base: Motion, style: Motion, settings: TransferSettings, up: str = "y",
-                base_phase: GaitPhase | None = None, style_phase: GaitPhase | None = None) -> Warp:
+                base_phase=UNKNOWN, style_phase=UNKNOWN) -> Warp:
     """The alignment of ``style`` to ``base`` the settings ask for.
 
     ``align="auto"`` with ``warp_dof="auto"`` and no warp band: by gait phase (:func:`stylecomp.core.phase.phase_warp`:
     every base frame meets the style frame at the same point of the same leg's step, the
     style's cycles looped when it has fewer) where both clips have a clear cycle; otherwise,
     and for any other warp DOF or ``align="dtw"``, DTW (:func:`stylecomp.core.dtw.time_warp`).
-    ``align="phase"`` refuses clips without a clear cycle.
+    ``align="phase"`` refuses clips without a clear cycle. ``base_phase`` and
+    ``style_phase`` are the clips' :func:`stylecomp.core.phase.gait_phase` (None included)
+    where the caller has them.
     """
     if settings.align not in ALIGNMENTS:
         raise StylecompError(f"unknown alignment {settings.align!r}; choose {', '.join(ALIGNMENTS)}")
