@@ -594,7 +594,8 @@ def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarra
     The difference is B's minus A's, shape (n,) = 3 P posture entries then P amplitude ones.
     Transferring component ``i`` gives the base the style's mean of the source (a posture
     change ``m_i (mean_B u_i - mean_A u_i)``) and the style's spread of it (on the base's own
-    cycle where the component is cyclic): the amplitude change of a point, linearised about
+    cycle, within :data:`stylecomp.core.transfer.SPREAD_LIMITS`, where the component is
+    cyclic): the amplitude change of a point, linearised about
     the two clips' pooled amplitude, is ``|m_i|^2 (var_B u_i - var_A u_i) / (2 amp)``.
     Sources are uncorrelated over the joined clips, so the parts nearly add up.
 
@@ -607,6 +608,11 @@ def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarra
     ua, ub = decomp.sources_a_, decomp.sources_b_
     shift = ub.mean(axis=0) - ua.mean(axis=0)
     spread = ub.var(axis=0) - ua.var(axis=0)
+    # A cyclic component's spread changes only as far as the transfer lets it (cycle_change).
+    from .transfer import SPREAD_LIMITS
+
+    ratio = np.clip(np.sqrt(ub.var(axis=0) / np.maximum(ua.var(axis=0), 1e-300)), *SPREAD_LIMITS)
+    spread = np.where(decomp.cyclic_, ua.var(axis=0) * (ratio**2 - 1.0), spread)
     if decomp.representation == "points":
         # Columns are points' coordinates: everything is exact and cheap in the data matrix.
         point = np.unique(decomp.features_._kept // 3, return_inverse=True)[1]
