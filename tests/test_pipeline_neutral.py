@@ -15,7 +15,7 @@ from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.pipeline import LiveApply, TransferSettings, transfer, transfer_with_neutral
 from stylecomp.core.resample import resample
-from stylecomp.core.samples import sample_path
+from stylecomp.samples import sample_path
 from stylecomp.io.bvh import load_motion
 
 

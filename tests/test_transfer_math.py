@@ -56,15 +56,18 @@ def test_amount_one_is_equation_five_with_the_residual_kept(walk_sneak):
 
 def test_the_slider_moves_the_engines_matrix_along_one_line(walk_sneak):
     """The editor's slider: LiveTransfer's data matrix at any amount lies on the line through
-    the base (amount 0) and eq. 5 (amount 1), and amount 1 is eq. 5 on the engine's own warp."""
+    the base (amount 0) and the full transfer (amount 1); with the shared cycle not kept, amount
+    1 is the paper's eq. 5 on the engine's own warp."""
     d = walk_sneak
-    live = LiveTransfer(d, TransferSettings(components=[0, 2], cutoff_hz=None))
-    at = {a: live.matrix(a) for a in (-0.5, 0.0, 0.5, 1.0, 2.0)}
-    np.testing.assert_array_equal(at[0.0], d.X_a_)
+    for keep_cycle in (True, False):
+        live = LiveTransfer(d, TransferSettings(components=[0, 2], cutoff_hz=None, keep_cycle=keep_cycle))
+        at = {a: live.matrix(a) for a in (-0.5, 0.0, 0.5, 1.0, 2.0)}
+        np.testing.assert_array_equal(at[0.0], d.X_a_)
+        assert np.abs(at[1.0] - at[0.0]).max() > 1.0  # the style moves something
+        for a in (-0.5, 0.5, 2.0):
+            np.testing.assert_allclose(at[a], at[0.0] + a * (at[1.0] - at[0.0]), atol=1e-9)
     X, delta = style_delta(d, [0, 2], "a_gets_b", live.warp.style_time)
     np.testing.assert_allclose(at[1.0], X + delta, atol=1e-12)
-    for a in (-0.5, 0.5, 2.0):
-        np.testing.assert_allclose(at[a], at[0.0] + a * (at[1.0] - at[0.0]), atol=1e-9)
 
 
 def test_transferring_every_component_turns_a_into_b(full_rank):

@@ -77,6 +77,9 @@ _EXHAUSTIVE = 12
 # A source follows the gait cycle in a clip when the cycle's first two harmonics explain this
 # share of its variance there; one that does in both clips carries the cycle they share.
 CYCLIC_SHARE = 0.5
+# How far the transfer may scale the spread of a cyclic source (transfer.cycle_change), and
+# so how much of the clips' difference in spread such a component can carry.
+SPREAD_LIMITS = (0.7, 1.4)
 # Below this (squared, in body heights) the clips do not differ in posture or movement.
 _NO_DIFFERENCE = 1e-12
 
@@ -594,7 +597,7 @@ def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarra
     The difference is B's minus A's, shape (n,) = 3 P posture entries then P amplitude ones.
     Transferring component ``i`` gives the base the style's mean of the source (a posture
     change ``m_i (mean_B u_i - mean_A u_i)``) and the style's spread of it (on the base's own
-    cycle, within :data:`stylecomp.core.transfer.SPREAD_LIMITS`, where the component is
+    cycle, within :data:`SPREAD_LIMITS`, where the component is
     cyclic): the amplitude change of a point, linearised about
     the two clips' pooled amplitude, is ``|m_i|^2 (var_B u_i - var_A u_i) / (2 amp)``.
     Sources are uncorrelated over the joined clips, so the parts nearly add up.
@@ -609,8 +612,6 @@ def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarra
     shift = ub.mean(axis=0) - ua.mean(axis=0)
     spread = ub.var(axis=0) - ua.var(axis=0)
     # A cyclic component's spread changes only as far as the transfer lets it (cycle_change).
-    from .transfer import SPREAD_LIMITS
-
     ratio = np.clip(np.sqrt(ub.var(axis=0) / np.maximum(ua.var(axis=0), 1e-300)), *SPREAD_LIMITS)
     spread = np.where(decomp.cyclic_, ua.var(axis=0) * (ratio**2 - 1.0), spread)
     if decomp.representation == "points":

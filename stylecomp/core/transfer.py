@@ -18,13 +18,11 @@ from typing import Literal, Sequence
 
 import numpy as np
 
-from .decompose import StyleDecomposition
+from .decompose import SPREAD_LIMITS, StyleDecomposition
 from .errors import StylecompError
 
 Direction = Literal["a_gets_b", "b_gets_a"]
 
-# How far the spread of a cyclic source may be scaled (:func:`cycle_change`).
-SPREAD_LIMITS = (0.7, 1.4)
 
 
 def style_delta(
