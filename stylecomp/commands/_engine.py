@@ -1,4 +1,4 @@
-"""Options and helpers shared by ``stylecomp decompose``, ``transfer`` and ``demo``.
+"""Options and helpers shared by ``stylecomp decompose``, ``transfer``, ``batch`` and ``demo``.
 
 Nothing here imports Qt or the renderer: these commands run on machines without either.
 """
@@ -32,6 +32,41 @@ def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--max-iter", type=int, default=1000, metavar="N",
                         help="FastICA's iteration limit (default 1000); a fit that reaches it is "
                         "kept, with a warning")
+
+
+def add_transfer_arguments(parser: argparse.ArgumentParser) -> None:
+    """Every option of a transfer besides its files: the decomposition's
+    (:func:`add_decomposition_arguments`), ``--components``, ``--amount``, ``--warp-dof``,
+    ``--warp-band``, ``--cutoff``, ``--keep-feet`` and ``--mask``. ``transfer`` takes them for
+    one pair, ``batch`` for every job."""
+    add_decomposition_arguments(parser)
+    parser.add_argument("--components", default="auto", metavar="auto|I,J",
+                        help="the style component(s): 'auto' (the suggestion, default) or indices such as 2,4")
+    parser.add_argument("--amount", type=float, default=1.0,
+                        help="how much style: 0 = BASE, 1 = full (default), >1 exaggerates, <0 pushes away")
+    parser.add_argument("--warp-dof", default="auto", metavar="auto|NAME",
+                        help="the DOF to time-warp on: 'auto' (left/right-aware gait phase), a channel "
+                        "such as LeftUpLeg.Xrotation or a coordinate such as LeftFoot.y")
+    parser.add_argument("--warp-band", type=float, default=None, metavar="FRACTION",
+                        help="keep the time warp within this fraction of the longer clip of the "
+                        "straight diagonal (Sakoe-Chiba band; default: free)")
+    parser.add_argument("--cutoff", default="6", metavar="HZ|none",
+                        help="low-pass cutoff of the transferred change in Hz, or 'none' (default 6)")
+    parser.add_argument("--keep-feet", action=argparse.BooleanOptionalAction, default=True,
+                        help="pin the feet where BASE has them planted (default on)")
+    parser.add_argument("--mask", default=None, metavar="JOINT,...|upper|lower",
+                        help="apply the style only to these joints' subtrees, or the upper or lower body")
+
+
+def transfer_settings(args: argparse.Namespace) -> dict:
+    """Keyword arguments of :class:`~stylecomp.core.pipeline.TransferSettings` from the
+    options of :func:`add_transfer_arguments` (checked; no engine module imported)."""
+    band = args.warp_band
+    if band is not None and not (finite(band, "--warp-band") >= 0):
+        raise StylecompError(f"--warp-band must be a fraction of at least 0, got {band:g}")
+    return {"components": parse_components(args.components), "amount": finite(args.amount, "--amount"),
+            "warp_dof": args.warp_dof, "cutoff_hz": parse_cutoff(args.cutoff), "keep_feet": args.keep_feet,
+            "mask": parse_mask(args.mask), "warp_band": band}
 
 
 def decomposition_options(args: argparse.Namespace) -> dict:

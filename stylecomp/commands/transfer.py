@@ -14,8 +14,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from stylecomp.commands._engine import (
-    add_decomposition_arguments, decomposition_options, finite, parse_components, parse_cutoff,
-    parse_mask, refuse_overwrite, require_folders, same_file, warn, write_text_atomic,
+    add_transfer_arguments, decomposition_options, refuse_overwrite, require_folders, same_file,
+    transfer_settings, warn, write_text_atomic,
 )
 from stylecomp.core.errors import StylecompError
 
@@ -26,23 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("base", type=Path, metavar="BASE.bvh", help="the clip whose motion and timing are kept")
     parser.add_argument("style", type=Path, metavar="STYLE.bvh", help="the clip whose style is transferred")
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="the BVH file to write")
-    add_decomposition_arguments(parser)
-    parser.add_argument("--components", default="auto", metavar="auto|I,J",
-                        help="the style component(s): 'auto' (the suggestion, default) or indices such as 2,4")
-    parser.add_argument("--amount", type=float, default=1.0,
-                        help="how much style: 0 = BASE, 1 = full (default), >1 exaggerates, <0 pushes away")
-    parser.add_argument("--warp-dof", default="auto", metavar="auto|NAME",
-                        help="the DOF to time-warp on: 'auto' (left/right-aware gait phase), a channel "
-                        "such as LeftUpLeg.Xrotation or a coordinate such as LeftFoot.y")
-    parser.add_argument("--warp-band", type=float, default=None, metavar="FRACTION",
-                        help="keep the time warp within this fraction of the longer clip of the "
-                        "straight diagonal (Sakoe-Chiba band; default: free)")
-    parser.add_argument("--cutoff", default="6", metavar="HZ|none",
-                        help="low-pass cutoff of the transferred change in Hz, or 'none' (default 6)")
-    parser.add_argument("--keep-feet", action=argparse.BooleanOptionalAction, default=True,
-                        help="pin the feet where BASE has them planted (default on)")
-    parser.add_argument("--mask", default=None, metavar="JOINT,...|upper|lower",
-                        help="apply the style only to these joints' subtrees, or the upper or lower body")
+    add_transfer_arguments(parser)
     parser.add_argument("--report", type=Path, default=None, metavar="R.json",
                         help="write the quality report as JSON")
     parser.add_argument("--both", type=Path, default=None, metavar="OUT2.bvh",
@@ -62,10 +46,7 @@ def run(args: argparse.Namespace) -> int:
     if len(outputs) != len({str(p.resolve()) for p in outputs}) or any(
             same_file(p, q) for i, p in enumerate(outputs) for q in outputs[i + 1:]):
         raise StylecompError("the output, --both and --report files must all be different")
-    settings = TransferSettings(
-        components=parse_components(args.components), amount=finite(args.amount, "--amount"),
-        warp_dof=args.warp_dof, cutoff_hz=parse_cutoff(args.cutoff), keep_feet=args.keep_feet,
-        mask=parse_mask(args.mask), warp_band=_band(args.warp_band))
+    settings = TransferSettings(**transfer_settings(args))
     options = decomposition_options(args)
     base_file, style_file = read_bvh(args.base), read_bvh(args.style)
     decomp = StyleDecomposition(**options).fit(base_file.to_motion(), style_file.to_motion())
@@ -88,12 +69,6 @@ def run(args: argparse.Namespace) -> int:
         payload = reports["a_gets_b"] if len(reports) == 1 else reports
         write_text_atomic(args.report, json.dumps(payload, indent=2) + "\n")
     return 0
-
-
-def _band(value: float | None) -> float | None:
-    if value is not None and not (finite(value, "--warp-band") >= 0):
-        raise StylecompError(f"--warp-band must be a fraction of at least 0, got {value:g}")
-    return value
 
 
 def _save(path: Path, motion, source) -> None:
