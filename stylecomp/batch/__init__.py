@@ -41,8 +41,19 @@ from stylecomp.batch.jobs import Job, check_jobs, output_name, read_plan, style_
 from stylecomp.batch.settings import DEFAULTS, job_settings
 
 __all__ = [
-    "COLUMNS", "DEFAULTS", "BatchResult", "Entry", "Job", "check_jobs", "job_settings", "local_client",
-    "output_name", "read_plan", "run_batch", "style_jobs", "write_batch_report",
+    "COLUMNS",
+    "DEFAULTS",
+    "BatchResult",
+    "Entry",
+    "Job",
+    "check_jobs",
+    "job_settings",
+    "local_client",
+    "output_name",
+    "read_plan",
+    "run_batch",
+    "style_jobs",
+    "write_batch_report",
 ]
 
 
@@ -61,8 +72,14 @@ def local_client(workers: int | None = None, *, quiet: bool = True):
 
     if workers is None:
         workers = _usable_cores()
-    cluster = LocalCluster(n_workers=int(workers), threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR if quiet else logging.WARNING)
+    cluster = LocalCluster(
+        n_workers=int(workers),
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+        silence_logs=logging.ERROR if quiet else logging.WARNING,
+    )
     try:
         with Client(cluster) as client:
             yield client

@@ -29,8 +29,17 @@ STATUSES = ("ok", "failed", "skipped")
 
 # The table's columns (batch-report.csv) after base, style, output, status, message, worker
 # and seconds: the report's headline figures (stylecomp.batch.work.headline).
-HEADLINE = ("posture_before", "posture_after", "posture_ratio", "worst_joint", "worst_joint_bend",
-            "worst_joint_inputs", "skating_ratio", "jerk_ratio", "bone_error")
+HEADLINE = (
+    "posture_before",
+    "posture_after",
+    "posture_ratio",
+    "worst_joint",
+    "worst_joint_bend",
+    "worst_joint_inputs",
+    "skating_ratio",
+    "jerk_ratio",
+    "bone_error",
+)
 COLUMNS = ("base", "style", "output", "status", "message", "worker", "seconds") + HEADLINE
 
 
@@ -48,9 +57,15 @@ class Entry:
 
     def to_dict(self) -> dict:
         """The entry as JSON types: :data:`COLUMNS`, then ``report``, ``hash``, ``where``."""
-        d = {"base": str(self.job.base), "style": str(self.job.style), "output": str(self.job.output),
-             "status": self.status, "message": self.message, "worker": self.worker,
-             "seconds": round(self.seconds, 4)}
+        d = {
+            "base": str(self.job.base),
+            "style": str(self.job.style),
+            "output": str(self.job.output),
+            "status": self.status,
+            "message": self.message,
+            "worker": self.worker,
+            "seconds": round(self.seconds, 4),
+        }
         d.update({k: self.headline.get(k) for k in HEADLINE})
         d.update({"report": str(self.job.report), "hash": self.hash, "where": self.job.where})
         return d
@@ -78,16 +93,28 @@ class BatchResult:
     def to_dict(self) -> dict:
         from stylecomp import __version__
 
-        return {"jobs": [e.to_dict() for e in self.entries], "counts": self.counts,
-                "seconds": round(self.seconds, 3), "scheduler": self.scheduler, "workers": self.workers,
-                "stylecomp": __version__}
+        return {
+            "jobs": [e.to_dict() for e in self.entries],
+            "counts": self.counts,
+            "seconds": round(self.seconds, 3),
+            "scheduler": self.scheduler,
+            "workers": self.workers,
+            "stylecomp": __version__,
+        }
 
 
 Progress = Callable[[Entry, dict], None]
 
 
-def run_batch(jobs: Sequence[Job], client=None, *, force: bool = False, progress: Progress | None = None,
-              max_in_flight: int | None = None, stop: Callable[[], bool] | None = None) -> BatchResult:
+def run_batch(
+    jobs: Sequence[Job],
+    client=None,
+    *,
+    force: bool = False,
+    progress: Progress | None = None,
+    max_in_flight: int | None = None,
+    stop: Callable[[], bool] | None = None,
+) -> BatchResult:
     """Run every job and write its output and report; return the entries.
 
     Parameters
@@ -148,21 +175,41 @@ def run_batch(jobs: Sequence[Job], client=None, *, force: bool = False, progress
         if not force:
             done = _up_to_date(job, digest)
             if done is not None:
-                record(i, Entry(job, "skipped", "unchanged since the run that wrote it",
-                                done.get("worker", ""), 0.0, done.get("headline", {}), digest))
+                record(
+                    i,
+                    Entry(
+                        job,
+                        "skipped",
+                        "unchanged since the run that wrote it",
+                        done.get("worker", ""),
+                        0.0,
+                        done.get("headline", {}),
+                        digest,
+                    ),
+                )
                 return None
         return digest, (base, style, str(job.base), str(job.style), job.settings)
 
     def finish(i: int, digest: str, answer: dict) -> None:
         job = jobs[i]
-        entry = Entry(job, answer["status"], answer.get("message", ""), answer.get("worker", ""),
-                      float(answer.get("seconds", 0.0)), hash=digest)
+        entry = Entry(
+            job,
+            answer["status"],
+            answer.get("message", ""),
+            answer.get("worker", ""),
+            float(answer.get("seconds", 0.0)),
+            hash=digest,
+        )
         if entry.status == "ok":
             report = answer["report"]
             entry.headline = report.get("headline", {})
             report["files"] = {"base": str(job.base), "style": str(job.style), "output": str(job.output)}
-            report["batch"] = {"hash": digest, "worker": entry.worker, "seconds": round(entry.seconds, 4),
-                               "headline": entry.headline}
+            report["batch"] = {
+                "hash": digest,
+                "worker": entry.worker,
+                "seconds": round(entry.seconds, 4),
+                "headline": entry.headline,
+            }
             try:
                 job.output.parent.mkdir(parents=True, exist_ok=True)
                 # The output first, its report (holding the hash) last: a run killed between
@@ -249,8 +296,10 @@ def _limit(client, max_in_flight: int | None) -> int:
 def _cluster_failure(job: Job, exc: BaseException) -> str:
     name = type(exc).__name__
     if name == "KilledWorker":
-        return (f"{job.base} <- {job.style}: every worker that ran this job died (killed, or out of "
-                "memory); it was not retried further")
+        return (
+            f"{job.base} <- {job.style}: every worker that ran this job died (killed, or out of "
+            "memory); it was not retried further"
+        )
     text = str(exc).strip().splitlines()[0] if str(exc).strip() else name
     return f"{job.base} <- {job.style}: the cluster failed the job ({name}: {text})"
 
@@ -305,6 +354,7 @@ def _key(path: Path) -> str:
 
 # ---------------------------------------------------------------------------- the batch report
 
+
 def write_batch_report(result: BatchResult, folder: Path) -> tuple[Path, Path]:
     """Write ``batch-report.json`` (``{"jobs": [...], "counts", ...}``) and
     ``batch-report.csv`` (one row per job, :data:`COLUMNS`) into ``folder``, atomically."""
@@ -319,7 +369,11 @@ def write_batch_report(result: BatchResult, folder: Path) -> tuple[Path, Path]:
     writer = csv.writer(text, lineterminator="\n")
     writer.writerow(COLUMNS)
     for job in data["jobs"]:
-        writer.writerow(["" if job[c] is None else (f"{job[c]:.6g}" if isinstance(job[c], float) else job[c])
-                         for c in COLUMNS])
+        writer.writerow(
+            [
+                "" if job[c] is None else (f"{job[c]:.6g}" if isinstance(job[c], float) else job[c])
+                for c in COLUMNS
+            ]
+        )
     write_text_atomic(csv_path, text.getvalue())
     return json_path, csv_path

@@ -80,8 +80,11 @@ def read_plan(path: Path, out_dir: Path, settings: dict | None = None) -> list[J
     folder = path.parent
     with open(path, newline="", encoding="utf-8-sig") as f:
         rows = list(csv.reader(f))
-    lines = [(n, row) for n, row in enumerate(rows, 1) if any(c.strip() for c in row)
-             and not row[0].lstrip().startswith("#")]
+    lines = [
+        (n, row)
+        for n, row in enumerate(rows, 1)
+        if any(c.strip() for c in row) and not row[0].lstrip().startswith("#")
+    ]
     if not lines:
         raise StylecompError(f"{path}: the plan is empty; it needs a header row such as base,style")
     header_line, header = lines[0]
@@ -90,9 +93,11 @@ def read_plan(path: Path, out_dir: Path, settings: dict | None = None) -> list[J
     for column, name in enumerate(names, 1):
         key = name if name in PLAN_FILES else key_of(name)
         if key is None:
-            raise StylecompError(f"{path}:{header_line}: unknown column {header[column - 1].strip()!r} "
-                                 f"(column {column}); columns are base, style, output and "
-                                 f"{', '.join(DEFAULTS)}")
+            raise StylecompError(
+                f"{path}:{header_line}: unknown column {header[column - 1].strip()!r} "
+                f"(column {column}); columns are base, style, output and "
+                f"{', '.join(DEFAULTS)}"
+            )
         if key in keys:
             raise StylecompError(f"{path}:{header_line}: column {name!r} appears twice")
         keys.append(key)
@@ -114,7 +119,9 @@ def read_plan(path: Path, out_dir: Path, settings: dict | None = None) -> list[J
         except StylecompError as exc:
             raise StylecompError(f"{where}: {exc}") from None
         base, style = folder / cells["base"], folder / cells["style"]
-        output = Path(out_dir) / cells["output"] if "output" in cells else Path(out_dir) / output_name(base, style)
+        output = (
+            Path(out_dir) / cells["output"] if "output" in cells else Path(out_dir) / output_name(base, style)
+        )
         if output.suffix.lower() != ".bvh":
             raise StylecompError(f"{where}: the output {cells['output']!r} must end in .bvh")
         jobs.append(Job(base, style, output, job_set, where))
@@ -133,13 +140,17 @@ def check_jobs(jobs: Sequence[Job]) -> None:
         for out in (job.output, job.report):
             key = _key(out)
             if key in inputs:
-                raise StylecompError(f"{job.where + ': ' if job.where else ''}{out}: refusing to overwrite the "
-                                     f"input file {inputs[key]}; choose another output")
+                raise StylecompError(
+                    f"{job.where + ': ' if job.where else ''}{out}: refusing to overwrite the "
+                    f"input file {inputs[key]}; choose another output"
+                )
             if key in seen:
                 other = seen[key]
-                raise StylecompError(f"{out}: two jobs would write this file ({other.base.name} <- "
-                                     f"{other.style.name} and {job.base.name} <- {job.style.name}); "
-                                     "name the outputs in a plan")
+                raise StylecompError(
+                    f"{out}: two jobs would write this file ({other.base.name} <- "
+                    f"{other.style.name} and {job.base.name} <- {job.style.name}); "
+                    "name the outputs in a plan"
+                )
             seen[key] = job
 
 

@@ -31,14 +31,29 @@ import math
 from types import SimpleNamespace
 
 from stylecomp.commands._engine import (
-    REPRESENTATIONS, decomposition_options, finite, parse_components, parse_cutoff, parse_mask,
+    REPRESENTATIONS,
+    decomposition_options,
+    finite,
+    parse_components,
+    parse_cutoff,
+    parse_mask,
 )
 from stylecomp.core.errors import StylecompError
 
 DEFAULTS: dict = {
-    "k": 5, "variance": None, "representation": "points", "seed": 0, "up": "y", "max_iter": 1000,
-    "components": "auto", "amount": 1.0, "warp_dof": "auto", "warp_band": None, "cutoff": 6.0,
-    "keep_feet": True, "mask": None,
+    "k": 5,
+    "variance": None,
+    "representation": "points",
+    "seed": 0,
+    "up": "y",
+    "max_iter": 1000,
+    "components": "auto",
+    "amount": 1.0,
+    "warp_dof": "auto",
+    "warp_band": None,
+    "cutoff": 6.0,
+    "keep_feet": True,
+    "mask": None,
 }
 
 # Other spellings a plan's header may use for a key (the command-line option's own names).
@@ -108,12 +123,20 @@ def parse_value(key: str, text: str):
 
 def _canonical(s: dict) -> dict:
     k = DEFAULTS["k"] if s["k"] is None else s["k"]
-    options = decomposition_options(SimpleNamespace(
-        k=int(k), variance=_opt_float(s["variance"], "variance"),
-        representation=s["representation"], seed=int(s["seed"]), up=s["up"], max_iter=int(s["max_iter"])))
+    options = decomposition_options(
+        SimpleNamespace(
+            k=int(k),
+            variance=_opt_float(s["variance"], "variance"),
+            representation=s["representation"],
+            seed=int(s["seed"]),
+            up=s["up"],
+            max_iter=int(s["max_iter"]),
+        )
+    )
     if options["representation"] not in REPRESENTATIONS:
-        raise StylecompError(f"representation must be one of {', '.join(REPRESENTATIONS)}, "
-                             f"got {s['representation']!r}")
+        raise StylecompError(
+            f"representation must be one of {', '.join(REPRESENTATIONS)}, got {s['representation']!r}"
+        )
     if options["up"] not in ("x", "y", "z"):
         raise StylecompError(f"up must be x, y or z, got {s['up']!r}")
     components = s["components"]
@@ -124,17 +147,33 @@ def _canonical(s: dict) -> dict:
     elif cutoff is not None:
         cutoff = parse_cutoff(repr(float(cutoff)))
     mask = s["mask"]
-    mask = parse_mask(mask) if isinstance(mask, str) else (None if mask is None else [str(m) for m in mask] or None)
+    mask = (
+        parse_mask(mask)
+        if isinstance(mask, str)
+        else (None if mask is None else [str(m) for m in mask] or None)
+    )
     band = _opt_float(s["warp_band"], "warp_band")
     if band is not None and band < 0:
         raise StylecompError(f"warp_band must be a fraction of at least 0, got {band:g}")
+    if isinstance(s["keep_feet"], str):
+        s["keep_feet"] = parse_value("keep_feet", s["keep_feet"])
     if not isinstance(s["keep_feet"], bool):
         raise StylecompError(f"keep_feet must be true or false, got {s['keep_feet']!r}")
-    return {"k": options["n_components"], "variance": options["variance"],
-            "representation": options["representation"], "seed": options["seed"], "up": options["up"],
-            "max_iter": options["max_iter"], "components": components,
-            "amount": finite(float(s["amount"]), "amount"), "warp_dof": str(s["warp_dof"]),
-            "warp_band": band, "cutoff": cutoff, "keep_feet": s["keep_feet"], "mask": mask}
+    return {
+        "k": options["n_components"],
+        "variance": options["variance"],
+        "representation": options["representation"],
+        "seed": options["seed"],
+        "up": options["up"],
+        "max_iter": options["max_iter"],
+        "components": components,
+        "amount": finite(float(s["amount"]), "amount"),
+        "warp_dof": str(s["warp_dof"]),
+        "warp_band": band,
+        "cutoff": cutoff,
+        "keep_feet": s["keep_feet"],
+        "mask": mask,
+    }
 
 
 def _opt_float(value, name: str) -> float | None:
@@ -148,20 +187,34 @@ def _opt_float(value, name: str) -> float | None:
 
 def decomposition_kwargs(settings: dict) -> dict:
     """Keyword arguments of :class:`~stylecomp.core.decompose.StyleDecomposition`."""
-    return {"n_components": None if settings["variance"] is not None else settings["k"],
-            "variance": settings["variance"], "representation": settings["representation"],
-            "seed": settings["seed"], "up": settings["up"], "max_iter": settings["max_iter"]}
+    return {
+        "n_components": None if settings["variance"] is not None else settings["k"],
+        "variance": settings["variance"],
+        "representation": settings["representation"],
+        "seed": settings["seed"],
+        "up": settings["up"],
+        "max_iter": settings["max_iter"],
+    }
 
 
 def transfer_kwargs(settings: dict) -> dict:
     """Keyword arguments of :class:`~stylecomp.core.pipeline.TransferSettings`."""
-    return {"components": settings["components"], "amount": settings["amount"],
-            "warp_dof": settings["warp_dof"], "cutoff_hz": settings["cutoff"],
-            "keep_feet": settings["keep_feet"], "mask": settings["mask"], "warp_band": settings["warp_band"]}
+    return {
+        "components": settings["components"],
+        "amount": settings["amount"],
+        "warp_dof": settings["warp_dof"],
+        "cutoff_hz": settings["cutoff"],
+        "keep_feet": settings["keep_feet"],
+        "mask": settings["mask"],
+        "warp_band": settings["warp_band"],
+    }
 
 
 def job_hash(base_digest: str, style_digest: str, settings: dict) -> str:
     """The hash a re-run compares: both inputs' SHA-256 and the canonical settings."""
-    text = json.dumps({"version": HASH_VERSION, "base": base_digest, "style": style_digest,
-                       "settings": settings}, sort_keys=True, separators=(",", ":"))
+    text = json.dumps(
+        {"version": HASH_VERSION, "base": base_digest, "style": style_digest, "settings": settings},
+        sort_keys=True,
+        separators=(",", ":"),
+    )
     return hashlib.sha256(text.encode("utf-8")).hexdigest()

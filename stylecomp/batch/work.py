@@ -48,8 +48,11 @@ def run_job(base_data: bytes, style_data: bytes, base_name: str, style_name: str
     start = time.perf_counter()
     answer = {"status": "failed", "message": "", "worker": _worker_address(), "seconds": 0.0}
     try:
-        answer.update(_transfer(zlib.decompress(base_data), zlib.decompress(style_data), base_name,
-                                style_name, settings))
+        answer.update(
+            _transfer(
+                zlib.decompress(base_data), zlib.decompress(style_data), base_name, style_name, settings
+            )
+        )
         answer["status"] = "ok"
     except Exception as exc:  # noqa: BLE001 - every failure becomes this job's one line
         answer["message"] = failure_message(exc, base_name, style_name)
@@ -69,8 +72,11 @@ def _transfer(base_data: bytes, style_data: bytes, base_name: str, style_name: s
     motion = result.motion
     # As ``stylecomp transfer`` saves: unchanged joints keep the base file's own angles.
     same_timing = motion.num_frames == base_file.num_frames and motion.frame_time == base_file.frame_time
-    text = format_bvh(BVHFile(motion.skeleton, motion.frame_time,
-                              motion.to_channels(base_file.values if same_timing else None)))
+    text = format_bvh(
+        BVHFile(
+            motion.skeleton, motion.frame_time, motion.to_channels(base_file.values if same_timing else None)
+        )
+    )
     report = result.report
     report["headline"] = headline(report, motion, decomp.motion_a_, decomp.motion_b_)
     return {"bvh": text, "report": report}
@@ -106,6 +112,7 @@ def _worker_address() -> str:
 
 # ---------------------------------------------------------------------------- headline figures
 
+
 def headline(report: dict, result, base, style) -> dict:
     """The figures a batch table shows for a job, from its report and the three motions.
 
@@ -116,10 +123,14 @@ def headline(report: dict, result, base, style) -> dict:
     """
     posture = report.get("posture") or {}
     skating = report.get("foot_skating") or {}
-    out = {"posture_before": posture.get("base_to_style"), "posture_after": posture.get("result_to_style"),
-           "posture_ratio": posture.get("ratio"), "skating_ratio": skating.get("ratio"),
-           "jerk_ratio": (report.get("jerk") or {}).get("ratio"),
-           "bone_error": (report.get("bone_length") or {}).get("max_relative_error")}
+    out = {
+        "posture_before": posture.get("base_to_style"),
+        "posture_after": posture.get("result_to_style"),
+        "posture_ratio": posture.get("ratio"),
+        "skating_ratio": skating.get("ratio"),
+        "jerk_ratio": (report.get("jerk") or {}).get("ratio"),
+        "bone_error": (report.get("bone_length") or {}).get("max_relative_error"),
+    }
     out.update(worst_bend(result, base, style))
     return out
 
@@ -154,8 +165,9 @@ def bends(motion) -> tuple[list[str], np.ndarray]:
         child = kids[np.argmax(length[kids])]
         u = points[:, j] - points[:, p]
         v = points[:, child] - points[:, j]
-        cos = np.einsum("fc,fc->f", u, v) / np.maximum(np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1),
-                                                          1e-300)
+        cos = np.einsum("fc,fc->f", u, v) / np.maximum(
+            np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1), 1e-300
+        )
         names.append(sk.names[j])
         rows.append(float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max()))
     return names, np.array(rows)
@@ -176,4 +188,8 @@ def worst_bend(result, base, style) -> dict:
         limit[name] = max(limit.get(name, 0.0), value)
     inputs = np.array([limit.get(n, 0.0) for n in names])
     i = int(np.argmax(got - inputs))
-    return {"worst_joint": names[i], "worst_joint_bend": float(got[i]), "worst_joint_inputs": float(inputs[i])}
+    return {
+        "worst_joint": names[i],
+        "worst_joint_bend": float(got[i]),
+        "worst_joint_inputs": float(inputs[i]),
+    }

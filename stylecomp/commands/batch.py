@@ -21,24 +21,46 @@ HELP = "transfer a style onto many clips (or a plan of pairs) on a Dask cluster"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("bases", nargs="*", type=Path, metavar="BASE.bvh",
-                        help="the clips that get the style (with --style)")
-    parser.add_argument("--style", type=Path, default=None, metavar="STYLE.bvh",
-                        help="the clip whose style every BASE gets")
-    parser.add_argument("--plan", type=Path, default=None, metavar="PLAN.csv",
-                        help="instead of --style and BASEs: a CSV of jobs with columns base,style and "
-                        "optionally output and any transfer option (amount, components, mask, ...)")
-    parser.add_argument("-o", "--out", type=Path, required=True, metavar="DIR",
-                        help="the folder of the outputs, their reports and batch-report.json/.csv "
-                        "(made if missing)")
+    parser.add_argument(
+        "bases", nargs="*", type=Path, metavar="BASE.bvh", help="the clips that get the style (with --style)"
+    )
+    parser.add_argument(
+        "--style", type=Path, default=None, metavar="STYLE.bvh", help="the clip whose style every BASE gets"
+    )
+    parser.add_argument(
+        "--plan",
+        type=Path,
+        default=None,
+        metavar="PLAN.csv",
+        help="instead of --style and BASEs: a CSV of jobs with columns base,style and "
+        "optionally output and any transfer option (amount, components, mask, ...)",
+    )
+    parser.add_argument(
+        "-o",
+        "--out",
+        type=Path,
+        required=True,
+        metavar="DIR",
+        help="the folder of the outputs, their reports and batch-report.json/.csv (made if missing)",
+    )
     where = parser.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", default=None, metavar="tcp://HOST:8786",
-                       help="run on this existing Dask cluster instead of a local one")
-    where.add_argument("--workers", type=int, default=None, metavar="N",
-                       help="processes of the local cluster (default: the cores); 0 runs every job in "
-                       "this process, one after another")
-    parser.add_argument("--force", action="store_true",
-                        help="redo every job, even those whose output is up to date")
+    where.add_argument(
+        "--scheduler",
+        default=None,
+        metavar="tcp://HOST:8786",
+        help="run on this existing Dask cluster instead of a local one",
+    )
+    where.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="processes of the local cluster (default: the cores); 0 runs every job in "
+        "this process, one after another",
+    )
+    parser.add_argument(
+        "--force", action="store_true", help="redo every job, even those whose output is up to date"
+    )
     parser.add_argument("-q", "--quiet", action="store_true", help="print no progress, only failures")
     add_transfer_arguments(parser)
 
@@ -78,12 +100,23 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _settings(args: argparse.Namespace, job_settings) -> dict:
-    transfer_settings(args)        # the options' own checks, with their names (--amount, ...)
+    transfer_settings(args)  # the options' own checks, with their names (--amount, ...)
     decomposition_options(args)
-    return job_settings(k=args.k, variance=args.variance, representation=args.representation, seed=args.seed,
-                        up=args.up, max_iter=args.max_iter, components=args.components, amount=args.amount,
-                        warp_dof=args.warp_dof, warp_band=args.warp_band, cutoff=args.cutoff,
-                        keep_feet=args.keep_feet, mask=args.mask)
+    return job_settings(
+        k=args.k,
+        variance=args.variance,
+        representation=args.representation,
+        seed=args.seed,
+        up=args.up,
+        max_iter=args.max_iter,
+        components=args.components,
+        amount=args.amount,
+        warp_dof=args.warp_dof,
+        warp_band=args.warp_band,
+        cutoff=args.cutoff,
+        keep_feet=args.keep_feet,
+        mask=args.mask,
+    )
 
 
 def _client(args: argparse.Namespace):
@@ -96,8 +129,10 @@ def _client(args: argparse.Namespace):
     try:
         return Client(args.scheduler, timeout="10s")
     except (OSError, TimeoutError, ValueError) as exc:
-        raise StylecompError(f"cannot reach the Dask scheduler at {args.scheduler}: "
-                             f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}") from None
+        raise StylecompError(
+            f"cannot reach the Dask scheduler at {args.scheduler}: "
+            f"{str(exc).splitlines()[0] if str(exc) else type(exc).__name__}"
+        ) from None
 
 
 class Progress:
@@ -121,8 +156,10 @@ class Progress:
 
     def where(self, client) -> None:
         if not self.quiet:
-            self.out.write(f"{self.total} jobs on the Dask cluster at {client.scheduler.address} "
-                           f"({len(client.nthreads())} workers)\n")
+            self.out.write(
+                f"{self.total} jobs on the Dask cluster at {client.scheduler.address} "
+                f"({len(client.nthreads())} workers)\n"
+            )
             self.out.flush()
 
     def __call__(self, entry, counts: dict) -> None:
@@ -146,8 +183,10 @@ class Progress:
         if ran and c["done"] < self.total:
             per_job = c["elapsed"] / max(c["done"], 1)
             left = f", {_clock(per_job * (self.total - c['done']))} left"
-        self.err.write(f"\r[{'#' * filled}{'.' * (self.WIDTH - filled)}] {c['done']}/{self.total} done: "
-                       f"{c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped{left}\x1b[K")
+        self.err.write(
+            f"\r[{'#' * filled}{'.' * (self.WIDTH - filled)}] {c['done']}/{self.total} done: "
+            f"{c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped{left}\x1b[K"
+        )
         self.err.flush()
         self.drawn = True
 
@@ -162,8 +201,10 @@ class Progress:
         if self.quiet:
             return
         c = result.counts
-        self.out.write(f"{c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped in {result.seconds:.1f} s; "
-                       f"table: {csv_path}\n")
+        self.out.write(
+            f"{c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped in {result.seconds:.1f} s; "
+            f"table: {csv_path}\n"
+        )
 
 
 def _clock(seconds: float) -> str:
