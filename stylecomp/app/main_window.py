@@ -40,6 +40,7 @@ from stylecomp.core.session import PROJECT_SUFFIX, EditSession
 from stylecomp.io import bvh
 from stylecomp.render.palette import PALETTE
 
+from .batch_dialog import BatchDialog
 from .controls import ControlPanel
 from .curves import CurvesPanel
 from .recovery import Autosaver
@@ -194,6 +195,8 @@ class MainWindow(QMainWindow):
         file.addAction(self.export_action)
         file.addAction(self._action("Export &all results\u2026", self.export_all_dialog, "Ctrl+Shift+E",
                                     "Write both directions (and scaled clips) at once"))
+        file.addAction(self._action("&Batch\u2026", lambda: BatchDialog.show_for(self),
+                                    tip="Apply the current settings to many clips (as stylecomp batch)"))
         file.addSeparator()
         file.addAction(self._action("&Quit", self.close, QKeySequence.StandardKey.Quit))
         edit = menu.addMenu("&Edit")
