@@ -55,4 +55,7 @@ def test_a_batch_in_process_imports_no_dask(tmp_path):
         str(tmp_path / "out"),
     )
     assert _dask(modules) == []
+    # The engine side of batch is headless too: no Qt, no GL, no editor or renderer.
+    assert not [m for m in modules if m.split(".")[0] in ("PySide6", "shiboken6", "pyqtgraph", "moderngl")
+                or m.startswith(("stylecomp.app", "stylecomp.render"))]
     assert (tmp_path / "out" / "walk__sneak.bvh").exists()
