@@ -157,8 +157,8 @@ class Progress:
     def where(self, client) -> None:
         if not self.quiet:
             self.out.write(
-                f"{self.total} jobs on the Dask cluster at {client.scheduler.address} "
-                f"({len(client.nthreads())} workers)\n"
+                f"{_count(self.total, 'job')} on the Dask cluster at {client.scheduler.address} "
+                f"({_count(len(client.nthreads()), 'worker')})\n"
             )
             self.out.flush()
 
@@ -205,6 +205,10 @@ class Progress:
             f"{c['ok']} ok, {c['failed']} failed, {c['skipped']} skipped in {result.seconds:.1f} s; "
             f"table: {csv_path}\n"
         )
+
+
+def _count(n: int, noun: str) -> str:
+    return f"{n} {noun}{'' if n == 1 else 's'}"
 
 
 def _clock(seconds: float) -> str:
