@@ -51,39 +51,48 @@ _Item = tuple[tuple[int, ...], str, int]
 
 
 def _points_below(
-    sk: Skeleton, joint: int, zero: np.ndarray, pinned: np.ndarray, ends: bool, chain: tuple[int, ...] = ()
+    sk: Skeleton, joint: int, zero: np.ndarray, pinned: np.ndarray, ends: bool, chain: tuple[int, ...] = (),
+    free_ends: np.ndarray | None = None,
 ) -> list[_Item]:
-    """The points whose positions fix ``joint``'s rotation, looking through zero-length bones."""
+    """The points whose positions fix ``joint``'s rotation, looking through zero-length bones.
+
+    ``pinned`` joints (and End Sites marked in ``free_ends``) are left out: a pinned joint
+    reaches its target whatever this joint does, a free one has no target.
+    """
     items: list[_Item] = []
     for child in sk.children(joint):
         if pinned[child]:
             continue  # it reaches its target whatever this joint does
         if zero[child]:
-            items += _points_below(sk, int(child), zero, pinned, ends, chain + (int(child),))
+            items += _points_below(sk, int(child), zero, pinned, ends, chain + (int(child),), free_ends)
         else:
             items.append((chain, "joint", int(child)))
     if ends:
         size = _ZERO_LENGTH * _scale(sk)
         for e in np.flatnonzero(sk.end_parents == joint):
-            if np.linalg.norm(sk.end_offsets[e]) > size:
+            if np.linalg.norm(sk.end_offsets[e]) > size and not (free_ends is not None and free_ends[e]):
                 items.append((chain, "end", int(e)))
     return items
 
 
-def _plan(sk: Skeleton, zero: np.ndarray, pinned: np.ndarray, ends: bool) -> tuple[list[_Item], ...]:
+def _plan(sk: Skeleton, zero: np.ndarray, pinned: np.ndarray, ends: bool,
+          free_ends: np.ndarray | None = None) -> tuple[list[_Item], ...]:
     """What every joint aims at (:func:`_points_below` of each), remembered: it depends only on
     the skeleton's structure and the bone and pin masks, and the editor's slider asks again with
     the same ones on every move (about a millisecond of a 300-frame solve)."""
     key = (sk.parents.tobytes(), sk.offsets.tobytes(), sk.end_parents.tobytes(), sk.end_offsets.tobytes())
-    return _cached_plan(sk, key, zero.tobytes(), pinned.tobytes(), ends)
+    free = b"" if free_ends is None else np.asarray(free_ends, dtype=bool).tobytes()
+    return _cached_plan(sk, key, zero.tobytes(), pinned.tobytes(), ends, free)
 
 
 @lru_cache(maxsize=32)
-def _cached_plan(sk: Skeleton, key: tuple, zero: bytes, pinned: bytes, ends: bool) -> tuple[list[_Item], ...]:
+def _cached_plan(sk: Skeleton, key: tuple, zero: bytes, pinned: bytes, ends: bool,
+                 free: bytes = b"") -> tuple[list[_Item], ...]:
     # ``sk`` is hashed by identity; ``key`` holds what the plan reads from it, so a skeleton
     # changed in place gets a new plan.
     z, p = np.frombuffer(zero, dtype=bool), np.frombuffer(pinned, dtype=bool)
-    return tuple(_points_below(sk, j, z, p, ends) for j in range(sk.num_joints))
+    f = np.frombuffer(free, dtype=bool) if free else None
+    return tuple(_points_below(sk, j, z, p, ends, free_ends=f) for j in range(sk.num_joints))
 
 
 def _scale(sk: Skeleton) -> float:
@@ -235,6 +244,7 @@ def positions_to_rotations(
     reference: Motion,
     end_sites: np.ndarray | None = None,
     translation_joint: int | None = None,
+    free: np.ndarray | None = None,
 ) -> Motion:
     """Solve local rotations so that forward kinematics reproduces target joint positions.
 
@@ -251,6 +261,11 @@ def positions_to_rotations(
     translation_joint : int, optional
         The joint placed at its target (with the static nodes above it); detected from the
         reference when omitted (pass it to save a forward-kinematics pass per call).
+    free : ndarray of bool, shape (J + E,), optional
+        Points (joints, then End Sites) that have no target: they aim no joint, and a joint
+        whose points are all free keeps the reference's local rotation. Retargeting marks
+        the joints with no counterpart in the source clip so (:mod:`stylecomp.retarget`);
+        a free joint's whole subtree should be free, and its targets are ignored.
 
     Returns
     -------
@@ -281,8 +296,17 @@ def positions_to_rotations(
     pinned = _pinned_joints(reference, translation_joint)
     size = _ZERO_LENGTH * _scale(sk)
     zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1, initial=0.0) <= size * size
-
-    plan = _plan(sk, zero, pinned, end_sites is not None)
+    free_ends = None
+    if free is not None:
+        free = np.asarray(free, dtype=bool).reshape(-1)
+        if len(free) != sk.num_joints + len(sk.end_parents):
+            raise StylecompError(f"the free mask has {len(free)} entries, expected {sk.num_joints + len(sk.end_parents)}")
+        # A free joint is skipped like a pinned one when its parent aims (only pinned joints
+        # take their targets as translations, below, so the two masks stay apart there).
+        free_ends = free[sk.num_joints:]
+        plan = _plan(sk, zero, pinned | free[:sk.num_joints], end_sites is not None, free_ends)
+    else:
+        plan = _plan(sk, zero, pinned, end_sites is not None)
     local = ref_rot.copy()
     # Frames are independent, so they are solved a block at a time: a block's arrays stay in
     # cache through the pass over the joints, which on a long take is twice as fast.

@@ -1,0 +1,382 @@
+"""A clip put onto another skeleton: the source's bone directions on the target's bones.
+
+Retargeting by rotations needs the two rigs' rest poses to mean the same pose (a T-pose
+against an A-pose, bones along X against bones along Y, one rotation order against another
+all break a copy of local rotations), and real rigs' rest poses often mean nothing (the
+Bandai-Namco one lies on its side). Positions have none of those problems, so this module
+works on them:
+
+1. the source's world positions (joints and End Sites) are turned from its up axis to the
+   target's and scaled by the ratio of the legs' lengths (thigh plus shin), about the
+   ground's origin, so the root path and the hips' height fit the target's legs;
+2. the target's translation joint goes where the source's hips go; every other mapped point
+   gets the *direction* from its mapped parent point in the source, at the target's own bone
+   length, so a retarget onto a copy of the source's own skeleton (renamed, re-posed,
+   other axes or rotation orders) puts every point where the source has it;
+3. target points with no counterpart *inside* a chain (an extra spine joint) turn rigidly
+   with the chain: the target's reference pose of the chain from its mapped start to its
+   mapped ends is turned (a swing, or a best-fit rotation when the chain branches) onto the
+   source's, so the extra joints share the rotation between them;
+4. target points with no counterpart and none below them (fingers the source lacks) are
+   free: they keep the reference's local rotation;
+5. :func:`stylecomp.core.ik.positions_to_rotations` solves the target's local rotations,
+   with a reference pose of the target (by default its first frame) giving each bone's twist
+   about itself; bone lengths are exact by construction.
+
+:func:`chain_errors` measures how well a retargeted clip follows its source: per chain, the
+angle between each mapped bone's direction in the result and in the source.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from stylecomp.core.errors import StylecompError
+from stylecomp.core.ik import _kabsch, positions_to_rotations
+from stylecomp.core.kinematics import point_parents, world_positions
+from stylecomp.core.motion import Motion
+from stylecomp.core.quat import qrot
+from stylecomp.core.trajectory import UP_AXES, find_translation_joint
+
+from .body import ALIAS_RTOL, Body, analyse, point_names
+from .mapping import JointMap
+
+# Frames solved at a time (the arrays of a block stay small on a long take).
+_BLOCK = 4096
+
+
+@dataclass(eq=False)
+class Retargeted:
+    """A retargeted clip and what the retargeting did.
+
+    Attributes
+    ----------
+    motion : Motion
+        On the target's skeleton, with the source's frames and frame time.
+    scale : float
+        Target leg length over source leg length (positions were scaled by it).
+    mapping : JointMap
+    free : list of str
+        Target points that keep the reference's motion (no counterpart, none below).
+    shared : list of str
+        Target points with no counterpart inside a chain (they share its rotation).
+    errors : dict
+        :func:`chain_errors` of the result against the source.
+    source_up, target_up : str
+    notes : list of str
+    """
+
+    motion: Motion
+    scale: float
+    mapping: JointMap
+    free: list[str]
+    shared: list[str]
+    errors: dict
+    source_up: str
+    target_up: str
+    notes: list[str] = field(default_factory=list)
+
+    def report(self) -> dict:
+        """What a transfer's report says about the retargeting, as JSON types."""
+        return {
+            "scale": self.scale, "up": {"style": self.source_up, "base": self.target_up},
+            "mapped": {n: self.mapping.pairs[n] for n in self.mapping.mapped},
+            "unmapped": {"keep_base": self.free, "share_chain": self.shared,
+                         "zero_length": [n for n in self.mapping.unmapped
+                                         if self.mapping.how.get(n, "").startswith("zero-length")]},
+            "confidence": {n: round(float(self.mapping.confidence[n]), 3) for n in self.mapping.mapped},
+            "direction_error_deg": self.errors,
+            "notes": list(self.notes),
+        }
+
+
+def up_turn(source_up: str, target_up: str) -> np.ndarray:
+    """The 3x3 matrix taking the source's axes to the target's: up to up, and the axis after
+    up (the reference forward, :mod:`stylecomp.core.trajectory`) to the axis after up. A cyclic
+    permutation of the coordinates, so a proper rotation."""
+    a, b = UP_AXES[source_up], UP_AXES[target_up]
+    m = np.zeros((3, 3))
+    for i in range(3):
+        m[(i - a + b) % 3, i] = 1.0
+    return m
+
+
+def leg_length(body: Body, at: np.ndarray | None = None) -> float | None:
+    """Mean thigh plus shin length over the legs the body has (file units), or None."""
+    pos = body.positions if at is None else at
+    total = []
+    for side in ("L", "R"):
+        hip, knee, ankle = (body.roles.get(f"{side}.{r}") for r in ("upleg", "leg", "foot"))
+        if None in (hip, knee, ankle):
+            continue
+        total.append(float(np.linalg.norm(pos[..., knee, :] - pos[..., hip, :], axis=-1).mean()
+                           + np.linalg.norm(pos[..., ankle, :] - pos[..., knee, :], axis=-1).mean()))
+    return float(np.mean(total)) if total else None
+
+
+def _height(points: np.ndarray, up: str) -> float:
+    return float(np.ptp(points[0, :, UP_AXES[up]]))
+
+
+def retarget(
+    source: Motion, target: Motion, mapping: JointMap, source_up: str = "y", target_up: str = "y",
+    reference: Motion | None = None,
+) -> Retargeted:
+    """Put ``source`` onto ``target``'s skeleton (module docstring).
+
+    Parameters
+    ----------
+    source : Motion
+        The clip to retarget.
+    target : Motion
+        A clip on the target skeleton (its first frame is the reference pose unless
+        ``reference`` is given; its own frames are otherwise not used).
+    mapping : JointMap
+        From ``target``'s points to ``source``'s (:func:`stylecomp.retarget.mapping.auto_map`).
+    source_up, target_up : {"x", "y", "z"}
+    reference : Motion, optional
+        One frame on the target skeleton: the pose whose local rotations unmapped joints keep
+        and whose twist mapped bones keep.
+
+    Raises
+    ------
+    StylecompError
+        When the target's translation joint has no counterpart, or the map names points the
+        skeletons do not have.
+    """
+    tsk = target.skeleton
+    if mapping.base_names != point_names(tsk) or mapping.style_names != point_names(source.skeleton):
+        raise StylecompError("the joint map was made for other skeletons")
+    if source.num_frames == 0:
+        raise StylecompError("the clip to retarget has no frames")
+    ref = (target if reference is None else reference)[:1]
+    if ref.num_frames == 0:
+        raise StylecompError("the target clip has no frames to take a reference pose from")
+    tb = analyse(target, target_up)
+    sb = analyse(source, source_up)
+    notes: list[str] = []
+    pairs = mapping.index_pairs()
+    h = find_translation_joint(ref) if tb.hips is None else tb.hips
+    if h not in pairs:
+        raise StylecompError(f"the base's translation joint {tsk.names[h]!r} has no counterpart in the "
+                             "style clip; give one with --map")
+    # Aliases (zero-length) follow the point they sit on; a pair given for one is not used.
+    canon = tb.canonical
+    for p in list(pairs):
+        if canon[p] != p:
+            notes.append(f"{mapping.base_names[p]} has no length: it follows {mapping.base_names[canon[p]]}")
+            del pairs[p]
+    turn = up_turn(source_up, target_up)
+    src = world_positions(source, end_sites=True) @ turn.T  # (F, Ps, 3), in the target's axes
+    ref_pts = world_positions(ref, end_sites=True)[0]      # (Pt, 3)
+    t_leg = leg_length(tb, tb.positions)
+    s_leg = leg_length(sb, sb.positions)
+    if t_leg and s_leg:
+        scale = t_leg / s_leg
+    else:
+        t_h, s_h = _height(tb.positions, target_up), _height(sb.positions, source_up)
+        scale = t_h / s_h if s_h > 0 else 1.0
+        notes.append("legs not matched: scaled by the body heights")
+    src *= scale
+    parents = point_parents(tsk)
+    n = len(parents)
+    frames = source.num_frames
+    mapped = np.zeros(n, bool)
+    mapped[list(pairs)] = True
+    # Which points have a mapped point at or below them, and which lie above the hips.
+    has_mapped = mapped.copy()
+    for p in range(n - 1, -1, -1):
+        if has_mapped[p] and parents[p] >= 0:
+            has_mapped[parents[p]] = True
+    above = np.zeros(n, bool)
+    q = parents[h]
+    while q >= 0:
+        above[q] = True
+        q = parents[q]
+    # Canonical children of every canonical point, and the first mapped points at or below
+    # each point (what the point's parent aims at through it).
+    kids: dict[int, list[int]] = {}
+    for p in range(n):
+        if canon[p] == p and parents[p] >= 0:
+            kids.setdefault(int(canon[parents[p]]), []).append(p)
+    first: dict[int, list[int]] = {}
+    for p in range(n - 1, -1, -1):
+        if canon[p] != p:
+            continue
+        first[p] = [p] if mapped[p] else [d for c in kids.get(p, []) for d in first[c]]
+    anchor = np.full(n, -1)  # nearest mapped canonical ancestor-or-self
+    for p in range(n):
+        if mapped[p] and canon[p] == p:
+            anchor[p] = p
+        elif parents[p] >= 0:
+            anchor[p] = anchor[canon[parents[p]]] if canon[p] == p else anchor[canon[p]]
+    targets = np.empty((frames, n, 3))
+    targets[:, above] = ref_pts[above]
+    targets[:, h] = src[:, pairs[h]]
+    turns = {h: None}
+    free = np.zeros(n, bool)
+    shared: list[int] = []
+    rigid: set[int] = set()  # goals aimed by a best-fit rotation of several: the rig's own proportions
+    for a in range(n):
+        if canon[a] != a:
+            if parents[a] >= 0 and not above[a] and a != h:
+                targets[:, a] = targets[:, canon[a]]
+                free[a] = not has_mapped[a]
+            continue
+        if above[a] or (parents[a] < 0 and a != h):
+            if a != h:
+                targets[:, a] = ref_pts[a]
+            continue
+        if a not in turns:
+            continue  # not below the hips
+        if not mapped[a]:
+            (shared if has_mapped[a] else []).append(a)
+            free[a] = not has_mapped[a]
+        # The turn of the reference's bones of ``a``: towards the first mapped points below it,
+        # each on the ray from its mapped ancestor along the source's direction, at the
+        # reference's distance from ``a`` (so the chain between them keeps its shape).
+        # The bones hanging from ``a`` itself are rigid with each other; those hanging from a
+        # zero-length joint at ``a`` (CMU's LHipJoint, LeftCollar) turn with that joint, so
+        # each such group is aimed on its own.
+        groups: dict[int, list[int]] = {}
+        for c in kids.get(a, []):
+            hinge = int(parents[c])
+            while hinge != a and parents[hinge] != a:
+                hinge = int(parents[hinge])
+            groups.setdefault(hinge, []).append(c)
+        for members in groups.values():
+            goals = [d for c in members for d in (first[c] if c in first else [])]
+            w = turns[a] if not goals else _turn(a, goals, anchor, pairs, targets, ref_pts, src)
+            if len(goals) > 1:
+                rigid.update(goals)
+            for c in members:
+                offset = ref_pts[c] - ref_pts[a]
+                targets[:, c] = targets[:, a] + (offset if w is None else qrot(w, offset))
+                turns[c] = w
+    j = tsk.num_joints
+    motion = positions_to_rotations(targets[:, :j], ref, end_sites=targets[:, j:], translation_joint=h, free=free)
+    motion = Motion(tsk, source.frame_time, motion.rotations, motion.translations)
+    errors = chain_errors(motion, source, mapping, tb, turn, pairs, rigid)
+    names = mapping.base_names
+    return Retargeted(motion, float(scale), mapping, [names[p] for p in range(n) if free[p] and canon[p] == p],
+                      [names[p] for p in shared], errors, source_up, target_up, notes)
+
+
+def _turn(a: int, goals: list[int], anchor: np.ndarray, pairs: dict[int, int], targets: np.ndarray,
+          ref_pts: np.ndarray, src: np.ndarray) -> np.ndarray:
+    """The world turn (F, 4) of point ``a``'s reference bones that best aims them at ``goals``.
+
+    Each goal point ``d`` is wanted on the ray from its mapped ancestor (whose target is
+    known) along the source's direction between their counterparts, at the reference's
+    distance from ``a``: a swing when there is one goal, the least-squares rotation (Kabsch)
+    when ``a`` branches (its bones are rigid: the hips' legs and spine cannot all follow).
+    """
+    u = ref_pts[goals] - ref_pts[a]                       # (K, 3)
+    centre = targets[:, a]                                # (F, 3)
+    v = np.empty((len(centre), len(goals), 3))
+    for k, d in enumerate(goals):
+        origin = targets[:, anchor[d] if anchor[d] != d else anchor[a]]
+        direction = src[:, pairs[d]] - src[:, pairs[anchor[d] if anchor[d] != d else anchor[a]]]
+        norm = np.linalg.norm(direction, axis=-1, keepdims=True)
+        ray = direction / np.where(norm > 0, norm, 1.0)
+        # Where the ray meets the sphere of radius |u| about ``a`` (the far crossing; the
+        # nearest point of the ray where they do not meet).
+        oc = centre - origin
+        along = np.sum(ray * oc, axis=-1)
+        disc = along**2 - np.sum(oc * oc, axis=-1) + float(np.dot(u[k], u[k]))
+        t = along + np.sqrt(np.maximum(disc, 0.0))
+        v[:, k] = origin + t[:, None] * ray - centre
+        degenerate = norm[:, 0] <= 0
+        v[degenerate, k] = u[k]
+    return _rotation(np.broadcast_to(u, v.shape), v)
+
+
+def _rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """The rotation (F, 4) turning the vectors ``u`` onto ``v`` (F, K, 3): the swing for one,
+    the least-squares rotation for several (the IK's batched Kabsch, which swings where they
+    are collinear)."""
+    w = np.empty((len(v), 4))
+    for start in range(0, len(v), _BLOCK):
+        f = slice(start, start + _BLOCK)
+        w[f] = _kabsch(np.ascontiguousarray(u[f]), np.ascontiguousarray(v[f]))
+    return w
+
+
+# ----------------------------------------------------------------------------- measures
+
+CHAINS = ("spine", "L.arm", "R.arm", "L.leg", "R.leg", "other")
+
+
+def chain_errors(result: Motion, source: Motion, mapping: JointMap, body: Body | None = None,
+                 turn: np.ndarray | None = None, pairs: dict[int, int] | None = None,
+                 rigid: set[int] | None = None) -> dict:
+    """Per chain, how far the result's bone directions are from the source's (degrees).
+
+    For every mapped point of the result whose nearest mapped ancestor point is mapped too,
+    the angle between the vector from that ancestor to the point in the result and the
+    vector between their counterparts in the source, on every frame.
+
+    Bones ending in a ``rigid`` point hang from a branching joint (the hips' bones to the
+    legs and the spine, the chest's to the neck and the arms): the target's proportions fix
+    their angles to each other, so they can follow the source's only as a best fit. They are
+    measured apart, as ``proportions``.
+
+    Returns
+    -------
+    dict
+        chain (``"spine"``, ``"L.arm"`` ... ``"other"``) -> ``{"bones": n, "mean": deg, "max": deg}``
+        over the bones the retargeting aims, with ``"proportions": {...}`` likewise for the
+        rigid ones; only chains that have mapped bones.
+    """
+    rigid = set() if rigid is None else rigid
+    body = analyse(result, "y") if body is None else body
+    pairs = mapping.index_pairs() if pairs is None else pairs
+    turn = np.eye(3) if turn is None else turn
+    r = world_positions(result, end_sites=True)
+    s = world_positions(source, end_sites=True) @ turn.T
+    parents = point_parents(result.skeleton)
+    angles: dict[str, list[np.ndarray]] = {}
+    for p, sp in pairs.items():
+        if body.canonical[p] != p:
+            continue
+        a = int(parents[p])
+        while a >= 0 and a not in pairs:
+            a = int(parents[a])
+        if a < 0:
+            continue
+        u = r[:, p] - r[:, a]
+        v = s[:, sp] - s[:, pairs[a]]
+        nu, nv = np.linalg.norm(u, axis=-1), np.linalg.norm(v, axis=-1)
+        ok = (nu > 0) & (nv > 0)
+        if not ok.any():
+            continue
+        cos = np.sum(u[ok] * v[ok], axis=-1) / (nu[ok] * nv[ok])
+        region = body.region[p] if body.region[p] in CHAINS else "other"
+        kind = "proportions" if p in rigid else "aimed"
+        angles.setdefault((region, kind), []).append(np.degrees(np.arccos(np.clip(cos, -1, 1))))
+    out = {}
+    for chain in CHAINS:
+        entry = {}
+        for kind in ("aimed", "proportions"):
+            if (chain, kind) in angles:
+                values = np.concatenate(angles[(chain, kind)])
+                stats = {"bones": len(angles[(chain, kind)]), "mean": round(float(values.mean()), 4),
+                         "max": round(float(values.max()), 4)}
+                if kind == "aimed":
+                    entry.update(stats)
+                else:
+                    entry["proportions"] = stats
+        if entry:
+            out[chain] = {"bones": 0, "mean": 0.0, "max": 0.0, **entry}
+    return out
+
+
+def retarget_auto(source: Motion, target: Motion, source_up: str = "y", target_up: str = "y",
+                  mapping: JointMap | None = None) -> Retargeted:
+    """:func:`retarget` with the automatic map when none is given."""
+    from .mapping import auto_map
+
+    mapping = auto_map(target, source, target_up, source_up) if mapping is None else mapping
+    return retarget(source, target, mapping, source_up, target_up)
