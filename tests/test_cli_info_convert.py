@@ -63,6 +63,7 @@ def test_info_text_for_the_small_clip(small, capsys):
         "fps": "30.00003 (frame time 0.0333333 s)",
         "duration": "0.067 s",
         "translation": "Hips",
+        "up": "y (detected)",
         "height": "25 file units",  # head End Site at 17 down to the leg's End Site at -8
     }
 

@@ -28,7 +28,8 @@ def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--representation", choices=REPRESENTATIONS, default="points",
                         help="what the decomposition sees (default points)")
     parser.add_argument("--seed", type=int, default=0, help="FastICA's random seed (default 0)")
-    parser.add_argument("--up", choices=("x", "y", "z"), default="y", help="the clips' up axis (default y)")
+    parser.add_argument("--up", choices=("auto", "x", "y", "z"), default="auto",
+                        help="the clips' up axis (default auto: found from each body)")
     parser.add_argument("--max-iter", type=int, default=1000, metavar="N",
                         help="FastICA's iteration limit (default 1000); a fit that reaches it is "
                         "kept, with a warning")

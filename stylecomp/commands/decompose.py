@@ -12,6 +12,7 @@ import json
 from pathlib import Path
 
 from stylecomp.commands._engine import add_decomposition_arguments, decomposition_options, warn
+from stylecomp.commands._retarget import add_retarget_arguments, describe as describe_retarget, style_onto_base
 
 HELP = "split two clips into style components and print them"
 
@@ -20,6 +21,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("a", type=Path, metavar="A.bvh", help="clip A")
     parser.add_argument("b", type=Path, metavar="B.bvh", help="clip B (resampled to A's rate if needed)")
     add_decomposition_arguments(parser)
+    add_retarget_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
 
 
@@ -29,8 +31,13 @@ def run(args: argparse.Namespace) -> int:
 
     options = decomposition_options(args)
     a, b = load_motion(args.a), load_motion(args.b)
+    # Clip B on another skeleton (or up axis) is put onto A's first (issue 13).
+    b, options["up"], retargeted = style_onto_base(a, b, args, args.b, args.a)
     decomp = StyleDecomposition(**options).fit(a, b)
     summary = describe(decomp, args.a, args.b)
+    if retargeted is not None:
+        summary["retarget"] = retargeted.report()
+        summary["notes"] = describe_retarget(retargeted, args.b, args.a) + summary["notes"]
     rest = warn(summary["notes"])
     print(json.dumps(summary, indent=2) if args.json else format_table({**summary, "notes": rest}))
     return 0

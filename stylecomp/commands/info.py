@@ -21,11 +21,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", type=Path, metavar="FILE", help="BVH files")
     parser.add_argument("--json", action="store_true",
                         help="one JSON object per line per file instead of text")
-    parser.add_argument("--up", choices=("x", "y", "z"), default="y",
-                        help="the clips' up axis, for the height (default y)")
+    parser.add_argument("--up", choices=("auto", "x", "y", "z"), default="auto",
+                        help="the clips' up axis, for the height (default auto: found from the body)")
 
 
-def summary(path: Path, up: str = "y") -> dict:
+def summary(path: Path, up: str | None = None) -> dict:
     """What ``info`` reports about one file.
 
     Returns
@@ -33,7 +33,9 @@ def summary(path: Path, up: str = "y") -> dict:
     dict
         ``file``, ``joints``, ``end_sites``, ``channels``, ``frames``, ``frame_time`` (s, as
         written in the file), ``fps``, ``duration`` (s, first frame to last),
-        ``translation_joint`` (name), ``height`` (file units, along ``up``).
+        ``translation_joint`` (name), ``up`` (the up axis: ``up`` when given, else the one
+        the body shows), ``up_detected`` (whether it was found rather than given), ``height``
+        (file units, along the up axis).
 
     Raises
     ------
@@ -41,10 +43,14 @@ def summary(path: Path, up: str = "y") -> dict:
     """
     from stylecomp.core.trajectory import body_height, find_translation_joint
     from stylecomp.io.bvh import read_bvh
+    from stylecomp.retarget.up import detect_up
 
     clip = read_bvh(path)
     motion = clip.to_motion()
     sk = clip.skeleton
+    detected = up in (None, "auto")
+    if detected:
+        up = detect_up(motion)[0]
     return {
         "file": str(path),
         "joints": sk.num_joints,
@@ -55,6 +61,8 @@ def summary(path: Path, up: str = "y") -> dict:
         "fps": clip.fps,
         "duration": clip.duration,
         "translation_joint": sk.names[find_translation_joint(motion)],
+        "up": up,
+        "up_detected": detected,
         "height": body_height(motion, up=up),
     }
 
@@ -68,6 +76,7 @@ def format_summary(info: dict) -> str:
         ("fps", f"{info['fps']:.7g} (frame time {info['frame_time']!r} s)"),
         ("duration", f"{info['duration']:.3f} s"),
         ("translation", info["translation_joint"]),
+        ("up", f"{info['up']}" + (" (detected)" if info.get("up_detected") else "")),
         ("height", f"{info['height']:.4g} file units"),
     ]
     return "\n".join([info["file"]] + [f"  {k:<13}{v}" for k, v in rows])

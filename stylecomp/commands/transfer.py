@@ -17,6 +17,7 @@ from stylecomp.commands._engine import (
     add_decomposition_arguments, decomposition_options, finite, parse_components, parse_cutoff,
     parse_mask, refuse_overwrite, require_folders, same_file, warn, write_text_atomic,
 )
+from stylecomp.commands._retarget import add_retarget_arguments, describe, print_lines, style_onto_base
 from stylecomp.core.errors import StylecompError
 
 HELP = "transfer the style of one clip onto another and write BVH"
@@ -27,6 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("style", type=Path, metavar="STYLE.bvh", help="the clip whose style is transferred")
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="the BVH file to write")
     add_decomposition_arguments(parser)
+    add_retarget_arguments(parser)
     parser.add_argument("--components", default="auto", metavar="auto|I,J",
                         help="the style component(s): 'auto' (the suggestion, default) or indices such as 2,4")
     parser.add_argument("--amount", type=float, default=1.0,
@@ -68,7 +70,15 @@ def run(args: argparse.Namespace) -> int:
         mask=parse_mask(args.mask), warp_band=_band(args.warp_band))
     options = decomposition_options(args)
     base_file, style_file = read_bvh(args.base), read_bvh(args.style)
-    decomp = StyleDecomposition(**options).fit(base_file.to_motion(), style_file.to_motion())
+    base = base_file.to_motion()
+    # A style clip on another skeleton (or up axis) is put onto BASE's first (issue 13).
+    style, options["up"], retargeted = style_onto_base(base, style_file.to_motion(), args, args.style, args.base)
+    if retargeted is not None:
+        print_lines(describe(retargeted, args.style, args.base))
+        joints = set(base.skeleton.names)
+        settings.keep_base = [n for n in retargeted.free if n in joints] or None
+        style_file = None  # the reverse result is on BASE's skeleton too
+    decomp = StyleDecomposition(**options).fit(base, style)
     jobs = [("a_gets_b", args.output, base_file)]
     if args.both is not None:
         jobs.append(("b_gets_a", args.both, style_file))
@@ -80,6 +90,8 @@ def run(args: argparse.Namespace) -> int:
         result.report["files"] = {"base": str(args.base if direction == "a_gets_b" else args.style),
                                   "style": str(args.style if direction == "a_gets_b" else args.base),
                                   "output": str(out)}
+        if retargeted is not None:
+            result.report["retarget"] = {"style": str(args.style), **retargeted.report()}
         reports[direction] = result.report
         print(summary_line(out, result.report))
     for note in warn(n for report in reports.values() for n in report["notes"]):
@@ -100,6 +112,9 @@ def _save(path: Path, motion, source) -> None:
     """Write atomically; unchanged joints keep the source file's own angles where it can."""
     from stylecomp.io.bvh import save_motion
 
+    if source is None:  # a clip retargeted onto the base's skeleton: no file of its own
+        save_motion(path, motion, None)
+        return
     same_timing = motion.num_frames == source.num_frames and motion.frame_time == source.frame_time
     save_motion(path, motion, source.values if same_timing else None)
 

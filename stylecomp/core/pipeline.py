@@ -65,6 +65,9 @@ class TransferSettings:
     warp_band : float or None
         Sakoe-Chiba band of the time warp, as a fraction of the longer clip; None leaves the
         warp free (:func:`stylecomp.core.dtw.time_warp`).
+    keep_base : sequence of str or None
+        Joints (with their subtrees) that keep the base's local transforms whatever the mask:
+        those a style clip retargeted from another skeleton had no counterpart for.
     """
 
     components: Sequence[int] | Literal["auto"] = "auto"
@@ -75,12 +78,14 @@ class TransferSettings:
     keep_feet: bool = True
     mask: Sequence[str] | None = None
     warp_band: float | None = None
+    keep_base: Sequence[str] | None = None
 
     def to_dict(self) -> dict:
         """The settings as JSON types."""
         d = asdict(self)
         d["components"] = d["components"] if d["components"] == "auto" else [int(c) for c in d["components"]]
         d["mask"] = None if d["mask"] is None else list(d["mask"])
+        d["keep_base"] = None if d["keep_base"] is None else list(d["keep_base"])
         return d
 
 
@@ -125,6 +130,9 @@ class _Live:
         needs_legs = settings.keep_feet or _uses_preset(settings.mask)
         self.legs = _legs_or_note(self.base, up, self.notes) if needs_legs else None
         self.inside = body_mask(self.base, settings.mask, self.legs, joint)
+        if settings.keep_base:  # joints a retargeted style clip had no counterpart for
+            keep = body_mask(self.base, settings.keep_base, self.legs, joint)
+            self.inside = ~keep if self.inside is None else self.inside & ~keep
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
         self.contacts = detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None

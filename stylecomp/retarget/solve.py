@@ -13,10 +13,11 @@ works on them:
    gets the *direction* from its mapped parent point in the source, at the target's own bone
    length, so a retarget onto a copy of the source's own skeleton (renamed, re-posed,
    other axes or rotation orders) puts every point where the source has it;
-3. target points with no counterpart *inside* a chain (an extra spine joint) turn rigidly
-   with the chain: the target's reference pose of the chain from its mapped start to its
-   mapped ends is turned (a swing, or a best-fit rotation when the chain branches) onto the
-   source's, so the extra joints share the rotation between them;
+3. target points with no counterpart *inside* a chain (an extra spine joint, a collar bone
+   the source lacks) turn with the chain: the mapped joint above them aims the chain's
+   chord (from it to the first mapped points below) along the source's, and they keep the
+   reference's bend; where the source has the extra joints instead, the target's bone takes
+   the source's chord over them, so either way the chain's rotation is shared;
 4. target points with no counterpart and none below them (fingers the source lacks) are
    free: they keep the reference's local rotation;
 5. :func:`stylecomp.core.ik.positions_to_rotations` solves the target's local rotations,
@@ -212,13 +213,17 @@ def retarget(
             anchor[p] = p
         elif parents[p] >= 0:
             anchor[p] = anchor[canon[parents[p]]] if canon[p] == p else anchor[canon[p]]
+    # Each source point's parent point with length (through zero-length bones).
+    src_parent = np.where(sb.parents >= 0, sb.canonical[np.maximum(sb.parents, 0)], -1)
     targets = np.empty((frames, n, 3))
     targets[:, above] = ref_pts[above]
     targets[:, h] = src[:, pairs[h]]
     turns = {h: None}
     free = np.zeros(n, bool)
     shared: list[int] = []
-    rigid: set[int] = set()  # goals aimed by a best-fit rotation of several: the rig's own proportions
+    # Goals aimed by a best-fit rotation of several, or across joints the target lacks: the
+    # rigs' proportions decide how well they can follow (measured apart).
+    rigid: set[int] = set()
     for a in range(n):
         if canon[a] != a:
             if parents[a] >= 0 and not above[a] and a != h:
@@ -248,7 +253,13 @@ def retarget(
             groups.setdefault(hinge, []).append(c)
         for members in groups.values():
             goals = [d for c in members for d in (first[c] if c in first else [])]
-            w = turns[a] if not goals else _turn(a, goals, anchor, pairs, targets, ref_pts, src)
+            # A joint with no counterpart inside a chain keeps the reference's bend and turns
+            # with the chain: the mapped joint above it has already aimed the chain's chord.
+            # (Aiming it as well would make it take up the two rigs' difference in proportions,
+            # as a collar bone folding down where the other rig's chest sits higher.)
+            if not mapped[a]:
+                goals = []
+            w = turns[a] if not goals else _turn(a, goals, anchor, pairs, targets, ref_pts, src, src_parent, rigid)
             if len(goals) > 1:
                 rigid.update(goals)
             for c in members:
@@ -265,32 +276,45 @@ def retarget(
 
 
 def _turn(a: int, goals: list[int], anchor: np.ndarray, pairs: dict[int, int], targets: np.ndarray,
-          ref_pts: np.ndarray, src: np.ndarray) -> np.ndarray:
+          ref_pts: np.ndarray, src: np.ndarray, src_parent: np.ndarray, across: set[int]) -> np.ndarray:
     """The world turn (F, 4) of point ``a``'s reference bones that best aims them at ``goals``.
 
     Each goal point ``d`` is wanted on the ray from its mapped ancestor (whose target is
     known) along the source's direction between their counterparts, at the reference's
-    distance from ``a``: a swing when there is one goal, the least-squares rotation (Kabsch)
-    when ``a`` branches (its bones are rigid: the hips' legs and spine cannot all follow).
+    distance between the two: a swing when there is one goal, the least-squares rotation
+    (Kabsch) when ``a`` branches (its bones are rigid: the hips' legs and spine cannot all
+    follow).
     """
     u = ref_pts[goals] - ref_pts[a]                       # (K, 3)
     centre = targets[:, a]                                # (F, 3)
     v = np.empty((len(centre), len(goals), 3))
     for k, d in enumerate(goals):
-        origin = targets[:, anchor[d] if anchor[d] != d else anchor[a]]
-        direction = src[:, pairs[d]] - src[:, pairs[anchor[d] if anchor[d] != d else anchor[a]]]
+        start = anchor[d] if anchor[d] != d else anchor[a]
+        origin = targets[:, start]
+        direction = _unit(src[:, pairs[d]] - src[:, pairs[start]])
+        # Where the source has joints the target has not between the two (a collar bone),
+        # its chord starts at a point the rigs place differently (CMU's chest sits at the
+        # collar bones' height, Bandai-Namco's a hand lower), so it would tilt the bone; the
+        # source's last bone alone ignores the chord's rise. Half way between the two keeps
+        # both rigs' shoulders within their own range.
+        before = int(src_parent[pairs[d]])
+        if before != pairs[start] and before >= 0:
+            across.add(d)
+            direction = direction + _unit(src[:, pairs[d]] - src[:, before])
         norm = np.linalg.norm(direction, axis=-1, keepdims=True)
-        ray = direction / np.where(norm > 0, norm, 1.0)
-        # Where the ray meets the sphere of radius |u| about ``a`` (the far crossing; the
-        # nearest point of the ray where they do not meet).
-        oc = centre - origin
-        along = np.sum(ray * oc, axis=-1)
-        disc = along**2 - np.sum(oc * oc, axis=-1) + float(np.dot(u[k], u[k]))
-        t = along + np.sqrt(np.maximum(disc, 0.0))
-        v[:, k] = origin + t[:, None] * ray - centre
-        degenerate = norm[:, 0] <= 0
-        v[degenerate, k] = u[k]
+        # Wanted: along the source's direction from the mapped ancestor, as far as the
+        # reference has the goal from it. From ``a`` itself that is exact; from a joint inside
+        # an unmapped chain (Bandai-Namco's collar bone, which CMU's rig has not) the joint
+        # turns towards that point only, never folding back to reach the ray.
+        reach = float(np.linalg.norm(ref_pts[d] - ref_pts[start]))
+        v[:, k] = origin + direction / np.where(norm > 0, norm, 1.0) * reach - centre
+        v[norm[:, 0] <= 0, k] = u[k]
     return _rotation(np.broadcast_to(u, v.shape), v)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    norm = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(norm > 0, norm, 1.0)
 
 
 def _rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -319,9 +343,10 @@ def chain_errors(result: Motion, source: Motion, mapping: JointMap, body: Body |
     vector between their counterparts in the source, on every frame.
 
     Bones ending in a ``rigid`` point hang from a branching joint (the hips' bones to the
-    legs and the spine, the chest's to the neck and the arms): the target's proportions fix
-    their angles to each other, so they can follow the source's only as a best fit. They are
-    measured apart, as ``proportions``.
+    legs and the spine, the chest's to the neck and the arms: the target's proportions fix
+    their angles to each other, so they can follow the source's only as a best fit) or span
+    joints the target lacks (aimed along the source's last bone). They are measured apart,
+    as ``proportions``.
 
     Returns
     -------
@@ -380,3 +405,41 @@ def retarget_auto(source: Motion, target: Motion, source_up: str = "y", target_u
 
     mapping = auto_map(target, source, target_up, source_up) if mapping is None else mapping
     return retarget(source, target, mapping, source_up, target_up)
+
+
+def bend_angles(motion: Motion) -> tuple[list[str], np.ndarray]:
+    """How far each joint bends on every frame: the angle (degrees) between the joint's own bone
+    (from its parent) and its longest child bone, looking through zero-length bones.
+
+    Returns
+    -------
+    names : list of str
+        The joints measured (those with a bone above and below).
+    angles : ndarray of shape (F, len(names))
+    """
+    sk = motion.skeleton
+    pos = world_positions(motion, end_sites=True)
+    parents = point_parents(sk)
+    lengths = np.zeros(len(parents))
+    lengths[parents >= 0] = np.linalg.norm(pos[:, parents >= 0] - pos[:, parents[parents >= 0]], axis=-1).mean(axis=0)
+    size = max(float(lengths.max(initial=0.0)), 1e-12)
+    has = lengths > ALIAS_RTOL * size
+    canon = np.arange(len(parents))
+    for p in range(len(parents)):
+        if parents[p] >= 0 and not has[p]:
+            canon[p] = canon[parents[p]]
+    names, angles = [], []
+    for j in range(sk.num_joints):
+        if canon[j] != j or parents[j] < 0:
+            continue
+        above = canon[parents[j]]
+        below = [c for c in range(len(parents)) if parents[c] >= 0 and canon[parents[c]] == j and has[c]]
+        if not below:
+            continue
+        child = max(below, key=lambda c: lengths[c])
+        u = pos[:, j] - pos[:, above]
+        v = pos[:, child] - pos[:, j]
+        cos = np.sum(u * v, axis=-1) / np.maximum(np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1), 1e-300)
+        names.append(sk.names[j])
+        angles.append(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
+    return names, np.stack(angles, axis=1) if angles else np.zeros((motion.num_frames, 0))

@@ -39,8 +39,9 @@ def detect_up(motion: Motion) -> tuple[str, float]:
     """The clip's up axis and how clearly the body shows it.
 
     The points below the translation joint are split into the branch that holds most of them
-    (the spine, arms and head) and the rest (the legs); the up direction is the mean vector
-    from the ends of the legs to the points of that main branch. A skeleton whose translation
+    (the spine, arms and head) and the rest (the legs); on each frame the body's up vector
+    runs from the mean of the legs' ends to the mean of that main branch, and each frame
+    votes for the coordinate axis it lies nearest. A skeleton whose translation
     joint does not branch is measured from its lowest end to its other points.
 
     Parameters
@@ -53,8 +54,8 @@ def detect_up(motion: Motion) -> tuple[str, float]:
         The coordinate axis the body's up direction lies nearest; ``"y"`` when the clip has
         no frames or the confidence is below :data:`MIN_CONFIDENCE`.
     confidence : float
-        The share (0 to 1) of the body's up vector along that axis: 1 for an upright body
-        along a coordinate axis.
+        0 to 1: the fraction of frames whose body vector lies nearest that axis, times the
+        vector's mean share along it (1 for a body upright along the axis on every frame).
     """
     if motion.num_frames == 0:
         return "y", 0.0
@@ -83,14 +84,19 @@ def detect_up(motion: Motion) -> tuple[str, float]:
     ends = below & (branch != main) & ~has_child
     rel = points - points[:, h:h + 1]
     if ends.any():
-        v = rel[:, upper].mean(axis=(0, 1)) - rel[:, ends].mean(axis=(0, 1))
+        v = rel[:, upper].mean(axis=1) - rel[:, ends].mean(axis=1)   # (S, 3)
     else:
-        v = rel[:, below].mean(axis=(0, 1))
-    norm = float(np.linalg.norm(v))
-    if not norm > 0:
+        v = rel[:, below].mean(axis=1)
+    # Each frame votes for the axis its body vector lies along; the most votes win, so a
+    # stretch of lying down or a cartwheel does not turn a standing clip on its side.
+    norm = np.linalg.norm(v, axis=-1)
+    moving = norm > 0
+    if not moving.any():
         return "y", 0.0
-    axis = int(np.argmax(np.abs(v)))
-    confidence = float(abs(v[axis]) / norm)
+    share = np.abs(v[moving]) / norm[moving, None]
+    votes = np.bincount(np.argmax(share, axis=1), minlength=3)
+    axis = int(np.argmax(votes))
+    confidence = float(votes[axis] / moving.sum() * share[:, axis].mean())
     if confidence < MIN_CONFIDENCE:
         return "y", confidence
     return AXES[axis], confidence

@@ -1,0 +1,91 @@
+"""What ``transfer``, ``decompose``, ``map`` and ``retarget`` share about clips on other skeletons.
+
+A STYLE clip on another skeleton than BASE's (other joints, other names, another up axis) is
+put onto BASE's skeleton before anything else (:mod:`stylecomp.retarget`), so the
+decomposition sees two clips on one skeleton and the result is BASE's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+UP_CHOICES = ("auto", "x", "y", "z")
+
+
+def add_retarget_arguments(parser: argparse.ArgumentParser, style_up: bool = True) -> None:
+    """``--map`` and (optionally) ``--style-up``."""
+    parser.add_argument("--map", type=Path, default=None, metavar="MAP.json",
+                        help="joint map from the base's joints to the style clip's, overriding the "
+                        "automatic one for the joints it lists (write one with 'stylecomp map')")
+    if style_up:
+        parser.add_argument("--style-up", choices=UP_CHOICES, default=None,
+                            help="the style clip's up axis, when it differs from --up (default: as --up)")
+
+
+def clip_ups(args: argparse.Namespace, base, style) -> tuple[str, str]:
+    """The base's and the style clip's up axes: given, or detected from each body."""
+    from stylecomp.retarget.up import resolve_up
+
+    given = getattr(args, "up", None)
+    style_given = getattr(args, "style_up", None) or given
+    return resolve_up(given, base), resolve_up(style_given, style)
+
+
+def joint_map(base, style, base_up: str, style_up: str, map_file: Path | None):
+    """The automatic map, with a map file's pairs over it."""
+    from stylecomp.retarget.mapping import auto_map, load_map
+
+    jmap = auto_map(base, style, base_up, style_up)
+    return load_map(map_file, jmap) if map_file is not None else jmap
+
+
+def needs_retarget(base, style, base_up: str, style_up: str, map_file: Path | None) -> bool:
+    """True unless both clips are on one skeleton with one up axis (and no map was given)."""
+    return map_file is not None or base_up != style_up or not base.skeleton.same_joints(style.skeleton)
+
+
+def style_onto_base(base, style, args: argparse.Namespace, style_path: Path, base_path: Path):
+    """STYLE on BASE's skeleton (or as it is when it is on it already), the base's up axis, and
+    the retargeting (None when none was needed)."""
+    from stylecomp.retarget.solve import retarget
+
+    base_up, style_up = clip_ups(args, base, style)
+    map_file = getattr(args, "map", None)
+    if not needs_retarget(base, style, base_up, style_up, map_file):
+        return style, base_up, None
+    jmap = joint_map(base, style, base_up, style_up, map_file)
+    result = retarget(style, base, jmap, style_up, base_up)
+    return result.motion, base_up, result
+
+
+def describe(result, style_path: Path, base_path: Path) -> list[str]:
+    """Lines for the terminal: what was mapped, what was not, how well it follows."""
+    jmap = result.mapping
+    lines = [f"{style_path.name} retargeted onto {base_path.name}'s skeleton "
+             f"(up {result.source_up} -> {result.target_up}, scale {result.scale:.4g}): "
+             f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"]
+    if result.shared:
+        lines.append("  share their chain's rotation (no counterpart): " + ", ".join(result.shared))
+    if result.free:
+        lines.append("  keep the base's motion (no counterpart): " + ", ".join(result.free))
+    low = [n for n in jmap.mapped if jmap.confidence.get(n, 1.0) < 0.75]
+    if low:
+        lines.append("  low confidence (check with 'stylecomp map'): "
+                     + ", ".join(f"{n} -> {jmap.pairs[n]}" for n in low))
+    parts = []
+    for chain, stats in result.errors.items():
+        text = f"{chain} {stats['mean']:.2g} (max {stats['max']:.2g})"
+        if "proportions" in stats:
+            text += f", rig proportions {stats['proportions']['mean']:.2g}"
+        parts.append(text)
+    if parts:
+        lines.append("  joint-direction error, degrees: " + "; ".join(parts))
+    lines += [f"  note: {n}" for n in jmap.notes + result.notes]
+    return lines
+
+
+def print_lines(lines: list[str], stream=None) -> None:
+    for line in lines:
+        print(line, file=stream or sys.stdout)
