@@ -437,7 +437,6 @@ def _refused(code: int, err: str, *needles: str) -> None:
 
 @pytest.mark.parametrize("command", ["decompose", "transfer"])
 @pytest.mark.parametrize("a, b, needles", [
-    ("walk", "other", ["missing in B: ", "LeftUpLeg", "missing in A: ", "LHipJoint"]),
     ("walk1", "sneak", ["clip A has 1 frame(s); a decomposition needs at least 2"]),
     ("held", "held", ["neither clip moves"]),
 ])
@@ -447,6 +446,18 @@ def test_the_cli_refuses_what_cannot_be_decomposed_in_one_line(files, capsys, co
     code, _, err = _cli(capsys, command, files / f"{a}.bvh", files / f"{b}.bvh", *extra)
     _refused(code, err, *needles)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("command", ["decompose", "transfer"])
+def test_the_cli_retargets_a_clip_on_another_skeleton(files, capsys, command, tmp_path):
+    # Refused before issue 13 ("clips have different joints"); now put onto A's skeleton.
+    out = tmp_path / "out.bvh"
+    extra = ["-o", out] if command == "transfer" else []
+    code, stdout, err = _cli(capsys, command, files / "walk.bvh", files / "other.bvh", *extra)
+    assert code == 0 and err == ""
+    assert "retargeted onto walk.bvh's skeleton" in stdout
+    if command == "transfer":
+        assert_valid(load_motion(out), load_motion(files / "walk.bvh"))
 
 
 @pytest.mark.parametrize("b, args, note", [
@@ -516,9 +527,9 @@ def test_the_cli_takes_a_huge_finite_amount(files, capsys, tmp_path, amount):
 
 def test_a_degenerate_pair_as_a_real_process_prints_no_traceback(files, tmp_path):
     out = tmp_path / "out.bvh"
-    run = subprocess.run([sys.executable, "-m", "stylecomp", "transfer", str(files / "walk.bvh"),
-                          str(files / "other.bvh"), "-o", str(out)], capture_output=True, text=True, timeout=60)
+    run = subprocess.run([sys.executable, "-m", "stylecomp", "transfer", str(files / "held.bvh"),
+                          str(files / "held.bvh"), "-o", str(out)], capture_output=True, text=True, timeout=60)
     assert run.returncode == 2
     assert run.stderr.count("\n") == 1 and "Traceback" not in run.stderr
-    assert "clips have different joints" in run.stderr
+    assert "neither clip moves" in run.stderr
     assert not out.exists()

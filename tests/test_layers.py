@@ -20,6 +20,8 @@ PACKAGE = Path(__file__).resolve().parents[1] / "stylecomp"
 
 FORBIDDEN = {
     "core": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.io"},
+    "retarget": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render", "stylecomp.io",
+                 "stylecomp.commands"},
     "io": {"PySide6", "pyqtgraph", "moderngl", "stylecomp.app", "stylecomp.render"},
     "render": {"PySide6", "pyqtgraph", "stylecomp.app"},
 }

@@ -19,7 +19,7 @@ from retarget_rigs import (
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.trajectory import body_height
-from stylecomp.retarget.mapping import auto_map, load_map, save_map
+from stylecomp.retarget.mapping import auto_map, load_map, map_text
 from stylecomp.retarget.names import parse
 from stylecomp.retarget.solve import retarget, up_turn
 from stylecomp.retarget.up import detect_up
@@ -166,7 +166,7 @@ def test_sides_by_shape_when_names_say_nothing():
 def test_map_file_round_trip_and_override(tmp_path):
     jmap = auto_map(cmu_names(BASE), SOURCE)
     path = tmp_path / "map.json"
-    save_map(path, jmap, "base.bvh", "style.bvh")
+    path.write_text(map_text(jmap, "base.bvh", "style.bvh"))
     data = json.loads(path.read_text())
     assert data["format"] == "stylecomp-joint-map" and data["joints"]["LeftShoulder"] == "LeftArm"
     assert load_map(path, jmap).pairs == jmap.pairs

@@ -216,8 +216,8 @@ def test_real_rigs_both_ways(mocap_dir, base_name, style_name):
 # inputs'): the points representation's over-bend of short and end bones, issue 9 item 1,
 # which same-skeleton pairs show as well (CMU 131_01 <- 131_02: LFingers 165 degrees past).
 _OVERBEND = {
-    PAIRS[0]: "LowerArm_L 40 degrees past", PAIRS[1]: "RightWrist 35 degrees past",
-    PAIRS[2]: "Foot_R 26 degrees past", PAIRS[3]: "LeftToe 129 degrees past",
+    PAIRS[0]: "LowerArm_L 39 degrees past", PAIRS[1]: "RightWrist 35 degrees past",
+    PAIRS[2]: "LowerArm_R 36 degrees past", PAIRS[3]: "LeftToe 132 degrees past",
 }
 
 

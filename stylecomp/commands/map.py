@@ -12,7 +12,7 @@ import argparse
 import json
 from pathlib import Path
 
-from stylecomp.commands._engine import refuse_overwrite, require_folders
+from stylecomp.commands._engine import refuse_overwrite, require_folders, write_text_atomic
 from stylecomp.commands._retarget import UP_CHOICES, add_retarget_arguments, clip_ups, joint_map
 
 HELP = "print (and write) the joint map between two clips' skeletons"
@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from stylecomp.io.bvh import load_motion
-    from stylecomp.retarget.mapping import save_map
+    from stylecomp.retarget.mapping import map_text
 
     if args.output is not None:
         refuse_overwrite(args.output, [args.base, args.style] + ([args.map] if args.map else []))
@@ -48,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
         for note in jmap.notes:
             print(f"note: {note}")
     if args.output is not None:
-        save_map(args.output, jmap, str(args.base), str(args.style))
+        write_text_atomic(args.output, map_text(jmap, str(args.base), str(args.style)))
         if not args.json:
             print(f"wrote {args.output}")
     return 0

@@ -17,7 +17,7 @@ Base points with no counterpart are *unmapped*: inside a chain (an extra spine j
 share the rotation of the chain around them; at a chain's end (fingers the style clip has
 not) they keep the base's motion. Style points with no counterpart are not used.
 
-A map is saved and read as JSON (:func:`save_map`, :func:`load_map`)::
+A map is written and read as JSON (:func:`map_text`, :func:`load_map`)::
 
     {
       "format": "stylecomp-joint-map", "version": 1,
@@ -257,11 +257,9 @@ def _below(body: Body, p: int) -> bool:
 # ---------------------------------------------------------------------------- files
 
 
-def save_map(path: str | Path, jmap: JointMap, base: str | None = None, style: str | None = None) -> None:
-    """Write ``jmap`` as JSON (atomically)."""
-    from stylecomp.io.files import write_text_atomic
-
-    write_text_atomic(Path(path), json.dumps(jmap.to_dict(base, style), indent=2, ensure_ascii=False) + "\n")
+def map_text(jmap: JointMap, base: str | None = None, style: str | None = None) -> str:
+    """The JSON text of ``jmap`` (module docstring), for a file."""
+    return json.dumps(jmap.to_dict(base, style), indent=2, ensure_ascii=False) + "\n"
 
 
 def load_map(path: str | Path, onto: JointMap) -> JointMap:
