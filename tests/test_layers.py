@@ -57,7 +57,7 @@ def _run_without_gui(code: str) -> subprocess.CompletedProcess:
 def test_every_core_and_io_module_imports_without_qt_or_gl():
     modules = sorted(
         ".".join(p.relative_to(PACKAGE.parent).with_suffix("").parts)
-        for layer in ("core", "io", "session", "samples")
+        for layer in ("core", "io", "session", "samples", "retarget", "batch")
         for p in (PACKAGE / layer).rglob("*.py")
         if p.name != "__init__.py"
     )

@@ -11,7 +11,7 @@ k              number of components (``-k``)              5
 variance       instead of k: variance covered (0, 1]      None
 representation points, quaternions or euler               points
 seed           FastICA's seed                             0
-up             the clips' up axis                         y
+up             the clips' up axis, auto: found from each body auto
 max_iter       FastICA's iteration limit                  1000
 components     ``"auto"`` or a list of indices            auto
 amount         how much style                             1.0
@@ -47,7 +47,7 @@ DEFAULTS: dict = {
     "variance": None,
     "representation": "points",
     "seed": 0,
-    "up": "y",
+    "up": "auto",
     "max_iter": 1000,
     "components": "auto",
     "amount": 1.0,
@@ -140,8 +140,8 @@ def _canonical(s: dict) -> dict:
         raise StylecompError(
             f"representation must be one of {', '.join(REPRESENTATIONS)}, got {s['representation']!r}"
         )
-    if options["up"] not in ("x", "y", "z"):
-        raise StylecompError(f"up must be x, y or z, got {s['up']!r}")
+    if options["up"] not in ("auto", "x", "y", "z"):
+        raise StylecompError(f"up must be auto, x, y or z, got {s['up']!r}")
     components = s["components"]
     components = parse_components(components) if isinstance(components, str) else [int(c) for c in components]
     cutoff = s["cutoff"]

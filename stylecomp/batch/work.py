@@ -65,10 +65,22 @@ def _transfer(base_data: bytes, style_data: bytes, base_name: str, style_name: s
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
     from stylecomp.io.bvh import BVHFile, format_bvh, parse_bvh
 
+    from stylecomp.retarget.solve import style_onto_base
+    from stylecomp.retarget.up import resolve_up
+
     base_file, style_file = parse_bvh(base_data, base_name), parse_bvh(style_data, style_name)
     base, style = base_file.to_motion(), style_file.to_motion()
-    decomp = StyleDecomposition(**decomposition_kwargs(settings)).fit(base, style)
-    result = LiveTransfer(decomp, TransferSettings(**transfer_kwargs(settings))).result()
+    # As ``stylecomp transfer``: each clip's up axis found from its body unless the settings
+    # name one; a style clip on another skeleton is put onto the base's first.
+    options = decomposition_kwargs(settings)
+    options["up"] = resolve_up(settings["up"], base)
+    style, retargeted = style_onto_base(base, style, options["up"], resolve_up(settings["up"], style))
+    transfer = TransferSettings(**transfer_kwargs(settings))
+    if retargeted is not None:
+        joints = set(base.skeleton.names)
+        transfer.keep_base = [n for n in retargeted.free if n in joints] or None
+    decomp = StyleDecomposition(**options).fit(base, style)
+    result = LiveTransfer(decomp, transfer).result()
     motion = result.motion
     # As ``stylecomp transfer`` saves: unchanged joints keep the base file's own angles.
     same_timing = motion.num_frames == base_file.num_frames and motion.frame_time == base_file.frame_time

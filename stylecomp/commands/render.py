@@ -34,7 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--frames", default=None, metavar="A:B",
         help="only frames A to B-1 of the clip, Python slice style (0:120, 30:, :-10)",
     )
-    parser.add_argument("--up", choices=("y", "z"), default="y", help="the clip's up axis (default y)")
+    parser.add_argument("--up", choices=("auto", "y", "z"), default="auto",
+                        help="the clip's up axis (default auto: found from the body)")
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -84,12 +85,20 @@ def run(args: argparse.Namespace) -> int:
     fps = args.fps if args.fps is not None else min(motion.fps, DEFAULT_FPS)
     if abs(fps - motion.fps) > 1e-6 * motion.fps and motion.num_frames > 1:
         motion = resample(motion, fps)
+    up = args.up
+    if up == "auto":
+        from stylecomp.retarget.up import detect_up
+
+        up = detect_up(motion)[0]
+        if up not in ("y", "z"):
+            raise StylecompError(f"{args.clip}: the body stands along {up}; the renderer draws y-up or "
+                                 "z-up clips: pass --up y or --up z")
     points = world_positions(motion, end_sites=True)
     parents = point_parents(motion.skeleton)
     # Rendered beside the target and renamed over it: a failed or killed render keeps an
     # earlier preview as it was.
     with replacing(args.output, keep_suffix=True) as tmp:
-        export_animation(points, parents, tmp, fps, size, up=args.up)
+        export_animation(points, parents, tmp, fps, size, up=up)
     count, rate = len(points), fps
     if args.output.suffix.lower() == ".gif":
         step, rate = gif_rate(fps)

@@ -19,6 +19,7 @@ from stylecomp.commands._engine import (
     add_transfer_arguments, decomposition_options, refuse_overwrite, require_folders, same_file,
     transfer_settings, warn, write_text_atomic,
 )
+from stylecomp.commands._retarget import add_retarget_arguments, describe, print_lines, style_onto_base
 from stylecomp.core.errors import StylecompError
 
 HELP = "transfer the style of one clip onto another and write BVH"
@@ -29,6 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("style", type=Path, metavar="STYLE.bvh", help="the clip whose style is transferred")
     parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="the BVH file to write")
     add_transfer_arguments(parser)
+    add_retarget_arguments(parser)
     parser.add_argument("--report", type=Path, default=None, metavar="R.json",
                         help="write the quality report as JSON")
     parser.add_argument("--both", type=Path, default=None, metavar="OUT2.bvh",
@@ -59,7 +61,15 @@ def run(args: argparse.Namespace) -> int:
     if args.neutral is not None:
         return _run_neutral(args, settings, options, read_bvh)
     base_file, style_file = read_bvh(args.base), read_bvh(args.style)
-    decomp = StyleDecomposition(**options).fit(base_file.to_motion(), style_file.to_motion())
+    base = base_file.to_motion()
+    # A style clip on another skeleton (or up axis) is put onto BASE's first (issue 13).
+    style, options["up"], retargeted = style_onto_base(base, style_file.to_motion(), args, args.style, args.base)
+    if retargeted is not None:
+        print_lines(describe(retargeted, args.style, args.base))
+        joints = set(base.skeleton.names)
+        settings.keep_base = [n for n in retargeted.free if n in joints] or None
+        style_file = None  # the reverse result is on BASE's skeleton too
+    decomp = StyleDecomposition(**options).fit(base, style)
     jobs = [("a_gets_b", args.output, base_file)]
     if args.both is not None:
         jobs.append(("b_gets_a", args.both, style_file))
@@ -71,6 +81,8 @@ def run(args: argparse.Namespace) -> int:
         result.report["files"] = {"base": str(args.base if direction == "a_gets_b" else args.style),
                                   "style": str(args.style if direction == "a_gets_b" else args.base),
                                   "output": str(out)}
+        if retargeted is not None:
+            result.report["retarget"] = {"style": str(args.style), **retargeted.report()}
         reports[direction] = result.report
         print(summary_line(out, result.report))
     for note in warn(n for report in reports.values() for n in report["notes"]):
@@ -86,8 +98,19 @@ def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) ->
     from stylecomp.core.pipeline import transfer_with_neutral
 
     base_file = read_bvh(args.base)
-    style, neutral = read_bvh(args.style).to_motion(), read_bvh(args.neutral).to_motion()
-    result = transfer_with_neutral(base_file.to_motion(), style, neutral, settings, **options)
+    base = base_file.to_motion()
+    # STYLE and NEUTRAL on another skeleton (or up axis) are put onto BASE's first.
+    free: list[str] = []
+    clips = []
+    for path in (args.style, args.neutral):
+        clip, options["up"], retargeted = style_onto_base(base, read_bvh(path).to_motion(), args, path, args.base)
+        if retargeted is not None:
+            print_lines(describe(retargeted, path, args.base))
+            free += [n for n in retargeted.free if n in base.skeleton.names and n not in free]
+        clips.append(clip)
+    if free:
+        settings.keep_base = free
+    result = transfer_with_neutral(base, clips[0], clips[1], settings, **options)
     _save(args.output, result.motion, base_file)
     result.report["files"] = {"base": str(args.base), "style": str(args.style), "neutral": str(args.neutral),
                               "output": str(args.output)}
@@ -103,6 +126,9 @@ def _save(path: Path, motion, source) -> None:
     """Write atomically; unchanged joints keep the source file's own angles where it can."""
     from stylecomp.io.bvh import save_motion
 
+    if source is None:  # a clip retargeted onto the base's skeleton: no file of its own
+        save_motion(path, motion, None)
+        return
     same_timing = motion.num_frames == source.num_frames and motion.frame_time == source.frame_time
     save_motion(path, motion, source.values if same_timing else None)
 

@@ -77,6 +77,9 @@ class TransferSettings:
         Components that carry the gait cycle both clips share keep the base's cycle and take
         only the style's change of mean and spread (``decomp.cyclic_``); False replaces them
         frame for frame like every other component (the paper's eq. 5).
+    keep_base : sequence of str or None
+        Joints (with their subtrees) that keep the base's local transforms whatever the mask:
+        those a style clip retargeted from another skeleton had no counterpart for.
     """
 
     components: Sequence[int] | Literal["auto"] = "auto"
@@ -89,12 +92,14 @@ class TransferSettings:
     warp_band: float | None = None
     align: str = "auto"
     keep_cycle: bool = True
+    keep_base: Sequence[str] | None = None
 
     def to_dict(self) -> dict:
         """The settings as JSON types."""
         d = asdict(self)
         d["components"] = d["components"] if d["components"] == "auto" else [int(c) for c in d["components"]]
         d["mask"] = None if d["mask"] is None else list(d["mask"])
+        d["keep_base"] = None if d["keep_base"] is None else list(d["keep_base"])
         return d
 
 
@@ -138,6 +143,9 @@ class _Live:
         needs_legs = settings.keep_feet or _uses_preset(settings.mask)
         self.legs = _legs_or_note(self.base, up, self.notes) if needs_legs else None
         self.inside = body_mask(self.base, settings.mask, self.legs, joint)
+        if settings.keep_base:  # joints a retargeted style clip had no counterpart for
+            keep = body_mask(self.base, settings.keep_base, self.legs, joint)
+            self.inside = ~keep if self.inside is None else self.inside & ~keep
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
         self.contacts = detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None
