@@ -137,7 +137,7 @@ def test_a_plan_overrides_settings_per_job(tmp_path, capsys):
         ("base,amount\na.bvh,1\n", "plan.csv:1: the plan needs the column(s) style"),
         ("base,style,amount\na.bvh,b.bvh,lots\n", "plan.csv:2: amount expects a number"),
         ("base,style,keep_feet\na.bvh,b.bvh,maybe\n", "plan.csv:2: keep_feet expects yes or no"),
-        ("base,style,k\na.bvh,b.bvh,0\n", "plan.csv:2: -k must be at least 1"),
+        ("base,style,k\na.bvh,b.bvh,0\n", "plan.csv:2: k must be a whole number from 1 to 64"),
         ("base,style\na.bvh,b.bvh,c\n", "plan.csv:2: 3 cells, the header has 2"),
         ("base,style,output\na.bvh,b.bvh,x.txt\n", "must end in .bvh"),
         ("", "the plan is empty"),

@@ -143,8 +143,12 @@ def test_bad_parameters_are_refused():
     walk, sneak = gait(0.0, frames=20), gait(1.0, frames=20)
     with pytest.raises(StylecompError, match="variance"):
         StyleDecomposition(variance=1.5).fit(walk, sneak)
-    with pytest.raises(StylecompError, match="at least 1"):
-        StyleDecomposition(n_components=0).fit(walk, sneak)
+    for k in (0, 65, 2.5, True):
+        with pytest.raises(StylecompError, match=r"components \(k\) must be a whole number from 1 to 64"):
+            StyleDecomposition(n_components=k).fit(walk, sneak)
+    for seed in (-1, 2**32):
+        with pytest.raises(StylecompError, match="seed must be a whole number from 0 to 4294967295"):
+            StyleDecomposition(seed=seed).fit(walk, sneak)
     with pytest.raises(StylecompError, match="frame"):
         StyleDecomposition().fit(walk, sneak[:1])
     d = StyleDecomposition(n_components=3).fit(walk, sneak)

@@ -25,6 +25,7 @@ from stylecomp.core.dtw import time_warp
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
+from stylecomp.core.vocabulary import MAX_COMPONENTS
 from stylecomp.core.pipeline import MAX_AMOUNT, LiveScale, LiveTransfer, TransferSettings, transfer
 from stylecomp.samples import sample_path
 from stylecomp.core.skeleton import Skeleton
@@ -199,10 +200,11 @@ def test_only_the_root_moving(walk, sneak):
 
 
 def test_k_larger_than_the_rank_is_clipped_with_a_note(walk, sneak):
-    d = StyleDecomposition(n_components=500).fit(walk, sneak)
-    assert 1 <= d.n_components_ < 500
+    d = StyleDecomposition(n_components=MAX_COMPONENTS).fit(walk, sneak)
+    assert 1 <= d.n_components_ < MAX_COMPONENTS
     assert d.mixing_.shape[1] == d.n_components_
-    assert any(f"500 components asked for but the data has rank {d.n_components_}" in n for n in d.notes_)
+    assert any(f"{MAX_COMPONENTS} components asked for but the data has rank {d.n_components_}" in n
+               for n in d.notes_)
     assert d.explained_variance_ > 1 - 1e-9   # all of the data's rank: all of the data
 
 
@@ -462,7 +464,7 @@ def test_the_cli_retargets_a_clip_on_another_skeleton(files, capsys, command, tm
 
 @pytest.mark.parametrize("b, args, note", [
     ("walk", [], "same motion"),
-    ("sneak", ["-k", "500"], "500 components asked for but the data has rank"),
+    ("sneak", ["-k", "64"], "64 components asked for but the data has rank"),
     ("sneak120", [], "style clip resampled from 120 to 30 fps"),
 ])
 def test_the_cli_transfers_degenerate_pairs_with_a_note(files, capsys, tmp_path, b, args, note):
@@ -508,7 +510,12 @@ def test_the_cli_warns_on_stderr_when_fastica_does_not_converge(files, capsys, t
     (["--warp-dof", "LeftFot.y"], "close matches: LeftFoot.y"),
     (["--warp-dof", "LeftArm.Yrotation"], "does not move in the base clip"),
     (["--warp-band", "nan"], "--warp-band must be a finite number"),
-    (["--max-iter", "0"], "--max-iter must be at least 1"),
+    (["--max-iter", "0"], "--max-iter must be a whole number of at least 1"),
+    (["--seed", "-1"], "--seed must be a whole number from 0 to 4294967295"),
+    (["--seed", "4294967296"], "--seed must be a whole number from 0 to 4294967295"),
+    (["-k", "65"], "-k must be a whole number from 1 to 64"),
+    (["--components", "0,0"], "--components names component 0 more than once"),
+    (["--mask", ","], "--mask expects joint names or upper/lower"),
 ])
 def test_the_cli_refuses_bad_settings_in_one_line(files, capsys, tmp_path, args, needle):
     out = tmp_path / "out.bvh"

@@ -29,18 +29,17 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from types import SimpleNamespace
 
-from stylecomp.commands._engine import (
+from stylecomp.core.errors import StylecompError
+from stylecomp.core.vocabulary import (
     ALIGNMENTS,
-    REPRESENTATIONS,
-    decomposition_options,
+    UP_CHOICES,
+    check_fit_params,
     finite,
     parse_components,
     parse_cutoff,
     parse_mask,
 )
-from stylecomp.core.errors import StylecompError
 
 DEFAULTS: dict = {
     "k": 5,
@@ -124,24 +123,21 @@ def parse_value(key: str, text: str):
     return text
 
 
+# The decomposition's parameters as a plan's columns name them, for the engine's messages.
+_COLUMN_NAMES = {"n_components": "k", "variance": "variance", "representation": "representation",
+                 "seed": "seed", "max_iter": "max_iter"}
+
+
 def _canonical(s: dict) -> dict:
     k = DEFAULTS["k"] if s["k"] is None else s["k"]
-    options = decomposition_options(
-        SimpleNamespace(
-            k=int(k),
-            variance=_opt_float(s["variance"], "variance"),
-            representation=s["representation"],
-            seed=int(s["seed"]),
-            up=s["up"],
-            max_iter=int(s["max_iter"]),
-        )
-    )
-    if options["representation"] not in REPRESENTATIONS:
-        raise StylecompError(
-            f"representation must be one of {', '.join(REPRESENTATIONS)}, got {s['representation']!r}"
-        )
-    if options["up"] not in ("auto", "x", "y", "z"):
-        raise StylecompError(f"up must be auto, x, y or z, got {s['up']!r}")
+    variance = _opt_float(s["variance"], "variance")
+    options = {"n_components": None if variance is not None else k, "variance": variance,
+               "representation": s["representation"], "seed": s["seed"], "up": s["up"],
+               "max_iter": s["max_iter"]}
+    check_fit_params(options["n_components"], variance, options["representation"], options["seed"],
+                     options["max_iter"], names=_COLUMN_NAMES)
+    if options["up"] not in UP_CHOICES:
+        raise StylecompError(f"up must be one of {', '.join(UP_CHOICES)}, got {s['up']!r}")
     components = s["components"]
     components = parse_components(components) if isinstance(components, str) else [int(c) for c in components]
     cutoff = s["cutoff"]

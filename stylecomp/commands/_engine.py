@@ -14,8 +14,9 @@ from pathlib import Path
 from stylecomp.core.errors import StylecompError
 from stylecomp.io.files import write_text_atomic  # re-exported for the commands
 
-REPRESENTATIONS = ("points", "quaternions", "euler")
-ALIGNMENTS = ("auto", "phase", "dtw")
+from stylecomp.core.vocabulary import (  # the values' parsers are the engine's, shared with batch plans
+    ALIGNMENTS, REPRESENTATIONS, UP_CHOICES, check_fit_params, finite, parse_components, parse_cutoff, parse_mask,
+)
 
 
 def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
@@ -29,7 +30,7 @@ def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--representation", choices=REPRESENTATIONS, default="points",
                         help="what the decomposition sees (default points)")
     parser.add_argument("--seed", type=int, default=0, help="FastICA's random seed (default 0)")
-    parser.add_argument("--up", choices=("auto", "x", "y", "z"), default="auto",
+    parser.add_argument("--up", choices=UP_CHOICES, default="auto",
                         help="the clips' up axis (default auto: found from each body)")
     parser.add_argument("--max-iter", type=int, default=1000, metavar="N",
                         help="FastICA's iteration limit (default 1000); a fit that reaches it is "
@@ -74,18 +75,21 @@ def transfer_settings(args: argparse.Namespace) -> dict:
             "mask": parse_mask(args.mask), "warp_band": band, "align": args.align}
 
 
+# The decomposition's parameters as the command line spells them, for the engine's messages.
+_OPTION_NAMES = {"n_components": "-k", "variance": "--variance", "representation": "--representation",
+                 "seed": "--seed", "max_iter": "--max-iter"}
+
+
 def decomposition_options(args: argparse.Namespace) -> dict:
-    """Keyword arguments of :class:`StyleDecomposition` from the parsed options."""
-    if args.variance is not None and not 0.0 < args.variance <= 1.0:
-        raise StylecompError(f"--variance must lie in (0, 1], got {args.variance:g}")
-    if args.variance is None and args.k < 1:
-        raise StylecompError(f"-k must be at least 1, got {args.k}")
-    max_iter = args.max_iter
-    if max_iter < 1:
-        raise StylecompError(f"--max-iter must be at least 1, got {max_iter}")
-    return {"n_components": None if args.variance is not None else args.k, "variance": args.variance,
+    """Keyword arguments of :class:`StyleDecomposition` from the parsed options, checked by the
+    engine's own validator (:func:`stylecomp.core.vocabulary.check_fit_params`)."""
+    if args.variance is not None:
+        finite(args.variance, "--variance")
+    k = None if args.variance is not None else args.k
+    check_fit_params(k, args.variance, args.representation, args.seed, args.max_iter, names=_OPTION_NAMES)
+    return {"n_components": k, "variance": args.variance,
             "representation": args.representation, "seed": args.seed, "up": args.up,
-            "max_iter": max_iter}
+            "max_iter": args.max_iter}
 
 
 def same_file(a: Path, b: Path) -> bool:
@@ -114,40 +118,6 @@ def require_folders(outputs: list[Path]) -> None:
                                  "does not exist; nothing was written")
 
 
-def parse_cutoff(text: str) -> float | None:
-    """``"6"`` -> 6.0; ``"none"``/``"off"`` -> None."""
-    if text.strip().lower() in ("none", "off", "0"):
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise StylecompError(f"--cutoff expects a frequency in Hz or 'none', got {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise StylecompError(f"--cutoff must be a positive frequency in Hz, got {text!r}")
-    return value
-
-
-def parse_components(text: str) -> list[int] | str:
-    """``"auto"`` or a comma-separated list of component indices such as ``"0,2"``."""
-    if text.strip().lower() == "auto":
-        return "auto"
-    try:
-        values = [int(part) for part in text.split(",") if part.strip()]
-    except ValueError:
-        raise StylecompError(f"--components expects 'auto' or indices such as 0,2; got {text!r}") from None
-    if not values:
-        raise StylecompError("--components needs at least one index (or 'auto')")
-    return values
-
-
-def parse_mask(text: str | None) -> list[str] | None:
-    """``"upper"``, ``"lower"`` or comma-separated joint names; None for the whole body."""
-    if text is None:
-        return None
-    names = [part.strip() for part in text.split(",") if part.strip()]
-    return names or None
-
-
 def warn(notes) -> list[str]:
     """Print the notes that are warnings (a fit that did not converge) on stderr as
     ``stylecomp: warning: ...`` lines, where a script or a terminal sees them even when
@@ -161,9 +131,3 @@ def warn(notes) -> list[str]:
         else:
             rest.append(note)
     return rest
-
-
-def finite(value: float, option: str) -> float:
-    if not math.isfinite(value):
-        raise StylecompError(f"{option} must be a finite number, got {value}")
-    return value

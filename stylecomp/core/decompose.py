@@ -33,6 +33,7 @@ from .features import FeatureSpace, Representation, Up, require_same_joints
 from .motion import Motion
 from .resample import resample
 from .trajectory import RootMotion
+from .vocabulary import check_fit_params
 
 Clip = Literal["a", "b", "ab"]
 
@@ -256,10 +257,9 @@ class StyleDecomposition:
                                "and a transfer between them leaves the base as it is")
 
     def _check_params(self) -> None:
-        if self.variance is not None and not 0.0 < float(self.variance) <= 1.0:
-            raise StylecompError(f"variance must lie in (0, 1], got {self.variance}")
-        if self.variance is None and self.n_components is not None and int(self.n_components) < 1:
-            raise StylecompError(f"the number of components must be at least 1, got {self.n_components}")
+        # ``variance`` decides when it is given (the spin box and -k are then ignored).
+        k = None if self.variance is not None else self.n_components
+        check_fit_params(k, self.variance, self.representation, self.seed, self.max_iter)
 
     def _match_rate(self, a: Motion, b: Motion) -> Motion:
         if abs(b.fps - a.fps) <= FPS_RTOL * a.fps:

@@ -40,15 +40,12 @@ from .ik import positions_to_rotations
 from .kinematics import end_site_positions, forward_kinematics, world_positions
 from .motion import Motion, unroll_quaternions
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
+from .vocabulary import REPRESENTATIONS, UP_AXES, Representation, Up
 from .trajectory import (
     RootMotion, body_height, find_translation_joint, in_place_points, measure_root_motion, remove_root_motion,
     restore_root_motion,
 )
 
-Representation = Literal["points", "quaternions", "euler"]
-Up = Literal["x", "y", "z"]
-
-REPRESENTATIONS: tuple[str, ...] = get_args(Representation)
 
 # A column whose peak-to-peak range over all fitted clips is below this fraction of its
 # magnitude (plus one unit) is constant: this absorbs the 1e-13 noise that forward kinematics
@@ -165,7 +162,7 @@ class FeatureSpace:
             raise StylecompError(
                 f"unknown representation {self.representation!r}; choose one of {', '.join(REPRESENTATIONS)}"
             )
-        if self.up not in get_args(Up):
+        if self.up not in UP_AXES:
             raise StylecompError(f"unknown up axis {self.up!r}; choose x, y or z")
         if not motions:
             raise ValueError("fit needs at least one motion")

@@ -30,17 +30,8 @@ from .phase import UNKNOWN, phase_warp
 from .postprocess import apply_mask, body_mask, lowpass
 from .report import quality_report
 from .resample import resample
-from .transfer import Direction, apply_delta, scale_delta, style_delta
-
-Clip = Literal["a", "b"]
-DIRECTIONS: tuple[str, ...] = ("a_gets_b", "b_gets_a")
-ALIGNMENTS: tuple[str, ...] = ("auto", "phase", "dtw")
-
-# The largest amount (or scale factor) accepted. The change grows with the amount (a hips
-# height change of 14 cm puts the root 140 km away at 1e6): up to here world positions
-# still hold the bones to 1e-10 of their length; at 1e15 they are 7 % off and at 1e300 the
-# arithmetic overflows. A slider never goes near it: this guards against a typing slip.
-MAX_AMOUNT = 1e6
+from .transfer import apply_delta, scale_delta, style_delta
+from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction
 
 
 @dataclass
@@ -90,7 +81,7 @@ class TransferSettings:
     keep_feet: bool = True
     mask: Sequence[str] | None = None
     warp_band: float | None = None
-    align: str = "auto"
+    align: Alignment = "auto"
     keep_cycle: bool = True
     keep_base: Sequence[str] | None = None
 

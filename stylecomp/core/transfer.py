@@ -14,14 +14,14 @@ post-processes.
 
 from __future__ import annotations
 
-from typing import Literal, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from .decompose import SPREAD_LIMITS, StyleDecomposition
 from .errors import StylecompError
+from .vocabulary import Clip, Direction
 
-Direction = Literal["a_gets_b", "b_gets_a"]
 
 
 
@@ -143,7 +143,7 @@ def apply_delta(
 
 
 def scale_delta(
-    decomp: StyleDecomposition, components: Sequence[int], clip: Literal["a", "b"]
+    decomp: StyleDecomposition, components: Sequence[int], clip: Clip
 ) -> tuple[np.ndarray, np.ndarray]:
     """A clip's data matrix and its own style components' contribution.
 
@@ -174,7 +174,7 @@ def interpolate_rows(values: np.ndarray, t: np.ndarray) -> np.ndarray:
     return (1.0 - w) * values[i0] + w * values[i0 + 1]
 
 
-def _clips(direction: Direction) -> tuple[Literal["a", "b"], Literal["a", "b"]]:
+def _clips(direction: Direction) -> tuple[Clip, Clip]:
     if direction == "a_gets_b":
         return "a", "b"
     if direction == "b_gets_a":
@@ -182,7 +182,7 @@ def _clips(direction: Direction) -> tuple[Literal["a", "b"], Literal["a", "b"]]:
     raise StylecompError(f"unknown direction {direction!r}; choose a_gets_b or b_gets_a")
 
 
-def _matrix(decomp: StyleDecomposition, clip: Literal["a", "b"]) -> np.ndarray:
+def _matrix(decomp: StyleDecomposition, clip: Clip) -> np.ndarray:
     return (decomp.X_a_ if clip == "a" else decomp.X_b_).copy()
 
 

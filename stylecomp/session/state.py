@@ -10,19 +10,18 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal, get_args
 
-from stylecomp.core.errors import StylecompError
-from stylecomp.core.features import Representation
+from stylecomp.core.vocabulary import (
+    DIRECTIONS, MASK_PRESETS, Clip, Representation, SessionDirection, check_fit_params,
+)
 
-SessionDirection = Literal["a_gets_b", "b_gets_a", "both"]
+__all__ = [
+    "MASK_PRESETS", "TRANSFERS", "Clip", "EditState", "FitParams", "ResultName", "SessionDirection",
+]
+
 # A result is a transfer direction ("a_gets_b", "b_gets_a") or a scaled component,
 # "scaled_<clip>_<component>" (e.g. "scaled_b_0"): see EditSession.result_names.
 ResultName = str
-TRANSFERS = ("a_gets_b", "b_gets_a")
-Clip = Literal["a", "b"]
-
-
-# Body-mask presets TransferSettings understands besides joint names.
-MASK_PRESETS = ("upper", "lower")
+TRANSFERS = DIRECTIONS
 
 
 @dataclass(frozen=True)
@@ -46,14 +45,8 @@ class FitParams:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.n_components is None and self.variance is None:
-            raise StylecompError("give a number of components or a variance target")
-        if self.n_components is not None and not 1 <= self.n_components <= 64:
-            raise StylecompError(f"number of components must be 1 to 64, got {self.n_components}")
-        if self.variance is not None and not 0.0 < self.variance <= 1.0:
-            raise StylecompError(f"variance target must be in (0, 1], got {self.variance}")
-        if self.representation not in get_args(Representation):
-            raise StylecompError(f"unknown representation {self.representation!r}")
+        # The engine's own check: a project file, a control or a script is refused alike.
+        check_fit_params(self.n_components, self.variance, self.representation, self.seed)
 
 
 @dataclass(frozen=True)
