@@ -36,7 +36,7 @@ from typing import Literal, Sequence, get_args
 import numpy as np
 
 from .errors import StylecompError
-from .ik import positions_to_rotations
+from .ik import JointGuide, positions_to_rotations
 from .kinematics import end_site_positions, forward_kinematics, world_positions
 from .motion import Motion, unroll_quaternions
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
@@ -380,7 +380,8 @@ class FeatureSpace:
         return full
 
     # ---------------------------------------------------------------- decoding
-    def decode(self, X: np.ndarray, like: Motion, root: RootMotion, frames: slice | None = None) -> Motion:
+    def decode(self, X: np.ndarray, like: Motion, root: RootMotion, frames: slice | None = None,
+               guide: JointGuide | None = None) -> Motion:
         """The motion whose data matrix is ``X``, on ``like``'s skeleton, with ``root`` re-added.
 
         Parameters
@@ -397,6 +398,9 @@ class FeatureSpace:
             ``X`` holds only these frames of ``like``'s timeline (and ``root``'s): the result
             is those frames of the whole decoding, for a fraction of its cost. Decoding is
             frame by frame once ``like``'s root motion is removed (memoised for the whole clip).
+        guide : JointGuide, optional
+            For points: rotations trusted on short bones and bend limits, for those frames
+            (:mod:`stylecomp.core.joints`); ignored by the other representations.
         """
         self._check_motion(like)
         full = self._restore_constants(X)
@@ -409,7 +413,10 @@ class FeatureSpace:
             root = replace(root, path=root.path[frames], heading=root.heading[frames],
                            ancestor_rotations=root.ancestor_rotations[frames],
                            ancestor_translations=root.ancestor_translations[frames])
-        decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr, extra)
+        if self.representation == "points":
+            decoded = self._decode_points(full, like_rr, extra, guide)
+        else:
+            decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr, extra)
         return restore_root_motion(decoded, root)
 
     def _decoding_reference(self, like: Motion) -> tuple[Motion, np.ndarray | None]:
@@ -434,13 +441,15 @@ class FeatureSpace:
             cache.pop(next(iter(cache)))
         return like_rr, extra
 
-    def _decode_points(self, full: np.ndarray, like_rr: Motion, like_points: np.ndarray | None = None) -> Motion:
+    def _decode_points(self, full: np.ndarray, like_rr: Motion, like_points: np.ndarray | None = None,
+                       guide: JointGuide | None = None) -> Motion:
         targets = world_positions(like_rr, end_sites=True) if like_points is None else like_points.copy()
         targets[:, self._point_index] = full.reshape(len(full), -1, 3)
         j = self.skeleton_.num_joints
         ends = targets[:, j:] if len(self.skeleton_.end_parents) else None
         return positions_to_rotations(
-            targets[:, :j], reference=like_rr, end_sites=ends, translation_joint=self.translation_joint_
+            targets[:, :j], reference=like_rr, end_sites=ends, translation_joint=self.translation_joint_,
+            guide=guide,
         )
 
     def _decode_quaternions(self, full: np.ndarray, like_rr: Motion, extra: None = None) -> Motion:

@@ -25,7 +25,9 @@ The solve is one pass over the joints, parents first, vectorised over frames:
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -84,6 +86,85 @@ def _cached_plan(sk: Skeleton, key: tuple, zero: bytes, pinned: bytes, ends: boo
     # changed in place gets a new plan.
     z, p = np.frombuffer(zero, dtype=bool), np.frombuffer(pinned, dtype=bool)
     return tuple(_points_below(sk, j, z, p, ends) for j in range(sk.num_joints))
+
+
+Aim = Literal["bones", "points"]
+
+
+@dataclass(frozen=True)
+class JointGuide:
+    """Rotations the solve trusts where positions say little (see :mod:`stylecomp.core.joints`).
+
+    Attributes
+    ----------
+    prior : ndarray of shape (J, F, 4)
+        Local rotations to fall back on, joint-major (``prior[j]`` is joint ``j``'s over the
+        frames; rows of joints with ``trust_length`` 0 are not read): each joint's solved
+        rotation is the weighted mean of ``prior`` and the aimed rotation, the latter weighing
+        ``w = L^2 / (L^2 + trust_length^2)``, ``L`` the longest bone the joint aims. A 3 cm
+        finger aimed by points that a few components moved by a few centimetres is noise;
+        its rotation from the same components is not.
+    trust_length : float or ndarray of shape (J,)
+        The bone length (file units) at which positions and ``prior`` count equally, per
+        joint or for all; 0 trusts the positions alone (and leaves a joint with nothing to aim
+        the reference's rotation), infinity the prior alone. A joint with nothing to aim takes
+        the prior where its ``trust_length`` is above 0.
+    """
+
+    prior: np.ndarray
+    trust_length: float | np.ndarray = 0.0
+
+
+class _Shaping:
+    """A :class:`JointGuide` prepared for one solve: trust weights, the prior joint-major."""
+
+    def __init__(self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray) -> None:
+        self.weight, self.prior, self.unaimed = weight, prior, unaimed
+
+    def block(self, f: slice) -> "_Shaping":
+        return _Shaping(self.weight, self.prior[:, f], self.unaimed)
+
+    def shape(self, j: int, q: np.ndarray) -> np.ndarray:
+        """Joint ``j``'s aimed local rotation (B, 4) blended with the prior."""
+        w = self.weight[j]
+        return q if w >= _FULL_TRUST else _blend(self.prior[j], q, w)
+
+
+# A joint trusted at least this much takes its aimed rotation as it is (no blend to compute).
+_FULL_TRUST = 0.999
+
+
+def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: int) -> _Shaping:
+    """Trust weights from the lengths of the bones each joint aims, and the prior joint-major."""
+    trust = np.broadcast_to(np.asarray(guide.trust_length, dtype=np.float64), (sk.num_joints,))
+    # Rotations keep lengths, so a bone seen through zero-length joints is as long as its offset.
+    joint_length = np.sqrt(np.einsum("jfc,jfc->j", trans, trans) / max(frames, 1))
+    end_length = np.linalg.norm(sk.end_offsets, axis=-1)
+    weight = np.ones(sk.num_joints)
+    unaimed = np.zeros(sk.num_joints, dtype=bool)
+    for j, items in enumerate(plan):
+        if items and trust[j] > 0:
+            length = max(joint_length[i] if kind == "joint" else end_length[i] for _, kind, i in items)
+            weight[j] = 0.0 if np.isinf(trust[j]) else length**2 / (length**2 + trust[j] ** 2)
+        elif trust[j] > 0:
+            unaimed[j] = True  # nothing to aim (a hand whose End Site is at the wrist): the prior
+    prior = np.asarray(guide.prior, dtype=np.float64)
+    if prior.shape != (sk.num_joints, frames, 4):
+        raise StylecompError(f"the guide's rotations have shape {prior.shape}, expected ({sk.num_joints}, "
+                             f"{frames}, 4)")
+    return _Shaping(weight, prior, unaimed)
+
+
+def _blend(p: np.ndarray, q: np.ndarray, w: float) -> np.ndarray:
+    """The weighted mean of rotations ``p`` (weight ``1 - w``) and ``q`` (weight ``w``), unit
+    quaternions (B, 4): ``(1 - w) p + w q`` on one side of the sphere, normalised. Between two
+    rotations this turns monotonically from ``p`` to ``q`` as ``w`` goes from 0 to 1 (within
+    a few degrees of slerp's path for the turns of a finger); it is the mean that averaging
+    many rotations uses, and it costs a third of slerp's trigonometry on the slider path."""
+    sign = np.where(np.einsum("bc,bc->b", p, q) < 0, -w, w)[:, None]
+    out = (1.0 - w) * p + sign * q
+    out /= np.sqrt(np.einsum("bc,bc->b", out, out))[:, None]
+    return out
 
 
 def _scale(sk: Skeleton) -> float:
@@ -210,7 +291,8 @@ def _solve_joint(
 ) -> np.ndarray:
     """One joint's local rotation (F, 4): ``start`` (the reference's) turned so that its bones
     point at their targets, all in the parent's frame (``inv_parent`` undoes the parent's
-    world rotation; None for a root). ``position`` is the joint's solved world position."""
+    world rotation; None for a root). ``position`` is where the bones are aimed from: the
+    joint's own target or its solved world position."""
     if len(items) == 1:  # the common case, kept free of the general path's copies
         _, kind, idx = items[0]
         wanted = goal[kind][idx] - position
@@ -235,6 +317,9 @@ def positions_to_rotations(
     reference: Motion,
     end_sites: np.ndarray | None = None,
     translation_joint: int | None = None,
+    *,
+    aim: Aim = "bones",
+    guide: JointGuide | None = None,
 ) -> Motion:
     """Solve local rotations so that forward kinematics reproduces target joint positions.
 
@@ -251,6 +336,14 @@ def positions_to_rotations(
     translation_joint : int, optional
         The joint placed at its target (with the static nodes above it); detected from the
         reference when omitted (pass it to save a forward-kinematics pass per call).
+    aim : {"bones", "points"}
+        ``"bones"`` (default) turns each bone onto the direction between its two targets
+        (the joint angles the targets describe, the paper's bone-length filter); ``"points"``
+        turns it onto its child's target as seen from where the solved joint is, which also
+        corrects what the bones above could not reach but amplifies it on short bones (a
+        2 cm miss at the wrist turns a 3 cm finger by 40 degrees).
+    guide : JointGuide, optional
+        Rotations to trust on short bones (:class:`JointGuide`).
 
     Returns
     -------
@@ -282,22 +375,27 @@ def positions_to_rotations(
     size = _ZERO_LENGTH * _scale(sk)
     zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1, initial=0.0) <= size * size
 
+    if aim not in ("bones", "points"):
+        raise StylecompError(f"aim must be 'bones' or 'points', got {aim!r}")
     plan = _plan(sk, zero, pinned, end_sites is not None)
+    shaping = None if guide is None else _shaping(sk, plan, guide, trans, frames)
     local = ref_rot.copy()
     # Frames are independent, so they are solved a block at a time: a block's arrays stay in
     # cache through the pass over the joints, which on a long take is twice as fast.
     for start in range(0, frames, _BLOCK):
         f = slice(start, start + _BLOCK)
         _solve_frames(sk, plan, pinned, ref_rot[:, f], trans[:, f], {k: v[:, f] for k, v in goal.items()},
-                      local[:, f])
+                      local[:, f], aim == "bones", None if shaping is None else shaping.block(f))
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 
 
 def _solve_frames(sk: Skeleton, plan: list[list[_Item]], pinned: np.ndarray, ref_rot: np.ndarray,
-                  trans: np.ndarray, goal: dict[str, np.ndarray], local: np.ndarray) -> None:
+                  trans: np.ndarray, goal: dict[str, np.ndarray], local: np.ndarray, bones: bool = True,
+                  shaping: "_Shaping | None" = None) -> None:
     """One pass over the joints, parents first, for a block of frames (joint-major arrays
     (J, B, k)); writes the solved rotations into ``local`` and the pinned joints'
-    translations into ``trans``."""
+    translations into ``trans``. ``bones`` aims each bone from its joint's target (else from
+    the solved joint); ``shaping`` blends in the guide's rotations."""
     world_rot = np.empty_like(ref_rot)
     world_pos = np.empty_like(trans)
     for j, p in enumerate(sk.parents):
@@ -308,7 +406,12 @@ def _solve_frames(sk: Skeleton, plan: list[list[_Item]], pinned: np.ndarray, ref
             trans[j] = qrot(inv_parent, to) if p >= 0 else to
         world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
         if plan[j]:
-            local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, world_pos[j], ref_rot[j], inv_parent)
+            origin = goal["joint"][j] if bones else world_pos[j]
+            local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
+            if shaping is not None:
+                local[j] = shaping.shape(j, local[j])
+        elif shaping is not None and shaping.unaimed[j]:
+            local[j] = shaping.prior[j]
         world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
 
 

@@ -26,7 +26,9 @@ from .dtw import Warp, time_warp
 from .errors import StylecompError
 from .kinematics import world_positions
 from .motion import Motion
-from .postprocess import apply_mask, body_mask, lowpass
+from .ik import JointGuide
+from .joints import BendGuard, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
+from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .transfer import Direction, scale_delta, style_delta
 
@@ -132,6 +134,30 @@ class _Live:
             if self.contacts else None
         self.timings["contacts"] = _ms(start)
 
+    def _prepare_joints(self, style: Motion | None, style_time: np.ndarray | None) -> None:
+        """What keeps a points result's joints in range (:mod:`stylecomp.core.joints`): the
+        rotations the components carry, trusted on short bones, and the largest bend of every
+        joint in the base and the style clip. Nothing for the rotation representations."""
+        start = time.perf_counter()
+        self.rotation_change = self.bend_limit = self.trust_length = self.bend_guard = None
+        d = self.decomp
+        joint = d.features_.translation_joint_
+        if d.representation == "points" and len(self.base.skeleton.children(joint)):
+            guided = subtree(self.base.skeleton, joint)
+            guided[joint] = False
+            clip = "a" if self.base is d.motion_a_ else "b"
+            self.rotation_change = RotationChange(d, self.components, clip, style_time, self.settings.cutoff_hz,
+                                                  guided)
+            self.trust_length = trust_lengths(self.base, guided, d.up, style)
+            self.bend_limit = bend_limits([self.base] + ([style] if style is not None else []), joint)
+            self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
+        self.timings["joints"] = _ms(start)
+
+    def _joint_guide(self, amount: float, frames: slice | None = None) -> JointGuide | None:
+        if getattr(self, "rotation_change", None) is None:
+            return None
+        return joint_guide(self.rotation_change, self.trust_length, amount, frames)
+
     def matrix(self, t: float) -> np.ndarray:
         """The data matrix before post-processing, ``X_base + t * delta``, shape (F, D)."""
         return self.X_base + t * self.delta
@@ -150,7 +176,7 @@ class _Live:
         last = getattr(self, "_last", None)
         if last is not None and last[0] == t and timings is None:
             return last[1]   # the same amount again (points after evaluate, a redraw)
-        motion = self._postprocess(self.matrix(t - identity), {} if timings is None else timings)
+        motion = self._postprocess(self.matrix(t - identity), {} if timings is None else timings, amount=t - identity)
         self._last = (t, motion)
         return motion
 
@@ -163,10 +189,15 @@ class _Live:
         self._last_points = (motion, points)
         return points
 
-    def _postprocess(self, X: np.ndarray, timings: dict, frames: slice | None = None) -> Motion:
-        """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only."""
+    def _postprocess(self, X: np.ndarray, timings: dict, frames: slice | None = None,
+                     amount: float = 1.0) -> Motion:
+        """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only.
+        ``amount`` is the multiple of ``delta`` in ``X`` (for the joints' guide)."""
         start = time.perf_counter()
-        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames)
+        guide = self._joint_guide(amount, frames)
+        timings["guide"] = _ms(start)
+        start = time.perf_counter()
+        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames, guide=guide)
         timings["decode"] = _ms(start)
         start = time.perf_counter()
         motion = apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
@@ -175,6 +206,10 @@ class _Live:
         if self.plan is not None:
             motion = pin_feet(motion, self.plan if frames is None else _plan_slice(self.plan, frames))
         timings["feet"] = _ms(start)
+        start = time.perf_counter()
+        if getattr(self, "bend_guard", None) is not None:
+            motion = self.bend_guard.apply(motion, bend_margin(amount))
+        timings["bends"] = _ms(start)
         return motion
 
     # ------------------------------------------------------------------ a few frames
@@ -196,7 +231,7 @@ class _Live:
             return np.zeros((0, self.base.skeleton.num_joints + len(self.base.skeleton.end_parents), 3))
         span = self._support(index)
         X = self.X_base[span] + (t - identity) * self.delta[span]
-        motion = self._postprocess(X, {}, span)
+        motion = self._postprocess(X, {}, span, amount=t - identity)
         return world_positions(motion, end_sites=True)[index - span.start]
 
     def _frame_index(self, frames) -> np.ndarray:
@@ -303,6 +338,7 @@ class LiveTransfer(_Live):
         X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
+        self._prepare_joints(self.style, self.warp.style_time)
         if self.warp.note:
             self.notes.append(self.warp.note)
 
@@ -359,6 +395,7 @@ class LiveScale(_Live):
         X, delta = scale_delta(decomp, self.components, clip)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, clip, X, delta)
+        self._prepare_joints(None, None)
         self.warp = None
 
     def evaluate(self, factor: float | None = None) -> Motion:
