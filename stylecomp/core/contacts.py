@@ -47,8 +47,10 @@ ENTER_SPEED, STAY_SPEED = 0.25, 0.40
 MIN_CONTACT_SECONDS = 0.1
 # Gaps in a contact up to this long are closed (mocap jitter crossing a threshold).
 MAX_GAP_SECONDS = 0.05
-# Pins are blended in and out over this long on either side of a contact.
-BLEND_SECONDS = 0.1
+# Pins are blended in and out over this long on either side of a contact. A tenth of a
+# second turned the knees quickly enough to read as a pop (up to three times the base's
+# energy above 6 Hz at the knees on Bandai-Namco walks; benchmarks/bench_feet.py).
+BLEND_SECONDS = 0.2
 # A pin further from the hip than this fraction of the leg's length lowers the hips.
 _REACH = 0.995
 # Frames used to find the legs (evenly spread over the clip).

@@ -130,7 +130,9 @@ class _Live:
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
         self.contacts = detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None
-        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time, root=joint) \
+        # The hips are lowered where a leg cannot reach its pin only if the mask lets them move.
+        drop = joint if self.inside is None or self.inside[joint] else None
+        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time, root=drop) \
             if self.contacts else None
         self.timings["contacts"] = _ms(start)
 
@@ -210,7 +212,16 @@ class _Live:
         if getattr(self, "bend_guard", None) is not None:
             motion = self.bend_guard.apply(motion, bend_margin(amount))
         timings["bends"] = _ms(start)
+        motion = self._keep_outside(motion, frames)
         return motion
+
+    def _keep_outside(self, motion: Motion, frames: slice | None) -> Motion:
+        """The mask once more, last: pinning the feet and easing bends work on the whole body,
+        and every joint outside the mask must stay exactly the base's (legs outside
+        ``--mask upper`` are the base's, so its feet already are)."""
+        if self.inside is None or (self.plan is None and getattr(self, "bend_guard", None) is None):
+            return motion
+        return apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
 
     # ------------------------------------------------------------------ a few frames
     def _points_at(self, t: float, identity: float, frames) -> np.ndarray:
