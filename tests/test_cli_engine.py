@@ -56,7 +56,7 @@ def test_transfer_writes_the_base_with_the_style(walk_path, sneak_path, tmp_path
     assert result.skeleton.names == walk.skeleton.names
     hips = forward_kinematics(result)[0][:, 0, 1].mean()
     assert hips < forward_kinematics(walk)[0][:, 0, 1].mean() - 5.0
-    data = json.loads(report.read_text())
+    data = json.loads(report.read_text())["results"][0]
     assert data["files"]["output"] == str(out)
     assert data["bone_length"]["max_relative_error"] < 1e-6
 
@@ -68,7 +68,7 @@ def test_transfer_options_and_both(walk_path, sneak_path, tmp_path, capsys):
                  "--mask", "upper", "--warp-dof", "LeftUpLeg.Xrotation", "--warp-band", "0.2",
                  "--report", str(report)])
     assert code == 0
-    data = json.loads(report.read_text())
+    data = {r["direction"]: r for r in json.loads(report.read_text())["results"]}
     assert set(data) == {"a_gets_b", "b_gets_a"}
     settings = data["a_gets_b"]["settings"]
     assert settings["amount"] == 0.5 and settings["cutoff_hz"] is None
@@ -130,7 +130,7 @@ def test_demo_writes_the_papers_two_results(tmp_path, capsys):
     captured = capsys.readouterr()
     for stem in ("sneaky_walk", "walklike_sneak"):
         assert load_motion(out / f"{stem}.bvh").num_frames > 0
-        report = json.loads((out / f"{stem}.json").read_text())
+        report = json.loads((out / f"{stem}.json").read_text())["results"][0]
         assert report["posture"]["result_to_style"] < 0.3 * report["posture"]["base_to_style"]
         png = out / f"{stem}.png"
         if not png.exists():  # no OpenGL here: the demo must have said so

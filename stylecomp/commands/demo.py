@@ -37,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from stylecomp.core.decompose import StyleDecomposition
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
+    from stylecomp.commands.transfer import print_warnings, report_document
     from stylecomp.core.samples import sample_path
     from stylecomp.io.bvh import load_motion, save_motion
 
@@ -53,8 +54,11 @@ def run(args: argparse.Namespace) -> int:
     for stem, label, base, style, direction in RESULTS:
         result = LiveTransfer(decomp, TransferSettings(direction=direction)).result()
         save_motion(out / f"{stem}.bvh", result.motion)
+        result.report["direction"] = direction
         result.report["files"] = {"base": base, "style": style, "output": f"{stem}.bvh"}
-        write_text_atomic(out / f"{stem}.json", json.dumps(result.report, indent=2) + "\n")
+        # The same document as ``stylecomp transfer --report`` writes.
+        write_text_atomic(out / f"{stem}.json", json.dumps(report_document([result.report]), indent=2) + "\n")
+        print_warnings([result.report])
         posture = result.report["posture"]
         print(f"wrote {out / stem}.bvh ({label}): posture distance to the {style} "
               f"{posture['base_to_style']:.1f} -> {posture['result_to_style']:.1f} cm, "

@@ -3,13 +3,17 @@
 The result has BASE's skeleton, frame count, frame time and ground path, with STYLE's style
 components (the paper's eq. 5), post-processed: bone lengths exact, the transferred change
 low-pass filtered, BASE's foot contacts kept. ``--both`` also writes the reverse transfer
-(STYLE with BASE's style). Neither input is ever overwritten.
+(STYLE with BASE's style). Neither input is ever overwritten. ``--report`` writes the quality
+reports as ``{"schema": ..., "results": [...]}``, one per file written; each report's warnings
+(a joint folding past the inputs, jerk, a posture moving away from the style) are printed on
+stderr as ``stylecomp: warning: ...``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -72,22 +76,40 @@ def run(args: argparse.Namespace) -> int:
     jobs = [("a_gets_b", args.output, base_file)]
     if args.both is not None:
         jobs.append(("b_gets_a", args.both, style_file))
-    reports = {}
+    reports = []
     for direction, out, source in jobs:
         live = LiveTransfer(decomp, replace(settings, direction=direction))
         result = live.result()
         _save(out, result.motion, source)
+        result.report["direction"] = direction
         result.report["files"] = {"base": str(args.base if direction == "a_gets_b" else args.style),
                                   "style": str(args.style if direction == "a_gets_b" else args.base),
                                   "output": str(out)}
-        reports[direction] = result.report
+        reports.append(result.report)
         print(summary_line(out, result.report))
-    for note in warn(n for report in reports.values() for n in report["notes"]):
+    for note in warn(n for report in reports for n in report["notes"]):
         print(f"note: {note}")
+    print_warnings(reports)
     if args.report is not None:
-        payload = reports["a_gets_b"] if len(reports) == 1 else reports
-        write_text_atomic(args.report, json.dumps(payload, indent=2) + "\n")
+        write_text_atomic(args.report, json.dumps(report_document(reports), indent=2) + "\n")
     return 0
+
+
+#: The JSON report's schema: ``{"schema": REPORT_SCHEMA, "results": [report, ...]}``, one
+#: report per file written (the transfer, then ``--both``'s), with or without ``--both``.
+REPORT_SCHEMA = "stylecomp-transfer-report/2"
+
+
+def report_document(reports: list[dict]) -> dict:
+    """The ``--report`` file's content: one schema whatever was written."""
+    return {"schema": REPORT_SCHEMA, "results": list(reports)}
+
+
+def print_warnings(reports: list[dict]) -> None:
+    """Each result's warnings on stderr, ``stylecomp: warning: OUT.bvh: ...``, one line each."""
+    for report in reports:
+        for line in report.get("warnings", []):
+            print(f"stylecomp: warning: {report['files']['output']}: {line}", file=sys.stderr)
 
 
 def _band(value: float | None) -> float | None:
@@ -118,4 +140,7 @@ def summary_line(out: Path, report: dict) -> str:
         parts.append(f"foot skating {skate:.2f}x the base's")
     elif skating is not None:
         parts.append("no foot contacts found in the base")
+    bends = report.get("joint_bends") or {}
+    if bends.get("joint") is not None:
+        parts.append(f"joints within {max(bends['degrees'], 0.0):.0f} degrees of the inputs' bends")
     return "; ".join(parts)

@@ -143,7 +143,7 @@ def bend_excess(result: Motion, inputs: Sequence[Motion], *, plan: BendPlan | No
         From :func:`bend_plan` of the first input (made when omitted).
     translation_joint : int, optional
     tolerance : float
-        Degrees past the inputs' largest a joint may go before its frames are listed.
+        Degrees past the inputs' largest a joint may go before it counts in ``joints_past``.
     fk : tuple, optional
         ``forward_kinematics(result)``.
 
@@ -153,9 +153,9 @@ def bend_excess(result: Motion, inputs: Sequence[Motion], *, plan: BendPlan | No
         ``joint`` (the worst joint's name, None when nothing is measured), ``degrees`` (its
         largest bend minus the inputs' largest for it; negative when the result stays inside),
         ``bend`` and ``inputs_largest`` (degrees), ``frame`` (where it peaks), ``frames`` (runs
-        ``[first, last]`` of frames on which it is more than ``tolerance`` past, at most 20),
-        ``joints_past`` (how many joints are more than ``tolerance`` past) and ``per_joint``
-        (name to degrees past, every measured joint).
+        ``[first, last]`` of the frames on which it bends past the inputs' largest at all, at
+        most 20), ``joints_past`` (how many joints are more than ``tolerance`` past),
+        ``tolerance`` and ``per_joint`` (name to degrees past, every measured joint).
     """
     plan = bend_plan(inputs[0], translation_joint) if plan is None else plan
     largest = np.full(len(plan.joints), -np.inf)
@@ -180,7 +180,7 @@ def bend_excess(result: Motion, inputs: Sequence[Motion], *, plan: BendPlan | No
         "bend": round(float(bends[frame, worst]), 3),
         "inputs_largest": round(float(largest[worst]), 3),
         "frame": frame,
-        "frames": _runs(past[:, worst] > tolerance)[:20],
+        "frames": _runs(past[:, worst] > 0.0)[:20],
         "joints_past": int(np.sum(per_joint > tolerance)),
         "per_joint": {name: round(float(v), 3) for name, v, ok in zip(plan.names, per_joint, measured) if ok},
         "tolerance": float(tolerance),

@@ -22,6 +22,15 @@ posture distance
     the posture of a clip is the mean over its frames of its root-removed, heading-aligned
     joint positions; the distance of two postures is the root-mean-square over joints of the
     difference (file units). A transfer should bring the base's posture closer to the style's.
+joint bends
+    the largest bend of each joint (the angle between its bone and its longest child bone,
+    :mod:`stylecomp.core.bends`) in the result against the largest that joint has in either
+    input; the worst joint, by how many degrees, and on which frames.
+warnings
+    one line each, for what an animator would reject: a joint folding more than
+    :data:`FOLD_WARNING_DEGREES` past anything either clip does, jerk more than
+    :data:`JERK_WARNING_RATIO` times the base's, a posture further from the style than the
+    base's (with a positive amount).
 """
 
 from __future__ import annotations
@@ -30,6 +39,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .bends import bend_excess
 from .contacts import Contacts, horizontal_speed
 from .kinematics import forward_kinematics
 from .motion import Motion
@@ -42,6 +52,10 @@ from .trajectory import (
 
 # Frames per block of the measures that would otherwise build several (F, J, 3) temporaries.
 _BLOCK = 4096
+# A joint bending this many degrees past the most either input bends it is a warning.
+FOLD_WARNING_DEGREES = 10.0
+# Jerk above this multiple of the base's is a warning.
+JERK_WARNING_RATIO = 2.0
 
 
 def bone_length_error(result: Motion, base: Motion, joint: int) -> float:
@@ -176,13 +190,41 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
         report.update(_shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts))
     if style is not None:
         report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b)
+    report["joint_bends"] = bend_excess(result, [base] + ([style] if style is not None else []),
+                                        translation_joint=joint, tolerance=FOLD_WARNING_DEGREES, fk=fk_r)
     report["components"] = [dict(c) for c in components or []]
     report["warp"] = dict(warp or {})
     report["notes"] = list(notes)
     report["timings_ms"] = {k: round(float(v), 3) for k, v in (timings_ms or {}).items()}
     if settings is not None:
         report["settings"] = settings
+    report["warnings"] = report_warnings(report)
     return report
+
+
+def report_warnings(report: dict) -> list[str]:
+    """The report's warnings, one line each (module docstring): what makes a result one an
+    animator would not ship, said so that the command line and the editor can show it."""
+    out = []
+    bends = report.get("joint_bends") or {}
+    if bends.get("joint") is not None and bends["degrees"] > FOLD_WARNING_DEGREES:
+        runs = bends["frames"]
+        where = ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs[:3]) + (", ..." if len(runs) > 3 else "")
+        others = bends["joints_past"] - 1
+        out.append(f"{bends['joint']} bends {bends['degrees']:.0f} degrees past the most either clip bends it "
+                   f"({bends['bend']:.0f} against {bends['inputs_largest']:.0f}; frames {where})"
+                   + (f"; {others} more joint{'s' if others > 1 else ''} past by over "
+                      f"{FOLD_WARNING_DEGREES:g} degrees" if others > 0 else ""))
+    jerk_ = report.get("jerk") or {}
+    if jerk_.get("ratio") is not None and jerk_["ratio"] > JERK_WARNING_RATIO:
+        out.append(f"jerk is {jerk_['ratio']:.1f} times the base's (over {JERK_WARNING_RATIO:g}): the result "
+                   "shakes; try a lower --cutoff or fewer components")
+    posture_ = report.get("posture") or {}
+    amount = (report.get("settings") or {}).get("amount", 1.0)
+    if posture_ and amount > 0 and posture_["result_to_style"] > posture_["base_to_style"] + 1e-6 * report["body_height"]:
+        out.append(f"the posture moves away from the style: {posture_['result_to_style']:.3g} from it against "
+                   f"the base's {posture_['base_to_style']:.3g} (file units); try other components")
+    return out
 
 
 def _contacts_if_legs(base: Motion, up: str) -> Contacts | None:
