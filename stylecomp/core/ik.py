@@ -99,11 +99,12 @@ class JointGuide:
     ----------
     prior : ndarray of shape (J, F, 4)
         Local rotations to fall back on, joint-major (``prior[j]`` is joint ``j``'s over the
-        frames; rows of joints with ``trust_length`` 0 are not read): each joint's solved
-        rotation is the weighted mean of ``prior`` and the aimed rotation, the latter weighing
-        ``w = L^2 / (L^2 + trust_length^2)``, ``L`` the longest bone the joint aims. A 3 cm
-        finger aimed by points that a few components moved by a few centimetres is noise;
-        its rotation from the same components is not.
+        frames; rows of joints with ``trust_length`` 0 are not read). The positions weigh
+        ``w = L^2 / (L^2 + trust_length^2)``, ``L`` the longest bone the joint aims: a joint
+        with one bone takes ``prior`` swung a fraction ``w`` of the way towards its target
+        direction (keeping the prior's twist), a branching joint the weighted mean of
+        ``prior`` and its aimed rotation. A 3 cm finger aimed by points that a few components
+        moved by a few centimetres is noise; its rotation from the same components is not.
     trust_length : float or ndarray of shape (J,)
         The bone length (file units) at which positions and ``prior`` count equally, per
         joint or for all; 0 trusts the positions alone (and leaves a joint with nothing to aim
@@ -312,6 +313,21 @@ def _solve_joint(
     return qmul(turn, start)
 
 
+def _swing_part(sk: Skeleton, item: _Item, ref_rot: np.ndarray, trans: np.ndarray, goal: dict[str, np.ndarray],
+                position: np.ndarray, prior: np.ndarray, inv_parent: np.ndarray | None, w: float) -> np.ndarray:
+    """A one-bone joint's rotation (F, 4) from a guide: ``prior`` swung a fraction ``w`` of the
+    way from where it points the bone towards the targets' direction (the unit directions
+    mixed ``1 - w`` to ``w``). The prior's twist is kept, as the reference's is in a plain solve:
+    positions say nothing about it, and the prior's is the base's plus the style's change."""
+    _, kind, idx = item
+    wanted = goal[kind][idx] - position
+    wanted = qrot(inv_parent, wanted) if inv_parent is not None else wanted
+    current = qrot(prior, _bone(sk, item, ref_rot, trans))
+    mixed = (1.0 - w) / np.maximum(np.sqrt(np.einsum("fc,fc->f", current, current)), 1e-300)[:, None] * current
+    mixed += w / np.maximum(np.sqrt(np.einsum("fc,fc->f", wanted, wanted)), 1e-300)[:, None] * wanted
+    return qmul(qbetween(current, mixed), prior)
+
+
 def positions_to_rotations(
     targets: np.ndarray,
     reference: Motion,
@@ -407,9 +423,13 @@ def _solve_frames(sk: Skeleton, plan: list[list[_Item]], pinned: np.ndarray, ref
         world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
         if plan[j]:
             origin = goal["joint"][j] if bones else world_pos[j]
-            local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
-            if shaping is not None:
-                local[j] = shaping.shape(j, local[j])
+            w = 1.0 if shaping is None else shaping.weight[j]
+            if w < _FULL_TRUST and len(plan[j]) == 1:
+                local[j] = _swing_part(sk, plan[j][0], ref_rot, trans, goal, origin, shaping.prior[j], inv_parent, w)
+            else:
+                local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
+                if w < _FULL_TRUST:
+                    local[j] = shaping.shape(j, local[j])
         elif shaping is not None and shaping.unaimed[j]:
             local[j] = shaping.prior[j]
         world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
