@@ -457,7 +457,9 @@ def test_the_cli_refuses_what_cannot_be_decomposed_in_one_line(files, capsys, co
 def test_the_cli_transfers_degenerate_pairs_with_a_note(files, capsys, tmp_path, b, args, note):
     out = tmp_path / "out.bvh"
     code, stdout, err = _cli(capsys, "transfer", files / "walk.bvh", files / f"{b}.bvh", "-o", out, *args)
-    assert code == 0 and err == ""
+    # Nothing on stderr but the report's warnings: every component of a rank-limited fit
+    # transferred at once shakes (jerk 16 times the base's), and the report says so.
+    assert code == 0 and all(line.startswith("stylecomp: warning: ") for line in err.splitlines())
     assert any(line.startswith("note: ") and note in line for line in stdout.splitlines())
     assert_valid(load_motion(out), load_motion(files / "walk.bvh"))
 
@@ -470,7 +472,9 @@ def test_the_cli_transfers_degenerate_pairs_with_a_note(files, capsys, tmp_path,
 def test_the_cli_transfers_short_and_motionless_clips(files, capsys, tmp_path, base, style, note):
     out = tmp_path / "out.bvh"
     code, stdout, err = _cli(capsys, "transfer", files / f"{base}.bvh", files / f"{style}.bvh", "-o", out)
-    assert code == 0 and err == ""
+    # Nothing on stderr but the report's warnings (a walk given a held pose's components
+    # loses their motion abruptly: jerk 2.7 times the base's, which the report says).
+    assert code == 0 and all(line.startswith("stylecomp: warning: ") for line in err.splitlines())
     assert note in stdout
     assert_valid(load_motion(out), load_motion(files / f"{base}.bvh"))
 
@@ -484,7 +488,7 @@ def test_the_cli_warns_on_stderr_when_fastica_does_not_converge(files, capsys, t
     assert err.count("\n") == 1 and "another seed" in err
     assert "wrote" in stdout and "did not converge" not in stdout
     assert_valid(load_motion(out), load_motion(files / "walk.bvh"))
-    assert any("did not converge" in n for n in json.loads(report.read_text())["notes"])
+    assert any("did not converge" in n for n in json.loads(report.read_text())["results"][0]["notes"])
     code, stdout, err = _cli(capsys, "decompose", files / "walk.bvh", files / "sneak.bvh", "--max-iter", "1")
     assert code == 0 and err.startswith("stylecomp: warning: FastICA did not converge")
     assert "did NOT converge" in stdout
@@ -510,7 +514,9 @@ def test_the_cli_refuses_bad_settings_in_one_line(files, capsys, tmp_path, args,
 def test_the_cli_takes_a_huge_finite_amount(files, capsys, tmp_path, amount):
     out = tmp_path / "out.bvh"
     code, _, err = _cli(capsys, "transfer", files / "walk.bvh", files / "sneak.bvh", "-o", out, "--amount", amount)
-    assert code == 0 and err == ""
+    # Such an amount makes a result no one would ship (jerk tens of times the base's); the
+    # report's warnings say so, and nothing else reaches stderr.
+    assert code == 0 and err and all(line.startswith("stylecomp: warning: ") for line in err.splitlines())
     assert_valid(load_motion(out), load_motion(files / "walk.bvh"))
 
 

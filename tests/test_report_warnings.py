@@ -69,6 +69,9 @@ def test_jerk_over_twice_the_bases_is_a_warning():
     assert len(lines) == 1 and "jerk is 2.5 times the base's" in lines[0]
     report["jerk"]["ratio"] = JERK_WARNING_RATIO - 0.1
     assert report_warnings(report) == []
+    # a base that holds still has nothing to compare with
+    still = {"body_height": 170.0, "jerk": {"ratio": 1e10, "base": 0.0}, "settings": {"amount": 1.0}}
+    assert report_warnings(still) == []
 
 
 def test_bend_excess_skips_bones_a_clip_gives_no_length():

@@ -399,7 +399,7 @@ class FeatureSpace:
             is those frames of the whole decoding, for a fraction of its cost. Decoding is
             frame by frame once ``like``'s root motion is removed (memoised for the whole clip).
         guide : JointGuide, optional
-            For points: rotations trusted on short bones and bend limits, for those frames
+            For points: the rotations short bones lean on, for those frames
             (:mod:`stylecomp.core.joints`); ignored by the other representations.
         """
         self._check_motion(like)

@@ -28,7 +28,8 @@ joint bends
     input; the worst joint, by how many degrees, and on which frames.
 warnings
     one line each, for what an animator would reject: a joint folding more than
-    :data:`FOLD_WARNING_DEGREES` past anything either clip does, jerk more than
+    :data:`FOLD_WARNING_DEGREES` past anything either clip does (times the amount beyond 1:
+    :func:`fold_tolerance`), jerk more than
     :data:`JERK_WARNING_RATIO` times the base's, a posture further from the style than the
     base's (with a positive amount).
 """
@@ -190,8 +191,9 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
         report.update(_shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts))
     if style is not None:
         report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b)
+    amount = float((settings or {}).get("amount", 1.0))
     report["joint_bends"] = bend_excess(result, [base] + ([style] if style is not None else []),
-                                        translation_joint=joint, tolerance=FOLD_WARNING_DEGREES, fk=fk_r)
+                                        translation_joint=joint, tolerance=fold_tolerance(amount), fk=fk_r)
     report["components"] = [dict(c) for c in components or []]
     report["warp"] = dict(warp or {})
     report["notes"] = list(notes)
@@ -202,25 +204,35 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
     return report
 
 
+def fold_tolerance(amount: float) -> float:
+    """Degrees past the inputs' bends that count as a fold at ``amount``: 10 up to an amount
+    of 1, growing with it beyond (an exaggeration may exaggerate bends, in proportion)."""
+    return FOLD_WARNING_DEGREES * max(1.0, abs(float(amount)))
+
+
 def report_warnings(report: dict) -> list[str]:
     """The report's warnings, one line each (module docstring): what makes a result one an
     animator would not ship, said so that the command line and the editor can show it."""
     out = []
     bends = report.get("joint_bends") or {}
-    if bends.get("joint") is not None and bends["degrees"] > FOLD_WARNING_DEGREES:
+    amount = (report.get("settings") or {}).get("amount", 1.0)
+    tolerance = fold_tolerance(amount)
+    if bends.get("joint") is not None and bends["degrees"] > tolerance:
         runs = bends["frames"]
         where = ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs[:3]) + (", ..." if len(runs) > 3 else "")
         others = bends["joints_past"] - 1
         out.append(f"{bends['joint']} bends {bends['degrees']:.0f} degrees past the most either clip bends it "
                    f"({bends['bend']:.0f} against {bends['inputs_largest']:.0f}; frames {where})"
                    + (f"; {others} more joint{'s' if others > 1 else ''} past by over "
-                      f"{FOLD_WARNING_DEGREES:g} degrees" if others > 0 else ""))
+                      f"{tolerance:g} degrees" if others > 0 else ""))
     jerk_ = report.get("jerk") or {}
-    if jerk_.get("ratio") is not None and jerk_["ratio"] > JERK_WARNING_RATIO:
+    # A base that does not move (a held pose) has no jerk to compare with: any motion the
+    # style brings is "infinitely" more, and saying so would not help anyone.
+    moving = jerk_.get("base", 1.0) > 1e-6 * report.get("body_height", 1.0)
+    if jerk_.get("ratio") is not None and jerk_["ratio"] > JERK_WARNING_RATIO and moving:
         out.append(f"jerk is {jerk_['ratio']:.1f} times the base's (over {JERK_WARNING_RATIO:g}): the result "
                    "shakes; try a lower --cutoff or fewer components")
     posture_ = report.get("posture") or {}
-    amount = (report.get("settings") or {}).get("amount", 1.0)
     if posture_ and amount > 0 and posture_["result_to_style"] > posture_["base_to_style"] + 1e-6 * report["body_height"]:
         out.append(f"the posture moves away from the style: {posture_['result_to_style']:.3g} from it against "
                    f"the base's {posture_['base_to_style']:.3g} (file units); try other components")
