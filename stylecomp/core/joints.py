@@ -108,7 +108,12 @@ class RotationChange:
         logs = self._log(both).reshape(len(both), 3 * n)
         sources = np.concatenate([decomp.sources_a_, decomp.sources_b_], axis=0)
         centred = sources - sources.mean(axis=0)
-        coef, *_ = np.linalg.lstsq(centred, logs - logs.mean(axis=0), rcond=None)  # (k, 3n)
+        # Least squares by its normal equations (k x k): the sources are uncorrelated, so the
+        # system is near diagonal. ``np.linalg.lstsq`` on these few hundred rows took 40 ms of
+        # a busy machine's BLAS threads, about as much as the whole rest of a transfer.
+        gram = np.einsum("fi,fj->ij", centred, centred)
+        cross_ = np.einsum("fi,fc->ic", centred, logs - logs.mean(axis=0))
+        coef = np.linalg.solve(gram + 1e-12 * np.trace(gram) * np.eye(len(gram)), cross_)  # (k, 3n)
         idx = decomp.components_index(components)
         base_rows = slice(0, len(qa)) if clip == "a" else slice(len(qa), len(both))
         u_base = (decomp.sources_a_ if clip == "a" else decomp.sources_b_)[:, idx]
