@@ -103,7 +103,8 @@ class JointGuide:
         ``w = L^2 / (L^2 + trust_length^2)``, ``L`` the longest bone the joint aims: a joint
         with one bone takes ``prior`` swung a fraction ``w`` of the way towards its target
         direction (keeping the prior's twist), a branching joint the weighted mean of
-        ``prior`` and its aimed rotation. A 3 cm finger aimed by points that a few components
+        ``prior`` and its aimed rotation, or below ``w = 0.5`` the swing towards its longest
+        bone's target. A 3 cm finger aimed by points that a few components
         moved by a few centimetres is noise; its rotation from the same components is not.
     trust_length : float or ndarray of shape (J,)
         The bone length (file units) at which positions and ``prior`` count equally, per
@@ -119,11 +120,11 @@ class JointGuide:
 class _Shaping:
     """A :class:`JointGuide` prepared for one solve: trust weights, the prior joint-major."""
 
-    def __init__(self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray) -> None:
-        self.weight, self.prior, self.unaimed = weight, prior, unaimed
+    def __init__(self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray, longest: dict) -> None:
+        self.weight, self.prior, self.unaimed, self.longest = weight, prior, unaimed, longest
 
     def block(self, f: slice) -> "_Shaping":
-        return _Shaping(self.weight, self.prior[:, f], self.unaimed)
+        return _Shaping(self.weight, self.prior[:, f], self.unaimed, self.longest)
 
     def shape(self, j: int, q: np.ndarray) -> np.ndarray:
         """Joint ``j``'s aimed local rotation (B, 4) blended with the prior."""
@@ -133,6 +134,10 @@ class _Shaping:
 
 # A joint trusted at least this much takes its aimed rotation as it is (no blend to compute).
 _FULL_TRUST = 0.999
+# A branching joint trusted less than this (a hand aiming 2-4 cm fingers) swings its prior
+# towards its longest bone only: the prior then decides its twist anyway, and the best-fit
+# rotation over all its bones (an SVD per frame) would be computed to be mostly discarded.
+_SWING_ONLY = 0.5
 
 
 def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: int) -> _Shaping:
@@ -143,9 +148,12 @@ def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: i
     end_length = np.linalg.norm(sk.end_offsets, axis=-1)
     weight = np.ones(sk.num_joints)
     unaimed = np.zeros(sk.num_joints, dtype=bool)
+    longest = {}
     for j, items in enumerate(plan):
         if items and trust[j] > 0:
-            length = max(joint_length[i] if kind == "joint" else end_length[i] for _, kind, i in items)
+            lengths = [joint_length[i] if kind == "joint" else end_length[i] for _, kind, i in items]
+            k = int(np.argmax(lengths))
+            length, longest[j] = lengths[k], items[k]
             weight[j] = 0.0 if np.isinf(trust[j]) else length**2 / (length**2 + trust[j] ** 2)
         elif trust[j] > 0:
             unaimed[j] = True  # nothing to aim (a hand whose End Site is at the wrist): the prior
@@ -153,7 +161,7 @@ def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: i
     if prior.shape != (sk.num_joints, frames, 4):
         raise StylecompError(f"the guide's rotations have shape {prior.shape}, expected ({sk.num_joints}, "
                              f"{frames}, 4)")
-    return _Shaping(weight, prior, unaimed)
+    return _Shaping(weight, prior, unaimed, longest)
 
 
 def _blend(p: np.ndarray, q: np.ndarray, w: float) -> np.ndarray:
@@ -424,8 +432,9 @@ def _solve_frames(sk: Skeleton, plan: list[list[_Item]], pinned: np.ndarray, ref
         if plan[j]:
             origin = goal["joint"][j] if bones else world_pos[j]
             w = 1.0 if shaping is None else shaping.weight[j]
-            if w < _FULL_TRUST and len(plan[j]) == 1:
-                local[j] = _swing_part(sk, plan[j][0], ref_rot, trans, goal, origin, shaping.prior[j], inv_parent, w)
+            if w < _FULL_TRUST and (len(plan[j]) == 1 or w < _SWING_ONLY):
+                local[j] = _swing_part(sk, shaping.longest[j], ref_rot, trans, goal, origin, shaping.prior[j],
+                                       inv_parent, w)
             else:
                 local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
                 if w < _FULL_TRUST:
