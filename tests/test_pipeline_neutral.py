@@ -75,7 +75,9 @@ def test_the_command_line_neutral(tmp_path, capsys):
     out, report = tmp_path / "clumsy_run.bvh", tmp_path / "r.json"
     run, old, walk = (str(sample_path(n)) for n in ("run", "oldwalk", "walk"))
     assert main(["transfer", run, old, "--neutral", walk, "-o", str(out), "--report", str(report)]) == 0
-    data = json.loads(report.read_text())
+    document = json.loads(report.read_text())
+    assert document["schema"] == "stylecomp-transfer-report/2" and len(document["results"]) == 1
+    data = document["results"][0]
     assert data["files"]["neutral"] == walk and data["frames"]["kept"]
     assert load_motion(out).num_frames == load_motion(run).num_frames
     assert "covering" in capsys.readouterr().out

@@ -26,11 +26,13 @@ from .dtw import Warp, time_warp
 from .errors import StylecompError
 from .kinematics import world_positions
 from .motion import Motion
+from .ik import JointGuide
+from .joints import BendGuard, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
 from .phase import UNKNOWN, phase_warp
-from .postprocess import apply_mask, body_mask, lowpass
+from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .resample import resample
-from .transfer import apply_delta, scale_delta, style_delta
+from .transfer import apply_delta, interpolate_rows, scale_delta, style_delta
 from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction
 
 
@@ -140,7 +142,9 @@ class _Live:
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
         self.contacts = detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None
-        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time, root=joint) \
+        # The hips are lowered where a leg cannot reach its pin only if the mask lets them move.
+        drop = joint if self.inside is None or self.inside[joint] else None
+        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time, root=drop) \
             if self.contacts else None
         self.timings["contacts"] = _ms(start)
 
@@ -148,6 +152,35 @@ class _Live:
     def _base_and_root(decomp: StyleDecomposition, clip: Clip):
         """The clip whose skeleton and timing the result keeps, and its removed root motion."""
         return (decomp.motion_a_, decomp.root_a_) if clip == "a" else (decomp.motion_b_, decomp.root_b_)
+
+    def _prepare_joints(self, style: Motion | None, style_time: np.ndarray | None,
+                        external_change: np.ndarray | None = None, others: Sequence[Motion] = ()) -> None:
+        """What keeps a points result's joints in range (:mod:`stylecomp.core.joints`): the
+        rotations the components carry, trusted on short bones, and the largest bend of every
+        joint in the base and the style clip (and ``others``: a neutral clip). Nothing for the
+        rotation representations. ``external_change`` is the chosen sources' change of a base
+        the decomposition was not fitted on (:class:`LiveApply`)."""
+        start = time.perf_counter()
+        self.rotation_change = self.bend_limit = self.trust_length = self.bend_guard = None
+        d = self.decomp
+        joint = d.features_.translation_joint_
+        if d.representation == "points" and len(self.base.skeleton.children(joint)):
+            guided = subtree(self.base.skeleton, joint)
+            guided[joint] = False
+            clip = "a" if self.base is d.motion_a_ else "b"
+            external = None if external_change is None else (self.base, external_change)
+            self.rotation_change = RotationChange(d, self.components, clip, style_time, self.settings.cutoff_hz,
+                                                  guided, external)
+            self.trust_length = trust_lengths(self.base, guided, d.up, style)
+            inputs = [self.base] + ([style] if style is not None else []) + list(others)
+            self.bend_limit = bend_limits(inputs, joint)
+            self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
+        self.timings["joints"] = _ms(start)
+
+    def _joint_guide(self, amount: float, frames: slice | None = None) -> JointGuide | None:
+        if getattr(self, "rotation_change", None) is None:
+            return None
+        return joint_guide(self.rotation_change, self.trust_length, amount, frames)
 
     def matrix(self, t: float) -> np.ndarray:
         """The data matrix before post-processing, ``X_base + t * delta``, shape (F, D)."""
@@ -167,7 +200,7 @@ class _Live:
         last = getattr(self, "_last", None)
         if last is not None and last[0] == t and timings is None:
             return last[1]   # the same amount again (points after evaluate, a redraw)
-        motion = self._postprocess(self.matrix(t - identity), {} if timings is None else timings)
+        motion = self._postprocess(self.matrix(t - identity), {} if timings is None else timings, amount=t - identity)
         self._last = (t, motion)
         return motion
 
@@ -180,10 +213,15 @@ class _Live:
         self._last_points = (motion, points)
         return points
 
-    def _postprocess(self, X: np.ndarray, timings: dict, frames: slice | None = None) -> Motion:
-        """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only."""
+    def _postprocess(self, X: np.ndarray, timings: dict, frames: slice | None = None,
+                     amount: float = 1.0) -> Motion:
+        """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only.
+        ``amount`` is the multiple of ``delta`` in ``X`` (for the joints' guide)."""
         start = time.perf_counter()
-        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames)
+        guide = self._joint_guide(amount, frames)
+        timings["guide"] = _ms(start)
+        start = time.perf_counter()
+        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames, guide=guide)
         timings["decode"] = _ms(start)
         start = time.perf_counter()
         motion = apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
@@ -192,7 +230,20 @@ class _Live:
         if self.plan is not None:
             motion = pin_feet(motion, self.plan if frames is None else _plan_slice(self.plan, frames))
         timings["feet"] = _ms(start)
+        start = time.perf_counter()
+        if getattr(self, "bend_guard", None) is not None:
+            motion = self.bend_guard.apply(motion, bend_margin(amount))
+        timings["bends"] = _ms(start)
+        motion = self._keep_outside(motion, frames)
         return motion
+
+    def _keep_outside(self, motion: Motion, frames: slice | None) -> Motion:
+        """The mask once more, last: pinning the feet and easing bends work on the whole body,
+        and every joint outside the mask must stay exactly the base's (legs outside
+        ``--mask upper`` are the base's, so its feet already are)."""
+        if self.inside is None or (self.plan is None and getattr(self, "bend_guard", None) is None):
+            return motion
+        return apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
 
     # ------------------------------------------------------------------ a few frames
     def _points_at(self, t: float, identity: float, frames) -> np.ndarray:
@@ -213,7 +264,7 @@ class _Live:
             return np.zeros((0, self.base.skeleton.num_joints + len(self.base.skeleton.end_parents), 3))
         span = self._support(index)
         X = self.X_base[span] + (t - identity) * self.delta[span]
-        motion = self._postprocess(X, {}, span)
+        motion = self._postprocess(X, {}, span, amount=t - identity)
         return world_positions(motion, end_sites=True)[index - span.start]
 
     def _frame_index(self, frames) -> np.ndarray:
@@ -324,6 +375,7 @@ class LiveTransfer(_Live):
         X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time, self.cyclic)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
+        self._prepare_joints(self.style, self.warp.style_time)
         if self.warp.note:
             self.notes.append(self.warp.note)
 
@@ -382,6 +434,7 @@ class LiveScale(_Live):
         X, delta = scale_delta(decomp, self.components, clip)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, clip, X, delta)
+        self._prepare_joints(None, None)
         self.warp = None
 
     def evaluate(self, factor: float | None = None) -> Motion:
@@ -534,6 +587,12 @@ class LiveApply(_Live):
                             self.neutral_warp.style_time, self.warp.style_time, self.cyclic)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, "a", X, delta)
+        # The rotations the same components carry, for the short bones (as LiveTransfer's):
+        # the chosen sources' change from NEUTRAL to STYLE at each base frame.
+        idx = decomp.components_index(self.components)
+        change = (interpolate_rows(decomp.sources_b_[:, idx], self.warp.style_time)
+                  - interpolate_rows(decomp.sources_a_[:, idx], self.neutral_warp.style_time))
+        self._prepare_joints(self.style, None, change, others=[self.neutral])
         for warp in (self.warp, self.neutral_warp):
             if warp.note and warp.note not in self.notes:
                 self.notes.append(warp.note)
