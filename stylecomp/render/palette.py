@@ -2,11 +2,13 @@
 
 Colours are ``(r, g, b)`` floats in ``[0, 1]`` (sRGB). The clip colours are chosen to stay
 distinct from each other and from the dark background under the renderer's shading; the
-component colours follow Tableau 10, the usual choice for categorical data.
+first component colours follow Tableau 10, the usual choice for categorical data, and the
+other five were picked to stay apart from them (see ``Palette.components``).
 """
 
 from __future__ import annotations
 
+import colorsys
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -53,7 +55,10 @@ class Palette:
     components: tuple[RGB, ...] = field(
         default_factory=lambda: tuple(
             hex_rgb(c)
-            for c in ("#76b7b2", "#edc948", "#b07aa1", "#ff9da7", "#9c755f", "#d37295")
+            # Ten, each at least 25 CIELAB units (Delta E 1976) from every other and from
+            # A, B, the result, the merge and the sum: ten components never share a colour.
+            for c in ("#76b7b2", "#edc948", "#b07aa1", "#ff9da7", "#9c755f",
+                      "#c5e06b", "#a48cf0", "#e07ae0", "#6fd3ff", "#8f9a3c")
         )
     )
     background: RGB = hex_rgb("#23262d")
@@ -61,8 +66,11 @@ class Palette:
     grid: RGB = hex_rgb("#565d6a")
 
     def component(self, index: int) -> RGB:
-        """Colour of component ``index`` (cycled)."""
-        return self.components[index % len(self.components)]
+        """Colour of component ``index``: the list's, then hues the golden angle apart."""
+        if index < len(self.components):
+            return self.components[index]
+        hue = (0.11 + 0.381966 * (index - len(self.components))) % 1.0
+        return colorsys.hsv_to_rgb(hue, 0.45, 0.9)
 
     def role(self, role: Role) -> RGB:
         """Colour of a clip kind by name, e.g. ``palette.role("result")``."""

@@ -111,7 +111,10 @@ class _Skeleton:
     colour: tuple[float, float, float, float]
     radius: float
     ghost: bool
+    tints: np.ndarray  # (P, 3) float32: every point's colour
+    custom_tints: bool = False  # False: every point has ``colour``
     dirty_points: bool = True
+    dirty_tints: bool = True
     dirty_topology: bool = True
     gpu: dict = field(default_factory=dict)
 
@@ -119,7 +122,16 @@ class _Skeleton:
         for obj in self.gpu.values():
             obj.release()
         self.gpu.clear()
-        self.dirty_points = self.dirty_topology = True
+        self.dirty_points = self.dirty_topology = self.dirty_tints = True
+
+
+def _tints(count: int, colour, tints) -> np.ndarray:
+    if tints is None:
+        return np.tile(np.asarray(colour[:3], dtype=np.float32), (count, 1))
+    out = np.array(tints, dtype=np.float32, copy=True, order="C")
+    if out.shape != (count, 3):
+        raise ValueError(f"tints must have shape ({count}, 3), got {out.shape}")
+    return np.clip(out, 0.0, 1.0)
 
 
 class SkeletonRenderer:
@@ -173,6 +185,8 @@ class SkeletonRenderer:
         ghost: bool = False,
         radius: float | None = None,
         clip: np.ndarray | None = None,
+        tints: np.ndarray | None = None,
+        joint_scales: np.ndarray | None = None,
     ) -> None:
         """Add or replace a skeleton.
 
@@ -194,6 +208,11 @@ class SkeletonRenderer:
             every frame and the ground node link to cut (see
             :func:`stylecomp.render.geometry.display_parents`), and sizes the bones for the
             clip rather than for one pose.
+        tints : ndarray of shape (P, 3), optional
+            A colour per point (RGB floats); a bone takes its child point's. By default
+            every point has ``colour``.
+        joint_scales : ndarray of shape (P,), optional
+            Multiplies each point's joint sphere (1 = as usual).
         """
         pts = self._as_points(points)
         whole = pts if clip is None else clip
@@ -202,17 +221,27 @@ class SkeletonRenderer:
         topo = geometry.analyse(whole, parents)
         joints = np.zeros(len(topo.joints), dtype=[("index", "i4"), ("scale", "f4")])
         joints["index"], joints["scale"] = topo.joints[:, 0], topo.joints[:, 1]
+        if joint_scales is not None:
+            scales = np.asarray(joint_scales, dtype=np.float32).reshape(-1)
+            if len(scales) != len(pts):
+                raise ValueError(f"joint_scales has {len(scales)} entries for {len(pts)} points")
+            joints["scale"] *= scales[joints["index"]]
+        rgba = as_rgba(colour, GHOST_ALPHA if ghost else 1.0)
         new = _Skeleton(
             points=pts,
             pairs=topo.pairs,
             joints=joints,
-            colour=as_rgba(colour, GHOST_ALPHA if ghost else 1.0),
+            colour=rgba,
             radius=float(radius) if radius is not None else geometry.RADIUS_PER_SIZE * topo.size,
             ghost=ghost,
+            tints=_tints(len(pts), rgba, tints),
+            custom_tints=tints is not None,
         )
         old = self._skeletons.get(key)
         if old is not None and _same_topology(old, new):
             new.gpu, new.dirty_topology = old.gpu, old.dirty_topology  # reuse the buffers
+            if not new.dirty_topology and np.array_equal(old.tints, new.tints):
+                new.dirty_tints = old.dirty_tints  # a new result of the same look: no upload
         elif old is not None:
             self._discard(old)
         self._skeletons[key] = new
@@ -229,6 +258,16 @@ class SkeletonRenderer:
         """Recolour skeleton ``key``."""
         sk = self._skeletons[key]
         sk.colour = as_rgba(colour, GHOST_ALPHA if sk.ghost else 1.0)
+        if not sk.custom_tints:
+            sk.tints = _tints(len(sk.points), sk.colour, None)
+            sk.dirty_tints = True
+
+    def set_tints(self, key: str, tints: np.ndarray | None) -> None:
+        """Give skeleton ``key``'s points their own colours ``(P, 3)``, or None for its colour."""
+        sk = self._skeletons[key]
+        sk.tints = _tints(len(sk.points), sk.colour, tints)
+        sk.custom_tints = tints is not None
+        sk.dirty_tints = True
 
     def remove(self, key: str) -> None:
         """Forget skeleton ``key``; its GPU objects go at the next draw or release."""
@@ -401,6 +440,8 @@ class SkeletonRenderer:
             n = max(len(sk.points), 1)
             sk.gpu["points"] = ctx.texture((n, 1), 3, dtype="f4")
             sk.gpu["points"].filter = (moderngl.NEAREST, moderngl.NEAREST)
+            sk.gpu["tints"] = ctx.texture((n, 1), 3, dtype="f4")
+            sk.gpu["tints"].filter = (moderngl.NEAREST, moderngl.NEAREST)
             # A buffer of zero bytes is an error in GL; an empty skeleton gets one dummy
             # instance that is never drawn.
             sk.gpu["bones"] = ctx.buffer(sk.pairs.tobytes() or bytes(8))
@@ -421,19 +462,24 @@ class SkeletonRenderer:
                     skip_errors=True,
                 )
             sk.dirty_topology = False
-            sk.dirty_points = True
+            sk.dirty_points = sk.dirty_tints = True
         if sk.dirty_points and len(sk.points):
             sk.gpu["points"].write(sk.points)
             sk.dirty_points = False
+        if sk.dirty_tints and len(sk.points):
+            sk.gpu["tints"].write(sk.tints)
+            sk.dirty_tints = False
 
     def _render(self, sk: _Skeleton, mode: str) -> None:
         sk.gpu["points"].use(0)
+        sk.gpu["tints"].use(2)
         for kind, count in (("bone", len(sk.pairs)), ("joint", len(sk.joints))):
             if count == 0:
                 continue
             vao = sk.gpu[f"{kind}_vao_{mode}"]
             prog = vao.program
             _set_uniform(prog, "u_points", 0)
+            _set_uniform(prog, "u_tints", 2)
             _set_uniform(prog, "u_radius", sk.radius)
             _set_uniform(prog, "u_colour", sk.colour)
             vao.render(moderngl.TRIANGLES, instances=count)

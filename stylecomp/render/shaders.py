@@ -7,7 +7,9 @@ onto the floor along the light for a planar shadow.
 
 Everything that is the same for the whole scene (camera, light, floor, colours) is one
 ``std140`` uniform block, ``Scene``, written once per draw (:data:`SCENE_LAYOUT` gives its
-layout); only a skeleton's radius and colour are set per skeleton.
+layout); only a skeleton's radius and colour are set per skeleton. Each point also has a
+tint, read from a second ``(P, 1)`` texture: left and right sides, joints tinted by how much
+a component moves them, foot-contact markers (a bone takes its child point's tint).
 
 The floor fades into the background with distance from the camera's target. Everything on
 it (the floor disc, its grid lines, the shadows) computes its colour per vertex and is drawn
@@ -59,6 +61,10 @@ vec3 ground_point(vec2 g) {
 _FETCH = """
 uniform sampler2D u_points;
 vec3 fetch_point(int i) { return texelFetch(u_points, ivec2(i, 0), 0).xyz; }
+#ifndef SHADOW
+uniform sampler2D u_tints;  // (P, 1) RGB: every point's colour (a bone takes its child's)
+vec3 fetch_tint(int i) { return texelFetch(u_tints, ivec2(i, 0), 0).rgb; }
+#endif
 """
 
 # Flattens a point onto the floor along the light, and colours it as shaded floor.
@@ -80,8 +86,12 @@ in ivec2 in_bone;  // (child, parent) point indices
 #ifndef SHADOW
 out vec3 v_world;
 out vec3 v_normal;
+out vec3 v_tint;
 #endif
 void main() {
+#ifndef SHADOW
+    v_tint = fetch_tint(in_bone.x);
+#endif
     vec3 a = fetch_point(in_bone.y);
     vec3 b = fetch_point(in_bone.x);
     vec3 d = b - a;
@@ -123,8 +133,12 @@ in float in_scale;
 #ifndef SHADOW
 out vec3 v_world;
 out vec3 v_normal;
+out vec3 v_tint;
 #endif
 void main() {
+#ifndef SHADOW
+    v_tint = fetch_tint(in_index);
+#endif
     vec3 world = fetch_point(in_index) + in_pos * (u_radius * in_scale);
 #ifdef SHADOW
     world = shadow_point(world);
@@ -137,9 +151,10 @@ void main() {
 """
 
 LIT_FRAGMENT = """
-uniform vec4 u_colour;
+uniform vec4 u_colour;  // its alpha: a ghost is translucent
 in vec3 v_world;
 in vec3 v_normal;
+in vec3 v_tint;
 out vec4 f_colour;
 void main() {
     vec3 n = normalize(v_normal);
@@ -151,7 +166,7 @@ void main() {
     vec3 ambient = mix(vec3(0.16), vec3(0.36), hemi);
     vec3 h = normalize(u_light + view);
     float spec = key > 0.0 ? 0.18 * pow(max(dot(n, h), 0.0), 40.0) : 0.0;
-    vec3 rgb = u_colour.rgb * (ambient + 0.7 * key + 0.12 * fill) + vec3(spec);
+    vec3 rgb = v_tint * (ambient + 0.7 * key + 0.12 * fill) + vec3(spec);
     f_colour = vec4(min(rgb, vec3(1.0)), u_colour.a);
 }
 """
