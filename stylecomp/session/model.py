@@ -162,6 +162,7 @@ class EditSession:
         self._motions: dict[str, Motion] = {}
         self._channels: dict[str, np.ndarray] = {}  # each file's own values, for exports
         self._fits: OrderedDict[tuple, Any] = OrderedDict()
+        self._prepared: dict[tuple, dict] = {}  # transfers a worker built for a cached fit
         self._live: OrderedDict[tuple, Any] = OrderedDict()
         self._decomposition = None
         self._decomposition_key: tuple | None = None
@@ -276,7 +277,7 @@ class EditSession:
         key = self._state.fit_key()
         if key in self._fits:
             self._fits.move_to_end(key)
-            self._set_decomposition(self._fits[key], key)
+            self._set_decomposition(self._fits[key], key, self._prepared.pop(key, None))
         elif self.has_clips:
             self.events.emit("fit_needed", self.fit_request())
 
@@ -317,6 +318,16 @@ class EditSession:
         self._install(self._redo.pop())
         return True
 
+    def undo_description(self) -> str:
+        """What :meth:`undo` would undo, in words ("amount change"); "" when nothing."""
+        anchor = self._preview_from if self._preview_from is not None and self._preview_from != self._state else None
+        before = anchor if anchor is not None else (self._undo[-1] if self._undo else None)
+        return "" if before is None else describe_edit(before, self._state)
+
+    def redo_description(self) -> str:
+        """What :meth:`redo` would redo, in words; "" when nothing."""
+        return describe_edit(self._state, self._redo[-1]) if self._redo else ""
+
     # ------------------------------------------------------------------ clips
     def _load(self, path: str | os.PathLike) -> str:
         """Read a clip (cached by its absolute path); returns that path."""
@@ -327,20 +338,79 @@ class EditSession:
             self._channels[key] = clip.values
         return key
 
-    def open_clips(self, path_a: str | os.PathLike | None = None, path_b: str | os.PathLike | None = None) -> None:
-        """Load clip A and/or clip B (one undoable edit). Raises before changing anything.
-
-        A new pair of clips keeps the decomposition parameters and the transfer settings;
-        ticks, merges and scales start afresh (they referred to the old components).
-        """
+    def _with_clips(self, path_a: str | os.PathLike | None, path_b: str | os.PathLike | None) -> EditState:
+        """The state that opening these clips gives (reads them; changes nothing else)."""
         a = self._load(path_a) if path_a is not None else self._state.path_a
         b = self._load(path_b) if path_b is not None else self._state.path_b
         dof = self._state.warp_dof
         if dof != "auto" and dof not in self._shared_dofs(a, b):
             dof = "auto"
-        self._commit(replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof))
+        return replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof)
+
+    def check_clips(self, path_a: str | os.PathLike | None = None,
+                    path_b: str | os.PathLike | None = None) -> FitRequest | None:
+        """What opening these clips would have to fit, without opening them.
+
+        Reads the files (a bad file raises, naming it); the session's state does not change.
+        Returns the :class:`FitRequest` of the state :meth:`open_clips` would make, or None
+        when that fit is cached already (or the state would still lack a clip). An editor
+        fits it in a worker, hands it to :meth:`cache_fit` and then calls
+        :meth:`open_clips`, so a pair that cannot be decomposed is refused with the session
+        exactly as it was.
+        """
+        state = self._with_clips(path_a, path_b)
+        if state.path_a is None or state.path_b is None or state.fit_key() in self._fits:
+            return None
+        motion_a, motion_b = self._motions[state.path_a], self._motions[state.path_b]
+        return FitRequest(state.fit_key(), motion_a, motion_b, state.fit, state)
+
+    def cache_fit(self, decomp, request: FitRequest, prepared: dict | None = None) -> None:
+        """Keep a fit (and the transfers built for it) for a state that is not the session's
+        yet: the next state asking for it installs it without a refit."""
+        self._fits[request.key] = decomp
+        self._fits.move_to_end(request.key)
+        while len(self._fits) > _FIT_CACHE:
+            self._fits.popitem(last=False)
+        if prepared:
+            self._prepared[request.key] = prepared
+
+    def forget_unused_clips(self) -> None:
+        """Drop clips read for a check that was refused (they hold memory, a long take GBs)."""
+        self._motions_changed()
+
+    def open_clips(self, path_a: str | os.PathLike | None = None, path_b: str | os.PathLike | None = None,
+                   *, new_session: bool = False) -> None:
+        """Load clip A and/or clip B (one undoable edit). Raises before changing anything.
+
+        A new pair of clips keeps the decomposition parameters and the transfer settings;
+        ticks, merges and scales start afresh (they referred to the old components).
+        ``new_session`` makes it a new, untitled session instead: no project file (so
+        *Save* asks for a name and never overwrites the old project with unrelated clips)
+        and no undo history.
+        """
+        new = self._with_clips(path_a, path_b)
+        if new_session:
+            self._preview_from = None
+            self._undo.clear()
+            self._redo.clear()
+            self.detach_project()
+            self._install(new)
+        else:
+            self._commit(new)
         if self._project_path is None:
             self._mark_clean()  # a session that was never saved starts afresh from its clips
+        if new_session:
+            self.events.emit("history", (self.can_undo, self.can_redo))
+
+    def detach_project(self) -> None:
+        """Forget the project file (the next *Save* asks for a name); the work stays as it is.
+
+        Opening unrelated clips does this first, so saving never writes them over the
+        project they have nothing to do with.
+        """
+        if self._project_path is not None:
+            self._project_path = None
+            self.events.emit("project", None)
 
     def _mark_clean(self) -> None:
         if self._saved_state != self._state:
@@ -426,6 +496,27 @@ class EditSession:
         if key != self._state.fit_key():
             return False
         self._set_decomposition(decomp, key, prepared)
+        return True
+
+    def abandon_fit(self, request: FitRequest) -> bool:
+        """A fit failed: go back to the last state whose fit was not that one.
+
+        The edits that asked for the failed fit leave the history (redo cannot bring them
+        back: they cannot be shown), so the controls, the viewports and the exports all show
+        the decomposition on screen again. Returns False when there is no such state (the
+        session's very first fit), and changes nothing then.
+        """
+        if self._state.fit_key() != request.key:
+            return False  # the user has moved on already
+        steps = 0
+        while steps < len(self._undo) and self._undo[-1 - steps].fit_key() == request.key:
+            steps += 1
+        if steps == len(self._undo):
+            return False
+        self._settle_preview()
+        target = self._undo[-1 - steps]
+        del self._undo[len(self._undo) - 1 - steps:]
+        self._install(target)
         return True
 
     def refit(self):
@@ -566,22 +657,49 @@ class EditSession:
         ticked = self.ticked if components is None else components
         return _settings(self._state, direction, ticked, self._state.amount if amount is None else amount)
 
-    def live(self, name: ResultName):
+    def live(self, name: ResultName, build: bool = True):
         """The :class:`LiveTransfer` (or :class:`LiveScale`) behind a result, built once per settings change.
 
         None before a decomposition, while a refit is pending, or for a transfer while no
-        component is ticked. The amount is not part of the key: a slider move only
-        evaluates the cached object.
+        component is ticked; with ``build=False`` also while it is not built yet (an editor
+        builds it in a worker: :meth:`live_jobs`). The amount is not part of the key: a
+        slider move only evaluates the cached object.
         """
         if self._decomposition is None or self.fit_pending or (name in TRANSFERS and not self.ticked):
             return None
         key = _live_key(self._decomposition_key, name, self._state, self.ticked)
         if key not in self._live:
-            self._live[key] = _build_live(self._decomposition, name, self._state, self.ticked)
-            while len(self._live) > _LIVE_CACHE:
-                self._live.popitem(last=False)
+            if not build:
+                return None
+            self.install_live(key, _build_live(self._decomposition, name, self._state, self.ticked))
         self._live.move_to_end(key)
         return self._live[key]
+
+    def live_pending(self, name: ResultName) -> bool:
+        """True when the result needs a LiveTransfer/LiveScale that is not built yet."""
+        return self.live(name, build=False) is None and self.live_jobs([name]) != {}
+
+    def live_jobs(self, names: Sequence[ResultName] | None = None) -> dict[tuple, Callable[[], Any]]:
+        """The results' transfers still to build, as ``{key: build}``; ``build()`` is pure and
+        may run in a worker, and :meth:`install_live` takes what it returns."""
+        if self._decomposition is None or self.fit_pending:
+            return {}
+        decomp, state, ticked = self._decomposition, self._state, self.ticked
+        jobs = {}
+        for name in self.result_names() if names is None else names:
+            if name in TRANSFERS and not ticked:
+                continue
+            key = _live_key(self._decomposition_key, name, state, ticked)
+            if key not in self._live:
+                jobs[key] = lambda n=name: _build_live(decomp, n, state, ticked)
+        return jobs
+
+    def install_live(self, key: tuple, live) -> None:
+        """Keep a result's transfer built elsewhere (a worker); the results then use it."""
+        self._live[key] = live
+        self._live.move_to_end(key)
+        while len(self._live) > _LIVE_CACHE:
+            self._live.popitem(last=False)
 
     def base_motion(self, clip: Clip) -> Motion:
         """Clip A or B as the decomposition sees it (B resampled to A's rate if needed)."""
@@ -691,6 +809,11 @@ class EditSession:
     def export_job(self, name: ResultName, path: str | os.PathLike, *, allow_source: bool = False) -> Callable[[], Path]:
         """Check and evaluate an export now; return the file write, which may run in a worker."""
         path = Path(path).expanduser()
+        if self.fit_pending:
+            raise StylecompError("the results are being recomputed for the new settings; "
+                                 "export once the decomposition is done")
+        if name not in self.result_names() and name not in TRANSFERS:
+            raise StylecompError(f"no result named {name!r}")
         self._refuse_source(path, allow_source)
         motion = self.result_motion(name)
         reference = self._reference(self.result_timing(name), motion)
@@ -781,6 +904,34 @@ class EditSession:
         self.events.emit("project", path)
         frame = data.get("frame", 0)
         self.set_frame(frame if isinstance(frame, int) else 0)
+
+
+# What each field's change is called in the Edit menu ("Undo amount change").
+_EDIT_WORDS = {
+    "fit": "decomposition change", "ticked": "component ticks", "merges": "merge",
+    "warp_dof": "time-warp change", "direction": "direction change", "amount": "amount change",
+    "cutoff_hz": "low-pass change", "keep_feet": "foot contacts change", "mask": "body part change",
+    "scales": "component scaling",
+}
+
+
+def describe_edit(old: EditState, new: EditState) -> str:
+    """The edit from ``old`` to ``new`` in a few words, for "Undo ..." and "Redo ..."."""
+    if (old.path_a, old.path_b) != (new.path_a, new.path_b):
+        if (old.path_a, old.path_b) == (new.path_b, new.path_a):
+            return "swap of A and B"
+        opened = [Path(q).name for p, q in ((old.path_a, new.path_a), (old.path_b, new.path_b)) if p != q and q]
+        return "open " + " and ".join(opened) if opened else "open clips"
+    if old.fit != new.fit:
+        a, b = old.fit, new.fit
+        if a.n_components != b.n_components or a.variance != b.variance:
+            return "component count change"
+        if a.representation != b.representation:
+            return "representation change"
+        return "new initial guess"
+    names = [f.name for f in fields(EditState) if getattr(old, f.name) != getattr(new, f.name)]
+    words = [_EDIT_WORDS[n] for n in names if n in _EDIT_WORDS]
+    return ", ".join(words[:2]) if words else "edit"
 
 
 def _result_names(state: EditState) -> list[ResultName]:

@@ -21,6 +21,9 @@ TRANSFERS = ("a_gets_b", "b_gets_a")
 Clip = Literal["a", "b"]
 
 
+# The most components a session fits (the engine also stops at the data's rank).
+MAX_COMPONENTS = 64
+
 # Body-mask presets TransferSettings understands besides joint names.
 MASK_PRESETS = ("upper", "lower")
 
@@ -48,8 +51,8 @@ class FitParams:
     def __post_init__(self) -> None:
         if self.n_components is None and self.variance is None:
             raise StylecompError("give a number of components or a variance target")
-        if self.n_components is not None and not 1 <= self.n_components <= 64:
-            raise StylecompError(f"number of components must be 1 to 64, got {self.n_components}")
+        if self.n_components is not None and not 1 <= self.n_components <= MAX_COMPONENTS:
+            raise StylecompError(f"number of components must be 1 to {MAX_COMPONENTS}, got {self.n_components}")
         if self.variance is not None and not 0.0 < self.variance <= 1.0:
             raise StylecompError(f"variance target must be in (0, 1], got {self.variance}")
         if self.representation not in get_args(Representation):
