@@ -1,9 +1,9 @@
 """The check: a real editor process, edited, autosaved, killed with SIGKILL, restarted, recovered.
 
-``python -m stylecomp gui`` runs under the test's X display with a state folder of the test's
-own (``STYLECOMP_STATE_DIR``) and a settings folder of its own (``XDG_CONFIG_HOME``), so the
-user's files are never touched. Each run is driven by a small script the editor runs once
-its window is up (``STYLECOMP_TEST_SCRIPT``, see :mod:`stylecomp.app`): the first changes k,
+The editor runs as ``stylecomp gui`` does, started by ``tests/editor_launcher.py``, under the
+test's X display with a state folder of the test's own (``STYLECOMP_STATE_DIR``) and a settings
+folder of its own (``XDG_CONFIG_HOME``), so the user's files are never touched. Each run is
+driven by a small script the launcher runs once its window is up: the first changes k,
 ticks components, merges them, sets the direction and the amount through the widgets, and
 writes down the state and the results it shows; the test waits for the autosave to hold
 that state and kills the process. The second start offers the autosave; its script presses
@@ -85,12 +85,12 @@ w.close()  # a clean quit
 
 
 def editor(tmp_path: Path, name: str, script: str) -> subprocess.Popen:
-    """``python -m stylecomp gui`` running ``script`` once its window is up."""
+    """The editor (as ``stylecomp gui`` starts it) running ``script`` once its window is up."""
     path = tmp_path / f"{name}.py"
     path.write_text(script.format(out=str(tmp_path)))
-    env = dict(os.environ, STYLECOMP_STATE_DIR=str(tmp_path / "state"), STYLECOMP_TEST_SCRIPT=str(path),
+    env = dict(os.environ, STYLECOMP_STATE_DIR=str(tmp_path / "state"),
                XDG_CONFIG_HOME=str(tmp_path / "config"), QT_QPA_PLATFORM="xcb")
-    return subprocess.Popen([sys.executable, "-m", "stylecomp", "gui"], cwd=PROJECT, env=env,
+    return subprocess.Popen([sys.executable, str(PROJECT / "tests" / "editor_launcher.py"), str(path)], cwd=PROJECT, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
 
 

@@ -2,21 +2,16 @@
 
 Only this package imports Qt. :func:`run_editor` is what ``stylecomp`` (and
 ``stylecomp gui``) runs; :func:`open_editor` makes the window without entering the event
-loop (tests and scripts).
-
-For the end-to-end tests, :func:`run_editor` runs the Python file named by the environment
-variable ``STYLECOMP_TEST_SCRIPT`` once the window is up, with ``window`` (the
-:class:`~stylecomp.app.main_window.MainWindow`) in its namespace: a test drives a real editor
-process that way, and can kill it (``tests/test_app_recovery.py``).
+loop (tests and scripts). The end-to-end tests drive a real editor process through
+``tests/editor_launcher.py``, which calls :func:`run_editor` with a ``ready`` callback; the
+released editor itself runs no outside code.
 """
 
 from __future__ import annotations
 
 import os
 import sys
-from collections.abc import Sequence
-
-TEST_SCRIPT_ENV = "STYLECOMP_TEST_SCRIPT"
+from collections.abc import Callable, Sequence
 
 
 def open_editor(paths: Sequence[str | os.PathLike] = (), settings=None, autosave: bool = True):
@@ -38,6 +33,8 @@ def open_editor(paths: Sequence[str | os.PathLike] = (), settings=None, autosave
     apply_theme(QApplication.instance())
     window = MainWindow(settings=settings, autosave=AutosaveStore() if autosave else None)
     window.show()
+    # A pair that cannot be decomposed is refused in the worker; the window then opens the
+    # samples itself, so the user always lands in a working editor.
     opened = window.guard(window.open_files, list(paths)) if paths else None
     if not opened:
         window.guard(window.open_samples)
@@ -46,8 +43,12 @@ def open_editor(paths: Sequence[str | os.PathLike] = (), settings=None, autosave
     return window
 
 
-def run_editor(paths: Sequence[str | os.PathLike] = ()) -> int:
-    """Open the editor and run it until its window closes; returns the exit status."""
+def run_editor(paths: Sequence[str | os.PathLike] = (), ready: Callable | None = None) -> int:
+    """Open the editor and run it until its window closes; returns the exit status.
+
+    ``ready(window)``, when given, runs once the window is up, inside the event loop (the
+    test launcher passes one); the exit status is 3 when it raises.
+    """
     from PySide6.QtWidgets import QApplication
 
     from .viewport import configure_gl
@@ -60,24 +61,21 @@ def run_editor(paths: Sequence[str | os.PathLike] = ()) -> int:
     from .recovery import report_unexpected_errors
 
     report_unexpected_errors(window)
-    script = os.environ.get(TEST_SCRIPT_ENV)
-    if script:
+    if ready is not None:
         from PySide6.QtCore import QTimer
 
-        QTimer.singleShot(0, lambda: _run_test_script(script, window))
+        QTimer.singleShot(0, lambda: _call_ready(ready, window))
     return app.exec()
 
 
-def _run_test_script(path: str, window) -> None:
-    """Run a test's script in the running editor; a failure ends the editor with status 3."""
-    import runpy
+def _call_ready(ready: Callable, window) -> None:
     import traceback
 
     from PySide6.QtWidgets import QApplication
 
     try:
-        runpy.run_path(path, init_globals={"window": window}, run_name="__stylecomp_test__")
-    except BaseException:  # noqa: BLE001 - the test reads the traceback and the status
+        ready(window)
+    except BaseException:  # noqa: BLE001 - the caller reads the traceback and the status
         traceback.print_exc()
         sys.stderr.flush()
         QApplication.instance().exit(3)
