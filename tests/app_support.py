@@ -83,8 +83,16 @@ def tiles(window: MainWindow, kind: str) -> list:
 
 
 def colour_pixels(image: np.ndarray, colour) -> int:
-    """Pixels of ``image`` (H, W, 3) that are shades of ``colour`` and not the background."""
+    """Pixels of ``image`` (H, W, 3) that are shades of ``colour`` (or of any row of an
+    (n, 3) array of colours: a tile's tints) and not the background."""
     rgb = image.astype(float)
-    c = np.asarray(colour, dtype=float) * 255
-    cos = rgb @ c / (np.linalg.norm(rgb, axis=-1) * np.linalg.norm(c) + 1e-9)
-    return int(((cos > 0.98) & (np.linalg.norm(rgb - BACKGROUND, axis=-1) > 40)).sum())
+    colours = np.atleast_2d(np.asarray(colour, dtype=float)) * 255
+    norm = np.linalg.norm(rgb, axis=-1, keepdims=True)
+    cos = (rgb @ colours.T) / (norm * np.linalg.norm(colours, axis=1) + 1e-9)
+    return int(((cos.max(axis=-1) > 0.98) & (np.linalg.norm(rgb - BACKGROUND, axis=-1) > 40)).sum())
+
+
+def tile_tints(tile) -> np.ndarray:
+    """Every colour a tile's skeleton is drawn in (its side and movement tints)."""
+    decor = tile.view._decor
+    return np.unique(decor.tints_for(tile.colour), axis=0) if decor is not None else np.atleast_2d(tile.colour)

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app_support import BACKGROUND, colour_pixels, fitted, make_window, tiles, window, xcb  # noqa: F401
+from app_support import BACKGROUND, colour_pixels, fitted, make_window, tile_tints, tiles, window, xcb  # noqa: F401
 
 from PySide6.QtCore import Qt  # noqa: E402
 from PySide6.QtTest import QTest  # noqa: E402
@@ -29,9 +29,10 @@ def drag_slider(slider, value: int) -> None:
 def test_the_editor_opens_on_the_samples_and_decomposes_them_in_a_worker(qtbot, tmp_path):
     w = make_window(qtbot, tmp_path)
     assert w.open_samples()
-    assert w.session.fit_pending
+    assert not w.session.has_clips  # nothing changes until the clips are checked (decomposed)
     qtbot.waitUntil(lambda: w.runner.busy, timeout=5000)  # the fit runs off the GUI thread
-    assert w.busy_bar.isVisible()
+    assert w.controls.groups["clips"].progress.isVisible()  # in the Clips box, where it belongs
+    assert not w.controls.groups["output"].progress.isVisible()
     w.wait_for_fit()
     assert not w.errors
     keys = list(w.grid.tiles)
@@ -47,7 +48,7 @@ def test_every_component_viewport_draws_its_skeleton(window):
     for i, tile in enumerate(tiles(window, "component")):
         image = tile.view.grab_array()
         assert tile.view.error is None
-        assert colour_pixels(image, PALETTE.component(i)) > 150, f"component {i + 1} shows no skeleton"
+        assert colour_pixels(image, tile_tints(tile)) > 150, f"component {i + 1} shows no skeleton"
         np.testing.assert_allclose(image[2, image.shape[1] // 2], BACKGROUND, atol=2)  # sky above it
 
 
@@ -161,7 +162,7 @@ def test_ticking_two_components_and_merging_adds_a_viewport(window, qtbot):
     qtbot.mouseClick(window.controls.merge_button, Qt.MouseButton.LeftButton)
     merge = window.grid.tiles.get(ViewKey("merge", (1, 3)))
     assert merge is not None and merge.check.isChecked()
-    assert colour_pixels(merge.view.grab_array(), PALETTE.merged) > 150
+    assert colour_pixels(merge.view.grab_array(), tile_tints(merge)) > 150
     window.undo_action.trigger()
     assert ViewKey("merge", (1, 3)) not in window.grid.tiles
 
@@ -232,17 +233,18 @@ def test_every_control_explains_itself(window):
 
 def test_choosing_a_warp_dof_realigns_and_shows_the_new_warp(window, qtbot):
     combo = window.controls.warp_combo
-    names = [combo.itemText(i) for i in range(combo.count())]
+    names = [combo.itemData(i) for i in range(combo.count())]
     assert names[0] == "auto" and "LeftUpLeg.Xrotation" in names
     before = window.session.live("a_gets_b").warp.path.copy()
     combo.setCurrentText("LeftUpLeg.Xrotation")
     combo.lineEdit().editingFinished.emit()
     assert window.session.state.warp_dof == "LeftUpLeg.Xrotation"
     qtbot.waitUntil(lambda: "LeftUpLeg.Xrotation" in window.curves.warp_plot.plotItem.titleLabel.text, timeout=5000)
+    window.wait_for_fit()  # the transfer is rebuilt in the worker
     assert not np.array_equal(window.session.live("a_gets_b").warp.path, before)
     combo.setCurrentText("NoSuchJoint.Xrotation")
     combo.lineEdit().editingFinished.emit()
-    assert "NoSuchJoint" in window.errors[-1] and combo.currentText() == "LeftUpLeg.Xrotation"
+    assert "NoSuchJoint" in window.errors[-1] and "LeftUpLeg.Xrotation" in combo.currentText()
 
 
 def test_scaling_a_component_in_its_clip_adds_a_result_viewport(window, qtbot):
@@ -256,7 +258,7 @@ def test_scaling_a_component_in_its_clip_adds_a_result_viewport(window, qtbot):
     assert "B, component 1" in tile.title.text()
     qtbot.waitUntil(lambda: tile.view._clip is not None, timeout=5000)
     np.testing.assert_allclose(tile.view._clip, window.session.result_points("scaled_b_0"), atol=1e-4)
-    assert colour_pixels(tile.view.grab_array(), PALETTE.result) > 150
+    assert colour_pixels(tile.view.grab_array(), tile_tints(tile)) > 150
 
 
 def test_dragging_the_frame_line_in_the_curves_scrubs(window):

@@ -75,6 +75,7 @@ def test_dropping_a_clip_on_clip_a_replaces_it(window, qtbot):
     pos = QPointF(tile.mapTo(window, tile.rect().center()))
     event = QDropEvent(pos, Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
     window.dropEvent(event)
+    window.wait_for_fit()  # checked (decomposed) in the worker, then opened
     assert window.session.state.path_a.endswith("run.bvh")
     assert window.session.state.path_b.endswith("sneak.bvh")
     assert window._recent()[0].endswith("run.bvh")
@@ -97,10 +98,12 @@ def test_opening_other_clips_offers_to_save_the_edits_first(window, tmp_path):
     window.controls.amount_spin.setValue(0.3)
     asked = []
     window.ask_save = lambda: asked.append(True) or QMessageBox.StandardButton.Cancel
-    assert not window.open_files([samples.sample_path("run"), samples.sample_path("oldwalk")])
+    window.open_files([samples.sample_path("run"), samples.sample_path("oldwalk")])
+    window.wait_for_fit()  # asked once the new clips are checked
     assert asked and window.session.state.path_a.endswith("walk.bvh")
     window.ask_save = lambda: QMessageBox.StandardButton.Discard
     assert window.open_files([samples.sample_path("run"), samples.sample_path("oldwalk")])
+    window.wait_for_fit()
     assert window.session.state.path_b.endswith("oldwalk.bvh") and not window.session.modified
 
 

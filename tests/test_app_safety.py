@@ -32,7 +32,7 @@ Button = QMessageBox.StandardButton
 
 
 def autosaving(window: MainWindow, folder) -> recovery.Autosaver:
-    window.autosave = recovery.Autosaver(window, AutosaveStore(folder))
+    window.autosave = recovery.Autosaver.for_window(window, AutosaveStore(folder))
     return window.autosave
 
 
@@ -170,7 +170,9 @@ def test_a_killed_editors_work_is_offered_and_restored_to_the_same_result(window
     killed(window)
 
     other = make_window(qtbot, tmp_path)
-    assert other.open_samples() and not other.session.modified
+    assert other.open_samples()
+    other.wait_for_fit()  # the samples are checked (decomposed) before they open
+    assert not other.session.modified
     saver = autosaving(other, state)
     (offered,) = saver.offer()
     assert saver.box.isVisible() and not saver.box.isModal()  # the editor stays usable behind it
@@ -214,6 +216,7 @@ def test_not_now_keeps_it_discard_deletes_it_and_each_offer_comes_in_turn(window
     killed(window)
     second = make_window(qtbot, tmp_path)
     second.open_samples()
+    second.wait_for_fit()
     autosaving(second, state)
     assert len(second.autosave.offer()) == 1
     second.autosave.buttons["later"].click()
@@ -242,6 +245,7 @@ def test_an_autosave_whose_clip_vanished_says_which_and_the_editor_starts_normal
 
     w = make_window(qtbot, tmp_path)
     w.open_samples()
+    w.wait_for_fit()
     saver = autosaving(w, tmp_path / "state")
     saver.offer()
     assert f"clip A, {clip.resolve()}, is missing" in w.errors[-1]
@@ -300,17 +304,20 @@ def test_an_unexpected_error_in_an_export_worker_reaches_the_user(window, qtbot,
 def test_exporting_over_a_source_clip_asks_and_only_a_yes_writes(window, qtbot, tmp_path):
     source = tmp_path / "walk.bvh"
     source.write_text(WALK.read_text())
-    stem_source = tmp_path / "mine_a_gets_b.bvh"
+    # Export all names each file for what it is: "mine - walk, component 1 x2.bvh" for A's
+    # component 1 doubled, which here is clip B's own file.
+    stem_source = tmp_path / "mine - walk, component 1 x2.bvh"
     stem_source.write_text(SNEAK.read_text())
     window.open_files([source, stem_source])
     window.wait_for_fit()
-    window.controls.direction_combo.setCurrentIndex(2)  # both: mine_a_gets_b.bvh, mine_b_gets_a.bvh
+    window.session.set_scale("a", 0, 2.0)
+    window.wait_for_fit()
     asked = []
     window.confirm = lambda question: asked.append(question) or False
     assert not window.export_all(tmp_path / "mine.bvh", wait=True)  # one target is clip B
-    assert "mine_a_gets_b.bvh is a source clip" in asked[-1]
+    assert "mine - walk, component 1 x2.bvh is a source clip" in asked[-1]
     assert stem_source.read_text() == SNEAK.read_text()
-    assert not (tmp_path / "mine_b_gets_a.bvh").exists()  # a No writes none of them
+    assert sorted(p.name for p in tmp_path.glob("mine*")) == [stem_source.name]  # a No writes none of them
     window.confirm = lambda question: True
     assert window.export("a_gets_b", source, wait=True)
     qtbot.waitUntil(lambda: source.read_text() != WALK.read_text(), timeout=5000)

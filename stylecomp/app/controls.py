@@ -13,6 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QFont, QStandardItem, QStandardItemModel
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -31,14 +32,18 @@ from PySide6.QtWidgets import (
     QSizePolicy,
     QSlider,
     QSpinBox,
+    QStyle,
+    QStyleOptionSlider,
     QVBoxLayout,
     QWidget,
 )
 
 from stylecomp.core.errors import StylecompError
-from stylecomp.session import EditSession
 from stylecomp.render.palette import PALETTE
+from stylecomp.session import EditSession
+from stylecomp.session.state import MAX_COMPONENTS
 
+from .anatomy import readable_dof
 from .viewgrid import css
 
 DIRECTIONS = (
@@ -54,6 +59,43 @@ REPRESENTATIONS = (
 MASKS = (("", "Whole body"), ("upper", "Upper body"), ("lower", "Lower body"), ("joints", "Chosen joints\u2026"))
 # The amount slider works in hundredths: -1 .. 2 as -100 .. 200.
 _AMOUNT_STEPS = 100
+# The low-pass field takes what is typed (a cutoff at or above half the frame rate filters
+# nothing, and the transfer's notes say so).
+MAX_CUTOFF_HZ = 1000.0
+AUTO_DOF_TEXT = "auto: which foot is ahead (recommended)"
+AUTO_DOF_TIP = ("auto aligns the clips step by step on how far the left foot is ahead of the right one,"
+                " so a left step never meets a right one; clips without a gait are aligned on their"
+                " overall pose instead")
+DOF_GROUPS = ("Gait", "Hips", "Spine", "Head and neck", "Arms", "Legs")
+
+
+class JumpSlider(QSlider):
+    """A slider whose groove jumps to where it is clicked (and can be dragged on from there),
+    as in Blender and Maya; Qt's default moves it a page towards the click."""
+
+    def mousePressEvent(self, event) -> None:  # noqa: N802 - Qt override
+        if event.button() == Qt.MouseButton.LeftButton:
+            option = QStyleOptionSlider()
+            self.initStyleOption(option)
+            handle = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
+                                                 QStyle.SubControl.SC_SliderHandle, self)
+            if not handle.contains(event.position().toPoint()):
+                groove = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
+                                                     QStyle.SubControl.SC_SliderGroove, self)
+                span = max(groove.width() - handle.width(), 1)
+                x = int(event.position().x()) - groove.x() - handle.width() // 2
+                value = QStyle.sliderValueFromPosition(self.minimum(), self.maximum(), x, span, option.upsideDown)
+                self.setSliderDown(True)  # a drag from here is one edit, as the handle's is
+                self.setValue(value)
+                self._jumped = True
+        super().mousePressEvent(event)
+
+    def mouseReleaseEvent(self, event) -> None:  # noqa: N802 - Qt override
+        super().mouseReleaseEvent(event)
+        if getattr(self, "_jumped", False):
+            self._jumped = False
+            if self.isSliderDown():
+                self.setSliderDown(False)  # emits sliderReleased: the amount settles
 
 
 def blocked(widget, setter: Callable, *args) -> None:
@@ -66,12 +108,43 @@ def blocked(widget, setter: Callable, *args) -> None:
 
 
 class _Group(QGroupBox):
+    """A titled group of rows, with a progress bar and stage line of its own (hidden)."""
+
     def __init__(self, title: str, parent: QWidget | None = None) -> None:
         super().__init__(title, parent)
         self.form = QFormLayout(self)
         self.form.setContentsMargins(8, 6, 8, 6)
         self.form.setVerticalSpacing(5)
         self.form.setFieldGrowthPolicy(QFormLayout.FieldGrowthPolicy.AllNonFixedFieldsGrow)
+        self.form.setRowWrapPolicy(QFormLayout.RowWrapPolicy.WrapLongRows)
+        self.progress = QProgressBar(self)
+        self.progress.setMaximumHeight(10)
+        self.progress.setTextVisible(False)
+        self.progress.setToolTip("Working in the background; what is on screen stays until it is done")
+        self.progress.hide()
+        self.stage = QLabel(self)
+        self.stage.setObjectName("Note")
+        self.stage.setWordWrap(True)
+        self.stage.hide()
+
+    def add_progress(self) -> None:
+        self.form.addRow(self.progress)
+        self.form.addRow(self.stage)
+
+    def set_progress(self, text: str, number: int, stages: int) -> None:
+        if stages > 0:
+            self.progress.setRange(0, stages)
+            self.progress.setValue(max(number - 1, 0))
+            text = f"{text} ({number} of {stages})"
+        else:
+            self.progress.setRange(0, 0)  # busy, no count
+        self.stage.setText(text)
+        self.progress.show()
+        self.stage.show()
+
+    def hide_progress(self) -> None:
+        self.progress.hide()
+        self.stage.hide()
 
 
 class ControlPanel(QWidget):
@@ -88,12 +161,14 @@ class ControlPanel(QWidget):
         layout = QVBoxLayout(self)
         layout.setContentsMargins(4, 4, 4, 4)
         layout.setSpacing(6)
-        layout.addWidget(self._clips_group())
-        layout.addWidget(self._decomposition_group())
-        layout.addWidget(self._components_group())
-        layout.addWidget(self._transfer_group())
-        layout.addWidget(self._scale_group())
-        layout.addWidget(self._output_group())
+        self.groups: dict[str, _Group] = {}
+        for name, make in (("clips", self._clips_group), ("decomposition", self._decomposition_group),
+                           ("components", self._components_group), ("transfer", self._transfer_group),
+                           ("scale", self._scale_group), ("output", self._output_group)):
+            group = self.groups[name] = make()
+            if name in ("clips", "decomposition", "transfer", "output"):
+                group.add_progress()
+            layout.addWidget(group)
         layout.addStretch(1)
         ev = session.events
         ev.connect("fit", lambda _f: self.show_fit())
@@ -136,16 +211,38 @@ class ControlPanel(QWidget):
         g.form.addRow(self.swap_button)
         return g
 
+    def set_progress(self, group: str, text: str, number: int = 0, stages: int = 0) -> None:
+        """Show work under way in ``group``'s own box: a bar (``number`` of ``stages``, or busy
+        when ``stages`` is 0) and a line saying what it is doing."""
+        self.groups[group].set_progress(text, number, stages)
+        if group == "decomposition":
+            self.show_decomposition()
+
+    def hide_progress(self, group: str) -> None:
+        self.groups[group].hide_progress()
+
+    @property
+    def progress(self) -> QProgressBar:
+        """The decomposition's progress bar."""
+        return self.groups["decomposition"].progress
+
     def _output_group(self) -> QGroupBox:
         g = _Group("Output")
+        self.export_choice = QComboBox()
+        self.export_choice.setToolTip("The result Export BVH writes (Export all writes every one, both directions)")
+        self.export_choice.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.export_choice.setMinimumContentsLength(12)
+        g.form.addRow("Result", self.export_choice)
         row = QHBoxLayout()
         self.export_button = QPushButton("Export BVH\u2026")
-        self.export_button.setToolTip("Write the result as BVH (Ctrl+E); never over a source clip without asking")
+        self.export_button.setToolTip("Write the chosen result as BVH, to exactly the name you type (Ctrl+E);"
+                                      " never over a source clip without asking")
         self.export_button.clicked.connect(lambda: self.export_requested.emit(False))
         self.export_all_button = QPushButton("Export all\u2026")
-        self.export_all_button.setToolTip("Write every result (both directions, scaled components) at once")
+        self.export_all_button.setToolTip("Write every result at once: both directions (whatever Direction"
+                                          " shows) and the scaled components, each named for what it is")
         self.export_all_button.clicked.connect(lambda: self.export_requested.emit(True))
-        self.save_button = QPushButton("Save session")
+        self.save_button = QPushButton("Save\u2026")
         self.save_button.setToolTip("Save clips, parameters and selections as a .stylecomp project (Ctrl+S)")
         self.save_button.clicked.connect(self.save_requested.emit)
         for b in (self.export_button, self.export_all_button, self.save_button):
@@ -157,17 +254,23 @@ class ControlPanel(QWidget):
     def _decomposition_group(self) -> QGroupBox:
         g = _Group("Decomposition")
         self.k_spin = QSpinBox()
-        self.k_spin.setRange(1, 10)
-        self.k_spin.setToolTip("Number of style components k (the paper uses 3 to 5)")
+        self.k_spin.setRange(1, MAX_COMPONENTS)
+        # Refit when the typing is done (Enter, leaving the field, an arrow), not on every
+        # keystroke: typing 12 must not fit 1 component first.
+        self.k_spin.setKeyboardTracking(False)
+        self.k_spin.setToolTip(f"How many components to split the motion into, 1 to {MAX_COMPONENTS}"
+                               " (3 to 5 usually find the style; never more than the clips' motion holds)")
         self.k_spin.valueChanged.connect(lambda k: self._guard(self.session.set_fit_params, n_components=k))
         self.variance_box = QCheckBox("by variance")
-        self.variance_box.setToolTip("Choose k as the fewest components covering a share of the variance")
+        self.variance_box.setToolTip("Let the share of the motion decide how many components: the fewest that"
+                                     " cover it (the greyed count is the number in use)")
         self.variance_box.toggled.connect(self._variance_toggled)
         self.variance_spin = QDoubleSpinBox()
         self.variance_spin.setRange(50.0, 100.0)
         self.variance_spin.setDecimals(1)
         self.variance_spin.setSuffix(" %")
-        self.variance_spin.setToolTip("Variance target: the paper keeps 95 %")
+        self.variance_spin.setKeyboardTracking(False)
+        self.variance_spin.setToolTip("Share of the motion the components must cover (95 % is usual)")
         self.variance_spin.valueChanged.connect(
             lambda v: self._guard(self.session.set_fit_params, variance=v / 100.0)
         )
@@ -180,8 +283,8 @@ class ControlPanel(QWidget):
         for value, text in REPRESENTATIONS:
             self.representation_combo.addItem(text, value)
         self.representation_combo.setToolTip(
-            "What ICA decomposes: joint positions (the paper's choice, bone lengths restored after),"
-            " quaternions, or Euler angles"
+            "What is split into components: joint positions (best for most clips; bone lengths are"
+            " restored after), joint rotations as quaternions, or Euler angles"
         )
         self.representation_combo.currentIndexChanged.connect(
             lambda i: self._guard(self.session.set_fit_params, representation=REPRESENTATIONS[i][0])
@@ -189,7 +292,8 @@ class ControlPanel(QWidget):
         g.form.addRow("Representation", self.representation_combo)
         self.seed_spin = QSpinBox()
         self.seed_spin.setRange(0, 2**31 - 1)
-        self.seed_spin.setToolTip("FastICA's initial guess; the same seed gives the same components")
+        self.seed_spin.setKeyboardTracking(False)
+        self.seed_spin.setToolTip("The starting guess of the split; the same number gives the same components")
         self.seed_spin.valueChanged.connect(lambda s: self._guard(self.session.set_fit_params, seed=s))
         self.seed_button = QPushButton("Try another guess")
         self.seed_button.setToolTip("Rerun the decomposition from another initial guess (next seed)")
@@ -198,17 +302,10 @@ class ControlPanel(QWidget):
         row.addWidget(self.seed_spin, 1)
         row.addWidget(self.seed_button)
         g.form.addRow("Seed", row)
-        self.progress = QProgressBar()
-        self.progress.setRange(0, 0)  # indeterminate: FastICA reports no progress
-        self.progress.setMaximumHeight(10)
-        self.progress.setTextVisible(False)
-        self.progress.setToolTip("Decomposing in the background; the old components stay until it is done")
-        self.progress.hide()
-        g.form.addRow(self.progress)
         self.fit_label = QLabel()
         self.fit_label.setWordWrap(True)
         self.fit_label.setObjectName("Note")
-        self.fit_label.setToolTip("The fitted decomposition: variance explained, convergence, notes")
+        self.fit_label.setToolTip("The decomposition on screen: how much of the motion it covers, and notes")
         g.form.addRow(self.fit_label)
         return g
 
@@ -219,14 +316,17 @@ class ControlPanel(QWidget):
             self._guard(self.session.set_fit_params, n_components=self.k_spin.value(), variance=None)
 
     def set_busy(self, busy: bool) -> None:
-        self.progress.setVisible(busy)
+        self._busy = busy
         self.show_decomposition()
 
     def show_fit(self) -> None:
         fit = self.session.state.fit
         by_variance = fit.n_components is None
         blocked(self.variance_box, self.variance_box.setChecked, by_variance)
-        blocked(self.k_spin, self.k_spin.setValue, fit.n_components or self.session.num_components or 5)
+        # By variance the greyed count is the one in use: the installed decomposition's
+        # (show_decomposition sets it again when a new one lands).
+        in_use = self.session.num_components if not self.session.fit_pending else 0
+        blocked(self.k_spin, self.k_spin.setValue, fit.n_components or in_use or self.k_spin.value())
         self.k_spin.setEnabled(not by_variance)
         self.variance_spin.setEnabled(by_variance)
         blocked(self.variance_spin, self.variance_spin.setValue, 100.0 * (fit.variance or 0.95))
@@ -237,17 +337,19 @@ class ControlPanel(QWidget):
     def show_decomposition(self) -> None:
         s, d = self.session, self.session.decomposition
         if s.fit_pending:
-            text = "Decomposing\u2026" if self.progress.isVisible() else "Waiting for the decomposition"
+            text = "Decomposing\u2026 the components on screen stay until it is done" \
+                if self.progress.isVisible() else "Waiting for the decomposition"
         elif d is None:
             text = "Open two clips to decompose them"
         else:
-            state = "converged" if d.converged_ else "did NOT converge"
-            text = (
-                f"{d.n_components_} components explain {100 * d.explained_variance_:.1f} % of the variance;"
-                f" FastICA {state} in {d.n_iter_} iterations."
-            )
+            text = f"{d.n_components_} components cover {100 * d.explained_variance_:.1f} % of the motion"
+            # One iteration count: the note of a split that did not settle gives the limit.
+            text += f", found in {d.n_iter_} iterations." if d.converged_ else \
+                "; the split did not settle (try another guess or fewer components)."
             if d.notes_:
                 text += "<br><i>" + "<br>".join(d.notes_) + "</i>"
+            if s.state.fit.n_components is None:
+                blocked(self.k_spin, self.k_spin.setValue, d.n_components_)
         self.fit_label.setText(text)
         self.show_components()
         self.show_scale()
@@ -261,10 +363,10 @@ class ControlPanel(QWidget):
         g.form.addRow(self.ticked_label)
         row = QHBoxLayout()
         self.suggest_button = QPushButton("Tick suggested")
-        self.suggest_button.setToolTip("Tick the components marked \u2605, which separate the clips most")
+        self.suggest_button.setToolTip("Tick the components marked \u2605, which tell the two clips apart most")
         self.suggest_button.clicked.connect(self._tick_suggested)
         self.merge_button = QPushButton("Merge ticked")
-        self.merge_button.setToolTip("Show the ticked components together in a new viewport (paper eq. 4)")
+        self.merge_button.setToolTip("Show the ticked components together in a new viewport")
         self.merge_button.clicked.connect(lambda: self._guard(self.session.merge_ticked))
         row.addWidget(self.suggest_button)
         row.addWidget(self.merge_button)
@@ -305,24 +407,26 @@ class ControlPanel(QWidget):
         self.warp_combo.setEditable(True)
         self.warp_combo.setInsertPolicy(QComboBox.InsertPolicy.NoInsert)
         self.warp_combo.setToolTip(
-            "Degree of freedom the clips are aligned on by dynamic time warping; auto picks the"
-            " hip swing. Type to search."
+            "What the two clips are lined up on in time, step by step. " + AUTO_DOF_TIP
+            + ". Or pick a joint's channel, grouped by body part; type to search."
         )
+        self.warp_combo.setModel(QStandardItemModel(self.warp_combo))
         self.warp_combo.activated.connect(lambda _i: self._warp_chosen())
         self.warp_combo.lineEdit().editingFinished.connect(self._warp_chosen)
         g.form.addRow("Warp DOF", self.warp_combo)
         g.form.addRow("Amount", self._amount_row())
         self.cutoff_spin = QDoubleSpinBox()
-        self.cutoff_spin.setRange(0.0, 30.0)
+        self.cutoff_spin.setRange(0.0, MAX_CUTOFF_HZ)
         self.cutoff_spin.setSingleStep(0.5)
         self.cutoff_spin.setDecimals(1)
         self.cutoff_spin.setSuffix(" Hz")
         self.cutoff_spin.setSpecialValueText("off")
         self.cutoff_spin.setKeyboardTracking(False)
-        self.cutoff_spin.setToolTip("Zero-phase low-pass of the transferred change (removes warp jitter); 0 = off")
+        self.cutoff_spin.setToolTip("Smooths the transferred style: changes faster than this are removed"
+                                    " (the jitter of the time warp); 0 = off")
         self.cutoff_spin.valueChanged.connect(lambda v: self._guard(self.session.set_cutoff, v or None))
         self.feet_box = QCheckBox("Keep foot contacts")
-        self.feet_box.setToolTip("Pin the base's planted feet so the result does not skate")
+        self.feet_box.setToolTip("Pin the base's planted feet so the result does not slide (yellow pins)")
         self.feet_box.toggled.connect(lambda on: self._guard(self.session.set_keep_feet, on))
         row = QHBoxLayout()
         row.addWidget(self.cutoff_spin)
@@ -337,7 +441,7 @@ class ControlPanel(QWidget):
         self.report_label = QLabel()
         self.report_label.setWordWrap(True)
         self.report_label.setObjectName("Note")
-        self.report_label.setToolTip("Quality report of the result")
+        self.report_label.setToolTip("How the result compares with its base and the style clip")
         g.form.addRow(self.report_label)
         return g
 
@@ -345,7 +449,7 @@ class ControlPanel(QWidget):
         w = QWidget()
         row = QHBoxLayout(w)
         row.setContentsMargins(0, 0, 0, 0)
-        self.amount_slider = QSlider(Qt.Orientation.Horizontal)
+        self.amount_slider = JumpSlider(Qt.Orientation.Horizontal)
         self.amount_slider.setRange(-_AMOUNT_STEPS, 2 * _AMOUNT_STEPS)
         self.amount_slider.setTickPosition(QSlider.TickPosition.TicksBelow)
         self.amount_slider.setTickInterval(_AMOUNT_STEPS // 2)
@@ -377,8 +481,61 @@ class ControlPanel(QWidget):
 
     def _warp_chosen(self) -> None:
         text = self.warp_combo.currentText().strip()
-        if text != self.session.state.warp_dof:
-            self._guard(self.session.set_warp_dof, text)
+        dof = self._dof_for(text)
+        if dof != self.session.state.warp_dof:
+            self._guard(self.session.set_warp_dof, dof)
+            if self.session.state.warp_dof != dof:
+                self.show_transfer()
+
+    def _dof_for(self, text: str) -> str:
+        """The DOF an entry of the chooser names: its item's, or a DOF name typed as is."""
+        model = self.warp_combo.model()
+        lowered = text.lower()
+        for row in range(model.rowCount()):
+            item = model.item(row)
+            dof = item.data(Qt.ItemDataRole.UserRole)
+            if dof and (item.text() == text or dof.lower() == lowered):
+                return dof
+        return text or "auto"
+
+    def _fill_warp_dofs(self) -> None:
+        """"auto" explained, then every DOF both clips have, grouped by body part, readable."""
+        model = QStandardItemModel(self.warp_combo)
+        auto = QStandardItem(AUTO_DOF_TEXT)
+        auto.setData("auto", Qt.ItemDataRole.UserRole)
+        auto.setToolTip(AUTO_DOF_TIP)
+        model.appendRow(auto)
+        groups: dict[str, list[tuple[str, str]]] = {}
+        for dof in self.session.warp_dof_names():
+            group, text = readable_dof(dof)
+            groups.setdefault(group, []).append((text, dof))
+        header_font = QFont(self.font())
+        header_font.setBold(True)
+        for group in sorted(groups, key=lambda g: DOF_GROUPS.index(g) if g in DOF_GROUPS else 99):
+            header = QStandardItem(group)
+            header.setFlags(Qt.ItemFlag.NoItemFlags)  # a heading, not a choice
+            header.setFont(header_font)
+            model.appendRow(header)
+            for text, dof in groups[group]:
+                item = QStandardItem(f"   {text}  ({dof})")
+                item.setData(dof, Qt.ItemDataRole.UserRole)
+                item.setToolTip(dof)
+                model.appendRow(item)
+        self.warp_combo.setModel(model)
+        names = [model.item(r).text() for r in range(model.rowCount()) if model.item(r).data(Qt.ItemDataRole.UserRole)]
+        completer = QCompleter(names, self.warp_combo)
+        completer.setCaseSensitivity(Qt.CaseSensitivity.CaseInsensitive)
+        completer.setFilterMode(Qt.MatchFlag.MatchContains)
+        self.warp_combo.setCompleter(completer)
+
+    def _show_warp_dof(self, dof: str) -> None:
+        index = self.warp_combo.findData(dof, Qt.ItemDataRole.UserRole)
+        if index >= 0:
+            blocked(self.warp_combo, self.warp_combo.setCurrentIndex, index)
+            text = self.warp_combo.itemText(index).strip()
+        else:
+            text = dof
+        blocked(self.warp_combo, self.warp_combo.setEditText, text)
 
     def _mask_chosen(self, index: int) -> None:
         value = MASKS[index][0]
@@ -410,16 +567,10 @@ class ControlPanel(QWidget):
             label.setText(f"<span style='color:{colour}'>\u25cf</span> {name}")
             label.setToolTip(path or "No clip open")
         ready = self.session.has_clips
-        for w in (self.swap_button, self.export_button, self.export_all_button, self.save_button):
+        for w in (self.swap_button, self.save_button):
             w.setEnabled(ready)
-        names = ["auto"] + self.session.warp_dof_names()
         self.warp_combo.blockSignals(True)
-        self.warp_combo.clear()
-        self.warp_combo.addItems(names)
-        completer = QCompleter(names, self.warp_combo)
-        completer.setCaseSensitivity(Qt.CaseSensitivity.CaseInsensitive)
-        completer.setFilterMode(Qt.MatchFlag.MatchContains)
-        self.warp_combo.setCompleter(completer)
+        self._fill_warp_dofs()
         self.warp_combo.blockSignals(False)
         self.show_transfer()
 
@@ -427,7 +578,7 @@ class ControlPanel(QWidget):
         st = self.session.state
         index = [v for v, _ in DIRECTIONS].index(st.direction)
         blocked(self.direction_combo, self.direction_combo.setCurrentIndex, index)
-        blocked(self.warp_combo, self.warp_combo.setCurrentText, st.warp_dof)
+        self._show_warp_dof(st.warp_dof)
         blocked(self.cutoff_spin, self.cutoff_spin.setValue, st.cutoff_hz or 0.0)
         blocked(self.feet_box, self.feet_box.setChecked, st.keep_feet)
         if st.mask is None:
@@ -442,6 +593,22 @@ class ControlPanel(QWidget):
 
     def show_report(self, text: str) -> None:
         self.report_label.setText(text)
+
+    def show_exports(self, results: list[tuple[str, str]], ready: bool = True) -> None:
+        """The results Export BVH can write (name, title), and whether they are up to date."""
+        current = self.export_choice.currentData()
+        if [(self.export_choice.itemData(i), self.export_choice.itemText(i))
+                for i in range(self.export_choice.count())] != results:
+            self.export_choice.blockSignals(True)
+            self.export_choice.clear()
+            for name, title in results:
+                self.export_choice.addItem(title, name)
+            index = self.export_choice.findData(current)
+            self.export_choice.setCurrentIndex(max(index, 0))
+            self.export_choice.blockSignals(False)
+        has = self.session.has_clips and bool(results)
+        for w in (self.export_button, self.export_all_button, self.export_choice):
+            w.setEnabled(has and ready)
 
     # ------------------------------------------------------------------ scale
     def _scale_group(self) -> QGroupBox:
@@ -458,6 +625,7 @@ class ControlPanel(QWidget):
         self.scale_spin.setSingleStep(0.1)
         self.scale_spin.setDecimals(2)
         self.scale_spin.setPrefix("\u00d7 ")
+        self.scale_spin.setKeyboardTracking(False)
         self.scale_spin.setKeyboardTracking(False)
         self.scale_spin.setToolTip("1 = unchanged, 0 = the component removed, 2 = doubled")
         self.scale_spin.valueChanged.connect(self._scale_changed)

@@ -3,8 +3,21 @@
 Viewports (clips, results, the sum of the components, every component, every merge) fill a
 reflowing grid; the side panel holds the controls; below are the timeline and the curves.
 The window owns no editing state: everything lives in the :class:`EditSession`, which the
-widgets observe and change through its methods. Fits and file writes run in workers
-(:mod:`stylecomp.app.workers`); their results are applied here on the GUI thread.
+widgets observe and change through its methods, and what each viewport shows is decided by
+the :class:`~stylecomp.app.presenter.ViewPresenter` (no Qt; tested without a display). Fits,
+transfer rebuilds and file writes run in workers (:mod:`stylecomp.app.workers`); their
+results are applied here on the GUI thread, and until they land the previous ones stay on
+screen, which is what an export then refuses to write.
+
+State that never lies
+---------------------
+- Opening clips reads them and decomposes them in a worker *before* anything changes: a pair
+  that cannot be decomposed is refused with the labels, tiles, results, undo history and
+  export names exactly as they were. Then, and only then, unsaved edits are offered for
+  saving (once), and the clips open as a new, untitled session.
+- A refit that fails goes back to the last settings whose fit is on screen.
+- Export writes the result on screen to exactly the name typed, and refuses while a result
+  is being recomputed.
 
 Errors never escape as tracebacks: every user action runs through :meth:`MainWindow.guard`,
 which shows a refusal or a bad file (naming its line) in the status bar and a non-blocking
@@ -21,11 +34,11 @@ import numpy as np
 from PySide6.QtCore import QCoreApplication, QElapsedTimer, QSettings, Qt, QTimer
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import (
+    QCheckBox,
     QFileDialog,
     QLabel,
     QMainWindow,
     QMessageBox,
-    QProgressBar,
     QScrollArea,
     QSplitter,
     QVBoxLayout,
@@ -33,28 +46,29 @@ from PySide6.QtWidgets import (
 )
 
 from stylecomp import samples
-from stylecomp.session.autosave import AutosaveStore
 from stylecomp.core.errors import StylecompError
-from stylecomp.core.kinematics import point_parents, world_positions
-from stylecomp.session import PROJECT_SUFFIX, EditSession
 from stylecomp.io import bvh
-from stylecomp.render.palette import PALETTE
+from stylecomp.session import PROJECT_SUFFIX, TRANSFERS, EditSession
+from stylecomp.session.autosave import AutosaveStore
 
+from . import help as help_pages
 from .controls import ControlPanel
 from .curves import CurvesPanel
+from .presenter import TRANSFER_TITLES, ViewKey, ViewPresenter, export_label, report_html, result_title
 from .recovery import Autosaver
 from .timeline import Player, TimelineBar
-from .viewgrid import ViewGrid, ViewKey, ViewTile
+from .viewgrid import ViewGrid, ViewTile, dropped_paths
 from .workers import TaskRunner
 
+__all__ = ["MainWindow", "TRANSFER_TITLES", "ViewKey"]
+
 RECENT_KEY = "recent_files"
+FOLDER_KEY = "last_folder"
+RECENT_TARGET_KEY = "recent_clip"  # "a" or "b": where a recent BVH goes, once remembered
+LINK_KEY = "link_cameras"
 MAX_RECENT = 10
 # A burst of parameter edits (spin box arrows) starts one fit, after this pause (ms).
 FIT_DEBOUNCE_MS = 250
-TRANSFER_TITLES = {
-    "a_gets_b": ("A with B's style", "Clip A's motion and timing with the ticked components of clip B"),
-    "b_gets_a": ("B with A's style", "Clip B's motion and timing with the ticked components of clip A"),
-}
 # The quality report is computed once the slider settles, not on every drag step (ms).
 REPORT_DELAY_MS = 200
 # A slider move shows the result at the frame on screen at once; the whole clip at the new
@@ -72,7 +86,8 @@ class MainWindow(QMainWindow):
     session : EditSession, optional
         The model to edit (a new one reading and writing BVH by default).
     settings : QSettings, optional
-        Where recent files are kept (the user's stylecomp settings by default).
+        Where recent files, the last folder and view options are kept (the user's
+        stylecomp settings by default).
     autosave : AutosaveStore, optional
         Where unsaved work is autosaved (:mod:`stylecomp.app.recovery`); None: nowhere.
     """
@@ -82,11 +97,12 @@ class MainWindow(QMainWindow):
         super().__init__()
         self.session = session or EditSession(bvh)
         self.settings = settings or QSettings("stylecomp", "stylecomp")
+        self.presenter = ViewPresenter(self.session)
         self.errors: list[str] = []
         self.runner = TaskRunner(self)
         self.player = Player(self.session, self)
         self._filled: dict[ViewKey, object] = {}
-        self._points_cache: dict[str, tuple] = {}
+        self._framed: dict[ViewKey, object] = {}
         # Per result: the LiveTransfer/LiveScale and amount whose whole clip its tile holds,
         # and, while the slider moves, the amount shown with the poses computed so far.
         self._shown: dict[str, tuple[object, float]] = {}
@@ -94,6 +110,8 @@ class MainWindow(QMainWindow):
         self._warp_shown: tuple = (None, None)
         self._fit_again = False
         self._failed_key: tuple | None = None
+        self._opening: tuple | None = None  # (paths, clip, request) of a check in the worker
+        self._building: set[tuple] = set()  # transfers being built in the worker
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
         self._report_timer = self._single_shot(REPORT_DELAY_MS, self._show_report)
@@ -101,7 +119,7 @@ class MainWindow(QMainWindow):
         self._build_ui()
         self._build_actions()
         self._observe()
-        self.autosave = None if autosave is None else Autosaver(self, autosave)
+        self.autosave = None if autosave is None else Autosaver.for_window(self, autosave)
         self.setAcceptDrops(True)
         self.resize(1600, 1000)
         self._update_title()
@@ -137,27 +155,30 @@ class MainWindow(QMainWindow):
         left.setStretchFactor(0, 4)
         left.setStretchFactor(1, 1)
         left.setSizes([760, 200])
-        side = QScrollArea()
+        self.side = side = QScrollArea()
         side.setWidget(self.controls)
         side.setWidgetResizable(True)
         side.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
-        side.setMinimumWidth(350)
-        side.setMaximumWidth(420)
+        side.setMinimumWidth(self.controls.minimumSizeHint().width() + side.verticalScrollBar().sizeHint().width() + 4)
+        side.setMaximumWidth(520)
         main = QSplitter(Qt.Orientation.Horizontal)
         main.addWidget(left)
         main.addWidget(side)
         main.setStretchFactor(0, 1)
         main.setStretchFactor(1, 0)
+        self.splitter = main
         self.setCentralWidget(main)
-        self.busy_bar = QProgressBar()
-        self.busy_bar.setRange(0, 0)
-        self.busy_bar.setMaximumWidth(140)
-        self.busy_bar.setMaximumHeight(12)
-        self.busy_bar.hide()
         self.status_label = QLabel()
         self.statusBar().addPermanentWidget(self.status_label)
-        self.statusBar().addPermanentWidget(self.busy_bar)
         self._error_box = QMessageBox(QMessageBox.Icon.Warning, "stylecomp", "", QMessageBox.StandardButton.Ok, self)
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 - Qt override
+        super().resizeEvent(event)
+        # The side panel takes about a quarter of a wide window (a 2560 px screen gets
+        # wider controls and longer report lines), the viewports the rest.
+        width = self.width()
+        side = int(np.clip(0.24 * width, self.side.minimumWidth(), self.side.maximumWidth()))
+        self.splitter.setSizes([max(width - side, 1), side])
 
     def _action(self, text: str, slot: Callable, shortcut=None, tip: str = "") -> QAction:
         action = QAction(text, self)
@@ -173,7 +194,7 @@ class MainWindow(QMainWindow):
     def _build_actions(self) -> None:
         s = self.session
         menu = self.menuBar()
-        file = menu.addMenu("&File")
+        file = self.file_menu = menu.addMenu("&File")
         self.open_action = self._action("&Open\u2026", self.open_dialog, QKeySequence.StandardKey.Open,
                                         "Open two BVH clips (A and B), one clip (replaces B) or a session")
         file.addAction(self.open_action)
@@ -190,11 +211,14 @@ class MainWindow(QMainWindow):
         file.addAction(self._action("Save session &as\u2026", self.save_as, QKeySequence.StandardKey.SaveAs))
         file.addSeparator()
         self.export_action = self._action("&Export result as BVH\u2026", self.export_dialog, "Ctrl+E",
-                                          "Write the result (or every result) as BVH")
+                                          "Write the result chosen under Output as BVH, to the name you type")
         file.addAction(self.export_action)
-        file.addAction(self._action("Export &all results\u2026", self.export_all_dialog, "Ctrl+Shift+E",
-                                    "Write both directions (and scaled clips) at once"))
+        self.export_all_action = self._action(
+            "Export &all results\u2026", self.export_all_dialog, "Ctrl+Shift+E",
+            "Write both directions (and scaled components) at once, named after what they are")
+        file.addAction(self.export_all_action)
         file.addSeparator()
+        self.quit_separator = file.addSeparator()
         file.addAction(self._action("&Quit", self.close, QKeySequence.StandardKey.Quit))
         edit = menu.addMenu("&Edit")
         self.undo_action = self._action("&Undo", s.undo, QKeySequence.StandardKey.Undo, "Undo the last edit")
@@ -213,6 +237,21 @@ class MainWindow(QMainWindow):
         view.addAction(self._action("Last frame", lambda: s.set_frame(s.num_frames - 1), "End"))
         view.addSeparator()
         view.addAction(self._action("&Fit every view", self._fit_all, "F", "Frame every skeleton again"))
+        self.link_action = self._action("&Link cameras", lambda: None, "L",
+                                        "Orbit and zoom every view together with the one you move")
+        self.link_action.setCheckable(True)
+        self.link_action.setChecked(self.settings.value(LINK_KEY, False, type=bool))
+        self.link_action.toggled.connect(lambda on: self.settings.setValue(LINK_KEY, bool(on)))
+        view.addAction(self.link_action)
+        view.addAction(self._action("&Maximise the view under the mouse / restore", self._toggle_maximise_here,
+                                    "Ctrl+Return", "Show one view over the whole grid, or every view again"
+                                    " (or double-click a view)"))
+        help_menu = menu.addMenu("&Help")
+        help_menu.addAction(self._action("&Keyboard and mouse\u2026", self.show_shortcuts, "F1",
+                                         "Every shortcut and mouse gesture of the editor"))
+        help_menu.addAction(self._action("&How to transfer a style\u2026", self.show_walkthrough,
+                                         tip="A short walkthrough: from two clips to an exported BVH"))
+        help_menu.addAction(self._action("&About stylecomp", self.show_about, tip="Version and licence"))
         self._update_history((False, False))
 
     def _observe(self) -> None:
@@ -224,6 +263,7 @@ class MainWindow(QMainWindow):
         ev.connect("frame", self._show_frame)
         ev.connect("fit_needed", lambda _r: self._fit_timer.start())
         ev.connect("history", self._update_history)
+        ev.connect("amount", lambda _a: self._update_history((self.session.can_undo, self.session.can_redo)))
         ev.connect("modified", lambda _m: self._update_title())
         ev.connect("project", lambda _p: self._update_title())
         ev.connect("clips", lambda _c: self._update_title())
@@ -249,43 +289,128 @@ class MainWindow(QMainWindow):
         self._error_box.setText(message)
         self._error_box.open()
 
+    def notify(self, message: str) -> None:
+        """A problem worth knowing that needs no box: the status bar and :attr:`errors`."""
+        self.errors.append(message)
+        self.statusBar().showMessage(message, 15000)
+
     def confirm(self, question: str) -> bool:
-        """Ask a yes/no question (blocking; tests replace it)."""
-        answer = QMessageBox.question(self, "stylecomp", question)
+        """Ask a yes/no question, No by default (blocking; tests replace it)."""
+        answer = QMessageBox.question(self, "stylecomp", question,
+                                      QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+                                      QMessageBox.StandardButton.No)
         return answer == QMessageBox.StandardButton.Yes
 
     def ask_save(self) -> QMessageBox.StandardButton:
         """Save, Discard or Cancel before the session is closed (blocking; tests replace it)."""
         buttons = (QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
                    | QMessageBox.StandardButton.Cancel)
-        return QMessageBox.question(self, "stylecomp", "Save the changes to this session?", buttons)
+        name = self.session.project_path.name if self.session.project_path else "this untitled session"
+        return QMessageBox.question(self, "stylecomp", f"Save the changes to {name}?", buttons)
+
+    def ask_clip_target(self, name: str) -> tuple[str | None, bool]:
+        """Which clip a recent BVH replaces: ("a" | "b" | None to cancel, remember the answer)."""
+        box = QMessageBox(QMessageBox.Icon.Question, "stylecomp", f"Open {name} as clip A or as clip B?",
+                          QMessageBox.StandardButton.Cancel, self)
+        a = box.addButton("Clip A", QMessageBox.ButtonRole.AcceptRole)
+        b = box.addButton("Clip B", QMessageBox.ButtonRole.AcceptRole)
+        box.setDefaultButton(b)
+        remember = QCheckBox("Always open recent clips there")
+        box.setCheckBox(remember)
+        box.exec()
+        clicked = box.clickedButton()
+        return ("a" if clicked is a else "b" if clicked is b else None), remember.isChecked()
 
     def _set_busy(self, busy: bool) -> None:
-        self.busy_bar.setVisible(busy)
         self.controls.set_busy(busy)
         self._show_ticks()
+        self._show_exports()
+        if not busy:
+            for group in ("clips", "decomposition", "transfer", "output"):
+                self.controls.hide_progress(group)
+            if any(self.session.live_pending(n) for n in self.session.result_names()):
+                self._results_timer.start()
 
     # ------------------------------------------------------------------ opening
     def open_files(self, paths: list[str | os.PathLike], clip: str | None = None) -> bool:
-        """Open a session, two clips (A then B), or one clip (as ``clip``, default B)."""
+        """Open a session, two clips (A then B), or one clip (as ``clip``, default B).
+
+        Clips are read now (a bad file raises, changing nothing) and decomposed in a worker;
+        only when that succeeds are unsaved edits offered for saving and the clips opened, as a
+        new untitled session. Returns True when the clips are being opened.
+        """
         paths = [Path(p) for p in paths]
         projects = [p for p in paths if p.suffix == PROJECT_SUFFIX]
         if projects:
             return self.open_project(projects[0])
         if len(paths) > 2:
             raise StylecompError(f"open one or two clips at a time, not {len(paths)}")
-        if not self._keep_or_discard_changes():
+        if not paths:
             return False
         if len(paths) == 2:
-            self.session.open_clips(paths[0], paths[1])
-        elif clip == "a":
-            self.session.open_clips(path_a=paths[0])
+            pair: tuple = (paths[0], paths[1])
         else:
-            self.session.open_clips(path_b=paths[0])
+            pair = (paths[0], None) if clip == "a" else (None, paths[0])
+        request = self.session.check_clips(*pair)  # reads the files: a bad one raises here
+        self._opening = (paths, pair, request)
+        if request is None:
+            self._finish_open()
+            return True
+        names = " and ".join(p.name for p in paths)
+        self.statusBar().showMessage(f"Checking {names}\u2026")
+        token = self._opening
+        self.controls.set_progress("clips", f"Checking {names}: decomposing", 1, 2)
+
+        def stages(stage):
+            decomp = EditSession.compute_decomposition(request)
+            stage(f"Checking {names}: preparing the transfer", 2, 2)
+            return decomp, EditSession.prepare_results(request, decomp)
+
+        self.runner.start(stages, lambda done: self._open_checked(token, done),
+                          lambda exc: self._open_failed(token, exc),
+                          lambda text, n, total: self.controls.set_progress("clips", text, n, total))
+        return True
+
+    def _open_checked(self, token, done) -> None:
+        if token is not self._opening:
+            return  # another open replaced this one
+        decomp, prepared = done
+        self.session.cache_fit(decomp, token[2], prepared)
+        self._finish_open()
+
+    def _open_failed(self, token, exc: Exception) -> None:
+        if token is not self._opening:
+            return
+        self._opening = None
+        self.controls.hide_progress("clips")
+        self.session.forget_unused_clips()
+        names = " and ".join(p.name for p in token[0])
+        self.show_error(f"{names} not opened: {_message(exc)}. Nothing was changed.")
+        if not self.session.has_clips:
+            self.guard(self.open_samples)  # a first start always lands in a working editor
+
+    def _finish_open(self) -> None:
+        paths, pair, _ = self._opening
+        again = self.session.check_clips(*pair)
+        if again is not None:  # the parameters moved on while it was checked: check those
+            self._opening = None
+            self.open_files(paths, "a" if pair[0] is not None and pair[1] is None else None)
+            return
+        self._opening = None
+        if not self._keep_or_discard_changes():
+            self.session.forget_unused_clips()
+            self.statusBar().showMessage("Kept the session as it was", 5000)
+            return
+        self.session.detach_project()  # a new, untitled session: Save never writes the old project
+        self.session.open_clips(*pair, new_session=len(paths) == 2)
         for p in paths:
             self._add_recent(p)
         self.statusBar().showMessage("Opened " + " and ".join(p.name for p in paths), 5000)
-        return True
+
+    @property
+    def opening(self) -> bool:
+        """True while clips are being checked before they open."""
+        return self._opening is not None
 
     def open_samples(self) -> bool:
         return self.open_files([samples.sample_path("walk"), samples.sample_path("sneak")])
@@ -293,14 +418,29 @@ class MainWindow(QMainWindow):
     def open_project(self, path: str | os.PathLike) -> bool:
         if not self._keep_or_discard_changes():
             return False
+        self._cancel_open()
         self.session.open_project(path)
         self._add_recent(Path(path))
         self.statusBar().showMessage(f"Opened session {Path(path).name}", 5000)
         return True
 
+    def keep_or_discard_changes(self) -> bool:
+        """Before something replaces the session (a recovery): offer to save the edits made.
+        False when the user cancels (or the save did not happen). Clips still being checked
+        are not opened after it."""
+        if not self._keep_or_discard_changes():
+            return False
+        self._cancel_open()
+        return True
+
+    def _cancel_open(self) -> None:
+        if self._opening is not None:
+            self._opening = None
+            self.controls.hide_progress("clips")
+            self.session.forget_unused_clips()
+
     def _keep_or_discard_changes(self) -> bool:
-        """Before other clips or a session replace these: offer to save the edits made."""
-        if not self.session.modified:
+        if not (self.session.modified and self.session.has_clips):
             return True
         answer = self.ask_save()
         if answer == QMessageBox.StandardButton.Cancel:
@@ -313,11 +453,24 @@ class MainWindow(QMainWindow):
         title = {"a": "Open clip A", "b": "Open clip B"}.get(clip, "Open clips or a session")
         paths, _ = QFileDialog.getOpenFileNames(self, title, self._last_folder(), FILE_FILTER)
         if paths:
+            self._remember_folder(paths[0])
             self.open_files(paths, clip)
 
     def _last_folder(self) -> str:
-        recent = self._recent()
-        return str(Path(recent[0]).parent) if recent else str(Path.home())
+        """The folder of the last file chosen in a dialog; never the package's own samples."""
+        folder = self.settings.value(FOLDER_KEY, "")
+        if folder and Path(folder).is_dir() and not _is_samples_folder(Path(folder)):
+            return str(folder)
+        for entry in self._recent():
+            parent = Path(entry).parent
+            if parent.is_dir() and not _is_samples_folder(parent):
+                return str(parent)
+        return str(Path.home())
+
+    def _remember_folder(self, path: str | os.PathLike) -> None:
+        folder = Path(path).expanduser().resolve().parent
+        if not _is_samples_folder(folder):
+            self.settings.setValue(FOLDER_KEY, str(folder))
 
     def _recent(self) -> list[str]:
         value = self.settings.value(RECENT_KEY, [])
@@ -334,20 +487,36 @@ class MainWindow(QMainWindow):
         for entry in self._recent():
             action = self.recent_menu.addAction(Path(entry).name)
             action.setToolTip(entry)
-            clip = None if entry.endswith(PROJECT_SUFFIX) else "b"
-            action.triggered.connect(lambda _c=False, e=entry, c=clip: self.guard(self.open_files, [e], c))
+            action.triggered.connect(lambda _c=False, e=entry: self.guard(self.open_recent, e))
         self.recent_menu.setEnabled(bool(self._recent()))
 
+    def open_recent(self, entry: str) -> bool:
+        """Open a recent file: a session as itself; a clip as A or B, asked (or remembered)."""
+        if entry.endswith(PROJECT_SUFFIX):
+            return self.open_files([entry])
+        target = self.settings.value(RECENT_TARGET_KEY, "")
+        if target not in ("a", "b"):
+            target, remember = self.ask_clip_target(Path(entry).name)
+            if target is None:
+                return False
+            if remember:
+                self.settings.setValue(RECENT_TARGET_KEY, target)
+        return self.open_files([entry], target)
+
     def dragEnterEvent(self, event) -> None:  # noqa: N802 - Qt override
-        if _dropped_paths(event):
+        if dropped_paths(event.mimeData()):
             event.acceptProposedAction()
 
     def dropEvent(self, event) -> None:  # noqa: N802 - Qt override
-        paths = _dropped_paths(event)
+        paths = dropped_paths(event.mimeData())
         tile = self._tile_at(event.position().toPoint())
-        clip = tile.key.ident if tile is not None and tile.key.kind == "clip" else None
-        self.guard(self.open_files, paths, clip)
+        self._dropped(tile.key if tile is not None else None, paths)
         event.acceptProposedAction()
+
+    def _dropped(self, key: ViewKey | None, paths: list[str]) -> None:
+        """Files dropped on a tile (its caption or picture) or elsewhere on the window."""
+        clip = key.ident if key is not None and key.kind == "clip" else None
+        self.guard(self.open_files, paths, clip)
 
     def _tile_at(self, pos) -> ViewTile | None:
         widget = self.childAt(pos)
@@ -362,38 +531,58 @@ class MainWindow(QMainWindow):
         return self.session.save_project(self.session.project_path)
 
     def save_as(self) -> Path | None:
-        path, _ = QFileDialog.getSaveFileName(self, "Save session", self._default_name(PROJECT_SUFFIX),
-                                              "stylecomp session (*.stylecomp)")
+        s = self.session.state
+        stems = [Path(p).stem for p in (s.path_a, s.path_b) if p]
+        default = str(Path(self._last_folder()) / (" and ".join(stems) + PROJECT_SUFFIX))
+        path, _ = QFileDialog.getSaveFileName(self, "Save session", default, "stylecomp session (*.stylecomp)")
         if not path:
             return None
+        self._remember_folder(path)
         saved = self.session.save_project(path)
         self._add_recent(saved)
         return saved
 
-    def _default_name(self, suffix: str, tag: str = "") -> str:
-        s = self.session.state
-        stems = [Path(p).stem for p in (s.path_a, s.path_b) if p]
-        name = "_".join(stems) + (f"_{tag}" if tag else "") + suffix
-        return str(Path(self._last_folder()) / name)
+    def selected_result(self) -> str | None:
+        """The result *Export BVH* writes: the one chosen under Output (the first by default)."""
+        names = self.session.result_names()
+        chosen = self.controls.export_choice.currentData()
+        return chosen if chosen in names else (names[0] if names else None)
+
+    def results_up_to_date(self) -> bool:
+        """True when every result tile shows what the current settings give."""
+        s = self.session
+        return (s.decomposition is not None and not s.fit_pending and not self.opening
+                and not any(s.live_pending(n) for n in s.result_names()))
+
+    def _refuse_stale(self) -> None:
+        if not self.results_up_to_date():
+            raise StylecompError("the results are being recomputed for the new settings; "
+                                 "export once they are on screen")
 
     def export_dialog(self) -> None:
-        names = self.session.result_names()
-        if len(names) > 1:
-            self.export_all_dialog()
-            return
-        path, _ = QFileDialog.getSaveFileName(self, "Export result as BVH", self._default_name(".bvh", names[0]),
-                                              "BVH motion (*.bvh)")
+        self._refuse_stale()
+        name = self.selected_result()
+        if name is None:
+            raise StylecompError("open two clips first")
+        default = str(Path(self._last_folder()) / f"{export_label(self.session, name)}.bvh")
+        path, _ = QFileDialog.getSaveFileName(self, f"Export {result_title(name, self.session.result_amount(name))[0]}"
+                                              " as BVH", default, "BVH motion (*.bvh)")
         if path:
-            self.export(names[0], path)
+            self._remember_folder(path)
+            self.export(name, _with_suffix(path))
 
     def export_all_dialog(self) -> None:
-        path, _ = QFileDialog.getSaveFileName(self, "Export every result: choose a base name",
-                                              self._default_name(".bvh"), "BVH motion (*.bvh)")
+        self._refuse_stale()
+        names = ", ".join(f"\u201c\u2026 - {export_label(self.session, n)}.bvh\u201d" for n in self.export_all_names())
+        path, _ = QFileDialog.getSaveFileName(self, f"Export every result: a name to start them with ({names})",
+                                              str(Path(self._last_folder()) / "transfer.bvh"), "BVH motion (*.bvh)")
         if path:
+            self._remember_folder(path)
             self.export_all(path)
 
     def export(self, name: str, path: str | os.PathLike, wait: bool = False) -> bool:
-        """Export one result; a write over a source clip needs the user's confirmation."""
+        """Export one result to exactly ``path``; over a source clip only when the user says so."""
+        self._refuse_stale()
         allow = self._allow_source([path])
         if allow is None:
             return False
@@ -401,11 +590,20 @@ class MainWindow(QMainWindow):
         self._write(job, wait)
         return True
 
-    def export_all(self, stem: str | os.PathLike, wait: bool = False) -> bool:
-        """Export every result as ``<stem>_<result>.bvh``."""
-        stem = Path(stem)
+    def export_all_names(self) -> list[str]:
+        """What *Export all* writes: both directions, whatever is shown, and every scaled component."""
+        return list(TRANSFERS) + [n for n in self.session.result_names() if n not in TRANSFERS]
+
+    def export_targets(self, stem: str | os.PathLike) -> dict[str, Path]:
+        """Every result's file for *Export all*: ``<stem> - walk with sneak's style.bvh``, ..."""
+        stem = Path(stem).expanduser()
         stem = stem.with_suffix("") if stem.suffix.lower() == ".bvh" else stem
-        targets = {n: stem.with_name(f"{stem.name}_{n}.bvh") for n in self.session.result_names()}
+        return {n: stem.with_name(f"{stem.name} - {export_label(self.session, n)}.bvh") for n in self.export_all_names()}
+
+    def export_all(self, stem: str | os.PathLike, wait: bool = False) -> bool:
+        """Export every result (both directions always) with names that say what each one is."""
+        self._refuse_stale()
+        targets = self.export_targets(stem)
         allow = self._allow_source(list(targets.values()))
         if allow is None:
             return False
@@ -422,11 +620,12 @@ class MainWindow(QMainWindow):
             return True
         return None
 
-    def _write(self, job: Callable, wait: bool) -> None:
+    def _write(self, job: Callable, wait: bool, what: str = "Writing") -> None:
         def done(result) -> None:
             written = result if isinstance(result, list) else [result]
             self.statusBar().showMessage("Wrote " + ", ".join(Path(p).name for p in written), 8000)
 
+        self.controls.set_progress("output", f"{what}\u2026", 0, 0)
         self.runner.start(job, done, lambda exc: self.show_error(_message(exc)))
         if wait:
             self.runner.wait()
@@ -435,11 +634,12 @@ class MainWindow(QMainWindow):
         """Write an animated preview of one viewport's clip, GIF or MP4 by the suffix of
         ``path`` (rendered in a worker; MP4 needs the optional imageio-ffmpeg)."""
         tile = self.grid.tiles[key]
-        points, parents, colour = self._tile_points(key), self._parents(key), tile.colour
+        points, parents, colour = self.presenter.points(key), self.presenter.parents(key), tile.colour
         # A GIF plays at most 50 fps: keep every n-th frame of a 120 fps clip.
         fps = self.session.base_motion("a").fps
         step = max(1, int(np.ceil(fps / GIF_FPS)))
-        self._write(lambda: self._write_gif(points[::step], parents, path, fps / step, colour), wait)
+        self._write(lambda: self._write_gif(points[::step], parents, path, fps / step, colour), wait,
+                    f"Rendering the preview {Path(path).name}")
 
     @staticmethod
     def _write_gif(points, parents, path, fps, colour):
@@ -454,13 +654,15 @@ class MainWindow(QMainWindow):
 
     def _gif_dialog(self, key: ViewKey) -> None:
         tile = self.grid.tiles[key]
-        tag = tile.title.text().split("</b>")[0].split("<b>")[-1].replace(" ", "_").replace("'", "")
-        path, chosen = QFileDialog.getSaveFileName(self, "Export preview", self._default_name(".gif", tag),
+        tag = self.presenter.text(key).title.replace("\u03a3", "sum").replace("'", "")
+        default = str(Path(self._last_folder()) / f"{tag}.gif")
+        path, chosen = QFileDialog.getSaveFileName(self, "Export preview", default,
                                                    "Animated GIF (*.gif);;MP4 video (*.mp4)")
         if path:
+            self._remember_folder(path)
             if Path(path).suffix.lower() not in (".gif", ".mp4"):
                 path += ".mp4" if "mp4" in chosen else ".gif"
-            self.export_gif(key, path)
+            self.export_gif(tile.key, path)
 
     def closeEvent(self, event) -> None:  # noqa: N802 - Qt override
         if self.session.modified and self.session.has_clips:
@@ -486,8 +688,15 @@ class MainWindow(QMainWindow):
             return
         request = s.fit_request()
         self.statusBar().showMessage("Decomposing\u2026")
-        self.runner.start(lambda: _fit_and_prepare(request),
-                          lambda done: self._fit_done(done, request), lambda exc: self._fit_failed(exc, request))
+        self.controls.set_progress("decomposition", "Decomposing (independent components)", 1, 2)
+
+        def stages(stage):
+            decomp = EditSession.compute_decomposition(request)
+            stage("Preparing the transfer", 2, 2)
+            return decomp, EditSession.prepare_results(request, decomp)
+
+        self.runner.start(stages, lambda done: self._fit_done(done, request), lambda exc: self._fit_failed(exc, request),
+                          lambda text, n, total: self.controls.set_progress("decomposition", text, n, total))
 
     def _fit_done(self, done, request) -> None:
         decomp, prepared = done
@@ -500,23 +709,32 @@ class MainWindow(QMainWindow):
 
     def _fit_failed(self, exc: Exception, request) -> None:
         self._fit_again = False
-        self._failed_key = request.key
-        self.show_error(f"Decomposition failed: {_message(exc)}. The previous components are kept; undo to go back.")
+        if self.session.abandon_fit(request):
+            self.show_error(f"Decomposition failed: {_message(exc)}. The previous settings are back.")
+        else:
+            self._failed_key = request.key
+            self.show_error(f"Decomposition failed: {_message(exc)}. Change a setting to try again.")
         self.controls.show_decomposition()
 
     def wait_for_fit(self, timeout_ms: int = 60000) -> None:
-        """Start a pending fit now and wait for it (tests and scripts)."""
+        """Start a pending fit now and wait for it, and for the checks and transfer builds in
+        the worker (tests and scripts)."""
         clock = QElapsedTimer()
         clock.start()
 
         def waiting() -> bool:
-            failed = self.session.state.fit_key() == self._failed_key
-            return self.runner.busy or (self.session.fit_pending and not failed)
+            s = self.session
+            failed = s.state.fit_key() == self._failed_key
+            building = any(s.live_pending(n) for n in s.result_names()) if not s.fit_pending else False
+            return self.runner.busy or self.opening or (s.fit_pending and not failed) or building
 
         while waiting() and clock.elapsed() < timeout_ms:
             if self.session.fit_pending and not self.runner.busy:
                 self._fit_timer.stop()
                 self._start_fit()
+            elif not self.session.fit_pending and not self._building:
+                self._results_timer.stop()
+                self.guard(self._refresh_results)
             self.runner.wait(50)
             QCoreApplication.processEvents()
         QCoreApplication.processEvents()
@@ -524,113 +742,75 @@ class MainWindow(QMainWindow):
         self.guard(self._refresh_results)
 
     # ------------------------------------------------------------------ viewports
-    def _view_keys(self) -> list[ViewKey]:
-        s = self.session
-        keys = [ViewKey("clip", c) for c in ("a", "b") if s.motion(c) is not None]
-        d = s.decomposition
-        if d is None:
-            return keys
-        keys += [ViewKey("result", n) for n in s.result_names()]
-        keys.append(ViewKey("sum"))
-        keys += [ViewKey("component", i) for i in range(d.n_components_)]
-        if not s.fit_pending:
-            keys += [ViewKey("merge", m) for m in s.state.merges]
-        return keys
-
     def refresh_views(self) -> None:
         """Make the grid show the session's viewports and load what changed into them."""
         if self.session.fit_pending and self.session.decomposition is not None:
             return  # the old components stay until the new fit lands
-        new, removed = self.grid.sync(self._view_keys())
+        new, removed = self.grid.sync(self.presenter.keys())
         for tile in new:
             tile.ticked.connect(self._tile_ticked)
             tile.gif_requested.connect(lambda key: self.guard(self._gif_dialog, key))
             tile.remove_requested.connect(lambda key: self.guard(self.session.remove_merge, key.ident))
+            tile.files_dropped.connect(self._dropped)
+            tile.maximise_requested.connect(self.grid.toggle_maximise)
+            tile.exaggeration_chosen.connect(self._exaggerate)
             tile.view.gl_failed.connect(self._gl_failed)
+            tile.view.camera_moved.connect(lambda *d, t=tile: self._camera_moved(t, *d))
         for key in removed:
             self._filled.pop(key, None)
+            self._framed.pop(key, None)
+            self.presenter.exaggeration.pop(key, None)
             if key.kind == "result":
                 self._shown.pop(key.ident, None)
                 self._preview.pop(key.ident, None)
         for key, tile in self.grid.tiles.items():
             self._fill(key, tile)
         self._show_ticks()
+        self._show_exports()
         self._results_timer.start()
         self._show_frame(self.session.frame)
 
-    def _content_token(self, key: ViewKey) -> object:
-        """What a tile shows; a tile is reloaded only when this changes."""
-        s = self.session
-        if key.kind == "clip":  # the clip as decomposed: the same object across refits
-            return id(s.base_motion(key.ident))
-        return id(s.decomposition)
-
     def _fill(self, key: ViewKey, tile: ViewTile) -> None:
-        token = self._content_token(key)
+        token = self.presenter.content_token(key)
         if self._filled.get(key) == token and key.kind != "result":
             return
-        self._describe(key, tile)
+        tile.set_text(self.presenter.text(key))
         if key.kind == "result":
             return  # results load in _refresh_results
-        first = key not in self._filled
         self._filled[key] = token
-        tile.set_points(self._tile_points(key), self._parents(key), follow=key.kind == "clip", fit=first or key.kind == "clip")
+        self._load(key, tile, self.presenter.points(key), follow=key.kind == "clip")
 
-    def _parents(self, key: ViewKey) -> np.ndarray:
-        """Parents of the points a tile draws: its clip's skeleton (A's for the joined views)."""
-        s = self.session
-        if key.kind == "clip":
-            clip = key.ident
-        elif key.kind == "result":
-            clip = s.result_timing(key.ident)
-        else:
-            clip = "a"
-        return point_parents(s.base_motion(clip).skeleton)
+    def _load(self, key: ViewKey, tile: ViewTile, points: np.ndarray, follow: bool) -> None:
+        """Put new content in a tile, framing it when what it is made of changed."""
+        frame = self.presenter.frame_token(key)
+        fit = self._framed.get(key) != frame
+        self._framed[key] = frame
+        p = self.presenter
+        tile.set_points(points, p.parents(key), follow=follow, fit=fit, decor=p.decor(key, tile.colour))
+        tile.view.set_ghost(p.ghost(key))
 
-    def _tile_points(self, key: ViewKey) -> np.ndarray:
-        s = self.session
-        if key.kind == "clip":
-            return self._clip_points(key.ident)
-        if key.kind == "result":
-            return s.result_points(key.ident)
-        if key.kind == "sum":
-            return s.component_points(range(s.num_components))
-        if key.kind == "component":
-            return s.component_points([key.ident])
-        return s.component_points(key.ident)
+    def _exaggerate(self, key: ViewKey, factor: float) -> None:
+        self.presenter.exaggeration[key] = float(factor)
+        tile = self.grid.tiles.get(key)
+        if tile is not None:
+            tile.set_exaggeration(factor)
+            self.guard(self._fill, key, tile)
+            self._show_frame(self.session.frame)
 
-    def _describe(self, key: ViewKey, tile: ViewTile) -> None:
-        s, d = self.session, self.session.decomposition
-        if key.kind == "clip":
-            motion = s.base_motion(key.ident)
-            path = Path(s.state.path_a if key.ident == "a" else s.state.path_b)
-            tile.timing = key.ident
-            tile.set_title(f"{key.ident.upper()} \u00b7 {path.stem}", PALETTE.a if key.ident == "a" else PALETTE.b,
-                           f"Clip {key.ident.upper()}: {path}. Drop a BVH file here to replace it.")
-            tile.set_stats(f"{motion.num_frames} frames \u00b7 {motion.fps:.4g} fps \u00b7 {motion.duration:.1f} s"
-                           f" \u00b7 {path.name}")
-        elif key.kind == "result":
-            title, tip = _result_title(key.ident, s.result_amount(key.ident))
-            tile.timing = s.result_timing(key.ident)
-            tile.set_title(title, PALETTE.result, tip + ". Export it with File > Export.")
-        elif key.kind == "sum":
-            tile.set_title("\u03a3 all components", PALETTE.sum,
-                           "The sum of every component: the decomposition's approximation m'ab of the joined clip")
-            tile.set_stats(f"explains {100 * d.explained_variance_:.1f} % of the variance \u00b7 A then B")
-        elif key.kind == "component":
-            i = key.ident
-            tile.set_title(f"Component {i + 1}", PALETTE.component(i),
-                           f"Style component {i + 1}: E{{x}} + PA u{i + 1} e{i + 1}, over clip A then clip B")
-            tile.set_stats(f"variance {100 * d.variance_share_[i]:.1f} % \u00b7 separation {d.separation_[i]:.2f}",
-                           "Share of the variance it explains, and how clearly it separates the clips (0 to 1)")
-            tile.set_suggested(i in d.suggested_)
-        else:
-            names = "+".join(str(i + 1) for i in key.ident)
-            tile.set_title(f"Merge {names}", PALETTE.merged, f"Components {names} together (paper eq. 4)")
-            share = sum(d.variance_share_[i] for i in key.ident)
-            tile.set_stats(f"variance {100 * share:.1f} % \u00b7 components {names}")
-        if key.kind in ("sum", "component", "merge"):
-            tile.timing = "ab"
+    def _camera_moved(self, source: ViewTile, d_yaw: float, d_pitch: float, zoom: float) -> None:
+        if not self.link_action.isChecked():
+            return
+        for tile in self.grid.tiles.values():
+            if tile is not source:
+                tile.view.follow_camera(d_yaw, d_pitch, zoom)
+
+    def _toggle_maximise_here(self) -> None:
+        tile = self._tile_at(self.mapFromGlobal(self.cursor().pos()))
+        key = tile.key if tile is not None else self.grid.maximised
+        if key is None and self.grid.tiles:
+            key = next(iter(self.grid.tiles))
+        if key is not None:
+            self.grid.toggle_maximise(key)
 
     def _tile_ticked(self, key: ViewKey, on: bool) -> None:
         s = self.session
@@ -650,36 +830,67 @@ class MainWindow(QMainWindow):
                 tile.set_checked(set(key.ident) <= ticked)
             tile.check.setEnabled(editable)
 
+    def _show_exports(self) -> None:
+        s = self.session
+        names = s.result_names() if s.decomposition is not None else []
+        self.controls.show_exports([(n, result_title(n, s.result_amount(n))[0]) for n in names],
+                                   ready=self.results_up_to_date())
+
     def _refresh_results(self) -> None:
         s = self.session
         if s.decomposition is None or s.fit_pending:
             return
+        self._build_pending()
         for name in s.result_names():
             key = ViewKey("result", name)
             tile = self.grid.tiles.get(key)
             if tile is None:
                 continue
-            self._describe(key, tile)
+            text = self.presenter.text(key)
+            if s.live_pending(name):  # being built: the previous result stays until it lands
+                tile.set_text(text)
+                tile.set_stats("updating\u2026 (the previous result is shown)")
+                continue
+            tile.set_text(text)
             live, amount = s.live(name), s.result_amount(name)
             shown = self._shown.get(name)
             if key not in self._filled or shown is None or shown[0] is not live:
                 self._load_result(key, tile, live, amount)
             elif live is not None and shown[1] != amount:
                 self._preview_result(name, amount)
-            label = "amount" if name in TRANSFER_TITLES else "factor"
-            timing = f"clip {tile.timing.upper()}'s timing and path"
-            tile.set_stats(f"{label} {amount:.2f} \u00b7 {timing}" if live is not None
-                           else "unchanged: tick a style component")
         self._show_warp()
+        self._show_exports()
         self._show_frame(s.frame)
         self._report_timer.start()
 
+    def _build_pending(self) -> None:
+        """Build the transfers the settings ask for in the worker (a warp on a long take takes
+        seconds); the tiles keep the previous results until they land."""
+        jobs = {k: f for k, f in self.session.live_jobs().items() if k not in self._building}
+        if not jobs:
+            return
+        self._building |= set(jobs)
+        self.controls.set_progress("transfer", "Rebuilding the transfer (time warp, filter, feet)", 0, 0)
+
+        def build():
+            return {key: make() for key, make in jobs.items()}
+
+        def done(built) -> None:
+            self._building -= set(jobs)
+            for key, live in built.items():
+                self.session.install_live(key, live)
+            self._results_timer.start()
+
+        def failed(exc) -> None:
+            self._building -= set(jobs)
+            self.show_error(f"The transfer failed: {_message(exc)}")
+
+        self.runner.start(build, done, failed)
+
     def _load_result(self, key: ViewKey, tile: ViewTile, live, amount: float) -> None:
         """Load a result's whole clip: new settings, components or decomposition."""
-        first = key not in self._filled
-        self._filled[key] = self._content_token(key)
-        tile.set_points(self.session.result_points(key.ident), self._parents(key), follow=True, fit=first)
-        tile.view.set_ghost(self._clip_points(tile.timing) if live is not None else None)
+        self._filled[key] = self.presenter.content_token(key)
+        self._load(key, tile, self.session.result_points(key.ident), follow=True)
         self._shown[key.ident] = (live, amount)
         self._preview.pop(key.ident, None)
 
@@ -696,7 +907,7 @@ class MainWindow(QMainWindow):
         s = self.session
         for name, (amount, poses) in self._preview.items():
             tile = self.grid.tiles.get(ViewKey("result", name))
-            if tile is None:
+            if tile is None or s.live(name, build=False) is None:
                 continue
             frame = min(tile.view.frame, s.base_motion(s.result_timing(name)).num_frames - 1)
             pose = poses.get(frame)
@@ -711,19 +922,18 @@ class MainWindow(QMainWindow):
             return
         for name, (amount, _) in list(self._preview.items()):
             tile = self.grid.tiles.get(ViewKey("result", name))
-            live = s.live(name)
+            live = s.live(name, build=False)
             if tile is not None and live is not None and s.result_amount(name) == amount:
-                tile.set_points(s.result_points(name), self._parents(tile.key), follow=True, fit=False)
+                tile.set_points(s.result_points(name), self.presenter.parents(tile.key), follow=True, fit=False,
+                                decor=self.presenter.decor(tile.key, tile.colour))
                 self._shown[name] = (live, amount)
         self._preview.clear()
 
     def _clip_points(self, clip: str) -> np.ndarray:
-        """World points of a clip as decomposed, cached per decomposition."""
-        motion = self.session.base_motion(clip)
-        cached = self._points_cache.get(clip)
-        if cached is None or cached[0] is not motion:  # identity: a refit keeps the clip's motion
-            self._points_cache[clip] = cached = (motion, world_positions(motion, end_sites=True))
-        return cached[1]
+        return self.presenter.clip_points(clip)
+
+    def _tile_points(self, key: ViewKey) -> np.ndarray:
+        return self.presenter.points(key)
 
     def _transfer_shown(self) -> str | None:
         """The transfer whose warp and report the panels show (the first direction)."""
@@ -733,7 +943,7 @@ class MainWindow(QMainWindow):
     def _show_warp(self) -> None:
         """Draw the warp when it changed (it does not depend on the amount)."""
         name = self._transfer_shown()
-        live = self.session.live(name) if name else None
+        live = self.session.live(name, build=False) if name else None
         shown = (name if live else None, live.warp if live else None)
         if shown[0] != self._warp_shown[0] or shown[1] is not self._warp_shown[1]:
             self._warp_shown = shown
@@ -745,8 +955,9 @@ class MainWindow(QMainWindow):
             self._report_timer.start()  # not during a drag: it evaluates the whole clip
             return
         name = self._transfer_shown()
-        report = s.result_report(name) if name and not s.fit_pending else None
-        self.controls.show_report(_report_text(report) if report else "")
+        ready = name and not s.fit_pending and s.live(name, build=False) is not None
+        report = s.result_report(name) if ready else None
+        self.controls.show_report(report_html(report) if report else "")
 
     def _show_frame(self, frame: int) -> None:
         s = self.session
@@ -765,11 +976,32 @@ class MainWindow(QMainWindow):
         for tile in self.grid.tiles.values():
             tile.view.fit()
 
+    # ------------------------------------------------------------------ help
+    def show_shortcuts(self) -> None:
+        self._help_box("Keyboard and mouse", help_pages.shortcuts_html(self.actions()))
+
+    def show_walkthrough(self) -> None:
+        self._help_box("How to transfer a style", help_pages.WALKTHROUGH)
+
+    def show_about(self) -> None:
+        self._help_box("About stylecomp", help_pages.about_html())
+
+    def _help_box(self, title: str, html: str) -> None:
+        box = QMessageBox(QMessageBox.Icon.NoIcon, f"stylecomp: {title}", html, QMessageBox.StandardButton.Close, self)
+        box.setTextFormat(Qt.TextFormat.RichText)
+        box.setWindowModality(Qt.WindowModality.NonModal)
+        box.show()
+        self.help_box = box
+
     # ------------------------------------------------------------------ chrome
     def _update_history(self, state) -> None:
         can_undo, can_redo = state
-        self.undo_action.setEnabled(can_undo)
+        s = self.session
+        undo, redo = s.undo_description(), s.redo_description()
+        self.undo_action.setEnabled(can_undo or bool(undo))
         self.redo_action.setEnabled(can_redo)
+        self.undo_action.setText(f"&Undo {undo}" if undo else "&Undo")
+        self.redo_action.setText(f"&Redo {redo}" if redo else "&Redo")
 
     def _update_title(self) -> None:
         s = self.session
@@ -777,55 +1009,29 @@ class MainWindow(QMainWindow):
         title = " + ".join(names) or "no clips"
         if s.project_path is not None:
             title = f"{s.project_path.name} ({title})"
+        elif names:
+            title = f"untitled ({title})"
         self.setWindowTitle(f"{title}[*] \u2014 stylecomp")
         self.setWindowModified(s.modified)
         self.status_label.setText(title)
 
 
-def _fit_and_prepare(request):
-    """The worker's job: the fit, and the transfers it will show first (off the GUI thread)."""
-    decomp = EditSession.compute_decomposition(request)
-    return decomp, EditSession.prepare_results(request, decomp)
+def _is_samples_folder(folder: Path) -> bool:
+    """True for the package's bundled samples (and the source tree's copy): never a default."""
+    try:
+        bundled = {Path(samples.sample_path(n)).resolve().parent for n in samples.SAMPLES}
+    except Exception:  # noqa: BLE001 - no samples found: nothing to avoid
+        return False
+    folder = folder.resolve()
+    return folder in bundled or (folder.name == "samples" and (folder.parent.name in ("data", "stylecomp")))
+
+
+def _with_suffix(path: str) -> str:
+    """The name as typed, with ``.bvh`` only when it has no suffix at all."""
+    return path if Path(path).suffix else path + ".bvh"
 
 
 def _message(exc: BaseException) -> str:
     if isinstance(exc, OSError) and exc.filename:
         return f"{exc.filename}: {exc.strerror or exc}"
     return str(exc) or type(exc).__name__
-
-
-def _dropped_paths(event) -> list[str]:
-    mime = event.mimeData()
-    if not mime.hasUrls():
-        return []
-    paths = [u.toLocalFile() for u in mime.urls() if u.isLocalFile()]
-    return [p for p in paths if Path(p).suffix.lower() in (".bvh", PROJECT_SUFFIX)]
-
-
-def _result_title(name: str, amount: float) -> tuple[str, str]:
-    if name in TRANSFER_TITLES:
-        return TRANSFER_TITLES[name]
-    _, clip, index = name.split("_")
-    component = int(index) + 1
-    return (f"{clip.upper()}, component {component} \u00d7{amount:g}",
-            f"Clip {clip.upper()} with its own component {component} scaled by {amount:g}")
-
-
-def _report_text(report: dict) -> str:
-    """The quality report's key measures, one short line each (rich text)."""
-    lines = []
-    posture = report.get("posture")
-    if posture:
-        lines.append(f"Posture to style: {posture['base_to_style']:.1f} \u2192 {posture['result_to_style']:.1f}"
-                     f" ({100 * (1 - posture['ratio']):.0f} % closer)")
-    skate = report.get("foot_skating")
-    if skate:
-        lines.append(f"Foot skating: {skate['result']:.1f} (base {skate['base']:.1f}) units/s")
-    bones = report.get("bone_length")
-    if bones:
-        lines.append(f"Bone lengths: within {100 * bones['max_relative_error']:.2g} %")
-    jerk = report.get("jerk")
-    if jerk:
-        lines.append(f"Jerk: {jerk['ratio']:.2f}\u00d7 the base's")
-    lines += [f"<i>{n}</i>" for n in report.get("notes", [])]
-    return "<br>".join(lines)

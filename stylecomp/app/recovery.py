@@ -20,11 +20,12 @@ on; the hook tells the user and autosaves at once, in case the next one is fatal
 from __future__ import annotations
 
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from PySide6.QtCore import QObject, Qt, QTimer
-from PySide6.QtWidgets import QMessageBox, QPushButton
+from PySide6.QtWidgets import QMessageBox, QPushButton, QWidget
 
 from stylecomp.session.autosave import AutosaveStore, Recovery, RecoveryChoice
 from stylecomp.core.errors import StylecompError
@@ -39,20 +40,41 @@ _EDIT_EVENTS = ("history", "modified", "project")
 
 
 class Autosaver(QObject):
-    """Keeps a window's unsaved work in its :class:`AutosaveStore` and offers dead editors' work.
+    """Keeps a session's unsaved work in its :class:`AutosaveStore` and offers dead editors' work.
+
+    It knows nothing of the window: what it needs from the editor comes as callbacks
+    (:meth:`for_window` wires a :class:`~stylecomp.app.main_window.MainWindow`).
 
     Parameters
     ----------
-    window : MainWindow
-        The editor whose session is kept; its :meth:`~MainWindow.guard` reports errors.
     store : AutosaveStore
         This editor's autosave file.
+    session : EditSession
+        The session whose unsaved work is kept and into which a recovery is restored.
+    parent : QWidget, optional
+        The window the recovery prompt belongs to.
+    show_error : callable(str)
+        Tells the user of a failure (a box that does not block).
+    notify : callable(str)
+        Says something worth knowing without a box (the status bar).
+    may_replace : callable() -> bool
+        Asked before a recovery replaces the session: offers to save edits made meanwhile;
+        False to keep them (the recovery is then not restored).
+    guard : callable(fn, *args)
+        Runs a user action so that a refusal becomes a message (the window's ``guard``).
     """
 
-    def __init__(self, window: MainWindow, store: AutosaveStore) -> None:
-        super().__init__(window)
-        self.window = window
+    def __init__(self, store: AutosaveStore, session, parent: QWidget | None = None, *,
+                 show_error: Callable[[str], None], notify: Callable[[str], None],
+                 may_replace: Callable[[], bool], guard: Callable | None = None) -> None:
+        super().__init__(parent)
+        self.parent_widget = parent
+        self.session = session
         self.store = store
+        self.show_error = show_error
+        self.notify = notify
+        self.may_replace = may_replace
+        self.guard = guard or (lambda fn, *args: fn(*args))
         self.pending = False
         self._failing = False
         self._closed = False
@@ -68,9 +90,20 @@ class Autosaver(QObject):
         self._clock.timeout.connect(self._save_if_pending)
         self._clock.start()
         for name in _EDIT_EVENTS:
-            window.session.events.connect(name, self._edited)
+            session.events.connect(name, self._edited)
+
+    @classmethod
+    def for_window(cls, window: MainWindow, store: AutosaveStore) -> Autosaver:
+        """An autosaver for an editor window's session, reporting through the window."""
+        return cls(store, window.session, window, show_error=window.show_error, notify=window.notify,
+                   may_replace=window.keep_or_discard_changes, guard=window.guard)
 
     # ------------------------------------------------------------------ writing
+    def notify_status(self, message: str) -> None:
+        parent = self.parent_widget
+        if parent is not None and hasattr(parent, "statusBar"):
+            parent.statusBar().showMessage(message, 8000)
+
     def _edited(self, *_args) -> None:
         self.pending = True
         self._delay.start()
@@ -87,7 +120,7 @@ class Autosaver(QObject):
         """
         self.pending = False
         self._delay.stop()
-        session = self.window.session
+        session = self.session
         try:
             if not (session.modified and session.has_clips):
                 self.store.discard()
@@ -96,7 +129,7 @@ class Autosaver(QObject):
         except OSError as exc:
             if not self._failing:
                 self._failing = True
-                self.window.show_error(f"Autosave failed ({exc.strerror or exc}): {self.store.folder}. "
+                self.show_error(f"Autosave failed ({exc.strerror or exc}): {self.store.folder}. "
                                        "Save the session to keep your changes.")
             return None
         self._failing = False
@@ -110,7 +143,7 @@ class Autosaver(QObject):
         self._delay.stop()
         self._clock.stop()
         for name in _EDIT_EVENTS:
-            self.window.session.events.disconnect(name, self._edited)
+            self.session.events.disconnect(name, self._edited)
         for recovery in self.recoveries:
             recovery.release()
         self.recoveries.clear()
@@ -132,7 +165,7 @@ class Autosaver(QObject):
         try:
             self.recoveries = self.store.orphans()
         except OSError as exc:
-            self.window.show_error(f"Cannot look for autosaved work in {self.store.folder}: {exc.strerror or exc}")
+            self.show_error(f"Cannot look for autosaved work in {self.store.folder}: {exc.strerror or exc}")
             return []
         self._prompt()
         return list(self.recoveries)
@@ -143,14 +176,14 @@ class Autosaver(QObject):
             return
         recovery = self.recoveries[0]
         box = QMessageBox(QMessageBox.Icon.Question, "stylecomp: recover unsaved work",
-                          f"stylecomp did not quit cleanly. Restore its {recovery.describe()}?", parent=self.window)
+                          f"stylecomp did not quit cleanly. Restore its {recovery.describe()}?",
+                          parent=self.parent_widget)
         if recovery.restorable:
             box.setInformativeText("Not now keeps it for the next start.")
         else:
             message = f"The autosaved session cannot be restored: {recovery.problem}."
             box.setInformativeText(message + " Not now keeps it for when the file is back.")
-            self.window.errors.append(message)
-            self.window.statusBar().showMessage(message, 15000)
+            self.notify(message)
         self.buttons = {
             "restore": box.addButton("Restore", QMessageBox.ButtonRole.AcceptRole),
             "discard": box.addButton("Discard", QMessageBox.ButtonRole.DestructiveRole),
@@ -168,7 +201,7 @@ class Autosaver(QObject):
 
     def _clicked(self, button) -> None:
         choice = next((c for c, b in self.buttons.items() if b is button), "later")
-        self.window.guard(self.answer, choice)
+        self.guard(self.answer, choice)
 
     def answer(self, choice: RecoveryChoice) -> bool:
         """Act on the prompt's answer for the autosave it shows; True when it was restored.
@@ -196,14 +229,13 @@ class Autosaver(QObject):
         return restored
 
     def _restore(self, recovery: Recovery) -> bool:
-        window = self.window
         kept = f"; the autosave is kept in {recovery.path}"
         if not recovery.restorable:  # before asking to save anything
             raise StylecompError(f"cannot restore the autosaved session: {recovery.problem}{kept}")
-        if not window._keep_or_discard_changes():
+        if not self.may_replace():
             return False
         try:
-            recovery.restore(window.session)
+            recovery.restore(self.session)
         except StylecompError as exc:
             raise StylecompError(f"{exc}{kept}") from None
         # The restored work goes into this editor's own autosave before the dead editor's
@@ -212,7 +244,7 @@ class Autosaver(QObject):
             recovery.release()
         else:
             recovery.discard()
-        window.statusBar().showMessage(f"Restored the {recovery.describe()}", 8000)
+        self.notify_status(f"Restored the {recovery.describe()}")
         return True
 
 

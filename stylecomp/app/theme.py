@@ -24,6 +24,8 @@ QGroupBox {{ font-weight: bold; border: 1px solid #3b3f48; border-radius: 4px; m
 QGroupBox::title {{ subcontrol-origin: margin; left: 8px; padding: 0 3px; color: {_TEXT}; }}
 QFrame#ViewTile {{ background: {css(PALETTE.background)}; border: 1px solid #3b3f48; border-radius: 4px; }}
 QFrame#ViewTile[ticked="true"] {{ border: 2px solid #edc948; }}
+QFrame#ViewTile[dropping="true"] {{ border: 2px dashed {_ACCENT}; background: #2b3442; }}
+QToolButton#Exaggerate {{ color: {_MUTED}; padding: 0 2px; }}
 QLabel#Badge {{ background: #edc948; color: #1c1e23; border-radius: 3px; padding: 0 4px; font-weight: bold; }}
 QLabel#Stats {{ color: {_MUTED}; font-size: 8pt; padding-left: 2px; }}
 QLabel#Note {{ color: {_MUTED}; }}

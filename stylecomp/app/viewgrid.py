@@ -11,11 +11,11 @@ refits (a GL context per tile is expensive to make).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import Literal
+from pathlib import Path
 
 import numpy as np
 from PySide6.QtCore import Qt, Signal
+from PySide6.QtGui import QFont, QFontMetrics
 from PySide6.QtWidgets import (
     QCheckBox,
     QFrame,
@@ -29,25 +29,27 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from stylecomp.render.decor import Decor
 from stylecomp.render.palette import PALETTE, RGB
 
+from .presenter import EXAGGERATIONS, Kind, TileText, Timing, ViewKey
 from .viewport import SkeletonViewport
 
-Kind = Literal["clip", "result", "sum", "component", "merge"]
-Timing = Literal["a", "b", "ab"]
+__all__ = ["Kind", "Timing", "ViewGrid", "ViewKey", "ViewTile", "css", "dropped_paths"]
 
 # Tiles aim at this width:height; the reflow picks the column count that makes them largest.
 TILE_ASPECT = 1.25
 # Below this a tile is too small to read a pose; the grid then shrinks the header instead.
 MIN_TILE = 150
+DROP_SUFFIXES = (".bvh", ".stylecomp")
 
 
-@dataclass(frozen=True)
-class ViewKey:
-    """Identifies a tile: ``ViewKey("component", 2)``, ``ViewKey("merge", (0, 1))``, ..."""
-
-    kind: Kind
-    ident: object = None
+def dropped_paths(mime) -> list[str]:
+    """The BVH and session files of a drag's data (local files only)."""
+    if mime is None or not mime.hasUrls():
+        return []
+    paths = [u.toLocalFile() for u in mime.urls() if u.isLocalFile()]
+    return [p for p in paths if Path(p).suffix.lower() in DROP_SUFFIXES]
 
 
 def css(rgb: RGB) -> str:
@@ -55,30 +57,44 @@ def css(rgb: RGB) -> str:
 
 
 class ViewTile(QFrame):
-    """One viewport with its header. Signals carry the tile's key."""
+    """One viewport with its header. Signals carry the tile's key.
+
+    Files dropped anywhere on the tile (its caption or its 3D picture) are offered through
+    :attr:`files_dropped`, with the tile outlined while they hover; a double-click on the
+    picture asks the grid to maximise the tile (:attr:`maximise_requested`).
+    """
 
     ticked = Signal(object, bool)
     gif_requested = Signal(object)
     remove_requested = Signal(object)
+    files_dropped = Signal(object, list)  # key, paths
+    maximise_requested = Signal(object)
+    exaggeration_chosen = Signal(object, float)
 
     def __init__(self, key: ViewKey, parent: QWidget | None = None) -> None:
         super().__init__(parent)
         self.key = key
         self.timing: Timing = "ab"
         self.colour: RGB = PALETTE.sum
+        self._text: TileText | None = None
         self.setObjectName("ViewTile")
         self.setFrameShape(QFrame.Shape.StyledPanel)
         self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Ignored)
+        self.setAcceptDrops(True)
         self._build()
 
     def _build(self) -> None:
         self.view = SkeletonViewport(self)
         self.view.setMinimumSize(60, 60)
+        self.view.double_click_fits = False
+        self.view.double_clicked.connect(lambda: self.maximise_requested.emit(self.key))
+        self.view.drag_hover.connect(self._set_drop_highlight)
+        self.view.files_dropped.connect(lambda paths: self.files_dropped.emit(self.key, paths))
         layout = QVBoxLayout(self)
         layout.setContentsMargins(3, 3, 3, 3)
         layout.setSpacing(2)
         header = QHBoxLayout()
-        header.setSpacing(6)
+        header.setSpacing(4)
         self.check = QCheckBox(self)
         self.check.setToolTip("Tick to transfer this component (its style) between the clips")
         self.check.toggled.connect(lambda on: self.ticked.emit(self.key, on))
@@ -87,13 +103,25 @@ class ViewTile(QFrame):
         self.title = QLabel(self)
         self.title.setTextFormat(Qt.TextFormat.RichText)
         self.title.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
-        self.title.setMinimumWidth(40)
+        self.title.setMinimumWidth(24)
         header.addWidget(self.title, 1)
         self.badge = QLabel("\u2605 style", self)
         self.badge.setObjectName("Badge")
         self.badge.setToolTip("Suggested style component: it separates the two clips most clearly")
         self.badge.hide()
         header.addWidget(self.badge)
+        self.exaggerate = QToolButton(self)
+        self.exaggerate.setObjectName("Exaggerate")
+        self.exaggerate.setAutoRaise(True)
+        self.exaggerate.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
+        self.exaggerate.setToolTip("Exaggerate the component over the mean pose (x1 is the component as fitted)")
+        menu = QMenu(self.exaggerate)
+        for factor in EXAGGERATIONS:
+            menu.addAction(f"exaggerate \u00d7{factor:g}", lambda f=factor: self.exaggeration_chosen.emit(self.key, f))
+        self.exaggerate.setMenu(menu)
+        self.exaggerate.setVisible(self.key.kind in ("component", "merge"))
+        self.set_exaggeration(1.0)
+        header.addWidget(self.exaggerate)
         self.half = QLabel(self)
         self.half.setObjectName("Half")
         self._half_shown: str | None = None
@@ -103,7 +131,7 @@ class ViewTile(QFrame):
         self.menu_button = QToolButton(self)
         self.menu_button.setText("\u22ef")
         self.menu_button.setAutoRaise(True)
-        self.menu_button.setToolTip("View options: fit, follow, export a GIF or MP4 preview")
+        self.menu_button.setToolTip("View options: fit, follow, maximise, export a GIF or MP4 preview")
         self.menu_button.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
         self.menu_button.setMenu(self._menu())
         header.addWidget(self.menu_button)
@@ -120,41 +148,84 @@ class ViewTile(QFrame):
 
     def _menu(self) -> QMenu:
         menu = QMenu(self)
-        menu.addAction("Fit view", lambda: self.view.fit()).setToolTip("Frame the whole clip")
+        menu.addAction("Fit view", lambda: self.view.fit()).setToolTip("Frame the whole clip (F frames every view)")
         self.follow_action = menu.addAction("Follow the character")
         self.follow_action.setCheckable(True)
         self.follow_action.toggled.connect(self.view.set_follow)
+        menu.addAction("Maximise / restore (double-click)", lambda: self.maximise_requested.emit(self.key))
         menu.addAction("Export preview (GIF, MP4)\u2026", lambda: self.gif_requested.emit(self.key))
         if self.key.kind == "merge":
             menu.addAction("Remove this merge", lambda: self.remove_requested.emit(self.key))
         return menu
 
     # ------------------------------------------------------------------ content
+    def set_text(self, text: TileText) -> None:
+        """Title, colour, caption, badge and tips from the presenter."""
+        self.colour = text.colour
+        self.timing = text.timing
+        if text != self._text:
+            self._text = text
+            self.setToolTip(text.tip)
+            self.title.setToolTip(text.tip)
+            self.badge.setVisible(text.suggested)
+            self._fit_title()
+        self.set_stats(text.stats, text.stats_tip)
+
     def set_title(self, text: str, colour: RGB, tip: str) -> None:
-        self.colour = colour
-        self.title.setText(f"<span style='color:{css(colour)}'>\u25cf</span> <b>{text}</b>")
-        self.setToolTip(tip)
-        self.title.setToolTip(tip)
+        self.set_text(TileText(text, text, colour, tip, self.stats.text(), self.stats.toolTip(),
+                               self.badge.isVisibleTo(self), self.timing))
+
+    def _fit_title(self) -> None:
+        """The longest title and badge that fit the header: never "Compone \u2605 style"."""
+        text = self._text
+        if text is None:
+            return
+        bold = QFont(self.title.font())
+        bold.setBold(True)
+        metrics = QFontMetrics(bold)
+        others = sum(w.sizeHint().width() + 4 for w in (self.check, self.exaggerate, self.half, self.menu_button)
+                     if w.isVisibleTo(self))
+        room = self.width() - 10 - others
+        dot = metrics.horizontalAdvance("\u25cf ")
+        for title, badge in ((text.title, "\u2605 style"), (text.title, "\u2605"), (text.short_title, "\u2605")):
+            need = dot + metrics.horizontalAdvance(title) + (metrics.horizontalAdvance(badge) + 14 if text.suggested else 0)
+            if need <= room:
+                break
+        self.badge.setText(badge)
+        self.title.setText(f"<span style='color:{css(text.colour)}'>\u25cf</span> <b>{title}</b>")
+
+    def resizeEvent(self, event) -> None:  # noqa: N802 - Qt override
+        super().resizeEvent(event)
+        self._fit_title()
 
     def set_stats(self, text: str, tip: str = "") -> None:
         if text != self.stats.text():
             self.stats.setText(text)
         self.stats.setToolTip(tip)
 
+    def set_exaggeration(self, factor: float) -> None:
+        self.exaggerate.setText(f"\u00d7{factor:g}")
+
     def set_checked(self, on: bool) -> None:
         """Show the model's tick without echoing it back."""
         self.check.blockSignals(True)
         self.check.setChecked(on)
         self.check.blockSignals(False)
-        self.setProperty("ticked", on)
-        self.style().unpolish(self)
-        self.style().polish(self)
+        self._restyle("ticked", on)
 
     def set_suggested(self, on: bool) -> None:
         self.badge.setVisible(on)
 
-    def set_points(self, points: np.ndarray, parents: np.ndarray, follow: bool, fit: bool) -> None:
+    def _restyle(self, name: str, on: bool) -> None:
+        if bool(self.property(name)) != on:
+            self.setProperty(name, on)
+            self.style().unpolish(self)
+            self.style().polish(self)
+
+    def set_points(self, points: np.ndarray, parents: np.ndarray, follow: bool, fit: bool,
+                   decor: Decor | None = None) -> None:
         self.view.set_skeleton(parents)
+        self.view.set_decor(decor)
         self.view.set_clip(points, self.colour)
         self.follow_action.blockSignals(True)
         self.follow_action.setChecked(follow)
@@ -170,6 +241,29 @@ class ViewTile(QFrame):
             colour = PALETTE.a if half == "a" else PALETTE.b
             self.half.setText(f"<span style='color:{css(colour)}'>\u25b6 {half.upper()}</span>")
 
+    # ------------------------------------------------------------------ drops
+    @property
+    def drop_highlighted(self) -> bool:
+        return bool(self.property("dropping"))
+
+    def _set_drop_highlight(self, on: bool) -> None:
+        self._restyle("dropping", on)
+
+    def dragEnterEvent(self, event) -> None:  # noqa: N802 - Qt override
+        if dropped_paths(event.mimeData()):
+            event.acceptProposedAction()
+            self._set_drop_highlight(True)
+
+    def dragLeaveEvent(self, event) -> None:  # noqa: N802 - Qt override
+        self._set_drop_highlight(False)
+
+    def dropEvent(self, event) -> None:  # noqa: N802 - Qt override
+        self._set_drop_highlight(False)
+        paths = dropped_paths(event.mimeData())
+        if paths:
+            event.acceptProposedAction()
+            self.files_dropped.emit(self.key, paths)
+
 
 class ViewGrid(QWidget):
     """Tiles in a grid that reflows to the space it has."""
@@ -182,6 +276,7 @@ class ViewGrid(QWidget):
         self.tiles: dict[ViewKey, ViewTile] = {}
         self._order: list[ViewKey] = []
         self._columns = 0
+        self.maximised: ViewKey | None = None
 
     def sync(self, keys: list[ViewKey]) -> tuple[list[ViewTile], list[ViewKey]]:
         """Show exactly ``keys`` in this order; returns (new tiles, removed keys)."""
@@ -197,6 +292,8 @@ class ViewGrid(QWidget):
             tile.hide()
             tile.deleteLater()
         self.tiles = {key: self.tiles[key] for key in keys}  # in display order
+        if self.maximised is not None and self.maximised not in self.tiles:
+            self.maximised = None
         if keys != self._order or new or removed:
             self._order = list(keys)
             self._columns = 0
@@ -216,7 +313,28 @@ class ViewGrid(QWidget):
                 best, best_size = cols, size
         return best
 
+    def toggle_maximise(self, key: ViewKey) -> None:
+        """Show ``key``'s tile alone over the whole grid, or (again) every tile as before."""
+        self.maximised = None if self.maximised == key or key not in self.tiles else key
+        self._columns = 0
+        self._reflow()
+
     def _reflow(self) -> None:
+        if self.maximised is not None:
+            if self._columns == -1:
+                return
+            self._columns = -1
+            for key, tile in self.tiles.items():
+                self._layout.removeWidget(tile)
+                tile.setVisible(key == self.maximised)
+            for i in range(self._layout.columnCount()):
+                self._layout.setColumnStretch(i, 0)
+            for i in range(self._layout.rowCount()):
+                self._layout.setRowStretch(i, 0)
+            self._layout.addWidget(self.tiles[self.maximised], 0, 0)
+            self._layout.setColumnStretch(0, 1)
+            self._layout.setRowStretch(0, 1)
+            return
         n = len(self._order)
         cols = self.best_columns(n, max(self.width(), 1), max(self.height(), 1))
         if cols == self._columns:

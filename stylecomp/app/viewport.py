@@ -70,6 +70,7 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 
 from stylecomp.render import OrbitCamera, SkeletonRenderer, release_programs
 from stylecomp.render.camera import UpAxis
+from stylecomp.render.decor import Decor
 from stylecomp.render.framing import fit_clip, floor_height
 from stylecomp.render.geometry import analyse
 from stylecomp.render.palette import PALETTE, RGB
@@ -308,14 +309,6 @@ class _Surface(QWindow):
         if view is not None and self.isExposed():
             view.update()
 
-    def event(self, event) -> bool:
-        # A resize changes the pixels drawn; Qt's expose for it may come later or not at all.
-        if event.type() == QEvent.Type.Resize:
-            view = self._view()
-            if view is not None:
-                view.update()
-        return super().event(event)
-
     def mousePressEvent(self, event: QMouseEvent) -> None:  # noqa: N802 - Qt override
         self._forward("mousePressEvent", event)
 
@@ -327,6 +320,22 @@ class _Surface(QWindow):
 
     def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:  # noqa: N802 - Qt override
         self._forward("mouseDoubleClickEvent", event)
+
+    def event(self, event) -> bool:
+        # Drags over the picture reach this native window, not the widgets around it: they go
+        # to the viewport. A resize changes the pixels drawn; Qt's expose for it may come
+        # later or not at all.
+        kind = event.type()
+        if kind in (QEvent.Type.DragEnter, QEvent.Type.DragMove, QEvent.Type.DragLeave, QEvent.Type.Drop):
+            view = self._view()
+            if view is not None:
+                view._surface_drag(event)
+                return True
+        if kind == QEvent.Type.Resize:
+            view = self._view()
+            if view is not None:
+                view.update()
+        return QWindow.event(self, event)
 
     def wheelEvent(self, event: QWheelEvent) -> None:  # noqa: N802 - Qt override
         self._forward("wheelEvent", event)
@@ -354,6 +363,18 @@ class SkeletonViewport(QWidget):
     frameSwapped = Signal()  # noqa: N815 - the name QOpenGLWidget and QOpenGLWindow use
     """Emitted after each repaint reached the view's window."""
 
+    double_clicked = Signal()
+    """A double-click on the picture (it also fits the view while :attr:`double_click_fits`)."""
+
+    camera_moved = Signal(float, float, float)
+    """The user orbited or zoomed: (degrees of yaw, degrees of pitch, zoom factor)."""
+
+    drag_hover = Signal(bool)
+    """Files that can be dropped are over the picture (True) or left it (False)."""
+
+    files_dropped = Signal(list)
+    """BVH or session files were dropped on the picture (their paths)."""
+
     required_gl: tuple[int, int] = REQUIRED_GL
 
     def __init__(self, parent: QWidget | None = None, title: str = "", up: UpAxis = "y") -> None:
@@ -371,12 +392,18 @@ class SkeletonViewport(QWidget):
         self._ghost_colour: RGB = PALETTE.ghost
         self._frame = 0
         self._pose: tuple[int, np.ndarray] | None = None
+        self._decor: Decor | None = None
+        self._shown: np.ndarray | None = None  # the clip with the decorations' points
+        self._ghost_shown: np.ndarray | None = None
+        self._floor = 0.0
+        self._size = 1.0
         self._track = 0
         self._clip_dirty = self._ghost_dirty = True
         self._label_dirty = True
         self._fitted = False
         self._untouched = True  # no orbit, pan or zoom since the last fit
         self._drag: tuple[Qt.MouseButton, QPointF] | None = None
+        self.double_click_fits = True
         self._build()
         self.setMinimumSize(40, 40)
         painter().register(self)
@@ -478,6 +505,18 @@ class SkeletonViewport(QWidget):
         self._ghost_dirty = True
         self.update()
 
+    def set_decor(self, decor: Decor | None) -> None:
+        """Tints, joint scales, a facing cue and foot pins for the clip (None: plain).
+
+        Its ``points`` must match the clip's; the decorations apply to the ghost too (its
+        pins stay folded).
+        """
+        if decor is self._decor:
+            return
+        self._decor = decor
+        self._clip_dirty = self._ghost_dirty = True
+        self.update()
+
     def set_frame(self, frame: int) -> None:
         """Show frame ``frame`` (clamped to the clip): stores it and schedules a repaint.
 
@@ -572,13 +611,16 @@ class SkeletonViewport(QWidget):
         if self._label_dirty:
             self.renderer.set_label(self._title_image(self.devicePixelRatioF()) if self._title else None)
             self._label_dirty = False
-        if self._clip is not None and "clip" in self.renderer.keys():
+        if self._shown is not None and "clip" in self.renderer.keys():
             i = self._clamped(self._frame)
-            pose = self._pose[1] if self._pose is not None and self._pose[0] == i else self._clip[i]
+            if self._pose is not None and self._pose[0] == i:
+                pose = self._decorated(self._pose[1][None], [i])[0]
+            else:
+                pose = self._shown[i]
             self.renderer.set_points("clip", pose)
             self.camera.track(pose[self._track])
-            if self._ghost is not None and "ghost" in self.renderer.keys():
-                self.renderer.set_points("ghost", self._ghost[min(i, len(self._ghost) - 1)])
+            if self._ghost_shown is not None and "ghost" in self.renderer.keys():
+                self.renderer.set_points("ghost", self._ghost_shown[min(i, len(self._ghost_shown) - 1)])
         self.renderer.draw(self.camera, size, framebuffer)
 
     def _push_scene(self) -> None:
@@ -589,19 +631,38 @@ class SkeletonViewport(QWidget):
         clip, parents = self._clip, self._parents
         if clip is None or parents is None or len(parents) != clip.shape[1]:
             r.clear()
+            self._shown = self._ghost_shown = None
             self._clip_dirty = self._ghost_dirty = False
             return
+        decor = self._decor if self._decor is not None and self._decor.points == clip.shape[1] else None
+        shown_parents = parents if decor is None else decor.parents(parents)
         if self._clip_dirty or "clip" not in r.keys():
-            r.set_floor(height=floor_height(clip, self.camera.up))
-            self._track = analyse(clip, parents).track
-            r.set_skeleton("clip", clip[self._clamped(self._frame)], parents, self._colour, clip=clip)
+            self._floor = floor_height(clip, self.camera.up)
+            r.set_floor(height=self._floor)
+            self._size = analyse(clip, parents).size
+            self._shown = self._decorated(clip)
+            self._track = analyse(self._shown, shown_parents).track
+            tints = None if decor is None else decor.tints_for(self._colour)
+            scales = None if decor is None else decor.scales()
+            r.set_skeleton("clip", self._shown[self._clamped(self._frame)], shown_parents, self._colour,
+                           clip=self._shown, tints=tints, joint_scales=scales)
+            self._ghost_dirty = True  # its decorations follow the clip's
         if self._ghost_dirty or (self._ghost is not None and "ghost" not in r.keys()):
             ghost = self._ghost
             if ghost is not None and ghost.shape[1:] == clip.shape[1:]:
-                r.set_skeleton("ghost", ghost[0], parents, self._ghost_colour, ghost=True, clip=ghost)
+                self._ghost_shown = self._decorated(ghost, pins=False)
+                r.set_skeleton("ghost", self._ghost_shown[0], shown_parents, self._ghost_colour, ghost=True,
+                               clip=self._ghost_shown)
             else:
+                self._ghost_shown = None
                 r.remove("ghost")
         self._clip_dirty = self._ghost_dirty = False
+
+    def _decorated(self, poses: np.ndarray, frames=None, pins: bool = True) -> np.ndarray:
+        decor = self._decor
+        if decor is None or decor.points != poses.shape[1] or not decor.extra:
+            return poses
+        return decor.apply(poses, frames, floor=self._floor, size=self._size, pins=pins)
 
     def _title_image(self, ratio: float) -> np.ndarray:
         """The title rasterised by Qt (the system font, HiDPI aware) as RGBA (h, w, 4)."""
@@ -685,7 +746,9 @@ class SkeletonViewport(QWidget):
         self._drag = (button, event.position())
         self._untouched = False
         if button == Qt.MouseButton.LeftButton:
-            self.camera.orbit(-ORBIT_PER_PIXEL * delta.x(), ORBIT_PER_PIXEL * delta.y())
+            d_yaw, d_pitch = -ORBIT_PER_PIXEL * delta.x(), ORBIT_PER_PIXEL * delta.y()
+            self.camera.orbit(d_yaw, d_pitch)
+            self.camera_moved.emit(d_yaw, d_pitch, 1.0)
         elif button in (Qt.MouseButton.RightButton, Qt.MouseButton.MiddleButton):
             h = max(self.height(), 1)
             self.camera.pan(delta.x() / h, delta.y() / h)
@@ -697,7 +760,9 @@ class SkeletonViewport(QWidget):
         event.accept()
 
     def mouseDoubleClickEvent(self, event: QMouseEvent) -> None:  # noqa: N802 - Qt override
-        self.fit()
+        if self.double_click_fits:
+            self.fit()
+        self.double_clicked.emit()
         event.accept()
 
     def wheelEvent(self, event: QWheelEvent) -> None:  # noqa: N802 - Qt override
@@ -705,8 +770,38 @@ class SkeletonViewport(QWidget):
         if notches:
             self._untouched = False
             self.camera.zoom(ZOOM_PER_NOTCH**notches)
+            self.camera_moved.emit(0.0, 0.0, ZOOM_PER_NOTCH**notches)
             self.update()
         event.accept()
+
+    def follow_camera(self, d_yaw: float, d_pitch: float, zoom: float) -> None:
+        """Turn and zoom the camera as another (linked) viewport's was: its own target and
+        distance stay its own, only the change is copied."""
+        if d_yaw or d_pitch:
+            self.camera.orbit(d_yaw, d_pitch)
+        if zoom != 1.0:
+            self.camera.zoom(zoom)
+        self._untouched = False
+        self.update()
+
+    def _surface_drag(self, event) -> None:
+        """A drag over the picture (from the native window): highlight, then offer the files."""
+        from .viewgrid import dropped_paths
+
+        kind = event.type()
+        if kind == QEvent.Type.DragLeave:
+            self.drag_hover.emit(False)
+            return
+        paths = dropped_paths(event.mimeData())
+        if not paths:
+            event.ignore()
+            return
+        event.acceptProposedAction()
+        if kind == QEvent.Type.Drop:
+            self.drag_hover.emit(False)
+            self.files_dropped.emit(paths)
+        else:
+            self.drag_hover.emit(True)
 
 
 def grab_with_views(widget: QWidget) -> QPixmap:

@@ -1,0 +1,429 @@
+"""What each viewport shows, decided without Qt: the editor's presenter.
+
+:class:`ViewPresenter` reads an :class:`~stylecomp.session.EditSession` and answers, for every
+tile of the grid (a :class:`ViewKey`), which points to draw, on which skeleton, with what
+ghost, tints and decorations, under which title and caption, and when the tile must be
+framed again. The window (:mod:`stylecomp.app.main_window`) only moves those answers into
+widgets, so all of it is tested without a display (``tests/test_app_presenter.py``).
+
+Components an animator can read
+-------------------------------
+A component tile plays the component *over the mean pose*: ``E{x} + N PA u_i e_i``, with the
+mean pose itself as a still ghost and ``N`` the tile's exaggeration (x1, x2, ...). Each
+joint is tinted and sized by how far the component moves it (root-mean-square distance from
+the mean pose over the joined clip), and the caption names the body parts it moves most and
+whether it is a *posture* (it tells the clips apart: the style) or a *swing* (it moves the
+same way in both clips). Every tile draws left and right sides in different tints and a nose
+in front of the head; result tiles with the feet kept show a pin under each planted foot.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from stylecomp.core.kinematics import point_parents, world_positions
+from stylecomp.render.decor import Decor
+from stylecomp.render.palette import PALETTE, RGB
+from stylecomp.session import TRANSFERS, EditSession
+
+from .anatomy import Anatomy
+
+Kind = Literal["clip", "result", "sum", "component", "merge"]
+Timing = Literal["a", "b", "ab"]
+
+TRANSFER_TITLES = {
+    "a_gets_b": ("A with B's style", "Clip A's motion and timing with the ticked components of clip B"),
+    "b_gets_a": ("B with A's style", "Clip B's motion and timing with the ticked components of clip A"),
+}
+EXAGGERATIONS = (1.0, 2.0, 3.0, 5.0)
+# Separation (0 to 1) from which a component is called a posture: it tells the clips apart.
+POSTURE_SEPARATION = 0.5
+
+
+@dataclass(frozen=True)
+class ViewKey:
+    """Identifies a tile: ``ViewKey("component", 2)``, ``ViewKey("merge", (0, 1))``, ..."""
+
+    kind: Kind
+    ident: object = None
+
+
+@dataclass(frozen=True)
+class TileText:
+    """A tile's words: title (and a short one for narrow tiles), colour, caption, tips."""
+
+    title: str
+    short_title: str
+    colour: RGB
+    tip: str
+    stats: str = ""
+    stats_tip: str = ""
+    suggested: bool = False
+    timing: Timing = "ab"
+
+
+# ---------------------------------------------------------------------------- colours
+def component_colour(index: int) -> RGB:
+    """Component ``index``'s colour (:meth:`Palette.component`): the palette's ten are distinct
+    from each other and from clip A, clip B, the result, the merge and the sum
+    (tests/test_app_presenter.py measures it), so ten components never share one."""
+    return PALETTE.component(index)
+
+
+def side_tints(colour: RGB, sides: list[str]) -> np.ndarray:
+    """Left lighter, right darker, the middle as it is: (P, 3)."""
+    c = np.asarray(colour, dtype=np.float32)
+    left = c + (1.0 - c) * 0.3
+    right = c * 0.72
+    return np.array([left if s == "left" else right if s == "right" else c for s in sides], dtype=np.float32)
+
+
+def movement_tints(colour: RGB, sides: list[str], movement: np.ndarray) -> np.ndarray:
+    """Side tints, dimmed where the component barely moves a joint and glowing where it does."""
+    base = side_tints(colour, sides)
+    m = np.clip(np.asarray(movement, dtype=np.float32), 0.0, 1.0)[:, None]
+    dim = base * (0.55 + 0.45 * m)
+    return dim + (1.0 - dim) * (0.6 * m**2)
+
+
+# ---------------------------------------------------------------------------- words
+def result_title(name: str, amount: float) -> tuple[str, str]:
+    """A result tile's title and tooltip."""
+    if name in TRANSFER_TITLES:
+        return TRANSFER_TITLES[name]
+    _, clip, index = name.split("_")
+    component = int(index) + 1
+    return (f"{clip.upper()}, component {component} \u00d7{amount:g}",
+            f"Clip {clip.upper()} with its own component {component} scaled by {amount:g}")
+
+
+def export_label(session: EditSession, name: str) -> str:
+    """A result as a person would name its file: "walk with sneak's style", "walk, component 2 x3"."""
+    stems = {c: Path(p).stem for c, p in (("a", session.state.path_a), ("b", session.state.path_b)) if p}
+    if name in TRANSFERS:
+        base, style = ("a", "b") if name == "a_gets_b" else ("b", "a")
+        return f"{stems.get(base, base.upper())} with {stems.get(style, style.upper())}'s style"
+    _, clip, index = name.split("_")
+    return f"{stems.get(clip, clip.upper())}, component {int(index) + 1} x{session.result_amount(name):g}"
+
+
+def report_html(report: dict | None) -> str:
+    """The quality report in an animator's words, one short line each (rich text).
+
+    Warnings (a ``"warnings"`` list, when the engine gives one) come first, highlighted; a
+    worst-joint entry (``"worst_joint"``/``"worst_joint_bend"``, or a ``"bends"``-like dict
+    with ``"joint"`` and ``"degrees"``) says which joint bends furthest past the inputs.
+    """
+    if not report:
+        return ""
+    lines = [f"<span style='color:#ffb454'>\u26a0 {w}</span>" for w in report.get("warnings") or []]
+    posture = report.get("posture")
+    if posture and posture.get("ratio") is not None:
+        ratio = float(posture["ratio"])
+        closer = 100.0 * (1.0 - ratio)
+        style = "the style clip's"
+        if closer >= 0.5:
+            lines.append(f"Posture {closer:.0f} % closer to {style}")
+        elif closer <= -0.5:
+            lines.append(f"Posture {-closer:.0f} % further from {style} (amount below 0?)")
+        else:
+            lines.append(f"Posture as far from {style} as the base's")
+    skate = report.get("foot_skating")
+    if skate and skate.get("base") is not None:
+        base, result = float(skate["base"]), float(skate["result"])
+        if result <= base * 1.1 + 1e-9:
+            lines.append("Planted feet slide no more than in the base")
+        else:
+            lines.append(f"Planted feet slide {result / max(base, 1e-9):.1f}\u00d7 as much as in the base")
+    bones = report.get("bone_length")
+    if bones and bones.get("max_relative_error") is not None:
+        err = 100 * float(bones["max_relative_error"])
+        lines.append("Bone lengths kept exactly" if err < 0.01 else f"Bone lengths change by up to {err:.2g} %")
+    jerk = report.get("jerk")
+    if jerk and jerk.get("ratio") is not None:
+        r = float(jerk["ratio"])
+        smooth = "as smooth as" if r < 1.15 else f"{r:.1f}\u00d7 as jittery as"
+        lines.append(f"Motion {smooth} the base")
+    worst = _worst_joint(report)
+    if worst:
+        lines.append(worst)
+    lines += [f"<i>{n}</i>" for n in report.get("notes", [])]
+    return "<br>".join(lines)
+
+
+def _worst_joint(report: dict) -> str:
+    joint = report.get("worst_joint")
+    bend, inputs = report.get("worst_joint_bend"), report.get("worst_joint_inputs")
+    if joint is None:
+        for key in ("bends", "joint_bends", "worst_bend", "joint_bend"):
+            entry = report.get(key)
+            if isinstance(entry, dict) and entry.get("joint"):
+                joint, bend, inputs = entry["joint"], entry.get("bend"), entry.get("inputs_largest")
+                if bend is None and entry.get("degrees") is not None:
+                    return f"Worst joint: {joint}, {float(entry['degrees']):+.0f}\u00b0 past the clips' largest bend"
+                break
+    if not joint:
+        return ""
+    if bend is None:
+        return f"Worst joint: {joint}"
+    text = f"Worst joint: {joint} bends {float(bend):.0f}\u00b0"
+    if inputs is not None:
+        text += f" (the clips at most {float(inputs):.0f}\u00b0)"
+    return text
+
+
+# ---------------------------------------------------------------------------- presenter
+class ViewPresenter:
+    """Decides what every tile shows; the window applies it. No Qt.
+
+    Parameters
+    ----------
+    session : EditSession
+    """
+
+    def __init__(self, session: EditSession) -> None:
+        self.session = session
+        self.exaggeration: dict[ViewKey, float] = {}
+        self._points: dict[str, tuple] = {}
+        self._anatomy: dict[int, Anatomy] = {}
+        self._movement: dict[tuple, np.ndarray] = {}
+        self._mean: tuple | None = None
+
+    # ------------------------------------------------------------------ which tiles
+    def keys(self) -> list[ViewKey]:
+        """The tiles, in order: clips, results, the sum, every component, every merge."""
+        s = self.session
+        keys = [ViewKey("clip", c) for c in ("a", "b") if s.motion(c) is not None]
+        d = s.decomposition
+        if d is None:
+            return keys
+        keys += [ViewKey("result", n) for n in s.result_names()]
+        keys.append(ViewKey("sum"))
+        keys += [ViewKey("component", i) for i in range(d.n_components_)]
+        if not s.fit_pending:
+            keys += [ViewKey("merge", m) for m in s.state.merges]
+        return keys
+
+    # ------------------------------------------------------------------ tokens
+    def content_token(self, key: ViewKey) -> object:
+        """What a tile shows; a tile is reloaded only when this changes."""
+        s = self.session
+        if key.kind == "clip":  # the clip as decomposed: the same object across refits
+            return id(s.base_motion(key.ident))
+        return (id(s.decomposition), self.exaggeration.get(key, 1.0))
+
+    def frame_token(self, key: ViewKey) -> object:
+        """What the tile's framing depends on: when it changes, the camera frames the tile again.
+
+        The clips it is made of (new clips of another size: a speck or giant feet otherwise)
+        and the exaggeration; not a refit of the same clips or a new amount, which keep the
+        camera where the user put it.
+        """
+        s = self.session
+        try:
+            clips = (id(s.base_motion("a")), id(s.base_motion("b")))
+        except Exception:  # noqa: BLE001 - no clips: nothing to frame
+            clips = None
+        if key.kind == "clip":
+            return id(s.base_motion(key.ident))
+        if key.kind == "result":
+            return (clips, s.result_timing(key.ident))
+        return (clips, self.exaggeration.get(key, 1.0))
+
+    # ------------------------------------------------------------------ words
+    def text(self, key: ViewKey) -> TileText:
+        s, d = self.session, self.session.decomposition
+        if key.kind == "clip":
+            motion = s.base_motion(key.ident)
+            path = Path(s.state.path_a if key.ident == "a" else s.state.path_b)
+            colour = PALETTE.a if key.ident == "a" else PALETTE.b
+            return TileText(
+                f"{key.ident.upper()} \u00b7 {path.stem}", key.ident.upper(), colour,
+                f"Clip {key.ident.upper()}: {path}. Drop a BVH file here to replace it.",
+                f"{motion.num_frames} frames \u00b7 {motion.fps:.4g} fps \u00b7 {motion.duration:.1f} s \u00b7 {path.name}",
+                timing=key.ident)
+        if key.kind == "result":
+            amount = s.result_amount(key.ident)
+            title, tip = result_title(key.ident, amount)
+            timing = s.result_timing(key.ident)
+            live = s.live(key.ident) if not s.fit_pending else None
+            label = "amount" if key.ident in TRANSFERS else "factor"
+            stats = (f"{label} {amount:.2f} \u00b7 clip {timing.upper()}'s timing and path" if live is not None
+                     else "unchanged: tick a style component")
+            short = "A+B" if key.ident == "a_gets_b" else "B+A" if key.ident == "b_gets_a" else title.split(",")[0]
+            return TileText(title, short, PALETTE.result, tip + ". Export it with File > Export.", stats,
+                            "The ghost is the base clip; yellow pins mark feet held in place", timing=timing)
+        if key.kind == "sum":
+            return TileText("\u03a3 all components", "\u03a3", PALETTE.sum,
+                            "The sum of every component: the decomposition's approximation of the joined clip",
+                            f"explains {100 * d.explained_variance_:.1f} % of the motion \u00b7 A then B")
+        if key.kind == "component":
+            i = key.ident
+            n = self.exaggeration.get(key, 1.0)
+            caption = self.caption([i])
+            return TileText(
+                f"Component {i + 1}", f"{i + 1}", component_colour(i),
+                f"Component {i + 1} over the mean pose (the ghost), clip A then clip B. Joints glow where it"
+                f" bends the body most. {caption[0].upper() + caption[1:]}.",
+                f"{caption} \u00b7 {100 * d.variance_share_[i]:.0f} %" + (f" \u00b7 \u00d7{n:g}" if n != 1 else ""),
+                f"Moves mostly these body parts; {'posture: it tells the clips apart' if self.is_posture([i]) else 'swing: it moves alike in both clips'}."
+                f" {100 * d.variance_share_[i]:.1f} % of the motion, separation {d.separation_[i]:.2f} (0 to 1).",
+                suggested=i in d.suggested_)
+        names = "+".join(str(i + 1) for i in key.ident)
+        share = sum(d.variance_share_[i] for i in key.ident)
+        return TileText(f"Merge {names}", names, PALETTE.merged, f"Components {names} together, over the mean pose",
+                        f"{self.caption(list(key.ident))} \u00b7 {100 * share:.0f} %")
+
+    def is_posture(self, components: list[int]) -> bool:
+        d = self.session.decomposition
+        return max(float(d.separation_[i]) for i in components) >= POSTURE_SEPARATION
+
+    def caption(self, components: list[int]) -> str:
+        """"mostly spine and head; posture": what a component (or a merge) moves, in words."""
+        movement = self.movement(components, normalised=False)
+        parts = self.anatomy().describe(movement)
+        return f"mostly {parts}; {'posture' if self.is_posture(components) else 'swing'}"
+
+    # ------------------------------------------------------------------ content
+    def anatomy(self, clip: str = "a") -> Anatomy:
+        skeleton = self.session.base_motion(clip).skeleton
+        cached = self._anatomy.get(id(skeleton))
+        if cached is None:
+            cached = self._anatomy[id(skeleton)] = Anatomy.of(skeleton)
+        return cached
+
+    def parents(self, key: ViewKey) -> np.ndarray:
+        """Parents of the points a tile draws: its clip's skeleton (A's for the joined views)."""
+        return point_parents(self.session.base_motion(self.skeleton_clip(key)).skeleton)
+
+    def skeleton_clip(self, key: ViewKey) -> str:
+        s = self.session
+        if key.kind == "clip":
+            return key.ident
+        if key.kind == "result":
+            return s.result_timing(key.ident)
+        return "a"
+
+    def clip_points(self, clip: str) -> np.ndarray:
+        """World points of a clip as decomposed, cached per decomposition."""
+        motion = self.session.base_motion(clip)
+        cached = self._points.get(clip)
+        if cached is None or cached[0] is not motion:  # identity: a refit keeps the clip's motion
+            self._points[clip] = cached = (motion, world_positions(motion, end_sites=True))
+        return cached[1]
+
+    def mean_pose(self) -> np.ndarray:
+        """The decomposition's mean pose E{x} as points, (1, P, 3)."""
+        d = self.session.decomposition
+        if self._mean is None or self._mean[0] is not d:
+            self._mean = (d, d.features_.points(d.mean_[None]))
+        return self._mean[1]
+
+    def component_points(self, components: list[int], factor: float = 1.0) -> np.ndarray:
+        """``E{x} + factor * sum_i PA u_i e_i`` as points over the joined clip."""
+        d = self.session.decomposition
+        if factor == 1.0:
+            return self.session.component_points(components)
+        idx = d.components_index(components)
+        X = d.mean_ + factor * (d.sources("ab")[:, idx] @ d.mixing_[:, idx].T)
+        return d.features_.points(X)
+
+    def movement(self, components: list[int], normalised: bool = True) -> np.ndarray:
+        """How much the components turn each joint away from the mean pose, (P,).
+
+        For every joint, the root-mean-square over frames of the change of the angle between
+        its bone and its child's (a bend), the child bones' mean; so a hunch lights the spine
+        and the neck, where it bends, not the hands and the head it carries along. Points
+        that end the chains (hands, End Sites) take a share of their parent's. ``normalised``:
+        divided by the largest, so 1 is the joint it turns most.
+        """
+        d = self.session.decomposition
+        key = (id(d), tuple(components))
+        rms = self._movement.get(key)
+        if rms is None:
+            parents = self.parents(ViewKey("component", 0))
+            rms = _bend_change(self.session.component_points(components), self.mean_pose()[0], parents)
+            if len(self._movement) > 64:
+                self._movement.clear()
+            self._movement[key] = rms
+        if not normalised:
+            return rms
+        top = float(rms.max()) if rms.size else 0.0
+        return rms / top if top > 0 else np.zeros_like(rms)
+
+    def points(self, key: ViewKey) -> np.ndarray:
+        s = self.session
+        if key.kind == "clip":
+            return self.clip_points(key.ident)
+        if key.kind == "result":
+            return s.result_points(key.ident)
+        if key.kind == "sum":
+            return s.component_points(range(s.num_components))
+        members = [key.ident] if key.kind == "component" else list(key.ident)
+        return self.component_points(members, self.exaggeration.get(key, 1.0))
+
+    def ghost(self, key: ViewKey) -> np.ndarray | None:
+        """The translucent reference: the base clip under a result, the mean pose under a component."""
+        s = self.session
+        if key.kind == "result":
+            return self.clip_points(s.result_timing(key.ident)) if s.live(key.ident) is not None else None
+        if key.kind in ("component", "merge"):
+            return self.mean_pose()
+        return None
+
+    def decor(self, key: ViewKey, colour: RGB) -> Decor:
+        """Tints (sides; movement for components), the facing cue and, on results, foot pins."""
+        anatomy = self.anatomy(self.skeleton_clip(key))
+        if key.kind in ("component", "merge"):
+            members = [key.ident] if key.kind == "component" else list(key.ident)
+            movement = self.movement(members)
+            tints = movement_tints(colour, anatomy.sides, movement)
+            scales = 1.0 + 0.9 * movement**1.5
+        else:
+            tints, scales = side_tints(colour, anatomy.sides), None
+        contact_points = contacts = None
+        if key.kind == "result" and self.session.state.keep_feet:
+            live = self.session.live(key.ident)
+            found = getattr(live, "contacts", None)
+            if found is not None and found.mask.size:
+                contact_points, contacts = np.asarray(found.points), np.asarray(found.mask)
+        return Decor(len(anatomy.names), tints, scales, anatomy.head, anatomy.left, anatomy.right,
+                     contact_points, contacts, up="y")
+
+
+def _bend_change(poses: np.ndarray, mean: np.ndarray, parents: np.ndarray) -> np.ndarray:
+    """RMS over frames of each joint's change of bend against ``mean`` (radians), (P,).
+
+    A joint's bend is the angle between the bone into it (parent to joint) and each bone out
+    of it (joint to child); its change is averaged over its children. A point with no child
+    gets half its parent's (a hand moves with its wrist).
+    """
+    parents = np.asarray(parents, dtype=np.intp)
+    children = np.flatnonzero(parents >= 0)
+    joint = parents[children]
+    grand = parents[joint]
+    ok = grand >= 0
+    children, joint, grand = children[ok], joint[ok], grand[ok]
+
+    def angles(p):
+        into = p[..., joint, :] - p[..., grand, :]
+        out = p[..., children, :] - p[..., joint, :]
+        dot = np.einsum("...k,...k->...", into, out)
+        norm = np.linalg.norm(into, axis=-1) * np.linalg.norm(out, axis=-1)
+        cos = np.divide(dot, norm, out=np.ones_like(dot), where=norm > 1e-9)
+        return np.arccos(np.clip(cos, -1.0, 1.0))
+
+    change = angles(poses) - angles(mean)[None]
+    per_bone = np.sqrt(np.mean(change**2, axis=0))  # one value per (joint, child) pair
+    out = np.zeros(len(parents))
+    counts = np.zeros(len(parents))
+    np.add.at(out, joint, per_bone)
+    np.add.at(counts, joint, 1)
+    out = np.divide(out, counts, out=np.zeros_like(out), where=counts > 0)
+    leaves = np.setdiff1d(np.flatnonzero(parents >= 0), parents[parents >= 0])
+    out[leaves] = 0.5 * out[parents[leaves]]
+    return out
