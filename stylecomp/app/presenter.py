@@ -27,6 +27,7 @@ import numpy as np
 
 from stylecomp.core.kinematics import point_parents, world_positions
 from stylecomp.render.decor import Decor
+from stylecomp.render.geometry import display_parents
 from stylecomp.render.palette import PALETTE, RGB
 from stylecomp.session import TRANSFERS, EditSession
 
@@ -345,8 +346,10 @@ class ViewPresenter:
         key = (id(d), tuple(components))
         rms = self._movement.get(key)
         if rms is None:
-            parents = self.parents(ViewKey("component", 0))
-            rms = _bend_change(self.session.component_points(components), self.mean_pose()[0], parents)
+            # The bones as drawn: a static ground root's link to the hips is no bone to bend.
+            mean = self.mean_pose()
+            parents = display_parents(self.clip_points("a"), self.parents(ViewKey("component", 0)))
+            rms = _bend_change(self.session.component_points(components), mean[0], parents)
             if len(self._movement) > 64:
                 self._movement.clear()
             self._movement[key] = rms
