@@ -261,7 +261,7 @@ class MainWindow(QMainWindow):
         ev.connect("ticked", lambda _t: self._show_ticks())
         ev.connect("results", self._results_timer.start)
         ev.connect("frame", self._show_frame)
-        ev.connect("fit_needed", lambda _r: self._fit_timer.start())
+        ev.connect("fit_needed", lambda _r: (self._fit_timer.start(), self._show_exports()))
         ev.connect("history", self._update_history)
         ev.connect("amount", lambda _a: self._update_history((self.session.can_undo, self.session.can_redo)))
         ev.connect("modified", lambda _m: self._update_title())
@@ -296,10 +296,15 @@ class MainWindow(QMainWindow):
 
     def confirm(self, question: str) -> bool:
         """Ask a yes/no question, No by default (blocking; tests replace it)."""
-        answer = QMessageBox.question(self, "stylecomp", question,
-                                      QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
-                                      QMessageBox.StandardButton.No)
-        return answer == QMessageBox.StandardButton.Yes
+        return self.question_box(question).exec() == QMessageBox.StandardButton.Yes
+
+    def question_box(self, question: str) -> QMessageBox:
+        """The box :meth:`confirm` asks with: Yes or No, No the default (Enter keeps the file)."""
+        box = QMessageBox(QMessageBox.Icon.Question, "stylecomp", question,
+                          QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No, self)
+        box.setDefaultButton(QMessageBox.StandardButton.No)
+        box.setEscapeButton(QMessageBox.StandardButton.No)
+        return box
 
     def ask_save(self) -> QMessageBox.StandardButton:
         """Save, Discard or Cancel before the session is closed (blocking; tests replace it)."""
@@ -740,6 +745,9 @@ class MainWindow(QMainWindow):
         QCoreApplication.processEvents()
         self._results_timer.stop()
         self.guard(self._refresh_results)
+        if self._preview:  # the whole clips at the amount shown, not only the frame on screen
+            self._complete_timer.stop()
+            self.guard(self._complete_results)
 
     # ------------------------------------------------------------------ viewports
     def refresh_views(self) -> None:
