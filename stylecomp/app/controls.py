@@ -289,6 +289,8 @@ class ControlPanel(QWidget):
         self.representation_combo.currentIndexChanged.connect(
             lambda i: self._guard(self.session.set_fit_params, representation=REPRESENTATIONS[i][0])
         )
+        self.representation_combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.representation_combo.setMinimumContentsLength(12)
         g.form.addRow("Representation", self.representation_combo)
         self.seed_spin = QSpinBox()
         self.seed_spin.setRange(0, 2**31 - 1)
@@ -411,6 +413,10 @@ class ControlPanel(QWidget):
             + ". Or pick a joint's channel, grouped by body part; type to search."
         )
         self.warp_combo.setModel(QStandardItemModel(self.warp_combo))
+        # The combos size to a few words, not their longest entry: the panel fits 1024 px.
+        for combo in (self.warp_combo, self.direction_combo):
+            combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+            combo.setMinimumContentsLength(12)
         self.warp_combo.activated.connect(lambda _i: self._warp_chosen())
         self.warp_combo.lineEdit().editingFinished.connect(self._warp_chosen)
         g.form.addRow("Warp DOF", self.warp_combo)

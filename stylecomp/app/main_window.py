@@ -67,6 +67,10 @@ FOLDER_KEY = "last_folder"
 RECENT_TARGET_KEY = "recent_clip"  # "a" or "b": where a recent BVH goes, once remembered
 LINK_KEY = "link_cameras"
 MAX_RECENT = 10
+# The side panel's width range: every control fits at the narrowest (a 1024 px window keeps
+# 690 px of viewports); a wide screen gives it up to the widest.
+SIDE_MIN_WIDTH = 330
+SIDE_MAX_WIDTH = 520
 # A burst of parameter edits (spin box arrows) starts one fit, after this pause (ms).
 FIT_DEBOUNCE_MS = 250
 # The quality report is computed once the slider settles, not on every drag step (ms).
@@ -159,8 +163,8 @@ class MainWindow(QMainWindow):
         side.setWidget(self.controls)
         side.setWidgetResizable(True)
         side.setHorizontalScrollBarPolicy(Qt.ScrollBarPolicy.ScrollBarAlwaysOff)
-        side.setMinimumWidth(self.controls.minimumSizeHint().width() + side.verticalScrollBar().sizeHint().width() + 4)
-        side.setMaximumWidth(520)
+        side.setMinimumWidth(SIDE_MIN_WIDTH)
+        side.setMaximumWidth(SIDE_MAX_WIDTH)
         main = QSplitter(Qt.Orientation.Horizontal)
         main.addWidget(left)
         main.addWidget(side)

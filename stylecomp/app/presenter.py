@@ -251,10 +251,10 @@ class ViewPresenter:
             amount = s.result_amount(key.ident)
             title, tip = result_title(key.ident, amount)
             timing = s.result_timing(key.ident)
-            live = s.live(key.ident) if not s.fit_pending else None
             label = "amount" if key.ident in TRANSFERS else "factor"
-            stats = (f"{label} {amount:.2f} \u00b7 clip {timing.upper()}'s timing and path" if live is not None
-                     else "unchanged: tick a style component")
+            unchanged = key.ident in TRANSFERS and not s.ticked
+            stats = ("unchanged: tick a style component" if unchanged
+                     else f"{label} {amount:.2f} \u00b7 clip {timing.upper()}'s timing and path")
             short = "A+B" if key.ident == "a_gets_b" else "B+A" if key.ident == "b_gets_a" else title.split(",")[0]
             return TileText(title, short, PALETTE.result, tip + ". Export it with File > Export.", stats,
                             "The ghost is the base clip; yellow pins mark feet held in place", timing=timing)
@@ -373,7 +373,7 @@ class ViewPresenter:
         """The translucent reference: the base clip under a result, the mean pose under a component."""
         s = self.session
         if key.kind == "result":
-            return self.clip_points(s.result_timing(key.ident)) if s.live(key.ident) is not None else None
+            return self.clip_points(s.result_timing(key.ident)) if s.live(key.ident, build=False) is not None else None
         if key.kind in ("component", "merge"):
             return self.mean_pose()
         return None
@@ -390,7 +390,7 @@ class ViewPresenter:
             tints, scales = side_tints(colour, anatomy.sides), None
         contact_points = contacts = None
         if key.kind == "result" and self.session.state.keep_feet:
-            live = self.session.live(key.ident)
+            live = self.session.live(key.ident, build=False)
             found = getattr(live, "contacts", None)
             if found is not None and found.mask.size:
                 contact_points, contacts = np.asarray(found.points), np.asarray(found.mask)
