@@ -5,7 +5,10 @@ Opens the editor on the bundled walk and sneak, decomposes them (in the editor's
 ticks the suggested style component, transfers it both ways, and saves
 
 - ``docs/screenshot-main.png``: the whole window (1600x1000);
-- ``docs/screenshot-curves.png``: the curve panel (sources and time warp).
+- ``docs/screenshot-curves.png``: the curve panel (sources and time warp);
+- ``docs/screenshot-components.png``: the component tiles in the sneak's half, each over the
+  mean pose (its ghost), the style component (the sneak's hunch and bent arms) marked;
+- ``docs/screenshot-small.png``: the whole window at 1024x700.
 
 Run it from anywhere: ``python scripts/screenshots.py [--out DIR]``. With no display it
 starts a private Xvfb (Debian package ``xvfb``); Mesa's software GL draws the viewports.
@@ -89,6 +92,17 @@ def main() -> int:
         "screenshot-main.png": grab_with_views(window),
         "screenshot-curves.png": window.curves.grab(),
     }
+    from PySide6.QtCore import QRect
+
+    grid = grab_with_views(window.grid)
+    comps = [t.geometry() for k, t in window.grid.tiles.items() if k.kind in ("sum", "component")]
+    box = comps[0]
+    for rect in comps[1:]:
+        box = box.united(rect)
+    shots["screenshot-components.png"] = grid.copy(QRect(box))
+    window.resize(1024, 700)
+    settle(app, 30)
+    shots["screenshot-small.png"] = grab_with_views(window)
     for name, pixmap in shots.items():
         path = args.out / name
         if not pixmap.save(str(path)):

@@ -542,6 +542,7 @@ class ControlPanel(QWidget):
         else:
             text = dof
         blocked(self.warp_combo, self.warp_combo.setEditText, text)
+        self.warp_combo.lineEdit().setCursorPosition(0)  # the start of the name shows, not its end
 
     def _mask_chosen(self, index: int) -> None:
         value = MASKS[index][0]

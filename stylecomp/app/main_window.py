@@ -799,7 +799,7 @@ class MainWindow(QMainWindow):
         self._framed[key] = frame
         p = self.presenter
         tile.set_points(points, p.parents(key), follow=follow, fit=fit, decor=p.decor(key, tile.colour))
-        tile.view.set_ghost(p.ghost(key))
+        tile.view.set_ghost(p.ghost(key), p.ghost_colour(key))
 
     def _exaggerate(self, key: ViewKey, factor: float) -> None:
         self.presenter.exaggeration[key] = float(factor)

@@ -41,6 +41,7 @@ TRANSFER_TITLES = {
     "b_gets_a": ("B with A's style", "Clip B's motion and timing with the ticked components of clip A"),
 }
 EXAGGERATIONS = (1.0, 2.0, 3.0, 5.0)
+MEAN_POSE_GHOST: RGB = (0.86, 0.89, 0.95)
 # Separation (0 to 1) from which a component is called a posture: it tells the clips apart.
 POSTURE_SEPARATION = 0.5
 
@@ -377,6 +378,12 @@ class ViewPresenter:
         if key.kind in ("component", "merge"):
             return self.mean_pose()
         return None
+
+    @staticmethod
+    def ghost_colour(key: ViewKey) -> RGB:
+        """The mean pose behind a component is lighter than a result's base: it must read
+        through the component's own bones at tile size."""
+        return MEAN_POSE_GHOST if key.kind in ("component", "merge") else PALETTE.ghost
 
     def decor(self, key: ViewKey, colour: RGB) -> Decor:
         """Tints (sides; movement for components), the facing cue and, on results, foot pins."""
