@@ -8,7 +8,8 @@ same), so a slider burst or a seek costs nothing until the next paint.
 
 Drawing order: floor (opaque, coloured per vertex, fading into the background), grid lines
 (aliased, low contrast), planar shadows (opaque, so overlapping shadows never double up), skeletons
-(depth tested), translucent ghosts, then the label; only the skeletons use the depth buffer.
+(depth tested), translucent ghosts (bones only), then the label; only the skeletons use the
+depth buffer.
 No multisampling: under software GL it costs several times the frame.
 """
 
@@ -473,7 +474,10 @@ class SkeletonRenderer:
     def _render(self, sk: _Skeleton, mode: str) -> None:
         sk.gpu["points"].use(0)
         sk.gpu["tints"].use(2)
-        for kind, count in (("bone", len(sk.pairs)), ("joint", len(sk.joints))):
+        # A ghost is drawn as bones only: its joint spheres would double its cost (blended,
+        # under software GL) and add nothing a translucent stick figure does not show.
+        joints = 0 if sk.ghost else len(sk.joints)
+        for kind, count in (("bone", len(sk.pairs)), ("joint", joints)):
             if count == 0:
                 continue
             vao = sk.gpu[f"{kind}_vao_{mode}"]
