@@ -217,3 +217,20 @@ def test_a_warp_change_is_worked_out_in_the_worker_with_the_previous_result_show
     window.wait_for_fit()
     assert not np.allclose(tile.view._clip, before)
     assert window.results_up_to_date() and "updating" not in tile.stats.text()
+
+
+def test_ten_components_each_have_their_own_colour_and_an_uncut_title(window, qtbot):
+    window.resize(1600, 1000)
+    window.controls.k_spin.setValue(10)
+    window.wait_for_fit()
+    comps = tiles(window, "component")
+    assert len(comps) == 10 and len({t.colour for t in comps}) == 10
+    QApplication.processEvents()
+    for tile in comps:
+        label = tile.title
+        shown = label.text()
+        # The title shown is the whole one or its short form, and it fits its label.
+        assert f"Component {tile.key.ident + 1}</b>" in shown or f"<b>{tile.key.ident + 1}</b>" in shown
+        assert label.sizeHint().width() <= label.width() + 2, shown
+        if tile.badge.isVisibleTo(tile):
+            assert tile.badge.sizeHint().width() <= tile.badge.width() + 2
