@@ -4,6 +4,8 @@ and long work off the GUI thread."""
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -31,8 +33,10 @@ def test_a_bvh_dropped_on_a_clips_3d_picture_replaces_it_with_a_highlight_while_
     surface = tile.view.surface  # the native GL window: drags reach it, not the tile's widgets
     data = mime(samples.sample_path("run"))
     centre = QPoint(surface.width() // 2, surface.height() // 2)
-    enter = QDragEnterEvent(centre, Qt.DropAction.CopyAction, data, Qt.MouseButton.LeftButton,
-                            Qt.KeyboardModifier.NoModifier)
+    with warnings.catch_warnings():  # PySide6 marks Qt's only public constructor deprecated
+        warnings.simplefilter("ignore", DeprecationWarning)
+        enter = QDragEnterEvent(centre, Qt.DropAction.CopyAction, data, Qt.MouseButton.LeftButton,
+                                Qt.KeyboardModifier.NoModifier)
     QApplication.sendEvent(surface, enter)
     assert enter.isAccepted() and tile.drop_highlighted
     drop = QDropEvent(QPointF(centre), Qt.DropAction.CopyAction, data, Qt.MouseButton.LeftButton,
