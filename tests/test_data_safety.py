@@ -26,7 +26,7 @@ from synthetic_gait import gait
 import stylecomp.io.files as files_module
 from stylecomp.cli import main
 from stylecomp.io.bvh import parse_bvh, read_bvh, save_motion, write_bvh
-from stylecomp.io.files import STALE_SECONDS, write_text_atomic
+from stylecomp.io.files import GRACE_SECONDS, STALE_SECONDS, write_text_atomic
 
 
 @pytest.fixture(scope="module")
@@ -337,11 +337,13 @@ def test_an_export_killed_at_any_moment_leaves_the_old_file_or_the_new_one(tmp_p
     _assert_old_or_complete(target, old)
     assert visible(tmp_path) == ["result.bvh"]
     leftovers = [p for p in tmp_path.iterdir() if p.name != "result.bvh"]
-    assert all(p.name.startswith(".result.bvh.") and p.name.endswith(".tmp") for p in leftovers)
+    # Named so a user can tell what it is: a partial stylecomp export of result.bvh.
+    assert all(p.name.startswith(".result.bvh.") and p.name.endswith(".stylecomp-partial") for p in leftovers)
     # A writer that is not killed replaces the file whole; it leaves its own temporary file
-    # nowhere, and removes a killed writer's once that is old enough to be abandoned.
+    # nowhere, and removes a killed writer's (its lock died with it) once past the grace
+    # time a live writer has between creating and locking its file.
     for p in leftovers:
-        os.utime(p, (time.time() - 2 * STALE_SECONDS,) * 2)
+        os.utime(p, (time.time() - 2 * GRACE_SECONDS,) * 2)
     child = _start(target)
     assert child.wait(timeout=60) == 0
     assert _assert_old_or_complete(target, old) == "new"
@@ -349,14 +351,23 @@ def test_an_export_killed_at_any_moment_leaves_the_old_file_or_the_new_one(tmp_p
 
 
 def test_a_fresh_temporary_file_of_another_writer_is_left_alone(tmp_path):
+    import fcntl
+
     target = tmp_path / "x.bvh"
-    busy = tmp_path / ".x.bvh.abcd1234.tmp"   # another process writing x.bvh right now
+    busy = tmp_path / ".x.bvh.abcd1234.stylecomp-partial"   # another process writing x.bvh right now
     busy.write_text("half")
-    unrelated = tmp_path / ".y.bvh.abcd1234.tmp"
+    os.utime(busy, (time.time() - 2 * STALE_SECONDS,) * 2)   # a long render: old, but locked
+    fresh = tmp_path / ".z.bvh.abcd1234.stylecomp-partial"  # just created, not locked yet
+    fresh.write_text("z")
+    unrelated = tmp_path / ".y.bvh.abcd1234.tmp"            # not one of ours
     unrelated.write_text("y")
     os.utime(unrelated, (time.time() - 2 * STALE_SECONDS,) * 2)
-    write_bvh(target, parse_bvh(SMALL))
-    assert busy.exists() and unrelated.exists()
+    with open(busy, "rb") as holder:
+        fcntl.flock(holder.fileno(), fcntl.LOCK_EX)
+        write_bvh(target, parse_bvh(SMALL))
+        assert busy.exists() and fresh.exists() and unrelated.exists()
+    write_bvh(target, parse_bvh(SMALL))   # its writer has gone: the next write cleans it up
+    assert not busy.exists() and fresh.exists() and unrelated.exists()
 
 
 # ---------------------------------------------------------------- closed stdout

@@ -12,7 +12,8 @@ import sys
 from pathlib import Path
 
 from stylecomp.core.errors import StylecompError
-from stylecomp.io.files import write_text_atomic  # re-exported for the commands
+# Re-exported for the commands: the output checks and the one atomic writer.
+from stylecomp.io.files import check_outputs, same_file, write_text_atomic, write_texts_atomic  # noqa: F401
 
 REPRESENTATIONS = ("points", "quaternions", "euler")
 
@@ -48,12 +49,11 @@ def decomposition_options(args: argparse.Namespace) -> dict:
             "max_iter": max_iter}
 
 
-def same_file(a: Path, b: Path) -> bool:
-    """True when both paths name one file (or one path that does not exist yet)."""
-    try:
-        return os.path.samefile(a, b)
-    except OSError:
-        return os.path.abspath(a) == os.path.abspath(b)
+def add_force_argument(parser: argparse.ArgumentParser) -> None:
+    """``--force``: replace write-protected outputs (never an input, a folder or a device)."""
+    parser.add_argument("--force", action="store_true",
+                        help="replace outputs that are write-protected (inputs, folders, FIFOs and "
+                        "devices are never replaced)")
 
 
 def refuse_overwrite(output: Path, inputs: list[Path], what: str = "output") -> None:

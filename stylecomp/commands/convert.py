@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 from pathlib import Path
 
+from stylecomp.commands._engine import add_force_argument, check_outputs
 from stylecomp.core.errors import StylecompError
 
 HELP = "rewrite a BVH clip through the motion model, optionally resampled"
@@ -26,13 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--decimals", type=int, default=None,
                         help="round channel values to this many decimal places "
                         "(default: exact)")
-
-
-def _same_file(a: Path, b: Path) -> bool:
-    try:
-        return os.path.samefile(a, b)
-    except OSError:  # the output does not exist yet
-        return False
+    add_force_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -43,9 +37,7 @@ def run(args: argparse.Namespace) -> int:
         raise StylecompError(f"--fps must be a positive number, got {args.fps:g}")
     if args.decimals is not None and not 0 <= args.decimals <= 17:
         raise StylecompError(f"--decimals must be between 0 and 17, got {args.decimals}")
-    if _same_file(args.input, args.output):
-        raise StylecompError(f"{args.output}: refusing to overwrite the input file; "
-                             "choose another output")
+    check_outputs([args.output], [args.input], force=args.force)
     clip = read_bvh(args.input)
     motion = clip.to_motion()
     reference = clip.values

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from stylecomp.commands._engine import write_text_atomic
+from stylecomp.commands._engine import add_force_argument, check_outputs, write_text_atomic
 from stylecomp.core.errors import StylecompError
 
 HELP = "run the paper's walk/sneak transfer on the bundled samples"
@@ -32,6 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="folder for the results (default ./stylecomp-demo)")
     parser.add_argument("-k", type=int, default=5, metavar="K", help="number of style components (default 5)")
     parser.add_argument("--no-images", action="store_true", help="skip the PNG contact sheets")
+    add_force_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,6 +45,9 @@ def run(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise StylecompError(f"{out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
+    outputs = [out / f"{stem}{ext}" for stem, *_ in RESULTS
+               for ext in (".bvh", ".json") + (() if args.no_images else (".png",))]
+    check_outputs(outputs, [sample_path(n) for n in ("walk", "sneak")], force=args.force)
     walk, sneak = load_motion(sample_path("walk")), load_motion(sample_path("sneak"))
     decomp = StyleDecomposition(n_components=args.k).fit(walk, sneak)
     clips = {"walk": decomp.motion_a_, "sneak": decomp.motion_b_}

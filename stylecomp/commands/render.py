@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from stylecomp.commands._engine import add_force_argument, check_outputs
 from stylecomp.core.errors import StylecompError
 
 HELP = "render a clip to an animated GIF or MP4 preview"
@@ -35,6 +36,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="only frames A to B-1 of the clip, Python slice style (0:120, 30:, :-10)",
     )
     parser.add_argument("--up", choices=("y", "z"), default="y", help="the clip's up axis (default y)")
+    add_force_argument(parser)
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -77,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
         _require_mp4(args.output)
     if args.fps is not None and not (np.isfinite(args.fps) and args.fps > 0):
         raise StylecompError(f"--fps must be a positive number, got {args.fps:g}")
+    check_outputs([args.output], [args.clip], force=args.force)
     motion = load_motion(args.clip)
     if motion.num_frames == 0:
         raise StylecompError(f"{args.clip}: the clip has no frames")

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from stylecomp import samples
 from stylecomp.core.errors import StylecompError
-from stylecomp.io.files import write_text_atomic
+from stylecomp.io.files import check_outputs, write_text_atomic
 
 HELP = "regenerate or check the bundled sample clips"
 
@@ -32,15 +32,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--check", action="store_true",
         help="write nothing; exit 1 if a file differs from what the generator makes now",
     )
+    parser.add_argument("--force", action="store_true",
+                        help="replace sample files that are write-protected")
 
 
-def write_samples(folder: str | Path, names: tuple[str, ...] = samples.SAMPLES) -> list[Path]:
+def write_samples(folder: str | Path, names: tuple[str, ...] = samples.SAMPLES, *,
+                  force: bool = False) -> list[Path]:
     """Generate the sample clips ``names`` and write them as ``folder/<name>.bvh``.
 
     Returns the paths written. ``folder`` is created if missing.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
+    check_outputs([folder / f"{name}.bvh" for name in names], force=force)
     paths = []
     for name in names:
         path = folder / f"{name}.bvh"
@@ -83,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
     if args.check:
         return _check(folders, names)
     for folder in folders:
-        for path in write_samples(folder, names):
+        for path in write_samples(folder, names, force=args.force):
             gait = samples.GAITS[path.stem]
             print(f"wrote {path} ({gait.num_frames} frames, "
                   f"{gait.num_frames * samples.FRAME_TIME:g} s at {samples.FPS} fps)")

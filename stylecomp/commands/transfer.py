@@ -14,8 +14,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from stylecomp.commands._engine import (
-    add_decomposition_arguments, decomposition_options, finite, parse_components, parse_cutoff,
-    parse_mask, refuse_overwrite, require_folders, same_file, warn, write_text_atomic,
+    add_decomposition_arguments, add_force_argument, check_outputs, decomposition_options, finite,
+    parse_components, parse_cutoff, parse_mask, warn, write_texts_atomic,
 )
 from stylecomp.core.errors import StylecompError
 
@@ -47,6 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="write the quality report as JSON")
     parser.add_argument("--both", type=Path, default=None, metavar="OUT2.bvh",
                         help="also write STYLE with BASE's style to this file")
+    add_force_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -54,14 +55,8 @@ def run(args: argparse.Namespace) -> int:
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
     from stylecomp.io.bvh import read_bvh
 
-    inputs = [args.base, args.style]
-    outputs = [p for p in (args.output, args.both, args.report) if p is not None]
-    for out in outputs:
-        refuse_overwrite(out, inputs)
-    require_folders(outputs)
-    if len(outputs) != len({str(p.resolve()) for p in outputs}) or any(
-            same_file(p, q) for i, p in enumerate(outputs) for q in outputs[i + 1:]):
-        raise StylecompError("the output, --both and --report files must all be different")
+    # Every output checked before any work, and all of them written at the end or none.
+    check_outputs([args.output, args.both, args.report], [args.base, args.style], force=args.force)
     settings = TransferSettings(
         components=parse_components(args.components), amount=finite(args.amount, "--amount"),
         warp_dof=args.warp_dof, cutoff_hz=parse_cutoff(args.cutoff), keep_feet=args.keep_feet,
@@ -72,21 +67,24 @@ def run(args: argparse.Namespace) -> int:
     jobs = [("a_gets_b", args.output, base_file)]
     if args.both is not None:
         jobs.append(("b_gets_a", args.both, style_file))
-    reports = {}
+    reports, texts, lines = {}, [], []
     for direction, out, source in jobs:
         live = LiveTransfer(decomp, replace(settings, direction=direction))
         result = live.result()
-        _save(out, result.motion, source)
+        texts.append((out, _text(out, result.motion, source)))
         result.report["files"] = {"base": str(args.base if direction == "a_gets_b" else args.style),
                                   "style": str(args.style if direction == "a_gets_b" else args.base),
                                   "output": str(out)}
         reports[direction] = result.report
-        print(summary_line(out, result.report))
-    for note in warn(n for report in reports.values() for n in report["notes"]):
-        print(f"note: {note}")
+        lines.append(summary_line(out, result.report))
     if args.report is not None:
         payload = reports["a_gets_b"] if len(reports) == 1 else reports
-        write_text_atomic(args.report, json.dumps(payload, indent=2) + "\n")
+        texts.append((args.report, json.dumps(payload, indent=2) + "\n"))
+    write_texts_atomic(texts)
+    for line in lines:
+        print(line)
+    for note in warn(n for report in reports.values() for n in report["notes"]):
+        print(f"note: {note}")
     return 0
 
 
@@ -96,12 +94,12 @@ def _band(value: float | None) -> float | None:
     return value
 
 
-def _save(path: Path, motion, source) -> None:
-    """Write atomically; unchanged joints keep the source file's own angles where it can."""
-    from stylecomp.io.bvh import save_motion
+def _text(path: Path, motion, source) -> str:
+    """The BVH text; unchanged joints keep the source file's own angles where it can."""
+    from stylecomp.io.bvh import format_motion
 
     same_timing = motion.num_frames == source.num_frames and motion.frame_time == source.frame_time
-    save_motion(path, motion, source.values if same_timing else None)
+    return format_motion(motion, source.values if same_timing else None, name=path)
 
 
 def summary_line(out: Path, report: dict) -> str:

@@ -60,6 +60,7 @@ __all__ = [
     "BVHError",
     "BVHFile",
     "format_bvh",
+    "format_motion",
     "load_motion",
     "parse_bvh",
     "read_bvh",
@@ -849,6 +850,16 @@ def write_bvh(path: str | os.PathLike, clip: BVHFile | Motion, *,
     _write_atomic(path, text)
 
 
+def format_motion(motion: Motion, reference: np.ndarray | None = None, *, decimals: int | None = None,
+                  name: str | os.PathLike | None = None) -> str:
+    """The BVH text :func:`save_motion` writes (errors name ``name`` when given)."""
+    clip = BVHFile(motion.skeleton, motion.frame_time, motion.to_channels(reference))
+    try:
+        return format_bvh(clip, decimals)
+    except BVHError as exc:
+        raise BVHError(exc.message, None if name is None else os.fspath(name)) from None
+
+
 def save_motion(path: str | os.PathLike, motion: Motion, reference: np.ndarray | None = None,
                 *, decimals: int | None = None) -> None:
     """Write a :class:`Motion` as BVH in its skeleton's layout.
@@ -859,5 +870,4 @@ def save_motion(path: str | os.PathLike, motion: Motion, reference: np.ndarray |
         Channel values the Euler angles should stay near (typically the values the motion
         was read from), so an unedited motion writes back its own angles.
     """
-    clip = BVHFile(motion.skeleton, motion.frame_time, motion.to_channels(reference))
-    write_bvh(path, clip, decimals=decimals)
+    _write_atomic(path, format_motion(motion, reference, decimals=decimals, name=path))

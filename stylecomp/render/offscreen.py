@@ -2,14 +2,22 @@
 
 Everything here makes its own standalone moderngl context (or takes one), so it runs with
 no window system and no Qt: in the CLI, in tests, in a worker thread of the editor.
-Images are encoded by Pillow (PNG, GIF) and, if it is installed, imageio-ffmpeg (MP4); the
-project writes no image codec of its own.
+Images are encoded by Pillow (PNG, GIF frames) and, if it is installed, the ffmpeg that
+imageio-ffmpeg provides (MP4); the project writes no image codec of its own. Animations are
+streamed: a frame is rendered, encoded and written before the next one is rendered, so an
+18-minute clip needs the memory of one frame, not of all of them (Pillow's own GIF writer
+keeps every frame until the end, so the GIF container is written here, around Pillow's
+encoding of each frame).
 """
 
 from __future__ import annotations
 
 import contextlib
+import copy
+import io
 import os
+import subprocess
+import tempfile
 from collections.abc import Iterator, Sequence
 from pathlib import Path
 
@@ -306,11 +314,15 @@ def export_animation(
         raise StylecompError(f"fps must be positive, got {fps}")
     if suffix == ".gif":
         step, gif_fps = gif_rate(fps)
-        frames = slice(None, None, step)
-        _write_gif(path, iter_frames(points, parents, size, frames, camera, **kwargs), gif_fps)
+        idx = np.arange(len(_check_clip(points, parents)[0]))[::step]
+        # The palette from the first, middle and last frames, rendered on a copy of the
+        # camera (a following camera moves as it renders).
+        probe = render_frames(points, parents, size, idx[[0, len(idx) // 2, -1]], copy.deepcopy(camera),
+                              **kwargs)
+        frames = iter_frames(points, parents, size, slice(None, None, step), camera, **kwargs)
+        _write_gif(path, frames, gif_fps, probe)
     elif suffix == ".mp4":
-        writer = _mp4_writer(path, size, fps)
-        _write_mp4(writer, iter_frames(points, parents, size, None, camera, **kwargs))
+        _write_mp4(path, iter_frames(points, parents, size, None, camera, **kwargs), size, fps)
     else:
         raise StylecompError(f"{path}: unsupported animation format {suffix or '(none)'!r}; use .gif or .mp4")
     return path
@@ -326,28 +338,75 @@ def gif_rate(fps: float) -> tuple[int, float]:
     return step, fps / step
 
 
-def _write_gif(path: Path, frames: Iterator[np.ndarray], fps: float) -> None:
+def _write_gif(path: Path, frames: Iterator[np.ndarray], fps: float, probe: Sequence[np.ndarray]) -> None:
+    """Stream ``frames`` into an animated GIF with one palette made from ``probe`` frames.
+
+    One palette for the whole animation, so colours do not flicker from frame to frame as
+    per-frame palettes would. Each frame is quantised and LZW-encoded by Pillow and its
+    image block written at once: memory holds one frame, whatever the clip's length.
+    """
     from PIL import Image
 
-    images = [Image.fromarray(f) for f in frames]
-    if not images:
-        raise StylecompError("no frames to write")
-    # One palette for the whole animation (from the first, middle and last frames), so
-    # colours do not flicker from frame to frame as per-frame palettes would.
-    probe = [images[0], images[len(images) // 2], images[-1]]
-    mosaic = Image.new("RGB", (probe[0].width, probe[0].height * 3))
+    mosaic = Image.new("RGB", (probe[0].shape[1], probe[0].shape[0] * len(probe)))
     for k, im in enumerate(probe):
-        mosaic.paste(im, (0, k * im.height))
+        mosaic.paste(Image.fromarray(im), (0, k * im.shape[0]))
     palette = mosaic.quantize(colors=255, method=Image.Quantize.MEDIANCUT)
-    quantized = [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
-    quantized[0].save(
-        path,
-        format="GIF",
-        save_all=True,
-        append_images=quantized[1:],
-        duration=gif_delays(len(quantized), fps),
-        loop=0,
-    )
+    table = bytes(palette.getpalette()[: 3 * 256]).ljust(3 * 256, b"\0")
+    count = 0
+    with open(path, "wb") as out:
+        for frame in frames:
+            image = Image.fromarray(frame).quantize(palette=palette, dither=Image.Dither.NONE)
+            if count == 0:
+                w, h = image.size
+                # Header, logical screen (global colour table of 256 entries), loop forever.
+                out.write(b"GIF89a" + w.to_bytes(2, "little") + h.to_bytes(2, "little") + b"\xf7\x00\x00")
+                out.write(table)
+                out.write(b"\x21\xff\x0bNETSCAPE2.0\x03\x01\x00\x00\x00")
+            delay = _gif_delay(count, fps)
+            # Graphic control: leave the frame in place, this frame's delay in centiseconds.
+            out.write(b"\x21\xf9\x04\x04" + (delay // 10).to_bytes(2, "little") + b"\x00\x00")
+            out.write(_gif_image_block(image, table))
+            count += 1
+        if count == 0:
+            raise StylecompError("no frames to write")
+        out.write(b"\x3b")
+
+
+def _gif_delay(index: int, fps: float) -> int:
+    """Frame ``index``'s delay in milliseconds (whole centiseconds), as :func:`gif_delays`."""
+    return int(np.round((index + 1) * 100.0 / fps) - np.round(index * 100.0 / fps)) * 10
+
+
+def _gif_image_block(image, table: bytes) -> bytes:
+    """The image descriptor and LZW data of one P-mode frame, as Pillow encodes it.
+
+    Pillow writes the frame as a one-frame GIF; its image block is cut out of that file. When
+    Pillow's colour table for it is not the animation's, it becomes the frame's local one.
+    """
+    buffer = io.BytesIO()
+    image.save(buffer, format="GIF", optimize=False)
+    data = buffer.getvalue()
+    flags = data[10]
+    pos = 13
+    own = b""
+    if flags & 0x80:
+        size = 3 << ((flags & 7) + 1)
+        own, pos = data[pos:pos + size], pos + size
+    while data[pos] == 0x21:  # extensions Pillow may add: skip their sub-blocks
+        pos += 2
+        while data[pos]:
+            pos += data[pos] + 1
+        pos += 1
+    if data[pos] != 0x2C:
+        raise StylecompError("Pillow wrote a GIF frame this writer cannot read")
+    descriptor = bytearray(data[pos:pos + 10])
+    rest = data[pos + 10:-1]  # to the trailer
+    if descriptor[9] & 0x80:  # a local table of its own already
+        return bytes(descriptor) + rest
+    if own and own != table[:len(own)]:
+        descriptor[9] |= 0x80 | (flags & 7)
+        return bytes(descriptor) + own + rest
+    return bytes(descriptor) + rest
 
 
 def gif_delays(count: int, fps: float) -> list[int]:
@@ -361,7 +420,13 @@ def gif_delays(count: int, fps: float) -> list[int]:
     return [int(d) * 10 for d in np.diff(starts)]
 
 
-def _mp4_writer(path: Path, size: tuple[int, int], fps: float):
+def _write_mp4(path: Path, frames: Iterator[np.ndarray], size: tuple[int, int], fps: float) -> None:
+    """Pipe ``frames`` to ffmpeg (imageio-ffmpeg's binary) and fail when ffmpeg fails.
+
+    imageio-ffmpeg's own ``write_frames`` does not report ffmpeg's exit status, so a disk
+    that fills up while the file is finished would pass unnoticed (a truncated MP4 renamed
+    over the earlier preview). Here the status is checked, and ffmpeg's reason given.
+    """
     try:
         import imageio_ffmpeg
     except ImportError:
@@ -371,16 +436,33 @@ def _mp4_writer(path: Path, size: tuple[int, int], fps: float):
         ) from None
     if size[0] % 2 or size[1] % 2:
         raise StylecompError(f"MP4 needs an even width and height, got {size[0]}x{size[1]}")
-    writer = imageio_ffmpeg.write_frames(
-        str(path), tuple(size), fps=fps, codec="libx264", pix_fmt_out="yuv420p", macro_block_size=2
-    )
-    writer.send(None)  # the generator's first step opens ffmpeg
-    return writer
+    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-nostdin", "-v", "error",
+           "-f", "rawvideo", "-vcodec", "rawvideo", "-s", f"{size[0]}x{size[1]}", "-pix_fmt", "rgb24",
+           "-r", f"{fps:.12g}", "-i", "-", "-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p",
+           "-crf", "25", "-f", "mp4", os.fspath(path)]
+    with tempfile.TemporaryFile() as errors:
+        process = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=errors)
+        try:
+            try:
+                for frame in frames:
+                    process.stdin.write(np.ascontiguousarray(frame).tobytes())
+            except BrokenPipeError:
+                pass  # ffmpeg stopped; its status and message say why
+            finally:
+                with contextlib.suppress(BrokenPipeError):
+                    process.stdin.close()
+            code = process.wait()
+        except BaseException:
+            process.kill()
+            process.wait()
+            raise
+        errors.seek(0)
+        message = errors.read()[-2000:].decode("utf-8", "replace")
+    if code != 0:
+        import errno
 
-
-def _write_mp4(writer, frames: Iterator[np.ndarray]) -> None:
-    try:
-        for frame in frames:
-            writer.send(np.ascontiguousarray(frame).tobytes())
-    finally:
-        writer.close()
+        lines = [ln.strip() for ln in message.splitlines() if ln.strip()]
+        if "No space left on device" in message:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), os.fspath(path))
+        last = lines[-1][:200] if lines else "no message"
+        raise StylecompError(f"{path}: ffmpeg could not write the MP4 (exit status {code}: {last})")

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import Literal
 
 from stylecomp.core.errors import StylecompError
-from stylecomp.io.files import write_text_atomic
+from stylecomp.io.files import TEMP_TAG, write_text_atomic
 
 from .model import PROJECT_SUFFIX, EditSession
 
@@ -87,7 +87,7 @@ def _unlink(path: Path) -> None:
 
 def _remove_temporaries(path: Path) -> None:
     """The hidden temporary files a writer of ``path`` killed mid-write left behind."""
-    for leftover in path.parent.glob(f".{path.name}.*.tmp"):
+    for leftover in path.parent.glob(f".{path.name}.*{TEMP_TAG}"):
         _unlink(leftover)
 
 
