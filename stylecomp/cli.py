@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 # name -> module under stylecomp.commands; the order is the order of ``--help``.
@@ -36,8 +37,18 @@ HELP = {
 }
 
 
+# argparse takes "-1" and "-0.5" as values but "-1e6" and "-inf" as unknown options, so
+# ``--amount -1e6`` needed an "=". Every negative number in Python's spelling is a value here
+# (no option of stylecomp looks like a number).
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors exit with status 2 and one line."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> None:  # pragma: no cover - exercised via CLI tests
         self.exit(2, f"{self.prog}: error: {message}\n")

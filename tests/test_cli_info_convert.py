@@ -122,9 +122,11 @@ def test_convert_resamples(mocap_dir, tmp_path, capsys):
     assert main(["convert", str(src), str(out), "--fps", "15"]) == 0
     before, after = read_bvh(src).to_motion(), read_bvh(out).to_motion()
     assert after.frame_time == 1 / 15
-    # Frames up to the original's last time (0.0333333 s is a hair under 1/30 s).
+    # Frames up to and including the original's last instant: 194 frames of 0.0333333 s are
+    # a hair under 97 of 1/15 s, and still 98 frames (before issue 14: 97, the end dropped).
     n = after.num_frames
-    assert n == int(before.duration * 15) + 1
+    assert n == 98
+    np.testing.assert_allclose(world_positions(after[-1]), world_positions(before[-1]), atol=1e-9)
     # 15 fps frame k is (almost exactly) 30 fps frame 2k.
     np.testing.assert_allclose(world_positions(after), world_positions(before)[: 2 * n : 2],
                                atol=1e-3 * body_height(before))

@@ -33,12 +33,15 @@ def test_cmu_120_to_30_fps_keeps_positions_at_coinciding_frames():
     assert m.frame_time == 0.0083333
     r = resample(m, 30)
     assert r.frame_time == 1 / 30
-    assert r.num_frames == int(np.floor(m.duration * 30)) + 1 == 249
-    assert (r.num_frames - 1) * r.frame_time <= m.duration
-    assert m.duration - r.duration < r.frame_time
+    # Until a frame reaches the clip's last instant (issue 14: the end is never dropped).
+    assert r.num_frames == int(np.ceil(m.duration * 30)) + 1 == 250
+    assert (r.num_frames - 2) * r.frame_time < m.duration <= (r.num_frames - 1) * r.frame_time
+    assert abs(m.duration - r.duration) < r.frame_time
+    np.testing.assert_allclose(world_positions(r[-1], True), world_positions(m[-1], True), atol=1e-9)
     # The file's frame time is 0.0083333 s, not 1/120, so frame 4k falls 1.3e-7 k seconds
     # before k/30: the positions agree to that drift's share of a frame's movement.
-    here, there = world_positions(r, end_sites=True), world_positions(m, end_sites=True)[::4][: r.num_frames]
+    there = world_positions(m, end_sites=True)[::4]
+    here = world_positions(r, end_sites=True)[: len(there)]
     assert np.abs(here - there).max() < 1e-3 * body_height(m)
     np.testing.assert_allclose(here[0], there[0], atol=1e-12)
 

@@ -11,6 +11,7 @@ import os
 import sys
 from pathlib import Path
 
+from stylecomp.core import limits
 from stylecomp.core.errors import StylecompError
 # Re-exported for the commands: the output checks and the one atomic writer.
 from stylecomp.io.files import check_outputs, same_file, write_text_atomic, write_texts_atomic  # noqa: F401
@@ -41,6 +42,11 @@ def decomposition_options(args: argparse.Namespace) -> dict:
         raise StylecompError(f"--variance must lie in (0, 1], got {args.variance:g}")
     if args.variance is None and args.k < 1:
         raise StylecompError(f"-k must be at least 1, got {args.k}")
+    low, high = limits.SEED_RANGE
+    if not low <= args.seed <= high:
+        raise StylecompError(f"--seed must be a whole number from {low} to {high}, got {args.seed}")
+    if args.variance is None and args.k > limits.K_RANGE[1]:
+        raise StylecompError(f"-k must be at most {limits.K_RANGE[1]}, got {args.k}")
     max_iter = args.max_iter
     if max_iter < 1:
         raise StylecompError(f"--max-iter must be at least 1, got {max_iter}")
@@ -84,6 +90,9 @@ def parse_cutoff(text: str) -> float | None:
         raise StylecompError(f"--cutoff expects a frequency in Hz or 'none', got {text!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise StylecompError(f"--cutoff must be a positive frequency in Hz, got {text!r}")
+    low, high = limits.CUTOFF_RANGE_HZ
+    if not low <= value <= high:
+        raise StylecompError(f"--cutoff must lie between {low:g} and {high:g} Hz (or be 'none'), got {text}")
     return value
 
 
@@ -97,6 +106,10 @@ def parse_components(text: str) -> list[int] | str:
         raise StylecompError(f"--components expects 'auto' or indices such as 0,2; got {text!r}") from None
     if not values:
         raise StylecompError("--components needs at least one index (or 'auto')")
+    twice = sorted({v for v in values if values.count(v) > 1})
+    if twice:
+        raise StylecompError(f"--components names component {twice[0]} more than once ({text!r}); "
+                             "list each component once (use --amount for more of it)")
     return values
 
 
@@ -105,7 +118,10 @@ def parse_mask(text: str | None) -> list[str] | None:
     if text is None:
         return None
     names = [part.strip() for part in text.split(",") if part.strip()]
-    return names or None
+    if not names:
+        raise StylecompError(f"--mask {text!r} names no joint; give joint names, 'upper' or 'lower' "
+                             "(leave --mask out for the whole body)")
+    return names
 
 
 def warn(notes) -> list[str]:

@@ -105,6 +105,12 @@ def _single_blas_thread():
 _SIGN_TOL = 1e-3
 
 
+def _wide(X: np.ndarray) -> bool:
+    """True when a (D, D) matrix of the data's columns would be larger than the data itself
+    (more columns than rows), so whitening and the rank test work from the data instead."""
+    return X.shape[1] > X.shape[0]
+
+
 class StyleDecomposition:
     """Independent components of two joined clips, scikit-learn style.
 
@@ -201,6 +207,7 @@ class StyleDecomposition:
             if m.num_frames < 2:
                 raise StylecompError(f"clip {label} has {m.num_frames} frame(s); a decomposition needs at least 2")
             require_valid_arrays(m, label)
+            require_body_size(m, label, self.up)
         self.motion_a_, self.motion_b_ = a, self._match_rate(a, b)
         self.features_ = FeatureSpace(self.representation, self.up, self.translation_joint)
         (self.X_a_, self.root_a_), (self.X_b_, self.root_b_) = self.features_.fit_encode(
@@ -254,8 +261,13 @@ class StyleDecomposition:
         """k from the parameters, clipped to the data's numerical rank (noted)."""
         # The principal variances, from the (D, D) scatter matrix: cheaper than an SVD of
         # the (F, D) data and exact enough for a rank test at RANK_RTOL (eigenvalues are
-        # accurate to ~1e-16 of the largest, the test looks at 1e-12).
-        var = np.linalg.eigvalsh(centred.T @ centred)[::-1].clip(min=0.0)
+        # accurate to ~1e-16 of the largest, the test looks at 1e-12). With more columns than
+        # rows (a 10,000-joint chain has 30,000) that matrix would be D x D (7.2 GB): the
+        # singular values of the data itself give the same variances in F x D.
+        if _wide(centred):
+            var = np.linalg.svd(centred, compute_uv=False) ** 2
+        else:
+            var = np.linalg.eigvalsh(centred.T @ centred)[::-1].clip(min=0.0)
         rank = int(np.sum(var > var[0] * RANK_RTOL**2))
         if self.variance is not None or self.n_components is None:
             target = DEFAULT_VARIANCE if self.variance is None else float(self.variance)
@@ -304,7 +316,7 @@ class StyleDecomposition:
         # Whitening from the (D, D) scatter matrix ("eigh") rather than an SVD of the (F, D)
         # data: a few hundred frames by ~100 columns, where it is twice as fast.
         ica = FastICA(
-            n_components=k, whiten="unit-variance", whiten_solver="eigh", random_state=rng,
+            n_components=k, whiten="unit-variance", whiten_solver="svd" if _wide(X) else "eigh", random_state=rng,
             max_iter=max_iter, tol=self.tol,
         )
         with warnings.catch_warnings(record=True) as caught:
@@ -381,6 +393,29 @@ class StyleDecomposition:
 
 
 # ---------------------------------------------------------------------------- rules
+def require_body_size(motion: Motion, label: str, up: str = "y") -> None:
+    """Refuse a clip whose body height lies outside :data:`stylecomp.core.limits.HEIGHT_RANGE`.
+
+    The thresholds are relative to the body, but the solvers' own tolerances are not all:
+    scaled by 1e-7 a clip drifted 4 % silently, by 1e-30 it looked motionless, by 1e100 it
+    was 0.79 body heights off, by 1e200 linear algebra failed. Inside the range the result
+    is the same up to scale (``tests/test_hostile_numbers.py``).
+    """
+    from .limits import HEIGHT_RANGE, MAX_JOINTS
+    from .trajectory import body_height
+
+    joints = motion.skeleton.num_joints
+    if joints > MAX_JOINTS:
+        raise StylecompError(f"clip {label} has {joints:,} joints; a decomposition takes at most {MAX_JOINTS:,} "
+                             "(the largest real rigs have under 100)")
+    height = body_height(motion, up=up)
+    low, high = HEIGHT_RANGE
+    if not low <= height <= high:
+        what = "has no height (every bone of zero length?)" if height == 0 else f"is {height:.3g} units tall"
+        raise StylecompError(f"clip {label} {what} along {up}; stylecomp works with bodies {low:g} to "
+                             f"{high:g} units tall (rescale the clip, or give its up axis with --up)")
+
+
 def require_valid_arrays(motion: Motion, label: str) -> None:
     """StylecompError naming the first frame and joint whose rotation or translation is not
     finite, or whose quaternion has no length.

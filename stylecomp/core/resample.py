@@ -16,6 +16,20 @@ from scipy.spatial.transform import Rotation
 from .errors import StylecompError
 from .motion import Motion, unroll_quaternions
 
+# The most joint-frames (frames times joints) resampling may make: 20 million is 2.2 hours of a
+# 31-joint body at 80 fps, about 1.1 GB of rotations and translations. Past it a frame rate
+# (``--fps 1e6``, a base clip at ``Frame Time: 0.000001``) is refused at once rather than
+# filling the memory.
+MAX_JOINT_FRAMES = 20_000_000
+
+
+def check_frame_count(frames: float, joints: int, what: str) -> None:
+    """StylecompError, naming the limit, when ``frames`` of ``joints`` joints are too many."""
+    if frames * max(joints, 1) > MAX_JOINT_FRAMES:
+        most = MAX_JOINT_FRAMES // max(joints, 1)
+        raise StylecompError(f"{what} would make {frames:,.0f} frames; at most {most:,} frames of this "
+                             f"{joints}-joint skeleton can be made ({MAX_JOINT_FRAMES:,} joint-frames)")
+
 
 def interpolate_frames(motion: Motion, frames: np.ndarray, frame_time: float | None = None) -> Motion:
     """The motion sampled at fractional frame indices.
@@ -72,9 +86,9 @@ def resample(motion: Motion, fps: float) -> Motion:
     Returns
     -------
     Motion
-        Frames at ``k / fps`` seconds for every k whose time does not pass the original's
-        last frame (``motion.duration``), so the first frames coincide and the duration is
-        kept to within one new frame.
+        Frames at ``k / fps`` seconds from the first frame until one reaches the original's
+        last frame (``motion.duration``; a time past it samples the last frame), so the first
+        and last instants are both kept and the duration is kept to within one new frame.
 
     Raises
     ------
@@ -86,8 +100,14 @@ def resample(motion: Motion, fps: float) -> Motion:
         raise StylecompError(f"frame rate must be a positive number, got {fps:g}")
     if motion.num_frames == 0:
         raise StylecompError("cannot resample a motion with no frames")
-    # The tolerance keeps a last frame that lands on the original's end up to rounding.
-    count = int(math.floor(motion.duration * fps * (1.0 + 1e-12) + 1e-9)) + 1
+    span = motion.duration * fps
+    check_frame_count(span + 1, motion.skeleton.num_joints,
+                      f"resampling {motion.num_frames} frames at {motion.fps:.6g} fps to {fps:.6g} fps")
+    # Frames at k / fps until one reaches the last instant of the clip (sampled there: frame
+    # indices past the end are clamped), so the clip's end is never dropped. A Bandai-Namco
+    # take of 389 frames at 0.0333333 s spans 387.9996 frames of 1/30 s: 389 frames, not 388.
+    # The tolerance keeps a last frame that lands on the end up to rounding from adding one.
+    count = int(math.ceil(span - max(1e-6, 1e-12 * span))) + 1
     times = np.arange(count) / fps
     return interpolate_frames(motion, times / motion.frame_time, 1.0 / fps)
 

@@ -54,6 +54,7 @@ import numpy as np
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.motion import Motion, Timed
 from stylecomp.core.skeleton import ALL_CHANNELS, Skeleton
+from stylecomp.io.files import read_input
 from stylecomp.io.files import write_text_atomic as _write_atomic
 
 __all__ = [
@@ -84,6 +85,16 @@ _DATA_BYTES = b"0123456789eE+-. \t\n"
 # No file holds 10**18 frames or channels; refusing longer counts also keeps int() away from
 # the strings of over 4300 digits it refuses.
 _MAX_COUNT_DIGITS = 18
+# The largest file read: 25 times the longest real take seen (a 40 MB capture), and text of
+# which the parse stays within a few GB.
+MAX_FILE_BYTES = 1 << 30
+# A header line longer than this is refused before it is split into tokens (names of 100,000
+# characters still read).
+MAX_HEADER_LINE = 1 << 20
+# Characters a frame row may hold per value: the writer's longest number (1e300 written in
+# fixed point is 301 digits) with room to spare, and a constant for the whitespace around.
+MAX_ROW_CHARS_PER_VALUE = 400
+MAX_ROW_EXTRA_CHARS = 4096
 
 
 class BVHError(StylecompError):
@@ -253,6 +264,9 @@ class _Reader:
         while self.next_index < len(lines):
             i = self.next_index
             self.next_index += 1
+            if len(lines[i]) > MAX_HEADER_LINE:
+                raise self.error(f"line of {len(lines[i]):,} characters; a header line may have at most "
+                                 f"{MAX_HEADER_LINE:,}", i + 1, 1)
             tokens = lines[i].split()
             if tokens:
                 return _Line(i + 1, lines[i], tokens)
@@ -658,6 +672,20 @@ def _check_frame_count(rd: _Reader, start: int, declared: int, found: int) -> No
                    f"{declared + 1} starts here", rows[declared] + 1, 1)
 
 
+def _check_row_lengths(rd: _Reader, start: int, num_channels: int) -> None:
+    """Refuse a row far longer than its values can be, before anything splits it: one 50 MB
+    row would otherwise become millions of tokens (a minute and gigabytes) only to be told
+    it has the wrong count."""
+    limit = num_channels * MAX_ROW_CHARS_PER_VALUE + MAX_ROW_EXTRA_CHARS
+    lines = rd.lines
+    if len(lines) <= start or max(map(len, lines[start:])) <= limit:
+        return
+    i = next(k for k in range(start, len(lines)) if len(lines[k]) > limit)
+    frame = sum(1 for k in range(start, i) if lines[k].strip()) + 1
+    raise rd.error(f"frame {frame} is {len(lines[i]):,} characters long; a row of {num_channels} values "
+                   f"may have at most {limit:,}", i + 1, 1)
+
+
 def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
     start = rd.next_index
     if num_channels == 0:
@@ -665,6 +693,7 @@ def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
             raise rd.error("the hierarchy declares no channels, so no frame can be read",
                            start, 1)
         return np.zeros((0, 0))
+    _check_row_lengths(rd, start, num_channels)
     values = _rows_fast(rd.lines[start:], num_channels)
     if values is None:
         values = _rows_chunked(rd, start, num_channels)
@@ -702,10 +731,12 @@ def parse_bvh(text: str | bytes, name: str = "<string>") -> BVHFile:
 
 
 def read_bvh(path: str | os.PathLike) -> BVHFile:
-    """Read a BVH file (see :func:`parse_bvh`); ``OSError`` if it cannot be opened."""
-    with open(path, "rb") as f:
-        data = f.read()
-    return parse_bvh(data, os.fspath(path))
+    """Read a BVH file (see :func:`parse_bvh`); ``OSError`` if it cannot be opened.
+
+    Only regular files of at most :data:`MAX_FILE_BYTES` are read: a FIFO, a device such
+    as ``/dev/zero`` or a larger file is refused at once, naming what it is.
+    """
+    return parse_bvh(read_input(path, MAX_FILE_BYTES, "BVH file"), os.fspath(path))
 
 
 def load_motion(path: str | os.PathLike) -> Motion:

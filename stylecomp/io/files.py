@@ -364,3 +364,44 @@ def write_texts_atomic(items: Sequence[tuple[str | os.PathLike, str]]) -> None:
             # duplicated so the lock stays with the staged file until it is renamed.
             with os.fdopen(os.dup(s.fd), "w", encoding="utf-8", newline="\n") as f:
                 f.write(text)
+
+
+# ---------------------------------------------------------------------------- reading
+class InputError(StylecompError):
+    """An input that is not a regular file, or larger than the reader takes."""
+
+
+def read_input(path: str | os.PathLike, limit: int, what: str = "file") -> bytes:
+    """The bytes of the regular file ``path``, refused at once when it is something else.
+
+    A FIFO would block the reader until someone writes to it, ``/dev/zero`` would be read
+    until memory runs out: only regular files are read, and only up to ``limit`` bytes.
+    The file is opened without blocking (a FIFO opens at once that way) and judged by the
+    open descriptor, so nothing can swap it between the look and the read.
+
+    Raises
+    ------
+    InputError
+        Naming the file: what it is instead of a regular file, or its size and the limit.
+    OSError
+        When it cannot be opened (missing, no permission).
+    """
+    shown = os.fspath(path)
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0))
+    try:
+        st = os.fstat(fd)
+        kind = _kind(st.st_mode)
+        if kind == "a folder":
+            raise IsADirectoryError(errno.EISDIR, os.strerror(errno.EISDIR), shown)
+        if kind is not None:
+            raise InputError(f"{shown}: is {kind}, not a regular file; only files can be read")
+        if st.st_size > limit:
+            raise InputError(f"{shown}: is {st.st_size / 2**20:,.0f} MiB; a {what} may be at most "
+                             f"{limit / 2**20:,.0f} MiB")
+        with os.fdopen(os.dup(fd), "rb") as f:
+            data = f.read(limit + 1)
+    finally:
+        os.close(fd)
+    if len(data) > limit:  # it grew while being read
+        raise InputError(f"{shown}: is larger than {limit / 2**20:,.0f} MiB, the most a {what} may be")
+    return data
