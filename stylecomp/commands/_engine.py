@@ -45,8 +45,6 @@ def decomposition_options(args: argparse.Namespace) -> dict:
     low, high = limits.SEED_RANGE
     if not low <= args.seed <= high:
         raise StylecompError(f"--seed must be a whole number from {low} to {high}, got {args.seed}")
-    if args.variance is None and args.k > limits.K_RANGE[1]:
-        raise StylecompError(f"-k must be at most {limits.K_RANGE[1]}, got {args.k}")
     max_iter = args.max_iter
     if max_iter < 1:
         raise StylecompError(f"--max-iter must be at least 1, got {max_iter}")
