@@ -31,19 +31,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from stylecomp.core.resample import resample
-    from stylecomp.io.bvh import read_bvh, save_motion
+    import numpy as np
+
+    from stylecomp.io.bvh import BVHFile, read_bvh, save_motion, write_bvh
 
     if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
         raise StylecompError(f"--fps must be a positive number, got {args.fps:g}")
     if args.decimals is not None and not 0 <= args.decimals <= 17:
         raise StylecompError(f"--decimals must be between 0 and 17, got {args.decimals}")
     check_outputs([args.output], [args.input], force=args.force)
-    clip = read_bvh(args.input)
+    exact = args.fps is None and args.decimals is None
+    clip = read_bvh(args.input, keep_rows=exact)
     motion = clip.to_motion()
-    reference = clip.values
     if args.fps is not None:
         motion = resample(motion, args.fps)
-        reference = None  # other frames: there are no file angles to stay near
-    save_motion(args.output, motion, reference, decimals=args.decimals)
+        save_motion(args.output, motion, None, decimals=args.decimals)
+    else:
+        values = motion.to_channels(clip.values)
+        # Through the motion model and back: every value that did not change (all of them,
+        # unless the model could not hold one) is written as the file spelt it.
+        unchanged = exact and np.array_equal(values.view(np.int64), clip.values.view(np.int64))
+        write_bvh(args.output, BVHFile(clip.skeleton, clip.frame_time, values, clip.rows if unchanged else None),
+                  decimals=args.decimals)
     print(f"wrote {args.output}: {motion.num_frames} frames at {motion.fps:.7g} fps")
     return 0

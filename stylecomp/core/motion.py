@@ -75,7 +75,7 @@ def quat_to_euler(q: np.ndarray, order: str, reference: np.ndarray | None = None
     from scipy.spatial.transform import Rotation
 
     q = np.asarray(q, dtype=np.float64).reshape(-1, 4)
-    ang = Rotation.from_quat(q).as_euler(order, degrees=True)
+    ang = _as_euler(Rotation.from_quat(q), order)
     if reference is not None:
         ref = np.asarray(reference, dtype=np.float64).reshape(ang.shape)
         # Intrinsic Tait-Bryan angles have a second solution (a + 180, 180 - b, c + 180);
@@ -89,6 +89,25 @@ def quat_to_euler(q: np.ndarray, order: str, reference: np.ndarray | None = None
         ang = _continuous_branch(ang)
         ang = np.unwrap(ang, period=360.0, axis=0)
     return ang
+
+
+def _as_euler(rotation, order: str) -> np.ndarray:
+    """scipy's Euler angles in degrees, without its gimbal-lock warning.
+
+    At gimbal lock (the middle angle at exactly +-90 degrees) only the sum or difference of
+    the other two is defined; scipy sets the third to zero and says so on stderr in raw
+    warning lines. The angles still give the same rotation, and where the motion was not
+    changed :meth:`Motion.to_channels` writes the file's own angles instead, so there is
+    nothing to warn about.
+    """
+    try:
+        return rotation.as_euler(order, degrees=True, suppress_warnings=True)
+    except TypeError:  # scipy before 1.15 has no such argument
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.filterwarnings("ignore", message="Gimbal lock detected")
+            return rotation.as_euler(order, degrees=True)
 
 
 def _wrap180(a: np.ndarray) -> np.ndarray:
@@ -112,6 +131,37 @@ def _continuous_branch(ang: np.ndarray) -> np.ndarray:
     out = ang.copy()
     out[use_alt] = alt[use_alt]
     return out
+
+
+def _same_rotation(q: np.ndarray, r: np.ndarray, tol: float = 1e-12) -> np.ndarray:
+    """Boolean (F,): frames where quaternions ``q`` and ``r`` (F, 4) are one rotation, to
+    ``tol`` (either sign: q and -q are the same rotation)."""
+    diff = np.minimum(np.abs(q - r).max(axis=-1), np.abs(q + r).max(axis=-1))
+    return diff <= tol
+
+
+def within_channels(motion: "Motion") -> "Motion":
+    """The motion as its skeleton's channels can hold it.
+
+    A joint with fewer than three rotation channels (a knee written ``CHANNELS 1
+    Xrotation``, a joint with ``CHANNELS 0``) can only turn about its own axes: a solver that
+    turned it about others would describe a pose the file cannot store, and the written
+    feet would land elsewhere than the result said. Such joints keep the part of their
+    rotation about their own axes (the angles the writer would write); a motion whose joints
+    all have three rotation channels is returned as it is.
+    """
+    sk = motion.skeleton
+    axes = ["".join(c[0] for c in chans if c in ROTATION_CHANNELS) for chans in sk.channels]
+    limited = [j for j, a in enumerate(axes) if len(a) < 3]
+    if not limited:
+        return motion
+    rotations = motion.rotations.copy()
+    for j in limited:
+        if not axes[j]:
+            rotations[:, j] = (0.0, 0.0, 0.0, 1.0)
+        else:
+            rotations[:, j] = _euler_to_quat(motion._joint_euler(j, axes[j], None), axes[j])
+    return motion.with_arrays(unroll_quaternions(rotations))
 
 
 class Timed:
@@ -222,6 +272,8 @@ class Motion(Timed):
         """
         sk = self.skeleton
         out = np.zeros((self.num_frames, sk.num_channels))
+        if reference is not None and np.shape(reference) != out.shape:
+            reference = None  # other frames: there are no file angles to stay near
         for joint, chans in enumerate(sk.channels):
             sl = sk.channel_slice(joint)
             rot_axes = "".join(c[0] for c in chans if c in ROTATION_CHANNELS)
@@ -234,11 +286,20 @@ class Motion(Timed):
                         [ref_cols[:, k] for k, c in enumerate(chans) if c in ROTATION_CHANNELS], axis=-1
                     )
                 angles = self._joint_euler(joint, rot_axes, ref)
+                if ref is not None:
+                    # Where the rotation is still the one the file's angles give, write those
+                    # angles as they were read: no float noise, and at gimbal lock not another
+                    # of the many angle triples of the same rotation.
+                    same = _same_rotation(self.rotations[:, joint], _euler_to_quat(ref, rot_axes))
+                    angles[same] = ref[same]
             k_rot = 0
             for k, name in enumerate(chans):
                 col = sl.start + k
                 if name in POSITION_CHANNELS:
                     out[:, col] = self.translations[:, joint, POSITION_CHANNELS.index(name)]
+                    if reference is not None:  # -0.0 and 0.0 are one translation: keep the file's
+                        keep = out[:, col] == reference[:, col]
+                        out[keep, col] = reference[keep, col]
                 else:
                     out[:, col] = angles[:, k_rot]
                     k_rot += 1

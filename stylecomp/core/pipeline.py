@@ -25,7 +25,7 @@ from .decompose import StyleDecomposition
 from .dtw import Warp, time_warp
 from .errors import StylecompError
 from .kinematics import world_positions
-from .motion import Motion
+from .motion import Motion, within_channels
 from .postprocess import apply_mask, body_mask, lowpass
 from .report import quality_report
 from .transfer import Direction, scale_delta, style_delta
@@ -173,7 +173,11 @@ class _Live:
         timings["apply_mask"] = _ms(start)
         start = time.perf_counter()
         if self.plan is not None:
-            motion = pin_feet(motion, self.plan if frames is None else _plan_slice(self.plan, frames))
+            # The legs are pinned from the pose the file can hold, then held to it again.
+            motion = pin_feet(within_channels(motion), self.plan if frames is None else _plan_slice(self.plan, frames))
+        # Joints with fewer than three rotation channels keep only their own axes' part: the
+        # result (and its report) is what the BVH file will hold.
+        motion = within_channels(motion)
         timings["feet"] = _ms(start)
         return motion
 

@@ -47,7 +47,7 @@ import math
 import os
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -144,6 +144,11 @@ class BVHFile(Timed):
     skeleton: Skeleton
     frame_time: float
     values: np.ndarray
+    # The MOTION rows as the file spelt them (whitespace between values normalised), kept
+    # only when asked for (``read_bvh(..., keep_rows=True)``): the writer then writes these
+    # instead of re-spelling the same numbers, so an unchanged clip keeps its numbers byte
+    # for byte.
+    rows: list[str] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.frame_time = float(self.frame_time)
@@ -704,7 +709,7 @@ def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
 # ---------------------------------------------------------------------------- reading
 
 
-def parse_bvh(text: str | bytes, name: str = "<string>") -> BVHFile:
+def parse_bvh(text: str | bytes, name: str = "<string>", *, keep_rows: bool = False) -> BVHFile:
     """Parse BVH text.
 
     Parameters
@@ -726,17 +731,21 @@ def parse_bvh(text: str | bytes, name: str = "<string>") -> BVHFile:
     rd = _Reader(_decode(text, name), name)
     skeleton = _HierarchyParser(rd).parse()
     frames, frame_time = _parse_motion_header(rd)
+    start = rd.next_index
     values = _parse_frames(rd, frames, skeleton.num_channels)
-    return BVHFile(skeleton, frame_time, values)
+    rows = None
+    if keep_rows:
+        rows = [" ".join(tokens) for tokens in map(str.split, rd.lines[start:]) if tokens]
+    return BVHFile(skeleton, frame_time, values, rows)
 
 
-def read_bvh(path: str | os.PathLike) -> BVHFile:
+def read_bvh(path: str | os.PathLike, *, keep_rows: bool = False) -> BVHFile:
     """Read a BVH file (see :func:`parse_bvh`); ``OSError`` if it cannot be opened.
 
     Only regular files of at most :data:`MAX_FILE_BYTES` are read: a FIFO, a device such
     as ``/dev/zero`` or a larger file is refused at once, naming what it is.
     """
-    return parse_bvh(read_input(path, MAX_FILE_BYTES, "BVH file"), os.fspath(path))
+    return parse_bvh(read_input(path, MAX_FILE_BYTES, "BVH file"), os.fspath(path), keep_rows=keep_rows)
 
 
 def load_motion(path: str | os.PathLike) -> Motion:
@@ -859,7 +868,11 @@ def format_bvh(clip: BVHFile | Motion, decimals: int | None = None) -> str:
     values = _round(clip.values[:, columns], decimals)
     lines = _hierarchy_lines(sk)
     lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {_fixed(clip.frame_time)}"]
-    lines += [_format_row(row) for row in values.tolist()]
+    in_order = np.array_equal(columns, np.arange(sk.num_channels))
+    if clip.rows is not None and decimals is None and in_order and len(clip.rows) == len(values):
+        lines += clip.rows
+    else:
+        lines += [_format_row(row) for row in values.tolist()]
     return "\n".join(lines) + "\n"
 
 
