@@ -82,7 +82,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(module, args) -> int:
-    from stylecomp.core.errors import StylecompError
+    from stylecomp.core.errors import StylecompError, printable
 
     try:
         code = int(module.run(args) or 0)
@@ -97,12 +97,12 @@ def _run(module, args) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except StylecompError as exc:
-        print(f"stylecomp: error: {exc}", file=sys.stderr)
+        print(f"stylecomp: error: {printable(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:
         # "FILE: why", as BVH errors, ``info`` and the editor put it.
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-        print(f"stylecomp: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"stylecomp: error: {printable(where + str(exc.strerror or exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("stylecomp: interrupted", file=sys.stderr)

@@ -241,13 +241,17 @@ def test_a_vanished_clip_is_named_and_nothing_changes(session, tmp_path):
     assert store.path.exists()  # kept: the clip may come back (a drive plugged in again)
 
 
-def test_an_unreadable_autosave_says_so_and_can_be_discarded(tmp_path):
+def test_an_unreadable_autosave_is_moved_aside_naming_why(tmp_path):
+    """Issue 14: a damaged autosave is not offered at every start; it goes to ``damaged/``,
+    and the message names it there and says what is wrong."""
     junk = tmp_path / "session-4242-ff.stylecomp"
     junk.write_bytes(b"\xff\xfe not json")
-    (found,) = AutosaveStore(tmp_path).orphans()
-    assert isinstance(found, Recovery) and found.pid == 4242
-    assert "unreadable autosave" in found.problem and str(junk) in found.problem
-    with pytest.raises(StylecompError, match="unreadable"):
-        found.restore(EditSession(bvh))
-    found.discard()
-    assert list(tmp_path.iterdir()) == []
+    (tmp_path / "session-4242-ff.lock").write_text("")
+    store = AutosaveStore(tmp_path)
+    assert store.orphans() == []
+    (message,) = store.damaged
+    moved = tmp_path / "damaged" / junk.name
+    assert message == f"A damaged autosave was moved to {moved}: {junk}: not a stylecomp session (not UTF-8 text)"
+    assert moved.read_bytes() == b"\xff\xfe not json"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["damaged"]
+    assert AutosaveStore(tmp_path).orphans() == [] and AutosaveStore(tmp_path).damaged == []

@@ -35,6 +35,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from stylecomp.core import limits  # the ranges the session files and the CLI share
 from stylecomp.core.errors import StylecompError
 from stylecomp.session import EditSession
 from stylecomp.render.palette import PALETTE
@@ -157,7 +158,7 @@ class ControlPanel(QWidget):
     def _decomposition_group(self) -> QGroupBox:
         g = _Group("Decomposition")
         self.k_spin = QSpinBox()
-        self.k_spin.setRange(1, 10)
+        self.k_spin.setRange(*limits.EDITOR_K_RANGE)
         self.k_spin.setToolTip("Number of style components k (the paper uses 3 to 5)")
         self.k_spin.valueChanged.connect(lambda k: self._guard(self.session.set_fit_params, n_components=k))
         self.variance_box = QCheckBox("by variance")
@@ -188,7 +189,7 @@ class ControlPanel(QWidget):
         )
         g.form.addRow("Representation", self.representation_combo)
         self.seed_spin = QSpinBox()
-        self.seed_spin.setRange(0, 2**31 - 1)
+        self.seed_spin.setRange(*limits.SEED_RANGE)
         self.seed_spin.setToolTip("FastICA's initial guess; the same seed gives the same components")
         self.seed_spin.valueChanged.connect(lambda s: self._guard(self.session.set_fit_params, seed=s))
         self.seed_button = QPushButton("Try another guess")
@@ -313,7 +314,7 @@ class ControlPanel(QWidget):
         g.form.addRow("Warp DOF", self.warp_combo)
         g.form.addRow("Amount", self._amount_row())
         self.cutoff_spin = QDoubleSpinBox()
-        self.cutoff_spin.setRange(0.0, 30.0)
+        self.cutoff_spin.setRange(0.0, limits.EDITOR_CUTOFF_RANGE_HZ[1])
         self.cutoff_spin.setSingleStep(0.5)
         self.cutoff_spin.setDecimals(1)
         self.cutoff_spin.setSuffix(" Hz")
@@ -346,7 +347,7 @@ class ControlPanel(QWidget):
         row = QHBoxLayout(w)
         row.setContentsMargins(0, 0, 0, 0)
         self.amount_slider = QSlider(Qt.Orientation.Horizontal)
-        self.amount_slider.setRange(-_AMOUNT_STEPS, 2 * _AMOUNT_STEPS)
+        self.amount_slider.setRange(*(int(round(v * _AMOUNT_STEPS)) for v in limits.EDITOR_AMOUNT_RANGE))
         self.amount_slider.setTickPosition(QSlider.TickPosition.TicksBelow)
         self.amount_slider.setTickInterval(_AMOUNT_STEPS // 2)
         self.amount_slider.setToolTip(
@@ -358,7 +359,7 @@ class ControlPanel(QWidget):
             lambda: self._guard(self.session.set_amount, self.amount_slider.value() / _AMOUNT_STEPS)
         )
         self.amount_spin = QDoubleSpinBox()
-        self.amount_spin.setRange(-1.0, 2.0)
+        self.amount_spin.setRange(*limits.EDITOR_AMOUNT_RANGE)
         self.amount_spin.setSingleStep(0.05)
         self.amount_spin.setDecimals(2)
         self.amount_spin.setKeyboardTracking(False)
@@ -454,7 +455,7 @@ class ControlPanel(QWidget):
         self.scale_clip.addItem("in B", "b")
         self.scale_clip.setToolTip("The clip whose own component is scaled; the result appears as a new viewport")
         self.scale_spin = QDoubleSpinBox()
-        self.scale_spin.setRange(-1.0, 3.0)
+        self.scale_spin.setRange(*limits.EDITOR_SCALE_RANGE)
         self.scale_spin.setSingleStep(0.1)
         self.scale_spin.setDecimals(2)
         self.scale_spin.setPrefix("\u00d7 ")

@@ -296,6 +296,8 @@ class MainWindow(QMainWindow):
         self.session.open_project(path)
         self._add_recent(Path(path))
         self.statusBar().showMessage(f"Opened session {Path(path).name}", 5000)
+        for note in self.session.open_notes:  # values clamped to the controls' ranges
+            self.show_error(note)
         return True
 
     def _keep_or_discard_changes(self) -> bool:

@@ -12,7 +12,7 @@ import sys
 from pathlib import Path
 
 from stylecomp.core import limits
-from stylecomp.core.errors import StylecompError
+from stylecomp.core.errors import StylecompError, printable
 # Re-exported for the commands: the output checks and the one atomic writer.
 from stylecomp.io.files import check_outputs, same_file, write_text_atomic, write_texts_atomic  # noqa: F401
 
@@ -131,9 +131,9 @@ def warn(notes) -> list[str]:
     rest = []
     for note in dict.fromkeys(notes):
         if note.startswith(NOT_CONVERGED):
-            print(f"stylecomp: warning: {note}", file=sys.stderr)
+            print(f"stylecomp: warning: {printable(note)}", file=sys.stderr)
         else:
-            rest.append(note)
+            rest.append(printable(note))
     return rest
 
 

@@ -12,7 +12,7 @@ import json
 import sys
 from pathlib import Path
 
-from stylecomp.core.errors import StylecompError
+from stylecomp.core.errors import StylecompError, printable, printable_json
 
 HELP = "summarise BVH files"
 
@@ -67,10 +67,12 @@ def format_summary(info: dict) -> str:
         ("frames", f"{info['frames']}"),
         ("fps", f"{info['fps']:.7g} (frame time {info['frame_time']!r} s)"),
         ("duration", f"{info['duration']:.3f} s"),
-        ("translation", info["translation_joint"]),
+        ("translation", printable(info["translation_joint"])),
         ("height", f"{info['height']:.4g} file units"),
     ]
-    return "\n".join([info["file"]] + [f"  {k:<13}{v}" for k, v in rows])
+    # Joint and file names are escaped: a name holding ANSI or bidirectional control
+    # characters must not drive the terminal.
+    return "\n".join([printable(info["file"])] + [f"  {k:<13}{v}" for k, v in rows])
 
 
 def _error_text(path: Path, exc: Exception) -> str:
@@ -90,12 +92,12 @@ def run(args: argparse.Namespace) -> int:
         except (StylecompError, OSError) as exc:
             failed = True
             message = _error_text(path, exc)
-            print(f"stylecomp: error: {message}", file=sys.stderr)
+            print(f"stylecomp: error: {printable(message)}", file=sys.stderr)
             if args.json:
-                print(json.dumps({"file": str(path), "error": message}, ensure_ascii=False))
+                print(printable_json(json.dumps({"file": str(path), "error": message}, ensure_ascii=False)))
             continue
         if args.json:
-            print(json.dumps(info, ensure_ascii=False))
+            print(printable_json(json.dumps(info, ensure_ascii=False)))
         else:
             blocks.append(format_summary(info))
             print(("\n" if len(blocks) > 1 else "") + blocks[-1])

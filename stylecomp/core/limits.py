@@ -8,8 +8,12 @@ from __future__ import annotations
 # FastICA's seed. numpy's generator takes 0 to 2**32 - 1; the editor's spin box holds a C int,
 # so both stop at 2**31 - 1.
 SEED_RANGE = (0, 2**31 - 1)
-# Style components k.
+# Style components k (the session state); the editor's spin box offers fewer, and a session
+# file holds what the editor can show.
 K_RANGE = (1, 64)
+EDITOR_K_RANGE = (1, 10)
+# The editor's variance target (its spin box is in percent, 50 to 100).
+EDITOR_VARIANCE_RANGE = (0.5, 1.0)
 # The amount of style (and a component's scale factor) the engine accepts: the change grows
 # with it, and past a million bones leave float precision (see stylecomp.core.pipeline).
 AMOUNT_LIMIT = 1e6
@@ -21,8 +25,8 @@ EDITOR_SCALE_RANGE = (-1.0, 3.0)
 # filter would remove everything a clip of any real length holds, and scipy's Butterworth
 # design loses its precision; above 1000 Hz it is above the Nyquist frequency of any capture.
 CUTOFF_RANGE_HZ = (0.01, 1000.0)
-# The editor's cutoff spin box (0 is off).
-EDITOR_CUTOFF_MAX_HZ = 30.0
+# The editor's cutoff spin box (one decimal; 0 is off).
+EDITOR_CUTOFF_RANGE_HZ = (0.1, 30.0)
 # The body height (file units, along the up axis) the engine works with: 1e-3 to 1e6 holds
 # metres, centimetres, millimetres and CMU's units with room to spare either way. Outside it
 # fixed tolerances of the solvers would start to tell, so such clips are refused.

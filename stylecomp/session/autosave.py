@@ -35,11 +35,14 @@ from stylecomp.core.errors import StylecompError
 from stylecomp.io.files import TEMP_TAG, write_text_atomic
 
 from .model import PROJECT_SUFFIX, EditSession
+from .schema import load_document
 
 STATE_DIR_ENV = "STYLECOMP_STATE_DIR"
 """An environment variable naming the state folder itself (tests point it at a temporary one)."""
 PREFIX = "session-"
 LOCK_SUFFIX = ".lock"
+# The subfolder of the state folder damaged autosaves are moved into.
+DAMAGED = "damaged"
 # A lock file with no autosave beside it is an editor that never saved anything, or one
 # that is just starting (it creates the lock file, then locks it). Removing one younger
 # than this could race with the second case, and costs nothing to leave.
@@ -110,6 +113,8 @@ class AutosaveStore:
         self.path = self.folder / (stem + PROJECT_SUFFIX)
         self.lock_path = self.folder / (stem + LOCK_SUFFIX)
         self._lock_fd: int | None = None
+        # Messages naming the damaged autosaves the last :meth:`orphans` moved aside.
+        self.damaged: list[str] = []
 
     def claim(self) -> None:
         """Create and lock this editor's lock file (once): from now on it counts as alive."""
@@ -167,6 +172,7 @@ class AutosaveStore:
         released, so another editor starting meanwhile does not offer the same work. Lock
         files with no autosave whose editor is gone are removed.
         """
+        self.damaged = []
         if not self.folder.is_dir():
             return []
         found = []
@@ -174,7 +180,9 @@ class AutosaveStore:
             if path == self.path or not _NAME.fullmatch(path.stem):
                 continue
             recovery = Recovery.claim(path)
-            if recovery is not None:
+            if recovery is not None and recovery.damaged:
+                self.damaged.append(recovery.move_aside())
+            elif recovery is not None:
                 found.append(recovery)
         self._remove_stale_locks()
         return sorted(found, key=lambda r: r.saved_at, reverse=True)
@@ -227,6 +235,7 @@ class Recovery:
     clips: tuple[str | None, str | None] = (None, None)
     project: str | None = None
     problem: str = ""
+    damaged: bool = False
     _lock_fd: int | None = field(default=None, repr=False)
 
     @classmethod
@@ -254,11 +263,11 @@ class Recovery:
         pid = int(match.group(1)) if match else 0
         try:
             saved_at = path.stat().st_mtime
-            data = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            return cls(path, pid, time.time(), problem=f"{path}: unreadable autosave ({exc})")
-        if not isinstance(data, dict):
-            return cls(path, pid, saved_at, problem=f"{path}: not a stylecomp session")
+            data, _ = load_document(path, autosave=True)
+        except OSError as exc:
+            return cls(path, pid, time.time(), problem=f"{path}: unreadable autosave ({exc.strerror or exc})")
+        except StylecompError as exc:
+            return cls(path, pid, time.time(), problem=str(exc), damaged=True)
         info = data.get("autosave") if isinstance(data.get("autosave"), dict) else {}
         saved = info.get("saved_at")
         clips_data = data.get("clips") if isinstance(data.get("clips"), dict) else {}
@@ -304,6 +313,24 @@ class Recovery:
             raise StylecompError(f"cannot restore the autosaved session: {self.problem}")
         project = self.project if self.project and Path(self.project).is_file() else None
         session.recover_project(self.path, project)
+
+    def move_aside(self) -> str:
+        """Move a damaged autosave into the state folder's ``damaged/`` subfolder, so the
+        next start is clean; returns the message that names it there and says why."""
+        folder = self.path.parent / DAMAGED
+        target = folder / self.path.name
+        try:
+            folder.mkdir(exist_ok=True)
+            os.replace(self.path, target)
+        except OSError as exc:
+            message = (f"A damaged autosave could not be moved aside ({exc.strerror or exc}); "
+                       f"{self.problem}")
+        else:
+            message = f"A damaged autosave was moved to {target}: {self.problem}"
+        _remove_temporaries(self.path)
+        self.release()
+        _unlink(self.path.with_suffix(LOCK_SUFFIX))
+        return message
 
     def discard(self) -> None:
         """Delete the autosave (the work was restored elsewhere, or the user declined it)."""

@@ -168,6 +168,9 @@ class EditSession:
         self._preview_from: EditState | None = None
         self._frame = 0
         self._playing = False
+        # What opening the last project file clamped or dropped, one sentence each (the
+        # editor shows them): out-of-range values never reach the state unsaid.
+        self.open_notes: list[str] = []
 
     # ------------------------------------------------------------------ read access
     @property
@@ -287,10 +290,24 @@ class EditSession:
         self.events.emit("decomposition", decomp)
         self.events.emit("results")
         self.set_frame(self._frame)
+        if decomp is not None:
+            self._drop_missing_components(int(decomp.n_components_))
         if decomp is not None and self._state.ticked is None:
             # Complete the edit that asked for this fit rather than add one: undo steps over
             # both at once, and a session that was saved stays unmodified.
             self._amend(replace(self._state, ticked=tuple(int(i) for i in decomp.suggested_)))
+
+    def _drop_missing_components(self, k: int) -> None:
+        """Ticks, merges and scales of components a fit does not have (a session whose k
+        came from a variance target, or was clipped to the data's rank) are dropped, and said."""
+        s = self._state
+        ticked = None if s.ticked is None else tuple(i for i in s.ticked if i < k)
+        merges = tuple(m for m in s.merges if all(i < k for i in m))
+        scales = tuple(x for x in s.scales if x[1] < k)
+        if (ticked, merges, scales) != (s.ticked, s.merges, s.scales):
+            self.open_notes.append(f"the decomposition has {k} components: ticks, merges and scales of "
+                                   "components past them were dropped")
+            self._amend(replace(s, ticked=ticked, merges=merges, scales=scales))
 
     def _amend(self, new: EditState) -> None:
         was_saved = self._saved_state == self._state
@@ -769,6 +786,7 @@ class EditSession:
         path = Path(path).expanduser()
         data = read_project(path)
         state = state_from_project(data, path)
+        self.open_notes = list(data.get("notes", []))
         for clip_path in (state.path_a, state.path_b):
             if clip_path is not None:
                 self._load(clip_path)

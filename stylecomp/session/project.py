@@ -8,19 +8,17 @@ project documents with an ``"autosave"`` entry added.
 
 from __future__ import annotations
 
-import json
 import os
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any, get_args
 
 from stylecomp import samples
-from stylecomp.core.errors import StylecompError
+from stylecomp.core.errors import StylecompError, printable
 
+from .schema import PROJECT_FORMAT, PROJECT_VERSION, SessionError, load_document  # noqa: F401
 from .state import EditState, FitParams, SessionDirection
 
-PROJECT_FORMAT = "stylecomp-session"
-PROJECT_VERSION = 1
 PROJECT_SUFFIX = ".stylecomp"
 
 
@@ -59,16 +57,10 @@ def clip_ref(path: str | None, folder: Path) -> dict | None:
 
 
 def read_project(path: Path) -> dict:
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except UnicodeDecodeError:
-        raise StylecompError(f"{path}: not a stylecomp session (not UTF-8 text)") from None
-    except json.JSONDecodeError as exc:
-        raise StylecompError(f"{path}: line {exc.lineno}: not a stylecomp session ({exc.msg})") from None
-    if not isinstance(data, dict) or data.get("format") != PROJECT_FORMAT:
-        raise StylecompError(f"{path}: not a stylecomp session (no \"format\": \"{PROJECT_FORMAT}\")")
-    if not isinstance(data.get("version"), int) or data["version"] > PROJECT_VERSION:
-        raise StylecompError(f"{path}: session version {data.get('version')!r} is newer than this stylecomp")
+    """The validated document of a project file (see :mod:`stylecomp.session.schema`); what
+    was clamped to the editor's ranges is said in its ``"notes"`` entry (not written back)."""
+    data, notes = load_document(path)
+    data["notes"] = notes
     return data
 
 
@@ -81,11 +73,12 @@ def resolve_clip(ref: Any, folder: Path, where: str) -> str | None:
         if ref["sample"] not in samples.SAMPLES:
             raise StylecompError(f"{where}: no bundled sample {ref['sample']!r}")
         return str(Path(samples.sample_path(ref["sample"])).resolve())
-    candidates = [folder / str(ref.get("path", "")), Path(str(ref.get("absolute", "")))]
+    candidates = [folder / ref[k] if k == "path" else Path(ref[k]) for k in ("path", "absolute") if ref.get(k)]
     for candidate in candidates:
         if candidate.is_file():
             return str(candidate.resolve())
-    raise StylecompError(f"{where}: clip {ref.get('path')!r} not found next to the session or at its old place")
+    shown = printable(str(ref.get("path") or ref.get("absolute")))
+    raise StylecompError(f"{where}: clip {shown!r} not found next to the session or at its old place")
 
 
 def state_from_project(data: dict, path: Path) -> EditState:

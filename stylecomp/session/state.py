@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from typing import Literal, get_args
 
 from stylecomp.core.errors import StylecompError
+from stylecomp.core.limits import K_RANGE, SEED_RANGE
 from stylecomp.core.features import Representation
 
 SessionDirection = Literal["a_gets_b", "b_gets_a", "both"]
@@ -48,8 +49,11 @@ class FitParams:
     def __post_init__(self) -> None:
         if self.n_components is None and self.variance is None:
             raise StylecompError("give a number of components or a variance target")
-        if self.n_components is not None and not 1 <= self.n_components <= 64:
-            raise StylecompError(f"number of components must be 1 to 64, got {self.n_components}")
+        low, high = K_RANGE
+        if self.n_components is not None and not low <= self.n_components <= high:
+            raise StylecompError(f"number of components must be {low} to {high}, got {self.n_components}")
+        if not SEED_RANGE[0] <= self.seed <= SEED_RANGE[1]:
+            raise StylecompError(f"the seed must be {SEED_RANGE[0]} to {SEED_RANGE[1]}, got {self.seed}")
         if self.variance is not None and not 0.0 < self.variance <= 1.0:
             raise StylecompError(f"variance target must be in (0, 1], got {self.variance}")
         if self.representation not in get_args(Representation):
