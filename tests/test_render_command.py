@@ -79,7 +79,9 @@ def test_frames_and_fps_select_and_resample(tiny, tmp_path):
     assert len(gif_frames(out)[1]) == 4
     assert main(["render", str(tiny), "-o", str(out), "--size", "64x48", "--fps", "15"]) == 0
     _, durations = gif_frames(out)
-    assert len(durations) == 4 and set(durations) <= {60, 70}  # 15 fps: 6.67 cs a frame
+    # 15 fps: 6.67 cs a frame; 7 frame times of 0.0333333 s are 3.5 of 1/15 s, and the frames
+    # go on until one reaches the clip's last instant (issue 14): 5.
+    assert len(durations) == 5 and set(durations) <= {60, 70}
 
 
 @pytest.mark.parametrize(

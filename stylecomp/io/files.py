@@ -177,7 +177,7 @@ def remove_abandoned(folder: str | os.PathLike) -> list[str]:
                     os.unlink(entry.path)
                     removed.append(entry.name)
                 continue
-            fd = os.open(entry.path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+            fd = os.open(entry.path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
             try:
                 if _lock(fd) and os.fstat(fd).st_ino == os.stat(entry.path, follow_symlinks=False).st_ino:
                     os.unlink(entry.path)
@@ -260,7 +260,10 @@ class _Staged:
     def finish(self) -> None:
         """Flush the data to the disk and give the file its permissions (before any rename)."""
         os.fsync(self.fd)
-        os.fchmod(self.fd, self.mode)
+        if hasattr(os, "fchmod"):
+            os.fchmod(self.fd, self.mode)
+        else:  # pragma: no cover - Windows
+            os.chmod(self.tmp, self.mode)
         # Nobody has swapped the temporary file for a link or another file meanwhile.
         st = os.stat(self.tmp, follow_symlinks=False)
         if not stat.S_ISREG(st.st_mode) or st.st_ino != self.inode:
