@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 # name -> module under stylecomp.commands; the order is the order of ``--help``.
@@ -42,8 +43,18 @@ HELP = {
 }
 
 
+# argparse takes "-1" and "-0.5" as values but "-1e6" and "-inf" as unknown options, so
+# ``--amount -1e6`` needed an "=". Every negative number in Python's spelling is a value here
+# (no option of stylecomp looks like a number).
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|infinity|nan)$", re.IGNORECASE)
+
+
 class _Parser(argparse.ArgumentParser):
     """An argument parser whose usage errors exit with status 2 and one line."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        super().__init__(*args, **kwargs)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
 
     def error(self, message: str) -> None:  # pragma: no cover - exercised via CLI tests
         self.exit(2, f"{self.prog}: error: {message}\n")
@@ -77,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(module, args) -> int:
-    from stylecomp.core.errors import StylecompError
+    from stylecomp.core.errors import StylecompError, printable
 
     try:
         code = int(module.run(args) or 0)
@@ -92,12 +103,12 @@ def _run(module, args) -> int:
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 1
     except StylecompError as exc:
-        print(f"stylecomp: error: {exc}", file=sys.stderr)
+        print(f"stylecomp: error: {printable(str(exc))}", file=sys.stderr)
         return 2
     except OSError as exc:
         # "FILE: why", as BVH errors, ``info`` and the editor put it.
         where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
-        print(f"stylecomp: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(f"stylecomp: error: {printable(where + str(exc.strerror or exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("stylecomp: interrupted", file=sys.stderr)

@@ -147,7 +147,7 @@ def test_bad_parameters_are_refused():
         with pytest.raises(StylecompError, match=r"components \(k\) must be a whole number from 1 to 64"):
             StyleDecomposition(n_components=k).fit(walk, sneak)
     for seed in (-1, 2**32):
-        with pytest.raises(StylecompError, match="seed must be a whole number from 0 to 4294967295"):
+        with pytest.raises(StylecompError, match="seed must be a whole number from 0 to 2147483647"):
             StyleDecomposition(seed=seed).fit(walk, sneak)
     with pytest.raises(StylecompError, match="frame"):
         StyleDecomposition().fit(walk, sneak[:1])

@@ -515,11 +515,11 @@ def test_the_cli_warns_on_stderr_when_fastica_does_not_converge(files, capsys, t
     (["--warp-dof", "LeftArm.Yrotation"], "does not move in the base clip"),
     (["--warp-band", "nan"], "--warp-band must be a finite number"),
     (["--max-iter", "0"], "--max-iter must be a whole number of at least 1"),
-    (["--seed", "-1"], "--seed must be a whole number from 0 to 4294967295"),
-    (["--seed", "4294967296"], "--seed must be a whole number from 0 to 4294967295"),
+    (["--seed", "-1"], "--seed must be a whole number from 0 to 2147483647"),
+    (["--seed", "4294967296"], "--seed must be a whole number from 0 to 2147483647"),
     (["-k", "65"], "-k must be a whole number from 1 to 64"),
     (["--components", "0,0"], "--components names component 0 more than once"),
-    (["--mask", ","], "--mask expects joint names or upper/lower"),
+    (["--mask", ","], "names no joint; give joint names"),
 ])
 def test_the_cli_refuses_bad_settings_in_one_line(files, capsys, tmp_path, args, needle):
     out = tmp_path / "out.bvh"

@@ -38,6 +38,7 @@ from PySide6.QtWidgets import (
     QWidget,
 )
 
+from stylecomp.core import vocabulary  # the ranges the session files and the CLI share
 from stylecomp.core.errors import StylecompError
 from stylecomp.render.palette import PALETTE
 from stylecomp.session import EditSession
@@ -254,7 +255,7 @@ class ControlPanel(QWidget):
     def _decomposition_group(self) -> QGroupBox:
         g = _Group("Decomposition")
         self.k_spin = QSpinBox()
-        self.k_spin.setRange(1, MAX_COMPONENTS)
+        self.k_spin.setRange(*vocabulary.K_RANGE)
         # Refit when the typing is done (Enter, leaving the field, an arrow), not on every
         # keystroke: typing 12 must not fit 1 component first.
         self.k_spin.setKeyboardTracking(False)
@@ -293,7 +294,7 @@ class ControlPanel(QWidget):
         self.representation_combo.setMinimumContentsLength(12)
         g.form.addRow("Representation", self.representation_combo)
         self.seed_spin = QSpinBox()
-        self.seed_spin.setRange(0, 2**31 - 1)
+        self.seed_spin.setRange(*vocabulary.SEED_RANGE)
         self.seed_spin.setKeyboardTracking(False)
         self.seed_spin.setToolTip("The starting guess of the split; the same number gives the same components")
         self.seed_spin.valueChanged.connect(lambda s: self._guard(self.session.set_fit_params, seed=s))
@@ -456,7 +457,7 @@ class ControlPanel(QWidget):
         row = QHBoxLayout(w)
         row.setContentsMargins(0, 0, 0, 0)
         self.amount_slider = JumpSlider(Qt.Orientation.Horizontal)
-        self.amount_slider.setRange(-_AMOUNT_STEPS, 2 * _AMOUNT_STEPS)
+        self.amount_slider.setRange(*(int(round(v * _AMOUNT_STEPS)) for v in vocabulary.EDITOR_AMOUNT_RANGE))
         self.amount_slider.setTickPosition(QSlider.TickPosition.TicksBelow)
         self.amount_slider.setTickInterval(_AMOUNT_STEPS // 2)
         self.amount_slider.setToolTip(
@@ -468,7 +469,7 @@ class ControlPanel(QWidget):
             lambda: self._guard(self.session.set_amount, self.amount_slider.value() / _AMOUNT_STEPS)
         )
         self.amount_spin = QDoubleSpinBox()
-        self.amount_spin.setRange(-1.0, 2.0)
+        self.amount_spin.setRange(*vocabulary.EDITOR_AMOUNT_RANGE)
         self.amount_spin.setSingleStep(0.05)
         self.amount_spin.setDecimals(2)
         self.amount_spin.setKeyboardTracking(False)
@@ -628,7 +629,7 @@ class ControlPanel(QWidget):
         self.scale_clip.addItem("in B", "b")
         self.scale_clip.setToolTip("The clip whose own component is scaled; the result appears as a new viewport")
         self.scale_spin = QDoubleSpinBox()
-        self.scale_spin.setRange(-1.0, 3.0)
+        self.scale_spin.setRange(*vocabulary.EDITOR_SCALE_RANGE)
         self.scale_spin.setSingleStep(0.1)
         self.scale_spin.setDecimals(2)
         self.scale_spin.setPrefix("\u00d7 ")

@@ -6,13 +6,13 @@ Nothing here imports Qt or the renderer: these commands run on machines without 
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 from pathlib import Path
 
-from stylecomp.core.errors import StylecompError
-from stylecomp.io.files import write_text_atomic  # re-exported for the commands
+from stylecomp.core.errors import StylecompError, printable
+# Re-exported for the commands: the output checks and the one atomic writer.
+from stylecomp.io.files import check_outputs, same_file, write_text_atomic, write_texts_atomic  # noqa: F401
 
 from stylecomp.core.vocabulary import (  # the values' parsers are the engine's, shared with batch plans
     ALIGNMENTS, REPRESENTATIONS, UP_CHOICES, check_fit_params, finite, parse_components, parse_cutoff, parse_mask,
@@ -92,12 +92,11 @@ def decomposition_options(args: argparse.Namespace) -> dict:
             "max_iter": args.max_iter}
 
 
-def same_file(a: Path, b: Path) -> bool:
-    """True when both paths name one file (or one path that does not exist yet)."""
-    try:
-        return os.path.samefile(a, b)
-    except OSError:
-        return os.path.abspath(a) == os.path.abspath(b)
+def add_force_argument(parser: argparse.ArgumentParser) -> None:
+    """``--force``: replace write-protected outputs (never an input, a folder or a device)."""
+    parser.add_argument("--force", action="store_true",
+                        help="replace outputs that are write-protected (inputs, folders, FIFOs and "
+                        "devices are never replaced)")
 
 
 def refuse_overwrite(output: Path, inputs: list[Path], what: str = "output") -> None:
@@ -127,7 +126,7 @@ def warn(notes) -> list[str]:
     rest = []
     for note in dict.fromkeys(notes):
         if note.startswith(NOT_CONVERGED):
-            print(f"stylecomp: warning: {note}", file=sys.stderr)
+            print(f"stylecomp: warning: {printable(note)}", file=sys.stderr)
         else:
-            rest.append(note)
+            rest.append(printable(note))
     return rest

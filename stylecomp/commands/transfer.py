@@ -20,8 +20,8 @@ from dataclasses import replace
 from pathlib import Path
 
 from stylecomp.commands._engine import (
-    add_transfer_arguments, decomposition_options, refuse_overwrite, require_folders, same_file,
-    transfer_settings, warn, write_text_atomic,
+    add_force_argument, add_transfer_arguments, check_outputs, decomposition_options, transfer_settings, warn,
+    write_texts_atomic,
 )
 from stylecomp.commands._retarget import add_retarget_arguments, describe, print_lines, style_onto_base
 from stylecomp.core.errors import StylecompError
@@ -43,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="learn the style as the change from NEUTRAL to STYLE (two clips with the same "
                         "content, e.g. a normal and an old walk) and apply it to BASE (any clip on that "
                         "rig, e.g. a run)")
+    add_force_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -53,13 +54,8 @@ def run(args: argparse.Namespace) -> int:
     inputs = [args.base, args.style] + ([args.neutral] if args.neutral is not None else [])
     if args.neutral is not None and args.both is not None:
         raise StylecompError("--both and --neutral cannot be combined: with a neutral clip only BASE takes the style")
-    outputs = [p for p in (args.output, args.both, args.report) if p is not None]
-    for out in outputs:
-        refuse_overwrite(out, inputs)
-    require_folders(outputs)
-    if len(outputs) != len({str(p.resolve()) for p in outputs}) or any(
-            same_file(p, q) for i, p in enumerate(outputs) for q in outputs[i + 1:]):
-        raise StylecompError("the output, --both and --report files must all be different")
+    # Every output checked before any work, and all of them written at the end or none.
+    check_outputs([args.output, args.both, args.report], inputs, force=args.force)
     settings = TransferSettings(**transfer_settings(args))
     options = decomposition_options(args)
     if args.neutral is not None:
@@ -77,11 +73,11 @@ def run(args: argparse.Namespace) -> int:
     jobs = [("a_gets_b", args.output, base_file)]
     if args.both is not None:
         jobs.append(("b_gets_a", args.both, style_file))
-    reports = []
+    reports, texts, lines = [], [], []
     for direction, out, source in jobs:
         live = LiveTransfer(decomp, replace(settings, direction=direction))
         result = live.result()
-        _save(out, result.motion, source)
+        texts.append((out, _text(out, result.motion, source)))
         result.report["direction"] = direction
         result.report["files"] = {"base": str(args.base if direction == "a_gets_b" else args.style),
                                   "style": str(args.style if direction == "a_gets_b" else args.base),
@@ -89,12 +85,15 @@ def run(args: argparse.Namespace) -> int:
         if retargeted is not None:
             result.report["retarget"] = {"style": str(args.style), **retargeted.report()}
         reports.append(result.report)
-        print(summary_line(out, result.report))
+        lines.append(summary_line(out, result.report))
+    if args.report is not None:
+        texts.append((args.report, json.dumps(report_document(reports), indent=2) + "\n"))
+    write_texts_atomic(texts)
+    for line in lines:
+        print(line)
     for note in warn(n for report in reports for n in report["notes"]):
         print(f"note: {note}")
     print_warnings(reports)
-    if args.report is not None:
-        write_text_atomic(args.report, json.dumps(report_document(reports), indent=2) + "\n")
     return 0
 
 
@@ -116,15 +115,16 @@ def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) ->
     if free:
         settings.keep_base = free
     result = transfer_with_neutral(base, clips[0], clips[1], settings, **options)
-    _save(args.output, result.motion, base_file)
     result.report["files"] = {"base": str(args.base), "style": str(args.style), "neutral": str(args.neutral),
                               "output": str(args.output)}
+    texts = [(args.output, _text(args.output, result.motion, base_file))]
+    if args.report is not None:
+        texts.append((args.report, json.dumps(report_document([result.report]), indent=2) + "\n"))
+    write_texts_atomic(texts)
     print(summary_line(args.output, result.report))
     for note in warn(result.report["notes"]):
         print(f"note: {note}")
     print_warnings([result.report])
-    if args.report is not None:
-        write_text_atomic(args.report, json.dumps(report_document([result.report]), indent=2) + "\n")
     return 0
 
 
@@ -145,15 +145,14 @@ def print_warnings(reports: list[dict]) -> None:
             print(f"stylecomp: warning: {report['files']['output']}: {line}", file=sys.stderr)
 
 
-def _save(path: Path, motion, source) -> None:
-    """Write atomically; unchanged joints keep the source file's own angles where it can."""
-    from stylecomp.io.bvh import save_motion
+def _text(path: Path, motion, source) -> str:
+    """The BVH text; unchanged joints keep the source file's own angles where it can."""
+    from stylecomp.io.bvh import format_motion
 
     if source is None:  # a clip retargeted onto the base's skeleton: no file of its own
-        save_motion(path, motion, None)
-        return
+        return format_motion(motion, None, name=path)
     same_timing = motion.num_frames == source.num_frames and motion.frame_time == source.frame_time
-    save_motion(path, motion, source.values if same_timing else None)
+    return format_motion(motion, source.values if same_timing else None, name=path)
 
 
 def summary_line(out: Path, report: dict) -> str:

@@ -31,7 +31,7 @@ whitening step singular.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Literal, Sequence, get_args
+from typing import Sequence
 
 import numpy as np
 

@@ -25,7 +25,7 @@ from .decompose import StyleDecomposition
 from .dtw import Warp, time_warp
 from .errors import StylecompError
 from .kinematics import world_positions
-from .motion import Motion
+from .motion import Motion, within_channels
 from .ik import JointGuide
 from .joints import BendGuard, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
 from .phase import UNKNOWN, phase_warp
@@ -228,7 +228,11 @@ class _Live:
         timings["apply_mask"] = _ms(start)
         start = time.perf_counter()
         if self.plan is not None:
-            motion = pin_feet(motion, self.plan if frames is None else _plan_slice(self.plan, frames))
+            # The legs are pinned from the pose the file can hold, then held to it again.
+            motion = pin_feet(within_channels(motion), self.plan if frames is None else _plan_slice(self.plan, frames))
+        # Joints with fewer than three rotation channels keep only their own axes' part: the
+        # result (and its report) is what the BVH file will hold.
+        motion = within_channels(motion)
         timings["feet"] = _ms(start)
         start = time.perf_counter()
         if getattr(self, "bend_guard", None) is not None:

@@ -68,8 +68,39 @@ DEFAULT_COMPONENTS = 5
 # arithmetic overflows. A slider never goes near it: this guards against a typing slip.
 MAX_AMOUNT = 1e6
 
-# FastICA's random_state (numpy's RandomState) takes seeds in [0, 2**32).
-MAX_SEED = 2**32 - 1
+# FastICA's seed. numpy's generator takes 0 to 2**32 - 1; the editor's spin box holds a C int,
+# so every door stops at 2**31 - 1 (a seed the command line takes, the editor can show).
+MAX_SEED = 2**31 - 1
+SEED_RANGE = (0, MAX_SEED)
+K_RANGE = (MIN_COMPONENTS, MAX_COMPONENTS)
+# The editor's variance target (its spin box is in percent, 50 to 100).
+EDITOR_VARIANCE_RANGE = (0.5, 1.0)
+# The editor's amount slider and spin box, and its component scale factors. A session file
+# outside them is clamped to them, with a message.
+EDITOR_AMOUNT_RANGE = (-1.0, 2.0)
+EDITOR_SCALE_RANGE = (-1.0, 3.0)
+# The low-pass cutoff of the transferred change, Hz. Below 0.01 Hz (a 100 s period) the
+# filter would remove everything a clip of any real length holds, and scipy's Butterworth
+# design loses its precision; above 1000 Hz it is above the Nyquist frequency of any capture.
+CUTOFF_RANGE_HZ = (0.01, 1000.0)
+# The editor's cutoff spin box (one decimal; 0 is off).
+EDITOR_CUTOFF_RANGE_HZ = (0.1, 30.0)
+# The body height (file units, along the up axis) the engine works with: 1e-3 to 1e6 holds
+# metres, centimetres, millimetres and CMU's units with room to spare either way. Outside it
+# fixed tolerances of the solvers would start to tell, so such clips are refused.
+HEIGHT_RANGE = (1e-3, 1e6)
+# Joints a decomposition takes: 13 times the largest real rig seen (75 joints with fingers).
+# Reading, converting and rendering take any number; the heading and foot analysis of a
+# transfer grow with the square of a long chain's depth (a 10,000-joint chain took 34 s and
+# 2.7 GB), so larger skeletons are refused at once.
+MAX_JOINTS = 1000
+# Warp DOF names, joint names in a mask: longer than any a BVH file holds.
+MAX_NAME = 1000
+
+
+def in_range(value: float, bounds: tuple[float, float]) -> bool:
+    """``bounds[0] <= value <= bounds[1]``."""
+    return bounds[0] <= value <= bounds[1]
 
 
 def check_fit_params(
@@ -164,7 +195,8 @@ def parse_components(text: str) -> list[int] | str:
     twice = sorted({v for v in values if values.count(v) > 1})
     if twice:
         # A component named twice would count twice: say so rather than double its amount.
-        raise StylecompError(f"--components names component {twice[0]} more than once")
+        raise StylecompError(f"--components names component {twice[0]} more than once ({text!r}); "
+                             "list each component once (use --amount for more of it)")
     return values
 
 
@@ -178,6 +210,9 @@ def parse_cutoff(text: str) -> float | None:
         raise StylecompError(f"--cutoff expects a frequency in Hz or 'none', got {text!r}") from None
     if not (math.isfinite(value) and value > 0):
         raise StylecompError(f"--cutoff must be a positive frequency in Hz, got {text!r}")
+    low, high = CUTOFF_RANGE_HZ
+    if not low <= value <= high:
+        raise StylecompError(f"--cutoff must lie between {low:g} and {high:g} Hz (or be 'none'), got {text}")
     return value
 
 
@@ -188,5 +223,6 @@ def parse_mask(text: str | None) -> list[str] | None:
     names = [part.strip() for part in text.split(",") if part.strip()]
     if not names:
         # An empty list is not "the whole body": that is what leaving --mask out means.
-        raise StylecompError(f"--mask expects joint names or upper/lower, got {text!r}")
+        raise StylecompError(f"--mask {text!r} names no joint; give joint names, 'upper' or 'lower' "
+                             "(leave --mask out for the whole body)")
     return names

@@ -47,19 +47,21 @@ import math
 import os
 import re
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.motion import Motion, Timed
 from stylecomp.core.skeleton import ALL_CHANNELS, Skeleton
+from stylecomp.io.files import read_input
 from stylecomp.io.files import write_text_atomic as _write_atomic
 
 __all__ = [
     "BVHError",
     "BVHFile",
     "format_bvh",
+    "format_motion",
     "load_motion",
     "parse_bvh",
     "read_bvh",
@@ -83,6 +85,16 @@ _DATA_BYTES = b"0123456789eE+-. \t\n"
 # No file holds 10**18 frames or channels; refusing longer counts also keeps int() away from
 # the strings of over 4300 digits it refuses.
 _MAX_COUNT_DIGITS = 18
+# The largest file read: 25 times the longest real take seen (a 40 MB capture), and text of
+# which the parse stays within a few GB.
+MAX_FILE_BYTES = 1 << 30
+# A header line longer than this is refused before it is split into tokens (names of 100,000
+# characters still read).
+MAX_HEADER_LINE = 1 << 20
+# Characters a frame row may hold per value: the writer's longest number (1e300 written in
+# fixed point is 301 digits) with room to spare, and a constant for the whitespace around.
+MAX_ROW_CHARS_PER_VALUE = 400
+MAX_ROW_EXTRA_CHARS = 4096
 
 
 class BVHError(StylecompError):
@@ -132,6 +144,11 @@ class BVHFile(Timed):
     skeleton: Skeleton
     frame_time: float
     values: np.ndarray
+    # The MOTION rows as the file spelt them (whitespace between values normalised), kept
+    # only when asked for (``read_bvh(..., keep_rows=True)``): the writer then writes these
+    # instead of re-spelling the same numbers, so an unchanged clip keeps its numbers byte
+    # for byte.
+    rows: list[str] | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         self.frame_time = float(self.frame_time)
@@ -252,6 +269,9 @@ class _Reader:
         while self.next_index < len(lines):
             i = self.next_index
             self.next_index += 1
+            if len(lines[i]) > MAX_HEADER_LINE:
+                raise self.error(f"line of {len(lines[i]):,} characters; a header line may have at most "
+                                 f"{MAX_HEADER_LINE:,}", i + 1, 1)
             tokens = lines[i].split()
             if tokens:
                 return _Line(i + 1, lines[i], tokens)
@@ -657,6 +677,20 @@ def _check_frame_count(rd: _Reader, start: int, declared: int, found: int) -> No
                    f"{declared + 1} starts here", rows[declared] + 1, 1)
 
 
+def _check_row_lengths(rd: _Reader, start: int, num_channels: int) -> None:
+    """Refuse a row far longer than its values can be, before anything splits it: one 50 MB
+    row would otherwise become millions of tokens (a minute and gigabytes) only to be told
+    it has the wrong count."""
+    limit = num_channels * MAX_ROW_CHARS_PER_VALUE + MAX_ROW_EXTRA_CHARS
+    lines = rd.lines
+    if len(lines) <= start or max(map(len, lines[start:])) <= limit:
+        return
+    i = next(k for k in range(start, len(lines)) if len(lines[k]) > limit)
+    frame = sum(1 for k in range(start, i) if lines[k].strip()) + 1
+    raise rd.error(f"frame {frame} is {len(lines[i]):,} characters long; a row of {num_channels} values "
+                   f"may have at most {limit:,}", i + 1, 1)
+
+
 def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
     start = rd.next_index
     if num_channels == 0:
@@ -664,6 +698,7 @@ def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
             raise rd.error("the hierarchy declares no channels, so no frame can be read",
                            start, 1)
         return np.zeros((0, 0))
+    _check_row_lengths(rd, start, num_channels)
     values = _rows_fast(rd.lines[start:], num_channels)
     if values is None:
         values = _rows_chunked(rd, start, num_channels)
@@ -674,7 +709,7 @@ def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
 # ---------------------------------------------------------------------------- reading
 
 
-def parse_bvh(text: str | bytes, name: str = "<string>") -> BVHFile:
+def parse_bvh(text: str | bytes, name: str = "<string>", *, keep_rows: bool = False) -> BVHFile:
     """Parse BVH text.
 
     Parameters
@@ -696,15 +731,21 @@ def parse_bvh(text: str | bytes, name: str = "<string>") -> BVHFile:
     rd = _Reader(_decode(text, name), name)
     skeleton = _HierarchyParser(rd).parse()
     frames, frame_time = _parse_motion_header(rd)
+    start = rd.next_index
     values = _parse_frames(rd, frames, skeleton.num_channels)
-    return BVHFile(skeleton, frame_time, values)
+    rows = None
+    if keep_rows:
+        rows = [" ".join(tokens) for tokens in map(str.split, rd.lines[start:]) if tokens]
+    return BVHFile(skeleton, frame_time, values, rows)
 
 
-def read_bvh(path: str | os.PathLike) -> BVHFile:
-    """Read a BVH file (see :func:`parse_bvh`); ``OSError`` if it cannot be opened."""
-    with open(path, "rb") as f:
-        data = f.read()
-    return parse_bvh(data, os.fspath(path))
+def read_bvh(path: str | os.PathLike, *, keep_rows: bool = False) -> BVHFile:
+    """Read a BVH file (see :func:`parse_bvh`); ``OSError`` if it cannot be opened.
+
+    Only regular files of at most :data:`MAX_FILE_BYTES` are read: a FIFO, a device such
+    as ``/dev/zero`` or a larger file is refused at once, naming what it is.
+    """
+    return parse_bvh(read_input(path, MAX_FILE_BYTES, "BVH file"), os.fspath(path), keep_rows=keep_rows)
 
 
 def load_motion(path: str | os.PathLike) -> Motion:
@@ -827,7 +868,11 @@ def format_bvh(clip: BVHFile | Motion, decimals: int | None = None) -> str:
     values = _round(clip.values[:, columns], decimals)
     lines = _hierarchy_lines(sk)
     lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {_fixed(clip.frame_time)}"]
-    lines += [_format_row(row) for row in values.tolist()]
+    in_order = np.array_equal(columns, np.arange(sk.num_channels))
+    if clip.rows is not None and decimals is None and in_order and len(clip.rows) == len(values):
+        lines += clip.rows
+    else:
+        lines += [_format_row(row) for row in values.tolist()]
     return "\n".join(lines) + "\n"
 
 
@@ -849,6 +894,16 @@ def write_bvh(path: str | os.PathLike, clip: BVHFile | Motion, *,
     _write_atomic(path, text)
 
 
+def format_motion(motion: Motion, reference: np.ndarray | None = None, *, decimals: int | None = None,
+                  name: str | os.PathLike | None = None) -> str:
+    """The BVH text :func:`save_motion` writes (errors name ``name`` when given)."""
+    clip = BVHFile(motion.skeleton, motion.frame_time, motion.to_channels(reference))
+    try:
+        return format_bvh(clip, decimals)
+    except BVHError as exc:
+        raise BVHError(exc.message, None if name is None else os.fspath(name)) from None
+
+
 def save_motion(path: str | os.PathLike, motion: Motion, reference: np.ndarray | None = None,
                 *, decimals: int | None = None) -> None:
     """Write a :class:`Motion` as BVH in its skeleton's layout.
@@ -859,5 +914,4 @@ def save_motion(path: str | os.PathLike, motion: Motion, reference: np.ndarray |
         Channel values the Euler angles should stay near (typically the values the motion
         was read from), so an unedited motion writes back its own angles.
     """
-    clip = BVHFile(motion.skeleton, motion.frame_time, motion.to_channels(reference))
-    write_bvh(path, clip, decimals=decimals)
+    _write_atomic(path, format_motion(motion, reference, decimals=decimals, name=path))

@@ -8,7 +8,6 @@ states); :class:`FitParams` the decomposition's. The project format
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal, get_args
 
 from stylecomp.core.vocabulary import (
     DIRECTIONS, MASK_PRESETS, MAX_COMPONENTS, Clip, Representation, SessionDirection, check_fit_params,
