@@ -269,7 +269,7 @@ def test_all_zero_bones_in_quaternions_are_one_line(tmp_path, capsys):
 def test_the_seed_range_is_the_controls_range():
     from stylecomp.session import FitParams
 
-    with pytest.raises(StylecompError, match="seed must be 0 to 2147483647"):
+    with pytest.raises(StylecompError, match="seed must be a whole number from 0 to 2147483647"):
         FitParams(seed=2**31)
     assert FitParams(seed=vocabulary.SEED_RANGE[1]).seed == 2**31 - 1
 
