@@ -8,7 +8,8 @@ test module when no display can be had), so a test module imports it before anyt
 from Qt, and imports the fixtures it uses by name.
 
 Most tests start from the bundled walk and sneak with a decomposition fitted once per
-module (the worker's fit path is tested on its own). No test opens a blocking dialog:
+module (the ``fitted`` fixture of ``tests/conftest.py``; the worker's fit path is tested on
+its own); the ``window`` fixture is in ``tests/app/conftest.py``. No test opens a blocking dialog:
 errors go to ``window.errors`` and the status bar, and the questions the window asks
 (``confirm``, ``ask_save``) are replaced.
 """
@@ -45,15 +46,6 @@ def xcb(qapp):
     apply_theme(qapp)
 
 
-@pytest.fixture(scope="module")
-def fitted():
-    """One fit of the walk and sneak with the default parameters: (request, decomposition)."""
-    s = EditSession(bvh)
-    s.open_clips(WALK, SNEAK)
-    request = s.fit_request()
-    return request, EditSession.compute_decomposition(request)
-
-
 def make_window(qtbot, tmp_path, session: EditSession | None = None, size=(1200, 760)) -> MainWindow:
     settings = QSettings(str(tmp_path / "settings.ini"), QSettings.Format.IniFormat)
     window = MainWindow(session=session, settings=settings)
@@ -65,17 +57,6 @@ def make_window(qtbot, tmp_path, session: EditSession | None = None, size=(1200,
     return window
 
 
-@pytest.fixture
-def window(qtbot, tmp_path, fitted) -> MainWindow:
-    """The editor on the walk and sneak, decomposed (the module's fit)."""
-    session = EditSession(bvh)
-    session.open_clips(WALK, SNEAK)
-    session.apply_decomposition(fitted[1], fitted[0])
-    w = make_window(qtbot, tmp_path, session)
-    w.wait_for_fit()
-    yield w
-    w.session.set_playing(False)
-    w._error_box.done(0)
 
 
 def tiles(window: MainWindow, kind: str) -> list:

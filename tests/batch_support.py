@@ -8,6 +8,8 @@ workers import the stylecomp under test, as an installed one would be imported o
 
 from __future__ import annotations
 
+from paths import PROJECT
+
 import json
 import os
 import signal
@@ -16,7 +18,6 @@ import sys
 import time
 from pathlib import Path
 
-PROJECT = Path(__file__).resolve().parents[1]
 SAMPLES = PROJECT / "data" / "samples"
 START_TIMEOUT = 90.0
 

@@ -3,18 +3,20 @@
 The editor starts exactly as ``stylecomp gui [FILE...]`` does (:func:`stylecomp.app.run_editor`);
 once its window is up, SCRIPT runs with ``window`` (the
 :class:`~stylecomp.app.main_window.MainWindow`) in its namespace, so a test drives a real editor
-process and can kill it (``tests/test_app_recovery.py``). A script that raises ends the editor
+process and can kill it (``tests/app/test_app_recovery.py``). A script that raises ends the editor
 with status 3 and its traceback on stderr. This hook lives with the tests, not in the
 released package.
 """
 
 from __future__ import annotations
 
+from paths import PROJECT
+
 import runpy
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = PROJECT
 
 
 def main(argv: list[str]) -> int:

@@ -3,13 +3,14 @@ names at least one."""
 
 from __future__ import annotations
 
+from paths import PROJECT
+
 import ast
 import re
 from pathlib import Path
 
 import pytest
 
-PROJECT = Path(__file__).resolve().parents[1]
 DOC = PROJECT / "docs" / "hostile-inputs.md"
 REFERENCE = re.compile(r"`(tests/[\w/]+\.py)::(test_\w+)`")
 

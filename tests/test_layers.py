@@ -9,6 +9,8 @@ which importing Qt, pyqtgraph or moderngl fails, as it would on a render-farm no
 
 from __future__ import annotations
 
+from paths import PROJECT
+
 import shutil
 import subprocess
 import sys
@@ -17,7 +19,6 @@ from pathlib import Path
 
 import pytest
 
-PROJECT = Path(__file__).resolve().parents[1]
 PACKAGE = PROJECT / "stylecomp"
 
 

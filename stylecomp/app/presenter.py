@@ -4,7 +4,7 @@
 tile of the grid (a :class:`ViewKey`), which points to draw, on which skeleton, with what
 ghost, tints and decorations, under which title and caption, and when the tile must be
 framed again. The window (:mod:`stylecomp.app.main_window`) only moves those answers into
-widgets, so all of it is tested without a display (``tests/test_app_presenter.py``).
+widgets, so all of it is tested without a display (``tests/app/test_app_presenter.py``).
 
 Components an animator can read
 -------------------------------
@@ -72,7 +72,7 @@ class TileText:
 def component_colour(index: int) -> RGB:
     """Component ``index``'s colour (:meth:`Palette.component`): the palette's ten are distinct
     from each other and from clip A, clip B, the result, the merge and the sum
-    (tests/test_app_presenter.py measures it), so ten components never share one."""
+    (tests/app/test_app_presenter.py measures it), so ten components never share one."""
     return PALETTE.component(index)
 
 

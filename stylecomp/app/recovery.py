@@ -168,7 +168,7 @@ class Autosaver(QObject):
             self.show_error(f"Cannot look for autosaved work in {self.store.folder}: {exc.strerror or exc}")
             return []
         for message in self.store.damaged:  # moved aside: the next start is clean
-            self.window.show_error(message)
+            self.show_error(message)
         self._prompt()
         return list(self.recoveries)
 

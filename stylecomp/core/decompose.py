@@ -492,7 +492,7 @@ def require_body_size(motion: Motion, label: str, up: str = "y") -> None:
     The thresholds are relative to the body, but the solvers' own tolerances are not all:
     scaled by 1e-7 a clip drifted 4 % silently, by 1e-30 it looked motionless, by 1e100 it
     was 0.79 body heights off, by 1e200 linear algebra failed. Inside the range the result
-    is the same up to scale (``tests/test_hostile_limits.py``).
+    is the same up to scale (``tests/core/test_hostile_limits.py``).
     """
     from .vocabulary import HEIGHT_RANGE, MAX_JOINTS
     from .trajectory import body_height

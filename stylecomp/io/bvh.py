@@ -592,7 +592,7 @@ def _rows_fast(lines: list[str], num_channels: int) -> np.ndarray | None:
 
     Only blocks of ASCII digits, signs, points, ``e``/``E`` and spaces, tabs and newlines get
     here; within that alphabet numpy's float parser accepts exactly the tokens ``_NUMBER``
-    accepts (``tests/test_bvh_properties.py`` checks this), so the fast path can never
+    accepts (``tests/io/test_bvh_properties.py`` checks this), so the fast path can never
     accept what the slow path would reject.
     """
     block = "\n".join(lines)
