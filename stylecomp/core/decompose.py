@@ -99,8 +99,8 @@ def _single_blas_thread():
 
     The decomposition's matrices are a few hundred frames by ~100 columns: far below the size
     where BLAS threads pay, and when other work competes for the cores (the editor's GUI
-    thread, a test run) OpenBLAS threads spin waiting for each other; measured on two busy
-    cores, a fit took 100-900 ms with two BLAS threads against 40-80 ms with one.
+    thread, a test run) OpenBLAS threads spin waiting for each other, so a fit on busy cores
+    took several times as long with two BLAS threads as with one (docs/performance.md).
     """
     global _THREADPOOLS, _BLAS_USERS, _BLAS_LIMIT
     with _BLAS_LOCK:

@@ -28,7 +28,8 @@ until the problem is small, solve it exactly, project the path one level finer, 
 a radius and solve only inside that window. At the finer levels the window is cut into
 segments pinned on the projected path, and all segments are solved at once (vectorised over
 segments), so the Python loop runs a few hundred rows per level whatever the length. Memory
-is one byte per window cell (the step taken), never the full matrix.
+is two booleans per window cell (which of the three steps led into it), never the full
+matrix.
 """
 
 from __future__ import annotations

@@ -13,9 +13,10 @@ shapes
 
 Why not scipy's ``Rotation`` here: these run once per joint inside forward kinematics and
 positions-to-rotations, which the editor calls on every slider release. ``Rotation``
-validates and copies on every construction, which costs ~0.2 ms per product of 300
-quaternions against ~0.03 ms for the plain numpy expressions below; scipy stays the
-boundary for Euler angles, matrices and slerp.
+validates and copies on every construction, several times the cost of the plain numpy
+expressions below for the few hundred quaternions of one joint (docs/performance.md,
+"Measured when the design was chosen"); scipy stays the boundary for Euler angles,
+matrices and slerp.
 """
 
 from __future__ import annotations

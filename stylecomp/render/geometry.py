@@ -229,7 +229,7 @@ class Topology:
 def analyse(points: np.ndarray, parents: np.ndarray) -> Topology:
     """Everything :class:`Topology` holds, for a clip ``(F, P, 3)`` or a pose ``(P, 3)``.
 
-    Reads at most :data:`SAMPLE_FRAMES` frames: about 0.3 ms for any clip length.
+    Reads at most :data:`SAMPLE_FRAMES` frames, so its cost does not grow with the clip.
     """
     pts = sample_frames(points)
     par = _cut_ground_nodes(pts, parents, 1e-3)

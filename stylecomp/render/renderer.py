@@ -350,7 +350,7 @@ class SkeletonRenderer:
         ctx.enable_only(moderngl.NOTHING)
         self._gpu["floor_vao"].render(moderngl.TRIANGLES)
         # Plain one-pixel lines, low in contrast so their stairs do not show:
-        # GL_LINE_SMOOTH cost five times as much (1.6 ms a view) under llvmpipe.
+        # GL_LINE_SMOOTH cost five times as much under llvmpipe (docs/performance.md).
         self._gpu["grid_vao"].render(moderngl.LINES)
         if self.shadows:
             ctx.enable_only(moderngl.CULL_FACE)
