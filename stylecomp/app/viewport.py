@@ -12,7 +12,7 @@ Why native windows and not ``QOpenGLWidget``
 A window holding a ``QOpenGLWidget`` is composed through GL as a whole on every update of any
 widget in it: Qt draws the raster backing store as a texture, then every GL widget's
 framebuffer texture, then swaps the whole window. Under software GL that cost most of a
-frame's budget at 1600x1000 before a single skeleton was drawn (docs/editor-performance.md),
+frame's budget at 1600x1000 before a single skeleton was drawn (docs/performance.md),
 and a move of the frame line in the curves panel or a timeline label paid it too. Here each viewport draws into its own
 native child window (a ``QWindow`` of OpenGL surface type, embedded with
 ``QWidget.createWindowContainer``): a repaint swaps only that view's pixels, and the ordinary
