@@ -186,8 +186,8 @@ def _cache_static(plot: pg.PlotWidget, moving: pg.InfiniteLine) -> None:
 
     Moving the line repaints the strip it crossed, and every item there (the curves, the
     axes with their grid, the tints, the legend) drew itself again: a large share of a
-    playback frame for the two plots (docs/performance.md). From its pixmap an item is a copy; the cache is redrawn when the
-    item changes or the view's range or size does.
+    playback frame for the two plots (docs/performance.md). From its pixmap an item is a
+    copy; the cache is redrawn when the item changes or the view's range or size does.
     """
     skip = {moving, *moving.childItems()}
     for item in plot.scene().items():
