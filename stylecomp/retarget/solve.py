@@ -33,12 +33,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.ik import _kabsch, positions_to_rotations
-from stylecomp.core.kinematics import point_parents, world_positions
+from stylecomp.core.kinematics import forward_kinematics, point_parents, world_positions
 from stylecomp.core.motion import Motion
-from stylecomp.core.quat import qrot
+from stylecomp.core.quat import qconj, qmul, qrot
 from stylecomp.core.trajectory import UP_AXES, find_translation_joint
 
 from .body import ALIAS_RTOL, Body, analyse, point_names
@@ -156,6 +157,7 @@ def retarget(
     if ref.num_frames == 0:
         raise StylecompError("the target clip has no frames to take a reference pose from")
     tb = analyse(target, target_up)
+    still = _still_joints(target)
     sb = analyse(source, source_up)
     notes: list[str] = []
     pairs = mapping.index_pairs()
@@ -244,12 +246,17 @@ def retarget(
         # reference's distance from ``a`` (so the chain between them keeps its shape).
         # The bones hanging from ``a`` itself are rigid with each other; those hanging from a
         # zero-length joint at ``a`` (CMU's LHipJoint, LeftCollar) turn with that joint, so
-        # each such group is aimed on its own.
+        # each such group is aimed on its own, unless the target's clip never turns that
+        # joint: then its bones are rigid with ``a``'s (CMU's pelvis has no degrees of freedom;
+        # aimed on its own it would take the other rig's hip width and height as a pose, a
+        # pelvis bent 20-30 degrees that a transfer then carries onto the base).
         groups: dict[int, list[int]] = {}
         for c in kids.get(a, []):
             hinge = int(parents[c])
             while hinge != a and parents[hinge] != a:
                 hinge = int(parents[hinge])
+            if hinge != a and still[hinge]:
+                hinge = a
             groups.setdefault(hinge, []).append(c)
         for members in groups.values():
             goals = [d for c in members for d in (first[c] if c in first else [])]
@@ -267,12 +274,107 @@ def retarget(
                 targets[:, c] = targets[:, a] + (offset if w is None else qrot(w, offset))
                 turns[c] = w
     j = tsk.num_joints
-    motion = positions_to_rotations(targets[:, :j], ref, end_sites=targets[:, j:], translation_joint=h, free=free)
+    carried = _carried_reference(source, ref, pairs, canon, sb.canonical, kids, first, parents, turn)
+    motion = positions_to_rotations(targets[:, :j], carried, end_sites=targets[:, j:], translation_joint=h,
+                                    free=free)
     motion = Motion(tsk, source.frame_time, motion.rotations, motion.translations)
     errors = chain_errors(motion, source, mapping, tb, turn, pairs, rigid)
     names = mapping.base_names
     return Retargeted(motion, float(scale), mapping, [names[p] for p in range(n) if free[p] and canon[p] == p],
                       [names[p] for p in shared], errors, source_up, target_up, notes)
+
+
+def _still_joints(motion: Motion) -> np.ndarray:
+    """Joints whose local rotation ``motion`` never changes, (J,) bool (none for one frame):
+    bones its capture gives no degrees of freedom (CMU's hip joints, collar bones, hands)."""
+    if motion.num_frames < 2:
+        return np.zeros(motion.skeleton.num_joints, dtype=bool)
+    q = motion.rotations * np.where(np.einsum("fjc,jc->fj", motion.rotations, motion.rotations[0]) < 0,
+                                    -1.0, 1.0)[..., None]
+    return np.ptp(q, axis=0).max(axis=-1) <= 1e-9
+
+
+def _rest_points(skeleton) -> np.ndarray:
+    """World positions (P, 3) of every point (joints, then End Sites) in the rest pose."""
+    j = skeleton.num_joints
+    rest = Motion(skeleton, 1.0, np.tile([0.0, 0.0, 0.0, 1.0], (1, j, 1)), skeleton.offsets[None].copy())
+    return world_positions(rest, end_sites=True)[0]
+
+
+def _carried_reference(source: Motion, ref: Motion, pairs: dict[int, int], canon: np.ndarray,
+                       source_canon: np.ndarray, kids: dict[int, list[int]], first: dict[int, list[int]],
+                       parents: np.ndarray, turn: np.ndarray) -> Motion:
+    """A reference for the solve, frame by frame: every mapped joint's rotation carried over
+    from the source across the two rest poses, so each bone keeps the source's twist about
+    itself (positions cannot see it); unmapped joints keep ``ref``'s local rotation.
+
+    In a BVH rest pose every joint's frame is the world's, so two rigs differ there only in
+    their bones' directions (a T-pose against an A-pose, a rig lying on its side). Each
+    target joint ``j`` gets the rotation ``A_j`` that turns its rest bones onto the source's
+    (in the target's axes), built down the hierarchy as a retargeter characterises two rigs
+    in a common pose: the parent's ``A`` first, then the least turn of the bones hanging
+    from ``j`` onto the source's (a swing for one bone, so no twist is invented; the best
+    fit for several). The source joint that orients a bone's last segment then gives, on
+    every frame, the target joint's world rotation ``T G_s T^-1 A_j`` (``T`` the up turn).
+    On a renamed or re-posed copy of the source's own skeleton this is its own rotation
+    exactly, so the solve's swings vanish and the retargeted clip has the source's local
+    rotations, not only its positions; on another rig the swings then correct the bones'
+    directions and the twist follows the source's.
+    """
+    tsk, ssk = ref.skeleton, source.skeleton
+    nj = tsk.num_joints
+    t_rest = _rest_points(tsk)
+    s_rest = _rest_points(ssk) @ turn.T
+    s_parents = point_parents(ssk)
+    # The canonical points whose bones hang from each target joint: a point's offset lies in
+    # its parent joint's frame, so that joint's rotation alone orients the bone to it.
+    hanging: dict[int, list[int]] = {}
+    for children in kids.values():
+        for c in children:
+            hanging.setdefault(int(parents[c]), []).append(c)
+    identity = np.array([0.0, 0.0, 0.0, 1.0])
+    align = np.tile(identity, (nj, 1))
+    owner = np.full(nj, -1)
+    for jt in range(nj):
+        p = int(tsk.parents[jt])
+        align[jt] = align[p] if p >= 0 else identity
+        here = int(canon[jt])
+        if here not in pairs:
+            continue
+        goals = [d for c in hanging.get(jt, []) for d in first.get(c, [])]
+        if not goals:
+            continue
+        u = t_rest[goals] - t_rest[here]
+        v = s_rest[[pairs[d] for d in goals]] - s_rest[pairs[here]]
+        ok = (np.linalg.norm(u, axis=-1) > 0) & (np.linalg.norm(v, axis=-1) > 0)
+        if not ok.any():
+            continue
+        align[jt] = qmul(_rotation(qrot(align[jt], u[ok])[None], v[ok][None])[0], align[jt])
+        # The source joint that orients the last segment into a goal's counterpart, one whose
+        # bone starts at the counterpart of ``jt`` where there is one.
+        owners = [int(s_parents[pairs[d]]) for d, k in zip(goals, ok) if k]
+        owners = [o for o in owners if 0 <= o < ssk.num_joints]
+        start = int(source_canon[pairs[here]])
+        at_start = [o for o in owners if int(source_canon[o]) == start]
+        if owners:
+            owner[jt] = (at_start or owners)[0]
+    # World rotations: carried where a joint has a source owner, else the reference's local
+    # rotation under the parent's.
+    _, source_world = forward_kinematics(source)
+    up = Rotation.from_matrix(turn).as_quat()
+    ref_local = ref.rotations[0]
+    world = np.empty((source.num_frames, nj, 4))
+    local = np.empty_like(world)
+    for jt in range(nj):
+        p = int(tsk.parents[jt])
+        if owner[jt] >= 0:
+            world[:, jt] = qmul(qmul(qmul(up, source_world[:, owner[jt]]), qconj(up)), align[jt])
+            local[:, jt] = qmul(qconj(world[:, p]), world[:, jt]) if p >= 0 else world[:, jt]
+        else:
+            local[:, jt] = ref_local[jt]
+            world[:, jt] = qmul(world[:, p], local[:, jt]) if p >= 0 else local[:, jt]
+    trans = np.broadcast_to(ref.translations[:1], (source.num_frames,) + ref.translations.shape[1:])
+    return Motion(tsk, ref.frame_time, local, trans.copy())
 
 
 def _turn(a: int, goals: list[int], anchor: np.ndarray, pairs: dict[int, int], targets: np.ndarray,
