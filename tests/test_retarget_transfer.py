@@ -65,7 +65,7 @@ def test_cli_transfer_across_skeletons_writes_the_base_skeleton(tmp_path):
     pos_got = world_positions(got.to_motion(), end_sites=True)
     pos_want = world_positions(want.to_motion(), end_sites=True)
     assert np.abs(pos_got - pos_want).max() < 1e-5 * body_height(BASE)
-    data = json.loads(report.read_text())
+    data = json.loads(report.read_text())["results"][0]  # the report's one schema (a list of results)
     assert data["retarget"]["up"] == {"style": "z", "base": "y"}
     assert data["retarget"]["mapped"]["LeftUpLeg"] == "LeftHip"
     assert data["retarget"]["direction_error_deg"]["L.leg"]["max"] < 1e-3
@@ -212,18 +212,7 @@ def test_real_rigs_both_ways(mocap_dir, base_name, style_name):
     assert skating is not None and skating["ratio"] <= 1.0 + 1e-6, skating
 
 
-# Measured with this tree (the worst joint of the result, degrees past the larger of the
-# inputs'): the points representation's over-bend of short and end bones, issue 9 item 1,
-# which same-skeleton pairs show as well (CMU 131_01 <- 131_02: LFingers 165 degrees past).
-_OVERBEND = {
-    PAIRS[0]: "LowerArm_L 39 degrees past", PAIRS[1]: "RightWrist 35 degrees past",
-    PAIRS[2]: "LowerArm_R 36 degrees past", PAIRS[3]: "LeftToe 132 degrees past",
-}
-
-
-@pytest.mark.parametrize("base_name, style_name", [
-    pytest.param(*pair, marks=pytest.mark.xfail(strict=True, reason=f"issue 9 item 1: {_OVERBEND[pair]}"))
-    for pair in PAIRS])
+@pytest.mark.parametrize("base_name, style_name", PAIRS)
 def test_real_rigs_no_joint_bends_past_the_inputs(mocap_dir, base_name, style_name):
     base, _, _, moved, result = _cross(mocap_dir, base_name, style_name)
     assert _bend_excess(result.motion, [base, moved.motion]) <= 10.0

@@ -219,10 +219,13 @@ class BendGuard:
         self._end_offsets = sk.end_offsets[self.ends[self._to_end] - sk.num_joints] if len(self._to_end) \
             else np.zeros((0, 3))
 
-    def apply(self, motion: Motion, margin_deg: float) -> Motion:
+    def apply(self, motion: Motion, margin_deg: float, fade: np.ndarray | None = None) -> Motion:
         """``motion`` with every limited joint's bend ``b`` above its limit ``M`` brought to
         ``M + margin * tanh((b - M) / margin)``, turning the child bone back in the plane of
-        the two bones; joints within their limits keep their rotations exactly."""
+        the two bones; joints within their limits keep their rotations exactly.
+
+        ``fade`` (F, len(joints)), in [0, 1], scales each joint's easing on each frame: 0
+        leaves the joint as it is (a leg whose foot is pinned there), 1 eases it fully."""
         if len(self.joints) == 0 or motion.num_frames == 0:
             return motion
         sk = motion.skeleton
@@ -249,6 +252,8 @@ class BendGuard:
         margin = np.radians(margin_deg)
         excess = (bend - self.limits)[over]
         back = excess - margin * np.tanh(excess / margin)
+        if fade is not None:
+            back = back * np.asarray(fade, dtype=np.float64)[over]
         axis = n[over]
         flat = sin[over] <= 1e-12 * np.linalg.norm(own[over], axis=-1) * np.linalg.norm(d[over], axis=-1)
         if np.any(flat):  # folded straight back: any axis across the bone
@@ -278,3 +283,160 @@ def trust_lengths(base: Motion, guided: np.ndarray, up: str = "y", style: Motion
                 if guided[parent] and len(sk.children(parent)) == 0:
                     out[parent] = np.inf
     return out
+
+
+class LegSwivel:
+    """Keeps a planted leg's hip and ankle within their bend limits by turning the leg about
+    the line from its hip to its ankle.
+
+    Pinning (:func:`stylecomp.core.contacts.pin_feet`) fixes where a planted foot is and how
+    it is turned (the base's footprint), and the hip and the ankle where the body puts them;
+    the knee's bend follows from their distance. What remains free is the leg's swivel: the
+    plane of thigh and shin may turn about the hip-to-ankle line without moving the foot or
+    changing the knee's bend. The ankle's bend (shin against foot) and the hip's (pelvis
+    against thigh) depend on it, so where a style's leg posture over the base's footprint
+    would fold either past the inputs' largest bend (a shin tilted sideways over a flat foot),
+    the leg swivels by the least angle that brings both to where :class:`BendGuard` would ease
+    them (``M + m tanh((b - M) / m)``), in proportion to the pin's weight, by at most
+    :data:`MAX_SWIVEL`; where no angle serves both, the one that leaves the smaller excess.
+    The hip turns by the swivel and the ankle by its inverse, so the foot keeps its world
+    rotation and position exactly.
+
+    Parameters
+    ----------
+    motion : Motion
+        Gives the skeleton and the bone lengths.
+    legs : sequence of :class:`~stylecomp.core.contacts.Leg`
+        In the order of the foot plan's weight columns.
+    limits : ndarray of shape (J,)
+        Degrees, per joint (:func:`bend_limits`).
+    translation_joint : int, optional
+    """
+
+    #: The largest swivel (radians): further would turn a knee visibly out or in.
+    MAX_SWIVEL = np.radians(45.0)
+
+    def __init__(self, motion: Motion, legs, limits: np.ndarray, translation_joint: int | None = None) -> None:
+        sk = motion.skeleton
+        plan = bend_plan(motion, translation_joint)
+        where = {int(j): k for k, j in enumerate(plan.joints)}
+        self.legs = []
+        for column, leg in enumerate(legs):
+            hip, knee, ankle = int(leg.hip), int(leg.knee), int(leg.ankle)
+            if sk.parents[knee] != hip or sk.parents[ankle] != knee:
+                continue
+            k = where.get(ankle)
+            child = None
+            if k is not None and np.isfinite(limits[ankle]) and plan.start[k] == knee:
+                end = int(plan.end[k])
+                if end < sk.num_joints and sk.parents[end] == ankle:
+                    child = ("joint", end)
+                elif end >= sk.num_joints and sk.end_parents[end - sk.num_joints] == ankle:
+                    child = ("end", end - sk.num_joints)
+            k = where.get(hip)
+            # The hip's own bone (from the pelvis) as the hip's parent sees it: its offset,
+            # where that parent sits at the bone's start (itself, or a zero-length joint there).
+            pelvis = False
+            if k is not None and np.isfinite(limits[hip]) and plan.end[k] == knee:
+                parent = int(sk.parents[hip])
+                pelvis = parent == plan.start[k] or bool(np.allclose(motion.translations[:, parent], 0.0))
+            if child is None and not pelvis:
+                continue
+            self.legs.append((column, hip, knee, ankle, child, bool(pelvis), float(np.radians(limits[ankle])),
+                              float(np.radians(limits[hip]))))
+        self.end_offsets = sk.end_offsets
+
+    def apply(self, motion: Motion, margin_deg: float, weight: np.ndarray) -> Motion:
+        """``motion`` with each planted leg swivelled where its hip or ankle bends past its
+        limit; ``weight`` (F, legs) the pins' weights (0: free, the leg is left as it is)."""
+        if not self.legs or motion.num_frames == 0:
+            return motion
+        rot, trans = motion.rotations, motion.translations
+        margin = np.radians(margin_deg)
+        rotations = None
+        for column, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit in self.legs:
+            w = weight[:, column]
+            frames = np.flatnonzero(w > 0)
+            if not len(frames):
+                continue
+            lh, lk, la = rot[frames, hip], rot[frames, knee], rot[frames, ankle]
+            shin = trans[frames, ankle]                                   # knee's frame
+            line_knee = _unit(qrot(qconj(lk), trans[frames, knee]) + shin)
+            line_parent = _unit(qrot(lh, trans[frames, knee] + qrot(lk, shin)))
+            arcs = []
+            if child is not None:
+                kind, idx = child
+                local = trans[frames, idx] if kind == "joint" else np.broadcast_to(self.end_offsets[idx], shin.shape)
+                # The shin turns by phi about the line, the foot stays: angle(R(phi) shin, foot).
+                arcs.append(_Arc(shin, qrot(la, local), line_knee, ankle_limit, margin, w[frames], 1.0))
+            if pelvis:
+                # The thigh turns by phi, the pelvis stays: angle(R(-phi) pelvis, thigh).
+                arcs.append(_Arc(trans[frames, hip], qrot(lh, trans[frames, knee]), line_parent, hip_limit, margin,
+                                 w[frames], -1.0))
+            active = np.any([arc.over for arc in arcs], axis=0)
+            if not np.any(active):
+                continue
+            phi = _least_swivel(arcs, self.MAX_SWIVEL)
+            phi = np.where(active, phi, 0.0)
+            if not np.any(phi):
+                continue
+            if rotations is None:
+                rotations = rot.copy()
+            # Turning the leg by phi about the line: the hip's local rotation turns about the
+            # line as its parent sees it, the ankle's by the inverse as the knee sees it.
+            rotations[frames, hip] = qmul(qfrom_axis_angle(line_parent, phi), lh)
+            rotations[frames, ankle] = qmul(qfrom_axis_angle(line_knee, -phi), la)
+        return motion if rotations is None else motion.with_arrays(rotations=rotations)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+class _Arc:
+    """One bend as a function of a swivel ``phi``: the angle between ``R(sign phi) x`` and
+    ``y`` (R about the unit ``axis``), ``arccos((c + rho cos(phi - psi)) / (|x||y|))``, and
+    the bend it should not pass (the guard's eased bend, by the pin's weight)."""
+
+    def __init__(self, x, y, axis, limit, margin, weight, sign):
+        par = np.einsum("fc,fc->f", x, axis)[:, None] * axis
+        perp = x - par
+        self.norm = np.linalg.norm(x, axis=-1) * np.linalg.norm(y, axis=-1)
+        self.c = np.einsum("fc,fc->f", par, y)
+        a = np.einsum("fc,fc->f", perp, y)
+        b = np.einsum("fc,fc->f", cross(axis, perp), y) * sign
+        self.rho, self.psi = np.hypot(a, b), np.arctan2(b, a)
+        ok = self.norm > 0
+        bend = self.bend(np.zeros(len(x)))
+        excess = bend - limit
+        eased = excess - margin * np.tanh(excess / margin)
+        self.wanted = np.where(excess > 0, bend - weight * eased, bend)
+        self.over = ok & (excess > 0) & (self.rho > 0)
+        # Where the bend is at most ``wanted``: |phi - psi| <= gap (gap < 0: nowhere).
+        ratio = (self.norm * np.cos(self.wanted) - self.c) / np.where(self.rho > 0, self.rho, 1.0)
+        self.gap = np.where(ratio <= 1.0, np.arccos(np.clip(ratio, -1.0, 1.0)), -1.0)
+        self.gap = np.where(self.over, self.gap, np.pi)  # a joint within its limit takes any swivel
+
+    def bend(self, phi):
+        cos = (self.c + self.rho * np.cos(phi - self.psi)) / np.where(self.norm > 0, self.norm, 1.0)
+        return np.arccos(np.clip(cos, -1.0, 1.0))
+
+    def excess(self, phi):
+        """How far past ``wanted`` the bend is at ``phi`` (0 where within)."""
+        return np.where(self.over, np.maximum(self.bend(phi) - self.wanted, 0.0), 0.0)
+
+
+def _least_swivel(arcs: list[_Arc], limit: float) -> np.ndarray:
+    """Per frame, the swivel nearest 0 (within ``+-limit``) at which no arc's bend passes its
+    wanted bend; where none exists, the candidate leaving the smallest largest excess. The
+    answer is 0 or an end of some arc's feasible range (or ``+-limit``), so those are tried."""
+    frames = len(arcs[0].psi)
+    candidates = [np.zeros(frames), np.full(frames, limit), np.full(frames, -limit)]
+    for arc in arcs:
+        for edge in (arc.psi, arc.psi + np.maximum(arc.gap, 0.0), arc.psi - np.maximum(arc.gap, 0.0)):
+            candidates.append(np.clip((edge + np.pi) % (2.0 * np.pi) - np.pi, -limit, limit))
+    phi = np.stack(candidates)                                           # (C, F)
+    worst = np.max([arc.excess(phi) for arc in arcs], axis=0)            # (C, F)
+    # Feasible (to rounding) and nearest 0; else the smallest excess, then nearest 0.
+    score = np.where(worst <= 1e-9, 0.0, worst) * 1e3 + np.abs(phi)
+    return phi[np.argmin(score, axis=0), np.arange(frames)]

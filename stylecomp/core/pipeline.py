@@ -27,7 +27,7 @@ from .errors import StylecompError
 from .kinematics import world_positions
 from .motion import Motion
 from .ik import JointGuide
-from .joints import BendGuard, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
+from .joints import BendGuard, LegSwivel, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
 from .phase import UNKNOWN, phase_warp
 from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
@@ -162,6 +162,7 @@ class _Live:
         the decomposition was not fitted on (:class:`LiveApply`)."""
         start = time.perf_counter()
         self.rotation_change = self.bend_limit = self.trust_length = self.bend_guard = None
+        self.leg_guard = self.leg_fade_columns = None
         d = self.decomp
         joint = d.features_.translation_joint_
         if d.representation == "points" and len(self.base.skeleton.children(joint)):
@@ -174,8 +175,31 @@ class _Live:
             self.trust_length = trust_lengths(self.base, guided, d.up, style)
             inputs = [self.base] + ([style] if style is not None else []) + list(others)
             self.bend_limit = bend_limits(inputs, joint)
-            self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
+            self._prepare_guards(joint)
         self.timings["joints"] = _ms(start)
+
+    def _prepare_guards(self, joint: int) -> None:
+        """The bend limits in two passes where feet are pinned: pinning turns each leg's hip,
+        knee and ankle so its foot meets the base's footprint, and easing one of those joints
+        afterwards would move a planted foot again (the feet skated 1-2 % more than the base's
+        on Bandai-Namco and CMU pairs). So every other joint is eased before pinning (which does
+        not turn it), and those three per leg after it, each as much as its foot is free: by
+        one minus the pin's weight, so a planted leg keeps the pose that reaches its footprint
+        and easing fades in smoothly as the foot lifts."""
+        self.leg_guard = self.leg_fade_columns = None
+        if self.plan is None:
+            self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
+            return
+        legs = self.plan.contacts.legs
+        pinned = {j: i for i, leg in enumerate(legs) for j in (leg.hip, leg.knee, leg.ankle)}
+        body = self.bend_limit.copy()
+        body[list(pinned)] = np.nan
+        self.bend_guard = BendGuard(self.base, body, joint)
+        only_legs = np.full_like(self.bend_limit, np.nan)
+        only_legs[list(pinned)] = self.bend_limit[list(pinned)]
+        self.leg_guard = BendGuard(self.base, only_legs, joint)
+        self.leg_swivel = LegSwivel(self.base, legs, self.bend_limit, joint)
+        self.leg_fade_columns = np.array([pinned[int(j)] for j in self.leg_guard.joints], dtype=np.intp)
 
     def _joint_guide(self, amount: float, frames: slice | None = None) -> JointGuide | None:
         if getattr(self, "rotation_change", None) is None:
@@ -226,14 +250,23 @@ class _Live:
         start = time.perf_counter()
         motion = apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
         timings["apply_mask"] = _ms(start)
+        # Bends are eased before the feet are pinned and, on the legs, after (_prepare_guards).
         start = time.perf_counter()
-        if self.plan is not None:
-            motion = pin_feet(motion, self.plan if frames is None else _plan_slice(self.plan, frames))
+        guard = getattr(self, "bend_guard", None)
+        if guard is not None:
+            motion = guard.apply(motion, bend_margin(amount))
+        bends_ms = _ms(start)
+        start = time.perf_counter()
+        plan = None if self.plan is None else self.plan if frames is None else _plan_slice(self.plan, frames)
+        if plan is not None:
+            motion = pin_feet(motion, plan)
         timings["feet"] = _ms(start)
         start = time.perf_counter()
-        if getattr(self, "bend_guard", None) is not None:
-            motion = self.bend_guard.apply(motion, bend_margin(amount))
-        timings["bends"] = _ms(start)
+        if guard is not None and self.leg_guard is not None:
+            motion = self.leg_swivel.apply(motion, bend_margin(amount), plan.weight)
+            fade = 1.0 - plan.weight[:, self.leg_fade_columns]
+            motion = self.leg_guard.apply(motion, bend_margin(amount), fade)
+        timings["bends"] = bends_ms + _ms(start)
         motion = self._keep_outside(motion, frames)
         return motion
 
