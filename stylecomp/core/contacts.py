@@ -314,6 +314,12 @@ class FootPlan:
         None never lowers it.
     ramp : int
         Blend length in frames.
+    other : ndarray of int, shape (F, 2), optional
+        Between two contacts of a foot whose blends meet, the other one (-1 elsewhere): the
+        pin's offset there moves from the one contact's to the next's (``mix``) instead of
+        jumping between them where the nearest contact changes.
+    mix : ndarray of shape (F, 2), optional
+        The share of ``other``'s offset in the pin's (0 where ``other`` is -1).
     """
 
     contacts: Contacts
@@ -323,6 +329,8 @@ class FootPlan:
     n_intervals: int
     root: int | None = None
     ramp: int = 1
+    other: np.ndarray | None = None
+    mix: np.ndarray | None = None
 
 
 def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEND_SECONDS,
@@ -337,6 +345,9 @@ def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEN
     ramp = max(1, int(round(blend_seconds / frame_time)))
     weight = np.zeros((f, 2))
     interval = np.full((f, 2), -1, dtype=np.intp)
+    other = np.full((f, 2), -1, dtype=np.intp)
+    mix = np.zeros((f, 2))
+    frames = np.arange(f)
     count = 0
     for i in range(2):
         labels, k = ndimage.label(planted[:, i])
@@ -351,8 +362,24 @@ def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEN
         w = w * w * (3.0 - 2.0 * w)  # smoothstep: no kink where the blend starts
         weight[:, i] = w
         interval[:, i] = np.where(w > 0, near - 1 + count, -1)
+        # Between two contacts whose blends meet (a step's swing shorter than two blends: 0.4 s)
+        # the nearest contact changes half way, and with it the pin's offset, by as much as the
+        # result's feet sit differently from the base's on the two steps: a jump of the pin
+        # mid-swing (the ankles' jerk 14 times the base's on CMU 131). The offset moves from
+        # the one contact's to the next's instead, smoothly across the gap.
+        on = planted[:, i]
+        last = np.maximum.accumulate(np.where(on, frames, -1))
+        following = np.minimum.accumulate(np.where(on, frames, f)[::-1])[::-1]
+        gap = ~on & (last >= 0) & (following < f) & (w > 0)
+        if np.any(gap):
+            s_ = (frames[gap] - last[gap]) / (following[gap] - last[gap])
+            s_ = s_ * s_ * (3.0 - 2.0 * s_)  # the share of the next contact's offset
+            before, after = labels[last[gap]] - 1 + count, labels[following[gap]] - 1 + count
+            nearest = interval[gap, i]
+            other[gap, i] = np.where(nearest == before, after, before)
+            mix[gap, i] = np.where(nearest == before, s_, 1.0 - s_)
         count += k
-    return FootPlan(contacts, weight, interval, planted, count, root, ramp)
+    return FootPlan(contacts, weight, interval, planted, count, root, ramp, other, mix)
 
 
 def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
@@ -469,7 +496,14 @@ def _offsets(current: np.ndarray, base: np.ndarray, plan: FootPlan, foot: int) -
     sums = np.zeros((plan.n_intervals, 3))
     np.add.at(sums, ids, (current - base)[on])
     counts = np.bincount(ids, minlength=plan.n_intervals)[:, None]
-    return (sums / np.maximum(counts, 1))[np.maximum(plan.interval[:, foot], 0)]
+    means = sums / np.maximum(counts, 1)
+    out = means[np.maximum(plan.interval[:, foot], 0)]
+    if plan.other is not None:
+        between = plan.other[:, foot] >= 0
+        if np.any(between):
+            m = plan.mix[between, foot, None]
+            out[between] = (1.0 - m) * out[between] + m * means[plan.other[between, foot]]
+    return out
 
 
 def _pin_leg(rotations, pos, rot, parents, leg: Leg, plan: FootPlan, index: int, goal, lateral) -> None:

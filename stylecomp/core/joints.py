@@ -93,11 +93,18 @@ class RotationChange:
         A base the decomposition was not fitted on (:class:`~stylecomp.core.pipeline.LiveApply`)
         and the chosen sources' change it gets, frame by frame; ``clip`` and ``style_time`` are
         then not used.
+    change : ndarray of shape (F_base, c), optional
+        For a transfer, the chosen sources' change the positions get
+        (:func:`stylecomp.core.transfer.source_change`: components that carry the gait cycle
+        keep the base's), used instead of the style's sources at ``style_time`` frame for
+        frame. The rotations must follow the positions' rule: a cyclic component's rotations
+        replaced frame for frame would give the short bones the style's steps (and its held
+        frames under DTW) while the long bones keep the base's.
     """
 
     def __init__(self, decomp: StyleDecomposition, components: Sequence[int], clip: Literal["a", "b"],
                  style_time: np.ndarray | None, cutoff_hz: float | None, guided: np.ndarray,
-                 external: tuple[Motion, np.ndarray] | None = None) -> None:
+                 external: tuple[Motion, np.ndarray] | None = None, change: np.ndarray | None = None) -> None:
         a, b = decomp.motion_a_, decomp.motion_b_
         joints = np.flatnonzero(guided)
         self.joints = joints
@@ -128,7 +135,9 @@ class RotationChange:
             base_rows = slice(0, len(qa)) if clip == "a" else slice(len(qa), len(both))
             base_logs = logs[base_rows]
             u_base = (decomp.sources_a_ if clip == "a" else decomp.sources_b_)[:, idx]
-            if style_time is None:
+            if change is not None:
+                change = np.asarray(change, dtype=np.float64)
+            elif style_time is None:
                 change = u_base
             else:
                 u_style = (decomp.sources_b_ if clip == "a" else decomp.sources_a_)[:, idx]

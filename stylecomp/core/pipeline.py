@@ -32,7 +32,7 @@ from .phase import UNKNOWN, phase_warp
 from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .resample import resample
-from .transfer import apply_delta, interpolate_rows, scale_delta, style_delta
+from .transfer import apply_change, apply_delta, scale_delta, source_change, style_delta
 from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction
 
 
@@ -154,7 +154,8 @@ class _Live:
         return (decomp.motion_a_, decomp.root_a_) if clip == "a" else (decomp.motion_b_, decomp.root_b_)
 
     def _prepare_joints(self, style: Motion | None, style_time: np.ndarray | None,
-                        external_change: np.ndarray | None = None, others: Sequence[Motion] = ()) -> None:
+                        external_change: np.ndarray | None = None, others: Sequence[Motion] = (),
+                        change: np.ndarray | None = None) -> None:
         """What keeps a points result's joints in range (:mod:`stylecomp.core.joints`): the
         rotations the components carry, trusted on short bones, and the largest bend of every
         joint in the base and the style clip (and ``others``: a neutral clip). Nothing for the
@@ -171,7 +172,7 @@ class _Live:
             clip = "a" if self.base is d.motion_a_ else "b"
             external = None if external_change is None else (self.base, external_change)
             self.rotation_change = RotationChange(d, self.components, clip, style_time, self.settings.cutoff_hz,
-                                                  guided, external)
+                                                  guided, external, change)
             self.trust_length = trust_lengths(self.base, guided, d.up, style)
             inputs = [self.base] + ([style] if style is not None else []) + list(others)
             self.bend_limit = bend_limits(inputs, joint)
@@ -324,6 +325,8 @@ class _Live:
         reach = plan.ramp + int(4.0 * max(plan.ramp / 2.0, 0.5) + 0.5)
         lo, hi = max(lo - reach, 0), min(hi + reach, self.base.num_frames - 1)
         ids = plan.interval[lo:hi + 1]
+        if plan.other is not None:  # frames between two contacts mix both offsets
+            ids = np.concatenate([ids.ravel(), plan.other[lo:hi + 1].ravel()])
         ids = np.unique(ids[ids >= 0])
         if len(ids):
             first, last = self._contact_extents()
@@ -408,7 +411,9 @@ class LiveTransfer(_Live):
         X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time, self.cyclic)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
-        self._prepare_joints(self.style, self.warp.style_time)
+        self._prepare_joints(self.style, self.warp.style_time,
+                             change=source_change(decomp, self.components, settings.direction,
+                                                  self.warp.style_time, self.cyclic))
         if self.warp.note:
             self.notes.append(self.warp.note)
 
@@ -621,10 +626,10 @@ class LiveApply(_Live):
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, "a", X, delta)
         # The rotations the same components carry, for the short bones (as LiveTransfer's):
-        # the chosen sources' change from NEUTRAL to STYLE at each base frame.
-        idx = decomp.components_index(self.components)
-        change = (interpolate_rows(decomp.sources_b_[:, idx], self.warp.style_time)
-                  - interpolate_rows(decomp.sources_a_[:, idx], self.neutral_warp.style_time))
+        # the chosen sources' change from NEUTRAL to STYLE at each base frame, cyclic ones on
+        # BASE's own cycle as the positions take them.
+        change = apply_change(decomp, self.components, u_base, decomp.sources_a_, decomp.sources_b_,
+                              self.neutral_warp.style_time, self.warp.style_time, self.cyclic)
         self._prepare_joints(self.style, None, change, others=[self.neutral])
         for warp in (self.warp, self.neutral_warp):
             if warp.note and warp.note not in self.notes:
@@ -682,6 +687,8 @@ def _plan_slice(plan: FootPlan, frames: slice) -> FootPlan:
     c = plan.contacts
     contacts = replace(c, mask=c.mask[frames], positions=c.positions[frames])
     return replace(plan, contacts=contacts, weight=plan.weight[frames], interval=plan.interval[frames],
+                   other=None if plan.other is None else plan.other[frames],
+                   mix=None if plan.mix is None else plan.mix[frames],
                    planted=plan.planted[frames])
 
 

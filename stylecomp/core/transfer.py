@@ -23,8 +23,6 @@ from .errors import StylecompError
 from .vocabulary import Clip, Direction
 
 
-
-
 def style_delta(
     decomp: StyleDecomposition,
     components: Sequence[int],
@@ -59,17 +57,33 @@ def style_delta(
         linearly between frames.
     """
     idx = decomp.components_index(components)
-    base, style = _clips(direction)
+    base, _ = _clips(direction)
     X_base = _matrix(decomp, base)
+    delta = source_change(decomp, components, direction, style_time, cyclic) @ decomp.mixing_[:, idx].T
+    return X_base, delta
+
+
+def source_change(
+    decomp: StyleDecomposition,
+    components: Sequence[int],
+    direction: Direction,
+    style_time: np.ndarray,
+    cyclic: Sequence[int] = (),
+) -> np.ndarray:
+    """The change of the chosen sources that :func:`style_delta` gives the base, (Fbase, c):
+    ``u_style^s(style_time) - u_base^s``, and :func:`cycle_change` for the ``cyclic`` ones.
+    Whatever rides along with the components (the joints' rotations,
+    :class:`stylecomp.core.joints.RotationChange`) takes the same change."""
+    idx = decomp.components_index(components)
+    base, style = _clips(direction)
     u_base = decomp.sources(base)[:, idx]
     u_style = decomp.sources(style)[:, idx]
-    t = _check_time(style_time, len(X_base), len(u_style))
+    t = _check_time(style_time, len(u_base), len(u_style))
     change = interpolate_rows(u_style, t) - u_base
     keep = np.isin(idx, np.asarray(list(cyclic), dtype=np.intp))
     if keep.any():
         change[:, keep] = cycle_change(u_base[:, keep], u_base[:, keep], u_style[:, keep])
-    delta = change @ decomp.mixing_[:, idx].T
-    return X_base, delta
+    return change
 
 
 def cycle_change(u_base: np.ndarray, u_from: np.ndarray, u_to: np.ndarray) -> np.ndarray:
@@ -132,6 +146,22 @@ def apply_delta(
     ndarray of shape (F, D)
     """
     idx = decomp.components_index(components)
+    return apply_change(decomp, components, u_base, u_from, u_to, from_time, to_time, cyclic) \
+        @ decomp.mixing_[:, idx].T
+
+
+def apply_change(
+    decomp: StyleDecomposition,
+    components: Sequence[int],
+    u_base: np.ndarray,
+    u_from: np.ndarray,
+    u_to: np.ndarray,
+    from_time: np.ndarray,
+    to_time: np.ndarray,
+    cyclic: Sequence[int] = (),
+) -> np.ndarray:
+    """The change of the chosen sources that :func:`apply_delta` gives the base, (F, c)."""
+    idx = decomp.components_index(components)
     n = len(u_base)
     a = interpolate_rows(u_from[:, idx], _check_time(from_time, n, len(u_from)))
     b = interpolate_rows(u_to[:, idx], _check_time(to_time, n, len(u_to)))
@@ -139,7 +169,7 @@ def apply_delta(
     keep = np.isin(idx, np.asarray(list(cyclic), dtype=np.intp))
     if keep.any():
         change[:, keep] = cycle_change(u_base[:, idx[keep]], u_from[:, idx[keep]], u_to[:, idx[keep]])
-    return change @ decomp.mixing_[:, idx].T
+    return change
 
 
 def scale_delta(
