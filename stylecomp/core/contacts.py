@@ -372,7 +372,8 @@ def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEN
         following = np.minimum.accumulate(np.where(on, frames, f)[::-1])[::-1]
         gap = ~on & (last >= 0) & (following < f) & (w > 0)
         if np.any(gap):
-            s_ = (frames[gap] - last[gap]) / (following[gap] - last[gap])
+            # Each contact's own offset holds one frame beyond it, as its pin's weight does.
+            s_ = np.clip((frames[gap] - last[gap] - 1.0) / np.maximum(following[gap] - last[gap] - 2.0, 1.0), 0.0, 1.0)
             s_ = s_ * s_ * (3.0 - 2.0 * s_)  # the share of the next contact's offset
             before, after = labels[last[gap]] - 1 + count, labels[following[gap]] - 1 + count
             nearest = interval[gap, i]

@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
+from scipy import ndimage
 
 from .bends import bend_plan, joint_bends
 from .decompose import StyleDecomposition
@@ -355,9 +356,15 @@ class LegSwivel:
                               float(np.radians(limits[hip]))))
         self.end_offsets = sk.end_offsets
 
-    def apply(self, motion: Motion, margin_deg: float, weight: np.ndarray) -> Motion:
+    def apply(self, motion: Motion, margin_deg: float, weight: np.ndarray, smooth: float = 0.0) -> Motion:
         """``motion`` with each planted leg swivelled where its hip or ankle bends past its
-        limit; ``weight`` (F, legs) the pins' weights (0: free, the leg is left as it is)."""
+        limit; ``weight`` (F, legs) the pins' weights (0: free, the leg is left as it is).
+
+        ``smooth`` (frames) is the sigma of a Gaussian over the swivel angles, cut at 4
+        sigma, after a maximum filter as wide (so the swivel reaches 8 sigma): where the least swivel that serves both joints changes which of them it
+        serves it can change quickly (a run given a walk's style with ``--neutral``: jerk
+        1.15 to 1.39 unsmoothed). The swivel then reaches the frames around, which it may:
+        it never moves a foot."""
         if not self.legs or motion.num_frames == 0:
             return motion
         rot, trans = motion.rotations, motion.translations
@@ -368,34 +375,56 @@ class LegSwivel:
             frames = np.flatnonzero(w > 0)
             if not len(frames):
                 continue
-            lh, lk, la = rot[frames, hip], rot[frames, knee], rot[frames, ankle]
-            shin = trans[frames, ankle]                                   # knee's frame
-            line_knee = _unit(qrot(qconj(lk), trans[frames, knee]) + shin)
-            line_parent = _unit(qrot(lh, trans[frames, knee] + qrot(lk, shin)))
-            arcs = []
-            if child is not None:
-                kind, idx = child
-                local = trans[frames, idx] if kind == "joint" else np.broadcast_to(self.end_offsets[idx], shin.shape)
-                # The shin turns by phi about the line, the foot stays: angle(R(phi) shin, foot).
-                arcs.append(_Arc(shin, qrot(la, local), line_knee, ankle_limit, margin, w[frames], 1.0))
-            if pelvis:
-                # The thigh turns by phi, the pelvis stays: angle(R(-phi) pelvis, thigh).
-                arcs.append(_Arc(trans[frames, hip], qrot(lh, trans[frames, knee]), line_parent, hip_limit, margin,
-                                 w[frames], -1.0))
-            active = np.any([arc.over for arc in arcs], axis=0)
-            if not np.any(active):
+            phi = self._angles(rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit,
+                               hip_limit)
+            if phi is None:
                 continue
-            phi = _least_swivel(arcs, self.MAX_SWIVEL)
-            phi = np.where(active, phi, 0.0)
-            if not np.any(phi):
-                continue
+            full = np.zeros(len(w))
+            full[frames] = phi
+            if smooth > 0:
+                # Each sign widened by a maximum filter of the Gaussian's reach first (as the
+                # hips' drop is, contacts._root_drop), so no frame swivels less than it needs.
+                reach = int(4.0 * smooth + 0.5)
+                parts = [ndimage.maximum_filter1d(np.maximum(sign * full, 0.0), 2 * reach + 1, mode="nearest")
+                         for sign in (1.0, -1.0)]
+                full = (ndimage.gaussian_filter1d(parts[0], smooth, mode="nearest", truncate=4.0)
+                        - ndimage.gaussian_filter1d(parts[1], smooth, mode="nearest", truncate=4.0))
+            frames = np.flatnonzero(full != 0.0)
+            phi = full[frames]
             if rotations is None:
                 rotations = rot.copy()
+            lh, lk, la = rotations[frames, hip], rot[frames, knee], rotations[frames, ankle]
+            shin = trans[frames, ankle]
+            line_knee = _unit(qrot(qconj(lk), trans[frames, knee]) + shin)
+            line_parent = _unit(qrot(lh, trans[frames, knee] + qrot(lk, shin)))
             # Turning the leg by phi about the line: the hip's local rotation turns about the
             # line as its parent sees it, the ankle's by the inverse as the knee sees it.
             rotations[frames, hip] = qmul(qfrom_axis_angle(line_parent, phi), lh)
             rotations[frames, ankle] = qmul(qfrom_axis_angle(line_knee, -phi), la)
         return motion if rotations is None else motion.with_arrays(rotations=rotations)
+
+    def _angles(self, rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit,
+                hip_limit) -> np.ndarray | None:
+        """The least swivel (radians) on ``frames``, or None where no joint is past."""
+        lh, lk, la = rot[frames, hip], rot[frames, knee], rot[frames, ankle]
+        shin = trans[frames, ankle]                                   # knee's frame
+        line_knee = _unit(qrot(qconj(lk), trans[frames, knee]) + shin)
+        line_parent = _unit(qrot(lh, trans[frames, knee] + qrot(lk, shin)))
+        arcs = []
+        if child is not None:
+            kind, idx = child
+            local = trans[frames, idx] if kind == "joint" else np.broadcast_to(self.end_offsets[idx], shin.shape)
+            # The shin turns by phi about the line, the foot stays: angle(R(phi) shin, foot).
+            arcs.append(_Arc(shin, qrot(la, local), line_knee, ankle_limit, margin, w[frames], 1.0))
+        if pelvis:
+            # The thigh turns by phi, the pelvis stays: angle(R(-phi) pelvis, thigh).
+            arcs.append(_Arc(trans[frames, hip], qrot(lh, trans[frames, knee]), line_parent, hip_limit, margin,
+                             w[frames], -1.0))
+        active = np.any([arc.over for arc in arcs], axis=0)
+        if not np.any(active):
+            return None
+        phi = np.where(active, _least_swivel(arcs, self.MAX_SWIVEL, active), 0.0)
+        return phi if np.any(phi) else None
 
 
 def _unit(v: np.ndarray) -> np.ndarray:
@@ -435,10 +464,15 @@ class _Arc:
         return np.where(self.over, np.maximum(self.bend(phi) - self.wanted, 0.0), 0.0)
 
 
-def _least_swivel(arcs: list[_Arc], limit: float) -> np.ndarray:
+def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray) -> np.ndarray:
     """Per frame, the swivel nearest 0 (within ``+-limit``) at which no arc's bend passes its
     wanted bend; where none exists, the candidate leaving the smallest largest excess. The
-    answer is 0 or an end of some arc's feasible range (or ``+-limit``), so those are tried."""
+    answer is 0 or an end of some arc's feasible range (or ``+-limit``), so those are tried.
+
+    The leg keeps to one side (outwards or inwards) through each run of ``active`` frames,
+    the side that needs less turning over the run: frame by frame the nearest answer can
+    change side where both are about as near, and a leg swinging between them adds jerk
+    (a run given a walk's style with ``--neutral``: 1.15 to 1.39)."""
     frames = len(arcs[0].psi)
     candidates = [np.zeros(frames), np.full(frames, limit), np.full(frames, -limit)]
     for arc in arcs:
@@ -448,4 +482,15 @@ def _least_swivel(arcs: list[_Arc], limit: float) -> np.ndarray:
     worst = np.max([arc.excess(phi) for arc in arcs], axis=0)            # (C, F)
     # Feasible (to rounding) and nearest 0; else the smallest excess, then nearest 0.
     score = np.where(worst <= 1e-9, 0.0, worst) * 1e3 + np.abs(phi)
-    return phi[np.argmin(score, axis=0), np.arange(frames)]
+    columns = np.arange(frames)
+    sides = []
+    for side in (1.0, -1.0):
+        mine = np.where(side * phi >= 0.0, score, np.inf)
+        best = np.argmin(mine, axis=0)
+        sides.append((phi[best, columns], mine[best, columns]))
+    labels, n = ndimage.label(active)
+    if n == 0:
+        return np.zeros(frames)
+    totals = [np.bincount(labels, weights=np.where(active, cost, 0.0), minlength=n + 1) for _, cost in sides]
+    outwards = totals[0] <= totals[1]
+    return np.where(outwards[labels], sides[0][0], sides[1][0])

@@ -264,7 +264,7 @@ class _Live:
         timings["feet"] = _ms(start)
         start = time.perf_counter()
         if guard is not None and self.leg_guard is not None:
-            motion = self.leg_swivel.apply(motion, bend_margin(amount), plan.weight)
+            motion = self.leg_swivel.apply(motion, bend_margin(amount), plan.weight, swivel_smoothing(plan.ramp))
             fade = 1.0 - plan.weight[:, self.leg_fade_columns]
             motion = self.leg_guard.apply(motion, bend_margin(amount), fade)
         timings["bends"] = bends_ms + _ms(start)
@@ -680,6 +680,13 @@ def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings
     result.report["notes"] = notes + result.report["notes"]
     result.report["timings_ms"] = {"decompose": round(fit_ms, 3), **result.report["timings_ms"]}
     return result
+
+
+def swivel_smoothing(ramp: int) -> float:
+    """Sigma (frames) of the planted legs' swivel smoothing: a sixteenth of the foot blend,
+    so its reach (a maximum filter and a Gaussian, 8 sigma: half the blend) stays inside the
+    stretch :meth:`_Live._support` gives a few frames."""
+    return max(ramp / 16.0, 0.125)
 
 
 def _plan_slice(plan: FootPlan, frames: slice) -> FootPlan:
