@@ -407,23 +407,35 @@ class LegSwivel:
                 hip_limit) -> np.ndarray | None:
         """The least swivel (radians) on ``frames``, or None where no joint is past."""
         lh, lk, la = rot[frames, hip], rot[frames, knee], rot[frames, ankle]
-        shin = trans[frames, ankle]                                   # knee's frame
-        line_knee = _unit(qrot(qconj(lk), trans[frames, knee]) + shin)
-        line_parent = _unit(qrot(lh, trans[frames, knee] + qrot(lk, shin)))
-        arcs = []
+        # (x, y, which line, limit, sign): the bend is the angle between R(sign phi) x and y.
+        bends = []
         if child is not None:
             kind, idx = child
-            local = trans[frames, idx] if kind == "joint" else np.broadcast_to(self.end_offsets[idx], shin.shape)
-            # The shin turns by phi about the line, the foot stays: angle(R(phi) shin, foot).
-            arcs.append(_Arc(shin, qrot(la, local), line_knee, ankle_limit, margin, w[frames], 1.0))
+            local = trans[frames, idx] if kind == "joint" else np.broadcast_to(self.end_offsets[idx], lk.shape[:1] + (3,))
+            # The shin turns by phi about the line, the foot stays.
+            bends.append((trans[frames, ankle], qrot(la, local), "knee", ankle_limit, 1.0))
         if pelvis:
             # The thigh turns by phi, the pelvis stays: angle(R(-phi) pelvis, thigh).
-            arcs.append(_Arc(trans[frames, hip], qrot(lh, trans[frames, knee]), line_parent, hip_limit, margin,
-                             w[frames], -1.0))
+            bends.append((trans[frames, hip], qrot(lh, trans[frames, knee]), "parent", hip_limit, -1.0))
+        # Only frames where a joint is past need the arcs (most planted frames are within).
+        need = np.zeros(len(frames), dtype=bool)
+        for x, y, _, limit, _ in bends:
+            cos = np.einsum("fc,fc->f", x, y)
+            need |= np.arctan2(np.linalg.norm(cross(x, y), axis=-1), cos) > limit
+        if not np.any(need):
+            return None
+        sub = np.flatnonzero(need)
+        runs, _ = ndimage.label(need)
+        shin = trans[frames[sub], ankle]
+        lines = {"knee": _unit(qrot(qconj(lk[sub]), trans[frames[sub], knee]) + shin),
+                 "parent": _unit(qrot(lh[sub], trans[frames[sub], knee] + qrot(lk[sub], shin)))}
+        arcs = [_Arc(x[sub], y[sub], lines[line], limit, margin, w[frames[sub]], sign)
+                for x, y, line, limit, sign in bends]
         active = np.any([arc.over for arc in arcs], axis=0)
         if not np.any(active):
             return None
-        phi = np.where(active, _least_swivel(arcs, self.MAX_SWIVEL, active), 0.0)
+        phi = np.zeros(len(frames))
+        phi[sub] = np.where(active, _least_swivel(arcs, self.MAX_SWIVEL, active, runs[sub]), 0.0)
         return phi if np.any(phi) else None
 
 
@@ -464,15 +476,15 @@ class _Arc:
         return np.where(self.over, np.maximum(self.bend(phi) - self.wanted, 0.0), 0.0)
 
 
-def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray) -> np.ndarray:
+def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray, runs: np.ndarray) -> np.ndarray:
     """Per frame, the swivel nearest 0 (within ``+-limit``) at which no arc's bend passes its
     wanted bend; where none exists, the candidate leaving the smallest largest excess. The
     answer is 0 or an end of some arc's feasible range (or ``+-limit``), so those are tried.
 
-    The leg keeps to one side (outwards or inwards) through each run of ``active`` frames,
-    the side that needs less turning over the run: frame by frame the nearest answer can
-    change side where both are about as near, and a leg swinging between them adds jerk
-    (a run given a walk's style with ``--neutral``: 1.15 to 1.39)."""
+    The leg keeps to one side (outwards or inwards) through each run of frames (``runs``,
+    labels from 1), the side that needs less turning over the run: frame by frame the
+    nearest answer can change side where both are about as near, and a leg swinging between
+    them adds jerk (a run given a walk's style with ``--neutral``: 1.15 to 1.39)."""
     frames = len(arcs[0].psi)
     candidates = [np.zeros(frames), np.full(frames, limit), np.full(frames, -limit)]
     for arc in arcs:
@@ -488,9 +500,7 @@ def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray) -> np.ndar
         mine = np.where(side * phi >= 0.0, score, np.inf)
         best = np.argmin(mine, axis=0)
         sides.append((phi[best, columns], mine[best, columns]))
-    labels, n = ndimage.label(active)
-    if n == 0:
-        return np.zeros(frames)
-    totals = [np.bincount(labels, weights=np.where(active, cost, 0.0), minlength=n + 1) for _, cost in sides]
+    n = int(runs.max(initial=0))
+    totals = [np.bincount(runs, weights=np.where(active, cost, 0.0), minlength=n + 1) for _, cost in sides]
     outwards = totals[0] <= totals[1]
-    return np.where(outwards[labels], sides[0][0], sides[1][0])
+    return np.where(outwards[runs], sides[0][0], sides[1][0])
