@@ -27,12 +27,12 @@ from .errors import StylecompError
 from .kinematics import world_positions
 from .motion import Motion, within_channels
 from .ik import JointGuide
-from .joints import BendGuard, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
+from .joints import BendGuard, LegSwivel, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
 from .phase import UNKNOWN, phase_warp
 from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .resample import resample
-from .transfer import apply_delta, interpolate_rows, scale_delta, style_delta
+from .transfer import apply_change, apply_delta, scale_delta, source_change, style_delta
 from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction
 
 
@@ -154,7 +154,8 @@ class _Live:
         return (decomp.motion_a_, decomp.root_a_) if clip == "a" else (decomp.motion_b_, decomp.root_b_)
 
     def _prepare_joints(self, style: Motion | None, style_time: np.ndarray | None,
-                        external_change: np.ndarray | None = None, others: Sequence[Motion] = ()) -> None:
+                        external_change: np.ndarray | None = None, others: Sequence[Motion] = (),
+                        change: np.ndarray | None = None) -> None:
         """What keeps a points result's joints in range (:mod:`stylecomp.core.joints`): the
         rotations the components carry, trusted on short bones, and the largest bend of every
         joint in the base and the style clip (and ``others``: a neutral clip). Nothing for the
@@ -162,6 +163,7 @@ class _Live:
         the decomposition was not fitted on (:class:`LiveApply`)."""
         start = time.perf_counter()
         self.rotation_change = self.bend_limit = self.trust_length = self.bend_guard = None
+        self.leg_guard = self.leg_fade_columns = None
         d = self.decomp
         joint = d.features_.translation_joint_
         if d.representation == "points" and len(self.base.skeleton.children(joint)):
@@ -170,12 +172,35 @@ class _Live:
             clip = "a" if self.base is d.motion_a_ else "b"
             external = None if external_change is None else (self.base, external_change)
             self.rotation_change = RotationChange(d, self.components, clip, style_time, self.settings.cutoff_hz,
-                                                  guided, external)
+                                                  guided, external, change)
             self.trust_length = trust_lengths(self.base, guided, d.up, style)
             inputs = [self.base] + ([style] if style is not None else []) + list(others)
             self.bend_limit = bend_limits(inputs, joint)
-            self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
+            self._prepare_guards(joint)
         self.timings["joints"] = _ms(start)
+
+    def _prepare_guards(self, joint: int) -> None:
+        """The bend limits in two passes where feet are pinned: pinning turns each leg's hip,
+        knee and ankle so its foot meets the base's footprint, and easing one of those joints
+        afterwards would move a planted foot again (the feet skated 1-2 % more than the base's
+        on Bandai-Namco and CMU pairs). So every other joint is eased before pinning (which does
+        not turn it), and those three per leg after it, each as much as its foot is free: by
+        one minus the pin's weight, so a planted leg keeps the pose that reaches its footprint
+        and easing fades in smoothly as the foot lifts."""
+        self.leg_guard = self.leg_fade_columns = None
+        if self.plan is None:
+            self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
+            return
+        legs = self.plan.contacts.legs
+        pinned = {j: i for i, leg in enumerate(legs) for j in (leg.hip, leg.knee, leg.ankle)}
+        body = self.bend_limit.copy()
+        body[list(pinned)] = np.nan
+        self.bend_guard = BendGuard(self.base, body, joint)
+        only_legs = np.full_like(self.bend_limit, np.nan)
+        only_legs[list(pinned)] = self.bend_limit[list(pinned)]
+        self.leg_guard = BendGuard(self.base, only_legs, joint)
+        self.leg_swivel = LegSwivel(self.base, legs, self.bend_limit, joint)
+        self.leg_fade_columns = np.array([pinned[int(j)] for j in self.leg_guard.joints], dtype=np.intp)
 
     def _joint_guide(self, amount: float, frames: slice | None = None) -> JointGuide | None:
         if getattr(self, "rotation_change", None) is None:
@@ -226,18 +251,27 @@ class _Live:
         start = time.perf_counter()
         motion = apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
         timings["apply_mask"] = _ms(start)
+        # Bends are eased before the feet are pinned and, on the legs, after (_prepare_guards).
         start = time.perf_counter()
-        if self.plan is not None:
+        guard = getattr(self, "bend_guard", None)
+        if guard is not None:
+            motion = guard.apply(motion, bend_margin(amount))
+        bends_ms = _ms(start)
+        start = time.perf_counter()
+        plan = None if self.plan is None else self.plan if frames is None else _plan_slice(self.plan, frames)
+        if plan is not None:
             # The legs are pinned from the pose the file can hold, then held to it again.
-            motion = pin_feet(within_channels(motion), self.plan if frames is None else _plan_slice(self.plan, frames))
+            motion = pin_feet(within_channels(motion), plan)
+        timings["feet"] = _ms(start)
+        start = time.perf_counter()
+        if guard is not None and self.leg_guard is not None:
+            motion = self.leg_swivel.apply(motion, bend_margin(amount), plan.weight, swivel_smoothing(plan.ramp))
+            fade = 1.0 - plan.weight[:, self.leg_fade_columns]
+            motion = self.leg_guard.apply(motion, bend_margin(amount), fade)
+        timings["bends"] = bends_ms + _ms(start)
         # Joints with fewer than three rotation channels keep only their own axes' part: the
         # result (and its report) is what the BVH file will hold.
         motion = within_channels(motion)
-        timings["feet"] = _ms(start)
-        start = time.perf_counter()
-        if getattr(self, "bend_guard", None) is not None:
-            motion = self.bend_guard.apply(motion, bend_margin(amount))
-        timings["bends"] = _ms(start)
         motion = self._keep_outside(motion, frames)
         return motion
 
@@ -295,6 +329,8 @@ class _Live:
         reach = plan.ramp + int(4.0 * max(plan.ramp / 2.0, 0.5) + 0.5)
         lo, hi = max(lo - reach, 0), min(hi + reach, self.base.num_frames - 1)
         ids = plan.interval[lo:hi + 1]
+        if plan.other is not None:  # frames between two contacts mix both offsets
+            ids = np.concatenate([ids.ravel(), plan.other[lo:hi + 1].ravel()])
         ids = np.unique(ids[ids >= 0])
         if len(ids):
             first, last = self._contact_extents()
@@ -379,7 +415,9 @@ class LiveTransfer(_Live):
         X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time, self.cyclic)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
-        self._prepare_joints(self.style, self.warp.style_time)
+        self._prepare_joints(self.style, self.warp.style_time,
+                             change=source_change(decomp, self.components, settings.direction,
+                                                  self.warp.style_time, self.cyclic))
         if self.warp.note:
             self.notes.append(self.warp.note)
 
@@ -592,10 +630,10 @@ class LiveApply(_Live):
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, "a", X, delta)
         # The rotations the same components carry, for the short bones (as LiveTransfer's):
-        # the chosen sources' change from NEUTRAL to STYLE at each base frame.
-        idx = decomp.components_index(self.components)
-        change = (interpolate_rows(decomp.sources_b_[:, idx], self.warp.style_time)
-                  - interpolate_rows(decomp.sources_a_[:, idx], self.neutral_warp.style_time))
+        # the chosen sources' change from NEUTRAL to STYLE at each base frame, cyclic ones on
+        # BASE's own cycle as the positions take them.
+        change = apply_change(decomp, self.components, u_base, decomp.sources_a_, decomp.sources_b_,
+                              self.neutral_warp.style_time, self.warp.style_time, self.cyclic)
         self._prepare_joints(self.style, None, change, others=[self.neutral])
         for warp in (self.warp, self.neutral_warp):
             if warp.note and warp.note not in self.notes:
@@ -648,11 +686,20 @@ def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings
     return result
 
 
+def swivel_smoothing(ramp: int) -> float:
+    """Sigma (frames) of the planted legs' swivel smoothing: a sixteenth of the foot blend,
+    so its reach (a maximum filter and a Gaussian, 8 sigma: half the blend) stays inside the
+    stretch :meth:`_Live._support` gives a few frames."""
+    return max(ramp / 16.0, 0.125)
+
+
 def _plan_slice(plan: FootPlan, frames: slice) -> FootPlan:
     """The foot plan of a stretch of the clip (contact ids and their count kept)."""
     c = plan.contacts
     contacts = replace(c, mask=c.mask[frames], positions=c.positions[frames])
     return replace(plan, contacts=contacts, weight=plan.weight[frames], interval=plan.interval[frames],
+                   other=None if plan.other is None else plan.other[frames],
+                   mix=None if plan.mix is None else plan.mix[frames],
                    planted=plan.planted[frames])
 
 
