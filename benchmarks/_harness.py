@@ -134,12 +134,19 @@ def machine() -> list[tuple[str, str]]:
     return [
         ("date", datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")),
         ("CPU", _cpu_model()),
-        ("cores", f"{os.cpu_count()} logical, {len(os.sched_getaffinity(0))} usable"
-         if hasattr(os, "sched_getaffinity") else f"{os.cpu_count()} logical"),
+        (
+            "cores",
+            f"{os.cpu_count()} logical, {len(os.sched_getaffinity(0))} usable"
+            if hasattr(os, "sched_getaffinity")
+            else f"{os.cpu_count()} logical",
+        ),
         ("memory", _memory()),
         ("OS", f"{platform.system()} {platform.release()}"),
         ("Python", f"{platform.python_version()} ({platform.python_implementation()})"),
-        ("numpy / scipy / scikit-learn", f"{numpy.__version__} / {scipy.__version__} / {sklearn.__version__}"),
+        (
+            "numpy / scipy / scikit-learn",
+            f"{numpy.__version__} / {scipy.__version__} / {sklearn.__version__}",
+        ),
         ("BLAS", _blas()),
         ("transparent huge pages", _huge_pages()),
         ("load average (1, 5, 15 min)", ", ".join(f"{x:.2f}" for x in os.getloadavg())),
@@ -174,8 +181,14 @@ def _blas() -> str:
     import numpy  # noqa: F401 - loads the BLAS threadpoolctl reports
 
     pools = [p for p in threadpool_info() if p.get("user_api") == "blas"]
-    return "; ".join(f"{p.get('internal_api')} {p.get('version')} ({p.get('threading_layer', '?')}, "
-                     f"{p.get('num_threads')} threads)" for p in pools) or "none found"
+    return (
+        "; ".join(
+            f"{p.get('internal_api')} {p.get('version')} ({p.get('threading_layer', '?')}, "
+            f"{p.get('num_threads')} threads)"
+            for p in pools
+        )
+        or "none found"
+    )
 
 
 def _huge_pages() -> str:

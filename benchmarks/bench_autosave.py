@@ -29,9 +29,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from stylecomp import samples  # noqa: E402
-from stylecomp.session.autosave import AutosaveStore  # noqa: E402
-from stylecomp.session import EditSession  # noqa: E402
 from stylecomp.io import bvh  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
+from stylecomp.session.autosave import AutosaveStore  # noqa: E402
 
 
 def session() -> EditSession:

@@ -36,8 +36,16 @@ from _harness import MOCAP, Stat, Table, print_table, sectioned
 
 from stylecomp.io.bvh import read_bvh, write_bvh
 
-COLUMNS = ["file", "MB", "frames x channels", "stylecomp read ms", "+motion ms", "write ms",
-           "pybvh ms (ratio)", "bvhio ms (ratio)"]
+COLUMNS = [
+    "file",
+    "MB",
+    "frames x channels",
+    "stylecomp read ms",
+    "+motion ms",
+    "write ms",
+    "pybvh ms (ratio)",
+    "bvhio ms (ratio)",
+]
 KEYS = ["file", "MB", "frames x channels", "stylecomp", "+motion", "write", "pybvh", "bvhio"]
 PEERS = {"pybvh": ("pybvh", "read_bvh_file"), "bvhio": ("bvhio", "readAsBvh")}
 
@@ -46,7 +54,7 @@ def _peer(module: str, function: str) -> Callable[[Path], object] | str:
     """The peer's read function, or why it is unavailable."""
     try:
         return getattr(importlib.import_module(module), function)
-    except Exception as exc:  # any import failure just means the column says so
+    except Exception as exc:  # noqa: BLE001 - any import failure just means the column says so
         return f"not installed ({type(exc).__name__})"
 
 
@@ -76,7 +84,7 @@ def _calls(path: Path, out: Path, others: dict) -> tuple[dict[str, Callable[[], 
     for name, call in list(calls.items()):  # a warm-up run; a failure goes in the table
         try:
             call()
-        except Exception as exc:
+        except Exception as exc:  # noqa: BLE001 - a peer that fails is a cell that says so
             cells[name] = f"fails: {type(exc).__name__}: {_short(str(exc))}"
             del calls[name]
     cells["frames x channels"] = f"{clip.num_frames} x {clip.skeleton.num_channels}"
@@ -110,7 +118,7 @@ def big_file(tmp: Path, source: Path, copies: int = 50) -> Path:
     head_end = re.search(rb"Frame Time:[^\n]*\n", data).end()
     rows = data[head_end:]
     frames = int(re.search(rb"Frames:\s*(\d+)", data).group(1))
-    head = re.sub(rb"Frames:\s*\d+", f"Frames: {frames * copies}".encode(), data[:head_end], 1)
+    head = re.sub(rb"Frames:\s*\d+", f"Frames: {frames * copies}".encode(), data[:head_end], count=1)
     path = tmp / f"{source.stem}_x{copies}.bvh"
     path.write_bytes(head + rows.rstrip() + (b"\n" + rows.strip()) * (copies - 1) + b"\n")
     return path
@@ -118,6 +126,7 @@ def big_file(tmp: Path, source: Path, copies: int = 50) -> Path:
 
 def table(runs: int = 15, big: bool = True) -> Table:
     """The BVH read table over every shared clip (and the big synthetic one)."""
+
     def body(t: Table) -> None:
         if not MOCAP.is_dir():
             t.notes.append(f"not measured: no shared clips ({MOCAP.name} folder absent)")
@@ -137,8 +146,10 @@ def table(runs: int = 15, big: bool = True) -> Table:
             if big and (MOCAP / "cmu_131_01.bvh").exists():
                 cells, _ = bench_file(big_file(tmp, MOCAP / "cmu_131_01.bvh"), 3, tmp / "written.bvh", others)
                 t.rows.append([cells.get(k, "") for k in KEYS])
-        t.notes.append(f"Median of {runs} interleaved runs [fastest-slowest] (3 for the big file); a peer's "
-                       "ratio is its median over stylecomp's read (above 1: stylecomp is faster).")
+        t.notes.append(
+            f"Median of {runs} interleaved runs [fastest-slowest] (3 for the big file); a peer's "
+            "ratio is its median over stylecomp's read (above 1: stylecomp is faster)."
+        )
         verdict = f"missed on {', '.join(slower)}" if slower else "met"
         if failed:
             verdict += f" (pybvh cannot read {len(failed)} of the {len(paths)} files)"

@@ -43,15 +43,26 @@ from threadpoolctl import threadpool_limits
 from stylecomp.core.decompose import StyleDecomposition
 from stylecomp.core.features import FeatureSpace
 from stylecomp.core.resample import resample
-from stylecomp.samples import generate
 from stylecomp.io.bvh import load_motion
+from stylecomp.samples import generate
 
 sys.path.insert(0, str(ROOT / "tests"))
-from long_takes import long_take  # noqa: E402
+from long_takes import long_take
 
 FRAMES = 300
-COLUMNS = ["case", "rep", "frames", "D", "k", "features ms", "FastICA ms (iter)", "fit ms", "fit CPU ms",
-           "fit / FastICA", "target"]
+COLUMNS = [
+    "case",
+    "rep",
+    "frames",
+    "D",
+    "k",
+    "features ms",
+    "FastICA ms (iter)",
+    "fit ms",
+    "fit CPU ms",
+    "fit / FastICA",
+    "target",
+]
 
 
 def pairs() -> list[tuple[str, object, object]]:
@@ -65,8 +76,11 @@ def pairs() -> list[tuple[str, object, object]]:
 
 
 def bandai_pair() -> tuple[str, object, object]:
-    return ("Bandai walk proud+old", load_motion(MOCAP / "bandai1_walk_proud_001.bvh")[:FRAMES],
-            load_motion(MOCAP / "bandai1_walk_old_001.bvh")[:FRAMES])
+    return (
+        "Bandai walk proud+old",
+        load_motion(MOCAP / "bandai1_walk_proud_001.bvh")[:FRAMES],
+        load_motion(MOCAP / "bandai1_walk_old_001.bvh")[:FRAMES],
+    )
 
 
 def plain_fastica(X: np.ndarray, k: int) -> int:
@@ -78,7 +92,9 @@ def plain_fastica(X: np.ndarray, k: int) -> int:
     return int(ica.n_iter_)
 
 
-def measure_row(label: str, a, b, representation: str, k: int, repeat: int, target: str = "") -> tuple[list, float]:
+def measure_row(
+    label: str, a, b, representation: str, k: int, repeat: int, target: str = ""
+) -> tuple[list, float]:
     """A table row for one fit, and the fit's median wall time in seconds."""
     d = StyleDecomposition(n_components=k, representation=representation).fit(a, b)
     X = np.concatenate([d.X_a_, d.X_b_])
@@ -88,9 +104,19 @@ def measure_row(label: str, a, b, representation: str, k: int, repeat: int, targ
         features = measure(lambda: FeatureSpace(representation).fit_encode([a, b]), repeat)
         plain = measure(lambda: plain_fastica(X, d.n_components_), repeat)
     fit = measure(lambda: StyleDecomposition(n_components=k, representation=representation).fit(a, b), repeat)
-    row = [label, representation, f"{a.num_frames}+{b.num_frames}", X.shape[1], d.n_components_,
-           features.wall.ms(), f"{plain.wall.ms()} ({iters})", fit.wall.ms(), f"{fit.cpu.median * 1e3:.1f}",
-           ratio(fit.wall.median, plain.wall.median), target]
+    row = [
+        label,
+        representation,
+        f"{a.num_frames}+{b.num_frames}",
+        X.shape[1],
+        d.n_components_,
+        features.wall.ms(),
+        f"{plain.wall.ms()} ({iters})",
+        fit.wall.ms(),
+        f"{fit.cpu.median * 1e3:.1f}",
+        ratio(fit.wall.median, plain.wall.median),
+        target,
+    ]
     return row, fit.wall.median
 
 
@@ -103,8 +129,10 @@ def representations(repeat: int) -> Table:
                 t.rows.append(row)
                 if rep == "points":
                     worst = max(worst, wall)
-        t.notes.append(f"Target 2 x 300 frames, k = 5 (points) < 50 ms: slowest median {worst * 1e3:.1f} ms, "
-                       + ("met." if worst < 0.05 else "missed."))
+        t.notes.append(
+            f"Target 2 x 300 frames, k = 5 (points) < 50 ms: slowest median {worst * 1e3:.1f} ms, "
+            + ("met." if worst < 0.05 else "missed.")
+        )
         t.notes.append("The paper (section 5, 2006 hardware): decomposition in less than 5 s.")
 
     return sectioned("decompose", "Decomposition by representation (2 x 300 frames, k = 5)", COLUMNS, body)
@@ -119,8 +147,9 @@ def by_k(repeat: int) -> Table:
         for k in range(2, 11):
             t.rows.append(measure_row(label, a, b, "points", k, repeat)[0])
 
-    return sectioned("decompose_k", "Decomposition by number of components (Bandai walk proud + old)",
-                     COLUMNS, body)
+    return sectioned(
+        "decompose_k", "Decomposition by number of components (Bandai walk proud + old)", COLUMNS, body
+    )
 
 
 def by_length(repeat: int, lengths: tuple[int, ...]) -> Table:
@@ -133,11 +162,14 @@ def by_length(repeat: int, lengths: tuple[int, ...]) -> Table:
             a, b = long_take(one, n, seed=1), long_take(two, n, seed=2)
             runs = repeat if n <= 3000 else max(3, repeat // 3)
             t.rows.append(measure_row(f"CMU 131 takes, {n:,} frames", a, b, "points", 5, runs)[0])
-        t.notes.append("The takes repeat each clip with tempo, amplitude and heading perturbed "
-                       "(tests/long_takes.py); fewer runs above 3,000 frames.")
+        t.notes.append(
+            "The takes repeat each clip with tempo, amplitude and heading perturbed "
+            "(tests/long_takes.py); fewer runs above 3,000 frames."
+        )
 
-    return sectioned("decompose_len", "Decomposition by clip length (CMU 131 takes at 120 fps, k = 5)",
-                     COLUMNS, body)
+    return sectioned(
+        "decompose_len", "Decomposition by clip length (CMU 131 takes at 120 fps, k = 5)", COLUMNS, body
+    )
 
 
 def tables(repeat: int = 9, quick: bool = False) -> list[Table]:

@@ -37,12 +37,12 @@ os.environ.setdefault("QT_QPA_PLATFORM", "xcb")
 from PySide6.QtCore import QCoreApplication, QElapsedTimer, QEventLoop, QSettings, QTimer  # noqa: E402
 from PySide6.QtWidgets import QApplication, QMessageBox  # noqa: E402
 
+from stylecomp import samples  # noqa: E402
 from stylecomp.app.main_window import MainWindow  # noqa: E402
 from stylecomp.app.theme import apply_theme  # noqa: E402
 from stylecomp.app.viewport import configure_gl  # noqa: E402
-from stylecomp import samples  # noqa: E402
-from stylecomp.session import EditSession  # noqa: E402
 from stylecomp.io import bvh  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
 
 VIEWPORTS = 8
 SIZE = (1600, 1000)
@@ -104,7 +104,9 @@ class Watch:
 def build(clips: tuple[Path, Path], settings_dir: str) -> MainWindow:
     session = EditSession(bvh)
     session.open_clips(*clips)
-    window = MainWindow(session=session, settings=QSettings(str(Path(settings_dir) / "s.ini"), QSettings.Format.IniFormat))
+    window = MainWindow(
+        session=session, settings=QSettings(str(Path(settings_dir) / "s.ini"), QSettings.Format.IniFormat)
+    )
     window.ask_save = lambda: QMessageBox.StandardButton.Discard
     extra = 3 + len(session.result_names())  # A, B, the sum and the results
     session.set_fit_params(n_components=max(VIEWPORTS - extra, 1))
@@ -123,7 +125,7 @@ def playback(window: MainWindow, watch: Watch, frames: int) -> tuple[float, floa
     n = max(session.num_frames, 1)
     views = len(watch.views())
     t, cpu = time.perf_counter(), time.process_time()
-    for f in range(frames):
+    for _ in range(frames):
         watch.swapped.clear()
         session.set_frame((session.frame + 1) % n)
         pump(lambda: len(watch.swapped) >= views)
@@ -156,11 +158,18 @@ def slider(window: MainWindow, watch: Watch, moves: int) -> tuple[list[float], f
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--clips", nargs=2, type=Path, default=(samples.sample_path("walk"), samples.sample_path("sneak")))
+    parser.add_argument(
+        "--clips", nargs=2, type=Path, default=(samples.sample_path("walk"), samples.sample_path("sneak"))
+    )
     parser.add_argument("--frames", type=int, default=150, help="frames to play")
     parser.add_argument("--moves", type=int, default=30, help="slider moves")
-    parser.add_argument("--profile", type=int, default=0, metavar="N",
-                        help="also profile the playback (Python functions, by own time) and print the top N")
+    parser.add_argument(
+        "--profile",
+        type=int,
+        default=0,
+        metavar="N",
+        help="also profile the playback (Python functions, by own time) and print the top N",
+    )
     args = parser.parse_args()
     configure_gl()
     app = QApplication.instance() or QApplication(sys.argv[:1])
@@ -196,23 +205,39 @@ def main() -> None:
         kinds = ", ".join(sorted({k.kind for k in views}))
         session = window.session
         ctx = next(iter(views.values()))._ctx
-        print(f"{len(views)} viewports ({kinds}) in a {SIZE[0]}x{SIZE[1]} window; clips "
-              f"{args.clips[0].name} + {args.clips[1].name}, {session.num_frames} joined frames")
+        print(
+            f"{len(views)} viewports ({kinds}) in a {SIZE[0]}x{SIZE[1]} window; clips "
+            f"{args.clips[0].name} + {args.clips[1].name}, {session.num_frames} joined frames"
+        )
         print()
         print("| measure | value | target | CPU ms / step | load average |")
         print("| --- | ---: | ---: | ---: | ---: |")
-        print(f"| playback, whole window | {fps:.1f} fps ({1000 / fps:.1f} ms a frame) | >= 30 fps | {play_cpu:.1f} | {load_play:.1f} |")
-        print(f"| playback, curves panel hidden | {fps_bare:.1f} fps ({1000 / fps_bare:.1f} ms a frame) | | {bare_cpu:.1f} | {load_bare:.1f} |")
-        print(f"| slider move to repainted result, median | {statistics.median(latencies):.1f} ms | < 33 ms | {slide_cpu:.1f} | {load_slide:.1f} |")
-        print(f"| slider move to repainted result, 90th percentile | {statistics.quantiles(latencies, n=10)[-1]:.1f} ms | | | |")
+        print(
+            f"| playback, whole window | {fps:.1f} fps ({1000 / fps:.1f} ms a frame) | >= 30 fps | {play_cpu:.1f} | {load_play:.1f} |"
+        )
+        print(
+            f"| playback, curves panel hidden | {fps_bare:.1f} fps ({1000 / fps_bare:.1f} ms a frame) | | {bare_cpu:.1f} | {load_bare:.1f} |"
+        )
+        print(
+            f"| slider move to repainted result, median | {statistics.median(latencies):.1f} ms | < 33 ms | {slide_cpu:.1f} | {load_slide:.1f} |"
+        )
+        print(
+            f"| slider move to repainted result, 90th percentile | {statistics.quantiles(latencies, n=10)[-1]:.1f} ms | | | |"
+        )
         print(f"| slider released to whole result clip shown | {release:.1f} ms | | | |")
-        print(f"| both directions (9 viewports): slider move to repainted results, median | {statistics.median(both):.1f} ms | < 33 ms | {both_cpu:.1f} | {load_both:.1f} |")
+        print(
+            f"| both directions (9 viewports): slider move to repainted results, median | {statistics.median(both):.1f} ms | < 33 ms | {both_cpu:.1f} | {load_both:.1f} |"
+        )
         print(f"| both directions: 90th percentile | {statistics.quantiles(both, n=10)[-1]:.1f} ms | | | |")
-        print(f"| both directions: slider released to whole result clips shown | {both_release:.1f} ms | | | |")
+        print(
+            f"| both directions: slider released to whole result clips shown | {both_release:.1f} ms | | | |"
+        )
         if ctx is not None:
             print()
-            print(f"GL: {ctx.info['GL_RENDERER']}, {ctx.info['GL_VERSION']}; Qt platform {app.platformName()}; "
-                  f"{os.cpu_count()} CPUs")
+            print(
+                f"GL: {ctx.info['GL_RENDERER']}, {ctx.info['GL_VERSION']}; Qt platform {app.platformName()}; "
+                f"{os.cpu_count()} CPUs"
+            )
         window.session.set_playing(False)
         window.close()
 
@@ -232,7 +257,9 @@ def profile_playback(window: MainWindow, watch: Watch, frames: int, top: int) ->
     rows = sorted(stats.stats.items(), key=lambda kv: kv[1][2], reverse=True)[:top]
     for (path, line, name), (_cc, calls, own, cumulative, _callers) in rows:
         where = f"{Path(path).name}:{line}" if line else path
-        print(f"  {1000 * own / frames:7.2f} own {1000 * cumulative / frames:7.2f} cum  {calls / frames:6.1f} calls  {name}  {where}")
+        print(
+            f"  {1000 * own / frames:7.2f} own {1000 * cumulative / frames:7.2f} cum  {calls / frames:6.1f} calls  {name}  {where}"
+        )
 
 
 if __name__ == "__main__":

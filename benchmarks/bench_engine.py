@@ -31,8 +31,8 @@ from _harness import MOCAP, Table, measure, print_table, sectioned
 
 from stylecomp.core.dtw import dof_signal, dtw_path, warp_features
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
-from stylecomp.samples import generate
 from stylecomp.io.bvh import load_motion
+from stylecomp.samples import generate
 
 FRAMES = 300
 COLUMNS = ["clips", "what", "median ms [range]", "CPU ms", "target", "verdict"]
@@ -45,8 +45,10 @@ def pairs() -> list[tuple[str, object, object]]:
     old = load_motion(MOCAP / "bandai1_walk_old_001.bvh")[:FRAMES]
     cmu1 = load_motion(MOCAP / "cmu_131_01.bvh")[:FRAMES]
     cmu2 = load_motion(MOCAP / "cmu_131_02.bvh")[:FRAMES]
-    return [(f"Bandai proud {proud.num_frames} + old {old.num_frames}", proud, old),
-            (f"CMU 131_01 {cmu1.num_frames} + 131_02 {cmu2.num_frames}", cmu1, cmu2)]
+    return [
+        (f"Bandai proud {proud.num_frames} + old {old.num_frames}", proud, old),
+        (f"CMU 131_01 {cmu1.num_frames} + 131_02 {cmu2.num_frames}", cmu1, cmu2),
+    ]
 
 
 def _row(label: str, what: str, timing, target_ms: float | None, target: str = "") -> list[str]:
@@ -63,14 +65,34 @@ def transfer_table(repeat: int) -> Table:
             decomp = decompose_pair(a, b)
             live = LiveTransfer(decomp, TransferSettings())
             amounts = iter(np.tile(np.linspace(0.1, 1.5, 8), 1000))
-            t.rows.append(_row(label, "decomposition (k = 5)", measure(lambda: decompose_pair(a, b), repeat),
-                               5000.0, "paper: < 5 s"))
-            t.rows.append(_row(label, "full transfer: LiveTransfer + evaluate", measure(
-                lambda: LiveTransfer(decomp, TransferSettings()).evaluate(1.0), repeat), 150.0))
-            t.rows.append(_row(label, "re-evaluate at a new amount", measure(
-                lambda: live.evaluate(next(amounts)), 3 * repeat), 16.0))
-            t.rows.append(_row(label, "result with quality report", measure(lambda: live.result(0.8), repeat),
-                               None))
+            t.rows.append(
+                _row(
+                    label,
+                    "decomposition (k = 5)",
+                    measure(lambda: decompose_pair(a, b), repeat),
+                    5000.0,
+                    "paper: < 5 s",
+                )
+            )
+            t.rows.append(
+                _row(
+                    label,
+                    "full transfer: LiveTransfer + evaluate",
+                    measure(lambda: LiveTransfer(decomp, TransferSettings()).evaluate(1.0), repeat),
+                    150.0,
+                )
+            )
+            t.rows.append(
+                _row(
+                    label,
+                    "re-evaluate at a new amount",
+                    measure(lambda: live.evaluate(next(amounts)), 3 * repeat),
+                    16.0,
+                )
+            )
+            t.rows.append(
+                _row(label, "result with quality report", measure(lambda: live.result(0.8), repeat), None)
+            )
         t.notes.append("The paper reconstructs (its transfer) in less than 2 s on 2006 hardware.")
 
     return sectioned("engine", "Transfer and re-evaluation (2 x 300 frames)", COLUMNS, body)
@@ -100,13 +122,26 @@ def dtw_table(repeat: int, lengths: tuple[int, ...]) -> Table:
             peak = tracemalloc.get_traced_memory()[1]
             tracemalloc.stop()
             full = n * len(y)  # cells of the whole cost matrix
-            t.rows.append([f"{n:,} x {len(y):,}", timing.wall.ms(), f"{timing.cpu.median * 1e3:.1f}",
-                           f"{peak / 1e6:.1f}", f"{full * 8 / 1e9:.3g}"])
-        t.notes.append("The full cost matrix column is what an O(N M) float64 solver would hold; the solver "
-                       "stays within a band and coarse-to-fine windows (docs/engine.md).")
+            t.rows.append(
+                [
+                    f"{n:,} x {len(y):,}",
+                    timing.wall.ms(),
+                    f"{timing.cpu.median * 1e3:.1f}",
+                    f"{peak / 1e6:.1f}",
+                    f"{full * 8 / 1e9:.3g}",
+                ]
+            )
+        t.notes.append(
+            "The full cost matrix column is what an O(N M) float64 solver would hold; the solver "
+            "stays within a band and coarse-to-fine windows (docs/engine.md)."
+        )
 
-    return sectioned("dtw", "DTW by clip length (auto DOF features of a tiled real walk, 10 % longer style)",
-                     ["frames", "median ms [range]", "CPU ms", "peak traced MB", "full matrix GB"], body)
+    return sectioned(
+        "dtw",
+        "DTW by clip length (auto DOF features of a tiled real walk, 10 % longer style)",
+        ["frames", "median ms [range]", "CPU ms", "peak traced MB", "full matrix GB"],
+        body,
+    )
 
 
 def tables(repeat: int = 9, quick: bool = False) -> list[Table]:

@@ -29,8 +29,13 @@ from stylecomp.core.bends import bend_plan, joint_bends
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
 from stylecomp.io.bvh import load_motion
 
-PAIRS = [("walk_normal", "walk_old"), ("walk_normal", "walk_tired"), ("walk_proud", "walk_angry"),
-         ("walk_old", "walk_normal"), ("run_normal", "run_old")]
+PAIRS = [
+    ("walk_normal", "walk_old"),
+    ("walk_normal", "walk_tired"),
+    ("walk_proud", "walk_angry"),
+    ("walk_old", "walk_normal"),
+    ("run_normal", "run_old"),
+]
 HIGH_HZ = 6.0
 
 
@@ -44,7 +49,9 @@ def knee_energy(motion, plan, knees) -> float:
 def _live(base, style, blend: float, **settings) -> LiveTransfer:
     live = LiveTransfer(decompose_pair(base, style), TransferSettings(**settings))
     if live.plan is not None and blend != contacts.BLEND_SECONDS:
-        live.plan = contacts.plan_feet(live.contacts, base.frame_time, blend_seconds=blend, root=live.plan.root)
+        live.plan = contacts.plan_feet(
+            live.contacts, base.frame_time, blend_seconds=blend, root=live.plan.root
+        )
     return live
 
 
@@ -65,8 +72,12 @@ def tables() -> list[Table]:
                 row.append(f"{knee_energy(_live(base, style, blend).evaluate(1.0), plan, knees) / ref:.2f}x")
             t.rows.append(row)
 
-    knees = sectioned("feet-blend", "Knees' energy above 6 Hz, result over base (Bandai, default transfer)",
-                      ["base <- style"] + [f"blend {b:g} s" for b in blends], fill)
+    knees = sectioned(
+        "feet-blend",
+        "Knees' energy above 6 Hz, result over base (Bandai, default transfer)",
+        ["base <- style"] + [f"blend {b:g} s" for b in blends],
+        fill,
+    )
 
     def fill_mask(t: Table) -> None:
         for a_name, b_name in PAIRS[:3]:
@@ -76,14 +87,24 @@ def tables() -> list[Table]:
                 result = live.evaluate(1.0)
                 legs = [j for leg in live.legs for j in (leg.hip, leg.knee, leg.ankle)]
                 mine = live.base  # the decomposition's copy of the base clip
-                exact = np.array_equal(result.rotations[:, ~live.inside], mine.rotations[:, ~live.inside]) and \
-                    np.array_equal(result.translations[:, ~live.inside], mine.translations[:, ~live.inside])
+                exact = np.array_equal(
+                    result.rotations[:, ~live.inside], mine.rotations[:, ~live.inside]
+                ) and np.array_equal(result.translations[:, ~live.inside], mine.translations[:, ~live.inside])
                 dots = np.abs(np.sum(result.rotations[:, legs] * mine.rotations[:, legs], axis=-1)).clip(0, 1)
-                t.rows.append([f"{a_name} <- {b_name}", "kept" if feet else "not kept",
-                               "0 (exact)" if exact else f"{np.degrees(2 * np.arccos(dots)).max():.3g}"])
+                t.rows.append(
+                    [
+                        f"{a_name} <- {b_name}",
+                        "kept" if feet else "not kept",
+                        "0 (exact)" if exact else f"{np.degrees(2 * np.arccos(dots)).max():.3g}",
+                    ]
+                )
 
-    mask = sectioned("feet-mask", "--mask upper: the legs' largest rotation change against the base (degrees)",
-                     ["base <- style", "feet", "largest change"], fill_mask)
+    mask = sectioned(
+        "feet-mask",
+        "--mask upper: the legs' largest rotation change against the base (degrees)",
+        ["base <- style", "feet", "largest change"],
+        fill_mask,
+    )
     return [knees, mask]
 
 

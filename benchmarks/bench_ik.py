@@ -84,8 +84,9 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=15)
     args = parser.parse_args()
-    print("| clip | frames | joints | ik best / median / cpu (ms) | ik+detect (ms) | fk (ms) "
-          "| error / height |")
+    print(
+        "| clip | frames | joints | ik best / median / cpu (ms) | ik+detect (ms) | fk (ms) | error / height |"
+    )
     print("| --- | ---: | ---: | ---: | ---: | ---: | ---: |")
     for name, motion in cases():
         joint = find_translation_joint(motion)
@@ -97,8 +98,10 @@ def main() -> None:
         )
         detect = _times_ms(lambda: positions_to_rotations(targets, motion), args.repeat)[0]
         fk = _times_ms(lambda: forward_kinematics(solved), args.repeat)[0]
-        print(f"| {name} | {motion.num_frames} | {motion.skeleton.num_joints} "
-              f"| {best:.2f} / {median:.2f} / {cpu:.2f} | {detect:.2f} | {fk:.2f} | {error:.1e} |")
+        print(
+            f"| {name} | {motion.num_frames} | {motion.skeleton.num_joints} "
+            f"| {best:.2f} / {median:.2f} / {cpu:.2f} | {detect:.2f} | {fk:.2f} | {error:.1e} |"
+        )
 
 
 if __name__ == "__main__":

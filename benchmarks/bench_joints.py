@@ -34,8 +34,15 @@ from stylecomp.io.bvh import load_motion
 
 AMOUNTS = (0.25, 0.5, 0.75, 1.0)
 TARGET_DEG = 10.0
-COLUMNS = ["rig", "base <- style", "worst joint (amount <= 1)", "past inputs (deg)", "at amount",
-           "amount 2 (deg)", "verdict"]
+COLUMNS = [
+    "rig",
+    "base <- style",
+    "worst joint (amount <= 1)",
+    "past inputs (deg)",
+    "at amount",
+    "amount 2 (deg)",
+    "verdict",
+]
 
 
 def rigs() -> dict[str, list[tuple[str, object]]]:
@@ -47,7 +54,9 @@ def rigs() -> dict[str, list[tuple[str, object]]]:
     if MOCAP.is_dir():
         bandai = sorted(MOCAP.glob("bandai1_*.bvh"))
         if bandai:
-            out["bandai"] = [(p.stem.removeprefix("bandai1_").removesuffix("_001"), load_motion(p)) for p in bandai]
+            out["bandai"] = [
+                (p.stem.removeprefix("bandai1_").removesuffix("_001"), load_motion(p)) for p in bandai
+            ]
         cmu = sorted(MOCAP.glob("cmu_*.bvh"))
         if len(cmu) >= 2:
             out["cmu"] = [(p.stem.removeprefix("cmu_"), load_motion(p)) for p in cmu]
@@ -85,19 +94,41 @@ def table(only: str | None = None, summary_only: bool = False) -> list[Table]:
                 if summary_only:
                     continue
                 verdict = "met" if ex["degrees"] <= TARGET_DEG else "missed"
-                t.rows.append([rig, f"{a_label} <- {b_label}",
-                               f"{ex['joint']} {ex['bend']:.0f} (inputs {ex['inputs_largest']:.0f})",
-                               f"{ex['degrees']:+.1f}", f"{at:g}", f"{double:+.1f}", verdict])
+                t.rows.append(
+                    [
+                        rig,
+                        f"{a_label} <- {b_label}",
+                        f"{ex['joint']} {ex['bend']:.0f} (inputs {ex['inputs_largest']:.0f})",
+                        f"{ex['degrees']:+.1f}",
+                        f"{at:g}",
+                        f"{double:+.1f}",
+                        verdict,
+                    ]
+                )
 
-    pairs = sectioned("joints", "Worst joint past the inputs, default transfer, every same-rig pair",
-                      COLUMNS, fill)
-    summary = Table("joints-summary", "Per rig", ["rig", "pairs", "worst (deg)", "median (deg)",
-                                                   "pairs over 10 deg", "worst at amount 2 (deg)"])
+    pairs = sectioned(
+        "joints", "Worst joint past the inputs, default transfer, every same-rig pair", COLUMNS, fill
+    )
+    summary = Table(
+        "joints-summary",
+        "Per rig",
+        ["rig", "pairs", "worst (deg)", "median (deg)", "pairs over 10 deg", "worst at amount 2 (deg)"],
+    )
     for rig, values in per_rig.items():
         v = np.array(values)
-        summary.rows.append([rig, len(v), f"{v.max():+.1f}", f"{np.median(v):+.1f}", int(np.sum(v > TARGET_DEG)),
-                             f"{max(doubles[rig]):+.1f}"])
-    summary.notes.append(f"{sum(len(v) for v in per_rig.values())} pairs in {time.perf_counter() - started:.0f} s.")
+        summary.rows.append(
+            [
+                rig,
+                len(v),
+                f"{v.max():+.1f}",
+                f"{np.median(v):+.1f}",
+                int(np.sum(v > TARGET_DEG)),
+                f"{max(doubles[rig]):+.1f}",
+            ]
+        )
+    summary.notes.append(
+        f"{sum(len(v) for v in per_rig.values())} pairs in {time.perf_counter() - started:.0f} s."
+    )
     return [summary] if summary_only else [pairs, summary]
 
 

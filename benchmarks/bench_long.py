@@ -69,8 +69,14 @@ def build_takes(frames: int, path: Path) -> tuple[int, int]:
 
 
 def run_once(takes: Path, env: dict | None = None) -> dict:
-    run = subprocess.run([sys.executable, "-c", RUNNER, str(takes)], capture_output=True, text=True,
-                         cwd=ROOT, env={**os.environ, **(env or {})}, timeout=600)
+    run = subprocess.run(
+        [sys.executable, "-c", RUNNER, str(takes)],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        env={**os.environ, **(env or {})},
+        timeout=600,
+    )
     if run.returncode != 0:
         raise RuntimeError(f"long transfer failed: {run.stderr.strip().splitlines()[-1:]}")
     return json.loads(run.stdout.strip().splitlines()[-1])
@@ -81,11 +87,23 @@ def _rows(label: str, runs: list[dict], target_s: float) -> list[list[str]]:
     cpu = Stat([r["cpu"] for r in runs])
     peak = Stat([r["peak_kb"] / 1e3 for r in runs])
     inputs = Stat([r["inputs_kb"] / 1e3 for r in runs])
-    stages = ", ".join(f"{s} {Stat([r['timings_ms'].get(s, 0.0) / 1e3 for r in runs]).median:.2f}"
-                       for s in STAGES)
-    verdict = ("met" if wall.median < target_s else "missed") + " / " + ("met" if peak.high < 2000 else "missed")
-    return [[label, wall.s(), f"{cpu.median:.2f}", f"{peak.median:.0f} [{peak.low:.0f}-{peak.high:.0f}]",
-             f"{inputs.median:.0f}", stages, verdict]]
+    stages = ", ".join(
+        f"{s} {Stat([r['timings_ms'].get(s, 0.0) / 1e3 for r in runs]).median:.2f}" for s in STAGES
+    )
+    verdict = (
+        ("met" if wall.median < target_s else "missed") + " / " + ("met" if peak.high < 2000 else "missed")
+    )
+    return [
+        [
+            label,
+            wall.s(),
+            f"{cpu.median:.2f}",
+            f"{peak.median:.0f} [{peak.low:.0f}-{peak.high:.0f}]",
+            f"{inputs.median:.0f}",
+            stages,
+            verdict,
+        ]
+    ]
 
 
 def io_rows(takes: Path) -> list[list[str]]:
@@ -103,8 +121,10 @@ def io_rows(takes: Path) -> list[list[str]]:
         start = time.perf_counter()
         load_motion(path)
         read = time.perf_counter() - start
-    return [[f"write the base take as BVH ({size:.0f} MB)", f"{write:.2f}", "", "", "", "", ""],
-            [f"read it back (read_bvh + to_motion)", f"{read:.2f}", "", "", "", "", ""]]
+    return [
+        [f"write the base take as BVH ({size:.0f} MB)", f"{write:.2f}", "", "", "", "", ""],
+        ["read it back (read_bvh + to_motion)", f"{read:.2f}", "", "", "", "", ""],
+    ]
 
 
 def table(frames: int = 72_000, runs: int = 3, io: bool = True) -> Table:
@@ -121,13 +141,18 @@ def table(frames: int = 72_000, runs: int = 3, io: bool = True) -> Table:
             t.rows += _rows(f"2 x {frames:,} frames, NUMPY_MADVISE_HUGEPAGE=0", no_thp, 10.0)
             if io:
                 t.rows += io_rows(takes)
-        t.notes.append(f"Base {n_base:,} and style {n_style:,} frames at 120 fps; median of {runs} fresh "
-                       "processes [fastest-slowest]; stage medians in seconds from the report's timings. "
-                       "Targets: < 10 s and < 2 GB (verdict: time / memory, memory on the worst run).")
+        t.notes.append(
+            f"Base {n_base:,} and style {n_style:,} frames at 120 fps; median of {runs} fresh "
+            "processes [fastest-slowest]; stage medians in seconds from the report's timings. "
+            "Targets: < 10 s and < 2 GB (verdict: time / memory, memory on the worst run)."
+        )
 
-    return sectioned("long", "Long takes: the whole transfer of two 10-minute takes",
-                     ["case", "wall s [range]", "CPU s", "peak RSS MB [range]", "inputs RSS MB", "stages (s)",
-                      "verdict"], body)
+    return sectioned(
+        "long",
+        "Long takes: the whole transfer of two 10-minute takes",
+        ["case", "wall s [range]", "CPU s", "peak RSS MB [range]", "inputs RSS MB", "stages (s)", "verdict"],
+        body,
+    )
 
 
 def main(argv=None) -> int:

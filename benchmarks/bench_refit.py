@@ -39,7 +39,10 @@ def draw(app, tiles) -> None:
     pending = set(range(len(tiles)))
     hooks = []
     for i, tile in enumerate(tiles):
-        hook = (lambda i=i: pending.discard(i))
+
+        def hook(i=i):
+            pending.discard(i)
+
         tile.view.frameSwapped.connect(hook)
         hooks.append((tile.view, hook))
         tile.view.update()
@@ -83,14 +86,22 @@ def refit(app, window, k: int) -> tuple[float, float, float, float]:
     draw(app, list(window.grid.tiles.values()))
     timer.stop()
     window.session.events.disconnect("decomposition", installing)
-    return fitted, time.perf_counter() - start, max(stalls["fit"], default=0.0), max(stalls["install"], default=0.0)
+    return (
+        fitted,
+        time.perf_counter() - start,
+        max(stalls["fit"], default=0.0),
+        max(stalls["install"], default=0.0),
+    )
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--k", type=int, nargs="+", default=[5, 10, 3], help="component counts to refit to")
-    parser.add_argument("--play", action="store_true",
-                        help="play meanwhile (the stalls then include drawing every viewport each frame)")
+    parser.add_argument(
+        "--play",
+        action="store_true",
+        help="play meanwhile (the stalls then include drawing every viewport each frame)",
+    )
     args = parser.parse_args()
     configure_gl()
     app = QApplication(["bench"])
@@ -107,8 +118,10 @@ def main() -> int:
     window.wait_for_fit()
     window.session.set_playing(args.play)
     fa, fb = window.session.clip_frames
-    print(f"platform {app.platformName()}, window 1600x1000, walk + sneak ({fa} + {fb} frames)"
-          + (", playing" if args.play else ", paused"))
+    print(
+        f"platform {app.platformName()}, window 1600x1000, walk + sneak ({fa} + {fb} frames)"
+        + (", playing" if args.play else ", paused")
+    )
     print(f"{'refit':<10} {'fit s':>7} {'drawn s':>8} {'stall fitting ms':>17} {'stall installing ms':>20}")
     for k in args.k:
         fit_s, drawn_s, fit_stall, install_stall = refit(app, window, k)

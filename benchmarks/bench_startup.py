@@ -31,9 +31,20 @@ from _harness import MOCAP, ROOT, Stat, Table, print_table, sectioned
 
 SAMPLE = ROOT / "data" / "samples" / "walk.bvh"
 # Packages whose import the breakdown reports (the first import of each, with what it pulls in).
-PACKAGES = ("numpy", "scipy.spatial", "scipy.ndimage", "scipy.stats", "sklearn", "sklearn.decomposition",
-            "threadpoolctl", "scipy.signal", "stylecomp.core.decompose", "stylecomp.core.pipeline",
-            "stylecomp.io.bvh", "stylecomp.commands.transfer")
+PACKAGES = (
+    "numpy",
+    "scipy.spatial",
+    "scipy.ndimage",
+    "scipy.stats",
+    "sklearn",
+    "sklearn.decomposition",
+    "threadpoolctl",
+    "scipy.signal",
+    "stylecomp.core.decompose",
+    "stylecomp.core.pipeline",
+    "stylecomp.io.bvh",
+    "stylecomp.commands.transfer",
+)
 
 
 def command() -> list[str]:
@@ -67,25 +78,42 @@ def processes(repeat: int) -> Table:
     def body(t: Table) -> None:
         cli = command()
         with tempfile.TemporaryDirectory() as tmp:
-            cases = [("stylecomp --version", ["--version"], 0.5),
-                     (f"stylecomp info {SAMPLE.name} (bundled sample)", ["info", str(SAMPLE)], 0.5),
-                     ("stylecomp transfer (Bandai walk normal 195 + old 285)", transfer_args(Path(tmp) / "o.bvh"),
-                      1.5)]
+            cases = [
+                ("stylecomp --version", ["--version"], 0.5),
+                (f"stylecomp info {SAMPLE.name} (bundled sample)", ["info", str(SAMPLE)], 0.5),
+                (
+                    "stylecomp transfer (Bandai walk normal 195 + old 285)",
+                    transfer_args(Path(tmp) / "o.bvh"),
+                    1.5,
+                ),
+            ]
             for label, args, target in cases:
                 wall, cpu = run_process(cli + args, repeat)
-                t.rows.append([label, wall.s(), f"{cpu.median:.2f}", f"< {target:g} s",
-                               "met" if wall.median < target else "missed"])
-        t.notes.append(f"Median of {repeat} fresh processes [fastest-slowest], seconds; started as "
-                       f"`{' '.join(Path(c).name for c in cli)}`.")
+                t.rows.append(
+                    [
+                        label,
+                        wall.s(),
+                        f"{cpu.median:.2f}",
+                        f"< {target:g} s",
+                        "met" if wall.median < target else "missed",
+                    ]
+                )
+        t.notes.append(
+            f"Median of {repeat} fresh processes [fastest-slowest], seconds; started as "
+            f"`{' '.join(Path(c).name for c in cli)}`."
+        )
 
-    return sectioned("startup", "Command-line processes", ["command", "wall s [range]", "CPU s", "target", "verdict"],
-                     body)
+    return sectioned(
+        "startup", "Command-line processes", ["command", "wall s [range]", "CPU s", "target", "verdict"], body
+    )
 
 
 def import_breakdown() -> Table:
     def body(t: Table) -> None:
         with tempfile.TemporaryDirectory() as tmp:
-            args = [sys.executable, "-X", "importtime", "-m", "stylecomp"] + transfer_args(Path(tmp) / "o.bvh")
+            args = [sys.executable, "-X", "importtime", "-m", "stylecomp"] + transfer_args(
+                Path(tmp) / "o.bvh"
+            )
             start = time.perf_counter()
             run = subprocess.run(args, capture_output=True, text=True, cwd=ROOT)
             total = time.perf_counter() - start
@@ -97,11 +125,15 @@ def import_breakdown() -> Table:
         for name in PACKAGES:
             if name in cumulative:
                 t.rows.append([f"`{name}`", f"{cumulative[name]:.3f}"])
-        t.notes.append(f"One run of `python -X importtime -m stylecomp transfer ...` ({total:.2f} s in all with "
-                       "the tracing); each figure is the package's first import with everything it pulls in "
-                       "that was not loaded yet, so a row includes the rows that it imports first.")
+        t.notes.append(
+            f"One run of `python -X importtime -m stylecomp transfer ...` ({total:.2f} s in all with "
+            "the tracing); each figure is the package's first import with everything it pulls in "
+            "that was not loaded yet, so a row includes the rows that it imports first."
+        )
 
-    return sectioned("imports", "What `stylecomp transfer` spends importing", ["module", "cumulative s"], body)
+    return sectioned(
+        "imports", "What `stylecomp transfer` spends importing", ["module", "cumulative s"], body
+    )
 
 
 def tables(repeat: int = 9, quick: bool = False) -> list[Table]:

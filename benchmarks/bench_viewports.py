@@ -148,7 +148,9 @@ def main() -> None:
         ("clip, floor, shadows (again: how noisy is this machine?)", False, True, True),
     ]
     renderer = None
-    print(f"{args.views} viewports in a {size[0]}x{size[1]} window, {name}, {FRAMES}-frame clip, {args.frames} frames a row")
+    print(
+        f"{args.views} viewports in a {size[0]}x{size[1]} window, {name}, {FRAMES}-frame clip, {args.frames} frames a row"
+    )
     print()
     print("| scene | fps | ms / frame | CPU ms / frame | paint ms (one view) | load average |")
     print("| --- | ---: | ---: | ---: | ---: | ---: |")
@@ -158,7 +160,9 @@ def main() -> None:
         bench.run(10)  # warm up: programs compiled, buffers made
         fps, cpu, paint = bench.run(args.frames)
         load = os.getloadavg()[0]
-        print(f"| {label} | {fps:.1f} | {1000 / fps:.1f} | {cpu:.1f} | {paint:.2f} | {load:.1f} |", flush=True)
+        print(
+            f"| {label} | {fps:.1f} | {1000 / fps:.1f} | {cpu:.1f} | {paint:.2f} | {load:.1f} |", flush=True
+        )
         renderer = renderer or bench.views[0].renderer
     ctx = bench.views[0]._ctx
     if ctx is not None:

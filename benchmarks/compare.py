@@ -33,16 +33,23 @@ from bench_long import RUNNER, build_takes
 
 def export(revision: str, folder: Path) -> Path:
     """The revision's ``stylecomp`` package under ``folder``; the folder for PYTHONPATH."""
-    data = subprocess.run(["git", "archive", revision, "stylecomp"], cwd=ROOT, check=True,
-                          capture_output=True).stdout
+    data = subprocess.run(
+        ["git", "archive", revision, "stylecomp"], cwd=ROOT, check=True, capture_output=True
+    ).stdout
     with tarfile.open(fileobj=io.BytesIO(data)) as tar:
         tar.extractall(folder, filter="data")
     return folder
 
 
 def transfer_run(tree: Path, takes: Path) -> dict:
-    run = subprocess.run([sys.executable, "-c", RUNNER, str(takes)], capture_output=True, text=True,
-                         cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, timeout=900)
+    run = subprocess.run(
+        [sys.executable, "-c", RUNNER, str(takes)],
+        capture_output=True,
+        text=True,
+        cwd=tree,
+        env={**os.environ, "PYTHONPATH": str(tree)},
+        timeout=900,
+    )
     if run.returncode != 0:
         raise RuntimeError(run.stderr.strip().splitlines()[-1:])
     out = json.loads(run.stdout.strip().splitlines()[-1])
@@ -52,8 +59,13 @@ def transfer_run(tree: Path, takes: Path) -> dict:
 def cli_run(tree: Path, out: Path) -> dict:
     base, style = MOCAP / "bandai1_walk_normal_001.bvh", MOCAP / "bandai1_walk_old_001.bvh"
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "stylecomp", "transfer", str(base), str(style), "-o", str(out)],
-                   cwd=tree, env={**os.environ, "PYTHONPATH": str(tree)}, check=True, capture_output=True)
+    subprocess.run(
+        [sys.executable, "-m", "stylecomp", "transfer", str(base), str(style), "-o", str(out)],
+        cwd=tree,
+        env={**os.environ, "PYTHONPATH": str(tree)},
+        check=True,
+        capture_output=True,
+    )
     return {"wall": time.perf_counter() - start}
 
 

@@ -120,10 +120,10 @@ def window_features(motion) -> np.ndarray:
     starts = [0] if n <= width else list(range(0, n - width + 1, hop))
     rows = []
     for s in starts:
-        p = points[s:s + width]
+        p = points[s : s + width]
         mean = p.mean(axis=0)
         amp = np.sqrt(np.mean(np.sum((p - mean) ** 2, axis=-1), axis=0))
-        rows.append(np.concatenate([mean.reshape(-1), amp, [flight[s:s + width].mean()]]))
+        rows.append(np.concatenate([mean.reshape(-1), amp, [flight[s : s + width].mean()]]))
     return np.array(rows)
 
 
@@ -135,7 +135,7 @@ class Classifier:
     columns: slice = field(default_factory=lambda: slice(None))
     model: object = field(default=None)
 
-    def fit(self, features: list[np.ndarray], labels: list[str]) -> "Classifier":
+    def fit(self, features: list[np.ndarray], labels: list[str]) -> Classifier:
         from sklearn.linear_model import LogisticRegression
         from sklearn.pipeline import make_pipeline
         from sklearn.preprocessing import StandardScaler
@@ -187,16 +187,22 @@ def leave_one_half_out(clips: dict[str, object]) -> list[str]:
         rest = [k for k in halves if k != key]
         style = Classifier(list(STYLES)).fit([halves[k] for k in rest], [style_of(k[0]) for k in rest])
         kind = Classifier(["walk", "run"], kind_columns(clips[key[0]])).fit(
-            [halves[k] for k in rest], [kind_of(k[0]) for k in rest])
+            [halves[k] for k in rest], [kind_of(k[0]) for k in rest]
+        )
         ps, pk = style.proba(feats), kind.proba(feats)
         got = max(ps, key=ps.get)
         right_style += got == style_of(key[0])
         right_kind += max(pk, key=pk.get) == kind_of(key[0])
-        lines.append(f"| {key[0]} half {key[1] + 1} | {style_of(key[0])} | {got} | "
-                     f"{ps.get(style_of(key[0]), 0.0):.2f} | {pk[kind_of(key[0])]:.2f} |")
+        lines.append(
+            f"| {key[0]} half {key[1] + 1} | {style_of(key[0])} | {got} | "
+            f"{ps.get(style_of(key[0]), 0.0):.2f} | {pk[kind_of(key[0])]:.2f} |"
+        )
     head = ["| held-out half | style | named | P(style) | P(kind) |", "| --- | --- | --- | ---: | ---: |"]
-    tail = [f"", f"style named right for {right_style} of {len(halves)} halves, walk/run for "
-            f"{right_kind} of {len(halves)}"]
+    tail = [
+        "",
+        f"style named right for {right_style} of {len(halves)} halves, walk/run for "
+        f"{right_kind} of {len(halves)}",
+    ]
     return head + lines + tail
 
 
@@ -272,9 +278,12 @@ class Row:
 
 
 def exact(report: dict) -> bool:
-    return (report["frames"]["kept"] and report["frame_time"]["kept"]
-            and report["root_path"]["max_deviation_percent_height"] < 1e-6
-            and report["bone_length"]["max_relative_error"] < 1e-9)
+    return (
+        report["frames"]["kept"]
+        and report["frame_time"]["kept"]
+        and report["root_path"]["max_deviation_percent_height"] < 1e-6
+        and report["bone_length"]["max_relative_error"] < 1e-9
+    )
 
 
 def measure(group, base_name, style_name, result, inputs, style_clf, kind_clf, target_kind):
@@ -293,9 +302,24 @@ def measure(group, base_name, style_name, result, inputs, style_clf, kind_clf, t
     comps = ",".join(str(c["index"]) for c in report["components"])
     cov = report.get("selection", {}).get("coverage") if isinstance(report.get("selection"), dict) else None
     skate = (report.get("foot_skating") or {}).get("ratio")
-    return Row(group, base_name, style_name, target, p_style, named, p_kind, foot_correlation(motion, base),
-               skate, report["jerk"]["ratio"], held_share(None if warp is None else warp.style_time),
-               bend, joint, exact(report), comps, cov)
+    return Row(
+        group,
+        base_name,
+        style_name,
+        target,
+        p_style,
+        named,
+        p_kind,
+        foot_correlation(motion, base),
+        skate,
+        report["jerk"]["ratio"],
+        held_share(None if warp is None else warp.style_time),
+        bend,
+        joint,
+        exact(report),
+        comps,
+        cov,
+    )
 
 
 def neutral_transfer(base, style, neutral):
@@ -314,24 +338,39 @@ def run_all(clips, style_clf, kind_clf) -> list[Row]:
                 continue
             decomp = decompose_pair(clips[b], clips[s])
             result = LiveTransfer(decomp, TransferSettings()).result()
-            rows.append(measure("walk <- walk", b, s, result, [clips[b], clips[s]], style_clf, kind_clf, None))
+            rows.append(
+                measure("walk <- walk", b, s, result, [clips[b], clips[s]], style_clf, kind_clf, None)
+            )
     for b in RUNS:
         for s in WALKS[1:]:
             if style_of(s) == style_of(b):
                 continue
             decomp = decompose_pair(clips[b], clips[s])
             result = LiveTransfer(decomp, TransferSettings()).result()
-            rows.append(measure("run <- walk", b, s, result, [clips[b], clips[s]], style_clf, kind_clf, "run"))
+            rows.append(
+                measure("run <- walk", b, s, result, [clips[b], clips[s]], style_clf, kind_clf, "run")
+            )
             result = neutral_transfer(clips[b], clips[s], clips["walk_normal"])
             if result is not None:
-                rows.append(measure("run <- walk, --neutral walk_normal", b, s, result,
-                                    [clips[b], clips[s], clips["walk_normal"]], style_clf, kind_clf, "run"))
+                rows.append(
+                    measure(
+                        "run <- walk, --neutral walk_normal",
+                        b,
+                        s,
+                        result,
+                        [clips[b], clips[s], clips["walk_normal"]],
+                        style_clf,
+                        kind_clf,
+                        "run",
+                    )
+                )
     cmu = [load_motion(MOCAP / f"cmu_131_0{i}.bvh") for i in (1, 2)]
     decomp = decompose_pair(*cmu)
     for direction, (b, s) in (("a_gets_b", (0, 1)), ("b_gets_a", (1, 0))):
         result = LiveTransfer(decomp, TransferSettings(direction=direction)).result()
-        rows.append(measure("CMU 131", f"131_0{b + 1}", f"131_0{s + 1}", result, [cmu[b], cmu[s]],
-                            None, None, None))
+        rows.append(
+            measure("CMU 131", f"131_0{b + 1}", f"131_0{s + 1}", result, [cmu[b], cmu[s]], None, None, None)
+        )
     return rows
 
 
@@ -340,9 +379,11 @@ def _fmt(v, spec=".2f", none="-"):
 
 
 def summary(rows: list[Row]) -> list[str]:
-    out = ["| transfers | n | named | mean P(style) | mean P(run) | foot r (min) | skate (max) | jerk (max) "
-           "| held (max) | bend past inputs (max) | exact |",
-           "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |"]
+    out = [
+        "| transfers | n | named | mean P(style) | mean P(run) | foot r (min) | skate (max) | jerk (max) "
+        "| held (max) | bend past inputs (max) | exact |",
+        "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | --- |",
+    ]
     for group in dict.fromkeys(r.group for r in rows):
         rs = [r for r in rows if r.group == group]
         named = [r.named for r in rs if r.named is not None]
@@ -358,26 +399,33 @@ def summary(rows: list[Row]) -> list[str]:
             f"| {np.mean(sk):.2f} ({max(sk):.2f}) | {np.mean([r.jerk for r in rs]):.2f} "
             f"({max(r.jerk for r in rs):.2f}) "
             f"| {_fmt(np.mean(held) if held else None, '.0%')} ({_fmt(max(held) if held else None, '.0%')}) "
-            f"| {worst.bend:+.0f} deg ({worst.bend_joint}) | {'yes' if all(r.exact for r in rs) else 'NO'} |")
+            f"| {worst.bend:+.0f} deg ({worst.bend_joint}) | {'yes' if all(r.exact for r in rs) else 'NO'} |"
+        )
     return out
 
 
 def per_pair(rows: list[Row]) -> list[str]:
-    out = ["| transfers | base | style | k* | covers | P(style) | named | P(run) | foot r | skate | jerk | held "
-           "| bend past |",
-           "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- |"]
+    out = [
+        "| transfers | base | style | k* | covers | P(style) | named | P(run) | foot r | skate | jerk | held "
+        "| bend past |",
+        "| --- | --- | --- | --- | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
     for r in rows:
-        out.append(f"| {r.group} | {r.base} | {r.style} | {r.components} | {_fmt(r.coverage, '.0%')} "
-                   f"| {_fmt(r.p_style)} | {'' if r.named is None else ('yes' if r.named else 'no')} "
-                   f"| {_fmt(r.p_kind)} | {r.foot_r:.3f} | {_fmt(r.skate)} | {r.jerk:.2f} "
-                   f"| {_fmt(r.held, '.0%')} | {r.bend:+.0f} {r.bend_joint} |")
+        out.append(
+            f"| {r.group} | {r.base} | {r.style} | {r.components} | {_fmt(r.coverage, '.0%')} "
+            f"| {_fmt(r.p_style)} | {'' if r.named is None else ('yes' if r.named else 'no')} "
+            f"| {_fmt(r.p_kind)} | {r.foot_r:.3f} | {_fmt(r.skate)} | {r.jerk:.2f} "
+            f"| {_fmt(r.held, '.0%')} | {r.bend:+.0f} {r.bend_joint} |"
+        )
     return out
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pairs", action="store_true", help="also print one row per transfer")
-    parser.add_argument("--check", action="store_true", help="print the classifiers' leave-one-half-out check")
+    parser.add_argument(
+        "--check", action="store_true", help="print the classifiers' leave-one-half-out check"
+    )
     args = parser.parse_args(argv)
     if not MOCAP.is_dir():
         print(f"no clips: {MOCAP} is absent", file=sys.stderr)

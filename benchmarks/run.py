@@ -41,7 +41,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _harness import ROOT, Table, machine_markdown, print_table, sectioned  # noqa: E402
+from _harness import ROOT, Table, machine_markdown, print_table, sectioned
 
 DOC = ROOT / "docs" / "performance.md"
 SECTIONS = ("bvh", "decompose", "engine", "cli", "long", "editor")
@@ -86,7 +86,14 @@ def run_editor(quick: bool) -> list[Table]:
             t.notes.append("not measured: no X server (xvfb-run is not installed)")
             return
         runs = 1 if quick else 3
-        args = [xvfb, "-a", "-s", "-screen 0 1920x1200x24", sys.executable, str(ROOT / "benchmarks" / "bench_editor.py")]
+        args = [
+            xvfb,
+            "-a",
+            "-s",
+            "-screen 0 1920x1200x24",
+            sys.executable,
+            str(ROOT / "benchmarks" / "bench_editor.py"),
+        ]
         outputs = []
         for _ in range(runs):
             run = subprocess.run(args, capture_output=True, text=True, cwd=ROOT, timeout=600)
@@ -96,8 +103,10 @@ def run_editor(quick: bool) -> list[Table]:
                 return
             outputs.append(run.stdout)
         t.rows += _editor_rows(outputs)
-        t.notes.append(f"Median of {runs} runs of benchmarks/bench_editor.py under xvfb-run (Mesa llvmpipe); "
-                       + _first_line(outputs[0]))
+        t.notes.append(
+            f"Median of {runs} runs of benchmarks/bench_editor.py under xvfb-run (Mesa llvmpipe); "
+            + _first_line(outputs[0])
+        )
         gl = [line for line in outputs[0].splitlines() if line.startswith("GL:")]
         t.notes += gl
 
@@ -114,16 +123,23 @@ def _editor_rows(outputs: list[str]) -> list[list[str]]:
     for text in outputs:
         for line in text.splitlines():
             cells = [c.strip() for c in line.strip().strip("|").split("|")]
-            if line.startswith("| ") and len(cells) >= 3 and cells[0] not in ("measure", "---") \
-                    and not cells[0].startswith("---"):
+            if (
+                line.startswith("| ")
+                and len(cells) >= 3
+                and cells[0] not in ("measure", "---")
+                and not cells[0].startswith("---")
+            ):
                 table.setdefault(cells[0], []).append(cells)
     rows = []
     for name, runs in table.items():
         values = [_number(r[1]) for r in runs]
         unit = "fps" if "fps" in runs[0][1] else "ms"
         known = [v for v in values if v is not None]
-        value = (f"{statistics.median(known):.1f} {unit} [{min(known):.1f}-{max(known):.1f}]" if known
-                 else runs[0][1])
+        value = (
+            f"{statistics.median(known):.1f} {unit} [{min(known):.1f}-{max(known):.1f}]"
+            if known
+            else runs[0][1]
+        )
         cpu = [_number(r[3]) for r in runs if len(r) > 3 and _number(r[3]) is not None]
         rows.append([name, value, runs[0][2], f"{statistics.median(cpu):.1f}" if cpu else ""])
     return rows
@@ -135,8 +151,12 @@ def _number(text: str) -> float | None:
 
 
 RUNNERS: dict[str, Callable[[bool], list[Table]]] = {
-    "bvh": run_bvh, "decompose": run_decompose, "engine": run_engine,
-    "cli": run_cli, "long": run_long, "editor": run_editor,
+    "bvh": run_bvh,
+    "decompose": run_decompose,
+    "engine": run_engine,
+    "cli": run_cli,
+    "long": run_long,
+    "editor": run_editor,
 }
 
 
@@ -166,10 +186,15 @@ def _skeleton(tables: list[Table]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--only", default=",".join(SECTIONS),
-                        help=f"comma-separated sections to run (default all: {','.join(SECTIONS)})")
+    parser.add_argument(
+        "--only",
+        default=",".join(SECTIONS),
+        help=f"comma-separated sections to run (default all: {','.join(SECTIONS)})",
+    )
     parser.add_argument("--quick", action="store_true", help="fewer repeats and shorter long takes")
-    parser.add_argument("--no-write", action="store_true", help=f"print only; do not update {DOC.relative_to(ROOT)}")
+    parser.add_argument(
+        "--no-write", action="store_true", help=f"print only; do not update {DOC.relative_to(ROOT)}"
+    )
     args = parser.parse_args(argv)
     chosen = [s.strip() for s in args.only.split(",") if s.strip()]
     unknown = [s for s in chosen if s not in RUNNERS]

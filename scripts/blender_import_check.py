@@ -29,8 +29,9 @@ def _inside_blender(paths: list[str]) -> None:
     out = {}
     for path in paths:
         bpy.ops.wm.read_factory_settings(use_empty=True)
-        bpy.ops.import_anim.bvh(filepath=path, global_scale=1.0, rotate_mode="NATIVE",
-                                axis_forward="-Z", axis_up="Y")
+        bpy.ops.import_anim.bvh(
+            filepath=path, global_scale=1.0, rotate_mode="NATIVE", axis_forward="-Z", axis_up="Y"
+        )
         arm = next(o for o in bpy.context.scene.objects if o.type == "ARMATURE")
         frames = {}
         for f in FRAMES:
@@ -55,14 +56,15 @@ def main(argv: list[str]) -> int:
     args = parser.parse_args(argv)
     proc = subprocess.run(
         [args.blender, "-b", "--factory-startup", "--python", __file__, "--", *args.files],
-        capture_output=True, text=True,
+        capture_output=True,
+        text=True,
     )
     lines = [line for line in proc.stdout.splitlines() if line.startswith(MARK)]
     if not lines:
         print(proc.stdout[-2000:], proc.stderr[-2000:], file=sys.stderr)
         return 1
     ok = True
-    for path, frames in json.loads(lines[0][len(MARK):]).items():
+    for path, frames in json.loads(lines[0][len(MARK) :]).items():
         motion = load_motion(path)
         ours = world_positions(motion)
         height = np.ptp(ours[0, :, 1])
@@ -79,8 +81,10 @@ def main(argv: list[str]) -> int:
                 worst = max(worst, float(np.abs(ours[frame, names.index(name)] - theirs).max()))
         good = worst <= 1e-5 * height  # Blender works in float32
         ok &= good
-        print(f"{'ok  ' if good else 'FAIL'} {path}: {len(names)} joints, frames {list(frames)}, "
-              f"largest difference {worst:.2e} ({worst / height:.1e} of the body height)")
+        print(
+            f"{'ok  ' if good else 'FAIL'} {path}: {len(names)} joints, frames {list(frames)}, "
+            f"largest difference {worst:.2e} ({worst / height:.1e} of the body height)"
+        )
     return 0 if ok else 1
 
 
@@ -89,4 +93,4 @@ if __name__ == "__main__":
         import bpy  # noqa: F401  (present only inside Blender)
     except ImportError:
         sys.exit(main(sys.argv[1:]))
-    _inside_blender(sys.argv[sys.argv.index("--") + 1:])
+    _inside_blender(sys.argv[sys.argv.index("--") + 1 :])

@@ -36,10 +36,38 @@ import numpy as np  # noqa: E402
 
 from stylecomp.io.bvh import BVHError, format_bvh, parse_bvh  # noqa: E402
 
-NASTY = [b"nan", b"-nan", b"inf", b"Infinity", b"1e999", b"-1e400", b"1_000", "١٢".encode(),
-         b"1,5", b"0x1F", b"--1", b"1e", b".", b"e7", b"0.0-7.5", b"1.2.3", b"\xff", b"\0",
-         b"{", b"}", b"JOINT x", b"End Site", b"MOTION", b"Frames: 9", b"CHANNELS 3",
-         b"99999999999999999999999", b"-0", b"+.5", b"1E+308", b"4.9e-324"]
+NASTY = [
+    b"nan",
+    b"-nan",
+    b"inf",
+    b"Infinity",
+    b"1e999",
+    b"-1e400",
+    b"1_000",
+    "١٢".encode(),
+    b"1,5",
+    b"0x1F",
+    b"--1",
+    b"1e",
+    b".",
+    b"e7",
+    b"0.0-7.5",
+    b"1.2.3",
+    b"\xff",
+    b"\0",
+    b"{",
+    b"}",
+    b"JOINT x",
+    b"End Site",
+    b"MOTION",
+    b"Frames: 9",
+    b"CHANNELS 3",
+    b"99999999999999999999999",
+    b"-0",
+    b"+.5",
+    b"1E+308",
+    b"4.9e-324",
+]
 
 Mutation = Callable[[bytes, random.Random, list[bytes]], bytes]
 
@@ -71,7 +99,7 @@ def insert_noise(d: bytes, r: random.Random, _) -> bytes:
 
 def delete_range(d: bytes, r: random.Random, _) -> bytes:
     i = r.randrange(len(d) + 1)
-    return d[:i] + d[i + r.randrange(1, 200):]
+    return d[:i] + d[i + r.randrange(1, 200) :]
 
 
 def duplicate_range(d: bytes, r: random.Random, _) -> bytes:
@@ -120,7 +148,7 @@ def change_count(d: bytes, r: random.Random, _) -> bytes:
         return d
     m = r.choice(counts)
     n = r.choice([0, 1, int(m.group(1)) - 1, int(m.group(1)) + 1, 10**10, 10**40])
-    return d[: m.start(1)] + str(n).encode() + d[m.end(1):]
+    return d[: m.start(1)] + str(n).encode() + d[m.end(1) :]
 
 
 def reencode(d: bytes, r: random.Random, _) -> bytes:
@@ -141,12 +169,26 @@ def respell(d: bytes, r: random.Random, _) -> bytes:
 
 def splice(d: bytes, r: random.Random, others: list[bytes]) -> bytes:
     other = r.choice(others)
-    return d[: r.randrange(len(d) + 1)] + other[r.randrange(len(other) + 1):]
+    return d[: r.randrange(len(d) + 1)] + other[r.randrange(len(other) + 1) :]
 
 
-MUTATIONS: list[Mutation] = [truncate, flip, insert_noise, delete_range, duplicate_range,
-                             nasty_token, drop_token, duplicate_token, drop_line, duplicate_line,
-                             swap_lines, change_count, reencode, respell, splice]
+MUTATIONS: list[Mutation] = [
+    truncate,
+    flip,
+    insert_noise,
+    delete_range,
+    duplicate_range,
+    nasty_token,
+    drop_token,
+    duplicate_token,
+    drop_line,
+    duplicate_line,
+    swap_lines,
+    change_count,
+    reencode,
+    respell,
+    splice,
+]
 
 
 def mutate(data: bytes, rng: random.Random, clips: list[bytes]) -> tuple[bytes, list[str]]:
@@ -167,7 +209,7 @@ def check(data: bytes, max_seconds: float) -> tuple[str | None, bool]:
         if not (isinstance(exc.line, int) and exc.line >= 1):
             return f"BVHError without a line: {exc}", False
         clip = None
-    except Exception:
+    except Exception:  # noqa: BLE001 - the fuzzer reports what escaped
         return "unexpected exception:\n" + traceback.format_exc(limit=6), False
     elapsed = time.perf_counter() - start
     if elapsed > max_seconds:
@@ -180,13 +222,15 @@ def check(data: bytes, max_seconds: float) -> tuple[str | None, bool]:
 def _round_trip(clip) -> str | None:
     try:
         again = parse_bvh(format_bvh(clip))
-    except Exception:
+    except Exception:  # noqa: BLE001 - the fuzzer reports what escaped
         return "accepted, but writing and reading back failed:\n" + traceback.format_exc(limit=6)
-    same = (again.skeleton.names == clip.skeleton.names
-            and again.skeleton.channels == clip.skeleton.channels
-            and again.frame_time == clip.frame_time
-            and np.array_equal(again.values, clip.values)
-            and np.array_equal(again.skeleton.offsets, clip.skeleton.offsets))
+    same = (
+        again.skeleton.names == clip.skeleton.names
+        and again.skeleton.channels == clip.skeleton.channels
+        and again.frame_time == clip.frame_time
+        and np.array_equal(again.values, clip.values)
+        and np.array_equal(again.skeleton.offsets, clip.skeleton.offsets)
+    )
     return None if same else "accepted, but writing and reading back changed the clip"
 
 
@@ -195,8 +239,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seconds", type=float, default=30.0, help="how long to run")
     parser.add_argument("--seed", type=int, default=None, help="random seed (default: time)")
     parser.add_argument("--clips", type=Path, default=ROOT.parent / "shared" / "mocap")
-    parser.add_argument("--max-seconds", type=float, default=2.0,
-                        help="a case slower than this is a finding")
+    parser.add_argument("--max-seconds", type=float, default=2.0, help="a case slower than this is a finding")
     parser.add_argument("--save-dir", type=Path, default=None, help="save findings here")
     args = parser.parse_args(argv)
     paths = sorted(args.clips.glob("*.bvh"))
@@ -222,8 +265,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.save_dir:
             args.save_dir.mkdir(parents=True, exist_ok=True)
             (args.save_dir / f"finding_{seed}_{cases}.bvh").write_bytes(data)
-    print(f"seed {seed}: {cases} cases in {args.seconds:g} s, {accepted} accepted, "
-          f"{rejected} rejected with a located BVHError, {findings} findings")
+    print(
+        f"seed {seed}: {cases} cases in {args.seconds:g} s, {accepted} accepted, "
+        f"{rejected} rejected with a located BVHError, {findings} findings"
+    )
     return 1 if findings else 0
 
 

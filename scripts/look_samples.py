@@ -98,8 +98,9 @@ def feet_cell(positions, names, width) -> Image.Image:
     spectrum[np.fft.rfftfreq(frames, 1.0 / 30.0) <= 3.0] = 0.0
     shake = np.fft.irfft(spectrum, n=frames, axis=0)[:, 0]  # sideways: where a wrist tremor shows
     draw.line(list(zip(xs, CELL * 0.35 - 6.0 * shake)), fill=(0, 150, 0), width=1)
-    draw.text((6, 4), "ToeBase: height (thick, x3 cm), forward speed (thin, cm/frame) vs time",
-              fill=(60, 60, 60))
+    draw.text(
+        (6, 4), "ToeBase: height (thick, x3 cm), forward speed (thin, cm/frame) vs time", fill=(60, 60, 60)
+    )
     draw.text((6, 18), "green: left fingertip sideways, above 3 Hz (x6 cm)", fill=(0, 120, 0))
     return img
 
@@ -112,10 +113,14 @@ def clip_row(name: str, from_files: bool) -> Image.Image:
     all_names = names + [f"{names[p]}End" for p in motion.skeleton.end_parents]
     cycle = samples.GAITS[name].cycle_frames
     frames = [round(k * cycle / SIDE_FRAMES) for k in range(SIDE_FRAMES)]
-    cells = [figure_cell(pos[f], parents, all_names, pos[f, 0, 2], 2,
-                         f"side, phase {f / cycle:.2f}") for f in frames]
-    cells += [figure_cell(pos[f], parents, all_names, 0.0, 0, f"front, phase {f / cycle:.2f}")
-              for f in (0, cycle // 4)]
+    cells = [
+        figure_cell(pos[f], parents, all_names, pos[f, 0, 2], 2, f"side, phase {f / cycle:.2f}")
+        for f in frames
+    ]
+    cells += [
+        figure_cell(pos[f], parents, all_names, 0.0, 0, f"front, phase {f / cycle:.2f}")
+        for f in (0, cycle // 4)
+    ]
     row = Image.new("RGB", (CELL * (len(cells) + 3) + 110, CELL), "white")
     draw = ImageDraw.Draw(row)
     draw.text((6, CELL // 2 - 14), name, fill=(0, 0, 0))

@@ -67,11 +67,13 @@ def main() -> int:
         p = r["posture"]
         removed = 100.0 * (1.0 - p["result_to_style"] / p["base_to_style"])
         comps = ",".join(str(c["index"]) for c in r["components"])
-        print(f"| {base} | {style} | {r['frames']['result']} | {comps} "
-              f"| {r['bone_length']['max_relative_error']:.0e} "
-              f"| {r['root_path']['max_deviation_percent_height']:.2g} % "
-              f"| {r['foot_skating']['ratio']:.2f} | {r['jerk']['ratio']:.2f} "
-              f"| {p['base_to_style']:.1f} -> {p['result_to_style']:.1f} ({removed:.0f} % closer) | {ms:.0f} |")
+        print(
+            f"| {base} | {style} | {r['frames']['result']} | {comps} "
+            f"| {r['bone_length']['max_relative_error']:.0e} "
+            f"| {r['root_path']['max_deviation_percent_height']:.2g} % "
+            f"| {r['foot_skating']['ratio']:.2f} | {r['jerk']['ratio']:.2f} "
+            f"| {p['base_to_style']:.1f} -> {p['result_to_style']:.1f} ({removed:.0f} % closer) | {ms:.0f} |"
+        )
     return 0
 
 

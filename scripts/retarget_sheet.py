@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageDraw
 
-from stylecomp.core.kinematics import point_parents, world_positions
+from stylecomp.core.kinematics import world_positions
 from stylecomp.core.pipeline import TransferSettings, transfer
 from stylecomp.core.trajectory import UP_AXES, body_height, heading
 from stylecomp.io.bvh import load_motion
@@ -37,7 +37,7 @@ def _in_place(motion, up: str) -> np.ndarray:
     u, w = (a + 1) % 3, (a + 2) % 3  # forward, lateral (the heading turns u towards w)
     theta = -heading(motion, up=up)
     h = analyse(motion, up).hips
-    rel = pts - pts[:, h:h + 1]
+    rel = pts - pts[:, h : h + 1]
     rel[..., a] = pts[..., a]
     c, s = np.cos(theta)[:, None], np.sin(theta)[:, None]
     out = rel.copy()
@@ -84,8 +84,10 @@ def row(motion, title: str, seconds: float) -> Image.Image:
     height = body_height(motion, up)
     last = min(motion.num_frames - 1, int(round(seconds / motion.frame_time)))
     frames = np.linspace(0, last, FIGURES).round().astype(int)
-    cells = [_cell(pts[f], body.parents, sides, f"{f * motion.frame_time:.2f} s", up, height, True, drawn)
-             for f in frames]
+    cells = [
+        _cell(pts[f], body.parents, sides, f"{f * motion.frame_time:.2f} s", up, height, True, drawn)
+        for f in frames
+    ]
     cells.append(_cell(pts[frames[0]], body.parents, sides, "front", up, height, False, drawn))
     out = Image.new("RGB", (CELL * len(cells) + 230, CELL), "white")
     draw = ImageDraw.Draw(out)
@@ -109,8 +111,14 @@ def main() -> None:
     keep = [n for n in moved.free if n in base.skeleton.names] or None
     result = transfer(base, moved.motion, TransferSettings(keep_base=keep))
     rows = [
-        row(style, f"STYLE: {args.style.name}\n{style.skeleton.num_joints} joints, own skeleton", args.seconds),
-        row(moved.motion, f"STYLE retargeted onto\nBASE's skeleton ({base.skeleton.num_joints} joints)", args.seconds),
+        row(
+            style, f"STYLE: {args.style.name}\n{style.skeleton.num_joints} joints, own skeleton", args.seconds
+        ),
+        row(
+            moved.motion,
+            f"STYLE retargeted onto\nBASE's skeleton ({base.skeleton.num_joints} joints)",
+            args.seconds,
+        ),
         row(base, f"BASE: {args.base.name}", args.seconds),
         row(result.motion, "RESULT: BASE with STYLE's\nstyle, BASE's skeleton", args.seconds),
     ]

@@ -8,8 +8,6 @@ workers import the stylecomp under test, as an installed one would be imported o
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import json
 import os
 import signal
@@ -17,6 +15,8 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+
+from paths import PROJECT
 
 SAMPLES = PROJECT / "data" / "samples"
 START_TIMEOUT = 90.0

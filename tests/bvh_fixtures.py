@@ -58,9 +58,7 @@ SMALL_POSITIONS = np.array(
     dtype=float,
 )
 
-SMALL_VALUES = np.array(
-    [[float(v) for v in line.split()] for line in SMALL.strip().splitlines()[-3:]]
-)
+SMALL_VALUES = np.array([[float(v) for v in line.split()] for line in SMALL.strip().splitlines()[-3:]])
 
 
 def deep_chain(depth: int, frames: int = 2) -> str:
@@ -70,8 +68,7 @@ def deep_chain(depth: int, frames: int = 2) -> str:
     """
     lines = ["HIERARCHY"]
     for d in range(depth):
-        lines += [f"{'ROOT' if d == 0 else 'JOINT'} j{d}", "{", "OFFSET 0 1 0",
-                  "CHANNELS 1 Zrotation"]
+        lines += [f"{'ROOT' if d == 0 else 'JOINT'} j{d}", "{", "OFFSET 0 1 0", "CHANNELS 1 Zrotation"]
     lines += ["}"] * depth
     lines += ["MOTION", f"Frames: {frames}", "Frame Time: 0.04"]
     lines += [" ".join(["0.5"] * depth)] * frames

@@ -31,9 +31,19 @@ from paths import MOCAP_DIR, SAMPLE_DIR, TESTS
 # renderer's folders need OpenGL, and these modules start processes, clusters or long takes.
 GL_FOLDERS = {"app", "render"}
 SLOW_MODULES = {
-    "test_app_recovery", "test_batch_cluster", "test_data_safety", "test_long_clips", "test_real_clips",
-    "test_hostile_outputs", "test_hostile_limits", "test_hostile_sessions", "test_bvh_fuzz",
-    "test_retarget_transfer", "test_startup", "test_batch_startup", "test_degenerate",
+    "test_app_recovery",
+    "test_batch_cluster",
+    "test_data_safety",
+    "test_long_clips",
+    "test_real_clips",
+    "test_hostile_outputs",
+    "test_hostile_limits",
+    "test_hostile_sessions",
+    "test_bvh_fuzz",
+    "test_retarget_transfer",
+    "test_startup",
+    "test_batch_startup",
+    "test_degenerate",
 }
 
 
@@ -47,7 +57,8 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
             item.add_marker(pytest.mark.slow)
         module = getattr(item, "module", None)
         reads_mocap = "mocap_dir" in getattr(item, "fixturenames", ()) or any(
-            getattr(module, name, None) == MOCAP_DIR for name in ("MOCAP", "MOCAP_DIR"))
+            getattr(module, name, None) == MOCAP_DIR for name in ("MOCAP", "MOCAP_DIR")
+        )
         if reads_mocap:
             item.add_marker(pytest.mark.mocap)
 
@@ -122,4 +133,3 @@ def fitted(fit_clips):
     from stylecomp import samples
 
     return fit_clips(samples.sample_path("walk"), samples.sample_path("sneak"))
-

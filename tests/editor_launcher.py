@@ -10,11 +10,10 @@ released package.
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import runpy
 import sys
-from pathlib import Path
+
+from paths import PROJECT
 
 ROOT = PROJECT
 

@@ -26,9 +26,9 @@ from stylecomp.core.quat import qfrom_axis_angle, qmul, qrot
 from stylecomp.core.resample import resample
 from stylecomp.core.trajectory import RootMotion, remove_root_motion, restore_root_motion, up_vector
 
-TEMPO = 0.15      # a repeat plays 1 +- this many times as fast
+TEMPO = 0.15  # a repeat plays 1 +- this many times as fast
 AMPLITUDE = 0.15  # and turns its joints 1 +- this many times as far from the mean pose
-DRIFT_DEG = 8.0   # and starts up to this many degrees off the last repeat's heading
+DRIFT_DEG = 8.0  # and starts up to this many degrees off the last repeat's heading
 
 
 def long_take(clip: Motion, frames: int, fps: float | None = None, seed: int = 0, up: str = "y") -> Motion:
@@ -61,8 +61,9 @@ def long_take(clip: Motion, frames: int, fps: float | None = None, seed: int = 0
     take = _pose_at(in_place, root.joint, index, amplitude)
     path, heading = _chain_root(root, pieces, rng, up)
     nearest = np.rint(index).astype(int)
-    track = RootMotion(path, heading, root.joint, up, root.ancestor_rotations[nearest],
-                       root.ancestor_translations[nearest])
+    track = RootMotion(
+        path, heading, root.joint, up, root.ancestor_rotations[nearest], root.ancestor_translations[nearest]
+    )
     return restore_root_motion(take, track)
 
 
@@ -83,8 +84,14 @@ def _pose_at(in_place: Motion, joint: int, index: np.ndarray, amplitude: np.ndar
     body = np.arange(joint, in_place.skeleton.num_joints)
     rot = in_place.rotations[:, body]
     mean = Rotation.from_quat(rot.mean(axis=0)).as_quat()  # chordal mean, (n, 4)
-    away = (Rotation.from_quat(np.broadcast_to(mean, rot.shape).reshape(-1, 4)).inv()
-            * Rotation.from_quat(rot.reshape(-1, 4))).as_rotvec().reshape(rot.shape[:2] + (3,))
+    away = (
+        (
+            Rotation.from_quat(np.broadcast_to(mean, rot.shape).reshape(-1, 4)).inv()
+            * Rotation.from_quat(rot.reshape(-1, 4))
+        )
+        .as_rotvec()
+        .reshape(rot.shape[:2] + (3,))
+    )
     i0 = np.minimum(np.floor(index).astype(int), len(rot) - 2)
     alpha = (index - i0)[:, None, None]
     step = (away[i0] + alpha * (away[i0 + 1] - away[i0])) * amplitude[:, None, None]
@@ -96,8 +103,9 @@ def _pose_at(in_place: Motion, joint: int, index: np.ndarray, amplitude: np.ndar
     return Motion(in_place.skeleton, in_place.frame_time, unroll_quaternions(rotations), translations)
 
 
-def _chain_root(root: RootMotion, pieces: list[np.ndarray], rng: np.random.Generator,
-                up: str) -> tuple[np.ndarray, np.ndarray]:
+def _chain_root(
+    root: RootMotion, pieces: list[np.ndarray], rng: np.random.Generator, up: str
+) -> tuple[np.ndarray, np.ndarray]:
     """Ground path (F, 3) and heading (F,) of the repeats laid end to end with drift."""
     frames = np.arange(root.num_frames)
     axis = up_vector(up)

@@ -45,8 +45,13 @@ _BODY = [
     ("RightFoot", "RightLeg", (0, -40, 0)),
     ("RightToeBase", "RightFoot", (0, -7, 12)),
 ]
-_ENDS = [("Head", (0, 18, 2)), ("LeftHand", (18, 0, 0)), ("RightHand", (-18, 0, 0)),
-         ("LeftToeBase", (0, 0, 6)), ("RightToeBase", (0, 0, 6))]
+_ENDS = [
+    ("Head", (0, 18, 2)),
+    ("LeftHand", (18, 0, 0)),
+    ("RightHand", (-18, 0, 0)),
+    ("LeftToeBase", (0, 0, 6)),
+    ("RightToeBase", (0, 0, 6)),
+]
 
 
 def rig() -> Skeleton:
@@ -54,11 +59,19 @@ def rig() -> Skeleton:
     names = [b[0] for b in _BODY]
     parents = [-1 if b[1] is None else names.index(b[1]) for b in _BODY]
     channels = [POS + ZXY if b[1] is None else ZXY for b in _BODY]
-    return Skeleton(names, parents, [b[2] for b in _BODY], channels,
-                    [names.index(e[0]) for e in _ENDS], [e[1] for e in _ENDS])
+    return Skeleton(
+        names,
+        parents,
+        [b[2] for b in _BODY],
+        channels,
+        [names.index(e[0]) for e in _ENDS],
+        [e[1] for e in _ENDS],
+    )
 
 
-def walk(frames: int = 120, fps: float = 30.0, seed: int = 0, hunch: float = 0.0, stride: float = 1.0) -> Motion:
+def walk(
+    frames: int = 120, fps: float = 30.0, seed: int = 0, hunch: float = 0.0, stride: float = 1.0
+) -> Motion:
     """A walk on :func:`rig`: along +Z turning a little, legs, arms and spine swinging, the
     arms down at the sides; ``hunch`` (degrees) bends the spine forward and the knees, a style."""
     sk = rig()
@@ -80,7 +93,9 @@ def walk(frames: int = 120, fps: float = 30.0, seed: int = 0, hunch: float = 0.0
         e[:, idx(f"{side}Arm"), 2] = 20 * sign * np.sin(ph) * sign
         e[:, idx(f"{side}ForeArm"), 2] = sign * (20 + 10 * np.sin(ph))
     e += rng.normal(scale=1.5, size=e.shape)
-    rot = np.stack([Rotation.from_euler("ZXY", e[:, j], degrees=True).as_quat() for j in range(sk.num_joints)], 1)
+    rot = np.stack(
+        [Rotation.from_euler("ZXY", e[:, j], degrees=True).as_quat() for j in range(sk.num_joints)], 1
+    )
     trans = np.broadcast_to(sk.offsets, (frames, sk.num_joints, 3)).copy()
     heading = np.radians(10 * t)
     trans[:, 0, 0] = 110 * stride * np.cumsum(np.sin(heading)) / fps
@@ -94,8 +109,12 @@ def renamed(motion: Motion, names) -> Motion:
     sk = motion.skeleton
     f = names.get if isinstance(names, dict) else names
     new = [f(n) or n for n in sk.names] if isinstance(names, dict) else [f(n) for n in sk.names]
-    return Motion(Skeleton(new, sk.parents, sk.offsets, sk.channels, sk.end_parents, sk.end_offsets),
-                  motion.frame_time, motion.rotations, motion.translations)
+    return Motion(
+        Skeleton(new, sk.parents, sk.offsets, sk.channels, sk.end_parents, sk.end_offsets),
+        motion.frame_time,
+        motion.rotations,
+        motion.translations,
+    )
 
 
 # Names with no side marker or body-part word: only the shape can map them.
@@ -103,12 +122,27 @@ def opaque_names(motion: Motion) -> Motion:
     return renamed(motion, lambda n: f"bone{motion.skeleton.index(n):02d}")
 
 
-CMU_LIKE = {"LeftUpLeg": "LeftHip", "LeftLeg": "LeftKnee", "LeftFoot": "LeftAnkle", "LeftToeBase": "LeftToe",
-            "RightUpLeg": "RightHip", "RightLeg": "RightKnee", "RightFoot": "RightAnkle", "RightToeBase": "RightToe",
-            "LeftShoulder": "LeftCollar", "LeftArm": "LeftShoulder", "LeftForeArm": "LeftElbow",
-            "LeftHand": "LeftWrist", "RightShoulder": "RightCollar", "RightArm": "RightShoulder",
-            "RightForeArm": "RightElbow", "RightHand": "RightWrist", "Spine": "lowerback", "Spine1": "Chest",
-            "Spine2": "Chest2"}
+CMU_LIKE = {
+    "LeftUpLeg": "LeftHip",
+    "LeftLeg": "LeftKnee",
+    "LeftFoot": "LeftAnkle",
+    "LeftToeBase": "LeftToe",
+    "RightUpLeg": "RightHip",
+    "RightLeg": "RightKnee",
+    "RightFoot": "RightAnkle",
+    "RightToeBase": "RightToe",
+    "LeftShoulder": "LeftCollar",
+    "LeftArm": "LeftShoulder",
+    "LeftForeArm": "LeftElbow",
+    "LeftHand": "LeftWrist",
+    "RightShoulder": "RightCollar",
+    "RightArm": "RightShoulder",
+    "RightForeArm": "RightElbow",
+    "RightHand": "RightWrist",
+    "Spine": "lowerback",
+    "Spine1": "Chest",
+    "Spine2": "Chest2",
+}
 
 
 def cmu_names(motion: Motion) -> Motion:
@@ -118,17 +152,30 @@ def cmu_names(motion: Motion) -> Motion:
 
 def bandai_names(motion: Motion) -> Motion:
     """Bandai-Namco's style: ``UpperLeg_L``, ``LowerArm_R``, ``Shoulder_L`` for the collar."""
+
     def name(n: str) -> str:
         side = "_L" if n.startswith("Left") else "_R" if n.startswith("Right") else ""
         stem = n.removeprefix("Left").removeprefix("Right")
-        stem = {"UpLeg": "UpperLeg", "Leg": "LowerLeg", "ToeBase": "Toes", "Arm": "UpperArm",
-                "ForeArm": "LowerArm", "Spine1": "Chest", "Spine2": "Chest2"}.get(stem, stem)
+        stem = {
+            "UpLeg": "UpperLeg",
+            "Leg": "LowerLeg",
+            "ToeBase": "Toes",
+            "Arm": "UpperArm",
+            "ForeArm": "LowerArm",
+            "Spine1": "Chest",
+            "Spine2": "Chest2",
+        }.get(stem, stem)
         return stem + side
+
     return renamed(motion, name)
 
 
-def reaxed(motion: Motion, frames: np.ndarray | None = None, world: np.ndarray | None = None,
-           orders: str | None = None) -> Motion:
+def reaxed(
+    motion: Motion,
+    frames: np.ndarray | None = None,
+    world: np.ndarray | None = None,
+    orders: str | None = None,
+) -> Motion:
     """The same world positions on a skeleton whose joints' frames are turned.
 
     ``frames`` (J, 4) turns each joint's own frame: the offsets of its children become
@@ -161,8 +208,10 @@ def reaxed(motion: Motion, frames: np.ndarray | None = None, world: np.ndarray |
         rot[:, k] = qmul(qmul(left, motion.rotations[:, k]), qconj(cu[k]))
     channels = sk.channels
     if orders is not None:
-        channels = [tuple(ch for ch in chans if ch.endswith("position")) + tuple(f"{a}rotation" for a in orders)
-                    for chans in sk.channels]
+        channels = [
+            tuple(ch for ch in chans if ch.endswith("position")) + tuple(f"{a}rotation" for a in orders)
+            for chans in sk.channels
+        ]
     new = Skeleton(sk.names, sk.parents, offsets, channels, sk.end_parents, end_offsets)
     return Motion(new, motion.frame_time, rot, trans)
 
@@ -180,7 +229,9 @@ def a_pose(motion: Motion, degrees: float = 45.0) -> Motion:
 def bones_along_x(motion: Motion) -> Motion:
     """Every joint's frame turned (as Bandai-Namco's rig, whose rest pose lies on its side)."""
     rng = np.random.default_rng(7)
-    return reaxed(motion, Rotation.random(motion.skeleton.num_joints, random_state=rng).as_quat(), orders="XYZ")
+    return reaxed(
+        motion, Rotation.random(motion.skeleton.num_joints, random_state=rng).as_quat(), orders="XYZ"
+    )
 
 
 def z_up(motion: Motion) -> Motion:

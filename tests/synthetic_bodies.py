@@ -40,8 +40,13 @@ _BODY = [
     ("RightElbow", "RightShoulder", (0, -28, 0), ZXY),
     ("RightWrist", "RightElbow", (0, -25, 0), ZXY),
 ]
-_ENDS = [("LeftAnkle", (0, -8, 14)), ("RightAnkle", (0, -8, 14)), ("Head", (0, 12, 0)),
-         ("LeftWrist", (0, -9, 0)), ("RightWrist", (0, -9, 0))]
+_ENDS = [
+    ("LeftAnkle", (0, -8, 14)),
+    ("RightAnkle", (0, -8, 14)),
+    ("Head", (0, 12, 0)),
+    ("LeftWrist", (0, -9, 0)),
+    ("RightWrist", (0, -9, 0)),
+]
 
 
 def humanoid() -> Skeleton:
@@ -51,8 +56,12 @@ def humanoid() -> Skeleton:
     channels = [POS + b[3] if b[1] is None else b[3] for b in _BODY]
     offsets = [b[2] for b in _BODY]
     return Skeleton(
-        names, parents, offsets, channels,
-        [names.index(e[0]) for e in _ENDS], [e[1] for e in _ENDS],
+        names,
+        parents,
+        offsets,
+        channels,
+        [names.index(e[0]) for e in _ENDS],
+        [e[1] for e in _ENDS],
     )
 
 
@@ -66,7 +75,9 @@ def walking(frames: int = 90, fps: float = 30.0, turn_deg: float = 0.0, seed: in
     phase = 2 * np.pi * t  # one gait cycle per second
     heading = np.deg2rad(turn_deg) * t / max(t[-1], 1e-9) + 0.3
     euler = np.zeros((frames, sk.num_joints, 3))  # degrees, each joint's own order
-    euler[:, 0] = np.stack([3 * np.sin(2 * phase), np.rad2deg(heading) + 8 * np.sin(phase), 4 * np.cos(phase)], -1)
+    euler[:, 0] = np.stack(
+        [3 * np.sin(2 * phase), np.rad2deg(heading) + 8 * np.sin(phase), 4 * np.cos(phase)], -1
+    )
     for name, sign in (("LeftHip", 1), ("RightHip", -1)):
         euler[:, sk.index(name), 2] = 25 * sign * np.sin(phase)
         euler[:, sk.index(name.replace("Hip", "Knee")), 2] = 30 + 25 * sign * np.sin(phase + 1)
@@ -76,7 +87,10 @@ def walking(frames: int = 90, fps: float = 30.0, turn_deg: float = 0.0, seed: in
         euler[:, sk.index(name.replace("Shoulder", "Elbow")), 1] = -20 - 10 * np.sin(phase)
     euler += rng.normal(scale=2.0, size=euler.shape)
     rotations = np.stack(
-        [Rotation.from_euler(sk.rotation_order(j), euler[:, j], degrees=True).as_quat() for j in range(sk.num_joints)],
+        [
+            Rotation.from_euler(sk.rotation_order(j), euler[:, j], degrees=True).as_quat()
+            for j in range(sk.num_joints)
+        ],
         axis=1,
     )
     speed = 120.0  # cm/s along the heading

@@ -36,8 +36,13 @@ JOINTS = (
     ("RightForeArm", "RightArm", (-26.0, 0.0, 0.0)),
     ("RightHand", "RightForeArm", (-24.0, 0.0, 0.0)),
 )
-ENDS = (("Head", (0.0, 15.0, 0.0)), ("LeftFoot", (0.0, -6.0, 14.0)), ("RightFoot", (0.0, -6.0, 14.0)),
-        ("LeftHand", (8.0, 0.0, 0.0)), ("RightHand", (-8.0, 0.0, 0.0)))
+ENDS = (
+    ("Head", (0.0, 15.0, 0.0)),
+    ("LeftFoot", (0.0, -6.0, 14.0)),
+    ("RightFoot", (0.0, -6.0, 14.0)),
+    ("LeftHand", (8.0, 0.0, 0.0)),
+    ("RightHand", (-8.0, 0.0, 0.0)),
+)
 
 
 def gait_skeleton(ground_root: bool = False) -> Skeleton:
@@ -123,8 +128,12 @@ def _channels(sk: Skeleton, angles: dict, root_position: np.ndarray) -> np.ndarr
         sl = sk.channel_slice(j)
         pos = root_position if name == "Hips" else np.broadcast_to(sk.offsets[j], (frames, 3))
         by_channel = {
-            "Xposition": pos[:, 0], "Yposition": pos[:, 1], "Zposition": pos[:, 2],
-            "Zrotation": angles[name][:, 0], "Xrotation": angles[name][:, 1], "Yrotation": angles[name][:, 2],
+            "Xposition": pos[:, 0],
+            "Yposition": pos[:, 1],
+            "Zposition": pos[:, 2],
+            "Zrotation": angles[name][:, 0],
+            "Xrotation": angles[name][:, 1],
+            "Yrotation": angles[name][:, 2],
         }
         for k, c in enumerate(sk.channels[j]):
             values[:, sl.start + k] = by_channel[c]

@@ -3,13 +3,12 @@ names at least one."""
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import ast
 import re
 from pathlib import Path
 
 import pytest
+from paths import PROJECT
 
 DOC = PROJECT / "docs" / "hostile-inputs.md"
 REFERENCE = re.compile(r"`(tests/[\w/]+\.py)::(test_\w+)`")

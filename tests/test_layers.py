@@ -9,8 +9,6 @@ which importing Qt, pyqtgraph or moderngl fails, as it would on a render-farm no
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import shutil
 import subprocess
 import sys
@@ -18,6 +16,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from paths import PROJECT
 
 PACKAGE = PROJECT / "stylecomp"
 
@@ -26,7 +25,9 @@ def test_the_import_contracts_in_pyproject_hold():
     lint_imports = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
     if lint_imports is None:
         pytest.skip("import-linter is not installed (pip install import-linter)")
-    proc = subprocess.run([lint_imports, "--no-cache"], cwd=PROJECT, capture_output=True, text=True, timeout=300)
+    proc = subprocess.run(
+        [lint_imports, "--no-cache"], cwd=PROJECT, capture_output=True, text=True, timeout=300
+    )
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     assert "broken" in proc.stdout and " 0 broken" in proc.stdout
 

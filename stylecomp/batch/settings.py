@@ -124,18 +124,34 @@ def parse_value(key: str, text: str):
 
 
 # The decomposition's parameters as a plan's columns name them, for the engine's messages.
-_COLUMN_NAMES = {"n_components": "k", "variance": "variance", "representation": "representation",
-                 "seed": "seed", "max_iter": "max_iter"}
+_COLUMN_NAMES = {
+    "n_components": "k",
+    "variance": "variance",
+    "representation": "representation",
+    "seed": "seed",
+    "max_iter": "max_iter",
+}
 
 
 def _canonical(s: dict) -> dict:
     k = DEFAULTS["k"] if s["k"] is None else s["k"]
     variance = _opt_float(s["variance"], "variance")
-    options = {"n_components": None if variance is not None else k, "variance": variance,
-               "representation": s["representation"], "seed": s["seed"], "up": s["up"],
-               "max_iter": s["max_iter"]}
-    check_fit_params(options["n_components"], variance, options["representation"], options["seed"],
-                     options["max_iter"], names=_COLUMN_NAMES)
+    options = {
+        "n_components": None if variance is not None else k,
+        "variance": variance,
+        "representation": s["representation"],
+        "seed": s["seed"],
+        "up": s["up"],
+        "max_iter": s["max_iter"],
+    }
+    check_fit_params(
+        options["n_components"],
+        variance,
+        options["representation"],
+        options["seed"],
+        options["max_iter"],
+        names=_COLUMN_NAMES,
+    )
     if options["up"] not in UP_CHOICES:
         raise StylecompError(f"up must be one of {', '.join(UP_CHOICES)}, got {s['up']!r}")
     components = s["components"]

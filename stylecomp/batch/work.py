@@ -64,7 +64,6 @@ def _transfer(base_data: bytes, style_data: bytes, base_name: str, style_name: s
     from stylecomp.core.decompose import StyleDecomposition
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
     from stylecomp.io.bvh import BVHFile, format_bvh, parse_bvh
-
     from stylecomp.retarget.solve import style_onto_base
     from stylecomp.retarget.up import resolve_up
 

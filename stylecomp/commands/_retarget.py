@@ -16,12 +16,21 @@ UP_CHOICES = ("auto", "x", "y", "z")
 
 def add_retarget_arguments(parser: argparse.ArgumentParser, style_up: bool = True) -> None:
     """``--map`` and (optionally) ``--style-up``."""
-    parser.add_argument("--map", type=Path, default=None, metavar="MAP.json",
-                        help="joint map from the base's joints to the style clip's, overriding the "
-                        "automatic one for the joints it lists (write one with 'stylecomp map')")
+    parser.add_argument(
+        "--map",
+        type=Path,
+        default=None,
+        metavar="MAP.json",
+        help="joint map from the base's joints to the style clip's, overriding the "
+        "automatic one for the joints it lists (write one with 'stylecomp map')",
+    )
     if style_up:
-        parser.add_argument("--style-up", choices=UP_CHOICES, default=None,
-                            help="the style clip's up axis, when it differs from --up (default: as --up)")
+        parser.add_argument(
+            "--style-up",
+            choices=UP_CHOICES,
+            default=None,
+            help="the style clip's up axis, when it differs from --up (default: as --up)",
+        )
 
 
 def clip_ups(args: argparse.Namespace, base, style) -> tuple[str, str]:
@@ -54,17 +63,21 @@ def style_onto_base(base, style, args: argparse.Namespace, style_path: Path, bas
 def describe(result, style_path: Path, base_path: Path) -> list[str]:
     """Lines for the terminal: what was mapped, what was not, how well it follows."""
     jmap = result.mapping
-    lines = [f"{style_path.name} retargeted onto {base_path.name}'s skeleton "
-             f"(up {result.source_up} -> {result.target_up}, scale {result.scale:.4g}): "
-             f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"]
+    lines = [
+        f"{style_path.name} retargeted onto {base_path.name}'s skeleton "
+        f"(up {result.source_up} -> {result.target_up}, scale {result.scale:.4g}): "
+        f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"
+    ]
     if result.shared:
         lines.append("  share their chain's rotation (no counterpart): " + ", ".join(result.shared))
     if result.free:
         lines.append("  keep the base's motion (no counterpart): " + ", ".join(result.free))
     low = [n for n in jmap.mapped if jmap.confidence.get(n, 1.0) < 0.75]
     if low:
-        lines.append("  low confidence (check with 'stylecomp map'): "
-                     + ", ".join(f"{n} -> {jmap.pairs[n]}" for n in low))
+        lines.append(
+            "  low confidence (check with 'stylecomp map'): "
+            + ", ".join(f"{n} -> {jmap.pairs[n]}" for n in low)
+        )
     parts = []
     for chain, stats in result.errors.items():
         text = f"{chain} {stats['mean']:.2g} (max {stats['max']:.2g})"

@@ -21,18 +21,20 @@ HELP = "rewrite a BVH clip through the motion model, optionally resampled"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("input", type=Path, metavar="IN", help="the BVH file to read")
     parser.add_argument("output", type=Path, metavar="OUT", help="the BVH file to write")
-    parser.add_argument("--fps", type=float, default=None,
-                        help="resample to this many frames per second")
-    parser.add_argument("--decimals", type=int, default=None,
-                        help="round channel values to this many decimal places "
-                        "(default: exact)")
+    parser.add_argument("--fps", type=float, default=None, help="resample to this many frames per second")
+    parser.add_argument(
+        "--decimals",
+        type=int,
+        default=None,
+        help="round channel values to this many decimal places (default: exact)",
+    )
     add_force_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
-    from stylecomp.core.resample import resample
     import numpy as np
 
+    from stylecomp.core.resample import resample
     from stylecomp.io.bvh import BVHFile, read_bvh, save_motion, write_bvh
 
     if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
@@ -51,7 +53,10 @@ def run(args: argparse.Namespace) -> int:
         # Through the motion model and back: every value that did not change (all of them,
         # unless the model could not hold one) is written as the file spelt it.
         unchanged = exact and np.array_equal(values.view(np.int64), clip.values.view(np.int64))
-        write_bvh(args.output, BVHFile(clip.skeleton, clip.frame_time, values, clip.rows if unchanged else None),
-                  decimals=args.decimals)
+        write_bvh(
+            args.output,
+            BVHFile(clip.skeleton, clip.frame_time, values, clip.rows if unchanged else None),
+            decimals=args.decimals,
+        )
     print(f"wrote {args.output}: {motion.num_frames} frames at {motion.fps:.7g} fps")
     return 0

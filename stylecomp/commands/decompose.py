@@ -14,7 +14,8 @@ import json
 from pathlib import Path
 
 from stylecomp.commands._engine import add_decomposition_arguments, decomposition_options, warn
-from stylecomp.commands._retarget import add_retarget_arguments, describe as describe_retarget, style_onto_base
+from stylecomp.commands._retarget import add_retarget_arguments, style_onto_base
+from stylecomp.commands._retarget import describe as describe_retarget
 
 HELP = "split two clips into style components and print them"
 
@@ -50,8 +51,12 @@ def describe(decomp, path_a: Path, path_b: Path) -> dict:
     effect = getattr(decomp, "effect_size_", None)
     components = []
     for i in range(decomp.n_components_):
-        entry = {"index": i, "variance_share": float(decomp.variance_share_[i]),
-                 "separation": float(decomp.separation_[i]), "suggested": i in decomp.suggested_}
+        entry = {
+            "index": i,
+            "variance_share": float(decomp.variance_share_[i]),
+            "separation": float(decomp.separation_[i]),
+            "suggested": i in decomp.suggested_,
+        }
         if hasattr(decomp, "coverage_"):
             entry["covers"] = float(decomp.coverage_[i])
             entry["cyclic"] = bool(decomp.cyclic_[i])
@@ -82,7 +87,8 @@ def format_table(summary: dict) -> str:
         f"A: {Path(a['file']).name} ({a['frames']} frames), B: {Path(b['file']).name} ({b['frames']} frames)",
         f"{summary['representation']} representation, {summary['n_components']} components explaining "
         f"{100 * summary['explained_variance']:.1f} % of the variance; FastICA "
-        + ("converged" if summary["converged"] else "did NOT converge") + f" in {summary['n_iter']} iterations",
+        + ("converged" if summary["converged"] else "did NOT converge")
+        + f" in {summary['n_iter']} iterations",
         "",
         "  #  variance  separation    effect    covers  cycle  suggested",
     ]
@@ -91,14 +97,17 @@ def format_table(summary: dict) -> str:
         covers = f"{100 * c['covers']:6.0f} %" if "covers" in c else "       -"
         cycle = "yes" if c.get("cyclic") else ""
         mark = "*" if c["suggested"] else ""
-        lines.append(f"{c['index']:3d}  {100 * c['variance_share']:6.1f} %  {c['separation']:10.2f}  {effect}  "
-                     f"{covers}  {cycle:^5}  {mark:^9}".rstrip())
+        lines.append(
+            f"{c['index']:3d}  {100 * c['variance_share']:6.1f} %  {c['separation']:10.2f}  {effect}  "
+            f"{covers}  {cycle:^5}  {mark:^9}".rstrip()
+        )
     lines.append("")
     lines.append("suggested style component(s): " + ", ".join(str(i) for i in summary["suggested"]))
     coverage = summary.get("suggested_coverage")
     if coverage is not None and coverage == coverage:
-        lines.append(f"together they cover {100 * coverage:.0f} % of the clips' difference in posture (mean pose) "
-                     "and movement (amplitude per joint)")
+        lines.append(
+            f"together they cover {100 * coverage:.0f} % of the clips' difference in posture (mean pose) "
+            "and movement (amplitude per joint)"
+        )
     lines += [f"note: {n}" for n in summary["notes"]]
     return "\n".join(lines)
-

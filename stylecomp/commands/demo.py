@@ -28,33 +28,43 @@ SHEET_FRAMES = 6
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=Path("stylecomp-demo"), metavar="DIR",
-                        help="folder for the results (default ./stylecomp-demo)")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("stylecomp-demo"),
+        metavar="DIR",
+        help="folder for the results (default ./stylecomp-demo)",
+    )
     parser.add_argument("-k", type=int, default=5, metavar="K", help="number of style components (default 5)")
     parser.add_argument("--no-images", action="store_true", help="skip the PNG contact sheets")
     add_force_argument(parser)
 
 
 def run(args: argparse.Namespace) -> int:
+    from stylecomp.commands.transfer import print_warnings, report_document
     from stylecomp.core.decompose import StyleDecomposition
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
-    from stylecomp.commands.transfer import print_warnings, report_document
-    from stylecomp.samples import sample_path
     from stylecomp.io.bvh import load_motion, save_motion
+    from stylecomp.samples import sample_path
 
     out = args.out
     if out.exists() and not out.is_dir():
         raise StylecompError(f"{out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    outputs = [out / f"{stem}{ext}" for stem, *_ in RESULTS
-               for ext in (".bvh", ".json") + (() if args.no_images else (".png",))]
+    outputs = [
+        out / f"{stem}{ext}"
+        for stem, *_ in RESULTS
+        for ext in (".bvh", ".json") + (() if args.no_images else (".png",))
+    ]
     check_outputs(outputs, [sample_path(n) for n in ("walk", "sneak")], force=args.force)
     walk, sneak = load_motion(sample_path("walk")), load_motion(sample_path("sneak"))
     decomp = StyleDecomposition(n_components=args.k).fit(walk, sneak)
     clips = {"walk": decomp.motion_a_, "sneak": decomp.motion_b_}
-    print(f"decomposed walk ({walk.num_frames} frames) and sneak ({sneak.num_frames} frames) into "
-          f"{decomp.n_components_} components; suggested style component(s): "
-          + ", ".join(str(i) for i in decomp.suggested_))
+    print(
+        f"decomposed walk ({walk.num_frames} frames) and sneak ({sneak.num_frames} frames) into "
+        f"{decomp.n_components_} components; suggested style component(s): "
+        + ", ".join(str(i) for i in decomp.suggested_)
+    )
     for stem, label, base, style, direction in RESULTS:
         result = LiveTransfer(decomp, TransferSettings(direction=direction)).result()
         save_motion(out / f"{stem}.bvh", result.motion)
@@ -64,15 +74,22 @@ def run(args: argparse.Namespace) -> int:
         write_text_atomic(out / f"{stem}.json", json.dumps(report_document([result.report]), indent=2) + "\n")
         print_warnings([result.report])
         posture = result.report["posture"]
-        print(f"wrote {out / stem}.bvh ({label}): posture distance to the {style} "
-              f"{posture['base_to_style']:.1f} -> {posture['result_to_style']:.1f} cm, "
-              f"foot skating {result.report['foot_skating']['ratio']:.2f}x the {base}'s")
+        print(
+            f"wrote {out / stem}.bvh ({label}): posture distance to the {style} "
+            f"{posture['base_to_style']:.1f} -> {posture['result_to_style']:.1f} cm, "
+            f"foot skating {result.report['foot_skating']['ratio']:.2f}x the {base}'s"
+        )
         if not args.no_images:
             # Each clip keeps its colour on both sheets: the walk is clip A, the sneak clip B.
             colours = {"walk": "a", "sneak": "b"}
-            _sheet(out / f"{stem}.png",
-                   [(base, clips[base], colours[base]), (style, clips[style], colours[style]),
-                    (label, result.motion, "result")])
+            _sheet(
+                out / f"{stem}.png",
+                [
+                    (base, clips[base], colours[base]),
+                    (style, clips[style], colours[style]),
+                    (label, result.motion, "result"),
+                ],
+            )
     return 0
 
 
@@ -93,8 +110,9 @@ def _sheet(path: Path, rows) -> None:
 
     try:
         with replacing(path) as tmp:  # an earlier sheet stays whole if this one fails
-            contact_sheet(points, point_parents(rows[0][1].skeleton), tmp, frames=SHEET_FRAMES,
-                          colours=colours)
+            contact_sheet(
+                points, point_parents(rows[0][1].skeleton), tmp, frames=SHEET_FRAMES, colours=colours
+            )
     except StylecompError as exc:  # GLUnavailableError: no OpenGL context on this machine
         print(f"note: {path.name} skipped: {exc}", file=sys.stderr)
         return

@@ -19,10 +19,15 @@ HELP = "summarise BVH files"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", type=Path, metavar="FILE", help="BVH files")
-    parser.add_argument("--json", action="store_true",
-                        help="one JSON object per line per file instead of text")
-    parser.add_argument("--up", choices=("auto", "x", "y", "z"), default="auto",
-                        help="the clips' up axis, for the height (default auto: found from the body)")
+    parser.add_argument(
+        "--json", action="store_true", help="one JSON object per line per file instead of text"
+    )
+    parser.add_argument(
+        "--up",
+        choices=("auto", "x", "y", "z"),
+        default="auto",
+        help="the clips' up axis, for the height (default auto: found from the body)",
+    )
 
 
 def summary(path: Path, up: str | None = None) -> dict:

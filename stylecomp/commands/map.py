@@ -21,10 +21,20 @@ HELP = "print (and write) the joint map between two clips' skeletons"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("base", type=Path, metavar="BASE.bvh", help="the clip whose skeleton is mapped onto")
     parser.add_argument("style", type=Path, metavar="STYLE.bvh", help="the clip on the other skeleton")
-    parser.add_argument("-o", "--output", type=Path, default=None, metavar="MAP.json",
-                        help="write the map as an editable JSON file")
-    parser.add_argument("--up", choices=UP_CHOICES, default="auto",
-                        help="the clips' up axis (default auto: found from each body)")
+    parser.add_argument(
+        "-o",
+        "--output",
+        type=Path,
+        default=None,
+        metavar="MAP.json",
+        help="write the map as an editable JSON file",
+    )
+    parser.add_argument(
+        "--up",
+        choices=UP_CHOICES,
+        default="auto",
+        help="the clips' up axis (default auto: found from each body)",
+    )
     add_retarget_arguments(parser)
     parser.add_argument("--json", action="store_true", help="print the map as JSON instead of a table")
 
@@ -42,8 +52,10 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(jmap.to_dict(str(args.base), str(args.style)), indent=2, ensure_ascii=False))
     else:
-        print(f"{args.base.name} (up {base_up}) <- {args.style.name} (up {style_up}): "
-              f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped")
+        print(
+            f"{args.base.name} (up {base_up}) <- {args.style.name} (up {style_up}): "
+            f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"
+        )
         print(jmap.table())
         for note in jmap.notes:
             print(f"note: {note}")

@@ -26,17 +26,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("clip", type=Path, help="the BVH file to render")
     parser.add_argument("-o", "--output", type=Path, required=True, help="the .gif or .mp4 to write")
     parser.add_argument(
-        "--fps", type=float, default=None,
+        "--fps",
+        type=float,
+        default=None,
         help=f"frames per second of the preview (default: the clip's, at most {DEFAULT_FPS:g}); "
         "the clip is resampled to it",
     )
-    parser.add_argument("--size", default="480x360", help="image size WIDTHxHEIGHT in pixels (default 480x360)")
     parser.add_argument(
-        "--frames", default=None, metavar="A:B",
+        "--size", default="480x360", help="image size WIDTHxHEIGHT in pixels (default 480x360)"
+    )
+    parser.add_argument(
+        "--frames",
+        default=None,
+        metavar="A:B",
         help="only frames A to B-1 of the clip, Python slice style (0:120, 30:, :-10)",
     )
-    parser.add_argument("--up", choices=("auto", "y", "z"), default="auto",
-                        help="the clip's up axis (default auto: found from the body)")
+    parser.add_argument(
+        "--up",
+        choices=("auto", "y", "z"),
+        default="auto",
+        help="the clip's up axis (default auto: found from the body)",
+    )
     add_force_argument(parser)
 
 
@@ -94,8 +104,10 @@ def run(args: argparse.Namespace) -> int:
 
         up = detect_up(motion)[0]
         if up not in ("y", "z"):
-            raise StylecompError(f"{args.clip}: the body stands along {up}; the renderer draws y-up or "
-                                 "z-up clips: pass --up y or --up z")
+            raise StylecompError(
+                f"{args.clip}: the body stands along {up}; the renderer draws y-up or "
+                "z-up clips: pass --up y or --up z"
+            )
     points = world_positions(motion, end_sites=True)
     parents = point_parents(motion.skeleton)
     # Rendered beside the target and renamed over it: a failed or killed render keeps an
@@ -116,5 +128,7 @@ def _require_mp4(path: Path) -> None:
     try:
         import imageio_ffmpeg  # noqa: F401
     except ImportError:
-        raise StylecompError(f"{path}: MP4 export needs the optional package imageio-ffmpeg "
-                             "(pip install imageio-ffmpeg); GIF export needs nothing extra") from None
+        raise StylecompError(
+            f"{path}: MP4 export needs the optional package imageio-ffmpeg "
+            "(pip install imageio-ffmpeg); GIF export needs nothing extra"
+        ) from None

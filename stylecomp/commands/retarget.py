@@ -13,7 +13,14 @@ import json
 from pathlib import Path
 
 from stylecomp.commands._engine import refuse_overwrite, require_folders, same_file, write_text_atomic
-from stylecomp.commands._retarget import UP_CHOICES, add_retarget_arguments, clip_ups, describe, joint_map, print_lines
+from stylecomp.commands._retarget import (
+    UP_CHOICES,
+    add_retarget_arguments,
+    clip_ups,
+    describe,
+    joint_map,
+    print_lines,
+)
 from stylecomp.core.errors import StylecompError
 
 HELP = "put a clip onto another clip's skeleton and write BVH"
@@ -21,16 +28,34 @@ HELP = "put a clip onto another clip's skeleton and write BVH"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("clip", type=Path, metavar="CLIP.bvh", help="the motion to retarget")
-    parser.add_argument("--onto", type=Path, required=True, metavar="RIG.bvh",
-                        help="a clip on the skeleton to put it onto (its first frame is the reference pose)")
-    parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="the BVH file to write")
-    parser.add_argument("--up", choices=UP_CHOICES, default="auto",
-                        help="RIG's up axis (default auto: found from the body)")
-    parser.add_argument("--clip-up", dest="style_up", choices=UP_CHOICES, default=None,
-                        help="CLIP's up axis (default: as --up; auto finds it from the body)")
+    parser.add_argument(
+        "--onto",
+        type=Path,
+        required=True,
+        metavar="RIG.bvh",
+        help="a clip on the skeleton to put it onto (its first frame is the reference pose)",
+    )
+    parser.add_argument(
+        "-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="the BVH file to write"
+    )
+    parser.add_argument(
+        "--up", choices=UP_CHOICES, default="auto", help="RIG's up axis (default auto: found from the body)"
+    )
+    parser.add_argument(
+        "--clip-up",
+        dest="style_up",
+        choices=UP_CHOICES,
+        default=None,
+        help="CLIP's up axis (default: as --up; auto finds it from the body)",
+    )
     add_retarget_arguments(parser, style_up=False)
-    parser.add_argument("--report", type=Path, default=None, metavar="R.json",
-                        help="write what was mapped and the joint-direction error as JSON")
+    parser.add_argument(
+        "--report",
+        type=Path,
+        default=None,
+        metavar="R.json",
+        help="write what was mapped and the joint-direction error as JSON",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,9 +75,16 @@ def run(args: argparse.Namespace) -> int:
     result = retarget(clip, rig, jmap, clip_up, rig_up)
     save_motion(args.output, result.motion)
     print_lines(describe(result, args.clip, args.onto))
-    print(f"wrote {args.output}: {result.motion.num_frames} frames at {result.motion.fps:.6g} fps "
-          f"on {args.onto.name}'s skeleton")
+    print(
+        f"wrote {args.output}: {result.motion.num_frames} frames at {result.motion.fps:.6g} fps "
+        f"on {args.onto.name}'s skeleton"
+    )
     if args.report is not None:
-        payload = {"clip": str(args.clip), "rig": str(args.onto), "output": str(args.output), **result.report()}
+        payload = {
+            "clip": str(args.clip),
+            "rig": str(args.onto),
+            "output": str(args.output),
+            **result.report(),
+        }
         write_text_atomic(args.report, json.dumps(payload, indent=2, ensure_ascii=False) + "\n")
     return 0

@@ -21,23 +21,29 @@ HELP = "regenerate or check the bundled sample clips"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "--out", type=Path, help="folder to write into (created if missing); default: the "
-        "package's copies and the source tree's data/samples"
+        "--out",
+        type=Path,
+        help="folder to write into (created if missing); default: the "
+        "package's copies and the source tree's data/samples",
     )
     parser.add_argument(
-        "--only", choices=samples.SAMPLES, action="append", metavar="NAME",
+        "--only",
+        choices=samples.SAMPLES,
+        action="append",
+        metavar="NAME",
         help=f"only this clip (repeatable): {', '.join(samples.SAMPLES)}",
     )
     parser.add_argument(
-        "--check", action="store_true",
+        "--check",
+        action="store_true",
         help="write nothing; exit 1 if a file differs from what the generator makes now",
     )
-    parser.add_argument("--force", action="store_true",
-                        help="replace sample files that are write-protected")
+    parser.add_argument("--force", action="store_true", help="replace sample files that are write-protected")
 
 
-def write_samples(folder: str | Path, names: tuple[str, ...] = samples.SAMPLES, *,
-                  force: bool = False) -> list[Path]:
+def write_samples(
+    folder: str | Path, names: tuple[str, ...] = samples.SAMPLES, *, force: bool = False
+) -> list[Path]:
     """Generate the sample clips ``names`` and write them as ``folder/<name>.bvh``.
 
     Returns the paths written. ``folder`` is created if missing.
@@ -89,6 +95,8 @@ def run(args: argparse.Namespace) -> int:
     for folder in folders:
         for path in write_samples(folder, names, force=args.force):
             gait = samples.GAITS[path.stem]
-            print(f"wrote {path} ({gait.num_frames} frames, "
-                  f"{gait.num_frames * samples.FRAME_TIME:g} s at {samples.FPS} fps)")
+            print(
+                f"wrote {path} ({gait.num_frames} frames, "
+                f"{gait.num_frames * samples.FRAME_TIME:g} s at {samples.FPS} fps)"
+            )
     return 0

@@ -20,7 +20,12 @@ from dataclasses import replace
 from pathlib import Path
 
 from stylecomp.commands._engine import (
-    add_force_argument, add_transfer_arguments, check_outputs, decomposition_options, transfer_settings, warn,
+    add_force_argument,
+    add_transfer_arguments,
+    check_outputs,
+    decomposition_options,
+    transfer_settings,
+    warn,
     write_texts_atomic,
 )
 from stylecomp.commands._retarget import add_retarget_arguments, describe, print_lines, style_onto_base
@@ -30,19 +35,34 @@ HELP = "transfer the style of one clip onto another and write BVH"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("base", type=Path, metavar="BASE.bvh", help="the clip whose motion and timing are kept")
+    parser.add_argument(
+        "base", type=Path, metavar="BASE.bvh", help="the clip whose motion and timing are kept"
+    )
     parser.add_argument("style", type=Path, metavar="STYLE.bvh", help="the clip whose style is transferred")
-    parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="the BVH file to write")
+    parser.add_argument(
+        "-o", "--output", type=Path, required=True, metavar="OUT.bvh", help="the BVH file to write"
+    )
     add_transfer_arguments(parser)
     add_retarget_arguments(parser)
-    parser.add_argument("--report", type=Path, default=None, metavar="R.json",
-                        help="write the quality report as JSON")
-    parser.add_argument("--both", type=Path, default=None, metavar="OUT2.bvh",
-                        help="also write STYLE with BASE's style to this file")
-    parser.add_argument("--neutral", type=Path, default=None, metavar="NEUTRAL.bvh",
-                        help="learn the style as the change from NEUTRAL to STYLE (two clips with the same "
-                        "content, e.g. a normal and an old walk) and apply it to BASE (any clip on that "
-                        "rig, e.g. a run)")
+    parser.add_argument(
+        "--report", type=Path, default=None, metavar="R.json", help="write the quality report as JSON"
+    )
+    parser.add_argument(
+        "--both",
+        type=Path,
+        default=None,
+        metavar="OUT2.bvh",
+        help="also write STYLE with BASE's style to this file",
+    )
+    parser.add_argument(
+        "--neutral",
+        type=Path,
+        default=None,
+        metavar="NEUTRAL.bvh",
+        help="learn the style as the change from NEUTRAL to STYLE (two clips with the same "
+        "content, e.g. a normal and an old walk) and apply it to BASE (any clip on that "
+        "rig, e.g. a run)",
+    )
     add_force_argument(parser)
 
 
@@ -53,7 +73,9 @@ def run(args: argparse.Namespace) -> int:
 
     inputs = [args.base, args.style] + ([args.neutral] if args.neutral is not None else [])
     if args.neutral is not None and args.both is not None:
-        raise StylecompError("--both and --neutral cannot be combined: with a neutral clip only BASE takes the style")
+        raise StylecompError(
+            "--both and --neutral cannot be combined: with a neutral clip only BASE takes the style"
+        )
     # Every output checked before any work, and all of them written at the end or none.
     check_outputs([args.output, args.both, args.report], inputs, force=args.force)
     settings = TransferSettings(**transfer_settings(args))
@@ -63,7 +85,9 @@ def run(args: argparse.Namespace) -> int:
     base_file, style_file = read_bvh(args.base), read_bvh(args.style)
     base = base_file.to_motion()
     # A style clip on another skeleton (or up axis) is put onto BASE's first (issue 13).
-    style, options["up"], retargeted = style_onto_base(base, style_file.to_motion(), args, args.style, args.base)
+    style, options["up"], retargeted = style_onto_base(
+        base, style_file.to_motion(), args, args.style, args.base
+    )
     if retargeted is not None:
         print_lines(describe(retargeted, args.style, args.base))
         joints = set(base.skeleton.names)
@@ -79,9 +103,11 @@ def run(args: argparse.Namespace) -> int:
         result = live.result()
         texts.append((out, _text(out, result.motion, source)))
         result.report["direction"] = direction
-        result.report["files"] = {"base": str(args.base if direction == "a_gets_b" else args.style),
-                                  "style": str(args.style if direction == "a_gets_b" else args.base),
-                                  "output": str(out)}
+        result.report["files"] = {
+            "base": str(args.base if direction == "a_gets_b" else args.style),
+            "style": str(args.style if direction == "a_gets_b" else args.base),
+            "output": str(out),
+        }
         if retargeted is not None:
             result.report["retarget"] = {"style": str(args.style), **retargeted.report()}
         reports.append(result.report)
@@ -107,7 +133,9 @@ def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) ->
     free: list[str] = []
     clips = []
     for path in (args.style, args.neutral):
-        clip, options["up"], retargeted = style_onto_base(base, read_bvh(path).to_motion(), args, path, args.base)
+        clip, options["up"], retargeted = style_onto_base(
+            base, read_bvh(path).to_motion(), args, path, args.base
+        )
         if retargeted is not None:
             print_lines(describe(retargeted, path, args.base))
             free += [n for n in retargeted.free if n in base.skeleton.names and n not in free]
@@ -115,8 +143,12 @@ def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) ->
     if free:
         settings.keep_base = free
     result = transfer_with_neutral(base, clips[0], clips[1], settings, **options)
-    result.report["files"] = {"base": str(args.base), "style": str(args.style), "neutral": str(args.neutral),
-                              "output": str(args.output)}
+    result.report["files"] = {
+        "base": str(args.base),
+        "style": str(args.style),
+        "neutral": str(args.neutral),
+        "output": str(args.output),
+    }
     texts = [(args.output, _text(args.output, result.motion, base_file))]
     if args.report is not None:
         texts.append((args.report, json.dumps(report_document([result.report]), indent=2) + "\n"))
@@ -161,8 +193,11 @@ def summary_line(out: Path, report: dict) -> str:
     skating = report.get("foot_skating")
     skate = skating.get("ratio") if skating else None
     bones = report.get("bone_length", {}).get("max_relative_error")
-    parts = [f"wrote {out}: {report['frames']['result']} frames at {1.0 / report['frame_time']['result']:.6g} fps",
-             f"components {comps}", f"amount {report['settings']['amount']:g}"]
+    parts = [
+        f"wrote {out}: {report['frames']['result']} frames at {1.0 / report['frame_time']['result']:.6g} fps",
+        f"components {comps}",
+        f"amount {report['settings']['amount']:g}",
+    ]
     selection = report.get("selection")
     if selection:
         parts.append(f"covering {100 * selection['coverage']:.0f} % of the clips' difference")

@@ -27,7 +27,9 @@ NOSE_TINT: RGB = hex_rgb("#f4f6fa")
 PIN_TINT: RGB = hex_rgb("#ffe27a")
 # The nose's length, in bone radii of the body (the renderer's radius is 1.6 % of its size).
 NOSE_RADII = 5.0
-PIN_SCALE = 1.2  # the pin's marker: inside the foot's sphere (1.3) while folded, a dome on the floor when planted
+PIN_SCALE = (
+    1.2  # the pin's marker: inside the foot's sphere (1.3) while folded, a dome on the floor when planted
+)
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,8 +85,11 @@ class Decor:
 
     def tints_for(self, colour: RGB) -> np.ndarray:
         """Every point's tint, the decorations' included, shape (points + extra, 3)."""
-        base = np.tile(np.asarray(colour, dtype=np.float32), (self.points, 1)) if self.tints is None \
+        base = (
+            np.tile(np.asarray(colour, dtype=np.float32), (self.points, 1))
+            if self.tints is None
             else np.asarray(self.tints, dtype=np.float32)
+        )
         extra = [NOSE_TINT] * int(self.has_nose) + [PIN_TINT] * self.pins
         return np.concatenate([base, np.asarray(extra, dtype=np.float32).reshape(-1, 3)])
 
@@ -92,12 +97,22 @@ class Decor:
         """Joint sphere scales, the decorations' included (None when all are 1)."""
         if self.joint_scales is None and not self.extra:
             return None
-        base = np.ones(self.points, np.float32) if self.joint_scales is None else np.asarray(self.joint_scales, np.float32)
+        base = (
+            np.ones(self.points, np.float32)
+            if self.joint_scales is None
+            else np.asarray(self.joint_scales, np.float32)
+        )
         extra = [0.5] * int(self.has_nose) + [PIN_SCALE] * self.pins
         return np.concatenate([base, np.asarray(extra, dtype=np.float32)])
 
-    def apply(self, poses: np.ndarray, frames: np.ndarray | None = None, floor: float = 0.0,
-              size: float = 1.0, pins: bool = True) -> np.ndarray:
+    def apply(
+        self,
+        poses: np.ndarray,
+        frames: np.ndarray | None = None,
+        floor: float = 0.0,
+        size: float = 1.0,
+        pins: bool = True,
+    ) -> np.ndarray:
         """Poses (F, points, 3) with the decorations' points added, (F, points + extra, 3).
 
         ``frames`` are the poses' frame numbers (for the contacts; 0.. by default), ``floor``

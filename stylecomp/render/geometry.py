@@ -76,7 +76,7 @@ def sphere_mesh(subdivisions: int = 1) -> tuple[np.ndarray, np.ndarray]:
     for _ in range(subdivisions):
         midpoint: dict[tuple[int, int], int] = {}
 
-        def mid(a: int, b: int) -> int:
+        def mid(a: int, b: int, midpoint: dict[tuple[int, int], int] = midpoint) -> int:
             key = (min(a, b), max(a, b))
             if key not in midpoint:
                 m = pts[a] + pts[b]
@@ -92,7 +92,9 @@ def sphere_mesh(subdivisions: int = 1) -> tuple[np.ndarray, np.ndarray]:
     return np.array(pts, dtype=np.float32), np.array(faces, dtype=np.int32).reshape(-1)
 
 
-def disc_mesh(segments: int = 48, rings=(0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)) -> tuple[np.ndarray, np.ndarray]:
+def disc_mesh(
+    segments: int = 48, rings=(0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0)
+) -> tuple[np.ndarray, np.ndarray]:
     """A unit disc as a centre and concentric rings, for the floor.
 
     The floor's colour is computed per vertex and fades between ``r = 0.3`` and ``1``, so
@@ -168,7 +170,9 @@ def _pose_size(pts: np.ndarray) -> float:
     if pts.shape[1] == 0:
         return 1.0
     with np.errstate(invalid="ignore"):
-        extent = np.nanmax(pts, axis=1) - np.nanmin(pts, axis=1) if np.isnan(pts).any() else np.ptp(pts, axis=1)
+        extent = (
+            np.nanmax(pts, axis=1) - np.nanmin(pts, axis=1) if np.isnan(pts).any() else np.ptp(pts, axis=1)
+        )
     extent = extent.max(axis=1)
     extent = extent[np.isfinite(extent)]
     size = float(extent.mean()) if len(extent) else 0.0

@@ -60,7 +60,7 @@ def create_standalone_context() -> moderngl.Context:
         kwargs = {"backend": backend} if backend else {}
         try:
             ctx = moderngl.create_standalone_context(require=REQUIRED_GL, **kwargs)
-        except Exception as exc:  # glcontext raises bare Exceptions with the loader's message
+        except Exception as exc:  # noqa: BLE001 - glcontext raises bare Exceptions with the loader's message
             failures.append(f"{backend or 'default'}: {str(exc).strip() or type(exc).__name__}")
             continue
         return ctx
@@ -162,7 +162,9 @@ def iter_frames(
             renderer.set_floor(height=floor_height(pts, up))
             renderer.set_skeleton("clip", pts[idx[0] if len(idx) else 0], par, colour, clip=pts)
             if ghost_pts is not None:
-                renderer.set_skeleton("ghost", ghost_pts[0], par, as_rgba(ghost_colour), ghost=True, clip=ghost_pts)
+                renderer.set_skeleton(
+                    "ghost", ghost_pts[0], par, as_rgba(ghost_colour), ghost=True, clip=ghost_pts
+                )
             for i in idx:
                 renderer.set_points("clip", pts[i])
                 if ghost_pts is not None:
@@ -317,8 +319,9 @@ def export_animation(
         idx = np.arange(len(_check_clip(points, parents)[0]))[::step]
         # The palette from the first, middle and last frames, rendered on a copy of the
         # camera (a following camera moves as it renders).
-        probe = render_frames(points, parents, size, idx[[0, len(idx) // 2, -1]], copy.deepcopy(camera),
-                              **kwargs)
+        probe = render_frames(
+            points, parents, size, idx[[0, len(idx) // 2, -1]], copy.deepcopy(camera), **kwargs
+        )
         frames = iter_frames(points, parents, size, slice(None, None, step), camera, **kwargs)
         _write_gif(path, frames, gif_fps, probe)
     elif suffix == ".mp4":
@@ -391,7 +394,7 @@ def _gif_image_block(image, table: bytes) -> bytes:
     own = b""
     if flags & 0x80:
         size = 3 << ((flags & 7) + 1)
-        own, pos = data[pos:pos + size], pos + size
+        own, pos = data[pos : pos + size], pos + size
     while data[pos] == 0x21:  # extensions Pillow may add: skip their sub-blocks
         pos += 2
         while data[pos]:
@@ -399,11 +402,11 @@ def _gif_image_block(image, table: bytes) -> bytes:
         pos += 1
     if data[pos] != 0x2C:
         raise StylecompError("Pillow wrote a GIF frame this writer cannot read")
-    descriptor = bytearray(data[pos:pos + 10])
-    rest = data[pos + 10:-1]  # to the trailer
+    descriptor = bytearray(data[pos : pos + 10])
+    rest = data[pos + 10 : -1]  # to the trailer
     if descriptor[9] & 0x80:  # a local table of its own already
         return bytes(descriptor) + rest
-    if own and own != table[:len(own)]:
+    if own and own != table[: len(own)]:
         descriptor[9] |= 0x80 | (flags & 7)
         return bytes(descriptor) + own + rest
     return bytes(descriptor) + rest
@@ -436,10 +439,35 @@ def _write_mp4(path: Path, frames: Iterator[np.ndarray], size: tuple[int, int], 
         ) from None
     if size[0] % 2 or size[1] % 2:
         raise StylecompError(f"MP4 needs an even width and height, got {size[0]}x{size[1]}")
-    cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-nostdin", "-v", "error",
-           "-f", "rawvideo", "-vcodec", "rawvideo", "-s", f"{size[0]}x{size[1]}", "-pix_fmt", "rgb24",
-           "-r", f"{fps:.12g}", "-i", "-", "-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p",
-           "-crf", "25", "-f", "mp4", os.fspath(path)]
+    cmd = [
+        imageio_ffmpeg.get_ffmpeg_exe(),
+        "-y",
+        "-nostdin",
+        "-v",
+        "error",
+        "-f",
+        "rawvideo",
+        "-vcodec",
+        "rawvideo",
+        "-s",
+        f"{size[0]}x{size[1]}",
+        "-pix_fmt",
+        "rgb24",
+        "-r",
+        f"{fps:.12g}",
+        "-i",
+        "-",
+        "-an",
+        "-vcodec",
+        "libx264",
+        "-pix_fmt",
+        "yuv420p",
+        "-crf",
+        "25",
+        "-f",
+        "mp4",
+        os.fspath(path),
+    ]
     with tempfile.TemporaryFile() as errors:
         process = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=errors)
         try:

@@ -57,8 +57,18 @@ class Palette:
             hex_rgb(c)
             # Ten, each at least 25 CIELAB units (Delta E 1976) from every other and from
             # A, B, the result, the merge and the sum: ten components never share a colour.
-            for c in ("#76b7b2", "#edc948", "#b07aa1", "#ff9da7", "#9c755f",
-                      "#c5e06b", "#a48cf0", "#e07ae0", "#6fd3ff", "#8f9a3c")
+            for c in (
+                "#76b7b2",
+                "#edc948",
+                "#b07aa1",
+                "#ff9da7",
+                "#9c755f",
+                "#c5e06b",
+                "#a48cf0",
+                "#e07ae0",
+                "#6fd3ff",
+                "#8f9a3c",
+            )
         )
     )
     background: RGB = hex_rgb("#23262d")

@@ -312,7 +312,9 @@ class SkeletonRenderer:
         return pts
 
     # ----------------------------------------------------------------- drawing
-    def draw(self, camera: OrbitCamera, size: tuple[int, int], framebuffer: moderngl.Framebuffer | None = None) -> None:
+    def draw(
+        self, camera: OrbitCamera, size: tuple[int, int], framebuffer: moderngl.Framebuffer | None = None
+    ) -> None:
         """Clear and draw the scene into ``framebuffer`` (the context's current one if None).
 
         Parameters
@@ -428,7 +430,9 @@ class SkeletonRenderer:
         self._gpu["unit"] = ctx.buffer(unit.tobytes())
         self._gpu["scene"] = ctx.buffer(reserve=4 * _SCENE_FLOATS)
         self._gpu["floor_vao"] = ctx.vertex_array(
-            progs["floor"], [(self._gpu["disc_vbo"], "2f", "in_pos")], index_buffer=self._gpu["disc_ibo"],
+            progs["floor"],
+            [(self._gpu["disc_vbo"], "2f", "in_pos")],
+            index_buffer=self._gpu["disc_ibo"],
             index_element_size=4,
         )
         self._gpu["grid_vao"] = ctx.vertex_array(progs["grid"], [(self._gpu["grid_vbo"], "2f", "in_pos")])
@@ -450,14 +454,20 @@ class SkeletonRenderer:
             for mode, suffix, sphere in (("lit", "", "sph"), ("shadow", "_shadow", "ico")):
                 sk.gpu[f"bone_vao_{mode}"] = ctx.vertex_array(
                     progs["bone" + suffix],
-                    [(self._gpu["cyl_vbo"], "3f 3f", "in_pos", "in_normal"), (sk.gpu["bones"], "2i/i", "in_bone")],
+                    [
+                        (self._gpu["cyl_vbo"], "3f 3f", "in_pos", "in_normal"),
+                        (sk.gpu["bones"], "2i/i", "in_bone"),
+                    ],
                     index_buffer=self._gpu["cyl_ibo"],
                     index_element_size=4,
                     skip_errors=True,
                 )
                 sk.gpu[f"joint_vao_{mode}"] = ctx.vertex_array(
                     progs["joint" + suffix],
-                    [(self._gpu[f"{sphere}_vbo"], "3f", "in_pos"), (sk.gpu["joints"], "1i 1f/i", "in_index", "in_scale")],
+                    [
+                        (self._gpu[f"{sphere}_vbo"], "3f", "in_pos"),
+                        (sk.gpu["joints"], "1i 1f/i", "in_index", "in_scale"),
+                    ],
                     index_buffer=self._gpu[f"{sphere}_ibo"],
                     index_element_size=4,
                     skip_errors=True,

@@ -227,7 +227,10 @@ PROGRAMS: dict[str, tuple[str, str]] = {
     "bone": (_source(_SCENE, _FETCH, BONE_VERTEX), _source(_SCENE, LIT_FRAGMENT)),
     "joint": (_source(_SCENE, _FETCH, JOINT_VERTEX), _source(_SCENE, LIT_FRAGMENT)),
     "bone_shadow": (_source(_SCENE, _FETCH, _SHADOW_POINT, BONE_VERTEX, shadow=True), _source(FLAT_FRAGMENT)),
-    "joint_shadow": (_source(_SCENE, _FETCH, _SHADOW_POINT, JOINT_VERTEX, shadow=True), _source(FLAT_FRAGMENT)),
+    "joint_shadow": (
+        _source(_SCENE, _FETCH, _SHADOW_POINT, JOINT_VERTEX, shadow=True),
+        _source(FLAT_FRAGMENT),
+    ),
     "floor": (_source(_SCENE, FLOOR_VERTEX), _source(FLAT_FRAGMENT)),
     "grid": (_source(_SCENE, GRID_VERTEX), _source(FLAT_FRAGMENT)),
     "label": (_source(LABEL_VERTEX), _source(LABEL_FRAGMENT)),

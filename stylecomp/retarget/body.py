@@ -145,7 +145,9 @@ def analyse(motion: Motion, up: str = "y") -> Body:
     size = max(float(np.ptp(pos.mean(axis=0), axis=0).max()), 1e-12)
     lengths = np.zeros(n)
     has_parent = parents >= 0
-    lengths[has_parent] = np.linalg.norm(pos[:, has_parent] - pos[:, parents[has_parent]], axis=-1).mean(axis=0)
+    lengths[has_parent] = np.linalg.norm(pos[:, has_parent] - pos[:, parents[has_parent]], axis=-1).mean(
+        axis=0
+    )
     canonical = np.arange(n)
     below = np.zeros(n, bool)  # strictly below the hips
     for p in range(n):
@@ -157,8 +159,7 @@ def analyse(motion: Motion, up: str = "y") -> Body:
     jn = sk.num_joints
     parsed = [parse(name) for name in sk.names]
     parsed += [ParsedName(parsed[j].side, parsed[j].key + "end", None) for j in sk.end_parents]
-    body = Body(point_names(sk), parents, canonical, lengths, pos, up, h, parsed=parsed,
-                region=[""] * n)
+    body = Body(point_names(sk), parents, canonical, lengths, pos, up, h, parsed=parsed, region=[""] * n)
     # The canonical tree below the hips: parent and children of each canonical point.
     cparent = np.where(has_parent, canonical[np.maximum(parents, 0)], -1)
     is_canon = below & (canonical == np.arange(n))
@@ -167,7 +168,7 @@ def analyse(motion: Motion, up: str = "y") -> Body:
         kids.setdefault(int(p), [])
         kids.setdefault(int(cparent[p]), []).append(int(p))
     leaves = [p for p in kids if p != h and not kids[p]]
-    height = (pos[..., a] - pos[:, h:h + 1, a]).mean(axis=0)
+    height = (pos[..., a] - pos[:, h : h + 1, a]).mean(axis=0)
 
     def path(p: int) -> list[int]:
         """Canonical points from the hips down to ``p``."""
@@ -193,7 +194,7 @@ def analyse(motion: Motion, up: str = "y") -> Body:
     else:
         for foot, lca in legs:
             chain = path(foot)
-            chain = chain[chain.index(lca):]
+            chain = chain[chain.index(lca) :]
             roles = _leg_roles(chain, lengths)
             if roles is None:
                 body.notes.append(f"the leg ending in {body.names[foot]!r} has fewer than three bones")
@@ -231,7 +232,7 @@ def analyse(motion: Motion, up: str = "y") -> Body:
     for (branch, top), ends in arm_groups:
         hand = _common_ancestor(ends, path)
         chain = path(hand)
-        chain = chain[chain.index(branch):]
+        chain = chain[chain.index(branch) :]
         if len(chain) > 2 and _is_tip(chain[-1], body, jn):
             chain.pop()  # the hand's End Site: the hand is the joint it hangs from
         longest = max(lengths[p] for p in chain[1:])
@@ -245,7 +246,11 @@ def analyse(motion: Motion, up: str = "y") -> Body:
 def _is_tip(point: int, body: Body, jn: int) -> bool:
     """An End Site, or a leaf joint named as one (``HeadTop_End``, ``LeftHand_Nub``)."""
     key = body.parsed[point].key
-    return point >= jn or key.endswith(("end", "nub", "tip", "site")) or body.parsed[point].role in ("head_end", "toe_end")
+    return (
+        point >= jn
+        or key.endswith(("end", "nub", "tip", "site"))
+        or body.parsed[point].role in ("head_end", "toe_end")
+    )
 
 
 def _find_legs(leaves: list[int], height: np.ndarray, path) -> list[tuple[int, int]] | None:
@@ -291,17 +296,23 @@ def _finish(body: Body, few: Motion, leg_info, arm_info, spine_path, chest, sk, 
     """Sides, spine, neck and head roles, and regions."""
     pos = body.positions
     up_vec = np.eye(3)[UP_AXES[body.up]]
-    leg_sides = _sides([roles["upleg"] for roles, _ in leg_info], [pts for _, pts in leg_info], body,
-                       few, leg_info)
+    leg_sides = _sides(
+        [roles["upleg"] for roles, _ in leg_info], [pts for _, pts in leg_info], body, few, leg_info
+    )
     for (roles, pts), side in zip(leg_info, leg_sides):
         for name, p in roles.items():
             body.roles[f"{side}.{name}"] = p
         for p in pts:
             body.region[p] = f"{side}.leg"
     if arm_info:
-        arm_sides = _sides([chain[-3] if len(chain) >= 3 else chain[-1] for _, chain, _ in arm_info],
-                           [pts for _, _, pts in arm_info], body, few, leg_info)
-        for (branch, chain, pts), side in zip(arm_info, arm_sides):
+        arm_sides = _sides(
+            [chain[-3] if len(chain) >= 3 else chain[-1] for _, chain, _ in arm_info],
+            [pts for _, _, pts in arm_info],
+            body,
+            few,
+            leg_info,
+        )
+        for (_branch, chain, pts), side in zip(arm_info, arm_sides):
             names = ("hand", "forearm", "upperarm", "clavicle")
             for name, p in zip(names, reversed(chain[1:])):
                 body.roles[f"{side}.{name}"] = p
@@ -320,7 +331,7 @@ def _finish(body: Body, few: Motion, leg_info, arm_info, spine_path, chest, sk, 
         if ci is None or ci >= hi:
             ci = None
         spine = spine_path[1:ci] if ci is not None else spine_path[1:hi]
-        neck = spine_path[ci + 1:hi] if ci is not None else []
+        neck = spine_path[ci + 1 : hi] if ci is not None else []
         for k, p in enumerate(spine, 1):
             body.roles[f"spine.{k}"] = p
         if ci is not None:

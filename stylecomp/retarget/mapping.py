@@ -104,7 +104,10 @@ class JointMap:
     def to_dict(self, base: str | None = None, style: str | None = None) -> dict:
         """The JSON form (module docstring)."""
         return {
-            "format": FORMAT, "version": VERSION, "base": base, "style": style,
+            "format": FORMAT,
+            "version": VERSION,
+            "base": base,
+            "style": style,
             "joints": {n: self.pairs.get(n) for n in self.base_names},
             "confidence": {n: round(float(self.confidence.get(n, 0.0)), 3) for n in self.base_names},
             "how": {n: self.how.get(n, "none") for n in self.base_names},
@@ -117,8 +120,10 @@ class JointMap:
         lines = [f"{'base':<{width}}  {'style':<{swidth}}  conf.  how"]
         for n in self.base_names:
             v = self.pairs.get(n)
-            lines.append(f"{n:<{width}}  {(v or '-'):<{swidth}}  {self.confidence.get(n, 0.0):5.2f}  "
-                         f"{self.how.get(n, 'none')}")
+            lines.append(
+                f"{n:<{width}}  {(v or '-'):<{swidth}}  {self.confidence.get(n, 0.0):5.2f}  "
+                f"{self.how.get(n, 'none')}"
+            )
         return "\n".join(lines)
 
 
@@ -151,8 +156,13 @@ def _role_agrees(body: Body, point: int, role: str) -> bool | None:
     if side in ("L", "R"):
         if parsed.side and parsed.side != side:
             return False
-    names = {"clavicle": {"clavicle", "shoulder"}, "upperarm": {"upperarm", "shoulder"},
-             "chest": {"spine"}, "spine": {"spine"}, "neck": {"neck"}}.get(part, {part})
+    names = {
+        "clavicle": {"clavicle", "shoulder"},
+        "upperarm": {"upperarm", "shoulder"},
+        "chest": {"spine"},
+        "spine": {"spine"},
+        "neck": {"neck"},
+    }.get(part, {part})
     return parsed.role in names
 
 
@@ -176,7 +186,11 @@ def auto_map(base: Motion, style: Motion, base_up: str = "y", style_up: str = "y
             theirs = np.flatnonzero(ssk.end_parents == same[int(j)])
             if k < len(theirs):
                 name = bnames[bsk.num_joints + e]
-                pairs[name], conf[name], how[name] = snames[ssk.num_joints + int(theirs[k])], SAME_NAMES, "same name"
+                pairs[name], conf[name], how[name] = (
+                    snames[ssk.num_joints + int(theirs[k])],
+                    SAME_NAMES,
+                    "same name",
+                )
     else:
         notes += [f"base: {n}" for n in bb.notes] + [f"style: {n}" for n in sb.notes]
         used: set[int] = set()
@@ -222,16 +236,23 @@ def auto_map(base: Motion, style: Motion, base_up: str = "y", style_up: str = "y
         name, jmate = bnames[bj + e], pairs[bnames[int(j)]]
         if pairs[name] is not None or jmate is None or bb.canonical[bj + e] != bj + e:
             continue
-        theirs = [sj + int(k) for k in np.flatnonzero(style.skeleton.end_parents == s_index[jmate])
-                  if sb.canonical[sj + int(k)] == sj + int(k)]
+        theirs = [
+            sj + int(k)
+            for k in np.flatnonzero(style.skeleton.end_parents == s_index[jmate])
+            if sb.canonical[sj + int(k)] == sj + int(k)
+        ]
         if len(theirs) == 1 and snames[theirs[0]] not in taken:
             pairs[name], how[name] = snames[theirs[0]], "End Site of the joint's counterpart"
             taken.add(snames[theirs[0]])
     for e, j in enumerate(base.skeleton.end_parents):
         name, joint = bnames[bj + e], bnames[int(j)]
         mate, jmate = pairs[name], pairs[joint]
-        if mate is not None and jmate is not None and s_index[mate] >= sj \
-                and snames[int(style.skeleton.end_parents[s_index[mate] - sj])] == jmate:
+        if (
+            mate is not None
+            and jmate is not None
+            and s_index[mate] >= sj
+            and snames[int(style.skeleton.end_parents[s_index[mate] - sj])] == jmate
+        ):
             conf[name] = max(conf[name], conf[joint])
     # Zero-length base points move with the point they sit on.
     for p in range(bb.num_points):
@@ -281,8 +302,10 @@ def load_map(path: str | Path, onto: JointMap) -> JointMap:
     except json.JSONDecodeError as exc:
         raise StylecompError(f"{path}:{exc.lineno}:{exc.colno}: not valid JSON: {exc.msg}") from None
     if not isinstance(data, dict) or not isinstance(data.get("joints"), dict):
-        raise StylecompError(f"{path}: not a joint map: expected an object with a \"joints\" object "
-                             "of base joint -> style joint or null")
+        raise StylecompError(
+            f'{path}: not a joint map: expected an object with a "joints" object '
+            "of base joint -> style joint or null"
+        )
     if data.get("format", FORMAT) != FORMAT:
         raise StylecompError(f"{path}: not a joint map (format {data.get('format')!r}, expected {FORMAT!r})")
     pairs, conf, how = dict(onto.pairs), dict(onto.confidence), dict(onto.how)
@@ -293,8 +316,9 @@ def load_map(path: str | Path, onto: JointMap) -> JointMap:
         if s is not None and not isinstance(s, str):
             raise StylecompError(f"{path}: joint {b!r}: expected a style joint name or null, got {s!r}")
         if s is not None and s not in sset:
-            raise StylecompError(f"{path}: joint {b!r}: no joint {s!r} in the style clip"
-                                 f"{_close(s, onto.style_names)}")
+            raise StylecompError(
+                f"{path}: joint {b!r}: no joint {s!r} in the style clip{_close(s, onto.style_names)}"
+            )
         if pairs.get(b) != s or how.get(b, "").startswith("zero-length"):
             pairs[b], conf[b], how[b] = s, FROM_FILE if s is not None else 0.0, "map file"
     return JointMap(onto.base_names, onto.style_names, pairs, conf, how, list(onto.notes))

@@ -22,7 +22,9 @@ _NAMESPACE = re.compile(r"^.*[:|]")
 # Tool prefixes followed by a separator; repeated (``Bip01_`` then nothing, ``DEF-`` ...).
 _PREFIX = re.compile(
     r"^(?:mixamorig\d*|bip0*1|bip|def|org|mch|cc_base|rig|joint|jnt|j|bn|bone|skel(?:eton)?|armature|"
-    r"character\d*|char\d*|model)[_\-. ]+", re.I)
+    r"character\d*|char\d*|model)[_\-. ]+",
+    re.I,
+)
 _SEPARATORS = re.compile(r"[\s_\-.:|]+")
 # Camel-case words, acronyms and digit runs: "LeftUpLeg" -> Left Up Leg, "LHipJoint" -> L Hip Joint.
 _WORDS = re.compile(r"[A-Z]+(?=[A-Z][a-z])|[A-Z]?[a-z]+|[A-Z]+|\d+")
@@ -32,28 +34,68 @@ _RIGHT = {"right", "r", "rt", "rgt"}
 
 # key (words joined, lower case, digits kept) -> role. Keys not listed have no role.
 _ROLES = {
-    "hips": "hips", "pelvis": "hips",
+    "hips": "hips",
+    "pelvis": "hips",
     "head": "head",
-    "headtopend": "head_end", "headtop": "head_end", "headend": "head_end", "headnub": "head_end",
+    "headtopend": "head_end",
+    "headtop": "head_end",
+    "headend": "head_end",
+    "headnub": "head_end",
     "headtip": "head_end",
-    "collar": "clavicle", "clavicle": "clavicle", "collarbone": "clavicle",
+    "collar": "clavicle",
+    "clavicle": "clavicle",
+    "collarbone": "clavicle",
     # "shoulder" is the collar bone or the upper arm, depending on the rig: settled by shape.
     "shoulder": "shoulder",
-    "arm": "upperarm", "upperarm": "upperarm", "uparm": "upperarm", "humerus": "upperarm",
-    "forearm": "forearm", "lowerarm": "forearm", "elbow": "forearm", "loarm": "forearm",
-    "hand": "hand", "wrist": "hand",
-    "upleg": "upleg", "upperleg": "upleg", "thigh": "upleg", "femur": "upleg", "uleg": "upleg",
-    "leg": "leg", "lowerleg": "leg", "shin": "leg", "knee": "leg", "calf": "leg", "loleg": "leg",
-    "foot": "foot", "ankle": "foot",
-    "toe": "toe", "toes": "toe", "toebase": "toe", "ball": "toe",
-    "toeend": "toe_end", "toesend": "toe_end", "toetip": "toe_end", "toebaseend": "toe_end",
+    "arm": "upperarm",
+    "upperarm": "upperarm",
+    "uparm": "upperarm",
+    "humerus": "upperarm",
+    "forearm": "forearm",
+    "lowerarm": "forearm",
+    "elbow": "forearm",
+    "loarm": "forearm",
+    "hand": "hand",
+    "wrist": "hand",
+    "upleg": "upleg",
+    "upperleg": "upleg",
+    "thigh": "upleg",
+    "femur": "upleg",
+    "uleg": "upleg",
+    "leg": "leg",
+    "lowerleg": "leg",
+    "shin": "leg",
+    "knee": "leg",
+    "calf": "leg",
+    "loleg": "leg",
+    "foot": "foot",
+    "ankle": "foot",
+    "toe": "toe",
+    "toes": "toe",
+    "toebase": "toe",
+    "ball": "toe",
+    "toeend": "toe_end",
+    "toesend": "toe_end",
+    "toetip": "toe_end",
+    "toebaseend": "toe_end",
     "toenub": "toe_end",
 }
 _SPINE = re.compile(r"^(spine|back|lowerback|upperback|torso|abdomen|waist|chest|upperchest|thorax)\d*$")
 _NECK = re.compile(r"^(neck|lowerneck|upperneck)\d*$")
 
 # Roles that belong to one side of the body.
-SIDED_ROLES = {"clavicle", "shoulder", "upperarm", "forearm", "hand", "upleg", "leg", "foot", "toe", "toe_end"}
+SIDED_ROLES = {
+    "clavicle",
+    "shoulder",
+    "upperarm",
+    "forearm",
+    "hand",
+    "upleg",
+    "leg",
+    "foot",
+    "toe",
+    "toe_end",
+}
 
 
 @dataclass(frozen=True)
@@ -113,7 +155,7 @@ def parse(name: str) -> ParsedName:
         # A side glued to a lower-case word: "leftupleg", "lhand", "rfoot".
         for marker, letter in (("left", "L"), ("right", "R")):
             if key.startswith(marker) and len(key) > len(marker):
-                side, key = letter, key[len(marker):]
+                side, key = letter, key[len(marker) :]
                 break
         else:
             if len(key) > 2 and key[0] in "lr" and _role(key[1:]):

@@ -83,11 +83,16 @@ class Retargeted:
     def report(self) -> dict:
         """What a transfer's report says about the retargeting, as JSON types."""
         return {
-            "scale": self.scale, "up": {"style": self.source_up, "base": self.target_up},
+            "scale": self.scale,
+            "up": {"style": self.source_up, "base": self.target_up},
             "mapped": {n: self.mapping.pairs[n] for n in self.mapping.mapped},
-            "unmapped": {"keep_base": self.free, "share_chain": self.shared,
-                         "zero_length": [n for n in self.mapping.unmapped
-                                         if self.mapping.how.get(n, "").startswith("zero-length")]},
+            "unmapped": {
+                "keep_base": self.free,
+                "share_chain": self.shared,
+                "zero_length": [
+                    n for n in self.mapping.unmapped if self.mapping.how.get(n, "").startswith("zero-length")
+                ],
+            },
             "confidence": {n: round(float(self.mapping.confidence[n]), 3) for n in self.mapping.mapped},
             "direction_error_deg": self.errors,
             "notes": list(self.notes),
@@ -113,8 +118,12 @@ def leg_length(body: Body, at: np.ndarray | None = None) -> float | None:
         hip, knee, ankle = (body.roles.get(f"{side}.{r}") for r in ("upleg", "leg", "foot"))
         if None in (hip, knee, ankle):
             continue
-        total.append(float(np.linalg.norm(pos[..., knee, :] - pos[..., hip, :], axis=-1).mean()
-                           + np.linalg.norm(pos[..., ankle, :] - pos[..., knee, :], axis=-1).mean()))
+        total.append(
+            float(
+                np.linalg.norm(pos[..., knee, :] - pos[..., hip, :], axis=-1).mean()
+                + np.linalg.norm(pos[..., ankle, :] - pos[..., knee, :], axis=-1).mean()
+            )
+        )
     return float(np.mean(total)) if total else None
 
 
@@ -123,7 +132,11 @@ def _height(points: np.ndarray, up: str) -> float:
 
 
 def retarget(
-    source: Motion, target: Motion, mapping: JointMap, source_up: str = "y", target_up: str = "y",
+    source: Motion,
+    target: Motion,
+    mapping: JointMap,
+    source_up: str = "y",
+    target_up: str = "y",
     reference: Motion | None = None,
 ) -> Retargeted:
     """Put ``source`` onto ``target``'s skeleton (module docstring).
@@ -163,8 +176,10 @@ def retarget(
     pairs = mapping.index_pairs()
     h = find_translation_joint(ref) if tb.hips is None else tb.hips
     if h not in pairs:
-        raise StylecompError(f"the base's translation joint {tsk.names[h]!r} has no counterpart in the "
-                             "style clip; give one with --map")
+        raise StylecompError(
+            f"the base's translation joint {tsk.names[h]!r} has no counterpart in the "
+            "style clip; give one with --map"
+        )
     # Aliases (zero-length) follow the point they sit on; a pair given for one is not used.
     canon = tb.canonical
     for p in list(pairs):
@@ -173,7 +188,7 @@ def retarget(
             del pairs[p]
     turn = up_turn(source_up, target_up)
     src = world_positions(source, end_sites=True) @ turn.T  # (F, Ps, 3), in the target's axes
-    ref_pts = world_positions(ref, end_sites=True)[0]      # (Pt, 3)
+    ref_pts = world_positions(ref, end_sites=True)[0]  # (Pt, 3)
     t_leg = leg_length(tb, tb.positions)
     s_leg = leg_length(sb, sb.positions)
     if t_leg and s_leg:
@@ -266,7 +281,11 @@ def retarget(
             # as a collar bone folding down where the other rig's chest sits higher.)
             if not mapped[a]:
                 goals = []
-            w = turns[a] if not goals else _turn(a, goals, anchor, pairs, targets, ref_pts, src, src_parent, rigid)
+            w = (
+                turns[a]
+                if not goals
+                else _turn(a, goals, anchor, pairs, targets, ref_pts, src, src_parent, rigid)
+            )
             if len(goals) > 1:
                 rigid.update(goals)
             for c in members:
@@ -275,13 +294,23 @@ def retarget(
                 turns[c] = w
     j = tsk.num_joints
     carried = _carried_reference(source, ref, pairs, canon, sb.canonical, kids, first, parents, turn)
-    motion = positions_to_rotations(targets[:, :j], carried, end_sites=targets[:, j:], translation_joint=h,
-                                    free=free)
+    motion = positions_to_rotations(
+        targets[:, :j], carried, end_sites=targets[:, j:], translation_joint=h, free=free
+    )
     motion = Motion(tsk, source.frame_time, motion.rotations, motion.translations)
     errors = chain_errors(motion, source, mapping, tb, turn, pairs, rigid)
     names = mapping.base_names
-    return Retargeted(motion, float(scale), mapping, [names[p] for p in range(n) if free[p] and canon[p] == p],
-                      [names[p] for p in shared], errors, source_up, target_up, notes)
+    return Retargeted(
+        motion,
+        float(scale),
+        mapping,
+        [names[p] for p in range(n) if free[p] and canon[p] == p],
+        [names[p] for p in shared],
+        errors,
+        source_up,
+        target_up,
+        notes,
+    )
 
 
 def _still_joints(motion: Motion) -> np.ndarray:
@@ -289,8 +318,10 @@ def _still_joints(motion: Motion) -> np.ndarray:
     bones its capture gives no degrees of freedom (CMU's hip joints, collar bones, hands)."""
     if motion.num_frames < 2:
         return np.zeros(motion.skeleton.num_joints, dtype=bool)
-    q = motion.rotations * np.where(np.einsum("fjc,jc->fj", motion.rotations, motion.rotations[0]) < 0,
-                                    -1.0, 1.0)[..., None]
+    q = (
+        motion.rotations
+        * np.where(np.einsum("fjc,jc->fj", motion.rotations, motion.rotations[0]) < 0, -1.0, 1.0)[..., None]
+    )
     return np.ptp(q, axis=0).max(axis=-1) <= 1e-9
 
 
@@ -301,9 +332,17 @@ def _rest_points(skeleton) -> np.ndarray:
     return world_positions(rest, end_sites=True)[0]
 
 
-def _carried_reference(source: Motion, ref: Motion, pairs: dict[int, int], canon: np.ndarray,
-                       source_canon: np.ndarray, kids: dict[int, list[int]], first: dict[int, list[int]],
-                       parents: np.ndarray, turn: np.ndarray) -> Motion:
+def _carried_reference(
+    source: Motion,
+    ref: Motion,
+    pairs: dict[int, int],
+    canon: np.ndarray,
+    source_canon: np.ndarray,
+    kids: dict[int, list[int]],
+    first: dict[int, list[int]],
+    parents: np.ndarray,
+    turn: np.ndarray,
+) -> Motion:
     """A reference for the solve, frame by frame: every mapped joint's rotation carried over
     from the source across the two rest poses, so each bone keeps the source's twist about
     itself (positions cannot see it); unmapped joints keep ``ref``'s local rotation.
@@ -377,8 +416,17 @@ def _carried_reference(source: Motion, ref: Motion, pairs: dict[int, int], canon
     return Motion(tsk, ref.frame_time, local, trans.copy())
 
 
-def _turn(a: int, goals: list[int], anchor: np.ndarray, pairs: dict[int, int], targets: np.ndarray,
-          ref_pts: np.ndarray, src: np.ndarray, src_parent: np.ndarray, across: set[int]) -> np.ndarray:
+def _turn(
+    a: int,
+    goals: list[int],
+    anchor: np.ndarray,
+    pairs: dict[int, int],
+    targets: np.ndarray,
+    ref_pts: np.ndarray,
+    src: np.ndarray,
+    src_parent: np.ndarray,
+    across: set[int],
+) -> np.ndarray:
     """The world turn (F, 4) of point ``a``'s reference bones that best aims them at ``goals``.
 
     Each goal point ``d`` is wanted on the ray from its mapped ancestor (whose target is
@@ -387,8 +435,8 @@ def _turn(a: int, goals: list[int], anchor: np.ndarray, pairs: dict[int, int], t
     (Kabsch) when ``a`` branches (its bones are rigid: the hips' legs and spine cannot all
     follow).
     """
-    u = ref_pts[goals] - ref_pts[a]                       # (K, 3)
-    centre = targets[:, a]                                # (F, 3)
+    u = ref_pts[goals] - ref_pts[a]  # (K, 3)
+    centre = targets[:, a]  # (F, 3)
     v = np.empty((len(centre), len(goals), 3))
     for k, d in enumerate(goals):
         start = anchor[d] if anchor[d] != d else anchor[a]
@@ -435,9 +483,15 @@ def _rotation(u: np.ndarray, v: np.ndarray) -> np.ndarray:
 CHAINS = ("spine", "L.arm", "R.arm", "L.leg", "R.leg", "other")
 
 
-def chain_errors(result: Motion, source: Motion, mapping: JointMap, body: Body | None = None,
-                 turn: np.ndarray | None = None, pairs: dict[int, int] | None = None,
-                 rigid: set[int] | None = None) -> dict:
+def chain_errors(
+    result: Motion,
+    source: Motion,
+    mapping: JointMap,
+    body: Body | None = None,
+    turn: np.ndarray | None = None,
+    pairs: dict[int, int] | None = None,
+    rigid: set[int] | None = None,
+) -> dict:
     """Per chain, how far the result's bone directions are from the source's (degrees).
 
     For every mapped point of the result whose nearest mapped ancestor point is mapped too,
@@ -489,8 +543,11 @@ def chain_errors(result: Motion, source: Motion, mapping: JointMap, body: Body |
         for kind in ("aimed", "proportions"):
             if (chain, kind) in angles:
                 values = np.concatenate(angles[(chain, kind)])
-                stats = {"bones": len(angles[(chain, kind)]), "mean": round(float(values.mean()), 4),
-                         "max": round(float(values.max()), 4)}
+                stats = {
+                    "bones": len(angles[(chain, kind)]),
+                    "mean": round(float(values.mean()), 4),
+                    "max": round(float(values.max()), 4),
+                }
                 if kind == "aimed":
                     entry.update(stats)
                 else:
@@ -500,8 +557,13 @@ def chain_errors(result: Motion, source: Motion, mapping: JointMap, body: Body |
     return out
 
 
-def retarget_auto(source: Motion, target: Motion, source_up: str = "y", target_up: str = "y",
-                  mapping: JointMap | None = None) -> Retargeted:
+def retarget_auto(
+    source: Motion,
+    target: Motion,
+    source_up: str = "y",
+    target_up: str = "y",
+    mapping: JointMap | None = None,
+) -> Retargeted:
     """:func:`retarget` with the automatic map when none is given."""
     from .mapping import auto_map
 
@@ -509,8 +571,9 @@ def retarget_auto(source: Motion, target: Motion, source_up: str = "y", target_u
     return retarget(source, target, mapping, source_up, target_up)
 
 
-def style_onto_base(base: Motion, style: Motion, base_up: str = "y", style_up: str = "y",
-                    map_file=None) -> tuple[Motion, Retargeted | None]:
+def style_onto_base(
+    base: Motion, style: Motion, base_up: str = "y", style_up: str = "y", map_file=None
+) -> tuple[Motion, Retargeted | None]:
     """The style clip on BASE's skeleton and up axis, ready to be decomposed with BASE.
 
     As it is (and None) when both clips are on one skeleton with one up axis and no map file
@@ -541,7 +604,9 @@ def bend_angles(motion: Motion) -> tuple[list[str], np.ndarray]:
     pos = world_positions(motion, end_sites=True)
     parents = point_parents(sk)
     lengths = np.zeros(len(parents))
-    lengths[parents >= 0] = np.linalg.norm(pos[:, parents >= 0] - pos[:, parents[parents >= 0]], axis=-1).mean(axis=0)
+    lengths[parents >= 0] = np.linalg.norm(
+        pos[:, parents >= 0] - pos[:, parents[parents >= 0]], axis=-1
+    ).mean(axis=0)
     size = max(float(lengths.max(initial=0.0)), 1e-12)
     has = lengths > ALIAS_RTOL * size
     canon = np.arange(len(parents))
@@ -559,7 +624,9 @@ def bend_angles(motion: Motion) -> tuple[list[str], np.ndarray]:
         child = max(below, key=lambda c: lengths[c])
         u = pos[:, j] - pos[:, above]
         v = pos[:, child] - pos[:, j]
-        cos = np.sum(u * v, axis=-1) / np.maximum(np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1), 1e-300)
+        cos = np.sum(u * v, axis=-1) / np.maximum(
+            np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1), 1e-300
+        )
         names.append(sk.names[j])
         angles.append(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))))
     return names, np.stack(angles, axis=1) if angles else np.zeros((motion.num_frames, 0))

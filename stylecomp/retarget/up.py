@@ -82,9 +82,9 @@ def detect_up(motion: Motion) -> tuple[str, float]:
     main = int(np.argmax(counts))
     upper = below & (branch == main)
     ends = below & (branch != main) & ~has_child
-    rel = points - points[:, h:h + 1]
+    rel = points - points[:, h : h + 1]
     if ends.any():
-        v = rel[:, upper].mean(axis=1) - rel[:, ends].mean(axis=1)   # (S, 3)
+        v = rel[:, upper].mean(axis=1) - rel[:, ends].mean(axis=1)  # (S, 3)
     else:
         v = rel[:, below].mean(axis=1)
     # Each frame votes for the axis its body vector lies along; the most votes win, so a

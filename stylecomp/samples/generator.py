@@ -38,6 +38,7 @@ from typing import Literal
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from stylecomp.core import contacts
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.motion import Motion, unroll_quaternions
 from stylecomp.core.skeleton import Skeleton
@@ -204,44 +205,154 @@ class Gait:
 
 GAITS: dict[str, Gait] = {
     "walk": Gait(
-        cycle_frames=33, cycles=4, stride=128.0, duty=0.61, hip_height=91.0, bob=2.5, sway=2.0,
-        step_width=14.0, toe_out=6.0, knee_out=0.0, lift=5.0, lift_peak=0.4,
-        heel_strike=18.0, toe_off=35.0, heel_roll=0.15, toe_roll=0.4, foot_reach=-6.0,
-        pelvis_tilt=4.0, pelvis_yaw=5.0, pelvis_roll=3.0,
-        spine_bend=2.0, spine_bounce=0.5, thorax_yaw=4.0, neck_bend=-2.0, head_bend=0.0,
-        clavicle_lift=0.0, clavicle_forward=0.0,
-        arm_down=78.0, arm_forward=4.0, arm_swing=16.0, elbow=18.0, elbow_swing=8.0,
-        pronation=0.0, wrist=8.0, finger_curl=15.0,
+        cycle_frames=33,
+        cycles=4,
+        stride=128.0,
+        duty=0.61,
+        hip_height=91.0,
+        bob=2.5,
+        sway=2.0,
+        step_width=14.0,
+        toe_out=6.0,
+        knee_out=0.0,
+        lift=5.0,
+        lift_peak=0.4,
+        heel_strike=18.0,
+        toe_off=35.0,
+        heel_roll=0.15,
+        toe_roll=0.4,
+        foot_reach=-6.0,
+        pelvis_tilt=4.0,
+        pelvis_yaw=5.0,
+        pelvis_roll=3.0,
+        spine_bend=2.0,
+        spine_bounce=0.5,
+        thorax_yaw=4.0,
+        neck_bend=-2.0,
+        head_bend=0.0,
+        clavicle_lift=0.0,
+        clavicle_forward=0.0,
+        arm_down=78.0,
+        arm_forward=4.0,
+        arm_swing=16.0,
+        elbow=18.0,
+        elbow_swing=8.0,
+        pronation=0.0,
+        wrist=8.0,
+        finger_curl=15.0,
     ),
     "sneak": Gait(
-        cycle_frames=51, cycles=3, stride=88.0, duty=0.7, hip_height=80.5, bob=1.2, sway=3.0,
-        step_width=18.0, toe_out=8.0, knee_out=8.0, lift=3.0, lift_peak=0.4,
-        heel_strike=6.0, toe_off=22.0, heel_roll=0.1, toe_roll=0.35, foot_reach=-2.0,
-        pelvis_tilt=14.0, pelvis_yaw=6.0, pelvis_roll=2.0,
-        spine_bend=26.0, spine_bounce=1.0, thorax_yaw=5.0, neck_bend=-14.0, head_bend=-12.0,
-        clavicle_lift=10.0, clavicle_forward=12.0,
-        arm_down=72.0, arm_forward=40.0, arm_swing=8.0, elbow=100.0, elbow_swing=8.0,
-        pronation=70.0, wrist=45.0, finger_curl=30.0,
+        cycle_frames=51,
+        cycles=3,
+        stride=88.0,
+        duty=0.7,
+        hip_height=80.5,
+        bob=1.2,
+        sway=3.0,
+        step_width=18.0,
+        toe_out=8.0,
+        knee_out=8.0,
+        lift=3.0,
+        lift_peak=0.4,
+        heel_strike=6.0,
+        toe_off=22.0,
+        heel_roll=0.1,
+        toe_roll=0.35,
+        foot_reach=-2.0,
+        pelvis_tilt=14.0,
+        pelvis_yaw=6.0,
+        pelvis_roll=2.0,
+        spine_bend=26.0,
+        spine_bounce=1.0,
+        thorax_yaw=5.0,
+        neck_bend=-14.0,
+        head_bend=-12.0,
+        clavicle_lift=10.0,
+        clavicle_forward=12.0,
+        arm_down=72.0,
+        arm_forward=40.0,
+        arm_swing=8.0,
+        elbow=100.0,
+        elbow_swing=8.0,
+        pronation=70.0,
+        wrist=45.0,
+        finger_curl=30.0,
     ),
     "run": Gait(
-        cycle_frames=21, cycles=7, stride=220.0, duty=0.32, hip_height=88.0, bob=3.0, sway=1.5,
-        step_width=8.0, toe_out=4.0, knee_out=0.0, lift=4.0, lift_peak=0.4,
-        heel_strike=4.0, toe_off=32.0, heel_roll=0.1, toe_roll=0.45, foot_reach=-8.0,
-        pelvis_tilt=10.0, pelvis_yaw=8.0, pelvis_roll=4.0,
-        spine_bend=12.0, spine_bounce=1.5, thorax_yaw=8.0, neck_bend=-6.0, head_bend=-4.0,
-        clavicle_lift=4.0, clavicle_forward=4.0,
-        arm_down=75.0, arm_forward=0.0, arm_swing=36.0, elbow=90.0, elbow_swing=14.0,
-        pronation=0.0, wrist=10.0, finger_curl=55.0,
+        cycle_frames=21,
+        cycles=7,
+        stride=220.0,
+        duty=0.32,
+        hip_height=88.0,
+        bob=3.0,
+        sway=1.5,
+        step_width=8.0,
+        toe_out=4.0,
+        knee_out=0.0,
+        lift=4.0,
+        lift_peak=0.4,
+        heel_strike=4.0,
+        toe_off=32.0,
+        heel_roll=0.1,
+        toe_roll=0.45,
+        foot_reach=-8.0,
+        pelvis_tilt=10.0,
+        pelvis_yaw=8.0,
+        pelvis_roll=4.0,
+        spine_bend=12.0,
+        spine_bounce=1.5,
+        thorax_yaw=8.0,
+        neck_bend=-6.0,
+        head_bend=-4.0,
+        clavicle_lift=4.0,
+        clavicle_forward=4.0,
+        arm_down=75.0,
+        arm_forward=0.0,
+        arm_swing=36.0,
+        elbow=90.0,
+        elbow_swing=14.0,
+        pronation=0.0,
+        wrist=10.0,
+        finger_curl=55.0,
     ),
     "oldwalk": Gait(
-        cycle_frames=42, cycles=3, stride=78.0, duty=0.68, hip_height=87.5, bob=1.0, sway=3.5,
-        step_width=20.0, toe_out=12.0, knee_out=30.0, lift=3.5, lift_peak=0.5,
-        heel_strike=8.0, toe_off=18.0, heel_roll=0.12, toe_roll=0.3, foot_reach=0.0,
-        pelvis_tilt=5.0, pelvis_yaw=3.0, pelvis_roll=2.0,
-        spine_bend=30.0, spine_bounce=0.5, thorax_yaw=2.0, neck_bend=12.0, head_bend=-34.0,
-        clavicle_lift=2.0, clavicle_forward=8.0,
-        arm_down=78.0, arm_forward=0.0, arm_swing=6.0, elbow=25.0, elbow_swing=4.0,
-        pronation=0.0, wrist=15.0, finger_curl=35.0, tremor_hz=5.0, tremor=7.0,
+        cycle_frames=42,
+        cycles=3,
+        stride=78.0,
+        duty=0.68,
+        hip_height=87.5,
+        bob=1.0,
+        sway=3.5,
+        step_width=20.0,
+        toe_out=12.0,
+        knee_out=30.0,
+        lift=3.5,
+        lift_peak=0.5,
+        heel_strike=8.0,
+        toe_off=18.0,
+        heel_roll=0.12,
+        toe_roll=0.3,
+        foot_reach=0.0,
+        pelvis_tilt=5.0,
+        pelvis_yaw=3.0,
+        pelvis_roll=2.0,
+        spine_bend=30.0,
+        spine_bounce=0.5,
+        thorax_yaw=2.0,
+        neck_bend=12.0,
+        head_bend=-34.0,
+        clavicle_lift=2.0,
+        clavicle_forward=8.0,
+        arm_down=78.0,
+        arm_forward=0.0,
+        arm_swing=6.0,
+        elbow=25.0,
+        elbow_swing=4.0,
+        pronation=0.0,
+        wrist=15.0,
+        finger_curl=35.0,
+        tremor_hz=5.0,
+        tremor=7.0,
     ),
 }
 
@@ -377,9 +488,7 @@ def _foot(
 
     ball = _footprint(g, side, offset, step)
     heel = ball + _rot("Y", yaw).apply(_HEEL - _BALL)
-    ankle_stance = np.where(
-        on_heel[:, None], heel + rotation.apply(-_HEEL), ball + rotation.apply(-_BALL)
-    )
+    ankle_stance = np.where(on_heel[:, None], heel + rotation.apply(-_HEEL), ball + rotation.apply(-_BALL))
     lift_off = ball + _foot_rotation(yaw, np.full_like(u, -g.toe_off)).apply(-_BALL)
     next_heel = _footprint(g, side, offset, step + 1) + _rot("Y", yaw).apply(_HEEL - _BALL)
     landing = next_heel + _foot_rotation(yaw, np.full_like(u, g.heel_strike)).apply(-_HEEL)
@@ -393,9 +502,7 @@ def _foot(
     return ankle, rotation, toes
 
 
-def _foot_pitch(
-    g: Gait, stance: np.ndarray, on_heel: np.ndarray, s: np.ndarray, u: np.ndarray
-) -> np.ndarray:
+def _foot_pitch(g: Gait, stance: np.ndarray, on_heel: np.ndarray, s: np.ndarray, u: np.ndarray) -> np.ndarray:
     """Foot pitch (F,) in degrees, positive lifting the toes: heel strike, flat, toe-off, swing.
 
     Every segment eases in and out, so the pitch is smooth where they meet.
@@ -411,9 +518,7 @@ def _foot_pitch(
 REACH = 0.97  # the swing foot stays within this fraction of the leg's length from the hip
 
 
-def _within_reach(
-    ankle: np.ndarray, hip: np.ndarray, reach: float, window: np.ndarray
-) -> np.ndarray:
+def _within_reach(ankle: np.ndarray, hip: np.ndarray, reach: float, window: np.ndarray) -> np.ndarray:
     """Heights (F,) of swing ankles raised where needed to lie within ``reach`` of the hip.
 
     Early in the swing the hip has moved on while the foot is still behind; late in the
@@ -467,7 +572,7 @@ def _bone_frame(direction: np.ndarray, hinge: np.ndarray) -> Rotation:
 def two_bone_ik(
     hip: np.ndarray, ankle: np.ndarray, pole: np.ndarray, upper: float, lower: float
 ) -> tuple[Rotation, Rotation, np.ndarray]:
-    """Analytic two-bone inverse kinematics (closed form; no solver needed for two bones).
+    """Two-bone inverse kinematics for a leg: the knee towards ``pole``, the reach eased.
 
     Parameters
     ----------
@@ -489,16 +594,20 @@ def two_bone_ik(
     span = ankle - hip
     dist = np.linalg.norm(span, axis=-1)
     axis = span / dist[:, None]
-    reach = _soft_reach(dist, upper, lower)
-    cos_hip = (upper**2 + reach**2 - lower**2) / (2.0 * upper * reach)
-    sin_hip = np.sqrt(np.clip(1.0 - cos_hip**2, 0.0, 1.0))
+    # Where a leg cannot quite reach, the target comes towards the hip along the same line.
+    target = hip + _soft_reach(dist, upper, lower)[:, None] * axis
     bend = pole - np.sum(pole * axis, axis=-1, keepdims=True) * axis
     bend /= np.linalg.norm(bend, axis=-1, keepdims=True)
-    knee = hip + upper * (cos_hip[:, None] * axis + sin_hip[:, None] * bend)
-    end = hip + reach[:, None] * axis
     hinge = np.cross(bend, axis)
-    thigh = _bone_frame((knee - hip) / upper, hinge)
-    shin = _bone_frame((end - knee) / lower, hinge)
+    # The engine's two-bone IK (the one that pins a transfer's feet) bends a chain within its
+    # own plane: start from a chain bent towards the pole, in the plane of the pole and the
+    # hip-to-target line, and let it bring the ankle onto the target.
+    thigh_dir = (axis + bend) / np.sqrt(2.0)
+    shin_dir = (axis - bend) / np.sqrt(2.0)
+    knee = hip + upper * thigh_dir
+    r_hip, r_knee = contacts.two_bone_ik(hip, knee, knee + lower * shin_dir, target, hinge)
+    thigh = Rotation.from_quat(r_hip) * _bone_frame(thigh_dir, hinge)
+    shin = Rotation.from_quat(r_knee) * _bone_frame(shin_dir, hinge)
     return thigh, shin, dist / (upper + lower)
 
 

@@ -5,12 +5,11 @@ time it would add to (about half a second).
 
 from __future__ import annotations
 
-from paths import SAMPLE_DIR
-
 import json
 import subprocess
 import sys
-from pathlib import Path
+
+from paths import SAMPLE_DIR
 
 SAMPLES = SAMPLE_DIR
 
@@ -58,6 +57,10 @@ def test_a_batch_in_process_imports_no_dask(tmp_path):
     )
     assert _dask(modules) == []
     # The engine side of batch is headless too: no Qt, no GL, no editor or renderer.
-    assert not [m for m in modules if m.split(".")[0] in ("PySide6", "shiboken6", "pyqtgraph", "moderngl")
-                or m.startswith(("stylecomp.app", "stylecomp.render"))]
+    assert not [
+        m
+        for m in modules
+        if m.split(".")[0] in ("PySide6", "shiboken6", "pyqtgraph", "moderngl")
+        or m.startswith(("stylecomp.app", "stylecomp.render"))
+    ]
     assert (tmp_path / "out" / "walk__sneak.bvh").exists()

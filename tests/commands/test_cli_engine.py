@@ -13,8 +13,8 @@ import pytest
 
 from stylecomp.cli import main
 from stylecomp.core.kinematics import forward_kinematics
-from stylecomp.samples import GAITS, sample_path
 from stylecomp.io.bvh import load_motion
+from stylecomp.samples import GAITS, sample_path
 
 BAD_BVH = "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0 0 0\n\tCHANNELS 6 Xposition Yposition\n}\n"
 
@@ -38,10 +38,15 @@ def test_decompose_prints_a_table(walk_path, sneak_path, capsys):
 
 
 def test_decompose_json(walk_path, sneak_path, capsys):
-    assert main(["decompose", str(walk_path), str(sneak_path), "--json", "--representation", "quaternions"]) == 0
+    assert (
+        main(["decompose", str(walk_path), str(sneak_path), "--json", "--representation", "quaternions"]) == 0
+    )
     summary = json.loads(capsys.readouterr().out)
     assert summary["representation"] == "quaternions"
-    assert summary["a"]["frames"] == GAITS["walk"].num_frames and summary["b"]["frames"] == GAITS["sneak"].num_frames
+    assert (
+        summary["a"]["frames"] == GAITS["walk"].num_frames
+        and summary["b"]["frames"] == GAITS["sneak"].num_frames
+    )
     shares = [c["variance_share"] for c in summary["components"]]
     assert shares == sorted(shares, reverse=True)
     assert summary["suggested"] and all(summary["components"][i]["suggested"] for i in summary["suggested"])
@@ -63,10 +68,32 @@ def test_transfer_writes_the_base_with_the_style(walk_path, sneak_path, tmp_path
 
 def test_transfer_options_and_both(walk_path, sneak_path, tmp_path, capsys):
     out, back, report = tmp_path / "a.bvh", tmp_path / "b.bvh", tmp_path / "r.json"
-    code = main(["transfer", str(walk_path), str(sneak_path), "-o", str(out), "--both", str(back),
-                 "--components", "0", "--amount", "0.5", "--cutoff", "none", "--no-keep-feet",
-                 "--mask", "upper", "--warp-dof", "LeftUpLeg.Xrotation", "--warp-band", "0.2",
-                 "--report", str(report)])
+    code = main(
+        [
+            "transfer",
+            str(walk_path),
+            str(sneak_path),
+            "-o",
+            str(out),
+            "--both",
+            str(back),
+            "--components",
+            "0",
+            "--amount",
+            "0.5",
+            "--cutoff",
+            "none",
+            "--no-keep-feet",
+            "--mask",
+            "upper",
+            "--warp-dof",
+            "LeftUpLeg.Xrotation",
+            "--warp-band",
+            "0.2",
+            "--report",
+            str(report),
+        ]
+    )
     assert code == 0
     data = {r["direction"]: r for r in json.loads(report.read_text())["results"]}
     assert set(data) == {"a_gets_b", "b_gets_a"}
@@ -79,8 +106,9 @@ def test_transfer_options_and_both(walk_path, sneak_path, tmp_path, capsys):
     # The upper mask leaves the walk's legs exactly as they were.
     walk, result = load_motion(walk_path), load_motion(out)
     leg = walk.skeleton.index("LeftLeg")
-    np.testing.assert_allclose(np.abs(np.sum(result.rotations[:, leg] * walk.rotations[:, leg], -1)), 1.0,
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        np.abs(np.sum(result.rotations[:, leg] * walk.rotations[:, leg], -1)), 1.0, atol=1e-9
+    )
 
 
 def test_transfer_never_overwrites_an_input(walk_path, sneak_path, tmp_path, capsys):
@@ -89,10 +117,16 @@ def test_transfer_never_overwrites_an_input(walk_path, sneak_path, tmp_path, cap
     before = base.read_bytes()
     assert main(["transfer", str(base), str(sneak_path), "-o", str(base)]) == 2
     assert "refusing to overwrite" in capsys.readouterr().err
-    assert main(["transfer", str(base), str(sneak_path), "-o", str(tmp_path / "x.bvh"),
-                 "--both", str(sneak_path)]) == 2
-    assert main(["transfer", str(base), str(sneak_path), "-o", str(tmp_path / "x.bvh"),
-                 "--report", str(base)]) == 2
+    assert (
+        main(
+            ["transfer", str(base), str(sneak_path), "-o", str(tmp_path / "x.bvh"), "--both", str(sneak_path)]
+        )
+        == 2
+    )
+    assert (
+        main(["transfer", str(base), str(sneak_path), "-o", str(tmp_path / "x.bvh"), "--report", str(base)])
+        == 2
+    )
     assert base.read_bytes() == before
 
 
@@ -107,15 +141,18 @@ def test_bad_input_is_one_line_naming_the_file_and_line(walk_path, tmp_path, cap
     assert "missing.bvh" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("option, message", [
-    (["--warp-dof", "LeftFot.y"], "LeftFoot.y"),
-    (["--components", "0,x"], "--components"),
-    (["--components", "7"], "no component 7"),
-    (["--cutoff", "-3"], "--cutoff"),
-    (["--mask", "LeftArn"], "LeftArm"),
-    (["--variance", "1.5"], "--variance"),
-    (["--warp-band", "-1"], "--warp-band"),
-])
+@pytest.mark.parametrize(
+    "option, message",
+    [
+        (["--warp-dof", "LeftFot.y"], "LeftFoot.y"),
+        (["--components", "0,x"], "--components"),
+        (["--components", "7"], "no component 7"),
+        (["--cutoff", "-3"], "--cutoff"),
+        (["--mask", "LeftArn"], "LeftArm"),
+        (["--variance", "1.5"], "--variance"),
+        (["--warp-band", "-1"], "--warp-band"),
+    ],
+)
 def test_bad_options_are_one_line_errors(walk_path, sneak_path, tmp_path, capsys, option, message):
     out = tmp_path / "o.bvh"
     assert main(["transfer", str(walk_path), str(sneak_path), "-o", str(out), *option]) == 2
@@ -153,8 +190,8 @@ def test_engine_commands_never_import_qt(walk_path, sneak_path, tmp_path):
         sys.meta_path.insert(0, NoGui())
         from stylecomp.cli import main
         assert main(["decompose", {str(walk_path)!r}, {str(sneak_path)!r}]) == 0
-        assert main(["transfer", {str(walk_path)!r}, {str(sneak_path)!r}, "-o", {str(tmp_path / 'o.bvh')!r}]) == 0
-        assert main(["demo", "--out", {str(tmp_path / 'demo')!r}]) == 0
+        assert main(["transfer", {str(walk_path)!r}, {str(sneak_path)!r}, "-o", {str(tmp_path / "o.bvh")!r}]) == 0
+        assert main(["demo", "--out", {str(tmp_path / "demo")!r}]) == 0
         assert not [m for m in sys.modules if m.split(".")[0] in ("PySide6", "pyqtgraph", "moderngl")]
     """)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
@@ -164,7 +201,11 @@ def test_engine_commands_never_import_qt(walk_path, sneak_path, tmp_path):
 
 
 def test_transfer_exit_status_as_a_process(walk_path, tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "stylecomp", "transfer", str(walk_path), str(walk_path),
-                           "-o", str(walk_path)], capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "stylecomp", "transfer", str(walk_path), str(walk_path), "-o", str(walk_path)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 2
     assert proc.stderr.startswith("stylecomp: error:") and "Traceback" not in proc.stderr

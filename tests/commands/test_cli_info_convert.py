@@ -92,7 +92,10 @@ def test_info_text_with_a_bad_file(small, broken, capsys):
     assert main(["info", str(broken), str(small)]) == 2
     captured = capsys.readouterr()
     assert captured.out.startswith(str(small))
-    assert captured.err == f"stylecomp: error: {broken}:31:9: expected a whole number after 'Frames:', found 'abc'\n"
+    assert (
+        captured.err
+        == f"stylecomp: error: {broken}:31:9: expected a whole number after 'Frames:', found 'abc'\n"
+    )
 
 
 def test_info_all_good_exits_zero(small, capsys):
@@ -113,8 +116,9 @@ def test_convert_keeps_joint_positions(bvh_path, tmp_path, capsys):
     assert after.frame_time == before.frame_time
     a, b = before.to_motion(), after.to_motion()
     tolerance = 1e-6 * body_height(a)
-    np.testing.assert_allclose(world_positions(b, end_sites=True),
-                               world_positions(a, end_sites=True), atol=tolerance, rtol=0)
+    np.testing.assert_allclose(
+        world_positions(b, end_sites=True), world_positions(a, end_sites=True), atol=tolerance, rtol=0
+    )
 
 
 def test_convert_resamples(mocap_dir, tmp_path, capsys):
@@ -129,8 +133,9 @@ def test_convert_resamples(mocap_dir, tmp_path, capsys):
     assert n == 98
     np.testing.assert_allclose(world_positions(after[-1]), world_positions(before[-1]), atol=1e-9)
     # 15 fps frame k is (almost exactly) 30 fps frame 2k.
-    np.testing.assert_allclose(world_positions(after), world_positions(before)[: 2 * n : 2],
-                               atol=1e-3 * body_height(before))
+    np.testing.assert_allclose(
+        world_positions(after), world_positions(before)[: 2 * n : 2], atol=1e-3 * body_height(before)
+    )
     assert f"{after.num_frames} frames at 15 fps" in capsys.readouterr().out
 
 
@@ -174,7 +179,8 @@ def test_convert_missing_input_and_folder(small, tmp_path, capsys):
 def test_commands_run_as_a_program_without_a_traceback(broken, small, tmp_path):
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
     for argv in (["info", str(broken), str(small)], ["convert", str(broken), str(tmp_path / "o.bvh")]):
-        done = subprocess.run([sys.executable, "-m", "stylecomp", *argv], capture_output=True,
-                              text=True, env=env, timeout=120)
+        done = subprocess.run(
+            [sys.executable, "-m", "stylecomp", *argv], capture_output=True, text=True, env=env, timeout=120
+        )
         assert done.returncode == 2
         assert "Traceback" not in done.stderr and done.stderr.count("\n") == 1

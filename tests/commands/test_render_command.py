@@ -102,7 +102,11 @@ def test_bad_options_are_one_line_errors(tiny, tmp_path, capsys, extra, message)
 
 def test_bad_files_are_one_line_errors(tiny, tmp_path, capsys):
     broken = tmp_path / "broken.bvh"
-    broken.write_text(TINY.replace("CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site", "CHANNELS 3 Zrotation\n    End Site", 1))
+    broken.write_text(
+        TINY.replace(
+            "CHANNELS 3 Zrotation Xrotation Yrotation\n    End Site", "CHANNELS 3 Zrotation\n    End Site", 1
+        )
+    )
     cases = [
         ([str(tmp_path / "missing.bvh"), "-o", str(tmp_path / "x.gif")], "missing.bvh"),
         ([str(broken), "-o", str(tmp_path / "x.gif")], "broken.bvh:"),
@@ -118,7 +122,21 @@ def test_bad_files_are_one_line_errors(tiny, tmp_path, capsys):
 def test_real_120fps_clip_plays_in_real_time(mocap_dir, tmp_path):
     out = tmp_path / "cmu.gif"
     # 48 frames at 120 fps are 0.4 s; the preview runs at 30 fps: 12 frames of 33 ms.
-    assert main(["render", str(mocap_dir / "cmu_131_01.bvh"), "-o", str(out), "--frames", "0:48", "--size", "80x60"]) == 0
+    assert (
+        main(
+            [
+                "render",
+                str(mocap_dir / "cmu_131_01.bvh"),
+                "-o",
+                str(out),
+                "--frames",
+                "0:48",
+                "--size",
+                "80x60",
+            ]
+        )
+        == 0
+    )
     _, durations = gif_frames(out)
     assert sum(durations) == pytest.approx(400, abs=40)
     assert len(durations) >= 6
@@ -131,8 +149,12 @@ def test_render_writes_an_mp4_that_ffmpeg_reads_back(tiny, tmp_path, capsys):
 
     out = tmp_path / "tiny.mp4"
     assert main(["render", str(tiny), "-o", str(out), "--size", "96x64"]) == 0
-    probe = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(out), "-f", "null", "-"],
-                           capture_output=True, text=True, timeout=60)
+    probe = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(out), "-f", "null", "-"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert probe.returncode == 0, probe.stderr[-500:]
     assert "96x64" in probe.stderr and " 30 fps" in probe.stderr
     assert re.search(r"frame=\s*8\b", probe.stderr)  # every frame of the clip, decoded

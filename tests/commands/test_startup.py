@@ -9,14 +9,13 @@ Each command runs in a fresh interpreter, which then lists what it imported.
 
 from __future__ import annotations
 
-from paths import SAMPLE_DIR
-
 import json
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+from paths import SAMPLE_DIR
 
 SAMPLES = SAMPLE_DIR
 
@@ -43,8 +42,11 @@ def _imported(*args: str) -> tuple[int, list[str]]:
 
 
 def _offending(modules: list[str]) -> list[str]:
-    return sorted(m for m in modules
-                  if m.split(".")[0] in HEAVY or any(m == p or m.startswith(p + ".") for p in GUI_PARTS))
+    return sorted(
+        m
+        for m in modules
+        if m.split(".")[0] in HEAVY or any(m == p or m.startswith(p + ".") for p in GUI_PARTS)
+    )
 
 
 @pytest.fixture

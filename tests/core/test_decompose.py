@@ -3,21 +3,18 @@ the separation measure and the suggestion rule."""
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
+from known_sources import known_mixture
+from paths import MOCAP_DIR
+from synthetic_gait import gait, turned
 
 from stylecomp.core.decompose import StyleDecomposition, clip_separation, suggest_components
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.motion import Motion
 from stylecomp.core.skeleton import Skeleton
-
-from known_sources import known_mixture
-from synthetic_gait import gait, turned
 
 MOCAP = MOCAP_DIR
 
@@ -25,7 +22,7 @@ MOCAP = MOCAP_DIR
 # ----------------------------------------------------------------- known sources
 def align(found: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """Reorder and re-sign ``found`` (F, k) to best match ``truth`` (F, k), greedily."""
-    c = np.corrcoef(found.T, truth.T)[: found.shape[1], found.shape[1]:]
+    c = np.corrcoef(found.T, truth.T)[: found.shape[1], found.shape[1] :]
     out = np.empty_like(truth)
     used = set()
     for j in np.argsort(-np.abs(c).max(axis=0)):
@@ -160,8 +157,10 @@ def test_bad_parameters_are_refused():
 
 def test_motionless_clips_are_refused():
     still = gait(0.0, frames=20)
-    still = still.with_arrays(rotations=np.broadcast_to(still.rotations[:1], still.rotations.shape),
-                              translations=np.broadcast_to(still.translations[:1], still.translations.shape))
+    still = still.with_arrays(
+        rotations=np.broadcast_to(still.rotations[:1], still.rotations.shape),
+        translations=np.broadcast_to(still.translations[:1], still.translations.shape),
+    )
     with pytest.raises(StylecompError, match="constant"):
         StyleDecomposition().fit(still, still)
 
@@ -180,8 +179,14 @@ def test_non_convergence_is_reported_not_raised():
 def test_joint_mismatch_names_the_joints():
     walk = gait(0.0, frames=20)
     sk = walk.skeleton
-    renamed = Skeleton([n.replace("LeftHand", "LeftWrist") for n in sk.names], sk.parents, sk.offsets,
-                       sk.channels, sk.end_parents, sk.end_offsets)
+    renamed = Skeleton(
+        [n.replace("LeftHand", "LeftWrist") for n in sk.names],
+        sk.parents,
+        sk.offsets,
+        sk.channels,
+        sk.end_parents,
+        sk.end_offsets,
+    )
     other = Motion(renamed, walk.frame_time, walk.rotations, walk.translations)
     with pytest.raises(StylecompError, match="missing in B: LeftHand; missing in A: LeftWrist"):
         StyleDecomposition().fit(walk, other)
@@ -244,8 +249,8 @@ def test_the_walk_sneak_style_component_lowers_the_hips():
 
 
 def test_generated_samples_walk_and_sneak():
-    from stylecomp.samples import sample_path
     from stylecomp.io.bvh import load_motion
+    from stylecomp.samples import sample_path
 
     walk, sneak = load_motion(sample_path("walk")), load_motion(sample_path("sneak"))
     d = StyleDecomposition(n_components=5).fit(walk, sneak)

@@ -7,7 +7,13 @@ import numpy as np
 import pytest
 from synthetic_gait import gait
 
-from stylecomp.core.decompose import COVER, MIN_GAIN, StyleDecomposition, difference_coverage, suggest_by_difference
+from stylecomp.core.decompose import (
+    COVER,
+    MIN_GAIN,
+    StyleDecomposition,
+    difference_coverage,
+    suggest_by_difference,
+)
 
 
 @pytest.fixture(scope="module")
@@ -46,7 +52,9 @@ def test_components_that_cancel_alone_are_chosen_together():
     """Two parts that each overshoot the difference (coverage below zero alone) but carry it
     exactly together: a rule that looks at components one at a time misses them."""
     d = np.array([1.0, 0.0, 0.0, 0.0])
-    parts = np.array([[1.5, 1.0, 0.0, 0.0], [-0.5, -1.0, 0.0, 0.0], [0.1, 0.0, 0.0, 0.0], [0.0, 0.0, 0.2, 0.0]])
+    parts = np.array(
+        [[1.5, 1.0, 0.0, 0.0], [-0.5, -1.0, 0.0, 0.0], [0.1, 0.0, 0.0, 0.0], [0.0, 0.0, 0.2, 0.0]]
+    )
     assert difference_coverage(d, parts, [0]) < 0 and difference_coverage(d, parts, [1]) < 0
     assert suggest_by_difference(d, parts) == [0, 1]
     assert difference_coverage(d, parts, [0, 1]) == pytest.approx(1.0)

@@ -8,8 +8,6 @@ the program does with each are listed in ``docs/hostile-inputs.md``.
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
 import json
 import subprocess
 import sys
@@ -17,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from synthetic_bodies import walking
 from synthetic_gait import gait
 
@@ -27,11 +24,11 @@ from stylecomp.core.dtw import time_warp
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
-from stylecomp.core.vocabulary import MAX_COMPONENTS
 from stylecomp.core.pipeline import MAX_AMOUNT, LiveScale, LiveTransfer, TransferSettings, transfer
-from stylecomp.samples import sample_path
 from stylecomp.core.skeleton import Skeleton
+from stylecomp.core.vocabulary import MAX_COMPONENTS
 from stylecomp.io.bvh import load_motion, read_bvh, save_motion
+from stylecomp.samples import sample_path
 
 ROT3 = ("Zrotation", "Xrotation", "Yrotation")
 
@@ -64,8 +61,9 @@ def root_only(motion: Motion) -> Motion:
 def scaled(motion: Motion, factor: float) -> Motion:
     """The clip in other length units (x 10: millimetres from centimetres)."""
     sk = motion.skeleton
-    skeleton = Skeleton(sk.names, sk.parents, sk.offsets * factor, sk.channels, sk.end_parents,
-                        sk.end_offsets * factor)
+    skeleton = Skeleton(
+        sk.names, sk.parents, sk.offsets * factor, sk.channels, sk.end_parents, sk.end_offsets * factor
+    )
     return Motion(skeleton, motion.frame_time, motion.rotations.copy(), motion.translations * factor)
 
 
@@ -81,7 +79,9 @@ def zero_length_twins(motion: Motion, seed: int = 0) -> Motion:
         offsets += [sk.offsets[j], np.zeros(3)]
         channels += [sk.channels[j], ROT3]
         twin[j] = len(names) - 1
-    skeleton = Skeleton(names, parents, offsets, channels, [twin[int(p)] for p in sk.end_parents], sk.end_offsets)
+    skeleton = Skeleton(
+        names, parents, offsets, channels, [twin[int(p)] for p in sk.end_parents], sk.end_offsets
+    )
     f, J = motion.num_frames, sk.num_joints
     wobble = np.radians(4.0) * np.sin(np.linspace(0, 6, f)[:, None, None] + rng.uniform(0, 6, (1, J, 3)))
     from scipy.spatial.transform import Rotation
@@ -138,7 +138,9 @@ def test_clips_of_different_skeletons_are_refused_naming_the_joints(walk):
 def test_a_one_frame_clip_needs_two_frames(walk, sneak, short, frames):
     a, b = (walk[:frames], sneak) if short == "a" else (walk, sneak[:frames])
     label = short.upper()
-    with pytest.raises(StylecompError, match=rf"clip {label} has {frames} frame\(s\); a decomposition needs at least 2"):
+    with pytest.raises(
+        StylecompError, match=rf"clip {label} has {frames} frame\(s\); a decomposition needs at least 2"
+    ):
         StyleDecomposition().fit(a, b)
 
 
@@ -193,7 +195,7 @@ def test_only_the_root_moving(walk, sneak):
     result = transfer(base, sneak)
     assert_valid(result.motion, base)
     root = result.report["root_path"]
-    assert root["max_deviation_percent_height"] < 1e-6   # the base's ground path, exactly
+    assert root["max_deviation_percent_height"] < 1e-6  # the base's ground path, exactly
     assert result.report["posture"]["result_to_style"] < 0.6 * result.report["posture"]["base_to_style"]
     # Both clips frozen bodies: the only data left is the hips' height and the pelvis's yaw.
     both = transfer(base, root_only(sneak))
@@ -204,9 +206,11 @@ def test_k_larger_than_the_rank_is_clipped_with_a_note(walk, sneak):
     d = StyleDecomposition(n_components=MAX_COMPONENTS).fit(walk, sneak)
     assert 1 <= d.n_components_ < MAX_COMPONENTS
     assert d.mixing_.shape[1] == d.n_components_
-    assert any(f"{MAX_COMPONENTS} components asked for but the data has rank {d.n_components_}" in n
-               for n in d.notes_)
-    assert d.explained_variance_ > 1 - 1e-9   # all of the data's rank: all of the data
+    assert any(
+        f"{MAX_COMPONENTS} components asked for but the data has rank {d.n_components_}" in n
+        for n in d.notes_
+    )
+    assert d.explained_variance_ > 1 - 1e-9  # all of the data's rank: all of the data
 
 
 def test_fastica_that_does_not_converge_still_gives_its_best_estimate(walk, sneak):
@@ -243,10 +247,16 @@ def test_extreme_finite_amounts_give_an_exportable_motion(live, walk, amount, tm
     assert np.isfinite(read_bvh(tmp_path / "far.bvh").values).all()
 
 
-@pytest.mark.parametrize("amount, message", [
-    (float("nan"), "finite"), (float("inf"), "finite"), (-float("inf"), "finite"),
-    (1e7, "between -1e\\+06 and 1e\\+06"), (-1e300, "between"),
-])
+@pytest.mark.parametrize(
+    "amount, message",
+    [
+        (float("nan"), "finite"),
+        (float("inf"), "finite"),
+        (-float("inf"), "finite"),
+        (1e7, "between -1e\\+06 and 1e\\+06"),
+        (-1e300, "between"),
+    ],
+)
 def test_unusable_amounts_are_refused(live, walk, amount, message):
     with pytest.raises(StylecompError, match=message):
         live.evaluate(amount)
@@ -259,7 +269,7 @@ def test_unusable_amounts_are_refused(live, walk, amount, message):
 def test_a_warp_dof_that_does_not_exist_suggests_close_names(walk, sneak):
     with pytest.raises(StylecompError, match=r"unknown warp DOF 'LeftFot\.y'; close matches: LeftFoot\.y"):
         time_warp(walk, sneak, "LeftFot.y")
-    assert time_warp(walk, sneak, "leftfoot.Y").dof == "LeftFoot.y"   # unique up to case
+    assert time_warp(walk, sneak, "leftfoot.Y").dof == "LeftFoot.y"  # unique up to case
     with pytest.raises(StylecompError, match="close matches: LeftUpLeg.Xrotation"):
         LiveTransfer(StyleDecomposition().fit(walk, sneak), TransferSettings(warp_dof="LeftUpLeg.Xrotaton"))
 
@@ -276,11 +286,14 @@ def test_a_bad_warp_band_is_refused(walk, sneak, band):
         time_warp(walk, sneak, band=band)
 
 
-@pytest.mark.parametrize("damage, message", [
-    ("nan rotation", "a non-finite rotation or translation at frame 5, joint Neck"),
-    ("inf translation", "a non-finite rotation or translation at frame 5, joint Hips"),
-    ("zero quaternion", "a zero-length quaternion at frame 5, joint Neck"),
-])
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        ("nan rotation", "a non-finite rotation or translation at frame 5, joint Neck"),
+        ("inf translation", "a non-finite rotation or translation at frame 5, joint Hips"),
+        ("zero quaternion", "a zero-length quaternion at frame 5, joint Neck"),
+    ],
+)
 def test_a_motion_built_in_code_with_broken_arrays_is_refused(walk, sneak, damage, message):
     bad = walk.copy()
     if damage == "nan rotation":
@@ -294,16 +307,28 @@ def test_a_motion_built_in_code_with_broken_arrays_is_refused(walk, sneak, damag
 
 
 def _single_joint(seed: int) -> Motion:
-    sk = Skeleton(["Hips"], [-1], [[0, 0, 0]],
-                  [("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")], [0], [[0, 10, 0]])
+    sk = Skeleton(
+        ["Hips"],
+        [-1],
+        [[0, 0, 0]],
+        [("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")],
+        [0],
+        [[0, 10, 0]],
+    )
     values = np.cumsum(np.random.default_rng(seed).normal(size=(60, 6)), axis=0)
     return Motion.from_channels(sk, values, 1 / 30)
 
 
 def _two_roots(seed: int) -> Motion:
     pos_rot = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
-    sk = Skeleton(["A", "A1", "B", "B1"], [-1, 0, -1, 2], [[0, 0, 0], [0, 10, 0], [50, 0, 0], [0, 10, 0]],
-                  [pos_rot, ROT3, pos_rot, ROT3], [1, 3], [[0, 5, 0], [0, 5, 0]])
+    sk = Skeleton(
+        ["A", "A1", "B", "B1"],
+        [-1, 0, -1, 2],
+        [[0, 0, 0], [0, 10, 0], [50, 0, 0], [0, 10, 0]],
+        [pos_rot, ROT3, pos_rot, ROT3],
+        [1, 3],
+        [[0, 5, 0], [0, 5, 0]],
+    )
     values = np.cumsum(np.random.default_rng(seed).normal(size=(60, 18)), axis=0)
     return Motion.from_channels(sk, values, 1 / 30)
 
@@ -337,8 +362,9 @@ def _relaid(motion: Motion, changes: dict[str, tuple[str, ...]]) -> Motion:
 def _taller(motion: Motion, factor: float = 1.2) -> Motion:
     """Another performer on the same rig: every bone ``factor`` times as long."""
     sk = motion.skeleton
-    skeleton = Skeleton(sk.names, sk.parents, sk.offsets * factor, sk.channels, sk.end_parents,
-                        sk.end_offsets * factor)
+    skeleton = Skeleton(
+        sk.names, sk.parents, sk.offsets * factor, sk.channels, sk.end_parents, sk.end_offsets * factor
+    )
     return Motion(skeleton, motion.frame_time, motion.rotations, motion.translations * factor)
 
 
@@ -359,14 +385,19 @@ def test_another_performer_on_the_same_rig_keeps_each_clips_bones(representation
 @pytest.mark.parametrize("direction", ["a_gets_b", "b_gets_a"])
 def test_the_same_motion_in_another_channel_layout_transfers_the_same(walk, sneak, representation, direction):
     # Two releases of one rig (CMU's BVH releases list some joints' rotations in other orders).
-    other = _relaid(sneak, {"Spine": ("Yrotation", "Xrotation", "Zrotation"),
-                            "LeftForeArm": ("Xrotation", "Yrotation", "Zrotation")})
+    other = _relaid(
+        sneak,
+        {
+            "Spine": ("Yrotation", "Xrotation", "Zrotation"),
+            "LeftForeArm": ("Xrotation", "Yrotation", "Zrotation"),
+        },
+    )
     settings = TransferSettings(direction=direction)
     same = transfer(walk, sneak, settings, representation=representation).motion
     relaid = transfer(walk, other, settings, representation=representation).motion
     assert np.abs(world_positions(relaid) - world_positions(same)).max() < 1e-9
     base = walk if direction == "a_gets_b" else other
-    assert relaid.skeleton.channels == base.skeleton.channels   # written as the base's file was
+    assert relaid.skeleton.channels == base.skeleton.channels  # written as the base's file was
 
 
 # ----------------------------------------------------------------- units and bones
@@ -418,8 +449,15 @@ def test_zero_length_bones_of_a_real_cmu_clip(mocap_dir):
 def files(tmp_path_factory, walk, sneak) -> Path:
     """The degenerate clips as BVH files."""
     d = tmp_path_factory.mktemp("degenerate")
-    clips = {"walk": walk, "sneak": sneak, "walk1": walk[:1], "walk2": walk[:2], "held": held(walk),
-             "other": walking(60), "sneak120": gait(1.0, frames=4 * 66, fps=120.0)}
+    clips = {
+        "walk": walk,
+        "sneak": sneak,
+        "walk1": walk[:1],
+        "walk2": walk[:2],
+        "held": held(walk),
+        "other": walking(60),
+        "sneak120": gait(1.0, frames=4 * 66, fps=120.0),
+    }
     for name, motion in clips.items():
         save_motion(d / f"{name}.bvh", motion)
     return d
@@ -439,11 +477,16 @@ def _refused(code: int, err: str, *needles: str) -> None:
 
 
 @pytest.mark.parametrize("command", ["decompose", "transfer"])
-@pytest.mark.parametrize("a, b, needles", [
-    ("walk1", "sneak", ["clip A has 1 frame(s); a decomposition needs at least 2"]),
-    ("held", "held", ["neither clip moves"]),
-])
-def test_the_cli_refuses_what_cannot_be_decomposed_in_one_line(files, capsys, command, a, b, needles, tmp_path):
+@pytest.mark.parametrize(
+    "a, b, needles",
+    [
+        ("walk1", "sneak", ["clip A has 1 frame(s); a decomposition needs at least 2"]),
+        ("held", "held", ["neither clip moves"]),
+    ],
+)
+def test_the_cli_refuses_what_cannot_be_decomposed_in_one_line(
+    files, capsys, command, a, b, needles, tmp_path
+):
     out = tmp_path / "out.bvh"
     extra = ["-o", out] if command == "transfer" else []
     code, _, err = _cli(capsys, command, files / f"{a}.bvh", files / f"{b}.bvh", *extra)
@@ -463,11 +506,14 @@ def test_the_cli_retargets_a_clip_on_another_skeleton(files, capsys, command, tm
         assert_valid(load_motion(out), load_motion(files / "walk.bvh"))
 
 
-@pytest.mark.parametrize("b, args, note", [
-    ("walk", [], "same motion"),
-    ("sneak", ["-k", "64"], "64 components asked for but the data has rank"),
-    ("sneak120", [], "style clip resampled from 120 to 30 fps"),
-])
+@pytest.mark.parametrize(
+    "b, args, note",
+    [
+        ("walk", [], "same motion"),
+        ("sneak", ["-k", "64"], "64 components asked for but the data has rank"),
+        ("sneak120", [], "style clip resampled from 120 to 30 fps"),
+    ],
+)
 def test_the_cli_transfers_degenerate_pairs_with_a_note(files, capsys, tmp_path, b, args, note):
     out = tmp_path / "out.bvh"
     code, stdout, err = _cli(capsys, "transfer", files / "walk.bvh", files / f"{b}.bvh", "-o", out, *args)
@@ -478,11 +524,14 @@ def test_the_cli_transfers_degenerate_pairs_with_a_note(files, capsys, tmp_path,
     assert_valid(load_motion(out), load_motion(files / "walk.bvh"))
 
 
-@pytest.mark.parametrize("base, style, note", [
-    ("walk2", "sneak", "low-pass skipped: 2 frames are too few to filter"),
-    ("held", "sneak", "the base clip does not move"),
-    ("walk", "held", "the style clip does not move"),
-])
+@pytest.mark.parametrize(
+    "base, style, note",
+    [
+        ("walk2", "sneak", "low-pass skipped: 2 frames are too few to filter"),
+        ("held", "sneak", "the base clip does not move"),
+        ("walk", "held", "the style clip does not move"),
+    ],
+)
 def test_the_cli_transfers_short_and_motionless_clips(files, capsys, tmp_path, base, style, note):
     out = tmp_path / "out.bvh"
     code, stdout, err = _cli(capsys, "transfer", files / f"{base}.bvh", files / f"{style}.bvh", "-o", out)
@@ -495,8 +544,18 @@ def test_the_cli_transfers_short_and_motionless_clips(files, capsys, tmp_path, b
 
 def test_the_cli_warns_on_stderr_when_fastica_does_not_converge(files, capsys, tmp_path):
     out, report = tmp_path / "out.bvh", tmp_path / "r.json"
-    code, stdout, err = _cli(capsys, "transfer", files / "walk.bvh", files / "sneak.bvh", "-o", out,
-                             "--max-iter", "1", "--report", report)
+    code, stdout, err = _cli(
+        capsys,
+        "transfer",
+        files / "walk.bvh",
+        files / "sneak.bvh",
+        "-o",
+        out,
+        "--max-iter",
+        "1",
+        "--report",
+        report,
+    )
     assert code == 0
     assert err.startswith("stylecomp: warning: FastICA did not converge in 1 iterations")
     assert err.count("\n") == 1 and "another seed" in err
@@ -508,20 +567,23 @@ def test_the_cli_warns_on_stderr_when_fastica_does_not_converge(files, capsys, t
     assert "did NOT converge" in stdout
 
 
-@pytest.mark.parametrize("args, needle", [
-    (["--amount", "nan"], "--amount must be a finite number"),
-    (["--amount", "inf"], "--amount must be a finite number"),
-    (["--amount", "1e300"], "the amount must lie between -1e+06 and 1e+06"),
-    (["--warp-dof", "LeftFot.y"], "close matches: LeftFoot.y"),
-    (["--warp-dof", "LeftArm.Yrotation"], "does not move in the base clip"),
-    (["--warp-band", "nan"], "--warp-band must be a finite number"),
-    (["--max-iter", "0"], "--max-iter must be a whole number of at least 1"),
-    (["--seed", "-1"], "--seed must be a whole number from 0 to 2147483647"),
-    (["--seed", "4294967296"], "--seed must be a whole number from 0 to 2147483647"),
-    (["-k", "65"], "-k must be a whole number from 1 to 64"),
-    (["--components", "0,0"], "--components names component 0 more than once"),
-    (["--mask", ","], "names no joint; give joint names"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (["--amount", "nan"], "--amount must be a finite number"),
+        (["--amount", "inf"], "--amount must be a finite number"),
+        (["--amount", "1e300"], "the amount must lie between -1e+06 and 1e+06"),
+        (["--warp-dof", "LeftFot.y"], "close matches: LeftFoot.y"),
+        (["--warp-dof", "LeftArm.Yrotation"], "does not move in the base clip"),
+        (["--warp-band", "nan"], "--warp-band must be a finite number"),
+        (["--max-iter", "0"], "--max-iter must be a whole number of at least 1"),
+        (["--seed", "-1"], "--seed must be a whole number from 0 to 2147483647"),
+        (["--seed", "4294967296"], "--seed must be a whole number from 0 to 2147483647"),
+        (["-k", "65"], "-k must be a whole number from 1 to 64"),
+        (["--components", "0,0"], "--components names component 0 more than once"),
+        (["--mask", ","], "names no joint; give joint names"),
+    ],
+)
 def test_the_cli_refuses_bad_settings_in_one_line(files, capsys, tmp_path, args, needle):
     out = tmp_path / "out.bvh"
     code, _, err = _cli(capsys, "transfer", files / "walk.bvh", files / "sneak.bvh", "-o", out, *args)
@@ -532,7 +594,9 @@ def test_the_cli_refuses_bad_settings_in_one_line(files, capsys, tmp_path, args,
 @pytest.mark.parametrize("amount", ["-100", "1e6"])
 def test_the_cli_takes_a_huge_finite_amount(files, capsys, tmp_path, amount):
     out = tmp_path / "out.bvh"
-    code, _, err = _cli(capsys, "transfer", files / "walk.bvh", files / "sneak.bvh", "-o", out, "--amount", amount)
+    code, _, err = _cli(
+        capsys, "transfer", files / "walk.bvh", files / "sneak.bvh", "-o", out, "--amount", amount
+    )
     # Such an amount makes a result no one would ship (jerk tens of times the base's); the
     # report's warnings say so, and nothing else reaches stderr.
     assert code == 0 and err and all(line.startswith("stylecomp: warning: ") for line in err.splitlines())
@@ -541,8 +605,21 @@ def test_the_cli_takes_a_huge_finite_amount(files, capsys, tmp_path, amount):
 
 def test_a_degenerate_pair_as_a_real_process_prints_no_traceback(files, tmp_path):
     out = tmp_path / "out.bvh"
-    run = subprocess.run([sys.executable, "-m", "stylecomp", "transfer", str(files / "held.bvh"),
-                          str(files / "held.bvh"), "-o", str(out)], capture_output=True, text=True, timeout=60)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "stylecomp",
+            "transfer",
+            str(files / "held.bvh"),
+            str(files / "held.bvh"),
+            "-o",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert run.returncode == 2
     assert run.stderr.count("\n") == 1 and "Traceback" not in run.stderr
     assert "neither clip moves" in run.stderr

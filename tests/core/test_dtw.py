@@ -41,7 +41,7 @@ def _warped_pair(n: int, rng: np.random.Generator, period: float = 40.0):
 
     Returns the two (F, 2) signals and, for every base frame, the true style frame.
     """
-    ratio = 1.2 + 0.2 * rng.random()          # the style clip is this much longer
+    ratio = 1.2 + 0.2 * rng.random()  # the style clip is this much longer
     style_len = int(n * ratio)
     s = np.arange(style_len, dtype=float)
     # Base time shown by each style frame: monotonic (slope 1/ratio +- 30 %), 0 to n - 1.
@@ -182,8 +182,9 @@ def test_auto_warp_tells_left_from_right(walk):
     assert warp.dof.startswith("auto:")
     assert np.median(np.abs(warp.style_time[inner] - truth[inner])) < 1.5
     # The auto signal half a cycle on is the mirror image: left and right swap.
-    np.testing.assert_allclose(warp.base_signal[half:2 * half], -warp.base_signal[:half],
-                               atol=0.1 * np.ptp(warp.base_signal))
+    np.testing.assert_allclose(
+        warp.base_signal[half : 2 * half], -warp.base_signal[:half], atol=0.1 * np.ptp(warp.base_signal)
+    )
 
 
 def test_warp_signals_are_the_dof_curves(walk):
@@ -217,8 +218,7 @@ def test_dof_names_are_case_insensitive_when_unique(walk):
 
 def test_a_dof_that_never_moves_is_refused(walk):
     # The head's End Site joint chain: a joint whose channel is constant in this clip.
-    constant = [n for n, col in zip(walk.skeleton.channel_names(), walk.to_channels().T)
-                if np.ptp(col) == 0]
+    constant = [n for n, col in zip(walk.skeleton.channel_names(), walk.to_channels().T) if np.ptp(col) == 0]
     assert constant, "the sample should have a channel that never moves"
     with pytest.raises(StylecompError, match="does not move"):
         time_warp(walk, walk, constant[0])
@@ -229,7 +229,7 @@ def test_auto_falls_back_to_the_pose_without_a_gait(walk):
     sk = walk.skeleton
     legs = [sk.index(n) for n in ("LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot")]
     rotations = walk.rotations.copy()
-    rotations[:, legs] = walk.rotations[:1, legs]       # legs frozen in the first pose
+    rotations[:, legs] = walk.rotations[:1, legs]  # legs frozen in the first pose
     translations = walk.translations.copy()
     translations[:, 0, 2] = walk.translations[0, 0, 2]  # no travel
     standing = walk.with_arrays(rotations, translations)

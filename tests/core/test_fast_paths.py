@@ -10,20 +10,17 @@ real clips.
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
-from pathlib import Path
-
 import numpy as np
 import pytest
+from paths import MOCAP_DIR
 from scipy.spatial.transform import Rotation
+from synthetic_bodies import ground_node_version, walking
 
 from stylecomp.core.kinematics import forward_kinematics, joint_positions, world_positions
 from stylecomp.core.motion import Motion, _euler_to_quat
 from stylecomp.core.report import _bone_error, jerk, posture
 from stylecomp.core.trajectory import in_place_points, measure_root_motion, remove_root_motion
 from stylecomp.io.bvh import load_motion
-from synthetic_bodies import ground_node_version, walking
 
 MOCAP = MOCAP_DIR
 REAL = ("bandai1_walk_old_001.bvh", "bandai1_dash_normal_001.bvh", "cmu_131_01.bvh")
@@ -81,8 +78,9 @@ def test_joints_beside_the_body_need_the_removed_motion():
     points = world_positions(walk, end_sites=True)
     with pytest.raises(ValueError):
         in_place_points(walk.skeleton, root, points.copy(), overwrite=True)
-    np.testing.assert_allclose(in_place_points(local, root, points), world_positions(local, end_sites=True),
-                               rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        in_place_points(local, root, points), world_positions(local, end_sites=True), rtol=0, atol=1e-9
+    )
 
 
 def test_posture_matches_its_definition(clip):
@@ -122,14 +120,17 @@ def test_ik_leaves_its_reference_untouched():
     from stylecomp.core.ik import positions_to_rotations
 
     walk = walking(frames=40)
-    for reference, targets in ((walk[:1], world_positions(walk[:1])),  # one frame: no transpose copy
-                               (walk[:1], world_positions(walk)),      # a reference broadcast
-                               (walk, world_positions(walk))):
-        before = reference.with_arrays(rotations=reference.rotations * 2.0,  # not unit length
-                                       translations=reference.translations.copy())
+    for reference, targets in (
+        (walk[:1], world_positions(walk[:1])),  # one frame: no transpose copy
+        (walk[:1], world_positions(walk)),  # a reference broadcast
+        (walk, world_positions(walk)),
+    ):
+        before = reference.with_arrays(
+            rotations=reference.rotations * 2.0,  # not unit length
+            translations=reference.translations.copy(),
+        )
         kept = before.rotations.copy(), before.translations.copy()
         solved = positions_to_rotations(targets, before, translation_joint=0)
         np.testing.assert_array_equal(before.rotations, kept[0])
         np.testing.assert_array_equal(before.translations, kept[1])
         np.testing.assert_allclose(world_positions(solved)[:1], targets[:1], atol=1e-6)
-

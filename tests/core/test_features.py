@@ -2,20 +2,16 @@
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
-from pathlib import Path
-
 import numpy as np
 import pytest
+from paths import MOCAP_DIR
+from synthetic_gait import gait, gait_skeleton, turned
 
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.features import FeatureSpace, require_same_joints
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
 from stylecomp.core.trajectory import body_height, remove_root_motion
-
-from synthetic_gait import gait, gait_skeleton, turned
 
 MOCAP = MOCAP_DIR
 REPRESENTATIONS = ("points", "quaternions", "euler")
@@ -225,8 +221,14 @@ def test_joints_that_differ_are_named():
     ends = [(keep.index(p), o) for p, o in zip(sk.end_parents, sk.end_offsets) if p in keep]
     from stylecomp.core.skeleton import Skeleton
 
-    small_sk = Skeleton([sk.names[i] for i in keep], parents, sk.offsets[keep],
-                        [sk.channels[i] for i in keep], [p for p, _ in ends], [o for _, o in ends])
+    small_sk = Skeleton(
+        [sk.names[i] for i in keep],
+        parents,
+        sk.offsets[keep],
+        [sk.channels[i] for i in keep],
+        [p for p, _ in ends],
+        [o for _, o in ends],
+    )
     small = Motion(small_sk, full.frame_time, full.rotations[:, keep], full.translations[:, keep])
     with pytest.raises(StylecompError, match="missing in B: LeftHand"):
         require_same_joints([full, small], ["A", "B"])

@@ -8,8 +8,8 @@ import pytest
 
 from stylecomp.core.contacts import BLEND_SECONDS, detect_contacts, plan_feet
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
-from stylecomp.samples import generate
 from stylecomp.io.bvh import load_motion
+from stylecomp.samples import generate
 
 
 def _blend_runs(weight: np.ndarray) -> list[int]:
@@ -62,7 +62,10 @@ def test_joints_outside_the_mask_are_exactly_the_bases(mask, keep_feet):
     for amount in (0.5, 1.0, 2.0):
         result = live.evaluate(amount)
         assert np.array_equal(result.rotations[:, outside], live.base.rotations[:, outside]), (mask, amount)
-        assert np.array_equal(result.translations[:, outside], live.base.translations[:, outside]), (mask, amount)
+        assert np.array_equal(result.translations[:, outside], live.base.translations[:, outside]), (
+            mask,
+            amount,
+        )
         # and the few-frames path (the editor's first frame) agrees
         frames = [0, 7, result.num_frames - 1]
         np.testing.assert_allclose(live.points(amount, frames=frames), live.points(amount)[frames], atol=1e-9)

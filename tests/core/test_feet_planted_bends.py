@@ -28,8 +28,10 @@ from stylecomp.retarget.solve import retarget
 from stylecomp.retarget.up import detect_up
 
 
-@pytest.mark.parametrize("base_name, style_name", [("cmu_131_01", "cmu_131_02"),
-                                                   ("bandai1_walk_normal_001", "bandai1_run_tired_001")])
+@pytest.mark.parametrize(
+    "base_name, style_name",
+    [("cmu_131_01", "cmu_131_02"), ("bandai1_walk_normal_001", "bandai1_run_tired_001")],
+)
 def test_planted_feet_follow_the_base_rigidly_with_bends_limited(mocap_dir, base_name, style_name):
     base, style = (load_motion(mocap_dir / f"{n}.bvh") for n in (base_name, style_name))
     live = LiveTransfer(decompose_pair(base, style), TransferSettings())
@@ -75,26 +77,34 @@ def test_the_swivel_moves_no_foot_and_bends_no_knee(mocap_dir):
 def test_the_pin_offset_moves_between_close_contacts_without_a_jump():
     frames = 40
     mask = np.zeros((frames, 2), bool)
-    mask[5:15, 0] = True    # two contacts of the left foot, 6 frames apart: their blends meet
+    mask[5:15, 0] = True  # two contacts of the left foot, 6 frames apart: their blends meet
     mask[21:32, 0] = True
-    contacts = Contacts(legs=(None, None), points=np.array([0, 1]), leg=np.array([0, 1]),
-                        is_toe=np.array([False, False]), mask=mask, positions=np.zeros((frames, 2, 3)),
-                        body_height=170.0)
+    contacts = Contacts(
+        legs=(None, None),
+        points=np.array([0, 1]),
+        leg=np.array([0, 1]),
+        is_toe=np.array([False, False]),
+        mask=mask,
+        positions=np.zeros((frames, 2, 3)),
+        body_height=170.0,
+    )
     plan = plan_feet(contacts, 1.0 / 30.0)
     from stylecomp.core.contacts import _offsets
 
     current = np.zeros((frames, 3))
-    current[:16, 0] = 1.0   # the result's foot 1 unit off on the first contact, 3 on the second
+    current[:16, 0] = 1.0  # the result's foot 1 unit off on the first contact, 3 on the second
     current[16:, 0] = 3.0
     offset = _offsets(current, np.zeros((frames, 3)), plan, 0)[:, 0]
     pinned = plan.weight[:, 0] > 0
-    assert pinned[15:21].all()                                   # the gap is pinned throughout
+    assert pinned[15:21].all()  # the gap is pinned throughout
     assert offset[5:16].tolist() == [1.0] * 11 and offset[20:32].tolist() == [3.0] * 12
-    assert np.abs(np.diff(offset[pinned])).max() < 0.75          # no 2-unit jump mid-gap
+    assert np.abs(np.diff(offset[pinned])).max() < 0.75  # no 2-unit jump mid-gap
     assert np.all(np.diff(offset[15:21]) >= 0)
 
 
-@pytest.mark.parametrize("copy", [cmu_names, lambda m: cmu_names(z_up(a_pose(m)))], ids=["cmu names", "z-up a-pose"])
+@pytest.mark.parametrize(
+    "copy", [cmu_names, lambda m: cmu_names(z_up(a_pose(m)))], ids=["cmu names", "z-up a-pose"]
+)
 def test_a_copy_of_the_own_skeleton_gets_the_clips_local_rotations(copy):
     base, style = walk(seed=2), walk(seed=1, hunch=25.0, stride=0.8, frames=150)
     other = copy(style)

@@ -9,8 +9,6 @@ what it read.
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import os
 import resource
 import subprocess
@@ -21,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
+from paths import PROJECT
 from synthetic_gait import gait
 from test_degenerate import scaled
 
@@ -36,7 +34,6 @@ from stylecomp.core.skeleton import Skeleton
 from stylecomp.core.trajectory import body_height
 from stylecomp.io.bvh import format_motion, load_motion, parse_bvh, read_bvh, save_motion
 from stylecomp.samples import sample_path
-
 
 
 def _cli(capsys, *args) -> tuple[int, str, str]:
@@ -64,20 +61,34 @@ def clips(tmp_path_factory) -> Path:
 def test_info_of_dev_zero_and_of_a_fifo_is_refused_at_once(tmp_path):
     fifo = tmp_path / "clip.bvh"
     os.mkfifo(fifo)
-    for path, what in (("/dev/zero", "is a character device, not a regular file"),
-                       (fifo, "is a FIFO (named pipe), not a regular file")):
+    for path, what in (
+        ("/dev/zero", "is a character device, not a regular file"),
+        (fifo, "is a FIFO (named pipe), not a regular file"),
+    ):
         start = time.monotonic()
-        result = subprocess.run([sys.executable, "-m", "stylecomp", "info", str(path)], capture_output=True,
-                                text=True, cwd=PROJECT, timeout=60)
-        assert time.monotonic() - start < 30   # no reading until memory runs out, no hang
-        assert result.returncode == 2 and result.stderr == f"stylecomp: error: {path}: {what}; only files can be read\n"
+        result = subprocess.run(
+            [sys.executable, "-m", "stylecomp", "info", str(path)],
+            capture_output=True,
+            text=True,
+            cwd=PROJECT,
+            timeout=60,
+        )
+        assert time.monotonic() - start < 30  # no reading until memory runs out, no hang
+        assert (
+            result.returncode == 2
+            and result.stderr == f"stylecomp: error: {path}: {what}; only files can be read\n"
+        )
 
 
 def test_every_command_refuses_a_fifo_as_input(clips, tmp_path, capsys):
     fifo = tmp_path / "in.bvh"
     os.mkfifo(fifo)
-    for args in (["convert", fifo, tmp_path / "o.bvh"], ["transfer", fifo, clips / "sneak.bvh", "-o", tmp_path / "o.bvh"],
-                 ["decompose", clips / "walk.bvh", fifo], ["render", fifo, "-o", tmp_path / "o.gif"]):
+    for args in (
+        ["convert", fifo, tmp_path / "o.bvh"],
+        ["transfer", fifo, clips / "sneak.bvh", "-o", tmp_path / "o.bvh"],
+        ["decompose", clips / "walk.bvh", fifo],
+        ["render", fifo, "-o", tmp_path / "o.gif"],
+    ):
         code, _, err = _cli(capsys, *args)
         _one_line_error(code, err, "is a FIFO (named pipe), not a regular file")
 
@@ -86,9 +97,14 @@ def test_every_command_refuses_a_fifo_as_input(clips, tmp_path, capsys):
 def _chain(joints: int, frames: int, phase: float) -> str:
     lines = ["HIERARCHY"]
     for j in range(joints):
-        lines += [("ROOT" if j == 0 else "JOINT") + f" j{j}", "{", "OFFSET 0 1 0" if j else "OFFSET 0 0 0",
-                  "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation" if j == 0
-                  else "CHANNELS 3 Zrotation Xrotation Yrotation"]
+        lines += [
+            ("ROOT" if j == 0 else "JOINT") + f" j{j}",
+            "{",
+            "OFFSET 0 1 0" if j else "OFFSET 0 0 0",
+            "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
+            if j == 0
+            else "CHANNELS 3 Zrotation Xrotation Yrotation",
+        ]
     lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * joints
     lines += ["MOTION", f"Frames: {frames}", "Frame Time: 0.0333333"]
     for f in range(frames):
@@ -137,9 +153,11 @@ def test_absurd_frame_rates_are_refused_at_once_naming_the_limit(clips, tmp_path
     style = tmp_path / "long.bvh"
     save_motion(style, gait(1.0, frames=330))  # 11 s at 30 fps
     walk = sample_path("walk")  # 4.4 s: 4.4 million frames at 1e6 fps
-    args = {"convert --fps 1e6": ["convert", walk, tmp_path / "o.bvh", "--fps", "1e6"],
-            "render --fps 1e6": ["render", walk, "-o", tmp_path / "o.gif", "--fps", "1e6"],
-            "tiny base frame time": ["transfer", tiny, style, "-o", tmp_path / "o.bvh"]}[case]
+    args = {
+        "convert --fps 1e6": ["convert", walk, tmp_path / "o.bvh", "--fps", "1e6"],
+        "render --fps 1e6": ["render", walk, "-o", tmp_path / "o.gif", "--fps", "1e6"],
+        "tiny base frame time": ["transfer", tiny, style, "-o", tmp_path / "o.bvh"],
+    }[case]
     start = time.monotonic()
     code, _, err = _cli(capsys, *args)
     _one_line_error(code, err, "would make", f"({MAX_JOINT_FRAMES:,} joint-frames)")
@@ -187,14 +205,30 @@ def test_a_huge_data_row_is_refused_at_once(clips, tmp_path, capsys):
     head, rows = text.split("Frame Time:")
     lines = rows.split("\n")
     bad = tmp_path / "row.bvh"
-    bad.write_text(head + "Frame Time:" + lines[0] + "\n" + lines[1] + "\n" + "1.5 " * 5_000_000 + "\n"
-                   + "\n".join(lines[3:]))
+    bad.write_text(
+        head
+        + "Frame Time:"
+        + lines[0]
+        + "\n"
+        + lines[1]
+        + "\n"
+        + "1.5 " * 5_000_000
+        + "\n"
+        + "\n".join(lines[3:])
+    )
     before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     start = time.monotonic()
     code, _, err = _cli(capsys, "info", bad)
-    _one_line_error(code, err, "row.bvh:", "frame 2 is 20,000,000 characters long; a row of 54 values may have at most 25,696")
+    _one_line_error(
+        code,
+        err,
+        "row.bvh:",
+        "frame 2 is 20,000,000 characters long; a row of 54 values may have at most 25,696",
+    )
     assert time.monotonic() - start < 5
-    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 400_000  # kB: a few copies of the text
+    assert (
+        resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 400_000
+    )  # kB: a few copies of the text
 
 
 def test_a_huge_header_line_is_refused(tmp_path, capsys):
@@ -213,8 +247,11 @@ def samples_pair():
 @pytest.mark.parametrize("factor", [1e-7, 1e-30, 1e100, 1e200])
 def test_units_outside_the_stated_range_are_refused(samples_pair, factor):
     base, style = samples_pair
-    with pytest.raises(StylecompError, match=r"clip A is .* units tall along y; stylecomp works with bodies "
-                                             r"0.001 to 1e\+06 units tall"):
+    with pytest.raises(
+        StylecompError,
+        match=r"clip A is .* units tall along y; stylecomp works with bodies "
+        r"0.001 to 1e\+06 units tall",
+    ):
         transfer(scaled(base, factor), scaled(style, factor))
 
 
@@ -227,43 +264,74 @@ def test_units_at_the_ends_of_the_range_give_the_same_result_up_to_scale(samples
     p = world_positions(other.motion, end_sites=True) / factor
     assert np.abs(p - p_ref).max() < 1e-9 * ref.report["body_height"]
     assert other.report["notes"] == ref.report["notes"]
-    assert other.report["foot_skating"]["ratio"] == pytest.approx(ref.report["foot_skating"]["ratio"], rel=1e-6)
+    assert other.report["foot_skating"]["ratio"] == pytest.approx(
+        ref.report["foot_skating"]["ratio"], rel=1e-6
+    )
 
 
 # ------------------------------------------------------------------ options at their edges
-@pytest.mark.parametrize("option, message", [
-    (["--seed", "-1"], "--seed must be a whole number from 0 to 2147483647, got -1"),
-    (["--seed", "4294967296"], "--seed must be a whole number from 0 to 2147483647, got 4294967296"),
-    (["--cutoff", "1e-10"], "--cutoff must lie between 0.01 and 1000 Hz (or be 'none'), got 1e-10"),
-    (["--components", "0,0"], "--components names component 0 more than once"),
-    (["--mask", ","], "--mask ',' names no joint"),
-    (["--amount", "-inf"], "--amount must be a finite number"),
-])
+@pytest.mark.parametrize(
+    "option, message",
+    [
+        (["--seed", "-1"], "--seed must be a whole number from 0 to 2147483647, got -1"),
+        (["--seed", "4294967296"], "--seed must be a whole number from 0 to 2147483647, got 4294967296"),
+        (["--cutoff", "1e-10"], "--cutoff must lie between 0.01 and 1000 Hz (or be 'none'), got 1e-10"),
+        (["--components", "0,0"], "--components names component 0 more than once"),
+        (["--mask", ","], "--mask ',' names no joint"),
+        (["--amount", "-inf"], "--amount must be a finite number"),
+    ],
+)
 def test_options_at_their_edges_are_one_line(clips, tmp_path, capsys, option, message):
-    code, _, err = _cli(capsys, "transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", tmp_path / "o.bvh", *option)
+    code, _, err = _cli(
+        capsys, "transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", tmp_path / "o.bvh", *option
+    )
     _one_line_error(code, err, message)
     assert not (tmp_path / "o.bvh").exists()
 
 
 def test_a_negative_exponent_amount_parses_without_equals(clips, tmp_path, capsys):
-    code, out, err = _cli(capsys, "transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", tmp_path / "o.bvh",
-                          "--amount", "-1e6")
+    code, out, err = _cli(
+        capsys,
+        "transfer",
+        clips / "walk.bvh",
+        clips / "sneak.bvh",
+        "-o",
+        tmp_path / "o.bvh",
+        "--amount",
+        "-1e6",
+    )
     assert code == 0, err
     assert "amount -1e+06" in out
-    code, out, err = _cli(capsys, "decompose", clips / "walk.bvh", clips / "sneak.bvh", "--seed", "2147483647")
+    code, out, err = _cli(
+        capsys, "decompose", clips / "walk.bvh", clips / "sneak.bvh", "--seed", "2147483647"
+    )
     assert code == 0, err
 
 
 def test_all_zero_bones_in_quaternions_are_one_line(tmp_path, capsys):
     sk = load_motion(sample_path("walk")).skeleton
-    zero = Skeleton(sk.names, sk.parents, np.zeros_like(sk.offsets), sk.channels, sk.end_parents,
-                    np.zeros_like(sk.end_offsets))
+    zero = Skeleton(
+        sk.names,
+        sk.parents,
+        np.zeros_like(sk.offsets),
+        sk.channels,
+        sk.end_parents,
+        np.zeros_like(sk.end_offsets),
+    )
     for name in ("walk", "sneak"):
         m = load_motion(sample_path(name))
         save_motion(tmp_path / f"{name}.bvh", Motion(zero, m.frame_time, m.rotations, m.translations * 0))
     for representation in ("quaternions", "points", "euler"):
-        code, _, err = _cli(capsys, "transfer", tmp_path / "walk.bvh", tmp_path / "sneak.bvh", "-o",
-                            tmp_path / "o.bvh", "--representation", representation)
+        code, _, err = _cli(
+            capsys,
+            "transfer",
+            tmp_path / "walk.bvh",
+            tmp_path / "sneak.bvh",
+            "-o",
+            tmp_path / "o.bvh",
+            "--representation",
+            representation,
+        )
         _one_line_error(code, err, "clip A has no height (every bone of zero length?)")
 
 
@@ -295,7 +363,7 @@ def test_hinged_knees_are_solved_within_their_own_axis(representation):
     assert np.abs(world_positions(written, True) - world_positions(result.motion, True)).max() < 1e-9 * height
     knee = base.skeleton.index("LeftLeg")
     q = result.motion.rotations[:, knee]
-    assert np.abs(q[:, 1:3]).max() < 1e-12   # a rotation about x only
+    assert np.abs(q[:, 1:3]).max() < 1e-12  # a rotation about x only
     assert result.report["posture"]["result_to_style"] < 0.2 * result.report["posture"]["base_to_style"]
 
 
@@ -328,21 +396,45 @@ Frame Time: 0.0333333
 def test_gimbal_lock_writes_the_read_pose_with_no_raw_warnings(tmp_path):
     src, out = tmp_path / "g.bvh", tmp_path / "o.bvh"
     src.write_text(GIMBAL)
-    result = subprocess.run([sys.executable, "-W", "default", "-m", "stylecomp", "convert", str(src), str(out)],
-                            capture_output=True, text=True, cwd=PROJECT, timeout=60)
-    assert result.returncode == 0 and result.stderr == ""   # no raw scipy warning lines
+    result = subprocess.run(
+        [sys.executable, "-W", "default", "-m", "stylecomp", "convert", str(src), str(out)],
+        capture_output=True,
+        text=True,
+        cwd=PROJECT,
+        timeout=60,
+    )
+    assert result.returncode == 0 and result.stderr == ""  # no raw scipy warning lines
     before, after = read_bvh(src), read_bvh(out)
     np.testing.assert_array_equal(after.values, before.values)
-    np.testing.assert_allclose(world_positions(after.to_motion(), True), world_positions(before.to_motion(), True),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        world_positions(after.to_motion(), True), world_positions(before.to_motion(), True), atol=1e-12
+    )
     resampled = tmp_path / "r.bvh"
-    result = subprocess.run([sys.executable, "-W", "default", "-m", "stylecomp", "convert", str(src), str(resampled),
-                             "--fps", "60"], capture_output=True, text=True, cwd=PROJECT, timeout=60)
+    result = subprocess.run(
+        [
+            sys.executable,
+            "-W",
+            "default",
+            "-m",
+            "stylecomp",
+            "convert",
+            str(src),
+            str(resampled),
+            "--fps",
+            "60",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=PROJECT,
+        timeout=60,
+    )
     assert result.returncode == 0 and result.stderr.count("stylecomp: warning:") <= 1
     assert "Gimbal" not in result.stderr and "UserWarning" not in result.stderr
     r = read_bvh(resampled).to_motion()
     # 0.0333333 s is not quite two frames of 1/60 s: the poses agree to that drift, not 90 degrees off.
-    np.testing.assert_allclose(world_positions(r[::2], True), world_positions(before.to_motion(), True), atol=1e-3)
+    np.testing.assert_allclose(
+        world_positions(r[::2], True), world_positions(before.to_motion(), True), atol=1e-3
+    )
 
 
 def test_convert_without_fps_writes_the_numbers_as_read(mocap_dir, tmp_path, capsys):
@@ -352,8 +444,11 @@ def test_convert_without_fps_writes_the_numbers_as_read(mocap_dir, tmp_path, cap
             continue
         out = tmp_path / name
         assert main(["convert", str(src), str(out)]) == 0
-        rows = lambda p: [ln.split() for ln in p.read_text().split("Frame Time:")[1].splitlines()[1:] if ln.strip()]
-        assert rows(out) == rows(src)                    # every number byte for byte
+
+        def rows(p):
+            return [ln.split() for ln in p.read_text().split("Frame Time:")[1].splitlines()[1:] if ln.strip()]
+
+        assert rows(out) == rows(src)  # every number byte for byte
         assert out.stat().st_size <= 1.01 * src.stat().st_size
     capsys.readouterr()
 
@@ -362,13 +457,19 @@ def test_convert_with_fps_keeps_the_last_instant(mocap_dir, tmp_path, capsys):
     """A take of 389 frames at 0.0333333 s spans 387.9996 frames of 1/30 s: 389 frames, not 388."""
     motion = load_motion(mocap_dir / "bandai1_walk_normal_001.bvh")
     src = tmp_path / "take.bvh"
-    long = Motion(motion.skeleton, motion.frame_time, np.concatenate([motion.rotations, motion.rotations[:194]]),
-                  np.concatenate([motion.translations, motion.translations[:194]]))
+    long = Motion(
+        motion.skeleton,
+        motion.frame_time,
+        np.concatenate([motion.rotations, motion.rotations[:194]]),
+        np.concatenate([motion.translations, motion.translations[:194]]),
+    )
     save_motion(src, long)
     assert long.num_frames == 389
     out = tmp_path / "30.bvh"
     assert main(["convert", str(src), str(out), "--fps", "30"]) == 0
     converted = read_bvh(out).to_motion()
     assert converted.num_frames == 389
-    np.testing.assert_allclose(world_positions(converted[-1], True), world_positions(long[-1], True), atol=1e-9)
+    np.testing.assert_allclose(
+        world_positions(converted[-1], True), world_positions(long[-1], True), atol=1e-9
+    )
     capsys.readouterr()

@@ -3,19 +3,17 @@ reach, bone lengths exact on positions they cannot, the reference's twist kept."
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
 import functools
-from pathlib import Path
 
 import numpy as np
 import pytest
+from paths import MOCAP_DIR
 from scipy.spatial.transform import Rotation
 from synthetic_bodies import ground_node_version, walking
 
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.ik import positions_to_rotations
-from stylecomp.core.kinematics import forward_kinematics, world_positions
+from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
 from stylecomp.core.trajectory import ancestors, body_height, find_translation_joint
 from stylecomp.io.bvh import load_motion
@@ -24,7 +22,7 @@ MOCAP = MOCAP_DIR
 CLIPS = sorted(p.name for p in MOCAP.glob("*.bvh")) if MOCAP.is_dir() else []
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def clip(name: str) -> Motion:
     if not MOCAP.is_dir():
         pytest.skip("shared mocap folder absent")
@@ -33,7 +31,9 @@ def clip(name: str) -> Motion:
 
 
 def real_clips():
-    return pytest.mark.parametrize("name", CLIPS or [pytest.param("none", marks=pytest.mark.skip("no clips"))])
+    return pytest.mark.parametrize(
+        "name", CLIPS or [pytest.param("none", marks=pytest.mark.skip("no clips"))]
+    )
 
 
 def fixed_joints(m: Motion) -> list[int]:
@@ -106,7 +106,9 @@ def test_twist_of_the_reference_is_kept(name):
         bone = m.translations[0, kids[0]]
         if np.linalg.norm(bone) < 1e-6:
             continue
-        change = (Rotation.from_quat(m.rotations[:, joint]).inv() * Rotation.from_quat(solved.rotations[:, joint])).as_quat()
+        change = (
+            Rotation.from_quat(m.rotations[:, joint]).inv() * Rotation.from_quat(solved.rotations[:, joint])
+        ).as_quat()
         assert np.rad2deg(twist_about(change, bone)).max() < 1e-6, sk.names[joint]
         checked += 1
     assert checked >= 6
@@ -174,7 +176,9 @@ def test_leaf_joints_keep_the_reference_rotation_without_end_site_targets():
     solved = positions_to_rotations(world_positions(moved), m)
     for name in ("LeftAnkle", "Head", "RightWrist"):
         j = m.skeleton.index(name)
-        np.testing.assert_allclose(np.abs(np.sum(solved.rotations[:, j] * m.rotations[:, j], -1)), 1.0, atol=1e-12)
+        np.testing.assert_allclose(
+            np.abs(np.sum(solved.rotations[:, j] * m.rotations[:, j], -1)), 1.0, atol=1e-12
+        )
 
 
 def test_one_frame_reference_serves_every_frame():

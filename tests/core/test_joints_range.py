@@ -26,9 +26,13 @@ AMOUNTS = (0.05, 0.1, 0.25, 0.5, 0.75, 1.0)
 LIMIT = 10.0
 ZXY = ("Zrotation", "Xrotation", "Yrotation")
 # name, offset from the parent (cm), per wrist: the hand's End Site becomes two fingers.
-_FINGERS = [("Index1", None, (1.0, -8.0, 1.0)), ("Index2", "Index1", (0.0, -3.0, 0.0)),
-            ("Index3", "Index2", (0.0, -2.5, 0.0)), ("Thumb1", None, (-2.0, -3.0, 2.0)),
-            ("Thumb2", "Thumb1", (0.0, -3.0, 1.0))]
+_FINGERS = [
+    ("Index1", None, (1.0, -8.0, 1.0)),
+    ("Index2", "Index1", (0.0, -3.0, 0.0)),
+    ("Index3", "Index2", (0.0, -2.5, 0.0)),
+    ("Thumb1", None, (-2.0, -3.0, 2.0)),
+    ("Thumb2", "Thumb1", (0.0, -3.0, 1.0)),
+]
 _TIPS = {"Index3": (0.0, -2.0, 0.0), "Thumb2": (0.0, -2.5, 0.0)}
 
 
@@ -68,15 +72,21 @@ def fingered_walk(style: str, frames: int = 120, seed: int = 0) -> Motion:
     if hunched:
         for name, degrees in (("Chest", 25.0), ("Neck", -10.0)):
             j = sk.index(name)
-            rotations[:, j] = (Rotation.from_euler("X", degrees, degrees=True) * Rotation.from_quat(rotations[:, j])).as_quat()
+            rotations[:, j] = (
+                Rotation.from_euler("X", degrees, degrees=True) * Rotation.from_quat(rotations[:, j])
+            ).as_quat()
         for side in ("Left", "Right"):
             j = sk.index(f"{side}Elbow")
-            rotations[:, j] = (Rotation.from_euler("X", -35.0, degrees=True) * Rotation.from_quat(rotations[:, j])).as_quat()
+            rotations[:, j] = (
+                Rotation.from_euler("X", -35.0, degrees=True) * Rotation.from_quat(rotations[:, j])
+            ).as_quat()
     for side in ("Left", "Right"):
         for name, _, _ in _FINGERS:
             j = sk.index(f"{side}{name}")
             curl = (45.0 + 10.0 * np.sin(phase + 0.5)) if hunched else 10.0 + 3.0 * np.sin(phase)
-            angles = np.stack([np.zeros(frames), curl + rng.normal(scale=1.0, size=frames), np.zeros(frames)], -1)
+            angles = np.stack(
+                [np.zeros(frames), curl + rng.normal(scale=1.0, size=frames), np.zeros(frames)], -1
+            )
             rotations[:, j] = Rotation.from_euler("ZXY", angles, degrees=True).as_quat()
     return Motion(sk, body.frame_time, rotations, translations)
 
@@ -160,8 +170,14 @@ def test_bundled_samples_with_fingers_stay_in_range(sample_dir):
             assert ex["degrees"] <= LIMIT, (direction, t, ex["joint"], ex["degrees"])
 
 
-@pytest.mark.parametrize("pair", [("cmu_131_01", "cmu_131_02"), ("bandai1_run_normal_001", "bandai1_walk_old_001"),
-                                  ("bandai1_walk_normal_001", "bandai1_run_normal_001")])
+@pytest.mark.parametrize(
+    "pair",
+    [
+        ("cmu_131_01", "cmu_131_02"),
+        ("bandai1_run_normal_001", "bandai1_walk_old_001"),
+        ("bandai1_walk_normal_001", "bandai1_run_normal_001"),
+    ],
+)
 def test_real_pairs_stay_in_range(mocap_dir, pair):
     a, b = (load_motion(mocap_dir / f"{name}.bvh") for name in pair)
     live = LiveTransfer(decompose_pair(a, b), TransferSettings())

@@ -4,13 +4,11 @@ channel values, and the channel round trip on the real clips."""
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
 import functools
-from pathlib import Path
 
 import numpy as np
 import pytest
+from paths import MOCAP_DIR
 from scipy.spatial.transform import Rotation
 
 from stylecomp.core.kinematics import (
@@ -30,7 +28,7 @@ ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 POS = ("Xposition", "Yposition", "Zposition")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def clip(name: str):
     if not MOCAP.is_dir():
         pytest.skip("shared mocap folder absent")
@@ -38,7 +36,9 @@ def clip(name: str):
 
 
 def real_clips():
-    return pytest.mark.parametrize("name", CLIPS or [pytest.param("none", marks=pytest.mark.skip("no clips"))])
+    return pytest.mark.parametrize(
+        "name", CLIPS or [pytest.param("none", marks=pytest.mark.skip("no clips"))]
+    )
 
 
 def elementary(axis: str, degrees: np.ndarray) -> np.ndarray:
@@ -61,28 +61,43 @@ def test_chain_positions_by_hand():
     # root at (1, 2, 3) turned 90 deg about Z (x -> y, y -> -x); its child 2 up, turned 90
     # deg about X (y -> z, z -> -y); the grandchild 3 along x; an End Site 1 along z.
     sk = Skeleton(
-        ["root", "mid", "tip"], [-1, 0, 1], [[0, 0, 0], [0, 2, 0], [3, 0, 0]],
-        [POS + ("Zrotation", "Xrotation", "Yrotation"), ("Zrotation", "Xrotation", "Yrotation"), ("Zrotation", "Xrotation", "Yrotation")],
-        [2], [[0, 0, 1]],
+        ["root", "mid", "tip"],
+        [-1, 0, 1],
+        [[0, 0, 0], [0, 2, 0], [3, 0, 0]],
+        [
+            POS + ("Zrotation", "Xrotation", "Yrotation"),
+            ("Zrotation", "Xrotation", "Yrotation"),
+            ("Zrotation", "Xrotation", "Yrotation"),
+        ],
+        [2],
+        [[0, 0, 1]],
     )
-    values = np.array([
-        [1, 2, 3, 90, 0, 0, 0, 90, 0, 0, 0, 0],
-        [1, 2, 3, 0, 0, 0, 0, 0, 0, 0, 0, 0],
-    ], dtype=float)
+    values = np.array(
+        [
+            [1, 2, 3, 90, 0, 0, 0, 90, 0, 0, 0, 0],
+            [1, 2, 3, 0, 0, 0, 0, 0, 0, 0, 0, 0],
+        ],
+        dtype=float,
+    )
     pos = world_positions(Motion.from_channels(sk, values, 1 / 30), end_sites=True)
-    expected = np.array([
-        # mid = root + Rz(0,2,0) = (1,2,3) + (-2,0,0); tip = mid + Rz Rx (3,0,0) = mid + (0,3,0);
-        # end = tip + Rz Rx (0,0,1) = tip + Rz (0,-1,0) = tip + (1,0,0)
-        [[1, 2, 3], [-1, 2, 3], [-1, 5, 3], [0, 5, 3]],
-        # no rotations: the rest pose at the root position
-        [[1, 2, 3], [1, 4, 3], [4, 4, 3], [4, 4, 4]],
-    ], dtype=float)
+    expected = np.array(
+        [
+            # mid = root + Rz(0,2,0) = (1,2,3) + (-2,0,0); tip = mid + Rz Rx (3,0,0) = mid + (0,3,0);
+            # end = tip + Rz Rx (0,0,1) = tip + Rz (0,-1,0) = tip + (1,0,0)
+            [[1, 2, 3], [-1, 2, 3], [-1, 5, 3], [0, 5, 3]],
+            # no rotations: the rest pose at the root position
+            [[1, 2, 3], [1, 4, 3], [4, 4, 3], [4, 4, 4]],
+        ],
+        dtype=float,
+    )
     np.testing.assert_allclose(pos, expected, atol=1e-12)
     np.testing.assert_array_equal(point_parents(sk), [-1, 0, 1, 2])
 
 
 def test_rest_positions_are_summed_offsets():
-    sk = Skeleton(["a", "b", "c", "d"], [-1, 0, 1, 0], [[1, 0, 0], [0, 2, 0], [0, 0, 3], [-1, 0, 0]], [()] * 4)
+    sk = Skeleton(
+        ["a", "b", "c", "d"], [-1, 0, 1, 0], [[1, 0, 0], [0, 2, 0], [0, 0, 3], [-1, 0, 0]], [()] * 4
+    )
     np.testing.assert_allclose(rest_positions(sk), [[1, 0, 0], [1, 2, 0], [1, 2, 3], [0, 0, 0]])
 
 
@@ -95,8 +110,12 @@ def test_rotation_orders_match_explicit_matrix_products(order, child_order):
     rng = np.random.default_rng(6 * ORDERS.index(order) + ORDERS.index(child_order))
     angles = rng.uniform(-170, 170, size=(7, 2, 3))
     chans = lambda o: tuple(f"{a}rotation" for a in o)  # noqa: E731
-    sk = Skeleton(["a", "b", "c"], [-1, 0, 1], [[0, 0, 0], [1.5, -2, 0.5], [0.3, 1, -2]],
-                  [POS + chans(order), chans(child_order), ()])
+    sk = Skeleton(
+        ["a", "b", "c"],
+        [-1, 0, 1],
+        [[0, 0, 0], [1.5, -2, 0.5], [0.3, 1, -2]],
+        [POS + chans(order), chans(child_order), ()],
+    )
     values = np.concatenate([rng.normal(size=(7, 3)), angles[:, 0], angles[:, 1]], axis=1)
     pos, rot = forward_kinematics(Motion.from_channels(sk, values, 0.01))
 
@@ -104,7 +123,9 @@ def test_rotation_orders_match_explicit_matrix_products(order, child_order):
         return elementary(o[0], ang[:, 0]) @ elementary(o[1], ang[:, 1]) @ elementary(o[2], ang[:, 2])
 
     ra, rb = local(order, angles[:, 0]), local(child_order, angles[:, 1])
-    np.testing.assert_allclose(ra, Rotation.from_euler(order, angles[:, 0], degrees=True).as_matrix(), atol=1e-12)
+    np.testing.assert_allclose(
+        ra, Rotation.from_euler(order, angles[:, 0], degrees=True).as_matrix(), atol=1e-12
+    )
     expected_b = values[:, :3] + ra @ sk.offsets[1]
     expected_c = expected_b + (ra @ rb) @ sk.offsets[2]
     np.testing.assert_allclose(pos[:, 1], expected_b, atol=1e-12)
@@ -121,9 +142,13 @@ def test_fewer_rotation_channels_use_their_own_axes():
 def test_unnormalised_quaternions_are_normalised_like_scipy():
     sk = Skeleton(["a", "b"], [-1, 0], [[0, 0, 0], [0, 1, 0]], [(), ()])
     q = Rotation.from_euler("z", [[30], [60]], degrees=True).as_quat() * 3.0
-    m = Motion(sk, 0.1, np.stack([q, np.tile([0, 0, 0, 2.0], (2, 1))], axis=1), np.tile(sk.offsets, (2, 1, 1)))
+    m = Motion(
+        sk, 0.1, np.stack([q, np.tile([0, 0, 0, 2.0], (2, 1))], axis=1), np.tile(sk.offsets, (2, 1, 1))
+    )
     pos, _ = forward_kinematics(m)
-    np.testing.assert_allclose(pos[:, 1], Rotation.from_euler("z", [[30], [60]], degrees=True).apply([0, 1, 0]), atol=1e-12)
+    np.testing.assert_allclose(
+        pos[:, 1], Rotation.from_euler("z", [[30], [60]], degrees=True).apply([0, 1, 0]), atol=1e-12
+    )
 
 
 def test_empty_motion():
@@ -181,7 +206,9 @@ def test_real_clip_end_sites_hang_from_their_joints(name):
     ends = end_site_positions(m, pos, rot)
     sk = m.skeleton
     lengths = np.linalg.norm(ends - pos[:, sk.end_parents], axis=-1)
-    np.testing.assert_allclose(lengths, np.broadcast_to(np.linalg.norm(sk.end_offsets, axis=1), lengths.shape), atol=1e-9)
+    np.testing.assert_allclose(
+        lengths, np.broadcast_to(np.linalg.norm(sk.end_offsets, axis=1), lengths.shape), atol=1e-9
+    )
 
 
 @real_clips()
@@ -215,7 +242,9 @@ def test_quaternion_helpers_agree_with_scipy():
 
     a, b = Rotation.random(50, random_state=1), Rotation.random(50, random_state=2)
     v = np.random.default_rng(3).normal(size=(50, 3))
-    np.testing.assert_allclose(np.abs(np.sum(qmul(a.as_quat(), b.as_quat()) * (a * b).as_quat(), -1)), 1, atol=1e-12)
+    np.testing.assert_allclose(
+        np.abs(np.sum(qmul(a.as_quat(), b.as_quat()) * (a * b).as_quat(), -1)), 1, atol=1e-12
+    )
     np.testing.assert_allclose(qrot(a.as_quat(), v), a.apply(v), atol=1e-12)
     np.testing.assert_allclose(qrot(qconj(a.as_quat()), a.apply(v)), v, atol=1e-12)
     # the minimal rotation between two directions maps one onto the other, about their normal

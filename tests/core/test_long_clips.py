@@ -10,15 +10,13 @@ The benchmark suite (``benchmarks/bench_long.py``) runs the 72,000-frame case.
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
 import tracemalloc
-from pathlib import Path
 
 import numpy as np
 import pytest
-
 from long_takes import long_take
+from paths import MOCAP_DIR
+
 from stylecomp.core.dtw import time_warp
 from stylecomp.core.pipeline import transfer
 from stylecomp.core.trajectory import body_height, ground_path
@@ -60,7 +58,7 @@ def test_the_takes_are_long_and_vary(takes):
     assert base.fps == pytest.approx(120.0, rel=1e-3)
     # Repeats are perturbed, so no stretch of the take is a copy of another.
     period = 994  # frames of cmu_131_01
-    assert not np.allclose(base.rotations[:period], base.rotations[period:2 * period])
+    assert not np.allclose(base.rotations[:period], base.rotations[period : 2 * period])
 
 
 def test_time_warp_memory_is_linear(takes):

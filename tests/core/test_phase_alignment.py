@@ -12,7 +12,9 @@ from stylecomp.core.phase import cyclic_share, gait_phase, phase_warp
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, align_clips, decompose_pair
 
 
-def _phase_error(warp, base_cycle: float, style_cycle: float, style_phase0: float, fps: float = 30.0) -> np.ndarray:
+def _phase_error(
+    warp, base_cycle: float, style_cycle: float, style_phase0: float, fps: float = 30.0
+) -> np.ndarray:
     """Per base frame, the style's true gait phase at the aligned frame minus the base's, in
     cycles, wrapped to [-0.5, 0.5)."""
     t = np.arange(len(warp.style_time)) / fps
@@ -22,8 +24,8 @@ def _phase_error(warp, base_cycle: float, style_cycle: float, style_phase0: floa
 
 
 def test_clips_with_different_step_counts_meet_at_the_same_point_of_the_step():
-    base = gait(0.0, frames=180)                                   # 6 cycles
-    style = gait(1.0, frames=75, cycle_s=1.2, phase0=0.3)          # under 2 cycles, slower
+    base = gait(0.0, frames=180)  # 6 cycles
+    style = gait(1.0, frames=75, cycle_s=1.2, phase0=0.3)  # under 2 cycles, slower
     warp = phase_warp(base, style)
     assert warp is not None and warp.dof.startswith("phase:")
     assert "looped" in warp.note
@@ -54,7 +56,7 @@ def test_a_clip_aligned_with_itself_is_the_identity():
 
 def test_no_clear_cycle_falls_back_to_dtw():
     walk = gait(0.0, frames=90)
-    still = walk[np.zeros(60, dtype=int)]                 # a held pose: no steps
+    still = walk[np.zeros(60, dtype=int)]  # a held pose: no steps
     assert gait_phase(still) is None and phase_warp(walk, still) is None
     settings = TransferSettings()
     assert align_clips(walk, still, settings).dof.startswith("auto:")
@@ -62,7 +64,10 @@ def test_no_clear_cycle_falls_back_to_dtw():
     sneak = gait(1.0, frames=75, phase0=0.3)
     assert align_clips(walk, sneak, settings).dof.startswith("phase:")
     assert align_clips(walk, sneak, TransferSettings(align="dtw")).dof.startswith("auto:")
-    assert align_clips(walk, sneak, TransferSettings(warp_dof="LeftUpLeg.Xrotation")).dof == "LeftUpLeg.Xrotation"
+    assert (
+        align_clips(walk, sneak, TransferSettings(warp_dof="LeftUpLeg.Xrotation")).dof
+        == "LeftUpLeg.Xrotation"
+    )
     from stylecomp.core.errors import StylecompError
 
     with pytest.raises(StylecompError, match="phase alignment needs"):
@@ -77,8 +82,10 @@ def test_phase_alignment_holds_the_style_still_less_than_dtw_and_adds_less_jerk(
     held = [np.mean(np.diff(w.style_time) < 0.2) for w in (dtw, phase)]
     assert held[1] < held[0]
     d = decompose_pair(base, style)
-    jerks = [LiveTransfer(d, TransferSettings(components=[0, 1, 2], align=a)).result().report["jerk"]["ratio"]
-             for a in ("dtw", "phase")]
+    jerks = [
+        LiveTransfer(d, TransferSettings(components=[0, 1, 2], align=a)).result().report["jerk"]["ratio"]
+        for a in ("dtw", "phase")
+    ]
     assert jerks[1] <= jerks[0] + 1e-9
 
 
@@ -88,5 +95,7 @@ def test_the_gait_cycle_share_of_sources():
     t = np.arange(150)
     cyclic = np.sin(2 * np.pi * phase.phase + 0.4)
     drift = np.linspace(-1.0, 1.0, 150)
-    share = cyclic_share(np.stack([cyclic, drift, np.cos(4 * np.pi * phase.phase) + 0.01 * (t % 7)], axis=1), phase)
+    share = cyclic_share(
+        np.stack([cyclic, drift, np.cos(4 * np.pi * phase.phase) + 0.01 * (t % 7)], axis=1), phase
+    )
     assert share[0] > 0.99 and share[1] < 0.2 and share[2] > 0.9

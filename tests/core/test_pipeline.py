@@ -12,10 +12,15 @@ import pytest
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import forward_kinematics
 from stylecomp.core.pipeline import (
-    LiveScale, LiveTransfer, TransferSettings, decompose_pair, scale_style, transfer,
+    LiveScale,
+    LiveTransfer,
+    TransferSettings,
+    decompose_pair,
+    scale_style,
+    transfer,
 )
-from stylecomp.samples import generate
 from stylecomp.core.trajectory import ground_path
+from stylecomp.samples import generate
 
 
 @pytest.fixture(scope="module")
@@ -124,8 +129,10 @@ def test_lower_mask_keeps_the_base_upper_body(decomp, clips):
 
 def test_the_filter_smooths_only_the_change(decomp, sneaky_walk):
     raw = LiveTransfer(decomp, TransferSettings(cutoff_hz=None))
+
     def roughness(delta):
         return float(np.abs(np.diff(delta, n=2, axis=0)).mean())
+
     assert roughness(sneaky_walk.delta) < roughness(raw.delta)
     np.testing.assert_array_equal(sneaky_walk.X_base, raw.X_base)
 
@@ -145,8 +152,20 @@ def test_the_report_is_json_and_complete(sneaky_walk, decomp):
     report = sneaky_walk.result().report
     text = json.dumps(report)
     assert json.loads(text) == report
-    for key in ("frames", "frame_time", "bone_length", "root_path", "foot_skating", "jerk",
-                "posture", "components", "warp", "notes", "timings_ms", "settings"):
+    for key in (
+        "frames",
+        "frame_time",
+        "bone_length",
+        "root_path",
+        "foot_skating",
+        "jerk",
+        "posture",
+        "components",
+        "warp",
+        "notes",
+        "timings_ms",
+        "settings",
+    ):
         assert key in report, key
     assert report["components"][0]["index"] in decomp.suggested_
     # A gait in both clips: aligned by phase (DTW on the auto DOF where there is none).
@@ -170,8 +189,9 @@ def test_explicit_components_and_errors(decomp):
 def test_points_are_the_results_world_points(sneaky_walk):
     from stylecomp.core.kinematics import world_positions
 
-    np.testing.assert_allclose(sneaky_walk.points(0.6),
-                               world_positions(sneaky_walk.evaluate(0.6), end_sites=True))
+    np.testing.assert_allclose(
+        sneaky_walk.points(0.6), world_positions(sneaky_walk.evaluate(0.6), end_sites=True)
+    )
 
 
 def test_transfer_in_one_call(clips):
@@ -236,8 +256,12 @@ def test_a_few_frames_are_the_full_results_frames(decomp, direction, amount):
 def test_a_few_frames_of_a_masked_or_scaled_result(decomp):
     masked = LiveTransfer(decomp, TransferSettings(mask=["upper"], keep_feet=False))
     frames = [0, 7, 40]
-    np.testing.assert_allclose(masked.points(1.5, frames=frames), masked.points(1.5)[frames], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        masked.points(1.5, frames=frames), masked.points(1.5)[frames], rtol=0, atol=1e-9
+    )
     scaled = LiveScale(decomp, "b", TransferSettings(components=[0]))
-    np.testing.assert_allclose(scaled.points(0.0, frames=frames), scaled.points(0.0)[frames], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        scaled.points(0.0, frames=frames), scaled.points(0.0)[frames], rtol=0, atol=1e-9
+    )
     with pytest.raises(StylecompError, match="frames must be integers"):
         masked.points(1.0, frames=[masked.base.num_frames])

@@ -15,8 +15,8 @@ from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.pipeline import LiveApply, TransferSettings, transfer, transfer_with_neutral
 from stylecomp.core.resample import resample
-from stylecomp.samples import sample_path
 from stylecomp.io.bvh import load_motion
+from stylecomp.samples import sample_path
 
 
 def test_transform_gives_a_fitted_clip_its_own_sources():
@@ -49,7 +49,7 @@ def test_a_normal_walk_with_an_old_walks_style_matches_the_two_clip_result(mocap
 def test_a_run_takes_the_style_change_and_keeps_its_own_steps():
     walk = gait(0.0, frames=120)
     sneak = gait(1.0, frames=100, phase0=0.3)
-    run = gait(0.15, frames=60, cycle_s=0.6, phase0=0.1)      # faster steps, another clip
+    run = gait(0.15, frames=60, cycle_s=0.6, phase0=0.1)  # faster steps, another clip
     d = StyleDecomposition(n_components=5).fit(walk, sneak)
     live = LiveApply(d, run, TransferSettings())
     result = live.result()
@@ -81,5 +81,8 @@ def test_the_command_line_neutral(tmp_path, capsys):
     assert data["files"]["neutral"] == walk and data["frames"]["kept"]
     assert load_motion(out).num_frames == load_motion(run).num_frames
     assert "covering" in capsys.readouterr().out
-    assert main(["transfer", run, old, "--neutral", walk, "-o", str(out), "--both", str(tmp_path / "b.bvh")]) == 2
+    assert (
+        main(["transfer", run, old, "--neutral", walk, "-o", str(out), "--both", str(tmp_path / "b.bvh")])
+        == 2
+    )
     assert main(["transfer", run, old, "--neutral", walk, "-o", walk]) == 2

@@ -4,15 +4,17 @@ the real clips' skeletons."""
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
-from pathlib import Path
-
 import numpy as np
 import pytest
+from paths import MOCAP_DIR
 
 from stylecomp.core.contacts import (
-    detect_contacts, find_legs, horizontal_speed, pin_feet, plan_feet, two_bone_ik,
+    detect_contacts,
+    find_legs,
+    horizontal_speed,
+    pin_feet,
+    plan_feet,
+    two_bone_ik,
 )
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import forward_kinematics
@@ -45,8 +47,8 @@ def test_lowpass_removes_fast_and_keeps_slow_content_without_lag():
     out, note = lowpass(np.stack([slow + fast, slow], axis=1), fps, 6.0)
     assert note is None
     inner = slice(30, -30)
-    assert np.max(np.abs(out[inner, 0] - slow[inner])) < 0.03   # the 12 Hz part is gone
-    assert np.max(np.abs(out[inner, 1] - slow[inner])) < 0.01   # 1 Hz passes, in phase
+    assert np.max(np.abs(out[inner, 0] - slow[inner])) < 0.03  # the 12 Hz part is gone
+    assert np.max(np.abs(out[inner, 1] - slow[inner])) < 0.01  # 1 Hz passes, in phase
 
 
 def test_lowpass_handles_short_clips_and_says_when_it_cannot():
@@ -106,14 +108,21 @@ def test_find_legs_on_the_sample_skeleton(walk):
     left, right = find_legs(walk)
     names = walk.skeleton.names
     assert [names[j] for j in (left.hip, left.knee, left.ankle, left.toe)] == [
-        "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"]
+        "LeftUpLeg",
+        "LeftLeg",
+        "LeftFoot",
+        "LeftToeBase",
+    ]
     assert names[right.ankle] == "RightFoot" and right.side == "right"
 
 
-@pytest.mark.parametrize("clip, expected", [
-    ("bandai1_walk_normal_001.bvh", ("UpperLeg_L", "LowerLeg_L", "Foot_L", "Toes_L")),
-    ("cmu_131_01.bvh", ("LeftHip", "LeftKnee", "LeftAnkle", "LeftToe")),
-])
+@pytest.mark.parametrize(
+    "clip, expected",
+    [
+        ("bandai1_walk_normal_001.bvh", ("UpperLeg_L", "LowerLeg_L", "Foot_L", "Toes_L")),
+        ("cmu_131_01.bvh", ("LeftHip", "LeftKnee", "LeftAnkle", "LeftToe")),
+    ],
+)
 def test_find_legs_on_real_skeletons(clip, expected):
     motion = _real(clip)
     left, _ = find_legs(motion)
@@ -168,8 +177,10 @@ def test_pinning_stops_the_feet_sliding_and_keeps_bones(walk):
     plan = plan_feet(contacts, walk.frame_time)
     sliding = _sliding(walk)
     pinned = pin_feet(sliding, plan)
+
     def skate(m):
         return foot_skating(forward_kinematics(m)[0][:, contacts.points], contacts.mask, walk.frame_time)
+
     assert skate(sliding) > 2.0 * skate(walk)
     assert skate(pinned) <= 1.05 * skate(walk) + 1e-6
     assert bone_length_error(pinned, walk, 0) < 1e-9
@@ -239,7 +250,7 @@ def test_hips_come_down_where_the_legs_cannot_reach(walk):
     base_skate = foot_skating(contacts.positions, contacts.mask, walk.frame_time)
     assert skate <= 1.01 * base_skate
     lowered = translations[:, 0, 1] - pinned.translations[:, 0, 1]
-    assert lowered.max() > 0.5 and lowered.min() >= -1e-9   # only ever down
+    assert lowered.max() > 0.5 and lowered.min() >= -1e-9  # only ever down
     assert lowered.max() <= lift.max() + 1e-9
     np.testing.assert_allclose(ground_xz(pinned), ground_xz(raised), atol=1e-9)
     assert bone_length_error(pinned, walk, 0) < 1e-9

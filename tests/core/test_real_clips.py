@@ -9,11 +9,8 @@ of its mean root-relative pose to the style clip's must shrink.
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
-from pathlib import Path
-
 import pytest
+from paths import MOCAP_DIR
 
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
 

@@ -15,8 +15,8 @@ from stylecomp.core.bends import bend_excess
 from stylecomp.core.motion import Motion
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
 from stylecomp.core.report import FOLD_WARNING_DEGREES, JERK_WARNING_RATIO, quality_report, report_warnings
-from stylecomp.samples import generate, sample_path
 from stylecomp.io.bvh import load_motion, save_motion
+from stylecomp.samples import generate, sample_path
 
 
 def _folded(motion: Motion, joint: str, degrees: float, frames: slice) -> Motion:
@@ -88,8 +88,12 @@ def _jittery_style(tmp_path) -> str:
     without the low-pass, the result shakes."""
     sneak = load_motion(sample_path("sneak"))
     rng = np.random.default_rng(3)
-    noise = Rotation.from_rotvec(np.radians(4.0) * rng.normal(size=sneak.rotations.shape[:2] + (3,)).reshape(-1, 3))
-    rotations = (Rotation.from_quat(sneak.rotations.reshape(-1, 4)) * noise).as_quat().reshape(sneak.rotations.shape)
+    noise = Rotation.from_rotvec(
+        np.radians(4.0) * rng.normal(size=sneak.rotations.shape[:2] + (3,)).reshape(-1, 3)
+    )
+    rotations = (
+        (Rotation.from_quat(sneak.rotations.reshape(-1, 4)) * noise).as_quat().reshape(sneak.rotations.shape)
+    )
     path = tmp_path / "jittery.bvh"
     save_motion(path, sneak.with_arrays(rotations=rotations))
     return str(path)
@@ -98,8 +102,24 @@ def _jittery_style(tmp_path) -> str:
 def test_cli_prints_warnings_on_stderr_and_writes_them_in_the_report(tmp_path, capsys):
     style = _jittery_style(tmp_path)
     out, report = tmp_path / "out.bvh", tmp_path / "r.json"
-    assert main(["transfer", str(sample_path("walk")), style, "-o", str(out), "--cutoff", "none",
-                 "--components", "0,1,2,3,4", "--report", str(report)]) == 0
+    assert (
+        main(
+            [
+                "transfer",
+                str(sample_path("walk")),
+                style,
+                "-o",
+                str(out),
+                "--cutoff",
+                "none",
+                "--components",
+                "0,1,2,3,4",
+                "--report",
+                str(report),
+            ]
+        )
+        == 0
+    )
     err = capsys.readouterr().err
     data = json.loads(report.read_text())["results"][0]
     assert any("jerk" in w for w in data["warnings"])
@@ -113,8 +133,22 @@ def test_cli_report_has_one_schema_with_or_without_both(tmp_path, capsys):
     walk, sneak = str(sample_path("walk")), str(sample_path("sneak"))
     one, two = tmp_path / "one.json", tmp_path / "two.json"
     assert main(["transfer", walk, sneak, "-o", str(tmp_path / "a.bvh"), "--report", str(one)]) == 0
-    assert main(["transfer", walk, sneak, "-o", str(tmp_path / "b.bvh"), "--both", str(tmp_path / "c.bvh"),
-                 "--report", str(two)]) == 0
+    assert (
+        main(
+            [
+                "transfer",
+                walk,
+                sneak,
+                "-o",
+                str(tmp_path / "b.bvh"),
+                "--both",
+                str(tmp_path / "c.bvh"),
+                "--report",
+                str(two),
+            ]
+        )
+        == 0
+    )
     first, second = json.loads(one.read_text()), json.loads(two.read_text())
     assert set(first) == set(second) == {"schema", "results"}
     assert first["schema"] == second["schema"]

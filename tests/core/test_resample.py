@@ -3,12 +3,9 @@ interpolated as rotations."""
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
-from pathlib import Path
-
 import numpy as np
 import pytest
+from paths import MOCAP_DIR
 from scipy.spatial.transform import Rotation
 from synthetic_bodies import walking
 
@@ -24,7 +21,12 @@ MOCAP = MOCAP_DIR
 
 
 def one_joint(quats: np.ndarray, translations: np.ndarray, frame_time: float = 0.1) -> Motion:
-    sk = Skeleton(["a"], [-1], [[0, 0, 0]], [("Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation")])
+    sk = Skeleton(
+        ["a"],
+        [-1],
+        [[0, 0, 0]],
+        [("Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation")],
+    )
     return Motion(sk, frame_time, np.asarray(quats)[:, None], np.asarray(translations, dtype=float)[:, None])
 
 
@@ -65,7 +67,9 @@ def test_rotations_are_slerped():
     q = Rotation.from_euler("z", [[0.0], [90.0]], degrees=True).as_quat()
     m = one_joint(q, np.zeros((2, 3)))
     out = interpolate_frames(m, [0.25, 0.5])
-    np.testing.assert_allclose(Rotation.from_quat(out.rotations[:, 0]).magnitude(), np.deg2rad([22.5, 45.0]), atol=1e-12)
+    np.testing.assert_allclose(
+        Rotation.from_quat(out.rotations[:, 0]).magnitude(), np.deg2rad([22.5, 45.0]), atol=1e-12
+    )
 
 
 def test_interpolation_takes_the_short_way_whatever_the_sign():
@@ -78,7 +82,9 @@ def test_interpolation_takes_the_short_way_whatever_the_sign():
 def test_translations_are_linear_and_ends_clamped():
     m = one_joint(np.tile([0, 0, 0, 1.0], (3, 1)), [[0, 0, 0], [2, 4, 0], [2, 4, 10]])
     out = interpolate_frames(m, [-1.0, 0.5, 1.25, 2.0, 7.0])
-    np.testing.assert_allclose(out.translations[:, 0], [[0, 0, 0], [1, 2, 0], [2, 4, 2.5], [2, 4, 10], [2, 4, 10]])
+    np.testing.assert_allclose(
+        out.translations[:, 0], [[0, 0, 0], [1, 2, 0], [2, 4, 2.5], [2, 4, 10], [2, 4, 10]]
+    )
     assert out.frame_time == m.frame_time
 
 

@@ -3,13 +3,11 @@ bodies whose path and heading are known by construction and on the real clips.""
 
 from __future__ import annotations
 
-from paths import MOCAP_DIR
-
 import functools
-from pathlib import Path
 
 import numpy as np
 import pytest
+from paths import MOCAP_DIR
 from scipy.spatial.transform import Rotation
 from synthetic_bodies import ground_node_version, humanoid, turned, walking
 
@@ -36,7 +34,7 @@ MOCAP = MOCAP_DIR
 CLIPS = sorted(p.name for p in MOCAP.glob("*.bvh")) if MOCAP.is_dir() else []
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def clip(name: str) -> Motion:
     if not MOCAP.is_dir():
         pytest.skip("shared mocap folder absent")
@@ -44,7 +42,9 @@ def clip(name: str) -> Motion:
 
 
 def real_clips():
-    return pytest.mark.parametrize("name", CLIPS or [pytest.param("none", marks=pytest.mark.skip("no clips"))])
+    return pytest.mark.parametrize(
+        "name", CLIPS or [pytest.param("none", marks=pytest.mark.skip("no clips"))]
+    )
 
 
 def synthetic(kind: str, **kw) -> Motion:
@@ -86,9 +86,12 @@ def test_translation_joint_override_and_unknown_name():
 
 def test_moving_root_whose_only_child_has_no_position_channels_keeps_the_translation():
     rot = ("Zrotation", "Yrotation", "Xrotation")
-    sk = Skeleton(["Root", "Pelvis", "LeftLeg", "RightLeg"], [-1, 0, 1, 1],
-                  [[0, 0, 0], [0, 0, 0], [5, -40, 0], [-5, -40, 0]],
-                  [("Xposition", "Yposition", "Zposition") + rot, rot, rot, rot])
+    sk = Skeleton(
+        ["Root", "Pelvis", "LeftLeg", "RightLeg"],
+        [-1, 0, 1, 1],
+        [[0, 0, 0], [0, 0, 0], [5, -40, 0], [-5, -40, 0]],
+        [("Xposition", "Yposition", "Zposition") + rot, rot, rot, rot],
+    )
     values = np.zeros((10, sk.num_channels))
     values[:, 1] = 90.0
     values[:, 2] = np.linspace(0, 50, 10)  # walks along +Z
@@ -216,8 +219,11 @@ def check_removed(m: Motion, in_place: Motion, root: RootMotion) -> None:
     np.testing.assert_allclose(after[:, j, 1], before[:, j, 1], atol=1e-9)
     # the body is moved rigidly: distances from the translation joint are kept
     body = [i for i in range(m.skeleton.num_joints) if i not in ancestors(m.skeleton, j)]
-    np.testing.assert_allclose(np.linalg.norm(after[:, body] - after[:, j : j + 1], axis=-1),
-                               np.linalg.norm(before[:, body] - before[:, j : j + 1], axis=-1), atol=1e-9)
+    np.testing.assert_allclose(
+        np.linalg.norm(after[:, body] - after[:, j : j + 1], axis=-1),
+        np.linalg.norm(before[:, body] - before[:, j : j + 1], axis=-1),
+        atol=1e-9,
+    )
     # it is turned by minus the smoothed heading, so it faces +Z up to the pelvis's swing
     raw_before, raw_after = heading(m, smooth_seconds=None), heading(in_place, smooth_seconds=None)
     np.testing.assert_allclose(raw_after, raw_before - root.heading, atol=1e-9)

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from known_sources import known_mixture
+from synthetic_gait import gait
 
 from stylecomp.core.decompose import StyleDecomposition
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings
 from stylecomp.core.transfer import interpolate_rows, scale_delta, style_delta
-
-from known_sources import known_mixture
-from synthetic_gait import gait
 
 
 @pytest.fixture(scope="module")
@@ -97,8 +96,9 @@ def test_style_sources_are_interpolated_between_frames(walk_sneak):
     expected = np.outer(u_style - d.sources_a_[:, 1], d.mixing_[:, 1])
     np.testing.assert_allclose(delta, expected, atol=1e-12)
     values = np.arange(12.0).reshape(4, 3)
-    np.testing.assert_allclose(interpolate_rows(values, np.array([0.0, 1.5, 3.0])),
-                               [[0, 1, 2], [4.5, 5.5, 6.5], [9, 10, 11]])
+    np.testing.assert_allclose(
+        interpolate_rows(values, np.array([0.0, 1.5, 3.0])), [[0, 1, 2], [4.5, 5.5, 6.5], [9, 10, 11]]
+    )
 
 
 def test_no_components_change_nothing(walk_sneak):

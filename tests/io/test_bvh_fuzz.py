@@ -30,8 +30,27 @@ SECONDS_PER_FILE = 2.0  # generous for a loaded CI machine; a real parse takes m
 MEMORY_FACTOR = 50
 MEMORY_CONSTANT = 2_000_000
 
-BAD_NUMBERS = ["nan", "NaN", "inf", "-inf", "Infinity", "1e999", "-1e400", "1_000", "١٢.٣",
-               "1,5", "0x1A", "--1", "1e", ".", "e5", "0.0-7.5", "1.2.3", "+", "abc"]
+BAD_NUMBERS = [
+    "nan",
+    "NaN",
+    "inf",
+    "-inf",
+    "Infinity",
+    "1e999",
+    "-1e400",
+    "1_000",
+    "١٢.٣",
+    "1,5",
+    "0x1A",
+    "--1",
+    "1e",
+    ".",
+    "e5",
+    "0.0-7.5",
+    "1.2.3",
+    "+",
+    "abc",
+]
 
 
 # ------------------------------------------------------------------ the generator
@@ -61,16 +80,19 @@ def truncations(data: bytes, rng: random.Random, count: int) -> Iterator[Variant
 def wrong_counts(data: bytes, rng: random.Random) -> Iterator[Variant]:
     frames = int(re.search(rb"Frames:\s*(\d+)", data).group(1))
     for n in (frames - 1, frames + 1, frames + 100, 0, 10**10, 10**30, "1" * 5000):
-        yield f"Frames: {str(n)[:12]}", re.sub(rb"Frames:\s*\d+", f"Frames: {n}".encode(), data, 1)
+        yield f"Frames: {str(n)[:12]}", re.sub(rb"Frames:\s*\d+", f"Frames: {n}".encode(), data, count=1)
     channels = [m for m in re.finditer(rb"CHANNELS\s+(\d+)", data)]
     for m in rng.sample(channels, min(3, len(channels))):
         n = int(m.group(1))
         for k in (n - 1, n + 1, 10**9):
             if k >= 0:
-                yield f"CHANNELS {k} at byte {m.start()}", data[:m.start(1)] + str(k).encode() + data[m.end(1):]
+                yield (
+                    f"CHANNELS {k} at byte {m.start()}",
+                    data[: m.start(1)] + str(k).encode() + data[m.end(1) :],
+                )
     # Absurd Frames over the first three rows only.
-    rows = data[_data_start(data):].split(b"\n")[:3]
-    head = re.sub(rb"Frames:\s*\d+", b"Frames: 10000000000", data[:_data_start(data)], 1)
+    rows = data[_data_start(data) :].split(b"\n")[:3]
+    head = re.sub(rb"Frames:\s*\d+", b"Frames: 10000000000", data[: _data_start(data)], count=1)
     yield "Frames: 10000000000 over three rows", head + b"\n".join(rows) + b"\n"
 
 
@@ -78,8 +100,12 @@ def bad_numbers(data: bytes, rng: random.Random, count: int) -> Iterator[Variant
     spans = _token_spans(data)
     start = _data_start(data)
     data_tokens = [s for s in spans if s[0] >= start]
-    offsets = [s for m in re.finditer(rb"OFFSET[^\n]*", data) for s in _token_spans(m.group())[1:2]
-               for s in [(m.start() + s[0], m.start() + s[1])]]
+    offsets = [
+        s
+        for m in re.finditer(rb"OFFSET[^\n]*", data)
+        for s in _token_spans(m.group())[1:2]
+        for s in [(m.start() + s[0], m.start() + s[1])]
+    ]
     for bad in BAD_NUMBERS:
         for a, b in rng.sample(data_tokens, min(count, len(data_tokens))) + offsets[:1]:
             yield f"{bad!r} at byte {a}", data[:a] + bad.encode() + data[b:]
@@ -89,7 +115,7 @@ def line_edits(data: bytes, rng: random.Random, count: int) -> Iterator[Variant]
     lines = data.split(b"\n")
     content = [i for i, line in enumerate(lines) if line.strip()]
     for i in rng.sample(content, min(count, len(content))):
-        yield f"line {i + 1} dropped", b"\n".join(lines[:i] + lines[i + 1:])
+        yield f"line {i + 1} dropped", b"\n".join(lines[:i] + lines[i + 1 :])
         yield f"line {i + 1} duplicated", b"\n".join(lines[: i + 1] + lines[i:])
 
 
@@ -128,13 +154,28 @@ def deep_nesting() -> Iterator[Variant]:
     chain = deep_chain(5000).encode()
     yield "5000-deep chain without its last brace", chain.replace(b"}\nMOTION", b"MOTION")
     yield "5000-deep chain with an extra brace", chain.replace(b"}\nMOTION", b"}\n}\nMOTION")
-    yield "20000 open braces", b"HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n" + (
-        b"JOINT b\n{\nOFFSET 0 0 0\nCHANNELS 0\n" * 20000)
+    yield (
+        "20000 open braces",
+        b"HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n"
+        + (b"JOINT b\n{\nOFFSET 0 0 0\nCHANNELS 0\n" * 20000),
+    )
 
 
 # Edits that always break a valid file. Everything else may or may not.
-CERTAIN = {"truncated", "Frames", "CHANNELS", "line", "'", "UTF-16", "latin-1", "random",
-           "empty", "NUL", "5000", "20000"}
+CERTAIN = {
+    "truncated",
+    "Frames",
+    "CHANNELS",
+    "line",
+    "'",
+    "UTF-16",
+    "latin-1",
+    "random",
+    "empty",
+    "NUL",
+    "5000",
+    "20000",
+}
 
 
 def _certain(name: str) -> bool:
@@ -175,7 +216,7 @@ def _problems(variants: Iterator[Variant]) -> list[str]:
     for name, data in variants:
         try:
             result, elapsed, peak = _outcome(data)
-        except Exception as exc:  # the point of the test: nothing but BVHError escapes
+        except Exception as exc:  # noqa: BLE001 - the point of the test: nothing but BVHError escapes
             problems.append(f"{name}: {type(exc).__name__}: {exc}")
             continue
         if isinstance(result, BVHError) and not (isinstance(result.line, int) and result.line >= 1):
@@ -198,8 +239,9 @@ def _base(name: str) -> bytes:
     return path.read_bytes()
 
 
-@pytest.mark.parametrize("name,scale", [("small", 6), ("bandai1_dash_normal_001.bvh", 5),
-                                        ("cmu_131_01.bvh", 1)])
+@pytest.mark.parametrize(
+    "name,scale", [("small", 6), ("bandai1_dash_normal_001.bvh", 5), ("cmu_131_01.bvh", 1)]
+)
 def test_damaged_variants_only_raise_located_bvh_errors(name, scale):
     problems = _problems(corpus(_base(name), seed=1234, scale=scale))
     assert not problems, "\n".join(problems[:20])
@@ -232,9 +274,12 @@ ACCEPTED: dict[str, Callable[[bytes], bytes]] = {
     "BOM": lambda d: b"\xef\xbb\xbf" + d,
     "UTF-16 with BOM": lambda d: d.decode().encode("utf-16"),
     "blank lines": lambda d: d.replace(b"\n", b"\n  \n"),
-    "lower case": lambda d: re.sub(rb"(?m)^(\s*)(HIERARCHY|ROOT|JOINT|OFFSET|CHANNELS|End Site|"
-                                   rb"MOTION|Frames|Frame Time)", lambda m: m[1] + m[2].lower(), d)
-    .replace(b"rotation", b"ROTATION"),
+    "lower case": lambda d: re.sub(
+        rb"(?m)^(\s*)(HIERARCHY|ROOT|JOINT|OFFSET|CHANNELS|End Site|"
+        rb"MOTION|Frames|Frame Time)",
+        lambda m: m[1] + m[2].lower(),
+        d,
+    ).replace(b"rotation", b"ROTATION"),
     "trailing spaces": lambda d: d.replace(b"\n", b" \t \n"),
 }
 
@@ -255,9 +300,9 @@ def test_respelt_file_reads_equal(name, spelling):
 def test_large_valid_file_memory_is_proportional(tmp_path):
     # 100x the Bandai clip's frames: the parse's peak stays a small multiple of the text.
     data = _base("bandai1_dash_normal_001.bvh")
-    head, rows = data[:_data_start(data)], data[_data_start(data):]
+    head, rows = data[: _data_start(data)], data[_data_start(data) :]
     frames = len(rows.strip().split(b"\n"))
-    big = re.sub(rb"Frames:\s*\d+", f"Frames: {frames * 100}".encode(), head, 1) + rows * 100
+    big = re.sub(rb"Frames:\s*\d+", f"Frames: {frames * 100}".encode(), head, count=1) + rows * 100
     result, _, peak = _outcome(big)
     assert isinstance(result, BVHFile) and result.num_frames == frames * 100
     assert peak < 10 * len(big)

@@ -12,15 +12,28 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from stylecomp.core.skeleton import ALL_CHANNELS, Skeleton
-from stylecomp.io.bvh import _NUMBER, BVHFile, _fixed, _Reader, _rows_fast, _rows_slow, \
-    BVHError, format_bvh, parse_bvh
+from stylecomp.io.bvh import (
+    _NUMBER,
+    BVHError,
+    BVHFile,
+    _fixed,
+    _Reader,
+    _rows_fast,
+    _rows_slow,
+    format_bvh,
+    parse_bvh,
+)
 
-SETTINGS = settings(derandomize=True, max_examples=60, deadline=None,
-                    suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(
+    derandomize=True, max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+)
 
 finite = st.floats(allow_nan=False, allow_infinity=False)
-names = st.text(st.characters(blacklist_categories=("Cs", "Cc", "Zl", "Zp")), min_size=1,
-                max_size=10).map(str.strip).filter(bool)
+names = (
+    st.text(st.characters(blacklist_categories=("Cs", "Cc", "Zl", "Zp")), min_size=1, max_size=10)
+    .map(str.strip)
+    .filter(bool)
+)
 
 
 @st.composite
@@ -35,12 +48,16 @@ def skeletons(draw) -> Skeleton:
         parents.append(parent)
         path = (path[: path.index(parent) + 1] if parent >= 0 else []) + [j]
     joint_names = draw(st.lists(names, min_size=count, max_size=count, unique=True))
-    channels = [tuple(draw(st.permutations(ALL_CHANNELS))[: draw(st.integers(0, 6))])
-                for _ in range(count)]
+    channels = [tuple(draw(st.permutations(ALL_CHANNELS))[: draw(st.integers(0, 6))]) for _ in range(count)]
     end_parents = sorted(draw(st.lists(st.integers(0, count - 1), max_size=4)))
-    return Skeleton(joint_names, parents, draw(arrays(np.float64, (count, 3), elements=finite)),
-                    channels, end_parents,
-                    draw(arrays(np.float64, (len(end_parents), 3), elements=finite)))
+    return Skeleton(
+        joint_names,
+        parents,
+        draw(arrays(np.float64, (count, 3), elements=finite)),
+        channels,
+        end_parents,
+        draw(arrays(np.float64, (len(end_parents), 3), elements=finite)),
+    )
 
 
 @st.composite
@@ -56,8 +73,11 @@ def assert_identical(a: BVHFile, b: BVHFile) -> None:
     assert a.skeleton.names == b.skeleton.names
     np.testing.assert_array_equal(a.skeleton.parents, b.skeleton.parents)
     assert a.skeleton.channels == b.skeleton.channels
-    for x, y in [(a.skeleton.offsets, b.skeleton.offsets),
-                 (a.skeleton.end_offsets, b.skeleton.end_offsets), (a.values, b.values)]:
+    for x, y in [
+        (a.skeleton.offsets, b.skeleton.offsets),
+        (a.skeleton.end_offsets, b.skeleton.end_offsets),
+        (a.values, b.values),
+    ]:
         np.testing.assert_array_equal(x, y)
         np.testing.assert_array_equal(np.signbit(x), np.signbit(y))  # -0.0 stays -0.0
     np.testing.assert_array_equal(a.skeleton.end_parents, b.skeleton.end_parents)
@@ -94,6 +114,7 @@ def spellings(draw, value: float) -> str:
 @st.composite
 def texts(draw, clip: BVHFile) -> str:
     """``clip`` written with random whitespace, line ends, keyword case and number spellings."""
+
     def gap() -> str:
         return draw(st.sampled_from([" ", "\t", "  ", " \t "]))
 
@@ -105,7 +126,7 @@ def texts(draw, clip: BVHFile) -> str:
         words = line.split()
         head = words[0] if words else ""
         if head in ("ROOT", "JOINT"):  # the name is the rest of the line, spaces and all
-            rest = line.strip()[len(head):].strip()
+            rest = line.strip()[len(head) :].strip()
             new = case(head) + gap() + rest
         elif head == "End":
             new = case("End") + gap() + case("Site") + draw(st.sampled_from(["", " tip"]))
@@ -142,17 +163,21 @@ def test_any_spelling_reads_the_same_clip(data):
 
 DATA_ALPHABET = "0123456789eE+-.  \t"
 # Mostly well-formed numbers (so the fast path often succeeds), some near misses.
-data_tokens = st.one_of(st.from_regex(_NUMBER, fullmatch=True),
-                        st.text(DATA_ALPHABET.strip(), min_size=1, max_size=6))
+data_tokens = st.one_of(
+    st.from_regex(_NUMBER, fullmatch=True), st.text(DATA_ALPHABET.strip(), min_size=1, max_size=6)
+)
 data_lines = st.lists(data_tokens, max_size=4).flatmap(
-    lambda toks: st.lists(st.sampled_from([" ", "\t", "  "]), min_size=len(toks) + 1,
-                          max_size=len(toks) + 1).map(
-        lambda gaps: "".join(g + t for g, t in zip(gaps, toks + [""]))))
+    lambda toks: st.lists(
+        st.sampled_from([" ", "\t", "  "]), min_size=len(toks) + 1, max_size=len(toks) + 1
+    ).map(lambda gaps: "".join(g + t for g, t in zip(gaps, toks + [""])))
+)
 
 
 @SETTINGS
-@given(st.lists(st.one_of(data_lines, st.text(DATA_ALPHABET, max_size=24)), min_size=1,
-                max_size=6), st.integers(1, 4))
+@given(
+    st.lists(st.one_of(data_lines, st.text(DATA_ALPHABET, max_size=24)), min_size=1, max_size=6),
+    st.integers(1, 4),
+)
 def test_fast_and_slow_row_parsers_agree(lines, columns):
     # The fast path (np.loadtxt) may only accept what the reference token scan accepts, and
     # must then give the same numbers.

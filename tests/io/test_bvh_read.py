@@ -37,8 +37,10 @@ def test_every_clip_reads_with_its_declared_shape(bvh_path):
 
 def test_first_frame_values_are_the_files_numbers(bvh_path):
     text = bvh_path.read_text(encoding="utf-8-sig")
-    first = text.splitlines()[[i for i, line in enumerate(text.splitlines())
-                               if line.strip().lower().startswith("frame time")][0] + 1]
+    first = text.splitlines()[
+        [i for i, line in enumerate(text.splitlines()) if line.strip().lower().startswith("frame time")][0]
+        + 1
+    ]
     np.testing.assert_array_equal(read_bvh(bvh_path).values[0], [float(v) for v in first.split()])
 
 
@@ -46,8 +48,10 @@ def test_bandai_layout_is_kept(mocap_dir):
     clip = read_bvh(mocap_dir / "bandai1_dash_normal_001.bvh")
     sk = clip.skeleton
     assert sk.names[:2] == ["joint_Root", "Hips"] and sk.parents[1] == 0
-    assert all(c == ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
-               for c in sk.channels)
+    assert all(
+        c == ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+        for c in sk.channels
+    )
     assert clip.frame_time == 0.0333333
     head_end = list(sk.end_parents).index(sk.index("Head"))
     np.testing.assert_array_equal(sk.end_offsets[head_end], [10, 0, 0])
@@ -58,8 +62,7 @@ def test_cmu_layout_is_kept(mocap_dir):
     clip = read_bvh(mocap_dir / "cmu_131_01.bvh")
     sk = clip.skeleton
     assert clip.frame_time == 0.0083333  # written '.0083333'; 1/120 would be 0.008333...
-    assert sk.channels[0] == ("Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation",
-                              "Xrotation")
+    assert sk.channels[0] == ("Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation")
     orders = {sk.rotation_order(j) for j in range(1, sk.num_joints)}
     assert orders == {"ZYX", "ZXY"}  # two rotation orders in one file
     assert np.all(sk.offsets[sk.index("LHipJoint")] == 0)  # a zero-length bone
@@ -68,16 +71,14 @@ def test_cmu_layout_is_kept(mocap_dir):
 
 def test_small_clip_positions_by_hand():
     motion = parse_bvh(SMALL).to_motion()
-    np.testing.assert_allclose(world_positions(motion, end_sites=True), SMALL_POSITIONS,
-                               atol=1e-12)
+    np.testing.assert_allclose(world_positions(motion, end_sites=True), SMALL_POSITIONS, atol=1e-12)
 
 
 def test_load_motion_reads_a_file(tmp_path):
     path = tmp_path / "small.bvh"
     path.write_text(SMALL)
     motion = load_motion(path)
-    np.testing.assert_allclose(world_positions(motion, end_sites=True), SMALL_POSITIONS,
-                               atol=1e-12)
+    np.testing.assert_allclose(world_positions(motion, end_sites=True), SMALL_POSITIONS, atol=1e-12)
 
 
 # ----------------------------------------------------------------- accepted dialects
@@ -102,26 +103,36 @@ DIALECTS = {
     "crlf": lambda t: t.replace("\n", "\r\n"),
     "cr": lambda t: t.replace("\n", "\r"),
     "mixed line ends": lambda t: "".join(
-        line + ("\r\n", "\n", "\r")[i % 3] for i, line in enumerate(t.splitlines())),
+        line + ("\r\n", "\n", "\r")[i % 3] for i, line in enumerate(t.splitlines())
+    ),
     "no newline at end": lambda t: t.rstrip("\n"),
     "utf-8 bom": lambda t: "\ufeff" + t,
     "blank lines everywhere": _blank_lines_everywhere,
     "blank line between MOTION and Frames": lambda t: t.replace("MOTION\n", "MOTION\n\n \t\n"),
     "tabs as separators": lambda t: re.sub(r"(?<=\S) (?=\S)", "\t", t),
-    "runs of spaces and trailing whitespace": lambda t: re.sub(r"(?<=\S) (?=\S)", "   ", t)
-    .replace("\n", "  \t\n"),
+    "runs of spaces and trailing whitespace": lambda t: re.sub(r"(?<=\S) (?=\S)", "   ", t).replace(
+        "\n", "  \t\n"
+    ),
     "no indentation": lambda t: re.sub(r"^\s+", "", t, flags=re.M),
-    "lower-case keywords": lambda t: re.sub(r"^(\s*)(\w+)", lambda m: m[1] + m[2].lower(), t,
-                                            flags=re.M).replace("Frame Time", "frame time"),
-    "upper-case keywords and channels": lambda t: t.replace("End Site", "END SITE")
-    .replace("rotation", "ROTATION").replace("position", "POSITION").replace("JOINT", "JOINT"),
+    "lower-case keywords": lambda t: re.sub(
+        r"^(\s*)(\w+)", lambda m: m[1] + m[2].lower(), t, flags=re.M
+    ).replace("Frame Time", "frame time"),
+    "upper-case keywords and channels": lambda t: (
+        t.replace("End Site", "END SITE")
+        .replace("rotation", "ROTATION")
+        .replace("position", "POSITION")
+        .replace("JOINT", "JOINT")
+    ),
     "End site": lambda t: t.replace("End Site", "End site"),
     "End Site with a name": lambda t: t.replace("End Site", "End Site Head_end"),
     "Frames tab": lambda t: t.replace("Frames: 3", "Frames:\t3").replace("Time: ", "Time:\t"),
     "Frames padded": lambda t: t.replace("Frames: 3", "Frames:    3    "),
     "Frames no space": lambda t: t.replace("Frames: 3", "Frames:3"),
-    "numbers spelt differently": lambda t: t.replace("OFFSET 0 10 0", "OFFSET +0 1.0E+1 -0.0")
-    .replace("OFFSET 3 0 0", "OFFSET 3.000 .0 0e0").replace("1 2 3 90", "1.0 2e0 +3 9.0e1"),
+    "numbers spelt differently": lambda t: (
+        t.replace("OFFSET 0 10 0", "OFFSET +0 1.0E+1 -0.0")
+        .replace("OFFSET 3 0 0", "OFFSET 3.000 .0 0e0")
+        .replace("1 2 3 90", "1.0 2e0 +3 9.0e1")
+    ),
     "blank lines between frames": lambda t: t.replace("0 0 0 0\n1 2", "0 0 0 0\n\n  \n1 2"),
 }
 
@@ -201,8 +212,13 @@ Frame Time: 0.01
 
 
 def test_several_roots_are_separate_trees():
-    second = SMALL[SMALL.index("ROOT"):SMALL.index("MOTION")].replace("Hips", "Prop").replace(
-        "Spine", "PropA").replace("Head", "PropB").replace("LeftLeg", "PropC")
+    second = (
+        SMALL[SMALL.index("ROOT") : SMALL.index("MOTION")]
+        .replace("Hips", "Prop")
+        .replace("Spine", "PropA")
+        .replace("Head", "PropB")
+        .replace("LeftLeg", "PropC")
+    )
     text = SMALL.replace("MOTION", second + "MOTION")
     rows = [line + " " + line for line in SMALL.strip().splitlines()[-3:]]
     text = text[: text.index("Frame Time")] + "Frame Time: 0.0333333\n" + "\n".join(rows) + "\n"
@@ -213,8 +229,10 @@ def test_several_roots_are_separate_trees():
 
 
 def test_rotation_before_position_on_the_root():
-    text = SMALL.replace("Xposition Yposition Zposition Zrotation Xrotation Yrotation",
-                         "Zrotation Xrotation Yrotation Xposition Yposition Zposition")
+    text = SMALL.replace(
+        "Xposition Yposition Zposition Zrotation Xrotation Yrotation",
+        "Zrotation Xrotation Yrotation Xposition Yposition Zposition",
+    )
     rows = SMALL_VALUES.copy()
     rows[:, :6] = np.roll(rows[:, :6], 3, axis=1)
     lines = text.splitlines()[:-3] + [" ".join(map(str, r)) for r in rows]

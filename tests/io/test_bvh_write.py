@@ -16,8 +16,7 @@ from stylecomp.core.motion import Motion
 from stylecomp.core.skeleton import Skeleton
 from stylecomp.io.bvh import BVHError, BVHFile, format_bvh, parse_bvh, read_bvh, save_motion, write_bvh
 
-KEYWORDS = {"HIERARCHY", "ROOT", "JOINT", "End", "OFFSET", "CHANNELS", "{", "}", "MOTION",
-            "Frames:", "Frame"}
+KEYWORDS = {"HIERARCHY", "ROOT", "JOINT", "End", "OFFSET", "CHANNELS", "{", "}", "MOTION", "Frames:", "Frame"}
 FIXED_POINT = re.compile(r"-?[0-9]+\.[0-9]+")
 
 
@@ -55,20 +54,34 @@ def test_every_clip_written_in_the_standard_layout(bvh_path):
             assert line.strip().split()[0] in {"OFFSET", "CHANNELS", "End"}
     assert re.fullmatch(r"Frames: \d+", lines[motion + 1])
     assert re.fullmatch(r"Frame Time: \d+\.\d+", lines[motion + 2])
-    numbers = " ".join(lines[motion + 3:]).split()
+    numbers = " ".join(lines[motion + 3 :]).split()
     assert all(FIXED_POINT.fullmatch(n) for n in numbers)  # no exponents, no nan
 
 
 def test_small_clip_written_text_is_standard():
     text = format_bvh(parse_bvh(SMALL))
-    assert text.startswith("HIERARCHY\nROOT Hips\n{\n\tOFFSET 0.0 0.0 0.0\n\tCHANNELS 6 Xposition "
-                           "Yposition Zposition Zrotation Xrotation Yrotation\n\tJOINT Spine\n")
+    assert text.startswith(
+        "HIERARCHY\nROOT Hips\n{\n\tOFFSET 0.0 0.0 0.0\n\tCHANNELS 6 Xposition "
+        "Yposition Zposition Zrotation Xrotation Yrotation\n\tJOINT Spine\n"
+    )
     assert "\t\t\tEnd Site\n\t\t\t{\n\t\t\t\tOFFSET 0.0 2.0 0.0\n\t\t\t}\n" in text
     assert "MOTION\nFrames: 3\nFrame Time: 0.0333333\n0.0 0.0" in text
 
 
-@pytest.mark.parametrize("value", [1.87007e-05, 5e-324, 1e-300, 1.5e16, 1.7976931348623157e308,
-                                   -0.0, 0.1 + 0.2, 123456789.123456789, -7.5e-7])
+@pytest.mark.parametrize(
+    "value",
+    [
+        1.87007e-05,
+        5e-324,
+        1e-300,
+        1.5e16,
+        1.7976931348623157e308,
+        -0.0,
+        0.1 + 0.2,
+        123456789.123456789,
+        -7.5e-7,
+    ],
+)
 def test_extreme_values_written_fixed_point_and_exact(value):
     clip = parse_bvh(SMALL)
     clip.values[1, 4] = value
@@ -104,10 +117,14 @@ def test_save_motion_with_reference_writes_back_the_files_angles(mocap_dir, tmp_
 def test_breadth_first_skeleton_written_in_hierarchy_order():
     # Joint order (0 root, 1 a, 2 b, 3 a's child) is valid (parents[i] < i) but not depth
     # first; BVH columns must follow the hierarchy, so the writer reorders them.
-    sk = Skeleton(["root", "a", "b", "a1"], [-1, 0, 0, 1],
-                  [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
-                  [("Zrotation",), ("Zrotation",), ("Xrotation",), ("Yrotation",)],
-                  [3], [[0, 0, 2]])
+    sk = Skeleton(
+        ["root", "a", "b", "a1"],
+        [-1, 0, 0, 1],
+        [[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]],
+        [("Zrotation",), ("Zrotation",), ("Xrotation",), ("Yrotation",)],
+        [3],
+        [[0, 0, 2]],
+    )
     values = np.array([[10.0, 20.0, 30.0, 40.0], [11.0, 21.0, 31.0, 41.0]])
     clip = BVHFile(sk, 0.1, values)
     again = parse_bvh(format_bvh(clip))
@@ -119,9 +136,11 @@ def test_breadth_first_skeleton_written_in_hierarchy_order():
 
 
 def test_end_sites_on_inner_joints_round_trip():
-    text = SMALL.replace("\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tJOINT Head",
-                         "\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tEnd Site\n\t\t{\n"
-                         "\t\t\tOFFSET 1 2 3\n\t\t}\n\t\tJOINT Head")
+    text = SMALL.replace(
+        "\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tJOINT Head",
+        "\t\tCHANNELS 3 Zrotation Xrotation Yrotation\n\t\tEnd Site\n\t\t{\n"
+        "\t\t\tOFFSET 1 2 3\n\t\t}\n\t\tJOINT Head",
+    )
     clip = parse_bvh(text)
     assert len(clip.skeleton.end_parents) == 3
     again = parse_bvh(format_bvh(clip))
@@ -214,12 +233,10 @@ def test_motion_of_a_read_clip_round_trips_in_layout(mocap_dir, tmp_path):
     write_bvh(tmp_path / "m.bvh", motion)
     again = read_bvh(tmp_path / "m.bvh")
     assert_same_layout(clip, again)
-    np.testing.assert_allclose(world_positions(again.to_motion()), world_positions(motion),
-                               atol=1e-6)
+    np.testing.assert_allclose(world_positions(again.to_motion()), world_positions(motion), atol=1e-6)
 
 
 def test_write_motion_equals_writing_its_channels():
     motion = parse_bvh(SMALL).to_motion()
-    assert format_bvh(motion) == format_bvh(BVHFile(motion.skeleton, motion.frame_time,
-                                                    motion.to_channels()))
+    assert format_bvh(motion) == format_bvh(BVHFile(motion.skeleton, motion.frame_time, motion.to_channels()))
     assert isinstance(motion, Motion)

@@ -19,7 +19,6 @@ import time
 from pathlib import Path
 
 import pytest
-
 from bvh_fixtures import SMALL
 from synthetic_gait import gait
 
@@ -71,12 +70,24 @@ def test_an_export_is_one_rename_of_a_hidden_file_beside_the_target(clips, tmp_p
         real_replace(src, dst)
 
     monkeypatch.setattr(files_module.os, "replace", recording_replace)
-    assert main(["transfer", str(clips / "walk.bvh"), str(clips / "sneak.bvh"), "-o", str(out),
-                 "--report", str(tmp_path / "r.json")]) == 0
+    assert (
+        main(
+            [
+                "transfer",
+                str(clips / "walk.bvh"),
+                str(clips / "sneak.bvh"),
+                "-o",
+                str(out),
+                "--report",
+                str(tmp_path / "r.json"),
+            ]
+        )
+        == 0
+    )
     assert [dst.name for _, dst, _ in renames] == ["out.bvh", "r.json"]
     for src, dst, _ in renames:
         assert src.parent == dst.parent and src.name.startswith(f".{dst.name}.")
-    assert renames[0][2] == "old export"   # the old file was whole until the rename
+    assert renames[0][2] == "old export"  # the old file was whole until the rename
     assert read_bvh(out).num_frames == 45
     assert visible(tmp_path) == ["out.bvh", "r.json"]
     assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".")] == []
@@ -86,7 +97,9 @@ def test_convert_writes_atomically_too(clips, tmp_path, monkeypatch, capsys):
     out = tmp_path / "c.bvh"
     renames = []
     real_replace = os.replace
-    monkeypatch.setattr(files_module.os, "replace", lambda s, d: (renames.append(Path(s)), real_replace(s, d)))
+    monkeypatch.setattr(
+        files_module.os, "replace", lambda s, d: (renames.append(Path(s)), real_replace(s, d))
+    )
     assert main(["convert", str(clips / "walk.bvh"), str(out)]) == 0
     assert len(renames) == 1 and renames[0].name.startswith(".c.bvh.")
 
@@ -101,8 +114,13 @@ def sources(clips, tmp_path) -> dict[str, Path]:
         (src / name).write_bytes((clips / name).read_bytes())
     (src / "link.bvh").symlink_to(src / "walk.bvh")
     os.link(src / "walk.bvh", src / "hard.bvh")
-    return {"walk": src / "walk.bvh", "sneak": src / "sneak.bvh", "link": src / "link.bvh",
-            "hard": src / "hard.bvh", "dir": src}
+    return {
+        "walk": src / "walk.bvh",
+        "sneak": src / "sneak.bvh",
+        "link": src / "link.bvh",
+        "hard": src / "hard.bvh",
+        "dir": src,
+    }
 
 
 @pytest.mark.parametrize("option", ["-o", "--both", "--report"])
@@ -153,8 +171,10 @@ def existing(tmp_path) -> tuple[Path, str]:
 def _run_both(clips, out, capsys):
     """``transfer`` and ``convert`` onto ``out``, each as (exit status, stderr)."""
     results = []
-    for args in (["transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", out],
-                 ["convert", clips / "walk.bvh", out]):
+    for args in (
+        ["transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", out],
+        ["convert", clips / "walk.bvh", out],
+    ):
         code, _, err = _cli(capsys, *args)
         results.append((code, err))
     return results
@@ -163,7 +183,7 @@ def _run_both(clips, out, capsys):
 def _assert_intact(existing) -> None:
     out, before = existing
     assert digest(out) == before
-    assert os.listdir(out.parent) == [out.name]   # no temporary file left behind
+    assert os.listdir(out.parent) == [out.name]  # no temporary file left behind
 
 
 def test_disk_full_while_writing_leaves_the_old_file(clips, existing, capsys, monkeypatch):
@@ -191,8 +211,12 @@ def test_disk_full_while_writing_leaves_the_old_file(clips, existing, capsys, mo
 
     monkeypatch.setattr(files_module.os, "fdopen", lambda *a, **k: FillsUp(real_fdopen(*a, **k)))
     for code, err in _run_both(clips, existing[0], capsys):
-        _one_line_error(code, err, f"{existing[0]}: cannot write (No space left on device)",
-                        "the existing file is unchanged")
+        _one_line_error(
+            code,
+            err,
+            f"{existing[0]}: cannot write (No space left on device)",
+            "the existing file is unchanged",
+        )
         _assert_intact(existing)
 
 
@@ -212,13 +236,15 @@ def test_a_folder_that_refuses_new_files_leaves_the_old_file(clips, existing, ca
 
     monkeypatch.setattr(files_module.tempfile, "mkstemp", refused)
     for code, err in _run_both(clips, existing[0], capsys):
-        _one_line_error(code, err, f"{existing[0]}: cannot write (Permission denied)",
-                        "the existing file is unchanged")
+        _one_line_error(
+            code, err, f"{existing[0]}: cannot write (Permission denied)", "the existing file is unchanged"
+        )
         _assert_intact(existing)
 
 
-@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0,
-                    reason="permissions do not bind the superuser")
+@pytest.mark.skipif(
+    not hasattr(os, "geteuid") or os.geteuid() == 0, reason="permissions do not bind the superuser"
+)
 def test_a_read_only_folder_leaves_the_old_file(clips, existing, capsys):
     folder = existing[0].parent
     folder.chmod(0o555)
@@ -233,11 +259,24 @@ def test_a_read_only_folder_leaves_the_old_file(clips, existing, capsys):
 def test_a_missing_folder_is_one_line_and_writes_nothing(clips, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     for code, err in _run_both(clips, Path("nowhere/x.bvh"), capsys):
-        _one_line_error(code, err, "nowhere/x.bvh: cannot write", "the folder nowhere does not exist",
-                        "nothing was written")
+        _one_line_error(
+            code,
+            err,
+            "nowhere/x.bvh: cannot write",
+            "the folder nowhere does not exist",
+            "nothing was written",
+        )
     # Checked before any work: the first output is not written when the report cannot be.
-    code, _, err = _cli(capsys, "transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", "o.bvh",
-                        "--report", "nowhere/r.json")
+    code, _, err = _cli(
+        capsys,
+        "transfer",
+        clips / "walk.bvh",
+        clips / "sneak.bvh",
+        "-o",
+        "o.bvh",
+        "--report",
+        "nowhere/r.json",
+    )
     _one_line_error(code, err, "nowhere/r.json", "does not exist")
     assert os.listdir(tmp_path) == []
 
@@ -251,6 +290,7 @@ def test_a_folder_as_the_output_is_one_line(clips, capsys, tmp_path):
 def test_the_report_is_written_atomically_and_failures_keep_the_old_one(tmp_path, monkeypatch):
     report = tmp_path / "r.json"
     report.write_text('{"old": true}\n')
+
     def failing(fd):
         raise OSError(errno.EIO, "I/O error")
 
@@ -299,7 +339,11 @@ def _write_started(target: Path, old_stat: os.stat_result, before: set[str]) -> 
     beside the target, or the target itself touched."""
     try:
         now = target.stat()
-        if (now.st_ino, now.st_size, now.st_mtime_ns) != (old_stat.st_ino, old_stat.st_size, old_stat.st_mtime_ns):
+        if (now.st_ino, now.st_size, now.st_mtime_ns) != (
+            old_stat.st_ino,
+            old_stat.st_size,
+            old_stat.st_mtime_ns,
+        ):
             return True
     except FileNotFoundError:
         return True
@@ -313,7 +357,7 @@ def _assert_old_or_complete(target: Path, old: bytes) -> str:
     data = target.read_bytes()
     if data == old:
         return "old"
-    clip = read_bvh(target)   # parses: not cut off anywhere
+    clip = read_bvh(target)  # parses: not cut off anywhere
     assert clip.num_frames == _FRAMES and clip.values.shape == (_FRAMES, 9)
     return "new"
 
@@ -332,7 +376,9 @@ def test_an_export_killed_at_any_moment_leaves_the_old_file_or_the_new_one(tmp_p
     old_stat, before = target.stat(), set(os.listdir(tmp_path))
     child = _start(target)
     deadline = time.monotonic() + 30
-    while child.poll() is None and not _write_started(target, old_stat, before) and time.monotonic() < deadline:
+    while (
+        child.poll() is None and not _write_started(target, old_stat, before) and time.monotonic() < deadline
+    ):
         time.sleep(0.0005)
     _kill(child)
     _assert_old_or_complete(target, old)
@@ -356,28 +402,40 @@ def test_a_fresh_temporary_file_of_another_writer_is_left_alone(tmp_path):
     import fcntl
 
     target = tmp_path / "x.bvh"
-    busy = tmp_path / ".x.bvh.abcd1234.stylecomp-partial"   # another process writing x.bvh right now
+    busy = tmp_path / ".x.bvh.abcd1234.stylecomp-partial"  # another process writing x.bvh right now
     busy.write_text("half")
-    os.utime(busy, (time.time() - 2 * STALE_SECONDS,) * 2)   # a long render: old, but locked
+    os.utime(busy, (time.time() - 2 * STALE_SECONDS,) * 2)  # a long render: old, but locked
     fresh = tmp_path / ".z.bvh.abcd1234.stylecomp-partial"  # just created, not locked yet
     fresh.write_text("z")
-    unrelated = tmp_path / ".y.bvh.abcd1234.tmp"            # not one of ours
+    unrelated = tmp_path / ".y.bvh.abcd1234.tmp"  # not one of ours
     unrelated.write_text("y")
     os.utime(unrelated, (time.time() - 2 * STALE_SECONDS,) * 2)
     with open(busy, "rb") as holder:
         fcntl.flock(holder.fileno(), fcntl.LOCK_EX)
         write_bvh(target, parse_bvh(SMALL))
         assert busy.exists() and fresh.exists() and unrelated.exists()
-    write_bvh(target, parse_bvh(SMALL))   # its writer has gone: the next write cleans it up
+    write_bvh(target, parse_bvh(SMALL))  # its writer has gone: the next write cleans it up
     assert not busy.exists() and fresh.exists() and unrelated.exists()
 
 
 # ---------------------------------------------------------------- closed stdout
 def test_a_reader_that_goes_away_ends_the_command_quietly(clips):
     """``stylecomp decompose a b | head -1``: no traceback and no error line for a closed pipe."""
-    child = subprocess.Popen([sys.executable, "-m", "stylecomp", "decompose", str(clips / "walk.bvh"),
-                              str(clips / "sneak.bvh"), "-k", "40"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    child.stdout.close()   # before the command prints anything
+    child = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "stylecomp",
+            "decompose",
+            str(clips / "walk.bvh"),
+            str(clips / "sneak.bvh"),
+            "-k",
+            "40",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    child.stdout.close()  # before the command prints anything
     err = child.stderr.read()
     child.stderr.close()
     assert child.wait(timeout=60) == 1
@@ -419,10 +477,13 @@ def test_a_render_replaces_the_preview_whole(clips, tmp_path, capsys, monkeypatc
     preview = tmp_path / "walk.gif"
     preview.write_bytes(b"old")
     os.chmod(preview, 0o640)
-    monkeypatch.setattr(render_module, "export_animation",
-                        lambda points, parents, path, *a, **k: Path(path).write_bytes(b"GIF89a new"))
+    monkeypatch.setattr(
+        render_module,
+        "export_animation",
+        lambda points, parents, path, *a, **k: Path(path).write_bytes(b"GIF89a new"),
+    )
     code, out, _ = _cli(capsys, "render", clips / "walk.bvh", "-o", preview)
     assert code == 0 and "wrote" in out
     assert preview.read_bytes() == b"GIF89a new"
-    assert (preview.stat().st_mode & 0o777) == 0o640   # an existing file keeps its permissions
+    assert (preview.stat().st_mode & 0o777) == 0o640  # an existing file keeps its permissions
     assert os.listdir(tmp_path) == ["walk.gif"]

@@ -12,8 +12,6 @@ are not root and cannot make one).
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import fcntl
 import json
 import multiprocessing
@@ -29,7 +27,7 @@ import time
 from pathlib import Path
 
 import pytest
-
+from paths import PROJECT
 from synthetic_gait import gait
 
 from stylecomp.cli import main
@@ -123,8 +121,12 @@ def _make_special(kind: str, path: Path):
     return None
 
 
-_WHAT = {"fifo": "is a FIFO (named pipe), not a regular file", "socket": "is a socket, not a regular file",
-         "device": "is a character device, not a regular file", "folder": "Is a directory"}
+_WHAT = {
+    "fifo": "is a FIFO (named pipe), not a regular file",
+    "socket": "is a socket, not a regular file",
+    "device": "is a character device, not a regular file",
+    "folder": "Is a directory",
+}
 
 
 @pytest.mark.parametrize("kind", ["fifo", "socket", "device", "folder"])
@@ -154,14 +156,19 @@ def test_a_symlink_to_a_special_file_is_refused(clips, tmp_path, capsys, kind):
     assert not stat.S_ISREG(os.stat(target).st_mode)
 
 
-@pytest.mark.skipif(not ROOT, reason="as an ordinary user /dev/null cannot be replaced anyway "
-                    "(test_an_ordinary_user_is_told_what_is_wrong covers that case)")
+@pytest.mark.skipif(
+    not ROOT,
+    reason="as an ordinary user /dev/null cannot be replaced anyway "
+    "(test_an_ordinary_user_is_told_what_is_wrong covers that case)",
+)
 @pytest.mark.parametrize("command", ["convert", "render", "transfer"])
 def test_dev_null_is_never_replaced_even_by_root(clips, capsys, command):
     before = os.stat("/dev/null")
-    args = {"convert": ["convert", clips / "walk.bvh", "/dev/null"],
-            "render": ["render", clips / "walk.bvh", "-o", "/dev/null.gif"],
-            "transfer": ["transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", "/dev/null"]}[command]
+    args = {
+        "convert": ["convert", clips / "walk.bvh", "/dev/null"],
+        "render": ["render", clips / "walk.bvh", "-o", "/dev/null.gif"],
+        "transfer": ["transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", "/dev/null"],
+    }[command]
     if command == "render":
         args[-1] = "/dev/null"
     code, _, err = _cli(capsys, *args)
@@ -187,8 +194,11 @@ def test_the_writer_itself_refuses_a_special_file(tmp_path):
 def test_a_write_protected_output_needs_force(clips, tmp_path, capsys, monkeypatch, command):
     import stylecomp.render as render_module
 
-    monkeypatch.setattr(render_module, "export_animation",
-                        lambda points, parents, path, *a, **k: Path(path).write_bytes(b"GIF89a new"))
+    monkeypatch.setattr(
+        render_module,
+        "export_animation",
+        lambda points, parents, path, *a, **k: Path(path).write_bytes(b"GIF89a new"),
+    )
     out = tmp_path / _output_name(command)
     out.write_bytes(b"protected")
     out.chmod(0o444)
@@ -196,11 +206,11 @@ def test_a_write_protected_output_needs_force(clips, tmp_path, capsys, monkeypat
     code, _, err = _cli(capsys, *args)
     _one_line_error(code, err, str(out), "write-protected (mode 0444)", "--force")
     assert out.read_bytes() == b"protected"
-    assert not (tmp_path / "ok.bvh").exists()   # nothing at all was written
+    assert not (tmp_path / "ok.bvh").exists()  # nothing at all was written
     code, out_text, err = _cli(capsys, *args, "--force")
     assert code == 0, err
     assert out.read_bytes() != b"protected"
-    assert stat.S_IMODE(out.stat().st_mode) == 0o444   # it keeps its protection
+    assert stat.S_IMODE(out.stat().st_mode) == 0o444  # it keeps its protection
 
 
 def test_samples_and_demo_take_force_too(tmp_path, capsys):
@@ -236,10 +246,20 @@ def test_transfer_writes_every_output_or_none(clips, tmp_path, capsys, monkeypat
         return made[-1]
 
     monkeypatch.setattr(files_module.tempfile, "mkstemp", refuse_the_report)
-    code, out, err = _cli(capsys, "transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", ok,
-                          "--both", tmp_path / "both.bvh", "--report", tmp_path / "r.json")
+    code, out, err = _cli(
+        capsys,
+        "transfer",
+        clips / "walk.bvh",
+        clips / "sneak.bvh",
+        "-o",
+        ok,
+        "--both",
+        tmp_path / "both.bvh",
+        "--report",
+        tmp_path / "r.json",
+    )
     _one_line_error(code, err, "r.json: cannot write (Permission denied)")
-    assert len(made) == 2 and out == ""          # both BVH texts were staged, then withdrawn
+    assert len(made) == 2 and out == ""  # both BVH texts were staged, then withdrawn
     assert os.listdir(tmp_path) == []
 
 
@@ -248,8 +268,10 @@ def read_only_folder(tmp_path):
     """A folder on a read-only file system (a real one, mounted read-only), where even the
     superuser cannot create files."""
     if not ROOT:
-        pytest.skip("mounting a read-only tmpfs needs the superuser; the ordinary-user case is "
-                    "test_an_ordinary_user_is_told_what_is_wrong")
+        pytest.skip(
+            "mounting a read-only tmpfs needs the superuser; the ordinary-user case is "
+            "test_an_ordinary_user_is_told_what_is_wrong"
+        )
     folder = tmp_path / "ro"
     folder.mkdir()
     if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)]).returncode:
@@ -260,8 +282,16 @@ def read_only_folder(tmp_path):
 
 def test_a_report_in_a_read_only_folder_writes_nothing(clips, tmp_path, capsys, read_only_folder):
     ok = tmp_path / "ok.bvh"
-    code, _, err = _cli(capsys, "transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", ok,
-                        "--report", read_only_folder / "r.json")
+    code, _, err = _cli(
+        capsys,
+        "transfer",
+        clips / "walk.bvh",
+        clips / "sneak.bvh",
+        "-o",
+        ok,
+        "--report",
+        read_only_folder / "r.json",
+    )
     _one_line_error(code, err, "r.json: cannot write (Permission denied)", "may not create files")
     assert not ok.exists()
 
@@ -289,8 +319,10 @@ def test_an_mp4_on_a_full_disk_fails_and_keeps_the_old_preview(clips, small_disk
     # The bundled walk (132 frames) makes an MP4 of 295 kB at this size.
     code, out, err = _cli(capsys, "render", sample_path("walk"), "-o", preview, "--size", "640x480")
     assert code == 2 and "wrote" not in out
-    assert err == (f"stylecomp: error: {preview}: cannot write (No space left on device); "
-                   "the existing file is unchanged\n")
+    assert err == (
+        f"stylecomp: error: {preview}: cannot write (No space left on device); "
+        "the existing file is unchanged\n"
+    )
     assert preview.read_bytes() == b"the earlier preview"
     assert os.listdir(small_disk) == ["preview.mp4"]
 
@@ -327,8 +359,8 @@ def test_the_temporary_name_is_random_and_a_planted_link_is_never_followed(tmp_p
     is skipped: the temporary file is made with O_EXCL, never through a link."""
     import tempfile as tempfile_module
 
-    from stylecomp.session.model import EditSession
     from stylecomp.io import bvh
+    from stylecomp.session.model import EditSession
 
     victim = tmp_path / "victim"
     victim.write_text("root's file")
@@ -368,7 +400,7 @@ def test_concurrent_session_saves_never_expose_a_partial_file(tmp_path):
         reads = 0
         while not pending.ready():
             if target.exists():
-                data = json.loads(target.read_text())   # always a whole document
+                data = json.loads(target.read_text())  # always a whole document
                 assert data["format"] == "stylecomp-session"
                 reads += 1
         pending.get(timeout=120)
@@ -385,24 +417,30 @@ def _abandoned(folder: Path, name: str) -> Path:
 
 
 @pytest.mark.parametrize("command", ["convert", "render", "transfer", "transfer of a bad clip"])
-def test_killed_writers_files_go_at_the_next_start_of_any_command_writing_there(clips, tmp_path, capsys,
-                                                                               monkeypatch, command):
+def test_killed_writers_files_go_at_the_next_start_of_any_command_writing_there(
+    clips, tmp_path, capsys, monkeypatch, command
+):
     import stylecomp.render as render_module
 
-    monkeypatch.setattr(render_module, "export_animation",
-                        lambda points, parents, path, *a, **k: Path(path).write_bytes(b"GIF89a"))
+    monkeypatch.setattr(
+        render_module,
+        "export_animation",
+        lambda points, parents, path, *a, **k: Path(path).write_bytes(b"GIF89a"),
+    )
     left = [_abandoned(tmp_path, "other.bvh"), _abandoned(tmp_path, "preview.gif")]
     live = tmp_path / f".busy.bvh.l1ve0000{TEMP_TAG}"
     live.write_text("another writer at work")
     os.utime(live, (time.time() - 2 * GRACE_SECONDS,) * 2)
     bad = tmp_path / "bad.bvh"
     bad.write_text("HIERARCHY\nROOT x\n")
-    args = {"convert": ["convert", clips / "walk.bvh", tmp_path / "new.bvh"],
-            "render": ["render", clips / "walk.bvh", "-o", tmp_path / "new.gif"],
-            "transfer": ["transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", tmp_path / "new.bvh"],
-            "transfer of a bad clip": ["transfer", bad, clips / "sneak.bvh", "-o", tmp_path / "new.bvh"]}[command]
+    args = {
+        "convert": ["convert", clips / "walk.bvh", tmp_path / "new.bvh"],
+        "render": ["render", clips / "walk.bvh", "-o", tmp_path / "new.gif"],
+        "transfer": ["transfer", clips / "walk.bvh", clips / "sneak.bvh", "-o", tmp_path / "new.bvh"],
+        "transfer of a bad clip": ["transfer", bad, clips / "sneak.bvh", "-o", tmp_path / "new.bvh"],
+    }[command]
     with open(live, "rb") as holder:
-        fcntl.flock(holder.fileno(), fcntl.LOCK_EX)   # as a live writer holds its own
+        fcntl.flock(holder.fileno(), fcntl.LOCK_EX)  # as a live writer holds its own
         code, _, err = _cli(capsys, *args)
         assert code == (2 if "bad" in command else 0), err
     assert not any(p.exists() for p in left)
@@ -417,8 +455,11 @@ def _test_user() -> pwd.struct_passwd:
         return pwd.getpwnam(TEST_USER)
     except KeyError:
         pass
-    made = subprocess.run(["useradd", "--system", "--no-create-home", "--shell", "/usr/sbin/nologin", TEST_USER],
-                          capture_output=True, text=True)
+    made = subprocess.run(
+        ["useradd", "--system", "--no-create-home", "--shell", "/usr/sbin/nologin", TEST_USER],
+        capture_output=True,
+        text=True,
+    )
     try:
         return pwd.getpwnam(TEST_USER)
     except KeyError:
@@ -442,10 +483,20 @@ sys.exit(stylecomp.cli.main(sys.argv[3:]))
 
 
 def _as_user(user, *args, cwd: Path) -> subprocess.CompletedProcess:
-    env = {"PATH": os.environ.get("PATH", ""), "HOME": str(cwd), "PYTHONPATH": str(PROJECT),
-           "STYLECOMP_STATE_DIR": str(cwd / "state")}
-    return subprocess.run([sys.executable, "-c", _AS_USER, str(user.pw_uid), str(user.pw_gid), *map(str, args)],
-                          capture_output=True, text=True, cwd=cwd, env=env, timeout=300)
+    env = {
+        "PATH": os.environ.get("PATH", ""),
+        "HOME": str(cwd),
+        "PYTHONPATH": str(PROJECT),
+        "STYLECOMP_STATE_DIR": str(cwd / "state"),
+    }
+    return subprocess.run(
+        [sys.executable, "-c", _AS_USER, str(user.pw_uid), str(user.pw_gid), *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=300,
+    )
 
 
 @pytest.fixture
@@ -464,14 +515,18 @@ def user_folder(clips):
 def test_an_ordinary_user_is_told_what_is_wrong(user_folder):
     user, folder = user_folder
     locked = folder / "locked"
-    locked.mkdir()   # root's, 0755: the user may not create files in it
+    locked.mkdir()  # root's, 0755: the user may not create files in it
     mine = folder / "mine.bvh"
     cases = [
         (["convert", "walk.bvh", "/dev/null"], "/dev/null: is a character device, not a regular file"),
-        (["convert", "walk.bvh", "locked/x.bvh"], "locked/x.bvh: cannot write (Permission denied): you may "
-                                                  "not create files in the folder locked"),
-        (["transfer", "walk.bvh", "sneak.bvh", "-o", "ok.bvh", "--report", "locked/r.json"],
-         "locked/r.json: cannot write (Permission denied)"),
+        (
+            ["convert", "walk.bvh", "locked/x.bvh"],
+            "locked/x.bvh: cannot write (Permission denied): you may not create files in the folder locked",
+        ),
+        (
+            ["transfer", "walk.bvh", "sneak.bvh", "-o", "ok.bvh", "--report", "locked/r.json"],
+            "locked/r.json: cannot write (Permission denied)",
+        ),
     ]
     for args, message in cases:
         result = _as_user(user, *args, cwd=folder)

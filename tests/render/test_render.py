@@ -236,7 +236,10 @@ def test_ghost_is_translucent_behind_and_without_shadow(ctx):
     assert looks_like(solid_spine, PALETTE.result)
     # Blended 35 % over the background: between the two, nearer the background.
     lit = np.array(PALETTE.ghost) * 255
-    assert np.all(ghost_spine > BACKGROUND + 5) and np.linalg.norm(ghost_spine - BACKGROUND) < np.linalg.norm(lit - BACKGROUND) * 0.6
+    assert (
+        np.all(ghost_spine > BACKGROUND + 5)
+        and np.linalg.norm(ghost_spine - BACKGROUND) < np.linalg.norm(lit - BACKGROUND) * 0.6
+    )
     renderer.release()
 
 
@@ -314,6 +317,7 @@ def test_render_frames_auto_camera_follows_a_walk(ctx):
     assert cam.follow
     frames = render_frames(clip, parents, SIZE, frames=[0, 39], ctx=ctx)
     assert len(frames) == 2 and frames[0].shape == (SIZE[1], SIZE[0], 3)
+
     # The figure stays in the same place on screen, the floor under it moves.
     def figure_mask(img):
         return np.array([[looks_like(p, PALETTE.a) for p in row] for row in img[::2, ::2].astype(float)])
@@ -378,7 +382,9 @@ def test_contact_sheet_rows(tmp_path):
     a = np.stack([pts] * 10)
     b = np.stack([pts + [0, 0, 20.0 * f] for f in range(25)])
     try:
-        sheet = contact_sheet([("walk", a), ("sneak", b)], parents, tmp_path / "sheet.png", frames=4, size=(80, 96))
+        sheet = contact_sheet(
+            [("walk", a), ("sneak", b)], parents, tmp_path / "sheet.png", frames=4, size=(80, 96)
+        )
     except GLUnavailableError as exc:
         pytest.skip(str(exc))
     with Image.open(tmp_path / "sheet.png") as png:
@@ -387,7 +393,9 @@ def test_contact_sheet_rows(tmp_path):
     row_a = sheet[20 : 20 + 96].reshape(-1, 3).astype(float)
     row_b = sheet[2 * 20 + 96 :].reshape(-1, 3).astype(float)
     # Each row in its own palette colour (A, then B), and the label strip has text in it.
-    assert any(looks_like(p, PALETTE.a) for p in row_a[::7]) and not any(looks_like(p, PALETTE.b) for p in row_a[::7])
+    assert any(looks_like(p, PALETTE.a) for p in row_a[::7]) and not any(
+        looks_like(p, PALETTE.b) for p in row_a[::7]
+    )
     assert any(looks_like(p, PALETTE.b) for p in row_b[::7])
     assert sheet[:20].max() > 200
 

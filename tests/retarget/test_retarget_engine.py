@@ -12,10 +12,19 @@ import json
 
 import numpy as np
 import pytest
-
 from retarget_rigs import (
-    a_pose, bandai_names, bones_along_x, cmu_names, opaque_names, renamed, rig, walk, with_extra_spine, z_up,
+    a_pose,
+    bandai_names,
+    bones_along_x,
+    cmu_names,
+    opaque_names,
+    renamed,
+    rig,
+    walk,
+    with_extra_spine,
+    z_up,
 )
+
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.trajectory import body_height
@@ -71,8 +80,11 @@ def test_retarget_from_a_copy_reproduces_the_clip_on_the_original_skeleton():
     source = cmu_names(z_up(a_pose(SOURCE)))
     jmap = auto_map(BASE, source, "y", detect_up(source)[0])
     result = retarget(source, BASE, jmap, "z", "y")
-    np.testing.assert_allclose(world_positions(result.motion, end_sites=True),
-                               world_positions(SOURCE, end_sites=True), atol=1e-6 * body_height(BASE))
+    np.testing.assert_allclose(
+        world_positions(result.motion, end_sites=True),
+        world_positions(SOURCE, end_sites=True),
+        atol=1e-6 * body_height(BASE),
+    )
 
 
 def test_root_path_and_height_scale_with_the_legs():
@@ -80,13 +92,20 @@ def test_root_path_and_height_scale_with_the_legs():
     from stylecomp.core.skeleton import Skeleton
 
     sk = BASE.skeleton
-    big = Motion(Skeleton(sk.names, sk.parents, 1.25 * sk.offsets, sk.channels, sk.end_parents, 1.25 * sk.end_offsets),
-                 BASE.frame_time, BASE.rotations.copy(), 1.25 * BASE.translations)
+    big = Motion(
+        Skeleton(sk.names, sk.parents, 1.25 * sk.offsets, sk.channels, sk.end_parents, 1.25 * sk.end_offsets),
+        BASE.frame_time,
+        BASE.rotations.copy(),
+        1.25 * BASE.translations,
+    )
     jmap = auto_map(big, SOURCE)
     result = retarget(SOURCE, big, jmap)
     assert result.scale == pytest.approx(1.25)
-    np.testing.assert_allclose(world_positions(result.motion, end_sites=True),
-                               1.25 * world_positions(SOURCE, end_sites=True), atol=1e-6 * body_height(big))
+    np.testing.assert_allclose(
+        world_positions(result.motion, end_sites=True),
+        1.25 * world_positions(SOURCE, end_sites=True),
+        atol=1e-6 * body_height(big),
+    )
 
 
 def test_an_extra_spine_joint_shares_the_chain_and_the_rest_is_exact():
@@ -111,10 +130,12 @@ def test_an_extra_spine_joint_shares_the_chain_and_the_rest_is_exact():
         else:
             assert extra == [] and result.shared == []
         # Bone lengths are the target's.
-        lengths = np.linalg.norm(r[:, 1:target.skeleton.num_joints]
-                                 - r[:, target.skeleton.parents[1:]], axis=-1)
-        np.testing.assert_allclose(lengths, np.broadcast_to(target.skeleton.bone_lengths()[1:], lengths.shape),
-                                   atol=1e-9 * height)
+        lengths = np.linalg.norm(
+            r[:, 1 : target.skeleton.num_joints] - r[:, target.skeleton.parents[1:]], axis=-1
+        )
+        np.testing.assert_allclose(
+            lengths, np.broadcast_to(target.skeleton.bone_lengths()[1:], lengths.shape), atol=1e-9 * height
+        )
 
 
 def test_joints_with_no_counterpart_keep_the_reference_pose():
@@ -125,16 +146,24 @@ def test_joints_with_no_counterpart_keep_the_reference_pose():
     from stylecomp.core.motion import Motion
     from stylecomp.core.skeleton import Skeleton
 
-    handless = Motion(Skeleton(sk.names, sk.parents, sk.offsets, sk.channels, sk.end_parents[keep],
-                               sk.end_offsets[keep]), SOURCE.frame_time, SOURCE.rotations, SOURCE.translations)
+    handless = Motion(
+        Skeleton(sk.names, sk.parents, sk.offsets, sk.channels, sk.end_parents[keep], sk.end_offsets[keep]),
+        SOURCE.frame_time,
+        SOURCE.rotations,
+        SOURCE.translations,
+    )
     jmap = auto_map(BASE, handless)
     assert jmap.pairs["LeftHand (End Site)"] is None
     result = retarget(handless, BASE, jmap)
     assert "LeftHand (End Site)" in result.free
     hand = BASE.skeleton.index("LeftHand")
-    np.testing.assert_allclose(result.motion.rotations[:, hand] * np.sign(result.motion.rotations[:, hand, 3:]),
-                               np.broadcast_to(BASE.rotations[0, hand] * np.sign(BASE.rotations[0, hand, 3]),
-                                               (SOURCE.num_frames, 4)), atol=1e-9)
+    np.testing.assert_allclose(
+        result.motion.rotations[:, hand] * np.sign(result.motion.rotations[:, hand, 3:]),
+        np.broadcast_to(
+            BASE.rotations[0, hand] * np.sign(BASE.rotations[0, hand, 3]), (SOURCE.num_frames, 4)
+        ),
+        atol=1e-9,
+    )
 
 
 def test_names_normalise_across_rigs():
@@ -179,13 +208,16 @@ def test_map_file_round_trip_and_override(tmp_path):
     assert "LeftCollar" in result.shared
 
 
-@pytest.mark.parametrize("text, message", [
-    ("{", "map.json:1:2: not valid JSON"),
-    ('{"joints": {"Nope": "Hips"}}', "no joint 'Nope' in the base clip"),
-    ('{"joints": {"Neck": "Nek"}}', "no joint 'Nek' in the style clip; close matches: Neck"),
-    ('{"joints": {"Neck": 3}}', "expected a style joint name or null"),
-    ('[1, 2]', "not a joint map"),
-])
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("{", "map.json:1:2: not valid JSON"),
+        ('{"joints": {"Nope": "Hips"}}', "no joint 'Nope' in the base clip"),
+        ('{"joints": {"Neck": "Nek"}}', "no joint 'Nek' in the style clip; close matches: Neck"),
+        ('{"joints": {"Neck": 3}}', "expected a style joint name or null"),
+        ("[1, 2]", "not a joint map"),
+    ],
+)
 def test_bad_map_files_are_refused_with_the_file_named(tmp_path, text, message):
     path = tmp_path / "map.json"
     path.write_text(text)

@@ -16,8 +16,8 @@ import sys
 
 import numpy as np
 import pytest
-
 from retarget_rigs import a_pose, cmu_names, renamed, walk, with_extra_spine, z_up
+
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.pipeline import TransferSettings, transfer
 from stylecomp.core.trajectory import body_height, find_translation_joint, ground_path
@@ -31,11 +31,16 @@ STYLE = walk(seed=1, hunch=25.0, stride=0.8, frames=150)
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "stylecomp", *args], capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        [sys.executable, "-m", "stylecomp", *args], capture_output=True, text=True, timeout=300
+    )
 
 
-@pytest.mark.parametrize("copy", [cmu_names, lambda m: renamed(m, lambda n: "mixamorig:" + n),
-                                  lambda m: cmu_names(z_up(a_pose(m)))], ids=["cmu names", "prefix", "z-up a-pose"])
+@pytest.mark.parametrize(
+    "copy",
+    [cmu_names, lambda m: renamed(m, lambda n: "mixamorig:" + n), lambda m: cmu_names(z_up(a_pose(m)))],
+    ids=["cmu names", "prefix", "z-up a-pose"],
+)
 def test_transfer_from_a_renamed_copy_equals_the_same_skeleton_transfer(copy):
     same = transfer(BASE, STYLE)
     other = copy(STYLE)
@@ -44,7 +49,9 @@ def test_transfer_from_a_renamed_copy_equals_the_same_skeleton_transfer(copy):
     assert crossed.motion.skeleton is BASE.skeleton
     a, b = world_positions(same.motion, end_sites=True), world_positions(crossed.motion, end_sites=True)
     assert np.abs(a - b).max() < 1e-6 * body_height(BASE)
-    assert [c["index"] for c in same.report["components"]] == [c["index"] for c in crossed.report["components"]]
+    assert [c["index"] for c in same.report["components"]] == [
+        c["index"] for c in crossed.report["components"]
+    ]
 
 
 def test_cli_transfer_across_skeletons_writes_the_base_skeleton(tmp_path):
@@ -221,7 +228,10 @@ def test_real_rigs_no_joint_bends_past_the_inputs(mocap_dir, base_name, style_na
 def test_retargeted_bends_follow_the_source(mocap_dir):
     # Mapped joints bend as their counterparts in the source do: the knee of the Bandai rig
     # retargeted from CMU bends as CMU's knee.
-    base, style = load_motion(mocap_dir / "bandai1_walk_normal_001.bvh"), load_motion(mocap_dir / "cmu_131_02.bvh")
+    base, style = (
+        load_motion(mocap_dir / "bandai1_walk_normal_001.bvh"),
+        load_motion(mocap_dir / "cmu_131_02.bvh"),
+    )
     jmap = auto_map(base, style)
     moved = retarget(style, base, jmap)
     names_r, bends_r = bend_angles(moved.motion)

@@ -8,31 +8,46 @@ gets them, not on the generator's arrays.
 
 from __future__ import annotations
 
-from paths import SAMPLE_DIR
-
-from pathlib import Path
-
 import numpy as np
 import pytest
+from paths import SAMPLE_DIR
 from scipy.spatial.transform import Rotation
 
-from stylecomp import cli
+from stylecomp import cli, samples
 from stylecomp.commands import samples as samples_command
-from stylecomp import samples
-from stylecomp.samples import generator
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.io.bvh import load_motion, read_bvh
+from stylecomp.samples import generator
 
 if not SAMPLE_DIR.is_dir():  # pragma: no cover - only outside a source checkout
     pytest.skip("no data/samples folder beside the tests", allow_module_level=True)
 
 STANDARD_NAMES = [
-    "Hips", "Spine", "Spine1", "Spine2", "Neck", "Head",
-    "LeftShoulder", "LeftArm", "LeftForeArm", "LeftHand", "LeftHandThumb1", "LeftHandIndex1",
-    "RightShoulder", "RightArm", "RightForeArm", "RightHand",
-    "LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase",
-    "RightUpLeg", "RightLeg", "RightFoot", "RightToeBase",
+    "Hips",
+    "Spine",
+    "Spine1",
+    "Spine2",
+    "Neck",
+    "Head",
+    "LeftShoulder",
+    "LeftArm",
+    "LeftForeArm",
+    "LeftHand",
+    "LeftHandThumb1",
+    "LeftHandIndex1",
+    "RightShoulder",
+    "RightArm",
+    "RightForeArm",
+    "RightHand",
+    "LeftUpLeg",
+    "LeftLeg",
+    "LeftFoot",
+    "LeftToeBase",
+    "RightUpLeg",
+    "RightLeg",
+    "RightFoot",
+    "RightToeBase",
 ]
 
 
@@ -45,8 +60,10 @@ class Clip:
         self.motion = load_motion(SAMPLE_DIR / f"{name}.bvh")
         self.skeleton = self.motion.skeleton
         self.points = world_positions(self.motion, end_sites=True)
-        self.ends = {self.skeleton.names[j]: self.skeleton.num_joints + e
-                     for e, j in enumerate(self.skeleton.end_parents)}
+        self.ends = {
+            self.skeleton.names[j]: self.skeleton.num_joints + e
+            for e, j in enumerate(self.skeleton.end_parents)
+        }
 
     def joint(self, name: str) -> np.ndarray:
         return self.points[:, self.skeleton.index(name)]
@@ -99,9 +116,7 @@ def test_file_length_rate_and_layout(name):
     assert sk.num_joints == 30
     assert set(STANDARD_NAMES) <= set(sk.names)
     assert sk.names[0] == "Hips" and sk.parents[0] == -1
-    assert sk.channels[0] == (
-        "Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation"
-    )
+    assert sk.channels[0] == ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
     assert all(c == ("Zrotation", "Xrotation", "Yrotation") for c in sk.channels[1:])
     leaves = {sk.names[j] for j in range(sk.num_joints) if len(sk.children(j)) == 0}
     assert leaves == {sk.names[j] for j in sk.end_parents}, "every leaf ends in an End Site"
@@ -204,9 +219,7 @@ def test_clip_loops_seamlessly(clips, name):
     assert np.abs(hips[0] - hips[-1]).max() <= 1.5 * np.abs(np.diff(hips, axis=0)).max()
     q = clip.motion.rotations
     turn = Rotation.from_quat(q[0]) * Rotation.from_quat(q[-1]).inv()
-    turns = Rotation.from_quat(q[1:].reshape(-1, 4)) * Rotation.from_quat(
-        q[:-1].reshape(-1, 4)
-    ).inv()
+    turns = Rotation.from_quat(q[1:].reshape(-1, 4)) * Rotation.from_quat(q[:-1].reshape(-1, 4)).inv()
     assert turn.magnitude().max() <= 1.5 * turns.magnitude().max()
 
 
@@ -270,7 +283,10 @@ def test_run_is_faster_leans_forward_and_pumps_bent_arms(clips):
     for side in ("Left", "Right"):
         assert 75.0 <= elbow_flexion(run, side).mean() <= 105.0
         assert upper_arm_swing(run, side) > 1.5 * upper_arm_swing(walk, side)
-        knee_lift = lambda c: c.joint(side + "Leg")[:, 1].max() - c.joint(side + "Leg")[:, 1].min()
+
+        def knee_lift(c, side=side):
+            return c.joint(side + "Leg")[:, 1].max() - c.joint(side + "Leg")[:, 1].min()
+
         assert knee_lift(run) > knee_lift(walk) + 5.0
 
 
@@ -306,8 +322,11 @@ def test_old_man_is_hunched_slow_and_bow_legged(clips):
 
     for side, sign in (("Left", 1.0), ("Right", -1.0)):
         assert knee_out(old, side, sign) > knee_out(walk, side, sign) + 3.0
+
     # The head juts forward of the shoulders more than in the walk.
-    reach = lambda c: np.mean(c.joint("Head")[:, 2] - c.joint("Spine2")[:, 2])
+    def reach(c):
+        return np.mean(c.joint("Head")[:, 2] - c.joint("Spine2")[:, 2])
+
     assert reach(old) > reach(walk) + 5.0
 
 
@@ -365,7 +384,10 @@ def test_cli_writes_and_checks_samples(tmp_path, capsys):
     out = tmp_path / "new"
     assert cli.main(["samples", "--out", str(out), "--only", "run"]) == 0
     run = samples.GAITS["run"]
-    assert f"run.bvh ({run.num_frames} frames, {run.num_frames / samples.FPS:g} s at 30 fps)" in capsys.readouterr().out
+    assert (
+        f"run.bvh ({run.num_frames} frames, {run.num_frames / samples.FPS:g} s at 30 fps)"
+        in capsys.readouterr().out
+    )
     assert [p.name for p in out.iterdir()] == ["run.bvh"]
     assert (out / "run.bvh").read_bytes() == (SAMPLE_DIR / "run.bvh").read_bytes()
     assert cli.main(["samples", "--out", str(out), "--only", "run", "--check"]) == 0
