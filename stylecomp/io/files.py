@@ -48,6 +48,8 @@ _TEMP = re.compile(rf"\..+\.[a-z0-9_]{{8}}{re.escape(TEMP_TAG)}(\.[A-Za-z0-9]+)?
 try:  # POSIX
     import fcntl
 
+    _HAS_FCNTL = True
+
     def _lock(fd: int) -> bool:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -56,7 +58,7 @@ try:  # POSIX
         return True
 
 except ImportError:  # pragma: no cover - Windows: temporary files are judged by their age
-    fcntl = None
+    _HAS_FCNTL = False
 
     def _lock(fd: int) -> bool:
         return True
@@ -159,9 +161,9 @@ def remove_abandoned(folder: str | os.PathLike) -> list[str]:
     the process). Files younger than :data:`GRACE_SECONDS` are left alone, since a writer
     creates its file an instant before it locks it.
     """
-    removed = []
+    removed: list[str] = []
     try:
-        entries = list(os.scandir(folder))
+        entries = list(os.scandir(os.fspath(folder)))
     except OSError:
         return removed
     now = time.time()
@@ -172,7 +174,7 @@ def remove_abandoned(folder: str | os.PathLike) -> list[str]:
             st = entry.stat(follow_symlinks=False)
             if not stat.S_ISREG(st.st_mode) or st.st_mtime > now - GRACE_SECONDS:
                 continue
-            if fcntl is None:
+            if not _HAS_FCNTL:
                 if st.st_mtime < now - STALE_SECONDS:
                     os.unlink(entry.path)
                     removed.append(entry.name)
@@ -250,6 +252,9 @@ class _Staged:
                               "(nothing was written)")
         self.mode = stat.S_IMODE(st.st_mode) if st is not None else _new_file_mode()
         suffix = TEMP_TAG + (os.path.splitext(name)[1] if keep_suffix else "")
+        # Both become None once the file is closed, renamed or removed.
+        self.fd: int | None
+        self.tmp: str | None
         try:
             self.fd, self.tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{name}.", suffix=suffix)
         except OSError as exc:
@@ -259,6 +264,7 @@ class _Staged:
 
     def finish(self) -> None:
         """Flush the data to the disk and give the file its permissions (before any rename)."""
+        assert self.fd is not None and self.tmp is not None, "finish() after close() or commit()"
         os.fsync(self.fd)
         if hasattr(os, "fchmod"):
             os.fchmod(self.fd, self.mode)
@@ -270,6 +276,7 @@ class _Staged:
             raise OSError(errno.EEXIST, "the temporary file was replaced by another process", self.tmp)
 
     def commit(self) -> None:
+        assert self.tmp is not None, "commit() twice, or after discard()"
         os.replace(self.tmp, self.target)
         self.tmp = None
 
@@ -339,6 +346,7 @@ def replacing(path: str | os.PathLike, keep_suffix: bool = False) -> Iterator[st
         When something other than a regular file is at ``path``.
     """
     with _staging([(path, keep_suffix)]) as (staged,):
+        assert staged.tmp is not None  # open until the block ends
         yield staged.tmp
 
 
@@ -365,6 +373,7 @@ def write_texts_atomic(items: Sequence[tuple[str | os.PathLike, str]]) -> None:
         for s, (_, text) in zip(staged, items):
             # The descriptor mkstemp opened (O_EXCL, so never through a planted link),
             # duplicated so the lock stays with the staged file until it is renamed.
+            assert s.fd is not None  # open until the block ends
             with os.fdopen(os.dup(s.fd), "w", encoding="utf-8", newline="\n") as f:
                 f.write(text)
 
