@@ -48,6 +48,7 @@ import os
 import re
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 
@@ -488,10 +489,12 @@ class _HierarchyParser:
         node = self.stack[-1]
         self._require_complete(node, line, "before '}'")
         self.stack.pop()
+        assert node.offset is not None  # _require_complete saw to it
         if node.end:
             self.end_parents.append(node.parent)
             self.end_offsets.append(node.offset)
         else:
+            assert node.channels is not None  # _require_complete saw to it
             self.offsets[node.index] = node.offset
             self.channels[node.index] = node.channels
 
@@ -509,7 +512,8 @@ class _HierarchyParser:
         if len(line.tokens) > 4:
             raise self.rd.error(f"expected 3 numbers after OFFSET, found {len(line.tokens) - 1}",
                                 line.number, line.column(4))
-        node.offset = tuple(_number(self.rd, *_token(line, k), "in OFFSET") for k in (1, 2, 3))
+        x, y, z = (_number(self.rd, *_token(line, k), "in OFFSET") for k in (1, 2, 3))
+        node.offset = (x, y, z)
 
     def _channels(self, line: _Line) -> None:
         node = self._current(line, "CHANNELS")
@@ -526,7 +530,7 @@ class _HierarchyParser:
         channels = tuple(_CHANNEL_NAMES.get(tok.lower()) for tok in names)
         if None in channels or len(set(channels)) != len(channels):
             self._channel_error(line, channels)
-        node.channels = channels
+        node.channels = cast("tuple[str, ...]", channels)  # _channel_error raised on a None
 
     def _channel_error(self, line: _Line, channels: tuple[str | None, ...]) -> None:
         """Raise for the first unknown or repeated channel name of a CHANNELS line."""
@@ -619,7 +623,7 @@ def _rows_slow(rd: _Reader, lines: range, num_channels: int, frame: int) -> np.n
 
     ``frame`` is the number of frames before the first of these lines (for messages).
     """
-    rows = []
+    rows: list[list[float]] = []
     for i in lines:
         text = rd.lines[i]
         tokens = list(_TOKEN.finditer(text))
@@ -793,7 +797,7 @@ def _check_name(name: str) -> None:
 def _preorder(skeleton: Skeleton) -> list[int]:
     """Joint indices in hierarchy (depth-first) order, the order BVH columns follow."""
     children: list[list[int]] = [[] for _ in range(skeleton.num_joints)]
-    roots = []
+    roots: list[int] = []
     for j, p in enumerate(skeleton.parents):
         (roots if p < 0 else children[p]).append(j)
     order, stack = [], roots[::-1]
