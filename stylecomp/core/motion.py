@@ -21,6 +21,7 @@ Euler angles
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -53,12 +54,13 @@ def _euler_to_quat(angles_deg: np.ndarray, order: str) -> np.ndarray:
     """
     half = np.radians(angles_deg) * 0.5
     sin, cos = np.sin(half), np.cos(half)
-    out = None
+    out: np.ndarray | None = None
     for k, axis in enumerate(order):
         q = np.zeros(angles_deg.shape[:-1] + (4,))
         q[..., "XYZ".index(axis)] = sin[..., k]
         q[..., 3] = cos[..., k]
         out = q if out is None else qmul(out, q)
+    assert out is not None, "order names no axis"  # callers pass only joints that rotate
     return out
 
 
@@ -166,6 +168,12 @@ def within_channels(motion: "Motion") -> "Motion":
 
 class Timed:
     """Frame rate and duration, for a clip that has ``frame_time`` and ``num_frames``."""
+
+    if TYPE_CHECKING:  # what the subclass provides (a dataclass field and a property)
+        frame_time: float
+
+        @property
+        def num_frames(self) -> int: ...
 
     @property
     def fps(self) -> float:
@@ -301,6 +309,7 @@ class Motion(Timed):
                         keep = out[:, col] == reference[:, col]
                         out[keep, col] = reference[keep, col]
                 else:
+                    assert angles is not None  # a rotation channel, so rot_axes was not empty
                     out[:, col] = angles[:, k_rot]
                     k_rot += 1
         return out
