@@ -269,15 +269,23 @@ def sample_skeleton() -> Skeleton:
     table = _joint_table()
     names = [name for name, _, _ in table]
     parents = [-1 if parent is None else names.index(parent) for _, parent, _ in table]
-    channels = [_ROOT_CHANNELS] + [_JOINT_CHANNELS] * (len(names) - 1)
-    end_parents, end_offsets = [], []
+    channels: list[tuple[str, ...]] = [_ROOT_CHANNELS] + [_JOINT_CHANNELS] * (len(names) - 1)
+    end_parents: list[int] = []
+    end_offsets: list[tuple[float, float, float]] = []
     for name in names:
         base = name.removeprefix("Left").removeprefix("Right")
         if base in _ENDS:
             x, y, z = _ENDS[base]
             end_parents.append(names.index(name))
             end_offsets.append((-x + 0.0 if name.startswith("Right") else x, y, z))
-    return Skeleton(names, parents, [o for _, _, o in table], channels, end_parents, end_offsets)
+    return Skeleton(
+        names,
+        np.asarray(parents, dtype=np.intp),
+        np.asarray([o for _, _, o in table], dtype=np.float64),
+        channels,
+        np.asarray(end_parents, dtype=np.intp),
+        np.asarray(end_offsets, dtype=np.float64).reshape(-1, 3),
+    )
 
 
 # ------------------------------------------------------------------------- small tools
@@ -288,7 +296,7 @@ def _ease(u: np.ndarray) -> np.ndarray:
     return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
 
 
-def _rot(axis: str, degrees: np.ndarray) -> Rotation:
+def _rot(axis: str, degrees: np.ndarray | float) -> Rotation:
     """Rotations about one axis: one per entry of ``degrees`` (F,), or one for a scalar."""
     degrees = np.asarray(degrees, dtype=np.float64)
     return Rotation.from_euler(axis, degrees[..., None], degrees=True)
