@@ -486,6 +486,7 @@ def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
             f"cannot restore a root motion of {root.num_frames} frames "
             f"onto a motion of {motion.num_frames} frames"
         )
+    assert root.ancestor_rotations is not None and root.ancestor_translations is not None  # __post_init__
     if len(ancestors(motion.skeleton, root.joint)) != root.ancestor_rotations.shape[1]:
         raise StylecompError(
             "the root motion was recorded on a skeleton with other joints above the translation joint"
@@ -578,6 +579,7 @@ def in_place_points(in_place: Motion | Skeleton, root: RootMotion, points: np.nd
     if at_rest:
         out[:, joints] = rest_positions(sk)[joints]  # remove_root_motion rests them
     else:
+        assert not isinstance(in_place, Skeleton)  # refused above
         pos, rot = joint_positions(in_place, np.concatenate([joints, sk.end_parents[ends]]))
         n = len(joints)
         out[:, joints] = pos[:, :n]
