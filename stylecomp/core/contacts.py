@@ -38,6 +38,7 @@ from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion, unroll_quaternions
 from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
 from .trajectory import UP_AXES, facing_directions, side_pairs
+from .vocabulary import Up
 
 Side = Literal["left", "right"]
 
@@ -97,7 +98,7 @@ def _ancestors(parents: np.ndarray, joint: int) -> list[int]:
     return out
 
 
-def find_legs(motion: Motion, up: str = "y") -> tuple[Leg, Leg]:
+def find_legs(motion: Motion, up: Up = "y") -> tuple[Leg, Leg]:
     """The left and the right leg of a clip.
 
     The feet are the two lowest leaf joints (mean height over the clip) whose chains branch
@@ -133,6 +134,7 @@ def find_legs(motion: Motion, up: str = "y") -> tuple[Leg, Leg]:
             break
     if second is None:
         raise StylecompError("cannot find two legs: no two low leaf joints branch from the body")
+    assert branch is not None  # found with the second leg
     lengths = np.linalg.norm(pos - pos[:, np.maximum(sk.parents, 0)], axis=-1).mean(axis=0)
     legs = [_leg(sk.parents, foot, branch, lengths > _ZERO_BONE * body, sk.names) for foot in (first, second)]
     return _order_sides(motion, legs, up)
@@ -151,7 +153,7 @@ def _leg(parents, foot: int, branch: int, has_length: np.ndarray, names) -> dict
     return {"top": chain[0], "hip": hip, "knee": knee, "ankle": ankle, "toe": toe}
 
 
-def _order_sides(motion: Motion, legs: list[dict], up: str) -> tuple[Leg, Leg]:
+def _order_sides(motion: Motion, legs: list[dict], up: Up) -> tuple[Leg, Leg]:
     """Label the two legs left and right: by name, or by which side of the body they are on."""
     sk = motion.skeleton
     one, two = legs
@@ -205,7 +207,7 @@ class Contacts:
     mask: np.ndarray
     positions: np.ndarray
     body_height: float
-    up: str = "y"
+    up: Up = "y"
 
     @property
     def fraction(self) -> np.ndarray:
@@ -224,7 +226,7 @@ def _contact_points(legs: tuple[Leg, Leg]) -> tuple[np.ndarray, np.ndarray, np.n
     return np.array(points, dtype=np.intp), np.array(which, dtype=np.intp), np.array(toe, dtype=bool)
 
 
-def horizontal_speed(positions: np.ndarray, frame_time: float, up: str = "y") -> np.ndarray:
+def horizontal_speed(positions: np.ndarray, frame_time: float, up: Up = "y") -> np.ndarray:
     """Speed in the ground plane of points (F, n, 3), file units per second, shape (F, n)."""
     if len(positions) < 2:
         return np.zeros(positions.shape[:2])
@@ -233,7 +235,7 @@ def horizontal_speed(positions: np.ndarray, frame_time: float, up: str = "y") ->
     return np.linalg.norm(np.gradient(flat, frame_time, axis=0), axis=-1)
 
 
-def detect_contacts(motion: Motion, up: str = "y", legs: tuple[Leg, Leg] | None = None,
+def detect_contacts(motion: Motion, up: Up = "y", legs: tuple[Leg, Leg] | None = None,
                     body_height: float | None = None) -> Contacts:
     """Find the frames on which each foot point is planted (module glossary).
 
@@ -502,6 +504,7 @@ def _offsets(current: np.ndarray, base: np.ndarray, plan: FootPlan, foot: int) -
     if plan.other is not None:
         between = plan.other[:, foot] >= 0
         if np.any(between):
+            assert plan.mix is not None  # given with other
             m = plan.mix[between, foot, None]
             out[between] = (1.0 - m) * out[between] + m * means[plan.other[between, foot]]
     return out
