@@ -486,7 +486,7 @@ class StyleDecomposition:
 
 
 # ---------------------------------------------------------------------------- rules
-def require_body_size(motion: Motion, label: str, up: str = "y") -> None:
+def require_body_size(motion: Motion, label: str, up: Up = "y") -> None:
     """Refuse a clip whose body height lies outside :data:`stylecomp.core.vocabulary.HEIGHT_RANGE`.
 
     The thresholds are relative to the body, but the solvers' own tolerances are not all:

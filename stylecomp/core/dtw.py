@@ -45,6 +45,7 @@ from scipy.ndimage import gaussian_filter1d, maximum_filter1d, minimum_filter1d
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion
+from .vocabulary import Up
 
 AXES = "xyz"
 # Weight of the z-scored velocity beside the z-scored value in every warp signal.
@@ -143,7 +144,7 @@ def resolve_dof(motion: Motion, dof: str) -> str:
     raise StylecompError(f"unknown warp DOF {dof!r}{hint}")
 
 
-def dof_signal(motion: Motion, dof: str, up: str = "y") -> tuple[str, np.ndarray]:
+def dof_signal(motion: Motion, dof: str, up: Up = "y") -> tuple[str, np.ndarray]:
     """The curve of one DOF over time, as it is drawn and matched.
 
     Parameters
@@ -175,7 +176,7 @@ def dof_signal(motion: Motion, dof: str, up: str = "y") -> tuple[str, np.ndarray
     return dof, motion.to_channels()[:, column]
 
 
-def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
+def _auto_signal(motion: Motion, up: Up) -> tuple[str, np.ndarray]:
     """Left-minus-right ankle offset along the pelvis's forward direction, shape (F,)."""
     from .contacts import find_legs
 
@@ -194,7 +195,7 @@ def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
     return f"auto: {names[left.ankle]}-{names[right.ankle]} forward offset", offset
 
 
-def _auto_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray, np.ndarray]:
+def _auto_signals(base: Motion, style: Motion, up: Up) -> tuple[str, np.ndarray, np.ndarray]:
     """The gait signal of both clips, or the pose fallback when either has no gait.
 
     A clip has no gait when its legs cannot be found or its feet hardly pass each other (the
@@ -217,7 +218,7 @@ def _auto_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray
     return name, signals[0], signals[1]
 
 
-def _pose_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray, np.ndarray]:
+def _pose_signals(base: Motion, style: Motion, up: Up) -> tuple[str, np.ndarray, np.ndarray]:
     """Both clips' root-relative poses projected on the base's first principal component."""
     from .trajectory import remove_root_motion
 
@@ -258,7 +259,7 @@ def warp_features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
 
 # ============================================================================ public warp
 def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None = None,
-              up: str = "y") -> Warp:
+              up: Up = "y") -> Warp:
     """Align ``style`` to ``base`` by DTW on one DOF.
 
     Parameters

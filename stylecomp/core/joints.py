@@ -39,6 +39,7 @@ from .quat import cross, qconj, qfrom_axis_angle, qmul, qrot
 from .postprocess import lowpass
 from .transfer import interpolate_rows
 from .trajectory import body_height
+from .vocabulary import Up
 
 # The bone length, as a fraction of the body height, at which positions and the components'
 # rotations count equally: 4 % is 7 cm on a 1.75 m body (a finger is 2-4 cm, a hand 8-10 cm
@@ -277,7 +278,7 @@ class BendGuard:
         return motion.with_arrays(rotations=rotations)
 
 
-def trust_lengths(base: Motion, guided: np.ndarray, up: str = "y", style: Motion | None = None) -> np.ndarray:
+def trust_lengths(base: Motion, guided: np.ndarray, up: Up = "y", style: Motion | None = None) -> np.ndarray:
     """Per joint, the bone length at which positions and rotations count equally (file
     units): :data:`TRUST_FRACTION` of the body height where guided, 0 (positions only)
     elsewhere, and infinity (rotations only) for a joint whose End Site the two clips put at

@@ -25,6 +25,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from .errors import StylecompError
 from .motion import Motion
+from .vocabulary import Up
 
 # The curve is smoothed by a Gaussian of this many seconds before its crossings are found.
 _SMOOTH_SECONDS = 0.03
@@ -71,7 +72,7 @@ class GaitPhase:
         return self.last - self.first
 
 
-def gait_curve(motion: Motion, up: str = "y") -> tuple[str, np.ndarray] | None:
+def gait_curve(motion: Motion, up: Up = "y") -> tuple[str, np.ndarray] | None:
     """The left-minus-right ankle curve, or None where the clip has no gait (no legs, or
     feet that hardly pass each other: the auto DOF's own test)."""
     from .dtw import _MIN_GAIT, _auto_signal
@@ -91,7 +92,7 @@ def gait_curve(motion: Motion, up: str = "y") -> tuple[str, np.ndarray] | None:
     return name.removeprefix("auto: "), signal
 
 
-def gait_phase(motion: Motion, up: str = "y") -> GaitPhase | None:
+def gait_phase(motion: Motion, up: Up = "y") -> GaitPhase | None:
     """The clip's gait phase, or None where it has no clear cycle (module docstring)."""
     curve = gait_curve(motion, up)
     if curve is None:
@@ -220,7 +221,7 @@ def cyclic_share(sources: np.ndarray, phase: GaitPhase) -> np.ndarray:
 UNKNOWN = object()
 
 
-def phase_warp(base: Motion, style: Motion, up: str = "y", base_phase=UNKNOWN, style_phase=UNKNOWN):
+def phase_warp(base: Motion, style: Motion, up: Up = "y", base_phase=UNKNOWN, style_phase=UNKNOWN):
     """A :class:`~stylecomp.core.dtw.Warp` by gait phase, or None where either clip has no
     clear cycle or the style has less than one whole cycle to loop and would need it.
 

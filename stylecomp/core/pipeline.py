@@ -33,7 +33,7 @@ from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .resample import resample
 from .transfer import apply_change, apply_delta, scale_delta, source_change, style_delta
-from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction
+from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction, Up
 
 
 @dataclass
@@ -504,7 +504,7 @@ def scale_style(decomp: StyleDecomposition, components: Sequence[int] | Literal[
 
 
 def decompose_pair(base: Motion, style: Motion, *, n_components: int | None = 5, variance: float | None = None,
-                   representation: str = "points", seed: int = 0, up: str = "y") -> StyleDecomposition:
+                   representation: str = "points", seed: int = 0, up: Up = "y") -> StyleDecomposition:
     """Fit the decomposition of ``base`` (clip A) and ``style`` (clip B)."""
     return StyleDecomposition(n_components=n_components, variance=variance, representation=representation,
                               seed=seed, up=up).fit(base, style)
@@ -529,7 +529,7 @@ def transfer(base: Motion, style: Motion, settings: TransferSettings | None = No
 
 
 # ============================================================ alignment and the gait cycle
-def align_clips(base: Motion, style: Motion, settings: TransferSettings, up: str = "y",
+def align_clips(base: Motion, style: Motion, settings: TransferSettings, up: Up = "y",
                 base_phase=UNKNOWN, style_phase=UNKNOWN) -> Warp:
     """The alignment of ``style`` to ``base`` the settings ask for.
 
@@ -662,7 +662,7 @@ class LiveApply(_Live):
 
 def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings: TransferSettings | None = None,
                           *, n_components=5, variance=None, representation="points", seed=0,
-                          up: str = "y", max_iter: int = 1000) -> TransferResult:
+                          up: Up = "y", max_iter: int = 1000) -> TransferResult:
     """Give ``base`` the change from ``neutral`` to ``style`` (:class:`LiveApply`).
 
     ``neutral`` and ``style`` are resampled to ``base``'s frame rate where they differ (noted)
@@ -710,7 +710,7 @@ def _uses_preset(mask) -> bool:
     return any(n.strip() in ("upper", "lower") for n in names)
 
 
-def _legs_or_note(motion: Motion, up: str, notes: list[str]):
+def _legs_or_note(motion: Motion, up: Up, notes: list[str]):
     """The clip's legs, or None with a note saying why feet are not kept."""
     try:
         return find_legs(motion, up)

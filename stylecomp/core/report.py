@@ -49,6 +49,7 @@ from .trajectory import (
     UP_AXES, body_height, find_translation_joint, ground_path, in_place_points, measure_root_motion,
     remove_root_motion,
 )
+from .vocabulary import Up
 
 
 # Frames per block of the measures that would otherwise build several (F, J, 3) temporaries.
@@ -109,14 +110,14 @@ def jerk(positions: np.ndarray, frame_time: float) -> float:
     return total / (n * positions.shape[1]) / frame_time**3
 
 
-def foot_skating(positions: np.ndarray, mask: np.ndarray, frame_time: float, up: str = "y") -> float:
+def foot_skating(positions: np.ndarray, mask: np.ndarray, frame_time: float, up: Up = "y") -> float:
     """Mean horizontal speed of contact points (F, n, 3) over their contact frames (F, n)."""
     if not mask.any():
         return 0.0
     return float(horizontal_speed(positions, frame_time, up)[mask].mean())
 
 
-def posture(motion: Motion, up: str = "y", *, fk: tuple[np.ndarray, np.ndarray] | None = None,
+def posture(motion: Motion, up: Up = "y", *, fk: tuple[np.ndarray, np.ndarray] | None = None,
             joint: int | None = None) -> np.ndarray:
     """Mean root-removed, heading-aligned joint positions over the clip, shape (J, 3).
 
@@ -143,7 +144,7 @@ def _ratio(value: float, reference: float, floor: float) -> float:
     return float(value / max(reference, floor))
 
 
-def quality_report(result: Motion, base: Motion, style: Motion | None = None, *, up: str = "y",
+def quality_report(result: Motion, base: Motion, style: Motion | None = None, *, up: Up = "y",
                    contacts: Contacts | None = None, translation_joint: int | None = None,
                    components: Sequence[dict] | None = None, warp: dict | None = None,
                    notes: Sequence[str] = (), timings_ms: dict | None = None,
@@ -239,7 +240,7 @@ def report_warnings(report: dict) -> list[str]:
     return out
 
 
-def _contacts_if_legs(base: Motion, up: str) -> Contacts | None:
+def _contacts_if_legs(base: Motion, up: Up) -> Contacts | None:
     """The base's foot contacts, or None for a body without two legs (a single joint, two
     separate roots): the other measures still apply."""
     from .contacts import detect_contacts
@@ -251,7 +252,7 @@ def _contacts_if_legs(base: Motion, up: str) -> Contacts | None:
         return None
 
 
-def _skating_measures(p_r, p_b, contacts: Contacts | None, ft: float, up: str, height: float) -> dict | None:
+def _skating_measures(p_r, p_b, contacts: Contacts | None, ft: float, up: Up, height: float) -> dict | None:
     if contacts is None:
         return None
     skate_b = foot_skating(p_b[:, contacts.points], contacts.mask, ft, up)
