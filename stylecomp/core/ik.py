@@ -438,7 +438,7 @@ def positions_to_rotations(
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 
 
-def _solve_frames(sk: Skeleton, plan: list[list[_Item]], pinned: np.ndarray, ref_rot: np.ndarray,
+def _solve_frames(sk: Skeleton, plan: tuple[list[_Item], ...], pinned: np.ndarray, ref_rot: np.ndarray,
                   trans: np.ndarray, goal: dict[str, np.ndarray], local: np.ndarray, bones: bool = True,
                   shaping: "_Shaping | None" = None) -> None:
     """One pass over the joints, parents first, for a block of frames (joint-major arrays
@@ -452,17 +452,19 @@ def _solve_frames(sk: Skeleton, plan: list[list[_Item]], pinned: np.ndarray, ref
         inv_parent = qconj(world_rot[p]) if p >= 0 else None
         if pinned[j]:
             to = goal["joint"][j] - world_pos[p] if p >= 0 else goal["joint"][j]
-            trans[j] = qrot(inv_parent, to) if p >= 0 else to
+            trans[j] = to if inv_parent is None else qrot(inv_parent, to)  # None at a root
         world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
         if plan[j]:
             origin = goal["joint"][j] if bones else world_pos[j]
             w = 1.0 if shaping is None else shaping.weight[j]
             if w < _FULL_TRUST and (len(plan[j]) == 1 or w < _SWING_ONLY):
+                assert shaping is not None  # trusted less than fully: shaped
                 local[j] = _swing_part(sk, shaping.longest[j], ref_rot, trans, goal, origin, shaping.prior[j],
                                        inv_parent, w)
             else:
                 local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
                 if w < _FULL_TRUST:
+                    assert shaping is not None
                     local[j] = shaping.shape(j, local[j])
         elif shaping is not None and shaping.unaimed[j]:
             local[j] = shaping.prior[j]
