@@ -31,7 +31,7 @@ whitening step singular.
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Sequence
+from typing import Sequence, cast
 
 import numpy as np
 
@@ -176,16 +176,19 @@ class FeatureSpace:
         for i, motion in enumerate(motions):
             (m_rr, root), points = self._remove_root_points(motion, need_motion=i == 0)
             if i == 0:
+                assert m_rr is not None  # need_motion for the first clip
                 first_rr = m_rr
                 self._fit_references(m_rr)
                 if self.representation == "points":
                     # The first clip is the base of the default transfer: decoding onto it
                     # needs exactly this (on a long take a second pass costs a second or more).
-                    self._reference_cache = {id(motion): (motion, m_rr, points)}
+                    self._reference_cache: dict[int, tuple[Motion, Motion, np.ndarray | None]] = {
+                        id(motion): (motion, m_rr, points)}
             full.append(self._encode_full(m_rr, points))
             roots.append(root)
             outside.append(None if points is None else points[:, self._outside])
         self._fit_constants(full)
+        assert first_rr is not None  # motions is not empty
         self._fit_fill(first_rr, outside)
         return [(f[:, ~self.constant_mask_], root) for f, root in zip(full, roots)]
 
@@ -210,7 +213,7 @@ class FeatureSpace:
         self._outside = np.setdiff1d(np.arange(self._n_points()), self._point_index)
 
     def _layout_quaternions(self, sk: Skeleton) -> None:
-        self._pos_joints = np.array([j for j in self._joints if sk.has_positions(j)], dtype=np.intp)
+        self._pos_joints = np.array([j for j in self._joints.tolist() if sk.has_positions(j)], dtype=np.intp)
         names = [f"{sk.names[j]}.q{c}" for j in self._joints for c in "xyzw"]
         names += [f"{sk.names[j]}.{c}" for j in self._pos_joints for c in POSITION_CHANNELS]
         self._full_names = names
@@ -219,7 +222,7 @@ class FeatureSpace:
         self._pos_col_axes = np.tile(np.arange(3), len(self._pos_joints))
 
     def _layout_euler(self, sk: Skeleton) -> None:
-        cols = [sk.channel_slice(j) for j in self._joints]
+        cols = [sk.channel_slice(j) for j in self._joints.tolist()]
         self._channel_cols = np.concatenate([np.arange(s.start, s.stop) for s in cols]).astype(np.intp)
         all_names = sk.channel_names()
         self._full_names = [all_names[c] for c in self._channel_cols]
@@ -257,7 +260,8 @@ class FeatureSpace:
         ``outside`` are the root-removed points of the joints that take no part, per clip."""
         self._template = first_rr[0:1]
         if self.representation == "points":
-            self._outside_points = np.concatenate(outside).mean(axis=0)
+            # Points: every clip has them (None is for the other representations).
+            self._outside_points = np.concatenate(cast("list[np.ndarray]", outside)).mean(axis=0)
 
     def _n_points(self) -> int:
         return self.skeleton_.num_joints + len(self.skeleton_.end_parents)
@@ -327,13 +331,15 @@ class FeatureSpace:
         m_rr, root = self._remove_root(motion, fk)
         return (m_rr, root), in_place_points(m_rr, root, points, overwrite=True)
 
-    def _encode_full(self, m_rr: Motion, every_point: np.ndarray | None = None) -> np.ndarray:
+    def _encode_full(self, m_rr: Motion | None, every_point: np.ndarray | None = None) -> np.ndarray:
         """All columns, constant ones included; ``every_point`` is ``world_positions`` of
         ``m_rr`` with End Sites when the caller has it already (``m_rr`` may then be None)."""
         if self.representation == "points":
             if every_point is None:
+                assert m_rr is not None
                 every_point = world_positions(m_rr, end_sites=True)
             return every_point[:, self._point_index].reshape(len(every_point), -1)
+        assert m_rr is not None  # only points may come without the motion
         f = m_rr.num_frames
         if self.representation == "quaternions":
             q = unroll_quaternions(m_rr.rotations[:, self._joints])
@@ -406,6 +412,7 @@ class FeatureSpace:
             raise ValueError(f"X has {len(full)} frames but the motion it decodes onto has {expected}")
         like_rr, extra = self._decoding_reference(like)
         if frames is not None:
+            assert root.ancestor_rotations is not None and root.ancestor_translations is not None
             like_rr, extra = like_rr[frames], None if extra is None else extra[frames]
             root = replace(root, path=root.path[frames], heading=root.heading[frames],
                            ancestor_rotations=root.ancestor_rotations[frames],
@@ -431,6 +438,7 @@ class FeatureSpace:
         if hit is not None and hit[0] is like:
             return hit[1], hit[2]
         (like_rr, _), extra = self._remove_root_points(like)
+        assert like_rr is not None  # need_motion
         if self.representation == "euler":
             extra = self._in_layout(like_rr).to_channels()
         cache[id(like)] = (like, like_rr, extra)
