@@ -17,6 +17,7 @@ not measured either.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 from collections.abc import Sequence
 
 import numpy as np
@@ -166,7 +167,7 @@ def bend_excess(result: Motion, inputs: Sequence[Motion], *, plan: BendPlan | No
     bends = joint_bends(result, plan, fk)
     measured = np.isfinite(largest) & np.isfinite(bends).any(axis=0) if bends.size else largest[:0] > 0
     bends = np.where(np.isnan(bends), -np.inf, bends)
-    empty = {"joint": None, "degrees": 0.0, "bend": None, "inputs_largest": None, "frame": None, "frames": [],
+    empty: dict[str, Any] = {"joint": None, "degrees": 0.0, "bend": None, "inputs_largest": None, "frame": None, "frames": [],
              "joints_past": 0, "per_joint": {}, "tolerance": float(tolerance)}
     if bends.size == 0 or not measured.any():
         return empty

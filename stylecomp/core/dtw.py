@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
@@ -529,7 +530,7 @@ def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     # Segments are solved in groups of similar width: a few wide segments (a pause in one
     # clip) would otherwise widen every segment's arrays.
     group = np.ceil(np.log2(widths)).astype(int)
-    pieces: list[np.ndarray] = [None] * len(starts)
+    pieces: list[np.ndarray | None] = [None] * len(starts)
     for g in np.unique(group):
         sel = np.flatnonzero(group == g)
         width = int(widths[sel].max())
@@ -537,7 +538,8 @@ def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
         for s, piece in zip(sel, _backtrack(from_left, from_diag, w_lo[sel], (ends - starts)[sel],
                                             s_lo[sel], s_hi[sel])):
             pieces[s] = np.column_stack([piece[:, 0] + starts[s], piece[:, 1]])
-    return np.concatenate([pieces[0]] + [p[1:] for p in pieces[1:]]).astype(np.intp)
+    done = cast("list[np.ndarray]", pieces)  # every segment is in one group
+    return np.concatenate([done[0]] + [p[1:] for p in done[1:]]).astype(np.intp)
 
 
 def _forward(x, y, row, w_lo, w_hi, width) -> tuple[np.ndarray, np.ndarray]:
@@ -555,6 +557,7 @@ def _forward(x, y, row, w_lo, w_hi, width) -> tuple[np.ndarray, np.ndarray]:
     start = np.full((k, width), np.inf)
     start[:, 0] = 0.0
     windows = _windows(y, width)
+    diag: bool | np.ndarray  # whether the best step came from the diagonal, per cell
     for t0 in range(0, length, _COST_CHUNK):
         chunk = slice(t0, t0 + _COST_CHUNK)
         costs, valids = _cost_chunk(x, windows, row[:, chunk], w_lo[:, chunk], w_hi[:, chunk], cols)
