@@ -115,6 +115,7 @@ def _single_blas_thread():
         with _BLAS_LOCK:
             _BLAS_USERS -= 1
             if _BLAS_USERS == 0:
+                assert _BLAS_LIMIT is not None  # set by the first user
                 _BLAS_LIMIT.restore_original_limits()
 
 
@@ -394,6 +395,7 @@ class StyleDecomposition:
             run = self._fastica_once(X, k, rng, limit)
             if best is None or run[:2] > best[:2]:
                 best = run
+        assert best is not None  # at least one run
         self.converged_, _, sources, mixing, self.n_iter_ = best
         if not self.converged_:
             self.notes_.append(
@@ -666,15 +668,16 @@ def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarra
         pa, pb = decomp.features_.points(decomp.X_a_), decomp.features_.points(decomp.X_b_)
         posture = (pb.mean(axis=0) - pa.mean(axis=0)).reshape(-1)
         va, vb = _point_variance(pa), _point_variance(pb)
-        parts_posture, load = [], []
+        posture_rows: list[np.ndarray] = []
+        load_rows: list[np.ndarray] = []
         for i in range(decomp.n_components_):
             qa = decomp.component_points([i], "a")
             qb = decomp.component_points([i], "b")
-            parts_posture.append((qb.mean(axis=0) - qa.mean(axis=0)).reshape(-1))
+            posture_rows.append((qb.mean(axis=0) - qa.mean(axis=0)).reshape(-1))
             # |m_i|^2 per point, from the component's own spread over the joined clips.
             both = np.concatenate([qa, qb])
-            load.append(_point_variance(both) / max(float(np.concatenate([ua[:, i], ub[:, i]]).var()), 1e-300))
-        parts_posture, load = np.array(parts_posture), np.array(load)
+            load_rows.append(_point_variance(both) / max(float(np.concatenate([ua[:, i], ub[:, i]]).var()), 1e-300))
+        parts_posture, load = np.array(posture_rows), np.array(load_rows)
     amplitude = np.sqrt(np.maximum(vb, 0.0)) - np.sqrt(np.maximum(va, 0.0))
     pooled = np.sqrt(0.5 * (va + vb)) + 1e-9 * h
     parts_amplitude = load * spread[:, None] / (2.0 * pooled)
@@ -688,7 +691,8 @@ def _point_variance(points: np.ndarray) -> np.ndarray:
     return points.var(axis=0).sum(axis=-1)
 
 
-def difference_coverage(difference: np.ndarray, parts: np.ndarray, components: Sequence[int]) -> float:
+def difference_coverage(difference: np.ndarray, parts: np.ndarray,
+                        components: Sequence[int] | np.ndarray) -> float:
     """Share of ``difference`` covered by the sum of ``parts[components]``.
 
     ``1 - |d - sum_i p_i|^2 / |d|^2``: 1 when the components carry all of it, 0 when they
