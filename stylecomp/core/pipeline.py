@@ -33,7 +33,8 @@ from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .resample import resample
 from .transfer import apply_change, apply_delta, scale_delta, source_change, style_delta
-from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction, Up
+from .trajectory import RootMotion
+from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction, Representation, Up
 
 
 @dataclass
@@ -118,6 +119,18 @@ def resolve_components(decomp: StyleDecomposition, components) -> list[int]:
 class _Live:
     """What LiveTransfer and LiveScale share: post-processing of ``X_base + t * delta``."""
 
+    # Set by the subclass before _prepare.
+    timings: dict[str, float]
+    components: list[int]
+    # Set by _prepare_joints: None for the rotation representations (and the leg guards
+    # where no feet are pinned).
+    rotation_change: RotationChange | None
+    bend_limit: np.ndarray | None
+    trust_length: np.ndarray | None
+    bend_guard: BendGuard | None
+    leg_guard: BendGuard | None
+    leg_fade_columns: np.ndarray | None
+
     def _prepare(self, decomp: StyleDecomposition, settings: TransferSettings, clip: Clip,
                  X: np.ndarray, delta: np.ndarray) -> None:
         self.decomp = decomp
@@ -138,6 +151,7 @@ class _Live:
         self.inside = body_mask(self.base, settings.mask, self.legs, joint)
         if settings.keep_base:  # joints a retargeted style clip had no counterpart for
             keep = body_mask(self.base, settings.keep_base, self.legs, joint)
+            assert keep is not None  # keep_base names joints
             self.inside = ~keep if self.inside is None else self.inside & ~keep
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
@@ -148,8 +162,7 @@ class _Live:
             if self.contacts else None
         self.timings["contacts"] = _ms(start)
 
-    @staticmethod
-    def _base_and_root(decomp: StyleDecomposition, clip: Clip):
+    def _base_and_root(self, decomp: StyleDecomposition, clip: Clip) -> tuple[Motion, RootMotion]:
         """The clip whose skeleton and timing the result keeps, and its removed root motion."""
         return (decomp.motion_a_, decomp.root_a_) if clip == "a" else (decomp.motion_b_, decomp.root_b_)
 
@@ -169,7 +182,7 @@ class _Live:
         if d.representation == "points" and len(self.base.skeleton.children(joint)):
             guided = subtree(self.base.skeleton, joint)
             guided[joint] = False
-            clip = "a" if self.base is d.motion_a_ else "b"
+            clip: Clip = "a" if self.base is d.motion_a_ else "b"
             external = None if external_change is None else (self.base, external_change)
             self.rotation_change = RotationChange(d, self.components, clip, style_time, self.settings.cutoff_hz,
                                                   guided, external, change)
@@ -188,6 +201,7 @@ class _Live:
         one minus the pin's weight, so a planted leg keeps the pose that reaches its footprint
         and easing fades in smoothly as the foot lifts."""
         self.leg_guard = self.leg_fade_columns = None
+        assert self.bend_limit is not None  # set just before, for points
         if self.plan is None:
             self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
             return
@@ -205,6 +219,7 @@ class _Live:
     def _joint_guide(self, amount: float, frames: slice | None = None) -> JointGuide | None:
         if getattr(self, "rotation_change", None) is None:
             return None
+        assert self.rotation_change is not None and self.trust_length is not None  # set together
         return joint_guide(self.rotation_change, self.trust_length, amount, frames)
 
     def matrix(self, t: float) -> np.ndarray:
@@ -265,6 +280,7 @@ class _Live:
         timings["feet"] = _ms(start)
         start = time.perf_counter()
         if guard is not None and self.leg_guard is not None:
+            assert plan is not None  # leg guards come with a foot plan
             motion = self.leg_swivel.apply(motion, bend_margin(amount), plan.weight, swivel_smoothing(plan.ramp))
             fade = 1.0 - plan.weight[:, self.leg_fade_columns]
             motion = self.leg_guard.apply(motion, bend_margin(amount), fade)
@@ -342,6 +358,7 @@ class _Live:
         extents = getattr(self, "_extents", None)
         if extents is None:
             plan = self.plan
+            assert plan is not None  # asked only where feet are pinned
             first = np.full(plan.n_intervals, plan.weight.shape[0], dtype=np.intp)
             last = np.full(plan.n_intervals, -1, dtype=np.intp)
             for foot in range(plan.planted.shape[1]):
@@ -504,7 +521,8 @@ def scale_style(decomp: StyleDecomposition, components: Sequence[int] | Literal[
 
 
 def decompose_pair(base: Motion, style: Motion, *, n_components: int | None = 5, variance: float | None = None,
-                   representation: str = "points", seed: int = 0, up: Up = "y") -> StyleDecomposition:
+                   representation: Representation = "points", seed: int = 0, up: Up = "y"
+                   ) -> StyleDecomposition:
     """Fit the decomposition of ``base`` (clip A) and ``style`` (clip B)."""
     return StyleDecomposition(n_components=n_components, variance=variance, representation=representation,
                               seed=seed, up=up).fit(base, style)
