@@ -843,6 +843,8 @@ class EditSession:
     def _reference(self, clip: Clip, motion: Motion) -> np.ndarray | None:
         """The base file's channel values, where the result has its frames (not resampled)."""
         path = self._state.path_a if clip == "a" else self._state.path_b
+        if path is None:  # a clip that came from no file has no channel values
+            return None
         values = self._channels.get(path)
         source = self._motions.get(path)
         if values is None or source is None:
