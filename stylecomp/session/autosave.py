@@ -25,6 +25,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import sys
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -49,7 +50,10 @@ DAMAGED = "damaged"
 STALE_LOCK_SECONDS = 60.0
 _NAME = re.compile(rf"{PREFIX}(\d+)-([0-9a-f]+)")
 
-try:  # POSIX: an advisory lock on the whole file, dropped by the kernel when the holder dies
+# A platform test rather than ``except ImportError``, so that mypy checks the branch of the
+# platform it runs on and skips the other (it knows msvcrt only on Windows).
+# POSIX: an advisory lock on the whole file, dropped by the kernel when the holder dies.
+if sys.platform != "win32":
     import fcntl
 
     def _try_lock(fd: int) -> bool:
@@ -59,7 +63,7 @@ try:  # POSIX: an advisory lock on the whole file, dropped by the kernel when th
             return False
         return True
 
-except ImportError:  # Windows: a byte-range lock, also dropped when the process ends
+else:  # Windows: a byte-range lock, also dropped when the process ends
     import msvcrt
 
     def _try_lock(fd: int) -> bool:
@@ -268,9 +272,11 @@ class Recovery:
             return cls(path, pid, time.time(), problem=f"{path}: unreadable autosave ({exc.strerror or exc})")
         except StylecompError as exc:
             return cls(path, pid, time.time(), problem=str(exc), damaged=True)
-        info = data.get("autosave") if isinstance(data.get("autosave"), dict) else {}
+        info = data.get("autosave")
+        info = info if isinstance(info, dict) else {}
         saved = info.get("saved_at")
-        clips_data = data.get("clips") if isinstance(data.get("clips"), dict) else {}
+        clips_data = data.get("clips")
+        clips_data = clips_data if isinstance(clips_data, dict) else {}
         clips = (_clip_name(clips_data.get("a")), _clip_name(clips_data.get("b")))
         project = info.get("project") if isinstance(info.get("project"), str) else None
         recovery = cls(path, pid, float(saved) if isinstance(saved, (int, float)) else saved_at, clips, project)
