@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import difflib
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
@@ -45,6 +46,7 @@ from scipy.ndimage import gaussian_filter1d, maximum_filter1d, minimum_filter1d
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion
+from .vocabulary import Up
 
 AXES = "xyz"
 # Weight of the z-scored velocity beside the z-scored value in every warp signal.
@@ -143,7 +145,7 @@ def resolve_dof(motion: Motion, dof: str) -> str:
     raise StylecompError(f"unknown warp DOF {dof!r}{hint}")
 
 
-def dof_signal(motion: Motion, dof: str, up: str = "y") -> tuple[str, np.ndarray]:
+def dof_signal(motion: Motion, dof: str, up: Up = "y") -> tuple[str, np.ndarray]:
     """The curve of one DOF over time, as it is drawn and matched.
 
     Parameters
@@ -175,7 +177,7 @@ def dof_signal(motion: Motion, dof: str, up: str = "y") -> tuple[str, np.ndarray
     return dof, motion.to_channels()[:, column]
 
 
-def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
+def _auto_signal(motion: Motion, up: Up) -> tuple[str, np.ndarray]:
     """Left-minus-right ankle offset along the pelvis's forward direction, shape (F,)."""
     from .contacts import find_legs
 
@@ -194,7 +196,7 @@ def _auto_signal(motion: Motion, up: str) -> tuple[str, np.ndarray]:
     return f"auto: {names[left.ankle]}-{names[right.ankle]} forward offset", offset
 
 
-def _auto_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray, np.ndarray]:
+def _auto_signals(base: Motion, style: Motion, up: Up) -> tuple[str, np.ndarray, np.ndarray]:
     """The gait signal of both clips, or the pose fallback when either has no gait.
 
     A clip has no gait when its legs cannot be found or its feet hardly pass each other (the
@@ -217,7 +219,7 @@ def _auto_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray
     return name, signals[0], signals[1]
 
 
-def _pose_signals(base: Motion, style: Motion, up: str) -> tuple[str, np.ndarray, np.ndarray]:
+def _pose_signals(base: Motion, style: Motion, up: Up) -> tuple[str, np.ndarray, np.ndarray]:
     """Both clips' root-relative poses projected on the base's first principal component."""
     from .trajectory import remove_root_motion
 
@@ -258,7 +260,7 @@ def warp_features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
 
 # ============================================================================ public warp
 def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None = None,
-              up: str = "y") -> Warp:
+              up: Up = "y") -> Warp:
     """Align ``style`` to ``base`` by DTW on one DOF.
 
     Parameters
@@ -528,7 +530,7 @@ def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     # Segments are solved in groups of similar width: a few wide segments (a pause in one
     # clip) would otherwise widen every segment's arrays.
     group = np.ceil(np.log2(widths)).astype(int)
-    pieces: list[np.ndarray] = [None] * len(starts)
+    pieces: list[np.ndarray | None] = [None] * len(starts)
     for g in np.unique(group):
         sel = np.flatnonzero(group == g)
         width = int(widths[sel].max())
@@ -536,7 +538,8 @@ def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
         for s, piece in zip(sel, _backtrack(from_left, from_diag, w_lo[sel], (ends - starts)[sel],
                                             s_lo[sel], s_hi[sel])):
             pieces[s] = np.column_stack([piece[:, 0] + starts[s], piece[:, 1]])
-    return np.concatenate([pieces[0]] + [p[1:] for p in pieces[1:]]).astype(np.intp)
+    done = cast("list[np.ndarray]", pieces)  # every segment is in one group
+    return np.concatenate([done[0]] + [p[1:] for p in done[1:]]).astype(np.intp)
 
 
 def _forward(x, y, row, w_lo, w_hi, width) -> tuple[np.ndarray, np.ndarray]:
@@ -554,6 +557,7 @@ def _forward(x, y, row, w_lo, w_hi, width) -> tuple[np.ndarray, np.ndarray]:
     start = np.full((k, width), np.inf)
     start[:, 0] = 0.0
     windows = _windows(y, width)
+    diag: bool | np.ndarray  # whether the best step came from the diagonal, per cell
     for t0 in range(0, length, _COST_CHUNK):
         chunk = slice(t0, t0 + _COST_CHUNK)
         costs, valids = _cost_chunk(x, windows, row[:, chunk], w_lo[:, chunk], w_hi[:, chunk], cols)
