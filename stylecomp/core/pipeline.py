@@ -149,9 +149,9 @@ class _Live:
         needs_legs = settings.keep_feet or _uses_preset(settings.mask)
         self.legs = _legs_or_note(self.base, up, self.notes) if needs_legs else None
         self.inside = body_mask(self.base, settings.mask, self.legs, joint)
-        if settings.keep_base:  # joints a retargeted style clip had no counterpart for
-            keep = body_mask(self.base, settings.keep_base, self.legs, joint)
-            assert keep is not None  # keep_base names joints
+        # Joints a retargeted style clip had no counterpart for (a list that names none keeps none).
+        keep = body_mask(self.base, settings.keep_base, self.legs, joint) if settings.keep_base else None
+        if keep is not None:
             self.inside = ~keep if self.inside is None else self.inside & ~keep
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
