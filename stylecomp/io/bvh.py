@@ -114,8 +114,9 @@ class BVHError(StylecompError):
         1-based position of the problem.
     """
 
-    def __init__(self, message: str, path: str | None = None, line: int | None = None,
-                 column: int | None = None) -> None:
+    def __init__(
+        self, message: str, path: str | None = None, line: int | None = None, column: int | None = None
+    ) -> None:
         super().__init__(message, path, line, column)
         self.message = message
         self.path = path
@@ -165,7 +166,6 @@ class BVHFile(Timed):
     def num_frames(self) -> int:
         return len(self.values)
 
-
     def to_motion(self) -> Motion:
         """The clip as a :class:`Motion` (quaternions and local translations)."""
         return Motion.from_channels(self.skeleton, self.values, self.frame_time)
@@ -178,7 +178,7 @@ def _location(prefix: bytes) -> tuple[int, int]:
     """1-based line and column just after ``prefix``, counting CRLF, CR and LF as breaks."""
     flat = prefix.replace(b"\r\n", b"\n").replace(b"\r", b"\n")
     last = flat.rfind(b"\n")
-    column = len(flat[last + 1:].decode("utf-8", "replace")) + 1
+    column = len(flat[last + 1 :].decode("utf-8", "replace")) + 1
     return flat.count(b"\n") + 1, column
 
 
@@ -187,9 +187,13 @@ def _decode(data: str | bytes, name: str) -> str:
     if isinstance(data, str):
         return data[1:] if data.startswith("\ufeff") else data
     data = bytes(data)
-    for bom, codec in ((codecs.BOM_UTF32_LE, "utf-32"), (codecs.BOM_UTF32_BE, "utf-32"),
-                       (codecs.BOM_UTF8, "utf-8-sig"), (codecs.BOM_UTF16_LE, "utf-16"),
-                       (codecs.BOM_UTF16_BE, "utf-16")):
+    for bom, codec in (
+        (codecs.BOM_UTF32_LE, "utf-32"),
+        (codecs.BOM_UTF32_BE, "utf-32"),
+        (codecs.BOM_UTF8, "utf-8-sig"),
+        (codecs.BOM_UTF16_LE, "utf-16"),
+        (codecs.BOM_UTF16_BE, "utf-16"),
+    ):
         if data.startswith(bom):
             try:
                 return data.decode(codec)
@@ -202,9 +206,10 @@ def _decode(data: str | bytes, name: str) -> str:
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
-        byte = data[exc.start:exc.start + 1].hex()
-        raise BVHError(f"byte 0x{byte} is not valid UTF-8 ({exc.reason})", name,
-                       *_location(data[:exc.start])) from None
+        byte = data[exc.start : exc.start + 1].hex()
+        raise BVHError(
+            f"byte 0x{byte} is not valid UTF-8 ({exc.reason})", name, *_location(data[: exc.start])
+        ) from None
 
 
 # ---------------------------------------------------------------------------- lines
@@ -224,7 +229,7 @@ class _Line:
 
     def rest(self) -> str:
         """The text after the first token, stripped (a joint's name)."""
-        return self.text.strip()[len(self.tokens[0]):].strip()
+        return self.text.strip()[len(self.tokens[0]) :].strip()
 
     def column(self, index: int) -> int:
         """1-based column of token ``index``, or of the line's end past the last token."""
@@ -271,8 +276,12 @@ class _Reader:
             i = self.next_index
             self.next_index += 1
             if len(lines[i]) > MAX_HEADER_LINE:
-                raise self.error(f"line of {len(lines[i]):,} characters; a header line may have at most "
-                                 f"{MAX_HEADER_LINE:,}", i + 1, 1)
+                raise self.error(
+                    f"line of {len(lines[i]):,} characters; a header line may have at most "
+                    f"{MAX_HEADER_LINE:,}",
+                    i + 1,
+                    1,
+                )
             tokens = lines[i].split()
             if tokens:
                 return _Line(i + 1, lines[i], tokens)
@@ -376,8 +385,7 @@ class _HierarchyParser:
         if line is None:
             raise self.rd.error("empty file: expected HIERARCHY", 1, 1)
         if line.keyword != "hierarchy" or len(line.tokens) > 1:
-            raise self.rd.error(f"expected HIERARCHY, found {_clip(line.text.strip())!r}",
-                                line.number, 1)
+            raise self.rd.error(f"expected HIERARCHY, found {_clip(line.text.strip())!r}", line.number, 1)
         while True:
             line = self.rd.next_line()
             if line is None:
@@ -395,12 +403,16 @@ class _HierarchyParser:
 
     def _dispatch(self, line: _Line) -> None:
         if line.keyword == "motion":
-            raise self.rd.error(f"MOTION before {self._where()} (line {self.stack[-1].line}) "
-                                "is closed: missing '}'", line.number, line.column(0))
+            raise self.rd.error(
+                f"MOTION before {self._where()} (line {self.stack[-1].line}) is closed: missing '}}'",
+                line.number,
+                line.column(0),
+            )
         handler = self.handlers.get(line.keyword)
         if handler is None:
-            raise self.rd.error(f"expected {self._expected()}, found {_found(line)}",
-                                line.number, line.column(0))
+            raise self.rd.error(
+                f"expected {self._expected()}, found {_found(line)}", line.number, line.column(0)
+            )
         handler(line)
 
     def _expected(self) -> str:
@@ -414,18 +426,19 @@ class _HierarchyParser:
     def _open(self, node: _Node) -> None:
         brace = self.rd.expect_line(f"'{{' after line {node.line}")
         if brace.tokens != ["{"]:
-            raise self.rd.error(f"expected '{{', found {_found(brace)}", brace.number,
-                                brace.column(0))
+            raise self.rd.error(f"expected '{{', found {_found(brace)}", brace.number, brace.column(0))
         self.stack.append(node)
 
     def _name(self, line: _Line) -> str:
         name = line.rest()
         if not name:
-            raise self.rd.error(f"{line.tokens[0]} needs a name", line.number,
-                                line.column(1))
+            raise self.rd.error(f"{line.tokens[0]} needs a name", line.number, line.column(1))
         if name in self.first_line:
-            raise self.rd.error(f"duplicate joint name {name!r} (first at line "
-                                f"{self.first_line[name]})", line.number, line.column(1))
+            raise self.rd.error(
+                f"duplicate joint name {name!r} (first at line {self.first_line[name]})",
+                line.number,
+                line.column(1),
+            )
         return name
 
     def _add_joint(self, line: _Line, parent: int) -> None:
@@ -440,8 +453,9 @@ class _HierarchyParser:
 
     def _root(self, line: _Line) -> None:
         if self.stack:
-            raise self.rd.error(f"ROOT inside {self._where()}; expected {self._expected()}",
-                                line.number, line.column(0))
+            raise self.rd.error(
+                f"ROOT inside {self._where()}; expected {self._expected()}", line.number, line.column(0)
+            )
         self._add_joint(line, -1)
 
     def _joint(self, line: _Line) -> None:
@@ -450,8 +464,9 @@ class _HierarchyParser:
 
     def _end_site(self, line: _Line) -> None:
         if len(line.tokens) < 2 or line.tokens[1].lower() != "site":
-            raise self.rd.error(f"expected 'End Site', found {_clip(line.text.strip())!r}",
-                                line.number, line.column(0))
+            raise self.rd.error(
+                f"expected 'End Site', found {_clip(line.text.strip())!r}", line.number, line.column(0)
+            )
         parent = self._parent_for(line, "End Site")
         self._open(_Node("End Site", line.number, parent.index, end=True))
 
@@ -461,8 +476,9 @@ class _HierarchyParser:
             raise self.rd.error(f"{what} outside any ROOT", line.number, line.column(0))
         parent = self.stack[-1]
         if parent.end:
-            raise self.rd.error(f"{what} inside an End Site (opened at line {parent.line})",
-                                line.number, line.column(0))
+            raise self.rd.error(
+                f"{what} inside an End Site (opened at line {parent.line})", line.number, line.column(0)
+            )
         self._require_complete(parent, line, f"before {what}")
         return parent
 
@@ -472,8 +488,9 @@ class _HierarchyParser:
             missing = "CHANNELS"
         if missing:
             owner = "End Site" if node.end else f"joint {node.name!r}"
-            raise self.rd.error(f"expected {missing} for {owner} (line {node.line}) {when}",
-                                line.number, line.column(0))
+            raise self.rd.error(
+                f"expected {missing} for {owner} (line {node.line}) {when}", line.number, line.column(0)
+            )
 
     def _where(self) -> str:
         node = self.stack[-1]
@@ -481,11 +498,11 @@ class _HierarchyParser:
 
     def _close(self, line: _Line) -> None:
         if len(line.tokens) > 1:
-            raise self.rd.error(f"expected a line break after '}}', found {_found(line, 1)}",
-                                line.number, line.column(1))
+            raise self.rd.error(
+                f"expected a line break after '}}', found {_found(line, 1)}", line.number, line.column(1)
+            )
         if not self.stack:
-            raise self.rd.error("unbalanced '}': no block is open", line.number,
-                                line.column(0))
+            raise self.rd.error("unbalanced '}': no block is open", line.number, line.column(0))
         node = self.stack[-1]
         self._require_complete(node, line, "before '}'")
         self.stack.pop()
@@ -507,11 +524,11 @@ class _HierarchyParser:
     def _offset(self, line: _Line) -> None:
         node = self._current(line, "OFFSET")
         if node.offset is not None:
-            raise self.rd.error(f"second OFFSET in {self._where()}", line.number,
-                                line.column(0))
+            raise self.rd.error(f"second OFFSET in {self._where()}", line.number, line.column(0))
         if len(line.tokens) > 4:
-            raise self.rd.error(f"expected 3 numbers after OFFSET, found {len(line.tokens) - 1}",
-                                line.number, line.column(4))
+            raise self.rd.error(
+                f"expected 3 numbers after OFFSET, found {len(line.tokens) - 1}", line.number, line.column(4)
+            )
         x, y, z = (_number(self.rd, *_token(line, k), "in OFFSET") for k in (1, 2, 3))
         node.offset = (x, y, z)
 
@@ -520,13 +537,15 @@ class _HierarchyParser:
         if node.end:
             raise self.rd.error("CHANNELS inside an End Site", line.number, line.column(0))
         if node.channels is not None:
-            raise self.rd.error(f"second CHANNELS in {self._where()}", line.number,
-                                line.column(0))
+            raise self.rd.error(f"second CHANNELS in {self._where()}", line.number, line.column(0))
         count = _whole_number(self.rd, *_token(line, 1), "after CHANNELS")
         names = line.tokens[2:]
         if count != len(names):
-            raise self.rd.error(f"CHANNELS {line.tokens[1]} but {len(names)} channel names "
-                                "follow", line.number, line.column(1))
+            raise self.rd.error(
+                f"CHANNELS {line.tokens[1]} but {len(names)} channel names follow",
+                line.number,
+                line.column(1),
+            )
         channels = tuple(_CHANNEL_NAMES.get(tok.lower()) for tok in names)
         if None in channels or len(set(channels)) != len(channels):
             self._channel_error(line, channels)
@@ -537,8 +556,11 @@ class _HierarchyParser:
         for k, name in enumerate(channels):
             token, column = line.tokens[k + 2], line.column(k + 2)
             if name is None:
-                raise self.rd.error(f"unknown channel {_clip(token)!r}: expected one of "
-                                    + ", ".join(ALL_CHANNELS), line.number, column)
+                raise self.rd.error(
+                    f"unknown channel {_clip(token)!r}: expected one of " + ", ".join(ALL_CHANNELS),
+                    line.number,
+                    column,
+                )
             if name in channels[:k]:
                 raise self.rd.error(f"duplicate channel {token!r}", line.number, column)
 
@@ -546,8 +568,9 @@ class _HierarchyParser:
         if not self.names:
             raise self.rd.error("expected ROOT before MOTION", line.number, 1)
         if len(line.tokens) > 1:
-            raise self.rd.error(f"expected a line break after MOTION, found {_found(line, 1)}",
-                                line.number, line.column(1))
+            raise self.rd.error(
+                f"expected a line break after MOTION, found {_found(line, 1)}", line.number, line.column(1)
+            )
         # End Sites in order of their joint (stable), which is the order the writer emits
         # them in, so that reading what was written gives the same skeleton.
         order = np.argsort(np.asarray(self.end_parents, dtype=np.intp), kind="stable")
@@ -570,12 +593,12 @@ def _header_value(rd: _Reader, pattern: re.Pattern, label: str) -> tuple[str | N
     indent = len(line.text) - len(line.text.lstrip())
     match = pattern.match(line.text, indent)
     if match is None:
-        raise rd.error(f"expected '{label}', found {_clip(line.text.strip())!r}",
-                       line.number, indent + 1)
+        raise rd.error(f"expected '{label}', found {_clip(line.text.strip())!r}", line.number, indent + 1)
     values = [(m.start() + 1, m.group()) for m in _TOKEN.finditer(line.text, match.end())]
     if len(values) > 1:
-        raise rd.error(f"expected one value after '{label}', found {values[1][1]!r} too",
-                       line.number, values[1][0])
+        raise rd.error(
+            f"expected one value after '{label}', found {values[1][1]!r} too", line.number, values[1][0]
+        )
     if not values:
         return None, (line.number, len(line.text.rstrip()) + 1)
     return values[0][1], (line.number, values[0][0])
@@ -633,8 +656,11 @@ def _rows_slow(rd: _Reader, lines: range, num_channels: int, frame: int) -> np.n
         row = [_data_value(rd, m, i + 1) for m in tokens]
         if len(row) != num_channels:
             col = tokens[num_channels].start() + 1 if len(row) > num_channels else len(text) + 1
-            raise rd.error(f"expected {num_channels} values on frame {frame + len(rows) + 1}, "
-                           f"found {len(row)}", i + 1, col)
+            raise rd.error(
+                f"expected {num_channels} values on frame {frame + len(rows) + 1}, found {len(row)}",
+                i + 1,
+                col,
+            )
         rows.append(row)
     return np.array(rows, dtype=np.float64).reshape(-1, num_channels)
 
@@ -662,8 +688,7 @@ def _data_value(rd: _Reader, match: re.Match, line: int) -> float:
     token = match.group()
     if not _NUMBER.fullmatch(token):
         hint = " (two numbers without a space between them?)" if _GLUED.fullmatch(token) else ""
-        raise rd.error(f"expected a number, found {_clip(token)!r}{hint}", line,
-                       match.start() + 1)
+        raise rd.error(f"expected a number, found {_clip(token)!r}{hint}", line, match.start() + 1)
     value = float(token)
     if not math.isfinite(value):
         raise rd.error(f"number {_clip(token)!r} is out of range", line, match.start() + 1)
@@ -674,11 +699,13 @@ def _check_frame_count(rd: _Reader, start: int, declared: int, found: int) -> No
     if found == declared:
         return
     if found < declared:
-        raise rd.error(f"'Frames: {declared}' but only {found} rows of values found "
-                       "(truncated file?)")
+        raise rd.error(f"'Frames: {declared}' but only {found} rows of values found (truncated file?)")
     rows = [i for i in range(start, len(rd.lines)) if rd.lines[i].strip()]
-    raise rd.error(f"'Frames: {declared}' but {found} rows of values found; row "
-                   f"{declared + 1} starts here", rows[declared] + 1, 1)
+    raise rd.error(
+        f"'Frames: {declared}' but {found} rows of values found; row {declared + 1} starts here",
+        rows[declared] + 1,
+        1,
+    )
 
 
 def _check_row_lengths(rd: _Reader, start: int, num_channels: int) -> None:
@@ -691,16 +718,19 @@ def _check_row_lengths(rd: _Reader, start: int, num_channels: int) -> None:
         return
     i = next(k for k in range(start, len(lines)) if len(lines[k]) > limit)
     frame = sum(1 for k in range(start, i) if lines[k].strip()) + 1
-    raise rd.error(f"frame {frame} is {len(lines[i]):,} characters long; a row of {num_channels} values "
-                   f"may have at most {limit:,}", i + 1, 1)
+    raise rd.error(
+        f"frame {frame} is {len(lines[i]):,} characters long; a row of {num_channels} values "
+        f"may have at most {limit:,}",
+        i + 1,
+        1,
+    )
 
 
 def _parse_frames(rd: _Reader, declared: int, num_channels: int) -> np.ndarray:
     start = rd.next_index
     if num_channels == 0:
         if any(rd.lines[i].strip() for i in range(start, len(rd.lines))) or declared:
-            raise rd.error("the hierarchy declares no channels, so no frame can be read",
-                           start, 1)
+            raise rd.error("the hierarchy declares no channels, so no frame can be read", start, 1)
         return np.zeros((0, 0))
     _check_row_lengths(rd, start, num_channels)
     values = _rows_fast(rd.lines[start:], num_channels)
@@ -790,8 +820,10 @@ def _check_name(name: str) -> None:
     except UnicodeEncodeError:
         raise BVHError(f"joint name {name!r} cannot be written as UTF-8") from None
     if not name or name != name.strip() or any(c in name for c in "\r\n\0"):
-        raise BVHError(f"joint name {name!r} cannot be written to BVH (empty, surrounding "
-                       "whitespace, a line break or a NUL)")
+        raise BVHError(
+            f"joint name {name!r} cannot be written to BVH (empty, surrounding "
+            "whitespace, a line break or a NUL)"
+        )
 
 
 def _preorder(skeleton: Skeleton) -> list[int]:
@@ -859,16 +891,20 @@ def format_bvh(clip: BVHFile | Motion, decimals: int | None = None) -> str:
     if not (np.isfinite(sk.offsets).all() and np.isfinite(sk.end_offsets).all()):
         raise BVHError("cannot write a skeleton with non-finite offsets")
     if sk.num_channels == 0 and clip.num_frames:
-        raise BVHError("cannot write frames for a skeleton without channels: BVH rows would "
-                       "be empty lines, which no reader counts")
+        raise BVHError(
+            "cannot write frames for a skeleton without channels: BVH rows would "
+            "be empty lines, which no reader counts"
+        )
     bad = np.argwhere(~np.isfinite(clip.values))
     if len(bad):
         f, c = bad[0]
-        raise BVHError(f"cannot write frame {f}, channel {sk.channel_names()[c]}: value is "
-                       f"{clip.values[f, c]}")
+        raise BVHError(
+            f"cannot write frame {f}, channel {sk.channel_names()[c]}: value is {clip.values[f, c]}"
+        )
     order = _preorder(sk)
-    columns = np.concatenate([np.arange(sk.num_channels)[sk.channel_slice(j)] for j in order]
-                             + [np.zeros(0, dtype=np.intp)])
+    columns = np.concatenate(
+        [np.arange(sk.num_channels)[sk.channel_slice(j)] for j in order] + [np.zeros(0, dtype=np.intp)]
+    )
     values = _round(clip.values[:, columns], decimals)
     lines = _hierarchy_lines(sk)
     lines += ["MOTION", f"Frames: {len(values)}", f"Frame Time: {_fixed(clip.frame_time)}"]
@@ -880,8 +916,7 @@ def format_bvh(clip: BVHFile | Motion, decimals: int | None = None) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_bvh(path: str | os.PathLike, clip: BVHFile | Motion, *,
-              decimals: int | None = None) -> None:
+def write_bvh(path: str | os.PathLike, clip: BVHFile | Motion, *, decimals: int | None = None) -> None:
     """Write a clip as BVH, atomically (see :func:`format_bvh` for the layout).
 
     Raises
@@ -898,8 +933,13 @@ def write_bvh(path: str | os.PathLike, clip: BVHFile | Motion, *,
     _write_atomic(path, text)
 
 
-def format_motion(motion: Motion, reference: np.ndarray | None = None, *, decimals: int | None = None,
-                  name: str | os.PathLike | None = None) -> str:
+def format_motion(
+    motion: Motion,
+    reference: np.ndarray | None = None,
+    *,
+    decimals: int | None = None,
+    name: str | os.PathLike | None = None,
+) -> str:
     """The BVH text :func:`save_motion` writes (errors name ``name`` when given)."""
     clip = BVHFile(motion.skeleton, motion.frame_time, motion.to_channels(reference))
     try:
@@ -908,8 +948,13 @@ def format_motion(motion: Motion, reference: np.ndarray | None = None, *, decima
         raise BVHError(exc.message, None if name is None else os.fspath(name)) from None
 
 
-def save_motion(path: str | os.PathLike, motion: Motion, reference: np.ndarray | None = None,
-                *, decimals: int | None = None) -> None:
+def save_motion(
+    path: str | os.PathLike,
+    motion: Motion,
+    reference: np.ndarray | None = None,
+    *,
+    decimals: int | None = None,
+) -> None:
     """Write a :class:`Motion` as BVH in its skeleton's layout.
 
     Parameters

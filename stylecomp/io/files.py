@@ -71,9 +71,13 @@ class OutputError(StylecompError):
 # ---------------------------------------------------------------------------- checks
 def _kind(mode: int) -> str | None:
     """What a file of ``mode`` is, when it is not a regular file."""
-    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
-                       (stat.S_ISSOCK, "a socket"), (stat.S_ISCHR, "a character device"),
-                       (stat.S_ISBLK, "a block device")):
+    for test, name in (
+        (stat.S_ISDIR, "a folder"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISSOCK, "a socket"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+    ):
         if test(mode):
             return name
     return None if stat.S_ISREG(mode) else "not a regular file"
@@ -88,8 +92,13 @@ def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
         return os.path.realpath(a) == os.path.realpath(b)
 
 
-def check_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike] = (), *,
-                 force: bool = False, what: str = "output") -> None:
+def check_output(
+    path: str | os.PathLike,
+    inputs: Iterable[str | os.PathLike] = (),
+    *,
+    force: bool = False,
+    what: str = "output",
+) -> None:
     """Refuse ``path`` as an output, before any work, when writing it could destroy something.
 
     Raises
@@ -103,8 +112,10 @@ def check_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike] = 
     shown = os.fspath(path)
     for source in inputs:
         if same_file(path, source):
-            raise OutputError(f"{shown}: refusing to overwrite the input file {os.fspath(source)} "
-                              f"with the {what}; choose another name")
+            raise OutputError(
+                f"{shown}: refusing to overwrite the input file {os.fspath(source)} "
+                f"with the {what}; choose another name"
+            )
     target = os.path.realpath(path)
     try:
         st = os.stat(target)
@@ -117,18 +128,25 @@ def check_output(path: str | os.PathLike, inputs: Iterable[str | os.PathLike] = 
         if kind == "a folder":
             raise OutputError(f"{shown}: cannot write (Is a directory); nothing was written")
         if kind is not None:
-            raise OutputError(f"{shown}: is {kind}, not a regular file; refusing to replace it "
-                              "(nothing was written)")
+            raise OutputError(
+                f"{shown}: is {kind}, not a regular file; refusing to replace it (nothing was written)"
+            )
         if not force and _write_protected(target, st):
-            raise OutputError(f"{shown}: is write-protected (mode {stat.S_IMODE(st.st_mode):04o}); "
-                              "refusing to replace it (use --force to replace it anyway)")
+            raise OutputError(
+                f"{shown}: is write-protected (mode {stat.S_IMODE(st.st_mode):04o}); "
+                "refusing to replace it (use --force to replace it anyway)"
+            )
     folder = os.path.dirname(target)
     if not os.path.isdir(folder):
-        raise OutputError(f"{shown}: cannot write: the folder "
-                          f"{os.path.dirname(shown) or folder} does not exist; nothing was written")
+        raise OutputError(
+            f"{shown}: cannot write: the folder "
+            f"{os.path.dirname(shown) or folder} does not exist; nothing was written"
+        )
     if not os.access(folder, os.W_OK | os.X_OK):
-        raise OutputError(f"{shown}: cannot write (Permission denied): you may not create files in "
-                          f"the folder {os.path.dirname(shown) or folder}; nothing was written")
+        raise OutputError(
+            f"{shown}: cannot write (Permission denied): you may not create files in "
+            f"the folder {os.path.dirname(shown) or folder}; nothing was written"
+        )
 
 
 def _write_protected(target: str, st: os.stat_result) -> bool:
@@ -137,8 +155,12 @@ def _write_protected(target: str, st: os.stat_result) -> bool:
     return not (st.st_mode & 0o222) or not os.access(target, os.W_OK)
 
 
-def check_outputs(outputs: Sequence[str | os.PathLike | None], inputs: Iterable[str | os.PathLike] = (), *,
-                  force: bool = False) -> None:
+def check_outputs(
+    outputs: Sequence[str | os.PathLike | None],
+    inputs: Iterable[str | os.PathLike] = (),
+    *,
+    force: bool = False,
+) -> None:
     """:func:`check_output` for every output (None entries skipped), that they differ from
     each other, and the removal of killed writers' temporary files in their folders."""
     paths = [p for p in outputs if p is not None]
@@ -146,10 +168,11 @@ def check_outputs(outputs: Sequence[str | os.PathLike | None], inputs: Iterable[
     for path in paths:
         check_output(path, inputs, force=force)
     for i, p in enumerate(paths):
-        for q in paths[i + 1:]:
+        for q in paths[i + 1 :]:
             if same_file(p, q):
-                raise OutputError(f"{os.fspath(q)}: named twice as an output; the outputs must all be "
-                                  "different files")
+                raise OutputError(
+                    f"{os.fspath(q)}: named twice as an output; the outputs must all be different files"
+                )
     for folder in {os.path.dirname(os.path.realpath(p)) for p in paths}:
         remove_abandoned(folder)
 
@@ -179,7 +202,9 @@ def remove_abandoned(folder: str | os.PathLike) -> list[str]:
                     os.unlink(entry.path)
                     removed.append(entry.name)
                 continue
-            fd = os.open(entry.path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0))
+            fd = os.open(
+                entry.path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0) | getattr(os, "O_NONBLOCK", 0)
+            )
             try:
                 if _lock(fd) and os.fstat(fd).st_ino == os.stat(entry.path, follow_symlinks=False).st_ino:
                     os.unlink(entry.path)
@@ -247,9 +272,13 @@ class _Staged:
         if st is not None and not stat.S_ISREG(st.st_mode):
             kind = _kind(st.st_mode)
             if kind == "a folder":
-                raise OSError(errno.EISDIR, "cannot write (Is a directory); nothing was written", os.fspath(path))
-            raise OutputError(f"{os.fspath(path)}: is {kind}, not a regular file; refusing to replace it "
-                              "(nothing was written)")
+                raise OSError(
+                    errno.EISDIR, "cannot write (Is a directory); nothing was written", os.fspath(path)
+                )
+            raise OutputError(
+                f"{os.fspath(path)}: is {kind}, not a regular file; refusing to replace it "
+                "(nothing was written)"
+            )
         self.mode = stat.S_IMODE(st.st_mode) if st is not None else _new_file_mode()
         suffix = TEMP_TAG + (os.path.splitext(name)[1] if keep_suffix else "")
         # Both become None once the file is closed, renamed or removed.
@@ -408,8 +437,9 @@ def read_input(path: str | os.PathLike, limit: int, what: str = "file") -> bytes
         if kind is not None:
             raise InputError(f"{shown}: is {kind}, not a regular file; only files can be read")
         if st.st_size > limit:
-            raise InputError(f"{shown}: is {st.st_size / 2**20:,.0f} MiB; a {what} may be at most "
-                             f"{limit / 2**20:,.0f} MiB")
+            raise InputError(
+                f"{shown}: is {st.st_size / 2**20:,.0f} MiB; a {what} may be at most {limit / 2**20:,.0f} MiB"
+            )
         with os.fdopen(os.dup(fd), "rb") as f:
             data = f.read(limit + 1)
     finally:
