@@ -53,28 +53,7 @@ def style_onto_base(base, style, args: argparse.Namespace, style_path: Path, bas
 
 def describe(result, style_path: Path, base_path: Path) -> list[str]:
     """Lines for the terminal: what was mapped, what was not, how well it follows."""
-    jmap = result.mapping
-    lines = [f"{style_path.name} retargeted onto {base_path.name}'s skeleton "
-             f"(up {result.source_up} -> {result.target_up}, scale {result.scale:.4g}): "
-             f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"]
-    if result.shared:
-        lines.append("  share their chain's rotation (no counterpart): " + ", ".join(result.shared))
-    if result.free:
-        lines.append("  keep the base's motion (no counterpart): " + ", ".join(result.free))
-    low = [n for n in jmap.mapped if jmap.confidence.get(n, 1.0) < 0.75]
-    if low:
-        lines.append("  low confidence (check with 'stylecomp map'): "
-                     + ", ".join(f"{n} -> {jmap.pairs[n]}" for n in low))
-    parts = []
-    for chain, stats in result.errors.items():
-        text = f"{chain} {stats['mean']:.2g} (max {stats['max']:.2g})"
-        if "proportions" in stats:
-            text += f", rig proportions {stats['proportions']['mean']:.2g}"
-        parts.append(text)
-    if parts:
-        lines.append("  joint-direction error, degrees: " + "; ".join(parts))
-    lines += [f"  note: {n}" for n in jmap.notes + result.notes]
-    return lines
+    return result.describe(style_path.name, base_path.name)
 
 
 def print_lines(lines: list[str], stream=None) -> None:

@@ -285,19 +285,34 @@ def load_map(path: str | Path, onto: JointMap) -> JointMap:
                              "of base joint -> style joint or null")
     if data.get("format", FORMAT) != FORMAT:
         raise StylecompError(f"{path}: not a joint map (format {data.get('format')!r}, expected {FORMAT!r})")
-    pairs, conf, how = dict(onto.pairs), dict(onto.confidence), dict(onto.how)
+    return override(onto, data["joints"], str(path))
+
+
+def override(onto: JointMap, joints: dict, where: str, how: str = "map file") -> JointMap:
+    """``onto`` with ``joints`` (base point -> style point or None) replacing its pairs.
+
+    What a map file does (:func:`load_map`) and what the editor's mapping table does; pairs
+    given are marked ``how`` with confidence 1 (0 for None).
+
+    Raises
+    ------
+    StylecompError
+        Prefixed with ``where``: a point that neither skeleton has (with the closest names),
+        a value that is not a name or null.
+    """
+    pairs, conf, hows = dict(onto.pairs), dict(onto.confidence), dict(onto.how)
     bset, sset = set(onto.base_names), set(onto.style_names)
-    for b, s in data["joints"].items():
+    for b, s in joints.items():
         if b not in bset:
-            raise StylecompError(f"{path}: no joint {b!r} in the base clip{_close(b, onto.base_names)}")
+            raise StylecompError(f"{where}: no joint {b!r} in the base clip{_close(b, onto.base_names)}")
         if s is not None and not isinstance(s, str):
-            raise StylecompError(f"{path}: joint {b!r}: expected a style joint name or null, got {s!r}")
+            raise StylecompError(f"{where}: joint {b!r}: expected a style joint name or null, got {s!r}")
         if s is not None and s not in sset:
-            raise StylecompError(f"{path}: joint {b!r}: no joint {s!r} in the style clip"
+            raise StylecompError(f"{where}: joint {b!r}: no joint {s!r} in the style clip"
                                  f"{_close(s, onto.style_names)}")
-        if pairs.get(b) != s or how.get(b, "").startswith("zero-length"):
-            pairs[b], conf[b], how[b] = s, FROM_FILE if s is not None else 0.0, "map file"
-    return JointMap(onto.base_names, onto.style_names, pairs, conf, how, list(onto.notes))
+        if pairs.get(b) != s or hows.get(b, "").startswith("zero-length"):
+            pairs[b], conf[b], hows[b] = s, FROM_FILE if s is not None else 0.0, how
+    return JointMap(onto.base_names, onto.style_names, pairs, conf, hows, list(onto.notes))
 
 
 def _close(name: str, names: list[str]) -> str:

@@ -46,6 +46,8 @@ from .mapping import JointMap
 
 # Frames solved at a time (the arrays of a block stay small on a long take).
 _BLOCK = 4096
+# Below this confidence a pair is worth checking (names that disagree with the shape).
+LOW_CONFIDENCE = 0.75
 
 
 @dataclass(eq=False)
@@ -78,6 +80,36 @@ class Retargeted:
     source_up: str
     target_up: str
     notes: list[str] = field(default_factory=list)
+
+    def describe(self, style_name: str, base_name: str) -> list[str]:
+        """What was mapped, what was not, how well it follows, in lines for a person (the
+        command line prints them, the editor shows them)."""
+        jmap = self.mapping
+        lines = [f"{style_name} retargeted onto {base_name}'s skeleton "
+                 f"(up {self.source_up} -> {self.target_up}, scale {self.scale:.4g}): "
+                 f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"]
+        if self.shared:
+            lines.append("  share their chain's rotation (no counterpart): " + ", ".join(self.shared))
+        if self.free:
+            lines.append("  keep the base's motion (no counterpart): " + ", ".join(self.free))
+        low = self.low_confidence()
+        if low:
+            lines.append("  low confidence (check with 'stylecomp map'): "
+                         + ", ".join(f"{n} -> {jmap.pairs[n]}" for n in low))
+        parts = []
+        for chain, stats in self.errors.items():
+            text = f"{chain} {stats['mean']:.2g} (max {stats['max']:.2g})"
+            if "proportions" in stats:
+                text += f", rig proportions {stats['proportions']['mean']:.2g}"
+            parts.append(text)
+        if parts:
+            lines.append("  joint-direction error, degrees: " + "; ".join(parts))
+        lines += [f"  note: {n}" for n in jmap.notes + self.notes]
+        return lines
+
+    def low_confidence(self) -> list[str]:
+        """Mapped base points whose pair the automatic map is unsure of (below 0.75)."""
+        return [n for n in self.mapping.mapped if self.mapping.confidence.get(n, 1.0) < LOW_CONFIDENCE]
 
     def report(self) -> dict:
         """What a transfer's report says about the retargeting, as JSON types."""
@@ -159,6 +191,14 @@ def retarget(
     sb = analyse(source, source_up)
     notes: list[str] = []
     pairs = mapping.index_pairs()
+    same = _same_rig(source, target, pairs) if source_up == target_up else None
+    if same is not None:
+        # A copy of the target's own rig under other names (a prefix, renamed joints): the
+        # source's own rotations on the target's joints, twists included, exactly (solving
+        # from positions would give each bone the reference's twist instead).
+        motion = Motion(tsk, source.frame_time, source.rotations[:, same], source.translations[:, same])
+        errors = chain_errors(motion, source, mapping, tb, up_turn(source_up, target_up), pairs, set())
+        return Retargeted(motion, 1.0, mapping, [], [], errors, source_up, target_up, notes)
     h = find_translation_joint(ref) if tb.hips is None else tb.hips
     if h not in pairs:
         raise StylecompError(f"the base's translation joint {tsk.names[h]!r} has no counterpart in the "
@@ -273,6 +313,32 @@ def retarget(
     names = mapping.base_names
     return Retargeted(motion, float(scale), mapping, [names[p] for p in range(n) if free[p] and canon[p] == p],
                       [names[p] for p in shared], errors, source_up, target_up, notes)
+
+
+def _same_rig(source: Motion, target: Motion, pairs: dict[int, int]) -> np.ndarray | None:
+    """The source joint of every target joint when the map pairs the two skeletons one to
+    one, parents to parents, with the same offsets (joints and End Sites): the same rig under
+    other names. None otherwise."""
+    ssk, tsk = source.skeleton, target.skeleton
+    j = tsk.num_joints
+    if ssk.num_joints != j or len(ssk.end_parents) != len(tsk.end_parents) or len(pairs) != j + len(tsk.end_parents):
+        return None
+    order = np.array([pairs.get(k, -1) for k in range(j)])
+    if np.any(order < 0) or np.any(order >= j) or len(set(order.tolist())) != j:
+        return None
+    for k in range(j):
+        p = tsk.parents[k]
+        if (p < 0) != (ssk.parents[order[k]] < 0) or (p >= 0 and order[p] != ssk.parents[order[k]]):
+            return None
+    size = max(float(np.abs(tsk.offsets).max(initial=0.0)), 1e-300)
+    if not np.allclose(tsk.offsets, ssk.offsets[order], rtol=0.0, atol=1e-9 * size):
+        return None
+    for e in range(len(tsk.end_parents)):
+        mate = pairs.get(j + e, -1) - j
+        if not 0 <= mate < len(ssk.end_parents) or ssk.end_parents[mate] != order[tsk.end_parents[e]] \
+                or not np.allclose(tsk.end_offsets[e], ssk.end_offsets[mate], rtol=0.0, atol=1e-9 * size):
+            return None
+    return order
 
 
 def _turn(a: int, goals: list[int], anchor: np.ndarray, pairs: dict[int, int], targets: np.ndarray,
@@ -408,20 +474,24 @@ def retarget_auto(source: Motion, target: Motion, source_up: str = "y", target_u
 
 
 def style_onto_base(base: Motion, style: Motion, base_up: str = "y", style_up: str = "y",
-                    map_file=None) -> tuple[Motion, Retargeted | None]:
+                    map_file=None, pairs: dict | None = None) -> tuple[Motion, Retargeted | None]:
     """The style clip on BASE's skeleton and up axis, ready to be decomposed with BASE.
 
     As it is (and None) when both clips are on one skeleton with one up axis and no map file
-    is given; else retargeted with the automatic map, a map file's pairs over it (what
-    ``stylecomp transfer``, ``decompose`` and ``batch`` do with a style from another rig).
+    or pairs are given; else retargeted with the automatic map, a map file's pairs over it
+    and ``pairs`` (base point -> style point or None, the editor's mapping table) over those
+    (what ``stylecomp transfer``, ``decompose``, ``batch`` and the editor do with a style
+    from another rig).
     """
-    from .mapping import auto_map, load_map
+    from .mapping import auto_map, load_map, override
 
-    if map_file is None and base_up == style_up and base.skeleton.same_joints(style.skeleton):
+    if map_file is None and not pairs and base_up == style_up and base.skeleton.same_joints(style.skeleton):
         return style, None
     jmap = auto_map(base, style, base_up, style_up)
     if map_file is not None:
         jmap = load_map(map_file, jmap)
+    if pairs:
+        jmap = override(jmap, pairs, "the joint mapping", how="mapping table")
     return (result := retarget(style, base, jmap, style_up, base_up)).motion, result
 
 
