@@ -15,6 +15,16 @@ the mean pose over the joined clip), and the caption names the body parts it mov
 whether it is a *posture* (it tells the clips apart: the style) or a *swing* (it moves the
 same way in both clips). Every tile draws left and right sides in different tints and a nose
 in front of the head; result tiles with the feet kept show a pin under each planted foot.
+
+Clips on other skeletons and other up axes
+------------------------------------------
+A clip B on another skeleton than A's is decomposed as a copy put onto A's skeleton
+(:meth:`EditSession.compute_decomposition`); B's own tile shows B as it is, on its own
+skeleton, and the results and components are on A's. Every tile is drawn upright: its
+points are turned from the clip's up axis (:meth:`EditSession.clip_up`: B's own for B's tile,
+A's for every other) to the viewports' Y up, the cyclic turn of the axes the retargeting uses
+(:func:`stylecomp.retarget.solve.up_turn`), so a Z-up or X-up clip stands, is framed and
+orbits like a Y-up one, and the camera, floor and decorations need no axis of their own.
 """
 
 from __future__ import annotations
@@ -26,6 +36,7 @@ from typing import Literal
 import numpy as np
 
 from stylecomp.core.kinematics import point_parents, world_positions
+from stylecomp.core.trajectory import UP_AXES
 from stylecomp.render.decor import Decor
 from stylecomp.render.geometry import display_parents
 from stylecomp.render.palette import PALETTE, RGB
@@ -40,6 +51,11 @@ TRANSFER_TITLES = {
     "a_gets_b": ("A with B's style", "Clip A's motion and timing with the ticked components of clip B"),
     "b_gets_a": ("B with A's style", "Clip B's motion and timing with the ticked components of clip A"),
 }
+# "B with A's style" when B is on another skeleton: B's copy on A's skeleton is its base (as
+# ``stylecomp transfer --both`` writes it), and the title says so.
+RETARGETED_B_TITLE = ("B on A's rig, A's style",
+                      "Clip B put onto clip A's skeleton (B's motion and timing, A's bones), with the ticked "
+                      "components of clip A. The result is on A's skeleton, like every result here")
 EXAGGERATIONS = (1.0, 2.0, 3.0, 5.0)
 MEAN_POSE_GHOST: RGB = (0.86, 0.89, 0.95)
 # Separation (0 to 1) from which a component is called a posture: it tells the clips apart.
@@ -93,8 +109,10 @@ def movement_tints(colour: RGB, sides: list[str], movement: np.ndarray) -> np.nd
 
 
 # ---------------------------------------------------------------------------- words
-def result_title(name: str, amount: float) -> tuple[str, str]:
-    """A result tile's title and tooltip."""
+def result_title(name: str, amount: float, retargeted: bool = False) -> tuple[str, str]:
+    """A result tile's title and tooltip; ``retargeted``: clip B was put onto A's skeleton."""
+    if name == "b_gets_a" and retargeted:
+        return RETARGETED_B_TITLE
     if name in TRANSFER_TITLES:
         return TRANSFER_TITLES[name]
     _, clip, index = name.split("_")
@@ -106,11 +124,15 @@ def result_title(name: str, amount: float) -> tuple[str, str]:
 def export_label(session: EditSession, name: str) -> str:
     """A result as a person would name its file: "walk with sneak's style", "walk, component 2 x3"."""
     stems = {c: Path(p).stem for c, p in (("a", session.state.path_a), ("b", session.state.path_b)) if p}
+    # B put onto A's skeleton: what is exported from B's side is on A's rig, and says so.
+    on_a = f" on {stems.get('a', 'A')}'s rig" if session.retargeted is not None else ""
     if name in TRANSFERS:
         base, style = ("a", "b") if name == "a_gets_b" else ("b", "a")
-        return f"{stems.get(base, base.upper())} with {stems.get(style, style.upper())}'s style"
+        where = on_a if base == "b" else ""
+        return f"{stems.get(base, base.upper())}{where} with {stems.get(style, style.upper())}'s style"
     _, clip, index = name.split("_")
-    return f"{stems.get(clip, clip.upper())}, component {int(index) + 1} x{session.result_amount(name):g}"
+    where = on_a if clip == "b" else ""
+    return f"{stems.get(clip, clip.upper())}{where}, component {int(index) + 1} x{session.result_amount(name):g}"
 
 
 def report_html(report: dict | None) -> str:
@@ -214,8 +236,8 @@ class ViewPresenter:
     def content_token(self, key: ViewKey) -> object:
         """What a tile shows; a tile is reloaded only when this changes."""
         s = self.session
-        if key.kind == "clip":  # the clip as decomposed: the same object across refits
-            return id(s.base_motion(key.ident))
+        if key.kind == "clip":  # the clip as shown: the same object across refits
+            return (id(s.clip_motion(key.ident)), self.up(key))
         return (id(s.decomposition), self.exaggeration.get(key, 1.0))
 
     def frame_token(self, key: ViewKey) -> object:
@@ -230,27 +252,35 @@ class ViewPresenter:
             clips = (id(s.base_motion("a")), id(s.base_motion("b")))
         except Exception:  # noqa: BLE001 - no clips: nothing to frame
             clips = None
+        up = self.up(key)  # another up axis turns the figure: frame it again
         if key.kind == "clip":
-            return id(s.base_motion(key.ident))
+            return (id(s.clip_motion(key.ident)), up)
         if key.kind == "result":
-            return (clips, s.result_timing(key.ident))
-        return (clips, self.exaggeration.get(key, 1.0))
+            return (clips, s.result_timing(key.ident), up)
+        return (clips, self.exaggeration.get(key, 1.0), up)
 
     # ------------------------------------------------------------------ words
     def text(self, key: ViewKey) -> TileText:
         s, d = self.session, self.session.decomposition
         if key.kind == "clip":
-            motion = s.base_motion(key.ident)
+            motion = s.clip_motion(key.ident)
             path = Path(s.state.path_a if key.ident == "a" else s.state.path_b)
             colour = PALETTE.a if key.ident == "a" else PALETTE.b
-            return TileText(
-                f"{key.ident.upper()} \u00b7 {path.stem}", key.ident.upper(), colour,
-                f"Clip {key.ident.upper()}: {path}. Drop a BVH file here to replace it.",
-                f"{motion.num_frames} frames \u00b7 {motion.fps:.4g} fps \u00b7 {motion.duration:.1f} s \u00b7 {path.name}",
-                timing=key.ident)
+            tip = f"Clip {key.ident.upper()}: {path}. Drop a BVH file here to replace it."
+            stats = f"{motion.num_frames} frames \u00b7 {motion.fps:.4g} fps \u00b7 {motion.duration:.1f} s \u00b7 {path.name}"
+            up = s.clip_up(key.ident)
+            if up != "y":
+                stats += f" \u00b7 {up.upper()} up"
+            r = s.retargeted
+            if key.ident == "b" and r is not None:
+                stats += f" \u00b7 on its own rig, {len(r.mapping.mapped)} of {len(r.mapping.base_names)} of A's points mapped"
+                tip += (" It is on another skeleton than A's (or another up axis): it is shown as it is, and put onto A's"
+                        " skeleton for the decomposition (Clips > Joint mapping shows which joint is which).")
+            return TileText(f"{key.ident.upper()} \u00b7 {path.stem}", key.ident.upper(), colour, tip, stats,
+                            timing=key.ident)
         if key.kind == "result":
             amount = s.result_amount(key.ident)
-            title, tip = result_title(key.ident, amount)
+            title, tip = result_title(key.ident, amount, s.retargeted is not None)
             timing = s.result_timing(key.ident)
             label = "amount" if key.ident in TRANSFERS else "factor"
             unchanged = key.ident in TRANSFERS and not s.ticked
@@ -291,16 +321,22 @@ class ViewPresenter:
         return f"mostly {parts}; {'posture' if self.is_posture(components) else 'swing'}"
 
     # ------------------------------------------------------------------ content
-    def anatomy(self, clip: str = "a") -> Anatomy:
-        skeleton = self.session.base_motion(clip).skeleton
+    def anatomy(self, clip: str = "a", own: bool = False) -> Anatomy:
+        """The anatomy of the skeleton clip ``clip`` is decomposed on (A's, for a B put onto
+        A's skeleton), or with ``own`` the clip's own skeleton (what its tile draws)."""
+        s = self.session
+        skeleton = (s.clip_motion(clip) if own else s.base_motion(clip)).skeleton
         cached = self._anatomy.get(id(skeleton))
         if cached is None:
             cached = self._anatomy[id(skeleton)] = Anatomy.of(skeleton)
         return cached
 
     def parents(self, key: ViewKey) -> np.ndarray:
-        """Parents of the points a tile draws: its clip's skeleton (A's for the joined views)."""
-        return point_parents(self.session.base_motion(self.skeleton_clip(key)).skeleton)
+        """Parents of the points a tile draws: its clip's skeleton (A's for the joined views
+        and for every result; a clip's tile draws the clip's own)."""
+        s = self.session
+        motion = s.clip_motion(key.ident) if key.kind == "clip" else s.base_motion(self.skeleton_clip(key))
+        return point_parents(motion.skeleton)
 
     def skeleton_clip(self, key: ViewKey) -> str:
         s = self.session
@@ -310,13 +346,37 @@ class ViewPresenter:
             return s.result_timing(key.ident)
         return "a"
 
-    def clip_points(self, clip: str) -> np.ndarray:
-        """World points of a clip as decomposed, cached per decomposition."""
-        motion = self.session.base_motion(clip)
-        cached = self._points.get(clip)
+    def clip_points(self, clip: str, own: bool = False) -> np.ndarray:
+        """World points of a clip as decomposed (on A's skeleton), or with ``own`` as its tile
+        shows it (on its own skeleton), in the clip's axes; cached per decomposition."""
+        s = self.session
+        motion = s.clip_motion(clip) if own else s.base_motion(clip)
+        tag = (clip, own)
+        cached = self._points.get(tag)
         if cached is None or cached[0] is not motion:  # identity: a refit keeps the clip's motion
-            self._points[clip] = cached = (motion, world_positions(motion, end_sites=True))
+            self._points[tag] = cached = (motion, world_positions(motion, end_sites=True))
         return cached[1]
+
+    # ------------------------------------------------------------------ upright
+    def up(self, key: ViewKey) -> str:
+        """The up axis of what a tile draws: clip B's own for B's tile, A's for the others
+        (the results, components and a B put onto A's skeleton are in A's axes)."""
+        return self.session.clip_up("b" if key == ViewKey("clip", "b") else "a")
+
+    def upright(self, key: ViewKey, points: np.ndarray | None) -> np.ndarray | None:
+        """``points`` (..., 3) turned from the tile's up axis to the viewports' Y up.
+
+        The turn is :func:`~stylecomp.retarget.solve.up_turn` (up to up, the axis after up to
+        the axis after up): a cyclic permutation of the coordinates, so a roll of the last
+        axis, exact and a proper rotation (no mirrored figure)."""
+        if points is None:
+            return None
+        shift = UP_AXES["y"] - UP_AXES[self.up(key)]
+        return points if shift == 0 else np.roll(points, shift, axis=-1)
+
+    def result_points(self, name: str, amount: float | None = None, frames=None) -> np.ndarray:
+        """:meth:`EditSession.result_points`, upright."""
+        return self.upright(ViewKey("result", name), self.session.result_points(name, amount, frames=frames))
 
     def mean_pose(self) -> np.ndarray:
         """The decomposition's mean pose E{x} as points, (1, P, 3)."""
@@ -360,9 +420,13 @@ class ViewPresenter:
         return rms / top if top > 0 else np.zeros_like(rms)
 
     def points(self, key: ViewKey) -> np.ndarray:
+        """What a tile draws, upright (:meth:`upright`), shape (F, P, 3)."""
+        return self.upright(key, self._points_of(key))
+
+    def _points_of(self, key: ViewKey) -> np.ndarray:
         s = self.session
         if key.kind == "clip":
-            return self.clip_points(key.ident)
+            return self.clip_points(key.ident, own=True)
         if key.kind == "result":
             return s.result_points(key.ident)
         if key.kind == "sum":
@@ -371,12 +435,14 @@ class ViewPresenter:
         return self.component_points(members, self.exaggeration.get(key, 1.0))
 
     def ghost(self, key: ViewKey) -> np.ndarray | None:
-        """The translucent reference: the base clip under a result, the mean pose under a component."""
+        """The translucent reference, upright: the base clip under a result (B's copy on A's
+        skeleton under a "B on A's rig"), the mean pose under a component."""
         s = self.session
         if key.kind == "result":
-            return self.clip_points(s.result_timing(key.ident)) if s.live(key.ident, build=False) is not None else None
+            live = s.live(key.ident, build=False) is not None
+            return self.upright(key, self.clip_points(s.result_timing(key.ident))) if live else None
         if key.kind in ("component", "merge"):
-            return self.mean_pose()
+            return self.upright(key, self.mean_pose())
         return None
 
     @staticmethod
@@ -387,7 +453,7 @@ class ViewPresenter:
 
     def decor(self, key: ViewKey, colour: RGB) -> Decor:
         """Tints (sides; movement for components), the facing cue and, on results, foot pins."""
-        anatomy = self.anatomy(self.skeleton_clip(key))
+        anatomy = self.anatomy(self.skeleton_clip(key), own=key.kind == "clip")
         if key.kind in ("component", "merge"):
             members = [key.ident] if key.kind == "component" else list(key.ident)
             movement = self.movement(members)

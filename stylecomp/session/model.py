@@ -18,6 +18,12 @@ Fits are slow (seconds), so they are split in two: :meth:`EditSession.fit_reques
 is pure, and :meth:`EditSession.apply_decomposition` (GUI thread) installs the result. The
 editor runs the middle step in a worker; scripts call :meth:`EditSession.refit`.
 
+Clip B may be on another skeleton than A's (other joints, other names, another up axis):
+the fit puts it onto A's skeleton first (:func:`stylecomp.retarget.solve.style_onto_base`,
+with the automatic joint map and the mapping table's pairs over it), so the decomposition
+and every result are on A's skeleton; :attr:`EditSession.retargeted` says what was mapped,
+and :meth:`EditSession.clip_motion` gives clip B as it is, for its own viewport.
+
 Clip files are read and written through a :class:`ClipIO` (the BVH reader and writer of
 :mod:`stylecomp.io` by default), which tests may replace; project files go through
 :mod:`stylecomp.io.files`' one atomic writer.
@@ -33,6 +39,7 @@ Each callback receives the new value, unless noted.
 ``ticked``             the ticked components (tuple of int)
 ``merges``             the merged components (tuple of tuples of int)
 ``transfer``           warp DOF, direction, cutoff, feet or mask changed (the state)
+``joint_map``          the mapping table's pairs changed (tuple of ``(A's point, B's or None)``)
 ``amount``             the amount slider (float)
 ``scales``             per-component scales (dict ``{(clip, component): factor}``)
 ``results``            anything a result viewport shows changed (no argument)
@@ -97,7 +104,7 @@ class Events:
 
 EVENT_NAMES = (
     "clips", "fit", "fit_needed", "decomposition", "ticked", "merges", "transfer", "amount",
-    "scales", "results", "frame", "playing", "history", "modified", "project",
+    "scales", "results", "frame", "playing", "history", "modified", "project", "joint_map",
 )
 
 
@@ -167,6 +174,8 @@ class EditSession:
         self._preview_from: EditState | None = None
         self._frame = 0
         self._playing = False
+        self._own_b: tuple | None = None  # (decomposition, clip B as it is at its frame rate)
+        self._ups: dict[tuple, str] = {}  # (path, up choice) -> the clip's up axis
         # What opening the last project file clamped or dropped, one sentence each (the
         # editor shows them): out-of-range values never reach the state unsaid.
         self.open_notes: list[str] = []
@@ -251,7 +260,7 @@ class EditSession:
             self.events.emit("clips", (new.path_a, new.path_b))
         if "fit" in changed:
             self.events.emit("fit", new.fit)
-        for name in ("ticked", "merges", "amount"):
+        for name in ("ticked", "merges", "amount", "joint_map"):
             if name in changed:
                 self.events.emit(name, getattr(new, name))
         if "scales" in changed:
@@ -360,7 +369,10 @@ class EditSession:
         dof = self._state.warp_dof
         if dof != "auto" and dof not in self._shared_dofs(a, b):
             dof = "auto"
-        return replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof)
+        # The mapping table's pairs name the old clips' joints: a new clip starts automatic.
+        joint_map = self._state.joint_map if (a, b) == (self._state.path_a, self._state.path_b) else ()
+        return replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof,
+                       joint_map=joint_map)
 
     def check_clips(self, path_a: str | os.PathLike | None = None,
                     path_b: str | os.PathLike | None = None) -> FitRequest | None:
@@ -435,13 +447,16 @@ class EditSession:
     def _shared_dofs(self, a: str | None, b: str | None) -> set[str]:
         from stylecomp.core.dtw import warp_dof_names
 
-        names = [set(warp_dof_names(self._motions[p])) for p in (a, b) if p in self._motions]
+        motions = [self._motions[p] for p in (a, b) if p in self._motions]
+        if len(motions) == 2 and not motions[0].skeleton.same_joints(motions[1].skeleton):
+            motions = motions[:1]  # B is put onto A's skeleton: the clips are aligned on A's DOFs
+        names = [set(warp_dof_names(m)) for m in motions]
         return set.intersection(*names) if names else set()
 
     def swap_clips(self) -> None:
         """Make clip A clip B and vice versa (a new decomposition)."""
         s = self._state
-        self._commit(replace(s, path_a=s.path_b, path_b=s.path_a, ticked=None, merges=(), scales=()))
+        self._commit(replace(s, path_a=s.path_b, path_b=s.path_a, ticked=None, merges=(), scales=(), joint_map=()))
 
     def warp_dof_names(self) -> list[str]:
         """Every DOF both clips have (for the warp DOF chooser), in clip A's order."""
@@ -478,14 +493,30 @@ class EditSession:
 
     @staticmethod
     def compute_decomposition(request: FitRequest):
-        """Fit a :class:`StyleDecomposition` for ``request``. Pure: touches no session state."""
+        """Fit a :class:`StyleDecomposition` for ``request``. Pure: touches no session state.
+
+        Each clip's up axis is the state's choice, or found from its body ("auto"). Clip B on
+        another skeleton or up axis than A's (or with the mapping table's pairs) is put onto
+        A's first, as ``stylecomp transfer`` does; the decomposition then holds the
+        retargeting as ``retarget_`` (a :class:`~stylecomp.retarget.solve.Retargeted`, or None
+        when B was used as it is).
+        """
         from stylecomp.core.decompose import StyleDecomposition
+        from stylecomp.retarget.solve import style_onto_base
+        from stylecomp.retarget.up import resolve_up
 
         p = request.params
+        a, b = request.motion_a, request.motion_b
+        up_a, up_b = resolve_up(p.up, a), resolve_up(p.up, b)
+        pairs = dict(request.state.joint_map) or None
+        b, retargeted = style_onto_base(a, b, up_a, up_b, pairs=pairs)
         model = StyleDecomposition(
-            n_components=p.n_components, variance=p.variance, representation=p.representation, seed=p.seed
+            n_components=p.n_components, variance=p.variance, representation=p.representation, seed=p.seed,
+            up=up_a,
         )
-        return model.fit(request.motion_a, request.motion_b)
+        decomp = model.fit(a, b)
+        decomp.retarget_ = retargeted
+        return decomp
 
     @staticmethod
     def prepare_results(request: FitRequest, decomp) -> dict:
@@ -670,7 +701,8 @@ class EditSession:
     def transfer_settings(self, direction: str, components: Sequence[int] | None = None, amount: float | None = None):
         """The :class:`TransferSettings` of the current state for ``direction``."""
         ticked = self.ticked if components is None else components
-        return _settings(self._state, direction, ticked, self._state.amount if amount is None else amount)
+        return _settings(self._state, direction, ticked, self._state.amount if amount is None else amount,
+                         self._decomposition)
 
     def live(self, name: ResultName, build: bool = True):
         """The :class:`LiveTransfer` (or :class:`LiveScale`) behind a result, built once per settings change.
@@ -725,6 +757,125 @@ class EditSession:
         if motion is None:
             raise StylecompError(f"no clip {clip.upper()} is open")
         return motion
+
+    @property
+    def retargeted(self):
+        """The installed fit's retargeting of clip B onto A's skeleton
+        (:class:`~stylecomp.retarget.solve.Retargeted`), or None when B is on A's skeleton."""
+        return getattr(self._decomposition, "retarget_", None)
+
+    def retarget_lines(self) -> list[str]:
+        """What the retargeting mapped and how well B's copy follows B, in lines (empty when
+        B was used as it is): the command line's ``stylecomp transfer`` prints the same."""
+        r = self.retargeted
+        if r is None:
+            return []
+        return r.describe(Path(self._state.path_b or "B").name, Path(self._state.path_a or "A").name)
+
+    def clip_motion(self, clip: Clip) -> Motion:
+        """Clip A or B as its own viewport shows it: on its own skeleton, at the
+        decomposition's frame rate (so it plays in step with the joined timeline).
+
+        The same as :meth:`base_motion` but for a clip B that was put onto A's skeleton: the
+        decomposition and the results use that copy, B's tile shows B as it is.
+        """
+        d = self._decomposition
+        if clip == "a" or self.retargeted is None:
+            return self.base_motion(clip)
+        if self._own_b is None or self._own_b[0] is not d:
+            from stylecomp.core.resample import resample, resample_to_length
+
+            own, used = self.motion("b"), self.base_motion("b")
+            if own is not None and own.num_frames != used.num_frames:
+                own = resample(own, used.fps)
+                if own.num_frames != used.num_frames:
+                    own = resample_to_length(own, used.num_frames)
+            self._own_b = (d, own if own is not None else used)
+        return self._own_b[1]
+
+    def clip_up(self, clip: Clip) -> str:
+        """The up axis of clip ``clip`` as its viewport shows it (:meth:`clip_motion`).
+
+        The installed fit's (A's axis, and B's when B was put onto A's skeleton); before a fit,
+        the state's choice or the axis found from the clip's body.
+        """
+        d = self._decomposition
+        if d is not None:
+            r = self.retargeted
+            return r.source_up if clip == "b" and r is not None else getattr(d, "up", "y")
+        motion = self.motion(clip)
+        if motion is None:
+            return "y"
+        path = self._state.path_a if clip == "a" else self._state.path_b
+        key = (path, self._state.fit.up)
+        if key not in self._ups:
+            from stylecomp.retarget.up import resolve_up
+
+            self._ups[key] = resolve_up(self._state.fit.up, motion)
+        return self._ups[key]
+
+    def joint_mapping(self):
+        """The map from A's points to B's that the next fit uses: the automatic one, with
+        the mapping table's pairs over it (a :class:`~stylecomp.retarget.mapping.JointMap`).
+
+        Raises
+        ------
+        StylecompError
+            Without two clips, or when a pair names a joint a clip lacks.
+        """
+        from stylecomp.retarget.mapping import auto_map, override
+
+        a, b = self.motion("a"), self.motion("b")
+        if a is None or b is None:
+            raise StylecompError("open two clips to map B's joints onto A's")
+        up = self._state.fit.up
+        from stylecomp.retarget.up import resolve_up
+
+        jmap = auto_map(a, b, resolve_up(up, a), resolve_up(up, b))
+        if self._state.joint_map:
+            jmap = override(jmap, dict(self._state.joint_map), "the joint mapping", how="mapping table")
+        return jmap
+
+    def set_joint_map(self, pairs: dict[str, str | None] | Sequence[tuple[str, str | None]]) -> None:
+        """Replace the mapping table's pairs (A's point -> B's point or None), one edit; the
+        next fit puts B onto A's skeleton with them. Empty: the automatic map.
+
+        Pairs equal to the automatic map's are dropped, so the table holds only what the
+        user changed. Raises, changing nothing, when a pair names a point a clip lacks.
+        """
+        from stylecomp.retarget.mapping import auto_map, override
+        from stylecomp.retarget.up import resolve_up
+
+        pairs = dict(pairs)
+        a, b = self.motion("a"), self.motion("b")
+        if a is None or b is None:
+            raise StylecompError("open two clips to map B's joints onto A's")
+        up = self._state.fit.up
+        auto = auto_map(a, b, resolve_up(up, a), resolve_up(up, b))
+        override(auto, pairs, "the joint mapping")  # names checked before anything changes
+        changed = tuple(sorted((k, v) for k, v in pairs.items() if auto.pairs.get(k) != v))
+        if changed != self._state.joint_map:
+            self._commit(replace(self._state, joint_map=changed, ticked=None, merges=(), scales=()))
+
+    def load_joint_map(self, path: str | os.PathLike) -> None:
+        """Take the pairs of a joint map file (``stylecomp map -o``'s format) as the mapping
+        table's (one edit); the file's pairs are checked against the clips' joints."""
+        from stylecomp.retarget.mapping import load_map
+
+        jmap = load_map(path, self.joint_mapping())
+        self.set_joint_map(jmap.pairs)
+
+    def save_joint_map(self, path: str | os.PathLike) -> Path:
+        """Write the map the next fit uses as a joint map file (what ``stylecomp map -o``
+        writes, which ``stylecomp transfer --map`` reads), atomically."""
+        from stylecomp.retarget.mapping import map_text
+
+        path = Path(path).expanduser()
+        if self.is_source(path):
+            raise StylecompError(f"{path}: is a source clip; save the joint map under another name")
+        text = map_text(self.joint_mapping(), Path(self._state.path_a).name, Path(self._state.path_b).name)
+        write_text_atomic(path, text)
+        return path
 
     def result_motion(self, name: ResultName, amount: float | None = None) -> Motion:
         """The post-processed result as a motion on the base clip's skeleton.
@@ -848,7 +999,8 @@ class EditSession:
         if values is None or source is None:
             return None
         same = motion.num_frames == source.num_frames and motion.frame_time == source.frame_time
-        return values if same else None
+        # A clip B put onto A's skeleton: B's file angles are for another skeleton.
+        return values if same and source.skeleton.same_joints(motion.skeleton) else None
 
     def export_all(self, stem: str | os.PathLike, *, allow_source: bool = False) -> list[Path]:
         """Write every result as ``<stem>_<result>.bvh`` (both directions at once)."""
@@ -927,7 +1079,7 @@ _EDIT_WORDS = {
     "fit": "decomposition change", "ticked": "component ticks", "merges": "merge",
     "warp_dof": "time-warp change", "direction": "direction change", "amount": "amount change",
     "cutoff_hz": "low-pass change", "keep_feet": "foot contacts change", "mask": "body part change",
-    "scales": "component scaling",
+    "scales": "component scaling", "joint_map": "joint mapping change",
 }
 
 
@@ -938,12 +1090,16 @@ def describe_edit(old: EditState, new: EditState) -> str:
             return "swap of A and B"
         opened = [Path(q).name for p, q in ((old.path_a, new.path_a), (old.path_b, new.path_b)) if p != q and q]
         return "open " + " and ".join(opened) if opened else "open clips"
+    if old.joint_map != new.joint_map:
+        return "joint mapping change"
     if old.fit != new.fit:
         a, b = old.fit, new.fit
         if a.n_components != b.n_components or a.variance != b.variance:
             return "component count change"
         if a.representation != b.representation:
             return "representation change"
+        if a.up != b.up:
+            return "up axis change"
         return "new initial guess"
     names = [f.name for f in fields(EditState) if getattr(old, f.name) != getattr(new, f.name)]
     words = [_EDIT_WORDS[n] for n in names if n in _EDIT_WORDS]
@@ -955,15 +1111,26 @@ def _result_names(state: EditState) -> list[ResultName]:
     return names + [f"scaled_{c}_{i}" for c, i, _ in state.scales]
 
 
-def _settings(state: EditState, direction: str, components: Sequence[int], amount: float):
+def _settings(state: EditState, direction: str, components: Sequence[int], amount: float, decomp=None):
     from stylecomp.core.pipeline import TransferSettings
 
     return TransferSettings(
         components=list(components), amount=amount,
         direction=direction if direction in TRANSFERS else "a_gets_b",
         warp_dof=state.warp_dof, cutoff_hz=state.cutoff_hz, keep_feet=state.keep_feet,
-        mask=None if state.mask is None else list(state.mask),
+        mask=None if state.mask is None else list(state.mask), keep_base=_keep_base(decomp),
     )
+
+
+def _keep_base(decomp) -> list[str] | None:
+    """A's joints that B's retargeted copy leaves free (no counterpart, none below: CMU's
+    fingers against a rig without them): they keep the base's motion, as in ``stylecomp
+    transfer``."""
+    retargeted = getattr(decomp, "retarget_", None)
+    if retargeted is None:
+        return None
+    joints = set(decomp.motion_a_.skeleton.names)
+    return [n for n in retargeted.free if n in joints] or None
 
 
 def _live_key(fit_key: tuple | None, name: ResultName, state: EditState, ticked: tuple[int, ...]) -> tuple:
@@ -978,10 +1145,10 @@ def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, .
     from stylecomp.core.pipeline import LiveScale, LiveTransfer
 
     if name in TRANSFERS:
-        return LiveTransfer(decomp, _settings(state, name, ticked, state.amount))
+        return LiveTransfer(decomp, _settings(state, name, ticked, state.amount, decomp))
     clip, component = _scaled(name)
     factor = dict(((c, i), f) for c, i, f in state.scales).get((clip, component), 1.0)
-    return LiveScale(decomp, clip, _settings(state, "a_gets_b", [component], factor))
+    return LiveScale(decomp, clip, _settings(state, "a_gets_b", [component], factor, decomp))
 
 
 def _scaled(name: str) -> tuple[Clip, int]:

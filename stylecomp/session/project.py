@@ -38,6 +38,7 @@ def project_dict(state: EditState, folder: Path, frame: int) -> dict:
             "mask": None if s.mask is None else list(s.mask),
         },
         "scales": [{"clip": c, "component": i, "factor": f} for c, i, f in s.scales],
+        "joint_map": {a: b for a, b in s.joint_map},
         "frame": frame,
     }
 
@@ -101,6 +102,8 @@ def state_from_project(data: dict, path: Path) -> EditState:
             keep_feet=bool(transfer.get("keep_feet", True)),
             mask=None if transfer.get("mask") is None else tuple(str(m) for m in transfer["mask"]),
             scales=tuple(sorted((s["clip"], int(s["component"]), float(s["factor"])) for s in data.get("scales", []))),
+            joint_map=tuple(sorted((str(a), None if b is None else str(b))
+                                   for a, b in (data.get("joint_map") or {}).items())),
         )
     except StylecompError as exc:
         if str(exc).startswith(str(path)):

@@ -177,7 +177,7 @@ def _short(value: Any) -> str:
 
 
 _TOP = ("format", "version", "clips", "decomposition", "ticked", "merges", "transfer", "scales", "frame",
-        "autosave")
+        "autosave", "joint_map")
 
 
 def validate(document: Any, where: str, notes: list[str], autosave: bool = False) -> None:
@@ -197,7 +197,7 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
     for key in ("a", "b"):
         _clip(c, clips.get(key), f"clips.{key}")
     fit = c.object(document.get("decomposition"), "decomposition",
-                   ("n_components", "variance", "representation", "seed"))
+                   ("n_components", "variance", "representation", "seed", "up"))
     k_max = vocabulary.K_RANGE[1]
     if fit.get("n_components") is not None:
         k_max = c.integer(fit["n_components"], "decomposition.n_components", *vocabulary.K_RANGE)
@@ -211,6 +211,9 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
                      f"is {shown!r}; it must be one of {', '.join(get_args(Representation))}")
     if "seed" in fit:
         c.integer(fit["seed"], "decomposition.seed", *vocabulary.SEED_RANGE)
+    if "up" in fit and fit["up"] not in vocabulary.UP_CHOICES:
+        shown = excerpt(fit["up"]) if isinstance(fit["up"], str) else _kind(fit["up"])
+        raise c.fail("decomposition.up", f"is {shown!r}; it must be one of {', '.join(vocabulary.UP_CHOICES)}")
     if document.get("ticked") is not None:
         for i, index in enumerate(c.list(document["ticked"], "ticked")):
             _component(c, index, f"ticked[{i}]", k_max)
@@ -249,6 +252,16 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
         if (scale["clip"], scale["component"]) in seen:
             raise c.fail(key, "scales a component already scaled")
         seen.add((scale["clip"], scale["component"]))
+    # The mapping table: A's point -> B's point or null (names are checked against the
+    # skeletons when the fit uses them, with the closest names).
+    joint_map = c.object(document.get("joint_map"), "joint_map")
+    if len(joint_map) > MAX_LIST:
+        raise c.fail("joint_map", f"has {len(joint_map):,} entries; at most {MAX_LIST:,}")
+    for name, mate in joint_map.items():
+        key = f"joint_map[{excerpt(name)!r}]"
+        c.string(name, key)
+        if mate is not None:
+            c.string(mate, key)
     if "frame" in document:
         c.integer(document["frame"], "frame", 0, 2**53)
     if autosave or "autosave" in document:

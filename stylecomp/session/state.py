@@ -9,8 +9,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from stylecomp.core.errors import StylecompError
 from stylecomp.core.vocabulary import (
-    DIRECTIONS, MASK_PRESETS, MAX_COMPONENTS, Clip, Representation, SessionDirection, check_fit_params,
+    DIRECTIONS, MASK_PRESETS, MAX_COMPONENTS, UP_CHOICES, Clip, Representation, SessionDirection, check_fit_params,
 )
 
 __all__ = [
@@ -36,16 +37,22 @@ class FitParams:
     representation : {"points", "quaternions", "euler"}
     seed : int
         FastICA's initial guess ("try another initial guess" increments it).
+    up : {"auto", "y", "z", "x"}
+        The clips' up axis: "auto" finds each clip's from its body
+        (:func:`stylecomp.retarget.up.resolve_up`), as the command line does without ``--up``.
     """
 
     n_components: int | None = 5
     variance: float | None = None
     representation: Representation = "points"
     seed: int = 0
+    up: str = "auto"
 
     def __post_init__(self) -> None:
         # The engine's own check: a project file, a control or a script is refused alike.
         check_fit_params(self.n_components, self.variance, self.representation, self.seed)
+        if self.up not in UP_CHOICES:
+            raise StylecompError(f"up axis {self.up!r} is not one of {', '.join(UP_CHOICES)}")
 
 
 @dataclass(frozen=True)
@@ -58,6 +65,8 @@ class EditState:
     ``scales`` holds ``(clip, component, factor)`` for factors other than 1.
     ``mask`` is a tuple of joint names (their subtrees get the style), ``("upper",)`` or
     ``("lower",)``, or None for the whole body.
+    ``joint_map`` holds the mapping table's pairs ``(A's point, B's point or None)`` that
+    replace the automatic map's when B is put onto A's skeleton (sorted; empty: automatic).
     """
 
     path_a: str | None = None
@@ -72,6 +81,7 @@ class EditState:
     keep_feet: bool = True
     mask: tuple[str, ...] | None = None
     scales: tuple[tuple[Clip, int, float], ...] = ()
+    joint_map: tuple[tuple[str, str | None], ...] = ()
 
     def fit_key(self) -> tuple:
-        return (self.path_a, self.path_b, self.fit)
+        return (self.path_a, self.path_b, self.fit, self.joint_map)
