@@ -24,9 +24,20 @@ Button = QMessageBox.StandardButton
 
 
 def other_rig(tmp_path: Path) -> Path:
-    """The walk on a skeleton with a joint of another name: it cannot be decomposed with the sneak."""
+    """The walk on a skeleton with a joint of another name (B is put onto A's skeleton for it)."""
     path = tmp_path / "other_rig.bvh"
     path.write_text(WALK.read_text().replace("LeftForeArm", "LeftElbowJoint"))
+    return path
+
+
+def one_frame(tmp_path: Path) -> Path:
+    """The walk cut to its first frame: it reads fine, but it cannot be decomposed."""
+    head, _, motion = WALK.read_text().partition("MOTION")
+    lines = motion.strip().splitlines()
+    frame_time = next(line for line in lines if line.startswith("Frame Time"))
+    first = next(line for line in lines if re.match(r"^\s*-?\d", line))
+    path = tmp_path / "one_frame.bvh"
+    path.write_text(f"{head}MOTION\nFrames: 1\n{frame_time}\n{first}\n")
     return path
 
 
@@ -77,11 +88,11 @@ def test_a_clip_that_cannot_be_decomposed_changes_nothing_and_export_writes_the_
     window.controls.amount_spin.setValue(0.8)  # some history
     window.wait_for_fit()
     before = snapshot(window)
-    bad = other_rig(tmp_path)
+    bad = one_frame(tmp_path)
     assert window.open_files([bad], "a")  # read fine: checked in the worker
     window.wait_for_fit()
-    assert "other_rig.bvh not opened" in window.errors[-1] and "Nothing was changed" in window.errors[-1]
-    assert "LeftForeArm" in window.errors[-1] or "joint" in window.errors[-1]
+    assert "one_frame.bvh not opened" in window.errors[-1] and "Nothing was changed" in window.errors[-1]
+    assert "1 frame(s)" in window.errors[-1]
     assert_same(before, snapshot(window))
     assert window.session.undo() and window.session.state.amount == 1.0  # the history is intact
     window.session.redo()
@@ -93,7 +104,7 @@ def test_a_clip_that_cannot_be_decomposed_changes_nothing_and_export_writes_the_
     np.testing.assert_allclose(world_positions(bvh.load_motion(out), end_sites=True), shown, atol=1e-3)
 
 
-def test_a_bundled_clip_dropped_on_a_session_of_another_rig_changes_nothing(qtbot, tmp_path):
+def test_a_bundled_clip_dropped_on_a_session_of_another_rig_opens_onto_its_rig(qtbot, tmp_path):
     import shutil
 
     a, b = other_rig(tmp_path), tmp_path / "other_b.bvh"
@@ -103,8 +114,17 @@ def test_a_bundled_clip_dropped_on_a_session_of_another_rig_changes_nothing(qtbo
     w.open_files([a, b])
     w.wait_for_fit()
     assert not w.errors and w.session.state.path_b.endswith("other_b.bvh")
-    before = snapshot(w)
+    assert w.session.retargeted is None
     w._dropped(ViewKey("clip", "b"), [str(samples.sample_path("sneak"))])
+    w.wait_for_fit()
+    assert not w.errors, w.errors
+    assert Path(w.session.state.path_b).name == "sneak.bvh"
+    assert w.session.retargeted is not None  # put onto A's skeleton (LeftElbowJoint is the forearm)
+    assert w.session.retargeted.mapping.pairs["LeftElbowJoint"] == "LeftForeArm"
+    assert w.session.result_motion("a_gets_b").skeleton.names == w.session.motion("a").skeleton.names
+    failing = one_frame(tmp_path)
+    before = snapshot(w)
+    w._dropped(ViewKey("clip", "b"), [str(failing)])
     w.wait_for_fit()
     assert "not opened" in w.errors[-1]
     assert_same(before, snapshot(w))

@@ -55,6 +55,7 @@ def settings_of(state) -> dict:
         variance=fit.variance,
         representation=fit.representation,
         seed=fit.seed,
+        up=fit.up,
         components="auto",
         amount=state.amount,
         warp_dof=state.warp_dof,

@@ -52,6 +52,12 @@ DIRECTIONS = (
     ("b_gets_a", "B gets A's style"),
     ("both", "Both directions"),
 )
+UP_AXES = (
+    ("auto", "auto: found from each body"),
+    ("y", "Y up"),
+    ("z", "Z up"),
+    ("x", "X up"),
+)
 REPRESENTATIONS = (
     ("points", "Points (joint positions)"),
     ("quaternions", "Quaternions"),
@@ -154,6 +160,7 @@ class ControlPanel(QWidget):
     open_requested = Signal(str)  # "a", "b"
     export_requested = Signal(bool)  # every result at once
     save_requested = Signal()
+    mapping_requested = Signal()  # the joint mapping table
 
     def __init__(self, session: EditSession, on_error: Callable[[str], None], parent: QWidget | None = None) -> None:
         super().__init__(parent)
@@ -173,7 +180,8 @@ class ControlPanel(QWidget):
         layout.addStretch(1)
         ev = session.events
         ev.connect("fit", lambda _f: self.show_fit())
-        ev.connect("decomposition", lambda _d: self.show_decomposition())
+        ev.connect("decomposition", lambda _d: (self.show_decomposition(), self.show_mapping(), self.show_transfer(),
+                                                self._show_up()))
         ev.connect("ticked", lambda _t: self.show_components())
         ev.connect("merges", lambda _m: self.show_components())
         ev.connect("transfer", lambda _s: self.show_transfer())
@@ -209,8 +217,49 @@ class ControlPanel(QWidget):
         self.swap_button = QPushButton("Swap A and B")
         self.swap_button.setToolTip("Make clip A clip B and the other way round (a new decomposition)")
         self.swap_button.clicked.connect(lambda: self._guard(self.session.swap_clips))
-        g.form.addRow(self.swap_button)
+        self.mapping_button = QPushButton("Joint mapping\u2026")
+        self.mapping_button.setToolTip("Which of B's joints stands for which of A's when B is put onto A's"
+                                       " skeleton: the automatic map, with a confidence per joint, to edit")
+        self.mapping_button.clicked.connect(self.mapping_requested.emit)
+        row = QHBoxLayout()
+        row.addWidget(self.swap_button)
+        row.addWidget(self.mapping_button)
+        g.form.addRow(row)
+        self.mapping_label = QLabel()
+        self.mapping_label.setObjectName("Note")
+        self.mapping_label.setWordWrap(True)
+        self.mapping_label.setTextFormat(Qt.TextFormat.RichText)
+        self.mapping_label.hide()
+        g.form.addRow(self.mapping_label)
         return g
+
+    def show_mapping(self) -> None:
+        """Say how clip B was put onto A's skeleton (hidden when B is on A's skeleton)."""
+        s = self.session
+        r = s.retargeted
+        if r is None or s.fit_pending:
+            self.mapping_label.hide()
+            return
+        jmap = r.mapping
+        text = (f"B is on another skeleton and is put onto A's ({r.source_up.upper()} up \u2192"
+                f" {r.target_up.upper()} up, scale {r.scale:.3g}): <b>{len(jmap.mapped)} of"
+                f" {len(jmap.base_names)}</b> of A's points mapped")
+        for names, what in ((r.shared, "turn with their chain"), (r.free, "keep A's motion")):
+            if names:
+                text += f"; {', '.join(names[:4])}" + (" \u2026" if len(names) > 4 else "") + f" {what}"
+        low = r.low_confidence()
+        if low:
+            text += ("; <span style='color:#ffb454'>check: "
+                     + ", ".join(f"{n} \u2192 {jmap.pairs[n]}" for n in low[:4]) + "</span>")
+        errors = [f"{chain} {stats['mean']:.0f}\u00b0" for chain, stats in r.errors.items()]
+        if errors:
+            text += "<br>Direction error per chain: " + ", ".join(errors)
+            rig = [stats["proportions"]["mean"] for stats in r.errors.values() if "proportions" in stats]
+            if rig:
+                text += f" (bones the rigs' proportions fix: up to {max(rig):.0f}\u00b0)"
+        self.mapping_label.setText(text)
+        self.mapping_label.setToolTip("\n".join(s.retarget_lines()))
+        self.mapping_label.show()
 
     def set_progress(self, group: str, text: str, number: int = 0, stages: int = 0) -> None:
         """Show work under way in ``group``'s own box: a bar (``number`` of ``stages``, or busy
@@ -293,6 +342,19 @@ class ControlPanel(QWidget):
         self.representation_combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
         self.representation_combo.setMinimumContentsLength(12)
         g.form.addRow("Representation", self.representation_combo)
+        self.up_combo = QComboBox()
+        for value, text in UP_AXES:
+            self.up_combo.addItem(text, value)
+        self.up_combo.setToolTip(
+            "Which axis is up in the clips: auto finds each clip's from its body (a Z-up export of 3ds Max"
+            " or Blender stands up as well); a clip B on another up axis than A's is turned onto A's"
+        )
+        self.up_combo.currentIndexChanged.connect(
+            lambda i: self._guard(self.session.set_fit_params, up=UP_AXES[i][0])
+        )
+        self.up_combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.up_combo.setMinimumContentsLength(12)
+        g.form.addRow("Up axis", self.up_combo)
         self.seed_spin = QSpinBox()
         self.seed_spin.setRange(*vocabulary.SEED_RANGE)
         self.seed_spin.setKeyboardTracking(False)
@@ -335,7 +397,19 @@ class ControlPanel(QWidget):
         blocked(self.variance_spin, self.variance_spin.setValue, 100.0 * (fit.variance or 0.95))
         index = [v for v, _ in REPRESENTATIONS].index(fit.representation)
         blocked(self.representation_combo, self.representation_combo.setCurrentIndex, index)
+        self._show_up()
         blocked(self.seed_spin, self.seed_spin.setValue, fit.seed)
+
+    def _show_up(self) -> None:
+        """The up-axis choice, and with auto what was found (A's, and B's when it differs)."""
+        s = self.session
+        up = s.state.fit.up
+        blocked(self.up_combo, self.up_combo.setCurrentIndex, [v for v, _ in UP_AXES].index(up))
+        text = UP_AXES[0][1]
+        if up == "auto" and s.has_clips:
+            a, b = s.clip_up("a").upper(), s.clip_up("b").upper()
+            text = f"auto: {a} up" if a == b else f"auto: A {a} up, B {b} up"
+        self.up_combo.setItemText(0, text)
 
     def show_decomposition(self) -> None:
         s, d = self.session, self.session.decomposition
@@ -575,7 +649,7 @@ class ControlPanel(QWidget):
             label.setText(f"<span style='color:{colour}'>\u25cf</span> {name}")
             label.setToolTip(path or "No clip open")
         ready = self.session.has_clips
-        for w in (self.swap_button, self.save_button):
+        for w in (self.swap_button, self.save_button, self.mapping_button):
             w.setEnabled(ready)
         self.warp_combo.blockSignals(True)
         self._fill_warp_dofs()
@@ -586,6 +660,12 @@ class ControlPanel(QWidget):
         st = self.session.state
         index = [v for v, _ in DIRECTIONS].index(st.direction)
         blocked(self.direction_combo, self.direction_combo.setCurrentIndex, index)
+        # B on another skeleton: its side of the transfer is B's copy on A's skeleton.
+        on_a = self.session.retargeted is not None
+        self.direction_combo.setItemText(1, "B (on A's rig) gets A's style" if on_a else DIRECTIONS[1][1])
+        self.direction_combo.setItemData(
+            1, "Clip B put onto A's skeleton, with A's style: the result is on A's skeleton" if on_a else None,
+            Qt.ItemDataRole.ToolTipRole)
         self._show_warp_dof(st.warp_dof)
         blocked(self.cutoff_spin, self.cutoff_spin.setValue, st.cutoff_hz or 0.0)
         blocked(self.feet_box, self.feet_box.setChecked, st.keep_feet)
@@ -673,6 +753,7 @@ class ControlPanel(QWidget):
         self.show_clips()
         self.show_amount(self.session.state.amount)
         self.show_decomposition()
+        self.show_mapping()
 
 
 class JointPicker(QDialog):

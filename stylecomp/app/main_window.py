@@ -55,6 +55,7 @@ from . import help as help_pages
 from .batch_dialog import BatchDialog
 from .controls import ControlPanel
 from .curves import CurvesPanel
+from .mapping_dialog import MappingDialog
 from .presenter import TRANSFER_TITLES, ViewKey, ViewPresenter, export_label, report_html, result_title
 from .recovery import Autosaver
 from .timeline import Player, TimelineBar
@@ -148,6 +149,7 @@ class MainWindow(QMainWindow):
         self.controls.export_requested.connect(
             lambda every: self.guard(self.export_all_dialog if every else self.export_dialog))
         self.controls.save_requested.connect(lambda: self.guard(self.save))
+        self.controls.mapping_requested.connect(lambda: self.guard(self.show_mapping))
         left = QSplitter(Qt.Orientation.Vertical)
         top = QWidget()
         top_layout = QVBoxLayout(top)
@@ -236,6 +238,11 @@ class MainWindow(QMainWindow):
         edit.addAction(self._action("&Swap clips A and B", s.swap_clips, tip="Make clip A clip B and refit"))
         edit.addAction(self._action("&Merge ticked components", s.merge_ticked, "Ctrl+M",
                                     "Show the ticked components together in a new viewport"))
+        clips = self.clips_menu = menu.addMenu("&Clips")
+        self.mapping_action = self._action(
+            "&Joint mapping\u2026", self.show_mapping, "Ctrl+J",
+            "Which of B's joints stands for which of A's when B is on another skeleton: see and edit the map")
+        clips.addAction(self.mapping_action)
         view = menu.addMenu("&View")
         view.addAction(self._action("&Play / pause", lambda: s.set_playing(not s.playing), "Space"))
         view.addAction(self._action("Previous frame", lambda: s.step(-1), "Left"))
@@ -418,6 +425,7 @@ class MainWindow(QMainWindow):
         for p in paths:
             self._add_recent(p)
         self.statusBar().showMessage("Opened " + " and ".join(p.name for p in paths), 5000)
+        self._say_retarget()
 
     @property
     def opening(self) -> bool:
@@ -579,7 +587,7 @@ class MainWindow(QMainWindow):
         if name is None:
             raise StylecompError("open two clips first")
         default = str(Path(self._last_folder()) / f"{export_label(self.session, name)}.bvh")
-        path, _ = QFileDialog.getSaveFileName(self, f"Export {result_title(name, self.session.result_amount(name))[0]}"
+        path, _ = QFileDialog.getSaveFileName(self, f"Export {result_title(name, self.session.result_amount(name), self.session.retargeted is not None)[0]}"
                                               " as BVH", default, "BVH motion (*.bvh)")
         if path:
             self._remember_folder(path)
@@ -717,6 +725,7 @@ class MainWindow(QMainWindow):
         applied = self.session.apply_decomposition(decomp, request, prepared)
         if applied:
             self.statusBar().showMessage(f"Decomposed into {decomp.n_components_} components", 5000)
+            self._say_retarget()
         if self._fit_again or self.session.fit_pending:
             self._fit_again = False
             self._fit_timer.start()
@@ -729,6 +738,20 @@ class MainWindow(QMainWindow):
             self._failed_key = request.key
             self.show_error(f"Decomposition failed: {_message(exc)}. Change a setting to try again.")
         self.controls.show_decomposition()
+
+    def show_mapping(self) -> MappingDialog:
+        """Open the joint mapping table (Clips > Joint mapping...)."""
+        if not self.session.has_clips:
+            raise StylecompError("open two clips to map B's joints onto A's")
+        return MappingDialog.show_for(self)
+
+    def _say_retarget(self) -> None:
+        """After a fit that put B onto A's skeleton: what was mapped, in the status bar."""
+        lines = self.session.retarget_lines()
+        if lines:
+            low = self.session.retargeted.low_confidence()
+            extra = f"; check {len(low)} low-confidence pair(s) in Clips > Joint mapping" if low else ""
+            self.statusBar().showMessage(lines[0] + extra, 15000)
 
     def wait_for_fit(self, timeout_ms: int = 60000) -> None:
         """Start a pending fit now and wait for it, and for the checks and transfer builds in
@@ -850,7 +873,8 @@ class MainWindow(QMainWindow):
     def _show_exports(self) -> None:
         s = self.session
         names = s.result_names() if s.decomposition is not None else []
-        self.controls.show_exports([(n, result_title(n, s.result_amount(n))[0]) for n in names],
+        on_a = s.retargeted is not None
+        self.controls.show_exports([(n, result_title(n, s.result_amount(n), on_a)[0]) for n in names],
                                    ready=self.results_up_to_date())
 
     def _refresh_results(self) -> None:
@@ -907,7 +931,7 @@ class MainWindow(QMainWindow):
     def _load_result(self, key: ViewKey, tile: ViewTile, live, amount: float) -> None:
         """Load a result's whole clip: new settings, components or decomposition."""
         self._filled[key] = self.presenter.content_token(key)
-        self._load(key, tile, self.session.result_points(key.ident), follow=True)
+        self._load(key, tile, self.presenter.result_points(key.ident), follow=True)
         self._shown[key.ident] = (live, amount)
         self._preview.pop(key.ident, None)
 
@@ -929,7 +953,7 @@ class MainWindow(QMainWindow):
             frame = min(tile.view.frame, s.base_motion(s.result_timing(name)).num_frames - 1)
             pose = poses.get(frame)
             if pose is None:
-                pose = poses[frame] = s.result_points(name, amount, frames=[frame])[0]
+                pose = poses[frame] = self.presenter.result_points(name, amount, frames=[frame])[0]
             tile.view.set_pose(pose, frame)
 
     def _complete_results(self) -> None:
@@ -941,7 +965,7 @@ class MainWindow(QMainWindow):
             tile = self.grid.tiles.get(ViewKey("result", name))
             live = s.live(name, build=False)
             if tile is not None and live is not None and s.result_amount(name) == amount:
-                tile.set_points(s.result_points(name), self.presenter.parents(tile.key), follow=True, fit=False,
+                tile.set_points(self.presenter.result_points(name), self.presenter.parents(tile.key), follow=True, fit=False,
                                 decor=self.presenter.decor(tile.key, tile.colour))
                 self._shown[name] = (live, amount)
         self._preview.clear()

@@ -237,7 +237,9 @@ class ViewPresenter:
         """What a tile shows; a tile is reloaded only when this changes."""
         s = self.session
         if key.kind == "clip":  # the clip as shown: the same object across refits
-            return (id(s.clip_motion(key.ident)), self.up(key))
+            r = s.retargeted if key.ident == "b" else None
+            mapped = None if r is None else (len(r.mapping.mapped), len(r.mapping.base_names))  # its caption
+            return (id(s.clip_motion(key.ident)), self.up(key), mapped)
         return (id(s.decomposition), self.exaggeration.get(key, 1.0))
 
     def frame_token(self, key: ViewKey) -> object:
