@@ -814,9 +814,10 @@ class EditSession:
             self._ups[key] = resolve_up(self._state.fit.up, motion)
         return self._ups[key]
 
-    def joint_mapping(self):
+    def joint_mapping(self, automatic: bool = False):
         """The map from A's points to B's that the next fit uses: the automatic one, with
-        the mapping table's pairs over it (a :class:`~stylecomp.retarget.mapping.JointMap`).
+        the mapping table's pairs over it (a :class:`~stylecomp.retarget.mapping.JointMap`);
+        with ``automatic``, without them.
 
         Raises
         ------
@@ -832,7 +833,7 @@ class EditSession:
         from stylecomp.retarget.up import resolve_up
 
         jmap = auto_map(a, b, resolve_up(up, a), resolve_up(up, b))
-        if self._state.joint_map:
+        if self._state.joint_map and not automatic:
             jmap = override(jmap, dict(self._state.joint_map), "the joint mapping", how="mapping table")
         return jmap
 
@@ -843,15 +844,10 @@ class EditSession:
         Pairs equal to the automatic map's are dropped, so the table holds only what the
         user changed. Raises, changing nothing, when a pair names a point a clip lacks.
         """
-        from stylecomp.retarget.mapping import auto_map, override
-        from stylecomp.retarget.up import resolve_up
+        from stylecomp.retarget.mapping import override
 
         pairs = dict(pairs)
-        a, b = self.motion("a"), self.motion("b")
-        if a is None or b is None:
-            raise StylecompError("open two clips to map B's joints onto A's")
-        up = self._state.fit.up
-        auto = auto_map(a, b, resolve_up(up, a), resolve_up(up, b))
+        auto = self.joint_mapping(automatic=True)
         override(auto, pairs, "the joint mapping")  # names checked before anything changes
         changed = tuple(sorted((k, v) for k, v in pairs.items() if auto.pairs.get(k) != v))
         if changed != self._state.joint_map:
