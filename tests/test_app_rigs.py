@@ -15,12 +15,10 @@ import shutil
 
 import numpy as np
 import pytest
-
 from app_support import colour_pixels, make_window, tile_tints, xcb  # noqa: F401
-
 from PySide6.QtWidgets import QDialogButtonBox  # noqa: E402
-
 from retarget_rigs import cmu_names, z_up  # noqa: E402
+
 from stylecomp import samples  # noqa: E402
 from stylecomp.app.presenter import ViewKey  # noqa: E402
 from stylecomp.core.kinematics import point_parents  # noqa: E402

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from retarget_rigs import renamed, z_up
+
 from stylecomp import cli, samples
 from stylecomp.app.presenter import ViewKey, ViewPresenter, export_label
 from stylecomp.core.errors import StylecompError

@@ -101,7 +101,7 @@ class MappingDialog(QDialog):
 
     # ------------------------------------------------------------------ public
     @classmethod
-    def show_for(cls, window) -> "MappingDialog":
+    def show_for(cls, window) -> MappingDialog:
         """Open (or raise) the window's mapping table."""
         dialog = getattr(window, "mapping_dialog", None)
         if dialog is None:
