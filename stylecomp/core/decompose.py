@@ -21,7 +21,7 @@ from __future__ import annotations
 import threading
 import warnings
 from contextlib import contextmanager
-from typing import Literal, Sequence
+from typing import Any, Literal, Sequence
 
 import numpy as np
 from sklearn.decomposition import FastICA
@@ -206,6 +206,10 @@ class StyleDecomposition:
     notes_ : list of str
         What the user should know: resampling, clipped ``k``, non-convergence.
     """
+
+    # Set by whoever put clip B onto A's skeleton before the fit (the editor's session keeps
+    # the retargeting here, to say what was mapped); None for two clips on one skeleton.
+    retarget_: Any = None
 
     def __init__(
         self,

@@ -58,13 +58,14 @@ from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
-from typing import Any, Literal, Protocol, get_args
+from typing import Any, Literal, Protocol, cast, get_args
 
 import numpy as np
 
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
+from stylecomp.core.vocabulary import Up
 from stylecomp.io.files import write_text_atomic
 
 from .project import PROJECT_SUFFIX, project_dict, read_project, state_from_project
@@ -512,7 +513,7 @@ class EditSession:
         b, retargeted = style_onto_base(a, b, up_a, up_b, pairs=pairs)
         model = StyleDecomposition(
             n_components=p.n_components, variance=p.variance, representation=p.representation, seed=p.seed,
-            up=up_a,
+            up=cast(Up, up_a),  # resolve_up gives one of the three axes
         )
         decomp = model.fit(a, b)
         decomp.retarget_ = retargeted
@@ -858,7 +859,7 @@ class EditSession:
         table's (one edit); the file's pairs are checked against the clips' joints."""
         from stylecomp.retarget.mapping import load_map
 
-        jmap = load_map(path, self.joint_mapping())
+        jmap = load_map(os.fspath(path), self.joint_mapping())
         self.set_joint_map(jmap.pairs)
 
     def save_joint_map(self, path: str | os.PathLike) -> Path:
@@ -869,7 +870,10 @@ class EditSession:
         path = Path(path).expanduser()
         if self.is_source(path):
             raise StylecompError(f"{path}: is a source clip; save the joint map under another name")
-        text = map_text(self.joint_mapping(), Path(self._state.path_a).name, Path(self._state.path_b).name)
+        a, b = self._state.path_a, self._state.path_b
+        if a is None or b is None:
+            raise StylecompError("open two clips before saving their joint map")
+        text = map_text(self.joint_mapping(), Path(a).name, Path(b).name)
         write_text_atomic(path, text)
         return path
 
