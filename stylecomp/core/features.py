@@ -36,7 +36,7 @@ from typing import Sequence
 import numpy as np
 
 from .errors import StylecompError
-from .ik import JointGuide, positions_to_rotations
+from .ik import JointGuide, positions_to_rotations, reach_leg_targets
 from .kinematics import end_site_positions, forward_kinematics, world_positions
 from .motion import Motion, unroll_quaternions
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
@@ -378,7 +378,7 @@ class FeatureSpace:
 
     # ---------------------------------------------------------------- decoding
     def decode(self, X: np.ndarray, like: Motion, root: RootMotion, frames: slice | None = None,
-               guide: JointGuide | None = None) -> Motion:
+               guide: JointGuide | None = None, leg_reach: dict[int, np.ndarray] | None = None) -> Motion:
         """The motion whose data matrix is ``X``, on ``like``'s skeleton, with ``root`` re-added.
 
         Parameters
@@ -398,6 +398,11 @@ class FeatureSpace:
         guide : JointGuide, optional
             For points: the rotations short bones lean on, for those frames
             (:mod:`stylecomp.core.joints`); ignored by the other representations.
+        leg_reach : dict, optional
+            For points: per leg (keyed by its ankle joint), for those frames, how far in [0, 1]
+            its knee is moved so the bones meet the ankle's target (:func:`stylecomp.core.ik.reach_leg_targets`);
+            every leg fully where omitted. A pinned foot takes the base's footprint instead,
+            so the pipeline gives the legs one minus their pin weight.
         """
         self._check_motion(like)
         full = self._restore_constants(X)
@@ -411,7 +416,7 @@ class FeatureSpace:
                            ancestor_rotations=root.ancestor_rotations[frames],
                            ancestor_translations=root.ancestor_translations[frames])
         if self.representation == "points":
-            decoded = self._decode_points(full, like_rr, extra, guide)
+            decoded = self._decode_points(full, like_rr, extra, guide, leg_reach)
         else:
             decoded = getattr(self, f"_decode_{self.representation}")(full, like_rr, extra)
         return restore_root_motion(decoded, root)
@@ -439,15 +444,46 @@ class FeatureSpace:
         return like_rr, extra
 
     def _decode_points(self, full: np.ndarray, like_rr: Motion, like_points: np.ndarray | None = None,
-                       guide: JointGuide | None = None) -> Motion:
-        targets = world_positions(like_rr, end_sites=True) if like_points is None else like_points.copy()
+                       guide: JointGuide | None = None, leg_reach: dict[int, np.ndarray] | None = None) -> Motion:
+        reference = world_positions(like_rr, end_sites=True) if like_points is None else like_points
+        targets = reference.copy()
         targets[:, self._point_index] = full.reshape(len(full), -1, 3)
+        legs = self._legs(like_rr)
+        if legs is not None:
+            # The legs' bones take the lengths the ankles' targets need (ik.reach_leg_targets).
+            targets = reach_leg_targets(targets, reference, *legs, weight=leg_reach)
         j = self.skeleton_.num_joints
         ends = targets[:, j:] if len(self.skeleton_.end_parents) else None
         return positions_to_rotations(
             targets[:, :j], reference=like_rr, end_sites=ends, translation_joint=self.translation_joint_,
             guide=guide,
         )
+
+    def _legs(self, like_rr: Motion):
+        """The skeleton's two legs and the points at and below each ankle, or None for a rig
+        without legs (:func:`stylecomp.core.contacts.find_legs`); found once per skeleton."""
+        cached = self.__dict__.get("_legs_cache")
+        if cached is not None and cached[0] is like_rr.skeleton:
+            return cached[1]
+        from .contacts import find_legs
+        from .kinematics import point_parents
+
+        try:
+            legs = find_legs(like_rr, self.up)
+        except StylecompError:
+            found = None
+        else:
+            parents = point_parents(like_rr.skeleton)
+            below = {}
+            for leg in legs:
+                inside = np.zeros(len(parents), dtype=bool)
+                inside[leg.ankle] = True
+                for p in range(len(parents)):  # parents come before their children
+                    inside[p] |= parents[p] >= 0 and inside[parents[p]]
+                below[leg.ankle] = np.flatnonzero(inside)
+            found = (legs, below)
+        self.__dict__["_legs_cache"] = (like_rr.skeleton, found)
+        return found
 
     def _decode_quaternions(self, full: np.ndarray, like_rr: Motion, extra: None = None) -> Motion:
         rotations, translations = self._quaternion_arrays(full, like_rr.rotations, like_rr.translations,

@@ -479,3 +479,73 @@ def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
         flips = np.cumsum(np.einsum("jfc,jfc->jf", local[:, 1:], local[:, :-1]) < 0, axis=1) % 2 == 1
         local[:, 1:][flips] *= -1.0
     return local
+
+
+# Target bone lengths within this fraction of the bones' are met already (reach_leg_targets).
+_LENGTH_RTOL = 1e-9
+
+
+def reach_leg_targets(targets: np.ndarray, reference: np.ndarray, legs, below: dict[int, np.ndarray],
+                      weight: dict[int, np.ndarray] | None = None) -> np.ndarray:
+    """Leg targets the bones can meet: every ankle where its target is, the knee moved so
+    that the thigh and shin keep their lengths.
+
+    Edited points are linear mixtures of poses, so the target distances hip-knee and
+    knee-ankle are not the bones' lengths (a walk's lower feet mixed into a run's pose
+    stretch the shin target by several centimetres). Aiming each bone along its target
+    direction then drops the along-bone part of the change and bends the ankle's height
+    curve: the feet's timing against the base's fell to 0.63 on Bandai runs given a walk's
+    style while the data matrix's ankle heights kept 0.96 (``docs/method.md``, section 5).
+    Instead the knee target is put where a knee of the right lengths must be to reach the
+    ankle target, bent towards the sum of the knee target's and the reference knee's offsets
+    from the hip-ankle line (the target's offset alone turns about the line where the target
+    leg is nearly straight, and the knees' jerk rose to 5 times the base's); an ankle target
+    out of reach moves onto the reach limit along the hip-ankle line, the foot's points with
+    it. Targets whose lengths are the bones' already are kept.
+
+    Parameters
+    ----------
+    targets : ndarray of shape (F, P, 3)
+        World targets of every point (joints then End Sites); a modified copy is returned.
+    reference : ndarray of shape (F, P, 3)
+        The reference motion's points (the bones' lengths, the fallback plane).
+    legs : sequence of :class:`stylecomp.core.contacts.Leg`
+    below : dict
+        For each leg's ankle, the indices of its points (itself and everything below it).
+    weight : dict, optional
+        For each leg's ankle, per frame (F,), how far in [0, 1] the leg's points move to the
+        met targets; fully where omitted.
+    """
+    out = targets.copy()
+    for leg in legs:
+        h, k, a = leg.hip, leg.knee, leg.ankle
+        l1 = np.linalg.norm(reference[:, k] - reference[:, h], axis=-1)
+        l2 = np.linalg.norm(reference[:, a] - reference[:, k], axis=-1)
+        hip, knee, ankle = out[:, h], out[:, k], out[:, a]
+        span = ankle - hip
+        r = np.linalg.norm(span, axis=-1)
+        e = span / np.maximum(r, 1e-12)[:, None]
+        # The law of cosines needs a triangle: strictly inside the reach, as two_bone_ik keeps it.
+        eps = 1e-6 * (l1 + l2)
+        rc = np.clip(r, np.abs(l1 - l2) + eps, l1 + l2 - eps)
+        along = (l1**2 - l2**2 + rc**2) / (2.0 * rc)
+        up = np.sqrt(np.maximum(l1**2 - along**2, 0.0))
+        bend = _off_line(knee - hip, e)
+        ref_e = reference[:, a] - reference[:, h]
+        ref_e = ref_e / np.maximum(np.linalg.norm(ref_e, axis=-1), 1e-12)[:, None]
+        fallback = _off_line(reference[:, k] - reference[:, h], ref_e)
+        bend = _off_line(bend + 2.0 * fallback, e)
+        bend = bend / np.maximum(np.linalg.norm(bend, axis=-1), 1e-12)[:, None]
+        # Targets the bones already meet (a clip decoded onto itself) stay as they are: near a
+        # straight leg the square root above would cost them their last digits.
+        meets = (np.abs(np.linalg.norm(knee - hip, axis=-1) - l1) <= _LENGTH_RTOL * l1) & (
+            np.abs(np.linalg.norm(ankle - knee, axis=-1) - l2) <= _LENGTH_RTOL * l2)
+        w = np.where(meets, 0.0, 1.0 if weight is None or a not in weight else weight[a])[:, None]
+        out[:, k] = knee + w * (hip + along[:, None] * e + up[:, None] * bend - knee)
+        out[:, below[a]] += (w * (rc - r)[:, None] * e)[:, None, :]
+    return out
+
+
+def _off_line(v: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """The part of vectors ``v`` (N, 3) perpendicular to unit vectors ``e`` (N, 3)."""
+    return v - np.sum(v * e, axis=-1, keepdims=True) * e

@@ -246,7 +246,12 @@ class _Live:
         guide = self._joint_guide(amount, frames)
         timings["guide"] = _ms(start)
         start = time.perf_counter()
-        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames, guide=guide)
+        plan = None if self.plan is None else self.plan if frames is None else _plan_slice(self.plan, frames)
+        # A planted foot goes to the base's footprint: its leg need not reach the edited ankle.
+        reach = None if plan is None else {leg.ankle: 1.0 - plan.weight[:, i]
+                                           for i, leg in enumerate(plan.contacts.legs)}
+        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames, guide=guide,
+                                              leg_reach=reach)
         timings["decode"] = _ms(start)
         start = time.perf_counter()
         motion = apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
@@ -258,7 +263,6 @@ class _Live:
             motion = guard.apply(motion, bend_margin(amount))
         bends_ms = _ms(start)
         start = time.perf_counter()
-        plan = None if self.plan is None else self.plan if frames is None else _plan_slice(self.plan, frames)
         if plan is not None:
             # The legs are pinned from the pose the file can hold, then held to it again.
             motion = pin_feet(within_channels(motion), plan)
