@@ -459,7 +459,8 @@ class FeatureSpace:
         legs = self._legs(like_rr)
         if legs is not None:
             # The legs' bones take the lengths the ankles' targets need (ik.reach_leg_targets).
-            targets = reach_leg_targets(targets, reference, *legs, weight=leg_reach)
+            chains, below = legs
+            targets = reach_leg_targets(targets, reference, chains, below, weight=leg_reach)
         j = self.skeleton_.num_joints
         ends = targets[:, j:] if len(self.skeleton_.end_parents) else None
         return positions_to_rotations(
