@@ -16,13 +16,13 @@ not measured either.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
-from collections.abc import Sequence
 
 import numpy as np
 
-from .kinematics import forward_kinematics, end_site_positions, point_parents
+from .kinematics import end_site_positions, forward_kinematics, point_parents
 from .motion import Motion
 from .postprocess import subtree
 from .trajectory import find_translation_joint
@@ -67,9 +67,12 @@ def bend_plan(motion: Motion, translation_joint: int | None = None) -> BendPlan:
     parents = point_parents(sk)
     n_points = len(parents)
     length = np.empty(n_points)
-    length[: sk.num_joints] = np.linalg.norm(motion.translations, axis=-1).mean(axis=0) \
-        if motion.num_frames else np.linalg.norm(sk.offsets, axis=-1)
-    length[sk.num_joints:] = np.linalg.norm(sk.end_offsets, axis=-1)
+    length[: sk.num_joints] = (
+        np.linalg.norm(motion.translations, axis=-1).mean(axis=0)
+        if motion.num_frames
+        else np.linalg.norm(sk.offsets, axis=-1)
+    )
+    length[sk.num_joints :] = np.linalg.norm(sk.end_offsets, axis=-1)
     zero = length <= _ZERO * max(float(length.max(initial=0.0)), 1e-300)
     children: list[list[int]] = [[] for _ in range(n_points)]
     for p, parent in enumerate(parents):
@@ -100,12 +103,18 @@ def bend_plan(motion: Motion, translation_joint: int | None = None) -> BendPlan:
         start.append(a)
         end.append(max(below)[1])
     joints_a = np.array(joints, dtype=np.intp)
-    return BendPlan(joints_a, [sk.names[j] for j in joints_a], np.array(start, dtype=np.intp), joints_a.copy(),
-                    np.array(end, dtype=np.intp))
+    return BendPlan(
+        joints_a,
+        [sk.names[j] for j in joints_a],
+        np.array(start, dtype=np.intp),
+        joints_a.copy(),
+        np.array(end, dtype=np.intp),
+    )
 
 
-def joint_bends(motion: Motion, plan: BendPlan | None = None,
-                fk: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+def joint_bends(
+    motion: Motion, plan: BendPlan | None = None, fk: tuple[np.ndarray, np.ndarray] | None = None
+) -> np.ndarray:
     """Bend of every planned joint on every frame, degrees, shape (F, n); NaN where this
     motion gives one of the joint's two bones no length.
 
@@ -116,7 +125,11 @@ def joint_bends(motion: Motion, plan: BendPlan | None = None,
     pos, rot = forward_kinematics(motion) if fk is None else fk
     ends = end_site_positions(motion, pos, rot) if len(motion.skeleton.end_parents) else pos[:, :0]
     out = np.empty((len(pos), len(plan.joints)))
-    scale = max(float(np.abs(motion.translations).max(initial=0.0)), float(np.abs(motion.skeleton.end_offsets).max(initial=0.0)), 1e-300)
+    scale = max(
+        float(np.abs(motion.translations).max(initial=0.0)),
+        float(np.abs(motion.skeleton.end_offsets).max(initial=0.0)),
+        1e-300,
+    )
     for s in range(0, len(pos), _BLOCK):
         rows = slice(s, s + _BLOCK)
         points = np.concatenate([pos[rows], ends[rows]], axis=1)
@@ -130,9 +143,15 @@ def joint_bends(motion: Motion, plan: BendPlan | None = None,
     return out
 
 
-def bend_excess(result: Motion, inputs: Sequence[Motion], *, plan: BendPlan | None = None,
-                translation_joint: int | None = None, tolerance: float = 0.0,
-                fk: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+def bend_excess(
+    result: Motion,
+    inputs: Sequence[Motion],
+    *,
+    plan: BendPlan | None = None,
+    translation_joint: int | None = None,
+    tolerance: float = 0.0,
+    fk: tuple[np.ndarray, np.ndarray] | None = None,
+) -> dict:
     """How far ``result`` folds its joints past the largest bend either input has.
 
     Parameters
@@ -167,8 +186,17 @@ def bend_excess(result: Motion, inputs: Sequence[Motion], *, plan: BendPlan | No
     bends = joint_bends(result, plan, fk)
     measured = np.isfinite(largest) & np.isfinite(bends).any(axis=0) if bends.size else largest[:0] > 0
     bends = np.where(np.isnan(bends), -np.inf, bends)
-    empty: dict[str, Any] = {"joint": None, "degrees": 0.0, "bend": None, "inputs_largest": None, "frame": None, "frames": [],
-             "joints_past": 0, "per_joint": {}, "tolerance": float(tolerance)}
+    empty: dict[str, Any] = {
+        "joint": None,
+        "degrees": 0.0,
+        "bend": None,
+        "inputs_largest": None,
+        "frame": None,
+        "frames": [],
+        "joints_past": 0,
+        "per_joint": {},
+        "tolerance": float(tolerance),
+    }
     if bends.size == 0 or not measured.any():
         return empty
     past = np.where(measured, bends - np.where(measured, largest, 0.0), -np.inf)

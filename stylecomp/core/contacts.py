@@ -235,8 +235,9 @@ def horizontal_speed(positions: np.ndarray, frame_time: float, up: Up = "y") -> 
     return np.linalg.norm(np.gradient(flat, frame_time, axis=0), axis=-1)
 
 
-def detect_contacts(motion: Motion, up: Up = "y", legs: tuple[Leg, Leg] | None = None,
-                    body_height: float | None = None) -> Contacts:
+def detect_contacts(
+    motion: Motion, up: Up = "y", legs: tuple[Leg, Leg] | None = None, body_height: float | None = None
+) -> Contacts:
     """Find the frames on which each foot point is planted (module glossary).
 
     Parameters
@@ -262,12 +263,18 @@ def detect_contacts(motion: Motion, up: Up = "y", legs: tuple[Leg, Leg] | None =
     height = p[..., UP_AXES[up]]
     floor = np.percentile(height, 5, axis=0) if len(height) else np.zeros(len(points))
     above = (height - floor) / h
-    speed = ndimage.gaussian_filter1d(horizontal_speed(p, motion.frame_time, up), 1.0, axis=0) / h \
-        if len(p) > 2 else horizontal_speed(p, motion.frame_time, up) / h
+    speed = (
+        ndimage.gaussian_filter1d(horizontal_speed(p, motion.frame_time, up), 1.0, axis=0) / h
+        if len(p) > 2
+        else horizontal_speed(p, motion.frame_time, up) / h
+    )
     enter = (above < ENTER_HEIGHT) & (speed < ENTER_SPEED)
     stay = (above < STAY_HEIGHT) & (speed < STAY_SPEED)
-    mask = np.stack([_hysteresis(enter[:, i], stay[:, i], motion.fps) for i in range(len(points))], axis=1) \
-        if len(points) else np.zeros((motion.num_frames, 0), bool)
+    mask = (
+        np.stack([_hysteresis(enter[:, i], stay[:, i], motion.fps) for i in range(len(points))], axis=1)
+        if len(points)
+        else np.zeros((motion.num_frames, 0), bool)
+    )
     return Contacts(legs, points, which, toe, mask.reshape(motion.num_frames, len(points)), p, h, up)
 
 
@@ -335,15 +342,19 @@ class FootPlan:
     mix: np.ndarray | None = None
 
 
-def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEND_SECONDS,
-              root: int | None = None) -> FootPlan:
+def plan_feet(
+    contacts: Contacts, frame_time: float, blend_seconds: float = BLEND_SECONDS, root: int | None = None
+) -> FootPlan:
     """Pin weights and contact ids of every frame from a clip's contacts.
 
     ``root`` is the joint to lower where a leg cannot reach its pin (the translation joint).
     """
     f = len(contacts.mask)
-    planted = np.stack([contacts.mask[:, contacts.leg == i].any(axis=1) for i in range(2)], axis=1) \
-        if f else np.zeros((0, 2), bool)
+    planted = (
+        np.stack([contacts.mask[:, contacts.leg == i].any(axis=1) for i in range(2)], axis=1)
+        if f
+        else np.zeros((0, 2), bool)
+    )
     ramp = max(1, int(round(blend_seconds / frame_time)))
     weight = np.zeros((f, 2))
     interval = np.full((f, 2), -1, dtype=np.intp)
@@ -375,7 +386,9 @@ def plan_feet(contacts: Contacts, frame_time: float, blend_seconds: float = BLEN
         gap = ~on & (last >= 0) & (following < f) & (w > 0)
         if np.any(gap):
             # Each contact's own offset holds one frame beyond it, as its pin's weight does.
-            s_ = np.clip((frames[gap] - last[gap] - 1.0) / np.maximum(following[gap] - last[gap] - 2.0, 1.0), 0.0, 1.0)
+            s_ = np.clip(
+                (frames[gap] - last[gap] - 1.0) / np.maximum(following[gap] - last[gap] - 2.0, 1.0), 0.0, 1.0
+            )
             s_ = s_ * s_ * (3.0 - 2.0 * s_)  # the share of the next contact's offset
             before, after = labels[last[gap]] - 1 + count, labels[following[gap]] - 1 + count
             nearest = interval[gap, i]
@@ -445,8 +458,10 @@ def _root_drop(pos: np.ndarray, plan: FootPlan, goals) -> np.ndarray | None:
         w = plan.weight[frames, i]
         base_ankle = c.positions[frames, c.points.tolist().index(leg.ankle)]
         goal = pos[frames, leg.ankle] + w[:, None] * (base_ankle + offset - pos[frames, leg.ankle])
-        reach = _REACH * (np.linalg.norm(pos[frames, leg.knee] - pos[frames, leg.hip], axis=-1)
-                          + np.linalg.norm(pos[frames, leg.ankle] - pos[frames, leg.knee], axis=-1))
+        reach = _REACH * (
+            np.linalg.norm(pos[frames, leg.knee] - pos[frames, leg.hip], axis=-1)
+            + np.linalg.norm(pos[frames, leg.ankle] - pos[frames, leg.knee], axis=-1)
+        )
         v = goal - pos[frames, leg.hip]
         # Smallest drop d with |v + d up| = reach; where none exists, the lowest the hip can go.
         vu = v[:, u]
@@ -546,8 +561,9 @@ def _set_world(rotations, rot, parents, joint, frames, world, r_parent) -> None:
     rotations[frames, joint] = qnormalize(qmul(qconj(parent_w), world))
 
 
-def two_bone_ik(a: np.ndarray, b: np.ndarray, c: np.ndarray, target: np.ndarray,
-                fallback_axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def two_bone_ik(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, target: np.ndarray, fallback_axis: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """World rotations that bring the ankle of a hip-knee-ankle chain onto a target.
 
     The knee bends in the plane the chain already lies in (the result's own knee is the

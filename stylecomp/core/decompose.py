@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import threading
 import warnings
+from collections.abc import Sequence
 from contextlib import contextmanager
-from typing import Any, Literal, Sequence
+from typing import Any, Literal
 
 import numpy as np
 from sklearn.decomposition import FastICA
@@ -234,7 +235,7 @@ class StyleDecomposition:
         self.n_init = n_init
 
     # ------------------------------------------------------------------ fitting
-    def fit(self, a: Motion, b: Motion) -> "StyleDecomposition":
+    def fit(self, a: Motion, b: Motion) -> StyleDecomposition:
         """Decompose clips ``a`` and ``b`` joined in time.
 
         Raises
@@ -248,7 +249,9 @@ class StyleDecomposition:
         require_same_joints([a, b], ["A", "B"])
         for label, m in (("A", a), ("B", b)):
             if m.num_frames < 2:
-                raise StylecompError(f"clip {label} has {m.num_frames} frame(s); a decomposition needs at least 2")
+                raise StylecompError(
+                    f"clip {label} has {m.num_frames} frame(s); a decomposition needs at least 2"
+                )
             require_valid_arrays(m, label)
             require_body_size(m, label, self.up)
         self.motion_a_, self.motion_b_ = a, self._match_rate(a, b)
@@ -265,8 +268,10 @@ class StyleDecomposition:
         a, b = self.X_a_, self.X_b_
         scale = float(np.max(np.abs(a), initial=0.0))
         if a.shape == b.shape and np.allclose(a, b, rtol=0.0, atol=1e-9 * max(scale, 1e-300)):
-            self.notes_.append("clips A and B are the same motion: no component separates them, "
-                               "and a transfer between them leaves the base as it is")
+            self.notes_.append(
+                "clips A and B are the same motion: no component separates them, "
+                "and a transfer between them leaves the base as it is"
+            )
 
     def _check_params(self) -> None:
         # ``variance`` decides when it is given (the spin box and -k are then ignored).
@@ -313,8 +318,9 @@ class StyleDecomposition:
             self.cycle_share_[:, 1] = cyclic_share(self.sources_b_, self.phase_b_)
         self.cyclic_ = np.all(self.cycle_share_ >= CYCLIC_SHARE, axis=1)
         self.difference_, self.difference_parts_ = body_difference(self)
-        self.coverage_ = np.array([difference_coverage(self.difference_, self.difference_parts_, [i])
-                                   for i in range(k)])
+        self.coverage_ = np.array(
+            [difference_coverage(self.difference_, self.difference_parts_, [i]) for i in range(k)]
+        )
         chosen = suggest_by_difference(self.difference_, self.difference_parts_)
         if chosen is None:  # the clips do not differ: the separation rule
             chosen = suggest_components(self.separation_, self.variance_share_)
@@ -324,7 +330,9 @@ class StyleDecomposition:
     def coverage(self, components: Sequence[int]) -> float:
         """Share of the clips' difference in posture and movement that transferring
         ``components`` covers (:func:`difference_coverage`); 0 where the clips do not differ."""
-        return difference_coverage(self.difference_, self.difference_parts_, self.components_index(components))
+        return difference_coverage(
+            self.difference_, self.difference_parts_, self.components_index(components)
+        )
 
     def transform(self, motion: Motion) -> tuple[np.ndarray, np.ndarray, RootMotion]:
         """The sources of a clip the decomposition was not fitted on.
@@ -350,8 +358,10 @@ class StyleDecomposition:
         self._check_fitted()
         require_valid_arrays(motion, "to project")
         if abs(motion.fps - self.motion_a_.fps) > FPS_RTOL * self.motion_a_.fps:
-            raise StylecompError(f"the clip to project runs at {motion.fps:.4g} fps, the decomposition's "
-                                 f"clips at {self.motion_a_.fps:.4g}; resample one of them first")
+            raise StylecompError(
+                f"the clip to project runs at {motion.fps:.4g} fps, the decomposition's "
+                f"clips at {self.motion_a_.fps:.4g}; resample one of them first"
+            )
         X, root = self.features_.encode(motion)
         return (X - self.mean_) @ self.unmixing_.T, X, root
 
@@ -375,9 +385,7 @@ class StyleDecomposition:
         else:
             k = int(self.n_components)
         if k > rank:
-            self.notes_.append(
-                f"{k} components asked for but the data has rank {rank}; using {rank}"
-            )
+            self.notes_.append(f"{k} components asked for but the data has rank {rank}; using {rank}")
             k = rank
         return k
 
@@ -415,8 +423,12 @@ class StyleDecomposition:
         # Whitening from the (D, D) scatter matrix ("eigh") rather than an SVD of the (F, D)
         # data: a few hundred frames by ~100 columns, where it is twice as fast.
         ica = FastICA(
-            n_components=k, whiten="unit-variance", whiten_solver="svd" if _wide(X) else "eigh", random_state=rng,
-            max_iter=max_iter, tol=self.tol,
+            n_components=k,
+            whiten="unit-variance",
+            whiten_solver="svd" if _wide(X) else "eigh",
+            random_state=rng,
+            max_iter=max_iter,
+            tol=self.tol,
         )
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
@@ -454,9 +466,7 @@ class StyleDecomposition:
         idx = np.asarray(list(components), dtype=np.intp).reshape(-1)
         bad = [int(i) for i in idx if not 0 <= i < k]
         if bad:
-            raise StylecompError(
-                f"no component {bad[0]}: the decomposition has {k} (numbered 0 to {k - 1})"
-            )
+            raise StylecompError(f"no component {bad[0]}: the decomposition has {k} (numbered 0 to {k - 1})")
         return idx
 
     def sources(self, clip: Clip = "ab") -> np.ndarray:
@@ -500,19 +510,23 @@ def require_body_size(motion: Motion, label: str, up: Up = "y") -> None:
     was 0.79 body heights off, by 1e200 linear algebra failed. Inside the range the result
     is the same up to scale (``tests/core/test_hostile_limits.py``).
     """
-    from .vocabulary import HEIGHT_RANGE, MAX_JOINTS
     from .trajectory import body_height
+    from .vocabulary import HEIGHT_RANGE, MAX_JOINTS
 
     joints = motion.skeleton.num_joints
     if joints > MAX_JOINTS:
-        raise StylecompError(f"clip {label} has {joints:,} joints; a decomposition takes at most {MAX_JOINTS:,} "
-                             "(the largest real rigs have under 100)")
+        raise StylecompError(
+            f"clip {label} has {joints:,} joints; a decomposition takes at most {MAX_JOINTS:,} "
+            "(the largest real rigs have under 100)"
+        )
     height = body_height(motion, up=up)
     low, high = HEIGHT_RANGE
     if not low <= height <= high:
         what = "has no height (every bone of zero length?)" if height == 0 else f"is {height:.3g} units tall"
-        raise StylecompError(f"clip {label} {what} along {up}; stylecomp works with bodies {low:g} to "
-                             f"{high:g} units tall (rescale the clip, or give its up axis with --up)")
+        raise StylecompError(
+            f"clip {label} {what} along {up}; stylecomp works with bodies {low:g} to "
+            f"{high:g} units tall (rescale the clip, or give its up axis with --up)"
+        )
 
 
 def require_valid_arrays(motion: Motion, label: str) -> None:
@@ -630,7 +644,7 @@ def effect_size(sources_a: np.ndarray, sources_b: np.ndarray) -> np.ndarray:
     return (sources_b.mean(axis=0) - sources_a.mean(axis=0)) / np.sqrt(pooled + 1e-12)
 
 
-def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarray]:
+def body_difference(decomp: StyleDecomposition) -> tuple[np.ndarray, np.ndarray]:
     """The clips' difference in posture and movement, and what each component carries of it.
 
     The posture of a clip is every point's mean position (root removed, heading aligned), its
@@ -680,7 +694,9 @@ def body_difference(decomp: "StyleDecomposition") -> tuple[np.ndarray, np.ndarra
             posture_rows.append((qb.mean(axis=0) - qa.mean(axis=0)).reshape(-1))
             # |m_i|^2 per point, from the component's own spread over the joined clips.
             both = np.concatenate([qa, qb])
-            load_rows.append(_point_variance(both) / max(float(np.concatenate([ua[:, i], ub[:, i]]).var()), 1e-300))
+            load_rows.append(
+                _point_variance(both) / max(float(np.concatenate([ua[:, i], ub[:, i]]).var()), 1e-300)
+            )
         parts_posture, load = np.array(posture_rows), np.array(load_rows)
     amplitude = np.sqrt(np.maximum(vb, 0.0)) - np.sqrt(np.maximum(va, 0.0))
     pooled = np.sqrt(0.5 * (va + vb)) + 1e-9 * h
@@ -695,8 +711,9 @@ def _point_variance(points: np.ndarray) -> np.ndarray:
     return points.var(axis=0).sum(axis=-1)
 
 
-def difference_coverage(difference: np.ndarray, parts: np.ndarray,
-                        components: Sequence[int] | np.ndarray) -> float:
+def difference_coverage(
+    difference: np.ndarray, parts: np.ndarray, components: Sequence[int] | np.ndarray
+) -> float:
     """Share of ``difference`` covered by the sum of ``parts[components]``.
 
     ``1 - |d - sum_i p_i|^2 / |d|^2``: 1 when the components carry all of it, 0 when they
@@ -710,8 +727,9 @@ def difference_coverage(difference: np.ndarray, parts: np.ndarray,
     return float(1.0 - rest @ rest / total)
 
 
-def suggest_by_difference(difference: np.ndarray, parts: np.ndarray, cover: float = COVER,
-                          min_gain: float = MIN_GAIN) -> list[int] | None:
+def suggest_by_difference(
+    difference: np.ndarray, parts: np.ndarray, cover: float = COVER, min_gain: float = MIN_GAIN
+) -> list[int] | None:
     """The fewest components that cover most of the clips' difference; None where there is none.
 
     ICA often splits one change of posture over several components whose parts partly cancel
@@ -739,7 +757,7 @@ def suggest_by_difference(difference: np.ndarray, parts: np.ndarray, cover: floa
     k = len(parts)
     gram, along = parts @ parts.T, parts @ difference
     if k <= _EXHAUSTIVE:
-        sets = (np.arange(1, 2 ** k)[:, None] >> np.arange(k)) & 1
+        sets = (np.arange(1, 2**k)[:, None] >> np.arange(k)) & 1
     else:
         sets = _greedy_sets(gram, along)
     sets = sets.astype(np.float64)

@@ -40,8 +40,8 @@ from typing import cast
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
-from scipy.spatial.distance import cdist
 from scipy.ndimage import gaussian_filter1d, maximum_filter1d, minimum_filter1d
+from scipy.spatial.distance import cdist
 
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
@@ -139,8 +139,10 @@ def resolve_dof(motion: Motion, dof: str) -> str:
     if not close:
         close = difflib.get_close_matches(dof.lower(), [n.lower() for n in names], n=5, cutoff=0.6)
         close = [n for n in names if n.lower() in close]
-    hint = f"; close matches: {', '.join(close)}" if close else (
-        "; use 'auto', a channel such as 'Joint.Xrotation' or a coordinate such as 'Joint.y'"
+    hint = (
+        f"; close matches: {', '.join(close)}"
+        if close
+        else ("; use 'auto', a channel such as 'Joint.Xrotation' or a coordinate such as 'Joint.y'")
     )
     raise StylecompError(f"unknown warp DOF {dof!r}{hint}")
 
@@ -259,8 +261,9 @@ def warp_features(signal: np.ndarray, what: str, dof: str) -> np.ndarray:
 
 
 # ============================================================================ public warp
-def time_warp(base: Motion, style: Motion, dof: str = "auto", band: float | None = None,
-              up: Up = "y") -> Warp:
+def time_warp(
+    base: Motion, style: Motion, dof: str = "auto", band: float | None = None, up: Up = "y"
+) -> Warp:
     """Align ``style`` to ``base`` by DTW on one DOF.
 
     Parameters
@@ -307,8 +310,14 @@ def _linear_warp(base_signal: np.ndarray, style_signal: np.ndarray, still: str) 
     path = dtw_path(np.linspace(0.0, 1.0, n)[:, None], np.linspace(0.0, 1.0, m)[:, None])
     clips = "clips do" if " and " in still else "clip does"
     note = f"the {still} {clips} not move: the clips are aligned linearly in time"
-    return Warp(f"auto: linear in time ({still} still)", path, np.linspace(0.0, m - 1.0, n),
-                base_signal, style_signal, note)
+    return Warp(
+        f"auto: linear in time ({still} still)",
+        path,
+        np.linspace(0.0, m - 1.0, n),
+        base_signal,
+        style_signal,
+        note,
+    )
 
 
 def style_time_from_path(path: np.ndarray, num_base: int, smoothing: float = _TIME_SMOOTHING) -> np.ndarray:
@@ -324,15 +333,20 @@ def style_time_from_path(path: np.ndarray, num_base: int, smoothing: float = _TI
     if smoothing > 0 and num_base > pad + 1:
         # Point reflection at the ends keeps a straight run straight up to the last frame
         # (an even reflection would bend it); it keeps a monotonic sequence monotonic.
-        ext = np.concatenate([2 * t[0] - t[pad:0:-1], t, 2 * t[-1] - t[-2:-pad - 2:-1]])
+        ext = np.concatenate([2 * t[0] - t[pad:0:-1], t, 2 * t[-1] - t[-2 : -pad - 2 : -1]])
         t = gaussian_filter1d(ext, smoothing, mode="nearest")[pad:-pad]
     t = np.maximum.accumulate(t)
     return np.clip(t, 0.0, float(path[-1, 1]))
 
 
 # ============================================================================ the solver
-def dtw_path(x: np.ndarray, y: np.ndarray, band: float | None = None,
-             radius: int = _RADIUS, exact_cells: int = _EXACT_CELLS) -> np.ndarray:
+def dtw_path(
+    x: np.ndarray,
+    y: np.ndarray,
+    band: float | None = None,
+    radius: int = _RADIUS,
+    exact_cells: int = _EXACT_CELLS,
+) -> np.ndarray:
     """Optimal monotone alignment of two multi-dimensional signals.
 
     Small problems are solved exactly. Larger ones are solved coarse-to-fine: both signals
@@ -405,7 +419,10 @@ def _max_coarsening(x: np.ndarray) -> int:
         return 1 << 30  # constant: any averaging keeps it
     freq = np.fft.rfftfreq(n)
     factor = 1
-    while factor < n and spectrum[freq > 1.0 / (_SAMPLES_PER_PERIOD * 2 * factor)].sum() <= _ALIAS_ENERGY * total:
+    while (
+        factor < n
+        and spectrum[freq > 1.0 / (_SAMPLES_PER_PERIOD * 2 * factor)].sum() <= _ALIAS_ENERGY * total
+    ):
         factor *= 2
     return factor
 
@@ -455,7 +472,7 @@ def _solve_full(x: np.ndarray, y: np.ndarray) -> np.ndarray:
     cost = cdist(x, y, "sqeuclidean")
     from_left = np.zeros((n, m), dtype=bool)
     from_diag = np.zeros((n, m), dtype=bool)
-    prev = np.empty(m + 1)        # prev[1:] is the previous row; prev[0] an inf border
+    prev = np.empty(m + 1)  # prev[1:] is the previous row; prev[0] an inf border
     prev[0] = np.inf
     prev[1:] = np.cumsum(cost[0])
     from_left[0, 1:] = True
@@ -479,19 +496,18 @@ def _solve_band(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray) ->
     """
     n, m = len(x), len(y)
     width = int(np.max(hi - lo)) + 1
-    cols = np.arange(width)
     shift = np.diff(lo, prepend=lo[0])
     pad = int(shift.max()) + 1
     from_left = np.zeros((n, width), dtype=bool)
     from_diag = np.zeros((n, width), dtype=bool)
-    prev = np.full(width + pad + 1, np.inf)   # prev[1:width+1] is the previous row; inf around
+    prev = np.full(width + pad + 1, np.inf)  # prev[1:width+1] is the previous row; inf around
     padded = np.concatenate([y, np.repeat(y[-1:], width, axis=0)])
-    last = hi - lo                          # last valid compact column of every row
+    last = hi - lo  # last valid compact column of every row
     for i in range(n):
         # A contiguous slice per row: cheaper than gathering the whole band's windows.
-        diff = padded[lo[i]: lo[i] + width] - x[i]
+        diff = padded[lo[i] : lo[i] + width] - x[i]
         cost = np.einsum("wd,wd->w", diff, diff)
-        cost[last[i] + 1:] = 0.0
+        cost[last[i] + 1 :] = 0.0
         run = np.cumsum(cost)
         if i == 0:
             gap = np.full(width, np.inf)
@@ -499,20 +515,21 @@ def _solve_band(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray) ->
             from_diag[0] = True
         else:
             s = int(shift[i])
-            p_up = prev[1 + s: 1 + s + width]
-            p_dg = prev[s: s + width]
+            p_up = prev[1 + s : 1 + s + width]
+            p_dg = prev[s : s + width]
             np.less_equal(p_dg, p_up, out=from_diag[i])
             gap = np.minimum(p_dg, p_up) - run + cost
         acc = np.minimum.accumulate(gap)
         np.less(acc, gap, out=from_left[i])
         row = run + acc
-        row[last[i] + 1:] = np.inf
-        prev[1: width + 1] = row
+        row[last[i] + 1 :] = np.inf
+        prev[1 : width + 1] = row
     return _backtrack_one(from_left, from_diag, lo, n - 1, 0, m - 1)
 
 
-def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
-                  rows: np.ndarray, pins: np.ndarray) -> np.ndarray:
+def _solve_window(
+    x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray, rows: np.ndarray, pins: np.ndarray
+) -> np.ndarray:
     """DTW inside a per-row column window, pinned at ``(rows[k], pins[k])``.
 
     Segment ``k`` runs from ``(rows[k], pins[k])`` to ``(rows[k+1], pins[k+1])`` inside
@@ -522,10 +539,10 @@ def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     s_lo, s_hi = pins[:-1], pins[1:]
     length = int(np.max(ends - starts)) + 1
     t = np.arange(length)
-    row = np.minimum(starts[:, None] + t, ends[:, None])                     # (K, T)
+    row = np.minimum(starts[:, None] + t, ends[:, None])  # (K, T)
     w_lo = np.maximum(lo[row], s_lo[:, None])
     w_hi = np.minimum(hi[row], s_hi[:, None])
-    w_lo[:, 0] = s_lo                                                        # start at the pin
+    w_lo[:, 0] = s_lo  # start at the pin
     widths = np.max(w_hi - w_lo, axis=1) + 1
     # Segments are solved in groups of similar width: a few wide segments (a pause in one
     # clip) would otherwise widen every segment's arrays.
@@ -535,8 +552,9 @@ def _solve_window(x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray,
         sel = np.flatnonzero(group == g)
         width = int(widths[sel].max())
         from_left, from_diag = _forward(x, y, row[sel], w_lo[sel], w_hi[sel], width)
-        for s, piece in zip(sel, _backtrack(from_left, from_diag, w_lo[sel], (ends - starts)[sel],
-                                            s_lo[sel], s_hi[sel])):
+        for s, piece in zip(
+            sel, _backtrack(from_left, from_diag, w_lo[sel], (ends - starts)[sel], s_lo[sel], s_hi[sel])
+        ):
             pieces[s] = np.column_stack([piece[:, 0] + starts[s], piece[:, 1]])
     done = cast("list[np.ndarray]", pieces)  # every segment is in one group
     return np.concatenate([done[0]] + [p[1:] for p in done[1:]]).astype(np.intp)
@@ -626,8 +644,10 @@ def _cost_chunk(x, windows, row, w_lo, w_hi, cols) -> tuple[np.ndarray, np.ndarr
 def _backtrack(from_left, from_diag, w_lo, last_t, s_lo, s_hi) -> list[np.ndarray]:
     """Each segment's path as (t, j) pairs from its pinned start to its pinned end."""
     if len(last_t) <= _SCALAR_BACKTRACK:
-        return [_backtrack_one(from_left[s], from_diag[s], w_lo[s], int(last_t[s]), int(s_lo[s]), int(s_hi[s]))
-                for s in range(len(last_t))]
+        return [
+            _backtrack_one(from_left[s], from_diag[s], w_lo[s], int(last_t[s]), int(s_lo[s]), int(s_hi[s]))
+            for s in range(len(last_t))
+        ]
     return _backtrack_batch(from_left, from_diag, w_lo, last_t, s_lo, s_hi)
 
 

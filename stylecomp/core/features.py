@@ -30,8 +30,9 @@ whitening step singular.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
-from typing import Sequence, cast
+from typing import cast
 
 import numpy as np
 
@@ -40,12 +41,16 @@ from .ik import JointGuide, positions_to_rotations, reach_leg_targets
 from .kinematics import end_site_positions, forward_kinematics, world_positions
 from .motion import Motion, unroll_quaternions
 from .skeleton import POSITION_CHANNELS, ROTATION_CHANNELS, Skeleton
-from .vocabulary import REPRESENTATIONS, UP_AXES, Representation, Up
 from .trajectory import (
-    RootMotion, body_height, find_translation_joint, in_place_points, measure_root_motion, remove_root_motion,
+    RootMotion,
+    body_height,
+    find_translation_joint,
+    in_place_points,
+    measure_root_motion,
+    remove_root_motion,
     restore_root_motion,
 )
-
+from .vocabulary import REPRESENTATIONS, UP_AXES, Representation, Up
 
 # A column whose peak-to-peak range over all fitted clips is below this fraction of its
 # magnitude (plus one unit) is constant: this absorbs the 1e-13 noise that forward kinematics
@@ -151,7 +156,7 @@ class FeatureSpace:
         self.translation_joint = translation_joint
 
     # ------------------------------------------------------------------ fitting
-    def fit(self, motions: list[Motion]) -> "FeatureSpace":
+    def fit(self, motions: list[Motion]) -> FeatureSpace:
         """Learn the column layout, constant columns and cross-clip sign conventions."""
         self.fit_encode(motions)
         return self
@@ -183,7 +188,8 @@ class FeatureSpace:
                     # The first clip is the base of the default transfer: decoding onto it
                     # needs exactly this (on a long take a second pass costs a second or more).
                     self._reference_cache: dict[int, tuple[Motion, Motion, np.ndarray | None]] = {
-                        id(motion): (motion, m_rr, points)}
+                        id(motion): (motion, m_rr, points)
+                    }
             full.append(self._encode_full(m_rr, points))
             roots.append(root)
             outside.append(None if points is None else points[:, self._outside])
@@ -230,8 +236,14 @@ class FeatureSpace:
         self._full_joints = owner[self._channel_cols]
         self._is_rotation = np.array([n.rsplit(".", 1)[1] in ROTATION_CHANNELS for n in self._full_names])
         self._pos_col_joints = self._full_joints[~self._is_rotation]
-        self._pos_col_axes = np.array([POSITION_CHANNELS.index(n.rsplit(".", 1)[1])
-                                       for n, r in zip(self._full_names, self._is_rotation) if not r], dtype=np.intp)
+        self._pos_col_axes = np.array(
+            [
+                POSITION_CHANNELS.index(n.rsplit(".", 1)[1])
+                for n, r in zip(self._full_names, self._is_rotation)
+                if not r
+            ],
+            dtype=np.intp,
+        )
 
     def _fit_references(self, first_rr: Motion) -> None:
         """Conventions every clip is brought to, taken from the first fitted clip."""
@@ -310,8 +322,9 @@ class FeatureSpace:
     def _remove_root(self, motion: Motion, fk=None) -> tuple[Motion, RootMotion]:
         return remove_root_motion(motion, joint=self.translation_joint_, up=self.up, heading=True, fk=fk)
 
-    def _remove_root_points(self, motion: Motion, need_motion: bool = True
-                            ) -> tuple[tuple[Motion | None, RootMotion], np.ndarray | None]:
+    def _remove_root_points(
+        self, motion: Motion, need_motion: bool = True
+    ) -> tuple[tuple[Motion | None, RootMotion], np.ndarray | None]:
         """``_remove_root(motion)`` and, for points, the root-removed points (F, J + E, 3) from
         the same forward kinematics pass (None for the other representations).
 
@@ -383,8 +396,15 @@ class FeatureSpace:
         return full
 
     # ---------------------------------------------------------------- decoding
-    def decode(self, X: np.ndarray, like: Motion, root: RootMotion, frames: slice | None = None,
-               guide: JointGuide | None = None, leg_reach: dict[int, np.ndarray] | None = None) -> Motion:
+    def decode(
+        self,
+        X: np.ndarray,
+        like: Motion,
+        root: RootMotion,
+        frames: slice | None = None,
+        guide: JointGuide | None = None,
+        leg_reach: dict[int, np.ndarray] | None = None,
+    ) -> Motion:
         """The motion whose data matrix is ``X``, on ``like``'s skeleton, with ``root`` re-added.
 
         Parameters
@@ -419,9 +439,13 @@ class FeatureSpace:
         if frames is not None:
             assert root.ancestor_rotations is not None and root.ancestor_translations is not None
             like_rr, extra = like_rr[frames], None if extra is None else extra[frames]
-            root = replace(root, path=root.path[frames], heading=root.heading[frames],
-                           ancestor_rotations=root.ancestor_rotations[frames],
-                           ancestor_translations=root.ancestor_translations[frames])
+            root = replace(
+                root,
+                path=root.path[frames],
+                heading=root.heading[frames],
+                ancestor_rotations=root.ancestor_rotations[frames],
+                ancestor_translations=root.ancestor_translations[frames],
+            )
         if self.representation == "points":
             decoded = self._decode_points(full, like_rr, extra, guide, leg_reach)
         else:
@@ -451,8 +475,14 @@ class FeatureSpace:
             cache.pop(next(iter(cache)))
         return like_rr, extra
 
-    def _decode_points(self, full: np.ndarray, like_rr: Motion, like_points: np.ndarray | None = None,
-                       guide: JointGuide | None = None, leg_reach: dict[int, np.ndarray] | None = None) -> Motion:
+    def _decode_points(
+        self,
+        full: np.ndarray,
+        like_rr: Motion,
+        like_points: np.ndarray | None = None,
+        guide: JointGuide | None = None,
+        leg_reach: dict[int, np.ndarray] | None = None,
+    ) -> Motion:
         reference = world_positions(like_rr, end_sites=True) if like_points is None else like_points
         targets = reference.copy()
         targets[:, self._point_index] = full.reshape(len(full), -1, 3)
@@ -464,7 +494,10 @@ class FeatureSpace:
         j = self.skeleton_.num_joints
         ends = targets[:, j:] if len(self.skeleton_.end_parents) else None
         return positions_to_rotations(
-            targets[:, :j], reference=like_rr, end_sites=ends, translation_joint=self.translation_joint_,
+            targets[:, :j],
+            reference=like_rr,
+            end_sites=ends,
+            translation_joint=self.translation_joint_,
             guide=guide,
         )
 
@@ -495,11 +528,14 @@ class FeatureSpace:
         return found
 
     def _decode_quaternions(self, full: np.ndarray, like_rr: Motion, extra: None = None) -> Motion:
-        rotations, translations = self._quaternion_arrays(full, like_rr.rotations, like_rr.translations,
-                                                          like_rr.skeleton)
+        rotations, translations = self._quaternion_arrays(
+            full, like_rr.rotations, like_rr.translations, like_rr.skeleton
+        )
         return like_rr.with_arrays(rotations=rotations, translations=translations)
 
-    def _quaternion_arrays(self, full, rotations, translations, skeleton: Skeleton) -> tuple[np.ndarray, np.ndarray]:
+    def _quaternion_arrays(
+        self, full, rotations, translations, skeleton: Skeleton
+    ) -> tuple[np.ndarray, np.ndarray]:
         f, n = len(full), len(self._joints)
         q = full[:, : 4 * n].reshape(f, n, 4)
         norm = np.linalg.norm(q, axis=-1, keepdims=True)

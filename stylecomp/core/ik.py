@@ -53,7 +53,12 @@ _Item = tuple[tuple[int, ...], str, int]
 
 
 def _points_below(
-    sk: Skeleton, joint: int, zero: np.ndarray, pinned: np.ndarray, ends: bool, chain: tuple[int, ...] = (),
+    sk: Skeleton,
+    joint: int,
+    zero: np.ndarray,
+    pinned: np.ndarray,
+    ends: bool,
+    chain: tuple[int, ...] = (),
     free_ends: np.ndarray | None = None,
 ) -> list[_Item]:
     """The points whose positions fix ``joint``'s rotation, looking through zero-length bones.
@@ -77,8 +82,9 @@ def _points_below(
     return items
 
 
-def _plan(sk: Skeleton, zero: np.ndarray, pinned: np.ndarray, ends: bool,
-          free_ends: np.ndarray | None = None) -> tuple[list[_Item], ...]:
+def _plan(
+    sk: Skeleton, zero: np.ndarray, pinned: np.ndarray, ends: bool, free_ends: np.ndarray | None = None
+) -> tuple[list[_Item], ...]:
     """What every joint aims at (:func:`_points_below` of each), remembered: it depends only on
     the skeleton's structure and the bone and pin masks, and the editor's slider asks again with
     the same ones on every move (about a millisecond of a 300-frame solve)."""
@@ -88,8 +94,9 @@ def _plan(sk: Skeleton, zero: np.ndarray, pinned: np.ndarray, ends: bool,
 
 
 @lru_cache(maxsize=32)
-def _cached_plan(sk: Skeleton, key: tuple, zero: bytes, pinned: bytes, ends: bool,
-                 free: bytes = b"") -> tuple[list[_Item], ...]:
+def _cached_plan(
+    sk: Skeleton, key: tuple, zero: bytes, pinned: bytes, ends: bool, free: bytes = b""
+) -> tuple[list[_Item], ...]:
     # ``sk`` is hashed by identity; ``key`` holds what the plan reads from it, so a skeleton
     # changed in place gets a new plan.
     z, p = np.frombuffer(zero, dtype=bool), np.frombuffer(pinned, dtype=bool)
@@ -132,7 +139,7 @@ class _Shaping:
     def __init__(self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray, longest: dict) -> None:
         self.weight, self.prior, self.unaimed, self.longest = weight, prior, unaimed, longest
 
-    def block(self, f: slice) -> "_Shaping":
+    def block(self, f: slice) -> _Shaping:
         return _Shaping(self.weight, self.prior[:, f], self.unaimed, self.longest)
 
     def shape(self, j: int, q: np.ndarray) -> np.ndarray:
@@ -168,8 +175,9 @@ def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: i
             unaimed[j] = True  # nothing to aim (a hand whose End Site is at the wrist): the prior
     prior = np.asarray(guide.prior, dtype=np.float64)
     if prior.shape != (sk.num_joints, frames, 4):
-        raise StylecompError(f"the guide's rotations have shape {prior.shape}, expected ({sk.num_joints}, "
-                             f"{frames}, 4)")
+        raise StylecompError(
+            f"the guide's rotations have shape {prior.shape}, expected ({sk.num_joints}, {frames}, 4)"
+        )
     return _Shaping(weight, prior, unaimed, longest)
 
 
@@ -260,9 +268,11 @@ def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
 
 def _det3(m: np.ndarray) -> np.ndarray:
     """Determinants of (F, 3, 3) matrices, written out (``np.linalg.det`` is 10x slower here)."""
-    return (m[:, 0, 0] * (m[:, 1, 1] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 1])
-            - m[:, 0, 1] * (m[:, 1, 0] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 0])
-            + m[:, 0, 2] * (m[:, 1, 0] * m[:, 2, 1] - m[:, 1, 1] * m[:, 2, 0]))
+    return (
+        m[:, 0, 0] * (m[:, 1, 1] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 1])
+        - m[:, 0, 1] * (m[:, 1, 0] * m[:, 2, 2] - m[:, 1, 2] * m[:, 2, 0])
+        + m[:, 0, 2] * (m[:, 1, 0] * m[:, 2, 1] - m[:, 1, 1] * m[:, 2, 0])
+    )
 
 
 def _twist(axis: np.ndarray, current: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -304,8 +314,14 @@ def _bone(sk: Skeleton, item: _Item, ref_rot: np.ndarray, trans: np.ndarray) -> 
 
 
 def _solve_joint(
-    sk: Skeleton, items: list[_Item], ref_rot: np.ndarray, trans: np.ndarray, goal: dict[str, np.ndarray],
-    position: np.ndarray, start: np.ndarray, inv_parent: np.ndarray | None,
+    sk: Skeleton,
+    items: list[_Item],
+    ref_rot: np.ndarray,
+    trans: np.ndarray,
+    goal: dict[str, np.ndarray],
+    position: np.ndarray,
+    start: np.ndarray,
+    inv_parent: np.ndarray | None,
 ) -> np.ndarray:
     """One joint's local rotation (F, 4): ``start`` (the reference's) turned so that its bones
     point at their targets, all in the parent's frame (``inv_parent`` undoes the parent's
@@ -330,8 +346,17 @@ def _solve_joint(
     return qmul(turn, start)
 
 
-def _swing_part(sk: Skeleton, item: _Item, ref_rot: np.ndarray, trans: np.ndarray, goal: dict[str, np.ndarray],
-                position: np.ndarray, prior: np.ndarray, inv_parent: np.ndarray | None, w: float) -> np.ndarray:
+def _swing_part(
+    sk: Skeleton,
+    item: _Item,
+    ref_rot: np.ndarray,
+    trans: np.ndarray,
+    goal: dict[str, np.ndarray],
+    position: np.ndarray,
+    prior: np.ndarray,
+    inv_parent: np.ndarray | None,
+    w: float,
+) -> np.ndarray:
     """A one-bone joint's rotation (F, 4) from a guide: ``prior`` swung a fraction ``w`` of the
     way from where it points the bone towards the targets' direction (the unit directions
     mixed ``1 - w`` to ``w``). The prior's twist is kept, as the reference's is in a plain solve:
@@ -340,7 +365,9 @@ def _swing_part(sk: Skeleton, item: _Item, ref_rot: np.ndarray, trans: np.ndarra
     wanted = goal[kind][idx] - position
     wanted = qrot(inv_parent, wanted) if inv_parent is not None else wanted
     current = qrot(prior, _bone(sk, item, ref_rot, trans))
-    mixed = (1.0 - w) / np.maximum(np.sqrt(np.einsum("fc,fc->f", current, current)), 1e-300)[:, None] * current
+    mixed = (
+        (1.0 - w) / np.maximum(np.sqrt(np.einsum("fc,fc->f", current, current)), 1e-300)[:, None] * current
+    )
     mixed += w / np.maximum(np.sqrt(np.einsum("fc,fc->f", wanted, wanted)), 1e-300)[:, None] * wanted
     return qmul(qbetween(current, mixed), prior)
 
@@ -417,11 +444,13 @@ def positions_to_rotations(
     if free is not None:
         free = np.asarray(free, dtype=bool).reshape(-1)
         if len(free) != sk.num_joints + len(sk.end_parents):
-            raise StylecompError(f"the free mask has {len(free)} entries, expected {sk.num_joints + len(sk.end_parents)}")
+            raise StylecompError(
+                f"the free mask has {len(free)} entries, expected {sk.num_joints + len(sk.end_parents)}"
+            )
         # A free joint is skipped like a pinned one when its parent aims (only pinned joints
         # take their targets as translations, below, so the two masks stay apart there).
-        free_ends = free[sk.num_joints:]
-        plan = _plan(sk, zero, pinned | free[:sk.num_joints], end_sites is not None, free_ends)
+        free_ends = free[sk.num_joints :]
+        plan = _plan(sk, zero, pinned | free[: sk.num_joints], end_sites is not None, free_ends)
     else:
         plan = _plan(sk, zero, pinned, end_sites is not None)
 
@@ -433,14 +462,31 @@ def positions_to_rotations(
     # cache through the pass over the joints, which on a long take is twice as fast.
     for start in range(0, frames, _BLOCK):
         f = slice(start, start + _BLOCK)
-        _solve_frames(sk, plan, pinned, ref_rot[:, f], trans[:, f], {k: v[:, f] for k, v in goal.items()},
-                      local[:, f], aim == "bones", None if shaping is None else shaping.block(f))
+        _solve_frames(
+            sk,
+            plan,
+            pinned,
+            ref_rot[:, f],
+            trans[:, f],
+            {k: v[:, f] for k, v in goal.items()},
+            local[:, f],
+            aim == "bones",
+            None if shaping is None else shaping.block(f),
+        )
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 
 
-def _solve_frames(sk: Skeleton, plan: tuple[list[_Item], ...], pinned: np.ndarray, ref_rot: np.ndarray,
-                  trans: np.ndarray, goal: dict[str, np.ndarray], local: np.ndarray, bones: bool = True,
-                  shaping: "_Shaping | None" = None) -> None:
+def _solve_frames(
+    sk: Skeleton,
+    plan: tuple[list[_Item], ...],
+    pinned: np.ndarray,
+    ref_rot: np.ndarray,
+    trans: np.ndarray,
+    goal: dict[str, np.ndarray],
+    local: np.ndarray,
+    bones: bool = True,
+    shaping: _Shaping | None = None,
+) -> None:
     """One pass over the joints, parents first, for a block of frames (joint-major arrays
     (J, B, k)); writes the solved rotations into ``local`` and the pinned joints'
     translations into ``trans``. ``bones`` aims each bone from its joint's target (else from
@@ -459,8 +505,9 @@ def _solve_frames(sk: Skeleton, plan: tuple[list[_Item], ...], pinned: np.ndarra
             w = 1.0 if shaping is None else shaping.weight[j]
             if w < _FULL_TRUST and (len(plan[j]) == 1 or w < _SWING_ONLY):
                 assert shaping is not None  # trusted less than fully: shaped
-                local[j] = _swing_part(sk, shaping.longest[j], ref_rot, trans, goal, origin, shaping.prior[j],
-                                       inv_parent, w)
+                local[j] = _swing_part(
+                    sk, shaping.longest[j], ref_rot, trans, goal, origin, shaping.prior[j], inv_parent, w
+                )
             else:
                 local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
                 if w < _FULL_TRUST:
@@ -487,8 +534,13 @@ def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
 _LENGTH_RTOL = 1e-9
 
 
-def reach_leg_targets(targets: np.ndarray, reference: np.ndarray, legs, below: dict[int, np.ndarray],
-                      weight: dict[int, np.ndarray] | None = None) -> np.ndarray:
+def reach_leg_targets(
+    targets: np.ndarray,
+    reference: np.ndarray,
+    legs,
+    below: dict[int, np.ndarray],
+    weight: dict[int, np.ndarray] | None = None,
+) -> np.ndarray:
     """Leg targets the bones can meet: every ankle where its target is, the knee moved so
     that the thigh and shin keep their lengths.
 
@@ -541,7 +593,8 @@ def reach_leg_targets(targets: np.ndarray, reference: np.ndarray, legs, below: d
         # Targets the bones already meet (a clip decoded onto itself) stay as they are: near a
         # straight leg the square root above would cost them their last digits.
         meets = (np.abs(np.linalg.norm(knee - hip, axis=-1) - l1) <= _LENGTH_RTOL * l1) & (
-            np.abs(np.linalg.norm(ankle - knee, axis=-1) - l2) <= _LENGTH_RTOL * l2)
+            np.abs(np.linalg.norm(ankle - knee, axis=-1) - l2) <= _LENGTH_RTOL * l2
+        )
         w = np.where(meets, 0.0, 1.0 if weight is None or a not in weight else weight[a])[:, None]
         out[:, k] = knee + w * (hip + along[:, None] * e + up[:, None] * bend - knee)
         out[:, below[a]] += (w * (rc - r)[:, None] * e)[:, None, :]

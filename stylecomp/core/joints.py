@@ -35,10 +35,10 @@ from .decompose import StyleDecomposition
 from .ik import JointGuide
 from .kinematics import point_parents
 from .motion import Motion, unroll_quaternions
-from .quat import cross, qconj, qfrom_axis_angle, qmul, qrot
 from .postprocess import lowpass
-from .transfer import interpolate_rows
+from .quat import cross, qconj, qfrom_axis_angle, qmul, qrot
 from .trajectory import body_height
+from .transfer import interpolate_rows
 from .vocabulary import Up
 
 # The bone length, as a fraction of the body height, at which positions and the components'
@@ -104,9 +104,17 @@ class RotationChange:
         frames under DTW) while the long bones keep the base's.
     """
 
-    def __init__(self, decomp: StyleDecomposition, components: Sequence[int], clip: Literal["a", "b"],
-                 style_time: np.ndarray | None, cutoff_hz: float | None, guided: np.ndarray,
-                 external: tuple[Motion, np.ndarray] | None = None, change: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        decomp: StyleDecomposition,
+        components: Sequence[int],
+        clip: Literal["a", "b"],
+        style_time: np.ndarray | None,
+        cutoff_hz: float | None,
+        guided: np.ndarray,
+        external: tuple[Motion, np.ndarray] | None = None,
+        change: np.ndarray | None = None,
+    ) -> None:
         a, b = decomp.motion_a_, decomp.motion_b_
         joints = np.flatnonzero(guided)
         self.joints = joints
@@ -171,16 +179,21 @@ class RotationChange:
         # slider path scipy's Rotation objects cost several times these few array operations.
         angle = np.sqrt(np.einsum("jfc,jfc->jf", logs, logs))
         step = np.empty((n, f, 4))
-        step[..., :3] = logs * (np.sin(0.5 * angle) / np.where(angle > 1e-12, angle, 1.0)
-                                + np.where(angle > 1e-12, 0.0, 0.5))[..., None]
+        step[..., :3] = (
+            logs
+            * (np.sin(0.5 * angle) / np.where(angle > 1e-12, angle, 1.0) + np.where(angle > 1e-12, 0.0, 0.5))[
+                ..., None
+            ]
+        )
         step[..., 3] = np.cos(0.5 * angle)
         out = np.empty((self.num_joints, f, 4))
         out[self.joints] = qmul(self.mean[:, None], step)
         return out
 
 
-def joint_guide(change: RotationChange, trust_length: np.ndarray, t: float,
-                frames: slice | None = None) -> JointGuide:
+def joint_guide(
+    change: RotationChange, trust_length: np.ndarray, t: float, frames: slice | None = None
+) -> JointGuide:
     """The :class:`~stylecomp.core.ik.JointGuide` of a transfer at amount ``t``."""
     return JointGuide(prior=change.rotations(t, frames), trust_length=trust_length)
 
@@ -227,8 +240,9 @@ class BendGuard:
         self._to_joint = np.flatnonzero(simple & to_joint)
         self._to_end = np.flatnonzero(simple & ~to_joint)
         self._chained = np.flatnonzero(~simple)
-        self._end_offsets = sk.end_offsets[self.ends[self._to_end] - sk.num_joints] if len(self._to_end) \
-            else np.zeros((0, 3))
+        self._end_offsets = (
+            sk.end_offsets[self.ends[self._to_end] - sk.num_joints] if len(self._to_end) else np.zeros((0, 3))
+        )
 
     def apply(self, motion: Motion, margin_deg: float, fade: np.ndarray | None = None) -> Motion:
         """``motion`` with every limited joint's bend ``b`` above its limit ``M`` brought to
@@ -247,8 +261,11 @@ class BendGuard:
         child[:, self._to_end] = self._end_offsets
         for k in self._chained:
             e = self.ends[k]
-            v = trans[:, e] if e < self.num_joints else np.broadcast_to(sk.end_offsets[e - self.num_joints],
-                                                                        own[:, k].shape)
+            v = (
+                trans[:, e]
+                if e < self.num_joints
+                else np.broadcast_to(sk.end_offsets[e - self.num_joints], own[:, k].shape)
+            )
             for z in reversed(self.chains[k]):
                 v = qrot(rot[:, z], v)
             child[:, k] = v
@@ -327,7 +344,9 @@ class LegSwivel:
     #: The largest swivel (radians): further would turn a knee visibly out or in.
     MAX_SWIVEL = np.radians(45.0)
 
-    def __init__(self, motion: Motion, legs, limits: np.ndarray, translation_joint: int | None = None) -> None:
+    def __init__(
+        self, motion: Motion, legs, limits: np.ndarray, translation_joint: int | None = None
+    ) -> None:
         sk = motion.skeleton
         plan = bend_plan(motion, translation_joint)
         where = {int(j): k for k, j in enumerate(plan.joints)}
@@ -353,8 +372,18 @@ class LegSwivel:
                 pelvis = parent == plan.start[k] or bool(np.allclose(motion.translations[:, parent], 0.0))
             if child is None and not pelvis:
                 continue
-            self.legs.append((column, hip, knee, ankle, child, bool(pelvis), float(np.radians(limits[ankle])),
-                              float(np.radians(limits[hip]))))
+            self.legs.append(
+                (
+                    column,
+                    hip,
+                    knee,
+                    ankle,
+                    child,
+                    bool(pelvis),
+                    float(np.radians(limits[ankle])),
+                    float(np.radians(limits[hip])),
+                )
+            )
         self.end_offsets = sk.end_offsets
 
     def apply(self, motion: Motion, margin_deg: float, weight: np.ndarray, smooth: float = 0.0) -> Motion:
@@ -376,8 +405,9 @@ class LegSwivel:
             frames = np.flatnonzero(w > 0)
             if not len(frames):
                 continue
-            phi = self._angles(rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit,
-                               hip_limit)
+            phi = self._angles(
+                rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit
+            )
             if phi is None:
                 continue
             full = np.zeros(len(w))
@@ -386,10 +416,13 @@ class LegSwivel:
                 # Each sign widened by a maximum filter of the Gaussian's reach first (as the
                 # hips' drop is, contacts._root_drop), so no frame swivels less than it needs.
                 reach = int(4.0 * smooth + 0.5)
-                parts = [ndimage.maximum_filter1d(np.maximum(sign * full, 0.0), 2 * reach + 1, mode="nearest")
-                         for sign in (1.0, -1.0)]
-                full = (ndimage.gaussian_filter1d(parts[0], smooth, mode="nearest", truncate=4.0)
-                        - ndimage.gaussian_filter1d(parts[1], smooth, mode="nearest", truncate=4.0))
+                parts = [
+                    ndimage.maximum_filter1d(np.maximum(sign * full, 0.0), 2 * reach + 1, mode="nearest")
+                    for sign in (1.0, -1.0)
+                ]
+                full = ndimage.gaussian_filter1d(
+                    parts[0], smooth, mode="nearest", truncate=4.0
+                ) - ndimage.gaussian_filter1d(parts[1], smooth, mode="nearest", truncate=4.0)
             frames = np.flatnonzero(full != 0.0)
             phi = full[frames]
             if rotations is None:
@@ -404,15 +437,20 @@ class LegSwivel:
             rotations[frames, ankle] = qmul(qfrom_axis_angle(line_knee, -phi), la)
         return motion if rotations is None else motion.with_arrays(rotations=rotations)
 
-    def _angles(self, rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit,
-                hip_limit) -> np.ndarray | None:
+    def _angles(
+        self, rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit
+    ) -> np.ndarray | None:
         """The least swivel (radians) on ``frames``, or None where no joint is past."""
         lh, lk, la = rot[frames, hip], rot[frames, knee], rot[frames, ankle]
         # (x, y, which line, limit, sign): the bend is the angle between R(sign phi) x and y.
         bends = []
         if child is not None:
             kind, idx = child
-            local = trans[frames, idx] if kind == "joint" else np.broadcast_to(self.end_offsets[idx], lk.shape[:1] + (3,))
+            local = (
+                trans[frames, idx]
+                if kind == "joint"
+                else np.broadcast_to(self.end_offsets[idx], lk.shape[:1] + (3,))
+            )
             # The shin turns by phi about the line, the foot stays.
             bends.append((trans[frames, ankle], qrot(la, local), "knee", ankle_limit, 1.0))
         if pelvis:
@@ -428,10 +466,14 @@ class LegSwivel:
         sub = np.flatnonzero(need)
         runs, _ = ndimage.label(need)
         shin = trans[frames[sub], ankle]
-        lines = {"knee": _unit(qrot(qconj(lk[sub]), trans[frames[sub], knee]) + shin),
-                 "parent": _unit(qrot(lh[sub], trans[frames[sub], knee] + qrot(lk[sub], shin)))}
-        arcs = [_Arc(x[sub], y[sub], lines[line], limit, margin, w[frames[sub]], sign)
-                for x, y, line, limit, sign in bends]
+        lines = {
+            "knee": _unit(qrot(qconj(lk[sub]), trans[frames[sub], knee]) + shin),
+            "parent": _unit(qrot(lh[sub], trans[frames[sub], knee] + qrot(lk[sub], shin))),
+        }
+        arcs = [
+            _Arc(x[sub], y[sub], lines[line], limit, margin, w[frames[sub]], sign)
+            for x, y, line, limit, sign in bends
+        ]
         active = np.any([arc.over for arc in arcs], axis=0)
         if not np.any(active):
             return None
@@ -491,8 +533,8 @@ def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray, runs: np.n
     for arc in arcs:
         for edge in (arc.psi, arc.psi + np.maximum(arc.gap, 0.0), arc.psi - np.maximum(arc.gap, 0.0)):
             candidates.append(np.clip((edge + np.pi) % (2.0 * np.pi) - np.pi, -limit, limit))
-    phi = np.stack(candidates)                                           # (C, F)
-    worst = np.max([arc.excess(phi) for arc in arcs], axis=0)            # (C, F)
+    phi = np.stack(candidates)  # (C, F)
+    worst = np.max([arc.excess(phi) for arc in arcs], axis=0)  # (C, F)
     # Feasible (to rounding) and nearest 0; else the smallest excess, then nearest 0.
     score = np.where(worst <= 1e-9, 0.0, worst) * 1e3 + np.abs(phi)
     columns = np.arange(frames)

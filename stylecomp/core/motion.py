@@ -142,7 +142,7 @@ def _same_rotation(q: np.ndarray, r: np.ndarray, tol: float = 1e-12) -> np.ndarr
     return diff <= tol
 
 
-def within_channels(motion: "Motion") -> "Motion":
+def within_channels(motion: Motion) -> Motion:
     """The motion as its skeleton's channels can hold it.
 
     A joint with fewer than three rotation channels (a knee written ``CHANNELS 1
@@ -223,16 +223,16 @@ class Motion(Timed):
     def __len__(self) -> int:
         return self.num_frames
 
-    def __getitem__(self, frames) -> "Motion":
+    def __getitem__(self, frames) -> Motion:
         """Slice by frames: ``motion[10:50]``, ``motion[::2]`` or an index array."""
         if isinstance(frames, (int, np.integer)):
             frames = slice(int(frames), int(frames) + 1 if frames != -1 else None)
         return Motion(self.skeleton, self.frame_time, self.rotations[frames], self.translations[frames])
 
-    def copy(self) -> "Motion":
+    def copy(self) -> Motion:
         return Motion(self.skeleton.copy(), self.frame_time, self.rotations.copy(), self.translations.copy())
 
-    def with_arrays(self, rotations=None, translations=None) -> "Motion":
+    def with_arrays(self, rotations=None, translations=None) -> Motion:
         """A motion on the same skeleton with some arrays replaced."""
         return Motion(
             self.skeleton,
@@ -246,7 +246,7 @@ class Motion(Timed):
 
     # -------------------------------------------------------- channel conversion
     @classmethod
-    def from_channels(cls, skeleton: Skeleton, values: np.ndarray, frame_time: float) -> "Motion":
+    def from_channels(cls, skeleton: Skeleton, values: np.ndarray, frame_time: float) -> Motion:
         """Build a motion from a BVH channel matrix of shape (F, C)."""
         values = np.asarray(values, dtype=np.float64)
         if values.ndim != 2 or values.shape[1] != skeleton.num_channels:

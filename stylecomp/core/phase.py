@@ -75,8 +75,8 @@ class GaitPhase:
 def gait_curve(motion: Motion, up: Up = "y") -> tuple[str, np.ndarray] | None:
     """The left-minus-right ankle curve, or None where the clip has no gait (no legs, or
     feet that hardly pass each other: the auto DOF's own test)."""
-    from .dtw import _MIN_GAIT, _auto_signal
     from .contacts import find_legs
+    from .dtw import _MIN_GAIT, _auto_signal
     from .kinematics import joint_positions
 
     try:
@@ -139,7 +139,7 @@ def _landmarks(signal: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
     if len(beyond) < 2:
         return empty
     sign = np.sign(s[beyond])
-    switch = np.flatnonzero(sign[1:] != sign[:-1])       # between beyond[k] and beyond[k + 1]
+    switch = np.flatnonzero(sign[1:] != sign[:-1])  # between beyond[k] and beyond[k + 1]
     if len(switch) == 0:
         return empty
     raw = np.flatnonzero(np.signbit(s[:-1]) != np.signbit(s[1:]))  # s changes sign after raw[i]
@@ -154,7 +154,7 @@ def _landmarks(signal: np.ndarray, fps: float) -> tuple[np.ndarray, np.ndarray]:
         lo, hi = int(np.ceil(bounds[k])), int(np.floor(bounds[k + 1]))
         if hi - lo < 2:
             continue
-        j = lo + int(np.argmax(np.abs(s[lo:hi + 1])))
+        j = lo + int(np.argmax(np.abs(s[lo : hi + 1])))
         if j in (0, len(s) - 1) or abs(s[j]) <= threshold:
             continue  # the clip starts or ends before the extreme: it is not one
         frames.append(j + _vertex(s[j - 1], s[j], s[j + 1]))
@@ -242,6 +242,8 @@ def phase_warp(base: Motion, style: Motion, up: Up = "y", base_phase=UNKNOWN, st
     path = np.column_stack([frames, np.clip(np.round(style_time), 0, style.num_frames - 1)]).astype(np.intp)
     note = None
     if looped:
-        note = (f"phase alignment: the style clip has {ps.cycles:.1f} gait cycles between its first and "
-                f"last landmarks, the base {pb.cycles:.1f}; the style's cycles are looped")
+        note = (
+            f"phase alignment: the style clip has {ps.cycles:.1f} gait cycles between its first and "
+            f"last landmarks, the base {pb.cycles:.1f}; the style's cycles are looped"
+        )
     return Warp(f"phase: {pb.name} gait cycle", path, style_time, pb.signal, ps.signal, note)

@@ -24,16 +24,16 @@ from .contacts import FootPlan, detect_contacts, find_legs, pin_feet, plan_feet
 from .decompose import StyleDecomposition
 from .dtw import Warp, time_warp
 from .errors import StylecompError
-from .kinematics import world_positions
-from .motion import Motion, within_channels
 from .ik import JointGuide
 from .joints import BendGuard, LegSwivel, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
+from .kinematics import world_positions
+from .motion import Motion, within_channels
 from .phase import UNKNOWN, phase_warp
 from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .resample import resample
-from .transfer import apply_change, apply_delta, scale_delta, source_change, style_delta
 from .trajectory import RootMotion
+from .transfer import apply_change, apply_delta, scale_delta, source_change, style_delta
 from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction, Representation, Up
 
 
@@ -131,8 +131,14 @@ class _Live:
     leg_guard: BendGuard | None
     leg_fade_columns: np.ndarray | None
 
-    def _prepare(self, decomp: StyleDecomposition, settings: TransferSettings, clip: Clip,
-                 X: np.ndarray, delta: np.ndarray) -> None:
+    def _prepare(
+        self,
+        decomp: StyleDecomposition,
+        settings: TransferSettings,
+        clip: Clip,
+        X: np.ndarray,
+        delta: np.ndarray,
+    ) -> None:
         self.decomp = decomp
         self.settings = settings
         self.base, self.root = self._base_and_root(decomp, clip)
@@ -155,20 +161,28 @@ class _Live:
             self.inside = ~keep if self.inside is None else self.inside & ~keep
         self.timings["mask"] = _ms(start)
         start = time.perf_counter()
-        self.contacts = detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None
+        self.contacts = (
+            detect_contacts(self.base, up, self.legs) if settings.keep_feet and self.legs else None
+        )
         # The hips are lowered where a leg cannot reach its pin only if the mask lets them move.
         drop = joint if self.inside is None or self.inside[joint] else None
-        self.plan: FootPlan | None = plan_feet(self.contacts, self.base.frame_time, root=drop) \
-            if self.contacts else None
+        self.plan: FootPlan | None = (
+            plan_feet(self.contacts, self.base.frame_time, root=drop) if self.contacts else None
+        )
         self.timings["contacts"] = _ms(start)
 
     def _base_and_root(self, decomp: StyleDecomposition, clip: Clip) -> tuple[Motion, RootMotion]:
         """The clip whose skeleton and timing the result keeps, and its removed root motion."""
         return (decomp.motion_a_, decomp.root_a_) if clip == "a" else (decomp.motion_b_, decomp.root_b_)
 
-    def _prepare_joints(self, style: Motion | None, style_time: np.ndarray | None,
-                        external_change: np.ndarray | None = None, others: Sequence[Motion] = (),
-                        change: np.ndarray | None = None) -> None:
+    def _prepare_joints(
+        self,
+        style: Motion | None,
+        style_time: np.ndarray | None,
+        external_change: np.ndarray | None = None,
+        others: Sequence[Motion] = (),
+        change: np.ndarray | None = None,
+    ) -> None:
         """What keeps a points result's joints in range (:mod:`stylecomp.core.joints`): the
         rotations the components carry, trusted on short bones, and the largest bend of every
         joint in the base and the style clip (and ``others``: a neutral clip). Nothing for the
@@ -184,8 +198,9 @@ class _Live:
             guided[joint] = False
             clip: Clip = "a" if self.base is d.motion_a_ else "b"
             external = None if external_change is None else (self.base, external_change)
-            self.rotation_change = RotationChange(d, self.components, clip, style_time, self.settings.cutoff_hz,
-                                                  guided, external, change)
+            self.rotation_change = RotationChange(
+                d, self.components, clip, style_time, self.settings.cutoff_hz, guided, external, change
+            )
             self.trust_length = trust_lengths(self.base, guided, d.up, style)
             inputs = [self.base] + ([style] if style is not None else []) + list(others)
             self.bend_limit = bend_limits(inputs, joint)
@@ -239,8 +254,10 @@ class _Live:
             return self.base
         last = getattr(self, "_last", None)
         if last is not None and last[0] == t and timings is None:
-            return last[1]   # the same amount again (points after evaluate, a redraw)
-        motion = self._postprocess(self.matrix(t - identity), {} if timings is None else timings, amount=t - identity)
+            return last[1]  # the same amount again (points after evaluate, a redraw)
+        motion = self._postprocess(
+            self.matrix(t - identity), {} if timings is None else timings, amount=t - identity
+        )
         self._last = (t, motion)
         return motion
 
@@ -253,8 +270,9 @@ class _Live:
         self._last_points = (motion, points)
         return points
 
-    def _postprocess(self, X: np.ndarray, timings: dict, frames: slice | None = None,
-                     amount: float = 1.0) -> Motion:
+    def _postprocess(
+        self, X: np.ndarray, timings: dict, frames: slice | None = None, amount: float = 1.0
+    ) -> Motion:
         """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only.
         ``amount`` is the multiple of ``delta`` in ``X`` (for the joints' guide)."""
         start = time.perf_counter()
@@ -263,10 +281,14 @@ class _Live:
         start = time.perf_counter()
         plan = None if self.plan is None else self.plan if frames is None else _plan_slice(self.plan, frames)
         # A planted foot goes to the base's footprint: its leg need not reach the edited ankle.
-        reach = None if plan is None else {leg.ankle: 1.0 - plan.weight[:, i]
-                                           for i, leg in enumerate(plan.contacts.legs)}
-        motion = self.decomp.features_.decode(X, like=self.base, root=self.root, frames=frames, guide=guide,
-                                              leg_reach=reach)
+        reach = (
+            None
+            if plan is None
+            else {leg.ankle: 1.0 - plan.weight[:, i] for i, leg in enumerate(plan.contacts.legs)}
+        )
+        motion = self.decomp.features_.decode(
+            X, like=self.base, root=self.root, frames=frames, guide=guide, leg_reach=reach
+        )
         timings["decode"] = _ms(start)
         start = time.perf_counter()
         motion = apply_mask(motion, self.base if frames is None else self.base[frames], self.inside)
@@ -285,7 +307,9 @@ class _Live:
         start = time.perf_counter()
         if guard is not None and self.leg_guard is not None:
             assert plan is not None  # leg guards come with a foot plan
-            motion = self.leg_swivel.apply(motion, bend_margin(amount), plan.weight, swivel_smoothing(plan.ramp))
+            motion = self.leg_swivel.apply(
+                motion, bend_margin(amount), plan.weight, swivel_smoothing(plan.ramp)
+            )
             fade = 1.0 - plan.weight[:, self.leg_fade_columns]
             motion = self.leg_guard.apply(motion, bend_margin(amount), fade)
         timings["bends"] = bends_ms + _ms(start)
@@ -328,7 +352,9 @@ class _Live:
     def _frame_index(self, frames) -> np.ndarray:
         index = np.asarray(frames).reshape(-1)
         n = self.base.num_frames
-        if index.size and (not np.issubdtype(index.dtype, np.integer) or index.min() < -n or index.max() >= n):
+        if index.size and (
+            not np.issubdtype(index.dtype, np.integer) or index.min() < -n or index.max() >= n
+        ):
             raise StylecompError(f"frames must be integers from 0 to {n - 1}")
         return np.where(index < 0, index + n, index).astype(np.intp)
 
@@ -348,9 +374,9 @@ class _Live:
             return slice(lo, hi + 1)
         reach = plan.ramp + int(4.0 * max(plan.ramp / 2.0, 0.5) + 0.5)
         lo, hi = max(lo - reach, 0), min(hi + reach, self.base.num_frames - 1)
-        ids = plan.interval[lo:hi + 1]
+        ids = plan.interval[lo : hi + 1]
         if plan.other is not None:  # frames between two contacts mix both offsets
-            ids = np.concatenate([ids.ravel(), plan.other[lo:hi + 1].ravel()])
+            ids = np.concatenate([ids.ravel(), plan.other[lo : hi + 1].ravel()])
         ids = np.unique(ids[ids >= 0])
         if len(ids):
             first, last = self._contact_extents()
@@ -373,23 +399,35 @@ class _Live:
             self._extents = extents = (first, last)
         return extents
 
-    def _result(self, t: float, identity: float, style: Motion | None, components: list[int],
-                warp: Warp | None) -> TransferResult:
+    def _result(
+        self, t: float, identity: float, style: Motion | None, components: list[int], warp: Warp | None
+    ) -> TransferResult:
         timings = dict(self.timings)
         start = time.perf_counter()
         motion = self._evaluate(t, identity, timings)
         timings["evaluate"] = _ms(start)
         start = time.perf_counter()
         d = self.decomp
-        comps = [{"index": i, "variance_share": float(d.variance_share_[i]),
-                  "separation": float(d.separation_[i])} for i in components]
+        comps = [
+            {"index": i, "variance_share": float(d.variance_share_[i]), "separation": float(d.separation_[i])}
+            for i in components
+        ]
         warp_info = {"dof": warp.dof, "path_length": int(len(warp.path))} if warp is not None else {}
         settings = self.settings.to_dict()
         settings["amount"] = float(t)
         settings["components"] = components
-        report = quality_report(motion, self.base, style, up=d.up, contacts=self.contacts,
-                                translation_joint=d.features_.translation_joint_, components=comps,
-                                warp=warp_info, notes=self.notes, settings=settings)
+        report = quality_report(
+            motion,
+            self.base,
+            style,
+            up=d.up,
+            contacts=self.contacts,
+            translation_joint=d.features_.translation_joint_,
+            components=comps,
+            warp=warp_info,
+            notes=self.notes,
+            settings=settings,
+        )
         timings["report"] = _ms(start)
         report["timings_ms"] = {k: round(v, 3) for k, v in timings.items()}
         return TransferResult(motion, report, warp, self.settings)
@@ -436,9 +474,13 @@ class LiveTransfer(_Live):
         X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time, self.cyclic)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
-        self._prepare_joints(self.style, self.warp.style_time,
-                             change=source_change(decomp, self.components, settings.direction,
-                                                  self.warp.style_time, self.cyclic))
+        self._prepare_joints(
+            self.style,
+            self.warp.style_time,
+            change=source_change(
+                decomp, self.components, settings.direction, self.warp.style_time, self.cyclic
+            ),
+        )
         if self.warp.note:
             self.notes.append(self.warp.note)
 
@@ -486,7 +528,9 @@ class LiveScale(_Live):
         default factor; ``direction`` and ``warp_dof`` are ignored.
     """
 
-    def __init__(self, decomp: StyleDecomposition, clip: Clip, settings: TransferSettings | None = None) -> None:
+    def __init__(
+        self, decomp: StyleDecomposition, clip: Clip, settings: TransferSettings | None = None
+    ) -> None:
         if clip not in ("a", "b"):
             raise StylecompError(f"clip must be 'a' or 'b', got {clip!r}")
         settings = TransferSettings() if settings is None else settings
@@ -516,24 +560,45 @@ class LiveScale(_Live):
         return self._result(t, 1.0, None, self.components, None)
 
 
-def scale_style(decomp: StyleDecomposition, components: Sequence[int] | Literal["auto"], clip: Clip,
-                factor: float, settings: TransferSettings | None = None) -> TransferResult:
+def scale_style(
+    decomp: StyleDecomposition,
+    components: Sequence[int] | Literal["auto"],
+    clip: Clip,
+    factor: float,
+    settings: TransferSettings | None = None,
+) -> TransferResult:
     """Scale ``clip``'s own style components by ``factor``, post-processed, with a report."""
     settings = TransferSettings() if settings is None else settings
     settings = replace(settings, components=components, amount=factor)
     return LiveScale(decomp, clip, settings).result()
 
 
-def decompose_pair(base: Motion, style: Motion, *, n_components: int | None = 5, variance: float | None = None,
-                   representation: Representation = "points", seed: int = 0, up: Up = "y"
-                   ) -> StyleDecomposition:
+def decompose_pair(
+    base: Motion,
+    style: Motion,
+    *,
+    n_components: int | None = 5,
+    variance: float | None = None,
+    representation: Representation = "points",
+    seed: int = 0,
+    up: Up = "y",
+) -> StyleDecomposition:
     """Fit the decomposition of ``base`` (clip A) and ``style`` (clip B)."""
-    return StyleDecomposition(n_components=n_components, variance=variance, representation=representation,
-                              seed=seed, up=up).fit(base, style)
+    return StyleDecomposition(
+        n_components=n_components, variance=variance, representation=representation, seed=seed, up=up
+    ).fit(base, style)
 
 
-def transfer(base: Motion, style: Motion, settings: TransferSettings | None = None, *, n_components=5,
-             variance=None, representation="points", seed=0) -> TransferResult:
+def transfer(
+    base: Motion,
+    style: Motion,
+    settings: TransferSettings | None = None,
+    *,
+    n_components=5,
+    variance=None,
+    representation="points",
+    seed=0,
+) -> TransferResult:
     """Decompose ``base`` (as clip A) with ``style`` (clip B) and transfer.
 
     With the default direction the result is ``base`` with ``style``'s style; with
@@ -542,8 +607,9 @@ def transfer(base: Motion, style: Motion, settings: TransferSettings | None = No
     """
     settings = TransferSettings() if settings is None else settings
     start = time.perf_counter()
-    decomp = decompose_pair(base, style, n_components=n_components, variance=variance,
-                            representation=representation, seed=seed)
+    decomp = decompose_pair(
+        base, style, n_components=n_components, variance=variance, representation=representation, seed=seed
+    )
     fit_ms = _ms(start)
     result = LiveTransfer(decomp, settings).result()
     result.report["timings_ms"] = {"decompose": round(fit_ms, 3), **result.report["timings_ms"]}
@@ -551,8 +617,14 @@ def transfer(base: Motion, style: Motion, settings: TransferSettings | None = No
 
 
 # ============================================================ alignment and the gait cycle
-def align_clips(base: Motion, style: Motion, settings: TransferSettings, up: Up = "y",
-                base_phase=UNKNOWN, style_phase=UNKNOWN) -> Warp:
+def align_clips(
+    base: Motion,
+    style: Motion,
+    settings: TransferSettings,
+    up: Up = "y",
+    base_phase=UNKNOWN,
+    style_phase=UNKNOWN,
+) -> Warp:
     """The alignment of ``style`` to ``base`` the settings ask for.
 
     ``align="auto"`` with ``warp_dof="auto"`` and no warp band: by gait phase (:func:`stylecomp.core.phase.phase_warp`:
@@ -571,13 +643,19 @@ def align_clips(base: Motion, style: Motion, settings: TransferSettings, up: Up 
         if warp is not None:
             return warp
         if settings.align == "phase":
-            raise StylecompError("phase alignment needs a clear gait cycle in both clips (and a whole "
-                                 "cycle in the style clip); use --align dtw")
+            raise StylecompError(
+                "phase alignment needs a clear gait cycle in both clips (and a whole "
+                "cycle in the style clip); use --align dtw"
+            )
     return time_warp(base, style, settings.warp_dof, band=settings.warp_band, up=up)
 
 
-def cyclic_components(decomp: StyleDecomposition, components: Sequence[int],
-                      settings: TransferSettings, base_clip: Clip | None = "a") -> list[int]:
+def cyclic_components(
+    decomp: StyleDecomposition,
+    components: Sequence[int],
+    settings: TransferSettings,
+    base_clip: Clip | None = "a",
+) -> list[int]:
     """Those of ``components`` whose cycle the base keeps, if the settings keep cycles.
 
     A component follows the base's gait cycle where the cycle's harmonics explain at least
@@ -603,7 +681,7 @@ def selection_report(decomp: StyleDecomposition, components: Sequence[int], cycl
         "suggested_coverage": float(decomp.suggested_coverage_),
         "cyclic": [int(i) for i in cyclic],
         "what": "share of the two clips' difference in posture (mean pose) and movement (amplitude "
-                "per joint) that the components used carry; cyclic components keep the base's cycle",
+        "per joint) that the components used carry; cyclic components keep the base's cycle",
     }
 
 
@@ -629,7 +707,9 @@ class LiveApply(_Live):
         ``direction`` is ignored (BASE always takes the style).
     """
 
-    def __init__(self, decomp: StyleDecomposition, base: Motion, settings: TransferSettings | None = None) -> None:
+    def __init__(
+        self, decomp: StyleDecomposition, base: Motion, settings: TransferSettings | None = None
+    ) -> None:
         settings = TransferSettings() if settings is None else settings
         self.timings: dict[str, float] = {}
         self.style, self.neutral = decomp.motion_b_, decomp.motion_a_
@@ -647,15 +727,31 @@ class LiveApply(_Live):
         self.timings["warp"] = _ms(start)
         start = time.perf_counter()
         self.cyclic = cyclic_components(decomp, self.components, settings, None)
-        delta = apply_delta(decomp, self.components, u_base, decomp.sources_a_, decomp.sources_b_,
-                            self.neutral_warp.style_time, self.warp.style_time, self.cyclic)
+        delta = apply_delta(
+            decomp,
+            self.components,
+            u_base,
+            decomp.sources_a_,
+            decomp.sources_b_,
+            self.neutral_warp.style_time,
+            self.warp.style_time,
+            self.cyclic,
+        )
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, "a", X, delta)
         # The rotations the same components carry, for the short bones (as LiveTransfer's):
         # the chosen sources' change from NEUTRAL to STYLE at each base frame, cyclic ones on
         # BASE's own cycle as the positions take them.
-        change = apply_change(decomp, self.components, u_base, decomp.sources_a_, decomp.sources_b_,
-                              self.neutral_warp.style_time, self.warp.style_time, self.cyclic)
+        change = apply_change(
+            decomp,
+            self.components,
+            u_base,
+            decomp.sources_a_,
+            decomp.sources_b_,
+            self.neutral_warp.style_time,
+            self.warp.style_time,
+            self.cyclic,
+        )
         self._prepare_joints(self.style, None, change, others=[self.neutral])
         for warp in (self.warp, self.neutral_warp):
             if warp.note and warp.note not in self.notes:
@@ -682,9 +778,19 @@ class LiveApply(_Live):
         return result
 
 
-def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings: TransferSettings | None = None,
-                          *, n_components=5, variance=None, representation="points", seed=0,
-                          up: Up = "y", max_iter: int = 1000) -> TransferResult:
+def transfer_with_neutral(
+    base: Motion,
+    style: Motion,
+    neutral: Motion,
+    settings: TransferSettings | None = None,
+    *,
+    n_components=5,
+    variance=None,
+    representation="points",
+    seed=0,
+    up: Up = "y",
+    max_iter: int = 1000,
+) -> TransferResult:
     """Give ``base`` the change from ``neutral`` to ``style`` (:class:`LiveApply`).
 
     ``neutral`` and ``style`` are resampled to ``base``'s frame rate where they differ (noted)
@@ -699,8 +805,14 @@ def transfer_with_neutral(base: Motion, style: Motion, neutral: Motion, settings
             notes.append(f"{label} clip resampled from {clip.fps:.4g} to {base.fps:.4g} fps")
             clip = resample(clip, base.fps)
         clips.append(clip)
-    decomp = StyleDecomposition(n_components=n_components, variance=variance, representation=representation,
-                                seed=seed, up=up, max_iter=max_iter).fit(*clips)
+    decomp = StyleDecomposition(
+        n_components=n_components,
+        variance=variance,
+        representation=representation,
+        seed=seed,
+        up=up,
+        max_iter=max_iter,
+    ).fit(*clips)
     fit_ms = _ms(start)
     result = LiveApply(decomp, base, settings).result()
     result.report["notes"] = notes + result.report["notes"]
@@ -719,10 +831,15 @@ def _plan_slice(plan: FootPlan, frames: slice) -> FootPlan:
     """The foot plan of a stretch of the clip (contact ids and their count kept)."""
     c = plan.contacts
     contacts = replace(c, mask=c.mask[frames], positions=c.positions[frames])
-    return replace(plan, contacts=contacts, weight=plan.weight[frames], interval=plan.interval[frames],
-                   other=None if plan.other is None else plan.other[frames],
-                   mix=None if plan.mix is None else plan.mix[frames],
-                   planted=plan.planted[frames])
+    return replace(
+        plan,
+        contacts=contacts,
+        weight=plan.weight[frames],
+        interval=plan.interval[frames],
+        other=None if plan.other is None else plan.other[frames],
+        mix=None if plan.mix is None else plan.mix[frames],
+        planted=plan.planted[frames],
+    )
 
 
 def _uses_preset(mask) -> bool:

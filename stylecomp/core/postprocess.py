@@ -30,8 +30,9 @@ MASK_PRESETS: tuple[str, ...] = ("upper", "lower")
 FILTER_ORDER = 4
 
 
-def lowpass(values: np.ndarray, fps: float, cutoff_hz: float | None,
-            order: int = FILTER_ORDER) -> tuple[np.ndarray, str | None]:
+def lowpass(
+    values: np.ndarray, fps: float, cutoff_hz: float | None, order: int = FILTER_ORDER
+) -> tuple[np.ndarray, str | None]:
     """Zero-phase Butterworth low-pass along the first axis.
 
     Parameters
@@ -57,7 +58,10 @@ def lowpass(values: np.ndarray, fps: float, cutoff_hz: float | None,
         raise StylecompError(f"the low-pass cutoff must be a positive frequency in Hz, got {cutoff_hz}")
     nyquist = 0.5 * fps
     if cutoff_hz >= nyquist:
-        return values, f"low-pass skipped: {cutoff_hz:g} Hz is not below the Nyquist frequency ({nyquist:g} Hz)"
+        return (
+            values,
+            f"low-pass skipped: {cutoff_hz:g} Hz is not below the Nyquist frequency ({nyquist:g} Hz)",
+        )
     frames = len(values)
     if frames < 4:
         return values, f"low-pass skipped: {frames} frames are too few to filter"
@@ -93,8 +97,9 @@ def lower_body(skeleton, legs: tuple[Leg, Leg], translation_joint: int) -> np.nd
     return inside
 
 
-def body_mask(motion: Motion, mask: Sequence[str] | str | None, legs: tuple[Leg, Leg] | None,
-              translation_joint: int) -> np.ndarray | None:
+def body_mask(
+    motion: Motion, mask: Sequence[str] | str | None, legs: tuple[Leg, Leg] | None, translation_joint: int
+) -> np.ndarray | None:
     """The joints that take the style, boolean (J,), or None for the whole body.
 
     Parameters

@@ -46,11 +46,15 @@ from .kinematics import forward_kinematics
 from .motion import Motion
 from .postprocess import subtree
 from .trajectory import (
-    UP_AXES, body_height, find_translation_joint, ground_path, in_place_points, measure_root_motion,
+    UP_AXES,
+    body_height,
+    find_translation_joint,
+    ground_path,
+    in_place_points,
+    measure_root_motion,
     remove_root_motion,
 )
 from .vocabulary import Up
-
 
 # Frames per block of the measures that would otherwise build several (F, J, 3) temporaries.
 _BLOCK = 4096
@@ -105,7 +109,7 @@ def jerk(positions: np.ndarray, frame_time: float) -> float:
         return 0.0
     total = 0.0
     for start in range(0, n, _BLOCK):  # blocks of frames, overlapping by the three a difference needs
-        d3 = np.diff(positions[start:min(start + _BLOCK, n) + 3], n=3, axis=0)
+        d3 = np.diff(positions[start : min(start + _BLOCK, n) + 3], n=3, axis=0)
         total += float(np.sqrt(np.einsum("fpc,fpc->fp", d3, d3)).sum())
     return total / (n * positions.shape[1]) / frame_time**3
 
@@ -117,8 +121,9 @@ def foot_skating(positions: np.ndarray, mask: np.ndarray, frame_time: float, up:
     return float(horizontal_speed(positions, frame_time, up)[mask].mean())
 
 
-def posture(motion: Motion, up: Up = "y", *, fk: tuple[np.ndarray, np.ndarray] | None = None,
-            joint: int | None = None) -> np.ndarray:
+def posture(
+    motion: Motion, up: Up = "y", *, fk: tuple[np.ndarray, np.ndarray] | None = None, joint: int | None = None
+) -> np.ndarray:
     """Mean root-removed, heading-aligned joint positions over the clip, shape (J, 3).
 
     ``fk`` is ``forward_kinematics(motion)`` and ``joint`` the translation joint, if the
@@ -144,11 +149,20 @@ def _ratio(value: float, reference: float, floor: float) -> float:
     return float(value / max(reference, floor))
 
 
-def quality_report(result: Motion, base: Motion, style: Motion | None = None, *, up: Up = "y",
-                   contacts: Contacts | None = None, translation_joint: int | None = None,
-                   components: Sequence[dict] | None = None, warp: dict | None = None,
-                   notes: Sequence[str] = (), timings_ms: dict | None = None,
-                   settings: dict | None = None) -> dict:
+def quality_report(
+    result: Motion,
+    base: Motion,
+    style: Motion | None = None,
+    *,
+    up: Up = "y",
+    contacts: Contacts | None = None,
+    translation_joint: int | None = None,
+    components: Sequence[dict] | None = None,
+    warp: dict | None = None,
+    notes: Sequence[str] = (),
+    timings_ms: dict | None = None,
+    settings: dict | None = None,
+) -> dict:
     """The quality report of ``result`` against its ``base`` (module docstring).
 
     Parameters
@@ -178,12 +192,14 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
     joint = find_translation_joint(base) if translation_joint is None else translation_joint
     height = float(body_height(base, up=up))
     fk_r, fk_b = forward_kinematics(result), forward_kinematics(base)
-    p_r, p_b = fk_r[0], fk_b[0]
     same = result.num_frames == base.num_frames
     report: dict = {
         "frames": {"base": base.num_frames, "result": result.num_frames, "kept": same},
-        "frame_time": {"base": base.frame_time, "result": result.frame_time,
-                       "kept": result.frame_time == base.frame_time},
+        "frame_time": {
+            "base": base.frame_time,
+            "result": result.frame_time,
+            "kept": result.frame_time == base.frame_time,
+        },
         "body_height": height,
     }
     if same:
@@ -193,8 +209,13 @@ def quality_report(result: Motion, base: Motion, style: Motion | None = None, *,
     if style is not None:
         report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b)
     amount = float((settings or {}).get("amount", 1.0))
-    report["joint_bends"] = bend_excess(result, [base] + ([style] if style is not None else []),
-                                        translation_joint=joint, tolerance=fold_tolerance(amount), fk=fk_r)
+    report["joint_bends"] = bend_excess(
+        result,
+        [base] + ([style] if style is not None else []),
+        translation_joint=joint,
+        tolerance=fold_tolerance(amount),
+        fk=fk_r,
+    )
     report["components"] = [dict(c) for c in components or []]
     report["warp"] = dict(warp or {})
     report["notes"] = list(notes)
@@ -220,23 +241,38 @@ def report_warnings(report: dict) -> list[str]:
     tolerance = fold_tolerance(amount)
     if bends.get("joint") is not None and bends["degrees"] > tolerance:
         runs = bends["frames"]
-        where = ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs[:3]) + (", ..." if len(runs) > 3 else "")
+        where = ", ".join(f"{a}-{b}" if b > a else f"{a}" for a, b in runs[:3]) + (
+            ", ..." if len(runs) > 3 else ""
+        )
         others = bends["joints_past"] - 1
-        out.append(f"{bends['joint']} bends {bends['degrees']:.0f} degrees past the most either clip bends it "
-                   f"({bends['bend']:.0f} against {bends['inputs_largest']:.0f}; frames {where})"
-                   + (f"; {others} more joint{'s' if others > 1 else ''} past by over "
-                      f"{tolerance:g} degrees" if others > 0 else ""))
+        out.append(
+            f"{bends['joint']} bends {bends['degrees']:.0f} degrees past the most either clip bends it "
+            f"({bends['bend']:.0f} against {bends['inputs_largest']:.0f}; frames {where})"
+            + (
+                f"; {others} more joint{'s' if others > 1 else ''} past by over {tolerance:g} degrees"
+                if others > 0
+                else ""
+            )
+        )
     jerk_ = report.get("jerk") or {}
     # A base that does not move (a held pose) has no jerk to compare with: any motion the
     # style brings is "infinitely" more, and saying so would not help anyone.
     moving = jerk_.get("base", 1.0) > 1e-6 * report.get("body_height", 1.0)
     if jerk_.get("ratio") is not None and jerk_["ratio"] > JERK_WARNING_RATIO and moving:
-        out.append(f"jerk is {jerk_['ratio']:.1f} times the base's (over {JERK_WARNING_RATIO:g}): the result "
-                   "shakes; try a lower --cutoff or fewer components")
+        out.append(
+            f"jerk is {jerk_['ratio']:.1f} times the base's (over {JERK_WARNING_RATIO:g}): the result "
+            "shakes; try a lower --cutoff or fewer components"
+        )
     posture_ = report.get("posture") or {}
-    if posture_ and amount > 0 and posture_["result_to_style"] > posture_["base_to_style"] + 1e-6 * report["body_height"]:
-        out.append(f"the posture moves away from the style: {posture_['result_to_style']:.3g} from it against "
-                   f"the base's {posture_['base_to_style']:.3g} (file units); try other components")
+    if (
+        posture_
+        and amount > 0
+        and posture_["result_to_style"] > posture_["base_to_style"] + 1e-6 * report["body_height"]
+    ):
+        out.append(
+            f"the posture moves away from the style: {posture_['result_to_style']:.3g} from it against "
+            f"the base's {posture_['base_to_style']:.3g} (file units); try other components"
+        )
     return out
 
 
@@ -258,7 +294,8 @@ def _skating_measures(p_r, p_b, contacts: Contacts | None, ft: float, up: Up, he
     skate_b = foot_skating(p_b[:, contacts.points], contacts.mask, ft, up)
     skate_r = foot_skating(p_r[:, contacts.points], contacts.mask, ft, up)
     return {
-        "result": skate_r, "base": skate_b,
+        "result": skate_r,
+        "base": skate_b,
         # No planted frame in the base: nothing to compare (None, JSON null).
         "ratio": _ratio(skate_r, skate_b, 1e-3 * height) if contacts.mask.any() else None,
         "contact_fraction": float(contacts.mask.mean()) if contacts.mask.size else 0.0,
@@ -284,8 +321,12 @@ def _shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts: Conta
             "height_change_mean": float(np.mean(p_r[:, joint, u] - p_b[:, joint, u])),
         },
         "foot_skating": _skating_measures(p_r, p_b, contacts, ft, up, height),
-        "jerk": {"result": jerk_r, "base": jerk_b, "ratio": _ratio(jerk_r, jerk_b, 1e-9 * height),
-                 "units": "file units per second cubed"},
+        "jerk": {
+            "result": jerk_r,
+            "base": jerk_b,
+            "ratio": _ratio(jerk_r, jerk_b, 1e-9 * height),
+            "units": "file units per second cubed",
+        },
     }
 
 

@@ -27,8 +27,10 @@ def check_frame_count(frames: float, joints: int, what: str) -> None:
     """StylecompError, naming the limit, when ``frames`` of ``joints`` joints are too many."""
     if frames * max(joints, 1) > MAX_JOINT_FRAMES:
         most = MAX_JOINT_FRAMES // max(joints, 1)
-        raise StylecompError(f"{what} would make {frames:,.0f} frames; at most {most:,} frames of this "
-                             f"{joints}-joint skeleton can be made ({MAX_JOINT_FRAMES:,} joint-frames)")
+        raise StylecompError(
+            f"{what} would make {frames:,.0f} frames; at most {most:,} frames of this "
+            f"{joints}-joint skeleton can be made ({MAX_JOINT_FRAMES:,} joint-frames)"
+        )
 
 
 def interpolate_frames(motion: Motion, frames: np.ndarray, frame_time: float | None = None) -> Motion:
@@ -101,8 +103,11 @@ def resample(motion: Motion, fps: float) -> Motion:
     if motion.num_frames == 0:
         raise StylecompError("cannot resample a motion with no frames")
     span = motion.duration * fps
-    check_frame_count(span + 1, motion.skeleton.num_joints,
-                      f"resampling {motion.num_frames} frames at {motion.fps:.6g} fps to {fps:.6g} fps")
+    check_frame_count(
+        span + 1,
+        motion.skeleton.num_joints,
+        f"resampling {motion.num_frames} frames at {motion.fps:.6g} fps to {fps:.6g} fps",
+    )
     # Frames at k / fps until one reaches the last instant of the clip (sampled there: frame
     # indices past the end are clamped), so the clip's end is never dropped. A Bandai-Namco
     # take of 389 frames at 0.0333333 s spans 387.9996 frames of 1/30 s: 389 frames, not 388.

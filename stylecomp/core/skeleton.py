@@ -138,11 +138,11 @@ class Skeleton:
         """Length of each joint's rest offset, shape (J,)."""
         return np.linalg.norm(self.offsets, axis=1)
 
-    def same_joints(self, other: "Skeleton") -> bool:
+    def same_joints(self, other: Skeleton) -> bool:
         """True when both skeletons have the same joint names and hierarchy."""
         return self.names == other.names and np.array_equal(self.parents, other.parents)
 
-    def copy(self) -> "Skeleton":
+    def copy(self) -> Skeleton:
         return Skeleton(
             list(self.names),
             self.parents.copy(),

@@ -142,8 +142,11 @@ def find_translation_joint(motion: Motion, override: str | None = None) -> int:
         child = int(kids[0])
         if not sk.has_positions(child):
             if static is None:  # computed only for skeletons that need it
-                static = (_static_joints(forward_kinematics(motion)[0]) if motion.num_frames
-                          else np.ones(sk.num_joints, bool))
+                static = (
+                    _static_joints(forward_kinematics(motion)[0])
+                    if motion.num_frames
+                    else np.ones(sk.num_joints, bool)
+                )
             if not static[joint]:
                 break
         joint = child
@@ -162,10 +165,18 @@ def ancestors(skeleton: Skeleton, joint: int) -> list[int]:
 
 # ----------------------------------------------------------------------------- facing
 
-_LEFT = (re.compile(r"left", re.I), re.compile(r"^L(?=[A-Z0-9_.\- ])"), re.compile(r"^l(?=[_.\- ])"),
-         re.compile(r"(?<=[_.\- ])[Ll]$"))
-_RIGHT = (re.compile(r"right", re.I), re.compile(r"^R(?=[A-Z0-9_.\- ])"), re.compile(r"^r(?=[_.\- ])"),
-          re.compile(r"(?<=[_.\- ])[Rr]$"))
+_LEFT = (
+    re.compile(r"left", re.I),
+    re.compile(r"^L(?=[A-Z0-9_.\- ])"),
+    re.compile(r"^l(?=[_.\- ])"),
+    re.compile(r"(?<=[_.\- ])[Ll]$"),
+)
+_RIGHT = (
+    re.compile(r"right", re.I),
+    re.compile(r"^R(?=[A-Z0-9_.\- ])"),
+    re.compile(r"^r(?=[_.\- ])"),
+    re.compile(r"(?<=[_.\- ])[Rr]$"),
+)
 
 
 def _side_stem(name: str, patterns) -> str | None:
@@ -291,8 +302,12 @@ def _smooth_angle(theta: np.ndarray, frames: int) -> np.ndarray:
 
 
 def heading(
-    motion: Motion, joint: int | None = None, up: UpAxis = "y", smooth_seconds: float | None = 1.0,
-    *, fk: FK | None = None,
+    motion: Motion,
+    joint: int | None = None,
+    up: UpAxis = "y",
+    smooth_seconds: float | None = 1.0,
+    *,
+    fk: FK | None = None,
 ) -> np.ndarray:
     """The facing angle about the up axis on every frame, radians, shape (F,).
 
@@ -365,8 +380,14 @@ def body_height(motion: Motion, up: UpAxis = "y") -> float:
 
 
 def _move_joint(
-    motion: Motion, at: FK, joint: int, turn: np.ndarray, before: np.ndarray, after: np.ndarray,
-    above_rot: np.ndarray, above_trans: np.ndarray,
+    motion: Motion,
+    at: FK,
+    joint: int,
+    turn: np.ndarray,
+    before: np.ndarray,
+    after: np.ndarray,
+    above_rot: np.ndarray,
+    above_trans: np.ndarray,
 ) -> Motion:
     """Move ``joint`` (and so the body under it) rigidly in world space on every frame.
 
@@ -466,7 +487,9 @@ def measure_root_motion(
     # The parameter ``heading`` shadows the function of that name here.
     angle = _heading(motion, j, up, smooth_seconds, fk=fk) if heading else np.zeros(motion.num_frames)
     chain = ancestors(motion.skeleton, j)
-    return RootMotion(path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy())
+    return RootMotion(
+        path, angle, j, up, motion.rotations[:, chain].copy(), motion.translations[:, chain].copy()
+    )
 
 
 def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
@@ -494,8 +517,14 @@ def restore_root_motion(motion: Motion, root: RootMotion) -> Motion:
     turn = qfrom_axis_angle(up_vector(root.up), root.heading)
     pos, rot = joint_positions(motion, [root.joint])
     return _move_joint(
-        motion, (pos[:, 0], rot[:, 0]), root.joint, turn, np.zeros_like(root.path), root.path,
-        root.ancestor_rotations, root.ancestor_translations,
+        motion,
+        (pos[:, 0], rot[:, 0]),
+        root.joint,
+        turn,
+        np.zeros_like(root.path),
+        root.path,
+        root.ancestor_rotations,
+        root.ancestor_translations,
     )
 
 
@@ -535,8 +564,9 @@ def _inside(sk: Skeleton, joint: int, end_sites: bool) -> np.ndarray:
     return np.concatenate([inside, inside[sk.end_parents]]) if end_sites else inside
 
 
-def in_place_points(in_place: Motion | Skeleton, root: RootMotion, points: np.ndarray,
-                    overwrite: bool = False) -> np.ndarray:
+def in_place_points(
+    in_place: Motion | Skeleton, root: RootMotion, points: np.ndarray, overwrite: bool = False
+) -> np.ndarray:
     """World points of a root-removed motion, from the points of the motion it came from.
 
     :func:`remove_root_motion` moves the translation joint's subtree rigidly (``turn * (p -

@@ -146,8 +146,10 @@ def apply_delta(
     ndarray of shape (F, D)
     """
     idx = decomp.components_index(components)
-    return apply_change(decomp, components, u_base, u_from, u_to, from_time, to_time, cyclic) \
+    return (
+        apply_change(decomp, components, u_base, u_from, u_to, from_time, to_time, cyclic)
         @ decomp.mixing_[:, idx].T
+    )
 
 
 def apply_change(

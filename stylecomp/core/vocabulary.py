@@ -144,8 +144,12 @@ def check_fit_params(
                 f"{MAX_COMPONENTS}, got {n_components!r}"
             )
     if variance is not None:
-        if isinstance(variance, bool) or not isinstance(variance, (int, float)) \
-                or not math.isfinite(variance) or not 0.0 < variance <= 1.0:
+        if (
+            isinstance(variance, bool)
+            or not isinstance(variance, (int, float))
+            or not math.isfinite(variance)
+            or not 0.0 < variance <= 1.0
+        ):
             raise StylecompError(f"{name['variance']} must lie in (0, 1], got {variance!r}")
     if representation not in REPRESENTATIONS:
         raise StylecompError(
@@ -195,8 +199,10 @@ def parse_components(text: str) -> list[int] | str:
     twice = sorted({v for v in values if values.count(v) > 1})
     if twice:
         # A component named twice would count twice: say so rather than double its amount.
-        raise StylecompError(f"--components names component {twice[0]} more than once ({text!r}); "
-                             "list each component once (use --amount for more of it)")
+        raise StylecompError(
+            f"--components names component {twice[0]} more than once ({text!r}); "
+            "list each component once (use --amount for more of it)"
+        )
     return values
 
 
@@ -223,6 +229,8 @@ def parse_mask(text: str | None) -> list[str] | None:
     names = [part.strip() for part in text.split(",") if part.strip()]
     if not names:
         # An empty list is not "the whole body": that is what leaving --mask out means.
-        raise StylecompError(f"--mask {text!r} names no joint; give joint names, 'upper' or 'lower' "
-                             "(leave --mask out for the whole body)")
+        raise StylecompError(
+            f"--mask {text!r} names no joint; give joint names, 'upper' or 'lower' "
+            "(leave --mask out for the whole body)"
+        )
     return names
