@@ -18,11 +18,12 @@ autosave
 
 from __future__ import annotations
 
-from .model import ClipFile, ClipIO, EditSession, Events, FitRequest
+from .model import APPLY, ClipFile, ClipIO, EditSession, Events, FitRequest
 from .project import PROJECT_FORMAT, PROJECT_SUFFIX, PROJECT_VERSION
 from .state import MASK_PRESETS, TRANSFERS, Clip, EditState, FitParams, ResultName, SessionDirection
 
 __all__ = [
+    "APPLY",
     "MASK_PRESETS",
     "PROJECT_FORMAT",
     "PROJECT_SUFFIX",

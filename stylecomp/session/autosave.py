@@ -279,7 +279,7 @@ class Recovery:
 
     def _missing(self, clips: dict) -> str:
         """Which clip file has gone since the autosave, as a sentence ("" when none has)."""
-        for clip in ("a", "b"):
+        for clip in ("a", "b", "c"):
             ref = clips.get(clip)
             if isinstance(ref, dict) and "sample" not in ref:
                 absolute = ref.get("absolute")

@@ -18,6 +18,12 @@ Fits are slow (seconds), so they are split in two: :meth:`EditSession.fit_reques
 is pure, and :meth:`EditSession.apply_decomposition` (GUI thread) installs the result. The
 editor runs the middle step in a worker; scripts call :meth:`EditSession.refit`.
 
+Clip C ("apply to") is optional: a clip on clip A's skeleton that gets the style components'
+change from A (the neutral) to B (the style), phase-aligned to its own steps
+(:class:`~stylecomp.core.pipeline.LiveApply`, the paper's clumsy run); its result is named
+:data:`APPLY`. It is no part of the fit: setting it only adds a result, built like the others
+through :meth:`EditSession.live_jobs`.
+
 Clip files are read and written through a :class:`ClipIO` (the BVH reader and writer of
 :mod:`stylecomp.io` by default), which tests may replace; project files go through
 :mod:`stylecomp.io.files`' one atomic writer.
@@ -27,6 +33,7 @@ Events
 Each callback receives the new value, unless noted.
 
 ``clips``              paths or motions changed (value: ``(path_a, path_b)``)
+``apply_to``           clip C, the "apply to" clip, was set or cleared (its path or None)
 ``fit``                the decomposition parameters changed (:class:`FitParams`)
 ``fit_needed``         the state's decomposition is not computed yet (:class:`FitRequest`)
 ``decomposition``      a decomposition was installed (the decomposition or None)
@@ -56,6 +63,7 @@ from typing import Any, Literal, Protocol, get_args
 import numpy as np
 
 from stylecomp.core.errors import StylecompError
+from stylecomp.core.features import check_skeletons
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
 from stylecomp.io.files import write_text_atomic
@@ -66,6 +74,8 @@ from .state import MASK_PRESETS, TRANSFERS, Clip, EditState, FitParams, ResultNa
 # Cache sizes: a fit of two few-hundred-frame clips holds a few MB; a LiveTransfer a little more.
 _FIT_CACHE = 8
 _LIVE_CACHE = 8
+# The result of clip C given the change from A to B (LiveApply).
+APPLY: ResultName = "apply_c"
 
 
 # ---------------------------------------------------------------------------- events
@@ -97,7 +107,7 @@ class Events:
 
 EVENT_NAMES = (
     "clips", "fit", "fit_needed", "decomposition", "ticked", "merges", "transfer", "amount",
-    "scales", "results", "frame", "playing", "history", "modified", "project",
+    "scales", "results", "frame", "playing", "history", "modified", "project", "apply_to",
 )
 
 
@@ -124,7 +134,7 @@ class ClipIO(Protocol):
 
 
 # Fields whose change alters what the result viewports show.
-_RESULT_FIELDS = {"ticked", "warp_dof", "direction", "amount", "cutoff_hz", "keep_feet", "mask", "scales"}
+_RESULT_FIELDS = {"ticked", "warp_dof", "direction", "amount", "cutoff_hz", "keep_feet", "mask", "scales", "path_c"}
 _TRANSFER_FIELDS = {"warp_dof", "direction", "cutoff_hz", "keep_feet", "mask"}
 
 
@@ -159,6 +169,7 @@ class EditSession:
         self._project_path: Path | None = None
         self._motions: dict[str, Motion] = {}
         self._channels: dict[str, np.ndarray] = {}  # each file's own values, for exports
+        self._at_rate: dict[tuple, Motion] = {}  # clip C resampled to the decomposition's rate
         self._fits: OrderedDict[tuple, Any] = OrderedDict()
         self._prepared: dict[tuple, dict] = {}  # transfers a worker built for a cached fit
         self._live: OrderedDict[tuple, Any] = OrderedDict()
@@ -193,9 +204,14 @@ class EditSession:
     def has_clips(self) -> bool:
         return self._state.path_a is not None and self._state.path_b is not None
 
-    def motion(self, clip: Clip) -> Motion | None:
-        path = self._state.path_a if clip == "a" else self._state.path_b
+    def motion(self, clip: Clip | Literal["c"]) -> Motion | None:
+        """A clip as read from its file ("a", "b" or "c"), None when it is not open."""
+        path = self._path(clip)
         return None if path is None else self._motions.get(path)
+
+    def _path(self, clip: str, state: EditState | None = None) -> str | None:
+        s = self._state if state is None else state
+        return {"a": s.path_a, "b": s.path_b, "c": s.path_c}[clip]
 
     @property
     def frame(self) -> int:
@@ -246,9 +262,12 @@ class EditSession:
         old, self._state = self._state, new
         was_modified = self._saved_state != old
         changed = {f.name for f in fields(EditState) if getattr(old, f.name) != getattr(new, f.name)}
-        if changed & {"path_a", "path_b"}:
+        if changed & {"path_a", "path_b", "path_c"}:
             self._motions_changed()
+        if changed & {"path_a", "path_b"}:
             self.events.emit("clips", (new.path_a, new.path_b))
+        if "path_c" in changed:
+            self.events.emit("apply_to", new.path_c)
         if "fit" in changed:
             self.events.emit("fit", new.fit)
         for name in ("ticked", "merges", "amount"):
@@ -268,9 +287,10 @@ class EditSession:
 
     def _motions_changed(self) -> None:
         # Keep only the motions the state and the history refer to.
-        keep = {p for s in (self._state, *self._undo, *self._redo) for p in (s.path_a, s.path_b)}
+        keep = {p for s in (self._state, *self._undo, *self._redo) for p in (s.path_a, s.path_b, s.path_c)}
         self._motions = {p: m for p, m in self._motions.items() if p in keep}
         self._channels = {p: v for p, v in self._channels.items() if p in keep}
+        self._at_rate = {k: m for k, m in self._at_rate.items() if k[0] in keep}
         self.set_frame(self._frame)
 
     def _use_cached_fit(self) -> None:
@@ -360,7 +380,23 @@ class EditSession:
         dof = self._state.warp_dof
         if dof != "auto" and dof not in self._shared_dofs(a, b):
             dof = "auto"
-        return replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof)
+        return replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof,
+                       path_c=self._c_on_rig_of(a))
+
+    def _c_on_rig_of(self, path_a: str | None) -> str | None:
+        """Clip C where it is on clip A's skeleton (new clips keep it), else None."""
+        c = self._state.path_c
+        if c is None or path_a is None or self._rig_problem(path_a, c) is not None:
+            return None
+        return c
+
+    def _rig_problem(self, path_a: str, path_c: str) -> str | None:
+        """Why clip C cannot take clip A's decomposition (another skeleton), or None."""
+        try:
+            check_skeletons(self._motions[path_a].skeleton, self._motions[path_c].skeleton, "A", "C")
+        except StylecompError as exc:
+            return str(exc)
+        return None
 
     def check_clips(self, path_a: str | os.PathLike | None = None,
                     path_b: str | os.PathLike | None = None) -> FitRequest | None:
@@ -439,9 +475,39 @@ class EditSession:
         return set.intersection(*names) if names else set()
 
     def swap_clips(self) -> None:
-        """Make clip A clip B and vice versa (a new decomposition)."""
+        """Make clip A clip B and vice versa (a new decomposition); clip C stays where it is
+        on the new clip A's skeleton."""
         s = self._state
-        self._commit(replace(s, path_a=s.path_b, path_b=s.path_a, ticked=None, merges=(), scales=()))
+        self._commit(replace(s, path_a=s.path_b, path_b=s.path_a, ticked=None, merges=(), scales=(),
+                             path_c=self._c_on_rig_of(s.path_b)))
+
+    # ------------------------------------------------------------------ clip C, "apply to"
+    def clip_c_state(self, path: str | os.PathLike | None) -> EditState:
+        """The state that setting clip C to ``path`` (None clears it) gives, without setting it.
+
+        Reads the file (a bad one raises, naming it) and refuses a clip on another skeleton
+        than clip A's: the decomposition of A and B is applied to it, joint for joint. The
+        session's state does not change (a refused clip is forgotten by
+        :meth:`forget_unused_clips`).
+        """
+        if path is None:
+            return replace(self._state, path_c=None)
+        a = self._state.path_a
+        if a is None or a not in self._motions:
+            raise StylecompError("open clips A and B before choosing a clip to apply their style to")
+        c = self._load(path)
+        problem = self._rig_problem(a, c)
+        if problem is not None:
+            raise StylecompError(f"{Path(c).name}: is not on clip A's skeleton ({Path(a).name}), so A to B's "
+                                 f"style cannot be applied to it: {problem}")
+        return replace(self._state, path_c=c)
+
+    def set_clip_c(self, path: str | os.PathLike | None) -> None:
+        """Set clip C ("apply to"), or clear it with None (one undoable edit).
+
+        Raises before changing anything (see :meth:`clip_c_state`).
+        """
+        self._commit(self.clip_c_state(path))
 
     def warp_dof_names(self) -> list[str]:
         """Every DOF both clips have (for the warp DOF chooser), in clip A's order."""
@@ -494,6 +560,7 @@ class EditSession:
         state = request.state
         ticked = tuple(int(i) for i in (decomp.suggested_ if state.ticked is None else state.ticked))
         names = [n for n in _result_names(state) if n in TRANSFERS] if ticked else []
+        # Clip C's result is built afterwards, by the editor's live_jobs (it needs C's motion).
         return {_live_key(request.key, n, state, ticked): _build_live(decomp, n, state, ticked) for n in names}
 
     def apply_decomposition(self, decomp, request: FitRequest | None = None, prepared: dict | None = None) -> bool:
@@ -655,15 +722,19 @@ class EditSession:
         return _result_names(self._state)
 
     @staticmethod
-    def result_timing(name: ResultName) -> Clip:
-        """Whose frames a result has: a transfer keeps its base's timing, a scale its clip's."""
+    def result_timing(name: ResultName) -> Clip | Literal["c"]:
+        """Whose frames a result has: a transfer keeps its base's timing, a scale its clip's,
+        clip C's result clip C's."""
         if name in TRANSFERS:
             return "a" if name == "a_gets_b" else "b"
+        if name == APPLY:
+            return "c"
         return _scaled(name)[0]
 
     def result_amount(self, name: ResultName) -> float:
-        """The slider amount of a transfer, or the factor of a scaled component."""
-        if name in TRANSFERS:
+        """The slider amount of a transfer (clip C's result included), or the factor of a
+        scaled component."""
+        if _takes_ticks(name):
             return self._state.amount
         return self.scales.get(_scaled(name), 1.0)
 
@@ -680,13 +751,16 @@ class EditSession:
         builds it in a worker: :meth:`live_jobs`). The amount is not part of the key: a
         slider move only evaluates the cached object.
         """
-        if self._decomposition is None or self.fit_pending or (name in TRANSFERS and not self.ticked):
+        if self._decomposition is None or self.fit_pending or (_takes_ticks(name) and not self.ticked):
+            return None
+        if name == APPLY and self._state.path_c is None:
             return None
         key = _live_key(self._decomposition_key, name, self._state, self.ticked)
         if key not in self._live:
             if not build:
                 return None
-            self.install_live(key, _build_live(self._decomposition, name, self._state, self.ticked))
+            self.install_live(key, _build_live(self._decomposition, name, self._state, self.ticked,
+                                               self._clip_c_at_rate()))
         self._live.move_to_end(key)
         return self._live[key]
 
@@ -694,20 +768,40 @@ class EditSession:
         """True when the result needs a LiveTransfer/LiveScale that is not built yet."""
         return self.live(name, build=False) is None and self.live_jobs([name]) != {}
 
-    def live_jobs(self, names: Sequence[ResultName] | None = None) -> dict[tuple, Callable[[], Any]]:
+    def live_jobs(self, names: Sequence[ResultName] | None = None,
+                  state: EditState | None = None) -> dict[tuple, Callable[[], Any]]:
         """The results' transfers still to build, as ``{key: build}``; ``build()`` is pure and
-        may run in a worker, and :meth:`install_live` takes what it returns."""
-        if self._decomposition is None or self.fit_pending:
+        may run in a worker, and :meth:`install_live` takes what it returns. ``state`` asks for
+        another state's (one with the same fit: :meth:`clip_c_state`'s, checked before it is set)."""
+        state = self._state if state is None else state
+        if self._decomposition is None or (self.has_clips and self._decomposition_key != state.fit_key()):
             return {}
-        decomp, state, ticked = self._decomposition, self._state, self.ticked
+        decomp, ticked = self._decomposition, state.ticked or ()
+        clip_c = self._clip_c_at_rate(state)
         jobs = {}
-        for name in self.result_names() if names is None else names:
-            if name in TRANSFERS and not ticked:
+        for name in _result_names(state) if names is None else names:
+            if (_takes_ticks(name) and not ticked) or (name == APPLY and clip_c is None):
                 continue
             key = _live_key(self._decomposition_key, name, state, ticked)
             if key not in self._live:
-                jobs[key] = lambda n=name: _build_live(decomp, n, state, ticked)
+                jobs[key] = lambda n=name: _build_live(decomp, n, state, ticked, clip_c)
         return jobs
+
+    def _clip_c_at_rate(self, state: EditState | None = None) -> Motion | None:
+        """Clip C at the decomposition's frame rate (resampled once where it differs), or None."""
+        path = (self._state if state is None else state).path_c
+        d = self._decomposition
+        if path is None or path not in self._motions:
+            return None
+        motion = self._motions[path]
+        if d is None or abs(motion.fps - d.motion_a_.fps) <= 1e-3 * d.motion_a_.fps:
+            return motion
+        key = (path, float(d.motion_a_.fps))
+        if key not in self._at_rate:
+            from stylecomp.core.resample import resample
+
+            self._at_rate[key] = resample(motion, d.motion_a_.fps)
+        return self._at_rate[key]
 
     def install_live(self, key: tuple, live) -> None:
         """Keep a result's transfer built elsewhere (a worker); the results then use it."""
@@ -716,9 +810,14 @@ class EditSession:
         while len(self._live) > _LIVE_CACHE:
             self._live.popitem(last=False)
 
-    def base_motion(self, clip: Clip) -> Motion:
-        """Clip A or B as the decomposition sees it (B resampled to A's rate if needed)."""
+    def base_motion(self, clip: Clip | Literal["c"]) -> Motion:
+        """Clip A, B or C as the decomposition sees it (B and C resampled to A's rate if needed)."""
         d = self._decomposition
+        if clip == "c":
+            motion = self._clip_c_at_rate()
+            if motion is None:
+                raise StylecompError("no clip C is chosen to apply the style to")
+            return motion
         if d is not None:
             return d.motion_a_ if clip == "a" else d.motion_b_
         motion = self.motion(clip)
@@ -773,14 +872,18 @@ class EditSession:
         """Length of the joined timeline (A then B), which the component viewports play."""
         return sum(self.clip_frames)
 
-    def local_frame(self, timing: Literal["a", "b", "ab"], frame: int | None = None) -> int:
+    def local_frame(self, timing: Literal["a", "b", "ab", "c"], frame: int | None = None) -> int:
         """The frame a viewport with ``timing`` shows at joined frame ``frame``.
 
         The joined viewports play ``frame`` itself. During A's half, clip A (and results with
         A's timing) play in step with it and clip B loops; during B's half the other way round.
+        Clip C's result loops on its own frames throughout.
         """
         t = self._frame if frame is None else frame
         fa, fb = self.clip_frames
+        if timing == "c":
+            motion = self._clip_c_at_rate()
+            return t % motion.num_frames if motion is not None and motion.num_frames else t
         if timing == "ab" or fa == 0 or fb == 0:
             return t
         return t % fa if timing == "a" else (t - fa) % fb
@@ -840,9 +943,9 @@ class EditSession:
 
         return write
 
-    def _reference(self, clip: Clip, motion: Motion) -> np.ndarray | None:
+    def _reference(self, clip: str, motion: Motion) -> np.ndarray | None:
         """The base file's channel values, where the result has its frames (not resampled)."""
-        path = self._state.path_a if clip == "a" else self._state.path_b
+        path = self._path(clip)
         values = self._channels.get(path)
         source = self._motions.get(path)
         if values is None or source is None:
@@ -861,9 +964,10 @@ class EditSession:
         return [self.export(n, t, allow_source=allow_source) for n, t in zip(self.result_names(), targets)]
 
     def is_source(self, path: str | os.PathLike) -> bool:
-        """True when ``path`` is clip A's or clip B's file."""
+        """True when ``path`` is clip A's, clip B's or clip C's file."""
         target = Path(path).expanduser().resolve()
-        return any(p is not None and Path(p) == target for p in (self._state.path_a, self._state.path_b))
+        s = self._state
+        return any(p is not None and Path(p) == target for p in (s.path_a, s.path_b, s.path_c))
 
     def _refuse_source(self, path: Path, allow_source: bool) -> None:
         if not allow_source and self.is_source(path):
@@ -908,9 +1012,15 @@ class EditSession:
         data = read_project(path)
         state = state_from_project(data, path)
         self.open_notes = list(data.get("notes", []))
-        for clip_path in (state.path_a, state.path_b):
+        for clip_path in (state.path_a, state.path_b, state.path_c):
             if clip_path is not None:
                 self._load(clip_path)
+        if state.path_c is not None and state.path_a is not None:
+            problem = self._rig_problem(state.path_a, state.path_c)
+            if problem is not None:  # the file changed since: the rest of the session still opens
+                self.open_notes.append(f"{path}: clip C, {Path(state.path_c).name}, is no longer on clip A's "
+                                       f"skeleton ({problem}); it was left out")
+                state = replace(state, path_c=None)
         self._preview_from = None
         self._undo.clear()
         self._redo.clear()
@@ -933,6 +1043,8 @@ _EDIT_WORDS = {
 
 def describe_edit(old: EditState, new: EditState) -> str:
     """The edit from ``old`` to ``new`` in a few words, for "Undo ..." and "Redo ..."."""
+    if old.path_c != new.path_c and (old.path_a, old.path_b) == (new.path_a, new.path_b):
+        return f"apply to {Path(new.path_c).name}" if new.path_c else "clear clip C"
     if (old.path_a, old.path_b) != (new.path_a, new.path_b):
         if (old.path_a, old.path_b) == (new.path_b, new.path_a):
             return "swap of A and B"
@@ -952,7 +1064,14 @@ def describe_edit(old: EditState, new: EditState) -> str:
 
 def _result_names(state: EditState) -> list[ResultName]:
     names: list[ResultName] = [n for n in TRANSFERS if state.direction in (n, "both")]
+    if state.path_c is not None:
+        names.append(APPLY)
     return names + [f"scaled_{c}_{i}" for c, i, _ in state.scales]
+
+
+def _takes_ticks(name: ResultName) -> bool:
+    """Results made of the ticked components at the slider's amount: transfers and clip C's."""
+    return name in TRANSFERS or name == APPLY
 
 
 def _settings(state: EditState, direction: str, components: Sequence[int], amount: float):
@@ -970,15 +1089,25 @@ def _live_key(fit_key: tuple | None, name: ResultName, state: EditState, ticked:
     """What a result's LiveTransfer/LiveScale depends on, besides the amount."""
     if name in TRANSFERS:
         return (fit_key, name, ticked, state.warp_dof, state.cutoff_hz, state.keep_feet, state.mask)
+    if name == APPLY:
+        return (fit_key, name, ticked, state.warp_dof, state.cutoff_hz, state.keep_feet, state.mask, state.path_c)
     return (fit_key, name, (), None, state.cutoff_hz, state.keep_feet, state.mask)
 
 
-def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, ...]):
-    """The LiveTransfer (a direction) or LiveScale (a scaled component) of a result. Pure."""
-    from stylecomp.core.pipeline import LiveScale, LiveTransfer
+def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, ...], clip_c: Motion | None = None):
+    """The LiveTransfer (a direction), LiveApply (clip C, at the decomposition's rate) or
+    LiveScale (a scaled component) of a result. Pure."""
+    from stylecomp.core.pipeline import LiveApply, LiveScale, LiveTransfer
 
     if name in TRANSFERS:
         return LiveTransfer(decomp, _settings(state, name, ticked, state.amount))
+    if name == APPLY:
+        if clip_c is None:
+            raise StylecompError("no clip C is chosen to apply the style to")
+        live = LiveApply(decomp, clip_c, _settings(state, "a_gets_b", ticked, state.amount))
+        source = Path(state.path_c).name if state.path_c else "clip C"
+        live.notes.insert(0, f"clip C ({source}) given the change from clip A to clip B")
+        return live
     clip, component = _scaled(name)
     factor = dict(((c, i), f) for c, i, f in state.scales).get((clip, component), 1.0)
     return LiveScale(decomp, clip, _settings(state, "a_gets_b", [component], factor))

@@ -25,10 +25,13 @@ PROJECT_SUFFIX = ".stylecomp"
 def project_dict(state: EditState, folder: Path, frame: int) -> dict:
     """The project document of ``state`` for a file in ``folder``, at timeline ``frame``."""
     s = state
+    clips = {"a": clip_ref(s.path_a, folder), "b": clip_ref(s.path_b, folder)}
+    if s.path_c is not None:  # only when set: a project without it reads as before
+        clips["c"] = clip_ref(s.path_c, folder)
     return {
         "format": PROJECT_FORMAT,
         "version": PROJECT_VERSION,
-        "clips": {"a": clip_ref(s.path_a, folder), "b": clip_ref(s.path_b, folder)},
+        "clips": clips,
         "decomposition": asdict(s.fit),
         "ticked": None if s.ticked is None else list(s.ticked),
         "merges": [list(m) for m in s.merges],
@@ -101,6 +104,7 @@ def state_from_project(data: dict, path: Path) -> EditState:
             keep_feet=bool(transfer.get("keep_feet", True)),
             mask=None if transfer.get("mask") is None else tuple(str(m) for m in transfer["mask"]),
             scales=tuple(sorted((s["clip"], int(s["component"]), float(s["factor"])) for s in data.get("scales", []))),
+            path_c=resolve_clip(clips.get("c"), folder, f"{path}: clips.c"),
         )
     except StylecompError as exc:
         if str(exc).startswith(str(path)):

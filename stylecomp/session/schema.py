@@ -193,8 +193,8 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
     if version > PROJECT_VERSION:
         raise SessionError(f"{where}: session version {version} is newer than this stylecomp")
     c.object(document, "the document", _TOP)
-    clips = c.object(document.get("clips"), "clips", ("a", "b"))
-    for key in ("a", "b"):
+    clips = c.object(document.get("clips"), "clips", ("a", "b", "c"))  # c: the optional "apply to" clip
+    for key in ("a", "b", "c"):
         _clip(c, clips.get(key), f"clips.{key}")
     fit = c.object(document.get("decomposition"), "decomposition",
                    ("n_components", "variance", "representation", "seed"))

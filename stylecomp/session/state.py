@@ -57,7 +57,8 @@ class EditState:
     decomposition's suggested style components (so a new fit starts from its suggestion).
     ``scales`` holds ``(clip, component, factor)`` for factors other than 1.
     ``mask`` is a tuple of joint names (their subtrees get the style), ``("upper",)`` or
-    ``("lower",)``, or None for the whole body.
+    ``("lower",)``, or None for the whole body. ``path_c`` is the optional third clip, on
+    clip A's skeleton, that gets the change from A to B ("apply to"); it is no part of the fit.
     """
 
     path_a: str | None = None
@@ -72,6 +73,7 @@ class EditState:
     keep_feet: bool = True
     mask: tuple[str, ...] | None = None
     scales: tuple[tuple[Clip, int, float], ...] = ()
+    path_c: str | None = None
 
     def fit_key(self) -> tuple:
         return (self.path_a, self.path_b, self.fit)
