@@ -81,7 +81,7 @@ def test_clip_c_gets_a_result_that_is_the_engines_clumsy_run(session):
     np.testing.assert_allclose(points, engine(session).points(), atol=1e-9)
     report = session.result_report(APPLY)
     assert report["neutral"]["frames"] == session.base_motion("a").num_frames
-    assert "warnings" in report and any("clip C (run.bvh)" in n for n in report["notes"])
+    assert "warnings" in report and report["settings"]["amount"] == 1.0
 
 
 def test_clip_cs_result_follows_the_amount_and_the_transfer_settings(session):
@@ -233,3 +233,15 @@ def test_an_autosave_whose_clip_c_vanished_says_so(session, tmp_path):
     (found,) = AutosaveStore(tmp_path / "state").orphans()
     assert found.problem == f"clip C, {c.resolve()}, is missing"
     found.release()
+
+
+def test_a_clip_c_at_another_frame_rate_is_resampled_to_as_and_says_so(session, tmp_path):
+    from stylecomp.core.resample import resample
+
+    fast = tmp_path / "run_60.bvh"
+    bvh.save_motion(fast, resample(bvh.load_motion(RUN), 60.0))
+    session.set_clip_c(fast)
+    points = session.result_points(APPLY)
+    assert session.base_motion("c").fps == session.base_motion("a").fps == 30.0
+    assert points.shape[0] == session.base_motion("c").num_frames
+    assert any("resampled from 60 to 30 fps" in n for n in session.result_report(APPLY)["notes"])

@@ -760,7 +760,7 @@ class EditSession:
             if not build:
                 return None
             self.install_live(key, _build_live(self._decomposition, name, self._state, self.ticked,
-                                               self._clip_c_at_rate()))
+                                               self._clip_c_at_rate(), self._clip_c_fps()))
         self._live.move_to_end(key)
         return self._live[key]
 
@@ -777,15 +777,20 @@ class EditSession:
         if self._decomposition is None or (self.has_clips and self._decomposition_key != state.fit_key()):
             return {}
         decomp, ticked = self._decomposition, state.ticked or ()
-        clip_c = self._clip_c_at_rate(state)
+        clip_c, fps = self._clip_c_at_rate(state), self._clip_c_fps(state)
         jobs = {}
         for name in _result_names(state) if names is None else names:
             if (_takes_ticks(name) and not ticked) or (name == APPLY and clip_c is None):
                 continue
             key = _live_key(self._decomposition_key, name, state, ticked)
             if key not in self._live:
-                jobs[key] = lambda n=name: _build_live(decomp, n, state, ticked, clip_c)
+                jobs[key] = lambda n=name: _build_live(decomp, n, state, ticked, clip_c, fps)
         return jobs
+
+    def _clip_c_fps(self, state: EditState | None = None) -> float | None:
+        """The frame rate clip C's file has (None without one)."""
+        motion = self._motions.get((self._state if state is None else state).path_c or "")
+        return None if motion is None else float(motion.fps)
 
     def _clip_c_at_rate(self, state: EditState | None = None) -> Motion | None:
         """Clip C at the decomposition's frame rate (resampled once where it differs), or None."""
@@ -1094,9 +1099,10 @@ def _live_key(fit_key: tuple | None, name: ResultName, state: EditState, ticked:
     return (fit_key, name, (), None, state.cutoff_hz, state.keep_feet, state.mask)
 
 
-def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, ...], clip_c: Motion | None = None):
-    """The LiveTransfer (a direction), LiveApply (clip C, at the decomposition's rate) or
-    LiveScale (a scaled component) of a result. Pure."""
+def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, ...], clip_c: Motion | None = None,
+                file_fps: float | None = None):
+    """The LiveTransfer (a direction), LiveApply (clip C at the decomposition's rate; its file
+    ran at ``file_fps``) or LiveScale (a scaled component) of a result. Pure."""
     from stylecomp.core.pipeline import LiveApply, LiveScale, LiveTransfer
 
     if name in TRANSFERS:
@@ -1105,8 +1111,8 @@ def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, .
         if clip_c is None:
             raise StylecompError("no clip C is chosen to apply the style to")
         live = LiveApply(decomp, clip_c, _settings(state, "a_gets_b", ticked, state.amount))
-        source = Path(state.path_c).name if state.path_c else "clip C"
-        live.notes.insert(0, f"clip C ({source}) given the change from clip A to clip B")
+        if file_fps is not None and abs(file_fps - clip_c.fps) > 1e-3 * clip_c.fps:
+            live.notes.insert(0, f"clip C resampled from {file_fps:.4g} to {clip_c.fps:.4g} fps (clip A's rate)")
         return live
     clip, component = _scaled(name)
     factor = dict(((c, i), f) for c, i, f in state.scales).get((clip, component), 1.0)
