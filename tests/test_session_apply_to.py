@@ -142,7 +142,6 @@ def test_a_clip_c_on_another_rig_is_refused_and_nothing_changes(session, tmp_pat
     assert "run_other_rig.bvh" in message and "clip A's skeleton" in message and "LeftElbowJoint" in message
     assert "\n" not in message
     assert session.state == before and session._undo == undo and events == []
-    session.forget_unused_clips()
     assert not any("other_rig" in p for p in session._motions)
 
 

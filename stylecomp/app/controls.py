@@ -45,7 +45,7 @@ from stylecomp.session import EditSession
 from stylecomp.session.state import MAX_COMPONENTS
 
 from .anatomy import readable_dof
-from .viewgrid import css
+from .viewgrid import css, dropped_paths
 
 DIRECTIONS = (
     ("a_gets_b", "A gets B's style"),
@@ -108,6 +108,27 @@ def blocked(widget, setter: Callable, *args) -> None:
         widget.blockSignals(old)
 
 
+class DropLabel(QLabel):
+    """A label that takes BVH files dropped on it (clip C's row: C has no viewport of its own
+    until it is chosen)."""
+
+    files_dropped = Signal(list)
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self.setAcceptDrops(True)
+
+    def dragEnterEvent(self, event) -> None:  # noqa: N802 - Qt override
+        if [p for p in dropped_paths(event.mimeData()) if p.lower().endswith(".bvh")]:
+            event.acceptProposedAction()
+
+    def dropEvent(self, event) -> None:  # noqa: N802 - Qt override
+        paths = [p for p in dropped_paths(event.mimeData()) if p.lower().endswith(".bvh")]
+        if paths:
+            event.acceptProposedAction()
+            self.files_dropped.emit(paths)
+
+
 class _Group(QGroupBox):
     """A titled group of rows, with a progress bar and stage line of its own (hidden)."""
 
@@ -151,7 +172,8 @@ class _Group(QGroupBox):
 class ControlPanel(QWidget):
     """Every editing control of the session, in four groups."""
 
-    open_requested = Signal(str)  # "a", "b"
+    open_requested = Signal(str)  # "a", "b", "c"
+    clip_c_dropped = Signal(list)  # BVH files dropped on clip C's row
     export_requested = Signal(bool)  # every result at once
     save_requested = Signal()
 
@@ -178,6 +200,7 @@ class ControlPanel(QWidget):
         ev.connect("merges", lambda _m: self.show_components())
         ev.connect("transfer", lambda _s: self.show_transfer())
         ev.connect("clips", lambda _c: self.show_clips())
+        ev.connect("apply_to", lambda _c: self.show_clip_c())
         ev.connect("amount", self.show_amount)
         ev.connect("scales", lambda _s: self.show_scale())
         self.show_all()
@@ -206,6 +229,22 @@ class ControlPanel(QWidget):
             row.addWidget(button)
             g.form.addRow(f"Clip {clip.upper()}", row)
             self.clip_labels[clip] = label
+        self.clip_c_label = label = DropLabel()
+        label.setTextFormat(Qt.TextFormat.RichText)
+        label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+        label.files_dropped.connect(self.clip_c_dropped.emit)
+        self.clip_c_button = QPushButton("Open\u2026")
+        self.clip_c_button.setToolTip("Give a third clip on clip A's skeleton (a run) the change from A to B"
+                                      " (a walk to an old walk): the paper's clumsy run. Or drop one here")
+        self.clip_c_button.clicked.connect(lambda: self.open_requested.emit("c"))
+        self.clear_c_button = QPushButton("Clear")
+        self.clear_c_button.setToolTip("Remove clip C and its result")
+        self.clear_c_button.clicked.connect(lambda: self._guard(self.session.set_clip_c, None))
+        row = QHBoxLayout()
+        row.addWidget(label, 1)
+        row.addWidget(self.clip_c_button)
+        row.addWidget(self.clear_c_button)
+        g.form.addRow("Apply to", row)
         self.swap_button = QPushButton("Swap A and B")
         self.swap_button.setToolTip("Make clip A clip B and the other way round (a new decomposition)")
         self.swap_button.clicked.connect(lambda: self._guard(self.session.swap_clips))
@@ -574,6 +613,7 @@ class ControlPanel(QWidget):
             name = Path(path).name if path else "<i>none</i>"
             label.setText(f"<span style='color:{colour}'>\u25cf</span> {name}")
             label.setToolTip(path or "No clip open")
+        self.show_clip_c()
         ready = self.session.has_clips
         for w in (self.swap_button, self.save_button):
             w.setEnabled(ready)
@@ -581,6 +621,18 @@ class ControlPanel(QWidget):
         self._fill_warp_dofs()
         self.warp_combo.blockSignals(False)
         self.show_transfer()
+
+    def show_clip_c(self) -> None:
+        path = self.session.state.path_c
+        colour = css(PALETTE.result)
+        name = f"<span style='color:{colour}'>\u25cf</span> {Path(path).name}" if path else \
+            "<i>none: drop a clip on A's skeleton</i>"
+        self.clip_c_label.setText(name)
+        self.clip_c_label.setToolTip(f"Clip C: {path}. It gets the change from clip A to clip B" if path else
+                                     "Drop a BVH clip on clip A's skeleton here (a run) to give it the change"
+                                     " from clip A to clip B")
+        self.clip_c_button.setEnabled(self.session.has_clips)
+        self.clear_c_button.setEnabled(path is not None)
 
     def show_transfer(self) -> None:
         st = self.session.state

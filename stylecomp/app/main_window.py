@@ -48,7 +48,7 @@ from PySide6.QtWidgets import (
 from stylecomp import samples
 from stylecomp.core.errors import StylecompError
 from stylecomp.io import bvh
-from stylecomp.session import PROJECT_SUFFIX, TRANSFERS, EditSession
+from stylecomp.session import APPLY, PROJECT_SUFFIX, TRANSFERS, EditSession
 from stylecomp.session.autosave import AutosaveStore
 
 from . import help as help_pages
@@ -117,6 +117,8 @@ class MainWindow(QMainWindow):
         self._failed_key: tuple | None = None
         self._opening: tuple | None = None  # (paths, clip, request) of a check in the worker
         self._building: set[tuple] = set()  # transfers being built in the worker
+        self._failed_builds: set[tuple] = set()  # transfers whose build failed: not retried
+        self._opening_c: object | None = None  # the clip C being checked in the worker
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
         self._report_timer = self._single_shot(REPORT_DELAY_MS, self._show_report)
@@ -148,6 +150,7 @@ class MainWindow(QMainWindow):
         self.controls.export_requested.connect(
             lambda every: self.guard(self.export_all_dialog if every else self.export_dialog))
         self.controls.save_requested.connect(lambda: self.guard(self.save))
+        self.controls.clip_c_dropped.connect(lambda paths: self.guard(self.open_files, paths, "c"))
         left = QSplitter(Qt.Orientation.Vertical)
         top = QWidget()
         top_layout = QVBoxLayout(top)
@@ -205,6 +208,11 @@ class MainWindow(QMainWindow):
         file.addAction(self.open_action)
         file.addAction(self._action("Open clip &A\u2026", lambda: self.open_dialog("a"), tip="Replace clip A"))
         file.addAction(self._action("Open clip &B\u2026", lambda: self.open_dialog("b"), tip="Replace clip B"))
+        file.addAction(self._action("Apply style &to clip C\u2026", lambda: self.open_dialog("c"),
+                                    tip="Give a third clip on clip A's skeleton (a run) the change from A to B"))
+        self.clear_c_action = self._action("C&lear clip C", self.clear_clip_c, tip="Remove clip C and its result")
+        self.clear_c_action.setEnabled(s.state.path_c is not None)
+        file.addAction(self.clear_c_action)
         self.recent_menu = file.addMenu("Open &recent")
         self._fill_recent()
         file.addAction(self._action("Open bundled &samples", self.open_samples,
@@ -263,7 +271,7 @@ class MainWindow(QMainWindow):
 
     def _observe(self) -> None:
         ev = self.session.events
-        for name in ("clips", "decomposition", "merges", "scales", "transfer"):
+        for name in ("clips", "decomposition", "merges", "scales", "transfer", "apply_to"):
             ev.connect(name, lambda *_a: self.guard(self.refresh_views))
         ev.connect("ticked", lambda _t: self._show_ticks())
         ev.connect("results", self._results_timer.start)
@@ -274,6 +282,7 @@ class MainWindow(QMainWindow):
         ev.connect("modified", lambda _m: self._update_title())
         ev.connect("project", lambda _p: self._update_title())
         ev.connect("clips", lambda _c: self._update_title())
+        ev.connect("apply_to", lambda c: self.clear_c_action.setEnabled(c is not None))
         self.runner.busy_changed.connect(self._set_busy)
         # A release settles the amount the drag already shows: no "results" event follows,
         # so the whole clips are evaluated now rather than after the drag's pause.
@@ -355,6 +364,10 @@ class MainWindow(QMainWindow):
         projects = [p for p in paths if p.suffix == PROJECT_SUFFIX]
         if projects:
             return self.open_project(projects[0])
+        if clip == "c":
+            if len(paths) != 1:
+                raise StylecompError(f"clip C is one clip: drop or open one BVH file, not {len(paths)}")
+            return self.open_clip_c(paths[0])
         if len(paths) > 2:
             raise StylecompError(f"open one or two clips at a time, not {len(paths)}")
         if not paths:
@@ -414,7 +427,10 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage("Kept the session as it was", 5000)
             return
         self.session.detach_project()  # a new, untitled session: Save never writes the old project
+        clip_c = self.session.state.path_c
         self.session.open_clips(*pair, new_session=len(paths) == 2)
+        if clip_c is not None and self.session.state.path_c is None:
+            self.notify(f"Clip C, {Path(clip_c).name}, is not on the new clip A's skeleton: it was cleared")
         for p in paths:
             self._add_recent(p)
         self.statusBar().showMessage("Opened " + " and ".join(p.name for p in paths), 5000)
@@ -422,7 +438,48 @@ class MainWindow(QMainWindow):
     @property
     def opening(self) -> bool:
         """True while clips are being checked before they open."""
-        return self._opening is not None
+        return self._opening is not None or self._opening_c is not None
+
+    def open_clip_c(self, path: str | os.PathLike) -> bool:
+        """Choose clip C ("apply to"): it gets the change from clip A to clip B.
+
+        The file is read and its skeleton checked now (another rig than clip A's is refused,
+        changing nothing); its transfer is built in the worker, and only when that succeeds
+        does clip C become part of the session (one undoable edit). Returns True when it is
+        being opened.
+        """
+        path = Path(path)
+        s = self.session
+        state = s.clip_c_state(path)  # reads the file, checks the rig: raises, changing nothing
+        jobs = s.live_jobs([APPLY], state)
+        if not jobs:  # no decomposition yet (or nothing ticked): built with the other results
+            s.set_clip_c(path)
+            return True
+        token = self._opening_c = object()
+        self.controls.set_progress("clips", f"Applying the style to {path.name}", 0, 0)
+
+        def done(built) -> None:
+            if token is not self._opening_c:
+                return
+            self._opening_c = None
+            for key, live in built.items():
+                s.install_live(key, live)
+            self.guard(s.set_clip_c, path)
+            self.statusBar().showMessage(f"Clip C: {path.name}", 5000)
+
+        def failed(exc) -> None:
+            if token is not self._opening_c:
+                return
+            self._opening_c = None
+            s.forget_unused_clips()
+            self.show_error(f"{path.name} not opened as clip C: {_message(exc)}. Nothing was changed.")
+
+        self.runner.start(lambda: {key: make() for key, make in jobs.items()}, done, failed)
+        return True
+
+    def clear_clip_c(self) -> None:
+        """Remove clip C and its result (one undoable edit)."""
+        self.session.set_clip_c(None)
 
     def open_samples(self) -> bool:
         return self.open_files([samples.sample_path("walk"), samples.sample_path("sneak")])
@@ -448,6 +505,10 @@ class MainWindow(QMainWindow):
         return True
 
     def _cancel_open(self) -> None:
+        if self._opening_c is not None:
+            self._opening_c = None
+            self.controls.hide_progress("clips")
+            self.session.forget_unused_clips()
         if self._opening is not None:
             self._opening = None
             self.controls.hide_progress("clips")
@@ -464,8 +525,13 @@ class MainWindow(QMainWindow):
         return True
 
     def open_dialog(self, clip: str | None = None) -> None:
-        title = {"a": "Open clip A", "b": "Open clip B"}.get(clip, "Open clips or a session")
-        paths, _ = QFileDialog.getOpenFileNames(self, title, self._last_folder(), FILE_FILTER)
+        title = {"a": "Open clip A", "b": "Open clip B", "c": "Apply the style to clip C"}.get(
+            clip, "Open clips or a session")
+        if clip == "c":
+            path, _ = QFileDialog.getOpenFileName(self, title, self._last_folder(), "BVH motion (*.bvh)")
+            paths = [path] if path else []
+        else:
+            paths, _ = QFileDialog.getOpenFileNames(self, title, self._last_folder(), FILE_FILTER)
         if paths:
             self._remember_folder(paths[0])
             self.open_files(paths, clip)
@@ -530,6 +596,8 @@ class MainWindow(QMainWindow):
     def _dropped(self, key: ViewKey | None, paths: list[str]) -> None:
         """Files dropped on a tile (its caption or picture) or elsewhere on the window."""
         clip = key.ident if key is not None and key.kind == "clip" else None
+        if key is not None and key == ViewKey("result", APPLY):
+            clip = "c"  # clip C's result tile takes a new clip C
         self.guard(self.open_files, paths, clip)
 
     def _tile_at(self, pos) -> ViewTile | None:
@@ -883,7 +951,8 @@ class MainWindow(QMainWindow):
     def _build_pending(self) -> None:
         """Build the transfers the settings ask for in the worker (a warp on a long take takes
         seconds); the tiles keep the previous results until they land."""
-        jobs = {k: f for k, f in self.session.live_jobs().items() if k not in self._building}
+        jobs = {k: f for k, f in self.session.live_jobs().items()
+                if k not in self._building and k not in self._failed_builds}
         if not jobs:
             return
         self._building |= set(jobs)
@@ -900,6 +969,7 @@ class MainWindow(QMainWindow):
 
         def failed(exc) -> None:
             self._building -= set(jobs)
+            self._failed_builds |= set(jobs)  # said once; another setting tries again
             self.show_error(f"The transfer failed: {_message(exc)}")
 
         self.runner.start(build, done, failed)
@@ -953,9 +1023,15 @@ class MainWindow(QMainWindow):
         return self.presenter.points(key)
 
     def _transfer_shown(self) -> str | None:
-        """The transfer whose warp and report the panels show (the first direction)."""
+        """The transfer whose warp the curves panel shows (the first direction)."""
         names = [n for n in self.session.result_names() if n in TRANSFER_TITLES]
         return names[0] if names else None
+
+    def _reported(self) -> list[str]:
+        """The results whose quality reports the report panel shows: the first direction, and
+        clip C's result beside it."""
+        first = self._transfer_shown()
+        return ([first] if first else []) + [n for n in self.session.result_names() if n == APPLY]
 
     def _show_warp(self) -> None:
         """Draw the warp when it changed (it does not depend on the amount)."""
@@ -971,10 +1047,16 @@ class MainWindow(QMainWindow):
         if self.controls.amount_slider.isSliderDown():
             self._report_timer.start()  # not during a drag: it evaluates the whole clip
             return
-        name = self._transfer_shown()
-        ready = name and not s.fit_pending and s.live(name, build=False) is not None
-        report = s.result_report(name) if ready else None
-        self.controls.show_report(report_html(report) if report else "")
+        parts = []
+        names = self._reported()
+        for name in names:
+            ready = not s.fit_pending and s.live(name, build=False) is not None
+            report = s.result_report(name) if ready else None
+            if report:
+                html = report_html(report)
+                parts.append(f"<b>{result_title(name, s.result_amount(name))[0]}</b><br>{html}" if len(names) > 1
+                             else html)
+        self.controls.show_report("<br>".join(parts))
 
     def _show_frame(self, frame: int) -> None:
         s = self.session

@@ -29,17 +29,20 @@ from stylecomp.core.kinematics import point_parents, world_positions
 from stylecomp.render.decor import Decor
 from stylecomp.render.geometry import display_parents
 from stylecomp.render.palette import PALETTE, RGB
-from stylecomp.session import TRANSFERS, EditSession
+from stylecomp.session import APPLY, TRANSFERS, EditSession
 
 from .anatomy import Anatomy
 
 Kind = Literal["clip", "result", "sum", "component", "merge"]
-Timing = Literal["a", "b", "ab"]
+Timing = Literal["a", "b", "ab", "c"]
 
 TRANSFER_TITLES = {
     "a_gets_b": ("A with B's style", "Clip A's motion and timing with the ticked components of clip B"),
     "b_gets_a": ("B with A's style", "Clip B's motion and timing with the ticked components of clip A"),
 }
+APPLY_TITLE = ("C with A\u2192B's style",
+               "Clip C's motion and timing with the change from clip A to clip B in the ticked components,"
+               " at the same point of C's own steps")
 EXAGGERATIONS = (1.0, 2.0, 3.0, 5.0)
 MEAN_POSE_GHOST: RGB = (0.86, 0.89, 0.95)
 # Separation (0 to 1) from which a component is called a posture: it tells the clips apart.
@@ -97,6 +100,8 @@ def result_title(name: str, amount: float) -> tuple[str, str]:
     """A result tile's title and tooltip."""
     if name in TRANSFER_TITLES:
         return TRANSFER_TITLES[name]
+    if name == APPLY:
+        return APPLY_TITLE
     _, clip, index = name.split("_")
     component = int(index) + 1
     return (f"{clip.upper()}, component {component} \u00d7{amount:g}",
@@ -104,8 +109,12 @@ def result_title(name: str, amount: float) -> tuple[str, str]:
 
 
 def export_label(session: EditSession, name: str) -> str:
-    """A result as a person would name its file: "walk with sneak's style", "walk, component 2 x3"."""
-    stems = {c: Path(p).stem for c, p in (("a", session.state.path_a), ("b", session.state.path_b)) if p}
+    """A result as a person would name its file: "walk with sneak's style", "walk, component 2 x3",
+    "run with walk-to-oldwalk style" (clip C given the change from A to B)."""
+    st = session.state
+    stems = {c: Path(p).stem for c, p in (("a", st.path_a), ("b", st.path_b), ("c", st.path_c)) if p}
+    if name == APPLY:
+        return f"{stems.get('c', 'C')} with {stems.get('a', 'A')}-to-{stems.get('b', 'B')} style"
     if name in TRANSFERS:
         base, style = ("a", "b") if name == "a_gets_b" else ("b", "a")
         return f"{stems.get(base, base.upper())} with {stems.get(style, style.upper())}'s style"
@@ -233,7 +242,8 @@ class ViewPresenter:
         if key.kind == "clip":
             return id(s.base_motion(key.ident))
         if key.kind == "result":
-            return (clips, s.result_timing(key.ident))
+            timing = s.result_timing(key.ident)
+            return (clips, timing, id(s.base_motion("c")) if timing == "c" else None)
         return (clips, self.exaggeration.get(key, 1.0))
 
     # ------------------------------------------------------------------ words
@@ -252,11 +262,14 @@ class ViewPresenter:
             amount = s.result_amount(key.ident)
             title, tip = result_title(key.ident, amount)
             timing = s.result_timing(key.ident)
-            label = "amount" if key.ident in TRANSFERS else "factor"
-            unchanged = key.ident in TRANSFERS and not s.ticked
+            ticks = key.ident in TRANSFERS or key.ident == APPLY
+            label = "amount" if ticks else "factor"
+            unchanged = ticks and not s.ticked
             stats = ("unchanged: tick a style component" if unchanged
                      else f"{label} {amount:.2f} \u00b7 clip {timing.upper()}'s timing and path")
-            short = "A+B" if key.ident == "a_gets_b" else "B+A" if key.ident == "b_gets_a" else title.split(",")[0]
+            short = {"a_gets_b": "A+B", "b_gets_a": "B+A", APPLY: "C+AB"}.get(key.ident, title.split(",")[0])
+            if key.ident == APPLY:
+                tip = f"{tip}: {Path(s.state.path_c).name}. Drop a BVH file here to replace clip C"
             return TileText(title, short, PALETTE.result, tip + ". Export it with File > Export.", stats,
                             "The ghost is the base clip; yellow pins mark feet held in place", timing=timing)
         if key.kind == "sum":

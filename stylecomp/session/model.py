@@ -487,8 +487,8 @@ class EditSession:
 
         Reads the file (a bad one raises, naming it) and refuses a clip on another skeleton
         than clip A's: the decomposition of A and B is applied to it, joint for joint. The
-        session's state does not change (a refused clip is forgotten by
-        :meth:`forget_unused_clips`).
+        session's state does not change (a clip refused here is forgotten at once; one
+        refused later, by a failed build, by :meth:`forget_unused_clips`).
         """
         if path is None:
             return replace(self._state, path_c=None)
@@ -498,6 +498,7 @@ class EditSession:
         c = self._load(path)
         problem = self._rig_problem(a, c)
         if problem is not None:
+            self.forget_unused_clips()  # a refused clip holds no memory
             raise StylecompError(f"{Path(c).name}: is not on clip A's skeleton ({Path(a).name}), so A to B's "
                                  f"style cannot be applied to it: {problem}")
         return replace(self._state, path_c=c)
