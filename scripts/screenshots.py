@@ -8,7 +8,9 @@ ticks the suggested style component, transfers it both ways, and saves
 - ``docs/screenshot-curves.png``: the curve panel (sources and time warp);
 - ``docs/screenshot-components.png``: the component tiles in the sneak's half, each over the
   mean pose (its ghost), the style component (the sneak's hunch and bent arms) marked;
-- ``docs/screenshot-small.png``: the whole window at 1024x700.
+- ``docs/screenshot-small.png``: the whole window at 1024x700;
+- ``docs/screenshot-apply.png``: the whole window on the bundled walk (A), old man's walk (B)
+  and run (C, "apply to"): the run given the change from the walk to the old walk.
 
 Run it from anywhere: ``python scripts/screenshots.py [--out DIR]``. With no display it
 starts a private Xvfb (Debian package ``xvfb``); Mesa's software GL draws the viewports.
@@ -56,13 +58,14 @@ def settle(app, rounds: int = 10) -> None:
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "docs", help="folder for the PNG files")
+    parser.add_argument("--only", choices=("apply",), help="take only this shot")
     args = parser.parse_args()
     ensure_display()
 
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
 
-    from stylecomp.app.viewport import configure_gl, grab_with_views
+    from stylecomp.app.viewport import configure_gl
 
     configure_gl()
     app = QApplication(["stylecomp"])
@@ -76,6 +79,24 @@ def main() -> int:
     window = MainWindow(settings=settings)
     window.resize(*SIZE)
     window.show()
+    args.out.mkdir(parents=True, exist_ok=True)
+    shots = {} if args.only else walk_and_sneak(app, window)
+    shots["screenshot-apply.png"] = apply_to_run(app, window)
+    for name, pixmap in shots.items():
+        path = args.out / name
+        if not pixmap.save(str(path)):
+            sys.exit(f"screenshots: could not write {path}")
+        print(f"wrote {path} ({pixmap.width()}x{pixmap.height()})")
+    if window.errors:
+        print("errors shown in the window:", *window.errors, sep="\n  ")
+        return 1
+    return 0
+
+
+def walk_and_sneak(app, window) -> dict:
+    """The walk and sneak, both directions: the main window, the curves, the components, 1024x700."""
+    from stylecomp.app.viewport import grab_with_views
+
     window.open_samples()
     window.wait_for_fit()
     s = window.session
@@ -86,7 +107,6 @@ def main() -> int:
     window._show_report()
     s.set_frame(s.clip_frames[0] + 40)  # in clip B's half: the sneak and the walk-like sneak
     settle(app)
-    args.out.mkdir(parents=True, exist_ok=True)
     shots = {
         # The viewports are native GL windows, which QWidget.grab leaves empty.
         "screenshot-main.png": grab_with_views(window),
@@ -103,15 +123,31 @@ def main() -> int:
     window.resize(1024, 700)
     settle(app, 30)
     shots["screenshot-small.png"] = grab_with_views(window)
-    for name, pixmap in shots.items():
-        path = args.out / name
-        if not pixmap.save(str(path)):
-            sys.exit(f"screenshots: could not write {path}")
-        print(f"wrote {path} ({pixmap.width()}x{pixmap.height()})")
-    if window.errors:
-        print("errors shown in the window:", *window.errors, sep="\n  ")
-        return 1
-    return 0
+    window.resize(*SIZE)
+    settle(app, 30)
+    return shots
+
+
+def apply_to_run(app, window):
+    """The paper's clumsy run: the walk (A) and old man's walk (B) decomposed, their style
+    components' change applied to the run (C)."""
+    from stylecomp import samples
+    from stylecomp.app.viewport import grab_with_views
+
+    from PySide6.QtWidgets import QMessageBox
+
+    window.ask_save = lambda: QMessageBox.StandardButton.Discard  # the walk and sneak need no saving
+    window.open_files([samples.sample_path("walk"), samples.sample_path("oldwalk")])
+    window.wait_for_fit()
+    s = window.session
+    s.set_direction("a_gets_b")
+    s.set_amount(1.0)
+    window.open_files([samples.sample_path("run")], "c")
+    window.wait_for_fit()
+    window._show_report()
+    s.set_frame(40)
+    settle(app, 30)
+    return grab_with_views(window)
 
 
 if __name__ == "__main__":

@@ -244,3 +244,16 @@ def test_a_clip_c_at_another_frame_rate_is_resampled_to_as_and_says_so(session, 
     assert session.base_motion("c").fps == session.base_motion("a").fps == 30.0
     assert points.shape[0] == session.base_motion("c").num_frames
     assert any("resampled from 60 to 30 fps" in n for n in session.result_report(APPLY)["notes"])
+
+
+def test_clip_cs_export_is_what_transfer_with_neutral_writes(session, tmp_path):
+    from stylecomp import cli
+
+    session.set_clip_c(RUN)
+    session.set_amount(0.8)
+    ours = session.export(APPLY, tmp_path / "editor.bvh")
+    theirs = tmp_path / "cli.bvh"
+    ticked = ",".join(str(i) for i in session.ticked)
+    assert cli.main(["transfer", str(RUN), str(OLD), "--neutral", str(WALK), "-o", str(theirs),
+                     "--components", ticked, "--amount", "0.8", "-k", "5", "--seed", "0"]) == 0
+    assert ours.read_text() == theirs.read_text()

@@ -626,7 +626,7 @@ class ControlPanel(QWidget):
         path = self.session.state.path_c
         colour = css(PALETTE.result)
         name = f"<span style='color:{colour}'>\u25cf</span> {Path(path).name}" if path else \
-            "<i>none: drop a clip on A's skeleton</i>"
+            "<i>none</i>"
         self.clip_c_label.setText(name)
         self.clip_c_label.setToolTip(f"Clip C: {path}. It gets the change from clip A to clip B" if path else
                                      "Drop a BVH clip on clip A's skeleton here (a run) to give it the change"

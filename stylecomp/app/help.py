@@ -38,6 +38,10 @@ play it through (Space).</li>
 </ol>
 <p>Nothing ticked looks right? Try more components (Decomposition), <i>Try another guess</i>,
 or apply the style to the upper or lower body only (Body).</p>
+<p><b>A style for a third clip</b> (the paper's clumsy run): open two clips with the same
+content, a normal walk as <i>A</i> and an old walk as <i>B</i>, then a run under <i>Apply
+to</i> (Clips). The tile <i>C with A&rarr;B's style</i> is the run with the change from A to
+B; it exports like the other results.</p>
 """
 
 
