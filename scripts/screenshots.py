@@ -131,10 +131,10 @@ def walk_and_sneak(app, window) -> dict:
 def apply_to_run(app, window):
     """The paper's clumsy run: the walk (A) and old man's walk (B) decomposed, their style
     components' change applied to the run (C)."""
+    from PySide6.QtWidgets import QMessageBox
+
     from stylecomp import samples
     from stylecomp.app.viewport import grab_with_views
-
-    from PySide6.QtWidgets import QMessageBox
 
     window.ask_save = lambda: QMessageBox.StandardButton.Discard  # the walk and sneak need no saving
     window.open_files([samples.sample_path("walk"), samples.sample_path("oldwalk")])
