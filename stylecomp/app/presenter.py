@@ -40,12 +40,12 @@ from stylecomp.core.trajectory import UP_AXES
 from stylecomp.render.decor import Decor
 from stylecomp.render.geometry import display_parents
 from stylecomp.render.palette import PALETTE, RGB
-from stylecomp.session import TRANSFERS, EditSession
+from stylecomp.session import APPLY, TRANSFERS, EditSession
 
 from .anatomy import Anatomy
 
 Kind = Literal["clip", "result", "sum", "component", "merge"]
-Timing = Literal["a", "b", "ab"]
+Timing = Literal["a", "b", "ab", "c"]
 
 TRANSFER_TITLES = {
     "a_gets_b": ("A with B's style", "Clip A's motion and timing with the ticked components of clip B"),
@@ -56,6 +56,9 @@ TRANSFER_TITLES = {
 RETARGETED_B_TITLE = ("B on A's rig, A's style",
                       "Clip B put onto clip A's skeleton (B's motion and timing, A's bones), with the ticked "
                       "components of clip A. The result is on A's skeleton, like every result here")
+APPLY_TITLE = ("C with A\u2192B's style",
+               "Clip C's motion and timing with the change from clip A to clip B in the ticked components,"
+               " at the same point of C's own steps")
 EXAGGERATIONS = (1.0, 2.0, 3.0, 5.0)
 MEAN_POSE_GHOST: RGB = (0.86, 0.89, 0.95)
 # Separation (0 to 1) from which a component is called a posture: it tells the clips apart.
@@ -115,6 +118,8 @@ def result_title(name: str, amount: float, retargeted: bool = False) -> tuple[st
         return RETARGETED_B_TITLE
     if name in TRANSFER_TITLES:
         return TRANSFER_TITLES[name]
+    if name == APPLY:
+        return APPLY_TITLE
     _, clip, index = name.split("_")
     component = int(index) + 1
     return (f"{clip.upper()}, component {component} \u00d7{amount:g}",
@@ -122,8 +127,12 @@ def result_title(name: str, amount: float, retargeted: bool = False) -> tuple[st
 
 
 def export_label(session: EditSession, name: str) -> str:
-    """A result as a person would name its file: "walk with sneak's style", "walk, component 2 x3"."""
-    stems = {c: Path(p).stem for c, p in (("a", session.state.path_a), ("b", session.state.path_b)) if p}
+    """A result as a person would name its file: "walk with sneak's style", "walk, component 2 x3",
+    "run with walk-to-oldwalk style" (clip C given the change from A to B)."""
+    st = session.state
+    stems = {c: Path(p).stem for c, p in (("a", st.path_a), ("b", st.path_b), ("c", st.path_c)) if p}
+    if name == APPLY:
+        return f"{stems.get('c', 'C')} with {stems.get('a', 'A')}-to-{stems.get('b', 'B')} style"
     # B put onto A's skeleton: what is exported from B's side is on A's rig, and says so.
     on_a = f" on {stems.get('a', 'A')}'s rig" if session.retargeted is not None else ""
     if name in TRANSFERS:
@@ -258,7 +267,8 @@ class ViewPresenter:
         if key.kind == "clip":
             return (id(s.clip_motion(key.ident)), up)
         if key.kind == "result":
-            return (clips, s.result_timing(key.ident), up)
+            timing = s.result_timing(key.ident)
+            return (clips, timing, id(s.base_motion("c")) if timing == "c" else None, up)
         return (clips, self.exaggeration.get(key, 1.0), up)
 
     # ------------------------------------------------------------------ words
@@ -284,11 +294,14 @@ class ViewPresenter:
             amount = s.result_amount(key.ident)
             title, tip = result_title(key.ident, amount, s.retargeted is not None)
             timing = s.result_timing(key.ident)
-            label = "amount" if key.ident in TRANSFERS else "factor"
-            unchanged = key.ident in TRANSFERS and not s.ticked
+            ticks = key.ident in TRANSFERS or key.ident == APPLY
+            label = "amount" if ticks else "factor"
+            unchanged = ticks and not s.ticked
             stats = ("unchanged: tick a style component" if unchanged
                      else f"{label} {amount:.2f} \u00b7 clip {timing.upper()}'s timing and path")
-            short = "A+B" if key.ident == "a_gets_b" else "B+A" if key.ident == "b_gets_a" else title.split(",")[0]
+            short = {"a_gets_b": "A+B", "b_gets_a": "B+A", APPLY: "C+AB"}.get(key.ident, title.split(",")[0])
+            if key.ident == APPLY:
+                tip = f"{tip}: {Path(s.state.path_c).name}. Drop a BVH file here to replace clip C"
             return TileText(title, short, PALETTE.result, tip + ". Export it with File > Export.", stats,
                             "The ghost is the base clip; yellow pins mark feet held in place", timing=timing)
         if key.kind == "sum":

@@ -25,10 +25,13 @@ PROJECT_SUFFIX = ".stylecomp"
 def project_dict(state: EditState, folder: Path, frame: int) -> dict:
     """The project document of ``state`` for a file in ``folder``, at timeline ``frame``."""
     s = state
+    clips = {"a": clip_ref(s.path_a, folder), "b": clip_ref(s.path_b, folder)}
+    if s.path_c is not None:  # only when set: a project without it reads as before
+        clips["c"] = clip_ref(s.path_c, folder)
     return {
         "format": PROJECT_FORMAT,
         "version": PROJECT_VERSION,
-        "clips": {"a": clip_ref(s.path_a, folder), "b": clip_ref(s.path_b, folder)},
+        "clips": clips,
         "decomposition": asdict(s.fit),
         "ticked": None if s.ticked is None else list(s.ticked),
         "merges": [list(m) for m in s.merges],
@@ -104,6 +107,7 @@ def state_from_project(data: dict, path: Path) -> EditState:
             scales=tuple(sorted((s["clip"], int(s["component"]), float(s["factor"])) for s in data.get("scales", []))),
             joint_map=tuple(sorted((str(a), None if b is None else str(b))
                                    for a, b in (data.get("joint_map") or {}).items())),
+            path_c=resolve_clip(clips.get("c"), folder, f"{path}: clips.c"),
         )
     except StylecompError as exc:
         if str(exc).startswith(str(path)):

@@ -64,7 +64,8 @@ class EditState:
     decomposition's suggested style components (so a new fit starts from its suggestion).
     ``scales`` holds ``(clip, component, factor)`` for factors other than 1.
     ``mask`` is a tuple of joint names (their subtrees get the style), ``("upper",)`` or
-    ``("lower",)``, or None for the whole body.
+    ``("lower",)``, or None for the whole body. ``path_c`` is the optional third clip, on
+    clip A's skeleton, that gets the change from A to B ("apply to"); it is no part of the fit.
     ``joint_map`` holds the mapping table's pairs ``(A's point, B's point or None)`` that
     replace the automatic map's when B is put onto A's skeleton (sorted; empty: automatic).
     """
@@ -82,6 +83,7 @@ class EditState:
     mask: tuple[str, ...] | None = None
     scales: tuple[tuple[Clip, int, float], ...] = ()
     joint_map: tuple[tuple[str, str | None], ...] = ()
+    path_c: str | None = None
 
     def fit_key(self) -> tuple:
         return (self.path_a, self.path_b, self.fit, self.joint_map)
