@@ -43,11 +43,16 @@ def main() -> int:
             request = s.fit_request()
             fit = measure(lambda: EditSession.compute_decomposition(request), args.repeat)
             table_map = measure(s.joint_mapping, args.repeat)
-            table.rows.append([label, f"{args.base.name} <- {b.name}", fit.wall.ms(0), fit.cpu.ms(0),
-                               table_map.wall.ms(1)])
+            table.rows.append(
+                [label, f"{args.base.name} <- {b.name}", fit.wall.ms(0), fit.cpu.ms(0), table_map.wall.ms(1)]
+            )
 
-    table = sectioned("rigs", "Editor: fit and mapping table, another rig against the same rig",
-                      ["pair", "clips", "fit wall ms", "fit CPU ms", "mapping table ms"], body)
+    table = sectioned(
+        "rigs",
+        "Editor: fit and mapping table, another rig against the same rig",
+        ["pair", "clips", "fit wall ms", "fit CPU ms", "mapping table ms"],
+        body,
+    )
     table.notes.append("Median [fastest-slowest] of the repeats after one untimed run.")
     print_table(table)
     return 0

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from xdisplay import require_display
 
 require_display("1600x1000x24")
@@ -26,13 +25,12 @@ require_display("1600x1000x24")
 from PySide6.QtCore import QSettings  # noqa: E402
 from PySide6.QtWidgets import QMessageBox  # noqa: E402
 
+from stylecomp import samples  # noqa: E402
 from stylecomp.app.main_window import MainWindow  # noqa: E402
 from stylecomp.app.theme import apply_theme  # noqa: E402
 from stylecomp.app.viewport import configure_gl  # noqa: E402
-from stylecomp import samples  # noqa: E402
-from stylecomp.session import EditSession  # noqa: E402
-from stylecomp.io import bvh  # noqa: E402
 from stylecomp.render import PALETTE  # noqa: E402
+from stylecomp.session import EditSession  # noqa: E402
 
 configure_gl()  # before pytest-qt makes the QApplication
 BACKGROUND = np.array(PALETTE.background) * 255
@@ -57,8 +55,6 @@ def make_window(qtbot, tmp_path, session: EditSession | None = None, size=(1200,
     return window
 
 
-
-
 def tiles(window: MainWindow, kind: str) -> list:
     return [t for k, t in window.grid.tiles.items() if k.kind == kind]
 
@@ -76,4 +72,6 @@ def colour_pixels(image: np.ndarray, colour) -> int:
 def tile_tints(tile) -> np.ndarray:
     """Every colour a tile's skeleton is drawn in (its side and movement tints)."""
     decor = tile.view._decor
-    return np.unique(decor.tints_for(tile.colour), axis=0) if decor is not None else np.atleast_2d(tile.colour)
+    return (
+        np.unique(decor.tints_for(tile.colour), axis=0) if decor is not None else np.atleast_2d(tile.colour)
+    )

@@ -23,12 +23,12 @@ def open_editor(paths: Sequence[str | os.PathLike] = (), settings=None, autosave
     unsaved work is autosaved into the state folder, and the work of editors that did not
     quit cleanly is offered for recovery (see :mod:`stylecomp.session.autosave`).
     """
+    from PySide6.QtWidgets import QApplication
+
     from stylecomp.session.autosave import AutosaveStore
 
     from .main_window import MainWindow
     from .theme import apply_theme
-
-    from PySide6.QtWidgets import QApplication
 
     apply_theme(QApplication.instance())
     window = MainWindow(settings=settings, autosave=AutosaveStore() if autosave else None)

@@ -26,8 +26,21 @@ PARTS = ("spine", "head", "arms", "legs", "hips")
 _LEFT = re.compile(r"left|[_.\-]l$|[_.\-]l[_.\-]", re.IGNORECASE)
 _RIGHT = re.compile(r"right|[_.\-]r$|[_.\-]r[_.\-]", re.IGNORECASE)
 _PREFIXED = r"(hand|foot|fingers|thumb|hip|up|shoulder|arm|leg|toe|collar|clavicle|elbow|wrist|knee|ankle)"
-_ARM = ("shoulder", "collar", "clavicle", "arm", "elbow", "wrist", "hand", "finger", "thumb", "index",
-        "middle", "ring", "pinky")
+_ARM = (
+    "shoulder",
+    "collar",
+    "clavicle",
+    "arm",
+    "elbow",
+    "wrist",
+    "hand",
+    "finger",
+    "thumb",
+    "index",
+    "middle",
+    "ring",
+    "pinky",
+)
 _LEG = ("upleg", "thigh", "leg", "knee", "shin", "calf", "ankle", "foot", "toe", "hipjoint", "heel")
 _HEAD = ("head", "neck", "nose", "eye", "jaw", "skull")
 _SPINE = ("spine", "chest", "back", "torso", "abdomen", "waist", "lowerback", "upperback", "pelvis")
@@ -38,7 +51,7 @@ def _lower_tokens(name: str) -> str:
 
 
 def side_of(name: str) -> Side | None:
-    """"left" or "right" when the name says so, else None."""
+    """ "left" or "right" when the name says so, else None."""
     base = name.split(" (End Site")[0]
     # A capital L or R starting a CamelCase name (LHipJoint, RThumb) is a side, "Leg" is not.
     if re.match(r"^L[A-Z]", base) or re.match(rf"^l{_PREFIXED}", base) or _LEFT.search(base):
@@ -109,10 +122,18 @@ class Anatomy:
             head = _first(names, parts_f, lambda n: "neck" in n.lower())
         left = right = None
         for kind in (("upleg", "thigh", "upperleg", "hip"), ("arm", "shoulder")):
-            left = _first(names, parts_f, lambda n, k=kind: sides_f[names.index(n)] == "left"
-                          and any(x in _lower_tokens(n) for x in k))
-            right = _first(names, parts_f, lambda n, k=kind: sides_f[names.index(n)] == "right"
-                           and any(x in _lower_tokens(n) for x in k))
+            left = _first(
+                names,
+                parts_f,
+                lambda n, k=kind: sides_f[names.index(n)] == "left" and any(x in _lower_tokens(n) for x in k),
+            )
+            right = _first(
+                names,
+                parts_f,
+                lambda n, k=kind: (
+                    sides_f[names.index(n)] == "right" and any(x in _lower_tokens(n) for x in k)
+                ),
+            )
             if left is not None and right is not None:
                 break
         else:
@@ -135,7 +156,7 @@ class Anatomy:
         return shares
 
     def describe(self, weights: np.ndarray) -> str:
-        """"spine and arms": the one or two body parts that carry most of ``weights``."""
+        """ "spine and arms": the one or two body parts that carry most of ``weights``."""
         shares = self.part_shares(weights)
         if not shares:
             return "nothing"

@@ -63,16 +63,23 @@ REPRESENTATIONS = (
     ("quaternions", "Quaternions"),
     ("euler", "Euler angles"),
 )
-MASKS = (("", "Whole body"), ("upper", "Upper body"), ("lower", "Lower body"), ("joints", "Chosen joints\u2026"))
+MASKS = (
+    ("", "Whole body"),
+    ("upper", "Upper body"),
+    ("lower", "Lower body"),
+    ("joints", "Chosen joints\u2026"),
+)
 # The amount slider works in hundredths: -1 .. 2 as -100 .. 200.
 _AMOUNT_STEPS = 100
 # The low-pass field takes what is typed (a cutoff at or above half the frame rate filters
 # nothing, and the transfer's notes say so).
 MAX_CUTOFF_HZ = 1000.0
 AUTO_DOF_TEXT = "auto: which foot is ahead (recommended)"
-AUTO_DOF_TIP = ("auto aligns the clips step by step on how far the left foot is ahead of the right one,"
-                " so a left step never meets a right one; clips without a gait are aligned on their"
-                " overall pose instead")
+AUTO_DOF_TIP = (
+    "auto aligns the clips step by step on how far the left foot is ahead of the right one,"
+    " so a left step never meets a right one; clips without a gait are aligned on their"
+    " overall pose instead"
+)
 DOF_GROUPS = ("Gait", "Hips", "Spine", "Head and neck", "Arms", "Legs")
 
 
@@ -84,14 +91,18 @@ class JumpSlider(QSlider):
         if event.button() == Qt.MouseButton.LeftButton:
             option = QStyleOptionSlider()
             self.initStyleOption(option)
-            handle = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
-                                                 QStyle.SubControl.SC_SliderHandle, self)
+            handle = self.style().subControlRect(
+                QStyle.ComplexControl.CC_Slider, option, QStyle.SubControl.SC_SliderHandle, self
+            )
             if not handle.contains(event.position().toPoint()):
-                groove = self.style().subControlRect(QStyle.ComplexControl.CC_Slider, option,
-                                                     QStyle.SubControl.SC_SliderGroove, self)
+                groove = self.style().subControlRect(
+                    QStyle.ComplexControl.CC_Slider, option, QStyle.SubControl.SC_SliderGroove, self
+                )
                 span = max(groove.width() - handle.width(), 1)
                 x = int(event.position().x()) - groove.x() - handle.width() // 2
-                value = QStyle.sliderValueFromPosition(self.minimum(), self.maximum(), x, span, option.upsideDown)
+                value = QStyle.sliderValueFromPosition(
+                    self.minimum(), self.maximum(), x, span, option.upsideDown
+                )
                 self.setSliderDown(True)  # a drag from here is one edit, as the handle's is
                 self.setValue(value)
                 self._jumped = True
@@ -184,7 +195,9 @@ class ControlPanel(QWidget):
     save_requested = Signal()
     mapping_requested = Signal()  # the joint mapping table
 
-    def __init__(self, session: EditSession, on_error: Callable[[str], None], parent: QWidget | None = None) -> None:
+    def __init__(
+        self, session: EditSession, on_error: Callable[[str], None], parent: QWidget | None = None
+    ) -> None:
         super().__init__(parent)
         self.session = session
         self.on_error = on_error
@@ -192,9 +205,14 @@ class ControlPanel(QWidget):
         layout.setContentsMargins(4, 4, 4, 4)
         layout.setSpacing(6)
         self.groups: dict[str, _Group] = {}
-        for name, make in (("clips", self._clips_group), ("decomposition", self._decomposition_group),
-                           ("components", self._components_group), ("transfer", self._transfer_group),
-                           ("scale", self._scale_group), ("output", self._output_group)):
+        for name, make in (
+            ("clips", self._clips_group),
+            ("decomposition", self._decomposition_group),
+            ("components", self._components_group),
+            ("transfer", self._transfer_group),
+            ("scale", self._scale_group),
+            ("output", self._output_group),
+        ):
             group = self.groups[name] = make()
             if name in ("clips", "decomposition", "transfer", "output"):
                 group.add_progress()
@@ -202,8 +220,15 @@ class ControlPanel(QWidget):
         layout.addStretch(1)
         ev = session.events
         ev.connect("fit", lambda _f: self.show_fit())
-        ev.connect("decomposition", lambda _d: (self.show_decomposition(), self.show_mapping(), self.show_transfer(),
-                                                self._show_up()))
+        ev.connect(
+            "decomposition",
+            lambda _d: (
+                self.show_decomposition(),
+                self.show_mapping(),
+                self.show_transfer(),
+                self._show_up(),
+            ),
+        )
         ev.connect("ticked", lambda _t: self.show_components())
         ev.connect("merges", lambda _m: self.show_components())
         ev.connect("transfer", lambda _s: self.show_transfer())
@@ -230,7 +255,9 @@ class ControlPanel(QWidget):
             label.setTextFormat(Qt.TextFormat.RichText)
             label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
             button = QPushButton("Open\u2026")
-            button.setToolTip(f"Replace clip {clip.upper()} with another BVH file (or drop one on its viewport)")
+            button.setToolTip(
+                f"Replace clip {clip.upper()} with another BVH file (or drop one on its viewport)"
+            )
             button.clicked.connect(lambda _c=False, c=clip: self.open_requested.emit(c))
             row = QHBoxLayout()
             row.addWidget(label, 1)
@@ -242,8 +269,10 @@ class ControlPanel(QWidget):
         label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         label.files_dropped.connect(self.clip_c_dropped.emit)
         self.clip_c_button = QPushButton("Open\u2026")
-        self.clip_c_button.setToolTip("Give a third clip on clip A's skeleton (a run) the change from A to B"
-                                      " (a walk to an old walk): the paper's clumsy run. Or drop one here")
+        self.clip_c_button.setToolTip(
+            "Give a third clip on clip A's skeleton (a run) the change from A to B"
+            " (a walk to an old walk): the paper's clumsy run. Or drop one here"
+        )
         self.clip_c_button.clicked.connect(lambda: self.open_requested.emit("c"))
         self.clear_c_button = QPushButton("Clear")
         self.clear_c_button.setToolTip("Remove clip C and its result")
@@ -257,8 +286,10 @@ class ControlPanel(QWidget):
         self.swap_button.setToolTip("Make clip A clip B and the other way round (a new decomposition)")
         self.swap_button.clicked.connect(lambda: self._guard(self.session.swap_clips))
         self.mapping_button = QPushButton("Joint mapping\u2026")
-        self.mapping_button.setToolTip("Which of B's joints stands for which of A's when B is put onto A's"
-                                       " skeleton: the automatic map, with a confidence per joint, to edit")
+        self.mapping_button.setToolTip(
+            "Which of B's joints stands for which of A's when B is put onto A's"
+            " skeleton: the automatic map, with a confidence per joint, to edit"
+        )
         self.mapping_button.clicked.connect(self.mapping_requested.emit)
         row = QHBoxLayout()
         row.addWidget(self.swap_button)
@@ -280,16 +311,21 @@ class ControlPanel(QWidget):
             self.mapping_label.hide()
             return
         jmap = r.mapping
-        text = (f"B is on another skeleton and is put onto A's ({r.source_up.upper()} up \u2192"
-                f" {r.target_up.upper()} up, scale {r.scale:.3g}): <b>{len(jmap.mapped)} of"
-                f" {len(jmap.base_names)}</b> of A's points mapped")
+        text = (
+            f"B is on another skeleton and is put onto A's ({r.source_up.upper()} up \u2192"
+            f" {r.target_up.upper()} up, scale {r.scale:.3g}): <b>{len(jmap.mapped)} of"
+            f" {len(jmap.base_names)}</b> of A's points mapped"
+        )
         for names, what in ((r.shared, "turn with their chain"), (r.free, "keep A's motion")):
             if names:
                 text += f"; {', '.join(names[:4])}" + (" \u2026" if len(names) > 4 else "") + f" {what}"
         low = r.low_confidence()
         if low:
-            text += ("; <span style='color:#ffb454'>check: "
-                     + ", ".join(f"{n} \u2192 {jmap.pairs[n]}" for n in low[:4]) + "</span>")
+            text += (
+                "; <span style='color:#ffb454'>check: "
+                + ", ".join(f"{n} \u2192 {jmap.pairs[n]}" for n in low[:4])
+                + "</span>"
+            )
         errors = [f"{chain} {stats['mean']:.0f}\u00b0" for chain, stats in r.errors.items()]
         if errors:
             text += "<br>Direction error per chain: " + ", ".join(errors)
@@ -318,18 +354,26 @@ class ControlPanel(QWidget):
     def _output_group(self) -> QGroupBox:
         g = _Group("Output")
         self.export_choice = QComboBox()
-        self.export_choice.setToolTip("The result Export BVH writes (Export all writes every one, both directions)")
-        self.export_choice.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.export_choice.setToolTip(
+            "The result Export BVH writes (Export all writes every one, both directions)"
+        )
+        self.export_choice.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon
+        )
         self.export_choice.setMinimumContentsLength(12)
         g.form.addRow("Result", self.export_choice)
         row = QHBoxLayout()
         self.export_button = QPushButton("Export BVH\u2026")
-        self.export_button.setToolTip("Write the chosen result as BVH, to exactly the name you type (Ctrl+E);"
-                                      " never over a source clip without asking")
+        self.export_button.setToolTip(
+            "Write the chosen result as BVH, to exactly the name you type (Ctrl+E);"
+            " never over a source clip without asking"
+        )
         self.export_button.clicked.connect(lambda: self.export_requested.emit(False))
         self.export_all_button = QPushButton("Export all\u2026")
-        self.export_all_button.setToolTip("Write every result at once: both directions (whatever Direction"
-                                          " shows) and the scaled components, each named for what it is")
+        self.export_all_button.setToolTip(
+            "Write every result at once: both directions (whatever Direction"
+            " shows) and the scaled components, each named for what it is"
+        )
         self.export_all_button.clicked.connect(lambda: self.export_requested.emit(True))
         self.save_button = QPushButton("Save\u2026")
         self.save_button.setToolTip("Save clips, parameters and selections as a .stylecomp project (Ctrl+S)")
@@ -347,12 +391,16 @@ class ControlPanel(QWidget):
         # Refit when the typing is done (Enter, leaving the field, an arrow), not on every
         # keystroke: typing 12 must not fit 1 component first.
         self.k_spin.setKeyboardTracking(False)
-        self.k_spin.setToolTip(f"How many components to split the motion into, 1 to {MAX_COMPONENTS}"
-                               " (3 to 5 usually find the style; never more than the clips' motion holds)")
+        self.k_spin.setToolTip(
+            f"How many components to split the motion into, 1 to {MAX_COMPONENTS}"
+            " (3 to 5 usually find the style; never more than the clips' motion holds)"
+        )
         self.k_spin.valueChanged.connect(lambda k: self._guard(self.session.set_fit_params, n_components=k))
         self.variance_box = QCheckBox("by variance")
-        self.variance_box.setToolTip("Let the share of the motion decide how many components: the fewest that"
-                                     " cover it (the greyed count is the number in use)")
+        self.variance_box.setToolTip(
+            "Let the share of the motion decide how many components: the fewest that"
+            " cover it (the greyed count is the number in use)"
+        )
         self.variance_box.toggled.connect(self._variance_toggled)
         self.variance_spin = QDoubleSpinBox()
         self.variance_spin.setRange(50.0, 100.0)
@@ -378,7 +426,9 @@ class ControlPanel(QWidget):
         self.representation_combo.currentIndexChanged.connect(
             lambda i: self._guard(self.session.set_fit_params, representation=REPRESENTATIONS[i][0])
         )
-        self.representation_combo.setSizeAdjustPolicy(QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon)
+        self.representation_combo.setSizeAdjustPolicy(
+            QComboBox.SizeAdjustPolicy.AdjustToMinimumContentsLengthWithIcon
+        )
         self.representation_combo.setMinimumContentsLength(12)
         g.form.addRow("Representation", self.representation_combo)
         self.up_combo = QComboBox()
@@ -397,7 +447,9 @@ class ControlPanel(QWidget):
         self.seed_spin = QSpinBox()
         self.seed_spin.setRange(*vocabulary.SEED_RANGE)
         self.seed_spin.setKeyboardTracking(False)
-        self.seed_spin.setToolTip("The starting guess of the split; the same number gives the same components")
+        self.seed_spin.setToolTip(
+            "The starting guess of the split; the same number gives the same components"
+        )
         self.seed_spin.valueChanged.connect(lambda s: self._guard(self.session.set_fit_params, seed=s))
         self.seed_button = QPushButton("Try another guess")
         self.seed_button.setToolTip("Rerun the decomposition from another initial guess (next seed)")
@@ -415,7 +467,9 @@ class ControlPanel(QWidget):
 
     def _variance_toggled(self, on: bool) -> None:
         if on:
-            self._guard(self.session.set_fit_params, n_components=None, variance=self.variance_spin.value() / 100)
+            self._guard(
+                self.session.set_fit_params, n_components=None, variance=self.variance_spin.value() / 100
+            )
         else:
             self._guard(self.session.set_fit_params, n_components=self.k_spin.value(), variance=None)
 
@@ -453,15 +507,21 @@ class ControlPanel(QWidget):
     def show_decomposition(self) -> None:
         s, d = self.session, self.session.decomposition
         if s.fit_pending:
-            text = "Decomposing\u2026 the components on screen stay until it is done" \
-                if self.progress.isVisible() else "Waiting for the decomposition"
+            text = (
+                "Decomposing\u2026 the components on screen stay until it is done"
+                if self.progress.isVisible()
+                else "Waiting for the decomposition"
+            )
         elif d is None:
             text = "Open two clips to decompose them"
         else:
             text = f"{d.n_components_} components cover {100 * d.explained_variance_:.1f} % of the motion"
             # One iteration count: the note of a split that did not settle gives the limit.
-            text += f", found in {d.n_iter_} iterations." if d.converged_ else \
-                "; the split did not settle (try another guess or fewer components)."
+            text += (
+                f", found in {d.n_iter_} iterations."
+                if d.converged_
+                else "; the split did not settle (try another guess or fewer components)."
+            )
             if d.notes_:
                 text += "<br><i>" + "<br>".join(d.notes_) + "</i>"
             if s.state.fit.n_components is None:
@@ -479,7 +539,9 @@ class ControlPanel(QWidget):
         g.form.addRow(self.ticked_label)
         row = QHBoxLayout()
         self.suggest_button = QPushButton("Tick suggested")
-        self.suggest_button.setToolTip("Tick the components marked \u2605, which tell the two clips apart most")
+        self.suggest_button.setToolTip(
+            "Tick the components marked \u2605, which tell the two clips apart most"
+        )
         self.suggest_button.clicked.connect(self._tick_suggested)
         self.merge_button = QPushButton("Merge ticked")
         self.merge_button.setToolTip("Show the ticked components together in a new viewport")
@@ -502,7 +564,9 @@ class ControlPanel(QWidget):
             self.ticked_label.setText("\u2014")
         elif ticked:
             names = ", ".join(str(i + 1) for i in ticked)
-            self.ticked_label.setText(f"Transferring component{'s' if len(ticked) > 1 else ''} <b>{names}</b>")
+            self.ticked_label.setText(
+                f"Transferring component{'s' if len(ticked) > 1 else ''} <b>{names}</b>"
+            )
         else:
             self.ticked_label.setText("Nothing ticked: the results are the clips unchanged")
         self.suggest_button.setEnabled(ready)
@@ -514,7 +578,9 @@ class ControlPanel(QWidget):
         self.direction_combo = QComboBox()
         for value, text in DIRECTIONS:
             self.direction_combo.addItem(text, value)
-        self.direction_combo.setToolTip("Which clip receives the other's style; the result keeps its base's timing")
+        self.direction_combo.setToolTip(
+            "Which clip receives the other's style; the result keeps its base's timing"
+        )
         self.direction_combo.currentIndexChanged.connect(
             lambda i: self._guard(self.session.set_direction, DIRECTIONS[i][0])
         )
@@ -523,7 +589,8 @@ class ControlPanel(QWidget):
         self.warp_combo.setEditable(True)
         self.warp_combo.setInsertPolicy(QComboBox.InsertPolicy.NoInsert)
         self.warp_combo.setToolTip(
-            "What the two clips are lined up on in time, step by step. " + AUTO_DOF_TIP
+            "What the two clips are lined up on in time, step by step. "
+            + AUTO_DOF_TIP
             + ". Or pick a joint's channel, grouped by body part; type to search."
         )
         self.warp_combo.setModel(QStandardItemModel(self.warp_combo))
@@ -542,8 +609,10 @@ class ControlPanel(QWidget):
         self.cutoff_spin.setSuffix(" Hz")
         self.cutoff_spin.setSpecialValueText("off")
         self.cutoff_spin.setKeyboardTracking(False)
-        self.cutoff_spin.setToolTip("Smooths the transferred style: changes faster than this are removed"
-                                    " (the jitter of the time warp); 0 = off")
+        self.cutoff_spin.setToolTip(
+            "Smooths the transferred style: changes faster than this are removed"
+            " (the jitter of the time warp); 0 = off"
+        )
         self.cutoff_spin.valueChanged.connect(lambda v: self._guard(self.session.set_cutoff, v or None))
         self.feet_box = QCheckBox("Keep foot contacts")
         self.feet_box.setToolTip("Pin the base's planted feet so the result does not slide (yellow pins)")
@@ -555,7 +624,9 @@ class ControlPanel(QWidget):
         self.mask_combo = QComboBox()
         for value, text in MASKS:
             self.mask_combo.addItem(text, value)
-        self.mask_combo.setToolTip("Apply the style to the whole body, the upper or lower body, or chosen joints")
+        self.mask_combo.setToolTip(
+            "Apply the style to the whole body, the upper or lower body, or chosen joints"
+        )
         self.mask_combo.activated.connect(self._mask_chosen)
         g.form.addRow("Body", self.mask_combo)
         self.report_label = QLabel()
@@ -619,7 +690,7 @@ class ControlPanel(QWidget):
         return text or "auto"
 
     def _fill_warp_dofs(self) -> None:
-        """"auto" explained, then every DOF both clips have, grouped by body part, readable."""
+        """ "auto" explained, then every DOF both clips have, grouped by body part, readable."""
         model = QStandardItemModel(self.warp_combo)
         auto = QStandardItem(AUTO_DOF_TEXT)
         auto.setData("auto", Qt.ItemDataRole.UserRole)
@@ -642,7 +713,11 @@ class ControlPanel(QWidget):
                 item.setToolTip(dof)
                 model.appendRow(item)
         self.warp_combo.setModel(model)
-        names = [model.item(r).text() for r in range(model.rowCount()) if model.item(r).data(Qt.ItemDataRole.UserRole)]
+        names = [
+            model.item(r).text()
+            for r in range(model.rowCount())
+            if model.item(r).data(Qt.ItemDataRole.UserRole)
+        ]
         completer = QCompleter(names, self.warp_combo)
         completer.setCaseSensitivity(Qt.CaseSensitivity.CaseInsensitive)
         completer.setFilterMode(Qt.MatchFlag.MatchContains)
@@ -699,12 +774,14 @@ class ControlPanel(QWidget):
     def show_clip_c(self) -> None:
         path = self.session.state.path_c
         colour = css(PALETTE.result)
-        name = f"<span style='color:{colour}'>\u25cf</span> {Path(path).name}" if path else \
-            "<i>none</i>"
+        name = f"<span style='color:{colour}'>\u25cf</span> {Path(path).name}" if path else "<i>none</i>"
         self.clip_c_label.setText(name)
-        self.clip_c_label.setToolTip(f"Clip C: {path}. It gets the change from clip A to clip B" if path else
-                                     "Drop a BVH clip on clip A's skeleton here (a run) to give it the change"
-                                     " from clip A to clip B")
+        self.clip_c_label.setToolTip(
+            f"Clip C: {path}. It gets the change from clip A to clip B"
+            if path
+            else "Drop a BVH clip on clip A's skeleton here (a run) to give it the change"
+            " from clip A to clip B"
+        )
         self.clip_c_button.setEnabled(self.session.has_clips)
         self.clear_c_button.setEnabled(path is not None)
 
@@ -716,8 +793,10 @@ class ControlPanel(QWidget):
         on_a = self.session.retargeted is not None
         self.direction_combo.setItemText(1, "B (on A's rig) gets A's style" if on_a else DIRECTIONS[1][1])
         self.direction_combo.setItemData(
-            1, "Clip B put onto A's skeleton, with A's style: the result is on A's skeleton" if on_a else None,
-            Qt.ItemDataRole.ToolTipRole)
+            1,
+            "Clip B put onto A's skeleton, with A's style: the result is on A's skeleton" if on_a else None,
+            Qt.ItemDataRole.ToolTipRole,
+        )
         self._show_warp_dof(st.warp_dof)
         blocked(self.cutoff_spin, self.cutoff_spin.setValue, st.cutoff_hz or 0.0)
         blocked(self.feet_box, self.feet_box.setChecked, st.keep_feet)
@@ -729,7 +808,9 @@ class ControlPanel(QWidget):
             mask_index = 3
         blocked(self.mask_combo, self.mask_combo.setCurrentIndex, mask_index)
         tip = "Joints: " + ", ".join(st.mask) if mask_index == 3 else MASKS[mask_index][1]
-        self.mask_combo.setToolTip(f"{tip}. Apply the style to the whole body, the upper or lower body, or chosen joints")
+        self.mask_combo.setToolTip(
+            f"{tip}. Apply the style to the whole body, the upper or lower body, or chosen joints"
+        )
 
     def show_report(self, text: str) -> None:
         self.report_label.setText(text)
@@ -737,8 +818,10 @@ class ControlPanel(QWidget):
     def show_exports(self, results: list[tuple[str, str]], ready: bool = True) -> None:
         """The results Export BVH can write (name, title), and whether they are up to date."""
         current = self.export_choice.currentData()
-        if [(self.export_choice.itemData(i), self.export_choice.itemText(i))
-                for i in range(self.export_choice.count())] != results:
+        if [
+            (self.export_choice.itemData(i), self.export_choice.itemText(i))
+            for i in range(self.export_choice.count())
+        ] != results:
             self.export_choice.blockSignals(True)
             self.export_choice.clear()
             for name, title in results:
@@ -759,7 +842,9 @@ class ControlPanel(QWidget):
         self.scale_clip = QComboBox()
         self.scale_clip.addItem("in A", "a")
         self.scale_clip.addItem("in B", "b")
-        self.scale_clip.setToolTip("The clip whose own component is scaled; the result appears as a new viewport")
+        self.scale_clip.setToolTip(
+            "The clip whose own component is scaled; the result appears as a new viewport"
+        )
         self.scale_spin = QDoubleSpinBox()
         self.scale_spin.setRange(*vocabulary.EDITOR_SCALE_RANGE)
         self.scale_spin.setSingleStep(0.1)
@@ -822,7 +907,9 @@ class JointPicker(QDialog):
             item.setFlags(item.flags() | Qt.ItemFlag.ItemIsUserCheckable)
             item.setCheckState(Qt.CheckState.Checked if name in chosen else Qt.CheckState.Unchecked)
         layout.addWidget(self.list)
-        buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel)
+        buttons = QDialogButtonBox(
+            QDialogButtonBox.StandardButton.Ok | QDialogButtonBox.StandardButton.Cancel
+        )
         buttons.accepted.connect(self.accept)
         buttons.rejected.connect(self.reject)
         layout.addWidget(buttons)

@@ -13,8 +13,8 @@ import pyqtgraph as pg
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QGraphicsItem, QHBoxLayout, QWidget
 
-from stylecomp.session import EditSession
 from stylecomp.render.palette import PALETTE
+from stylecomp.session import EditSession
 
 from .viewgrid import css
 
@@ -64,12 +64,19 @@ class CurvesPanel(QWidget):
         layout.addWidget(self.sources_plot, 3)
         layout.addWidget(self.warp_plot, 2)
         self.sources_plot.setLabel("left", "source u")
-        legend = {"labelTextColor": "#c8ccd4", "labelTextSize": "8pt", "brush": pg.mkBrush(35, 38, 45, 200),
-                  "pen": pg.mkPen("#4a4f5a"), "verSpacing": -6}
+        legend = {
+            "labelTextColor": "#c8ccd4",
+            "labelTextSize": "8pt",
+            "brush": pg.mkBrush(35, 38, 45, 200),
+            "pen": pg.mkPen("#4a4f5a"),
+            "verSpacing": -6,
+        }
         self.legend = self.sources_plot.addLegend(offset=(-6, 4), colCount=5, **legend)
         self.warp_legend = self.warp_plot.addLegend(offset=(-6, 4), **legend)
         self.source_curves: list[pg.PlotDataItem] = []
-        self.boundary = pg.InfiniteLine(angle=90, movable=False, pen=_pen((0.6, 0.64, 0.7), 1, Qt.PenStyle.DashLine))
+        self.boundary = pg.InfiniteLine(
+            angle=90, movable=False, pen=_pen((0.6, 0.64, 0.7), 1, Qt.PenStyle.DashLine)
+        )
         self.frame_line = pg.InfiniteLine(angle=90, movable=True, pen=_pen((1, 1, 1), 1.5))
         self.frame_line.setHoverPen(_pen((1, 1, 0.6), 3))
         self.frame_line.setToolTip("Current frame: drag to scrub")
@@ -119,8 +126,9 @@ class CurvesPanel(QWidget):
         """Tint each clip's half of the joined axis in its colour and name it at the top."""
         top = float(np.max(self.session.decomposition.sources("ab")))
         for text, lo, hi, rgb in (("clip A", 0, fa, PALETTE.a), ("clip B", fa, n, PALETTE.b)):
-            tint = pg.LinearRegionItem((lo - 0.5, hi - 0.5), movable=False, brush=pg.mkBrush(*_rgb255(rgb), 18),
-                                       pen=pg.mkPen(None))
+            tint = pg.LinearRegionItem(
+                (lo - 0.5, hi - 0.5), movable=False, brush=pg.mkBrush(*_rgb255(rgb), 18), pen=pg.mkPen(None)
+            )
             tint.setZValue(-10)
             plot.addItem(tint)
             label = pg.TextItem(text, color=css(rgb), anchor=(0, 0))

@@ -54,11 +54,15 @@ def shortcuts_html(actions) -> str:
             name = action.text().replace("&", "").rstrip("\u2026")
             rows.append(f"<tr><td><b>{escape(' / '.join(keys))}</b></td><td>{escape(name)}</td></tr>")
     mouse = "".join(f"<tr><td><b>{escape(k)}</b></td><td>{escape(v)}</td></tr>" for k, v in MOUSE)
-    return (f"<h3>Keyboard</h3><table cellspacing='6'>{''.join(rows)}</table>"
-            f"<h3>Mouse</h3><table cellspacing='6'>{mouse}</table>")
+    return (
+        f"<h3>Keyboard</h3><table cellspacing='6'>{''.join(rows)}</table>"
+        f"<h3>Mouse</h3><table cellspacing='6'>{mouse}</table>"
+    )
 
 
 def about_html() -> str:
-    return (f"<h3>stylecomp {escape(getattr(stylecomp, '__version__', ''))}</h3>"
-            "<p>Style transfer between motion-capture clips, after <i>Style Components</i> (Shapiro, "
-            "Cao and Faloutsos, Graphics Interface 2006).</p>")
+    return (
+        f"<h3>stylecomp {escape(getattr(stylecomp, '__version__', ''))}</h3>"
+        "<p>Style transfer between motion-capture clips, after <i>Style Components</i> (Shapiro, "
+        "Cao and Faloutsos, Graphics Interface 2006).</p>"
+    )

@@ -81,7 +81,9 @@ REPORT_DELAY_MS = 200
 # amount is evaluated when the drag pauses this long (ms), or at once when it is released.
 COMPLETE_DELAY_MS = 150
 GIF_FPS = 30
-FILE_FILTER = "Motion capture or session (*.bvh *.stylecomp);;BVH motion (*.bvh);;stylecomp session (*.stylecomp)"
+FILE_FILTER = (
+    "Motion capture or session (*.bvh *.stylecomp);;BVH motion (*.bvh);;stylecomp session (*.stylecomp)"
+)
 
 
 class MainWindow(QMainWindow):
@@ -98,8 +100,12 @@ class MainWindow(QMainWindow):
         Where unsaved work is autosaved (:mod:`stylecomp.app.recovery`); None: nowhere.
     """
 
-    def __init__(self, session: EditSession | None = None, settings: QSettings | None = None,
-                 autosave: AutosaveStore | None = None) -> None:
+    def __init__(
+        self,
+        session: EditSession | None = None,
+        settings: QSettings | None = None,
+        autosave: AutosaveStore | None = None,
+    ) -> None:
         super().__init__()
         self.session = session or EditSession(bvh)
         self.settings = settings or QSettings("stylecomp", "stylecomp")
@@ -149,7 +155,8 @@ class MainWindow(QMainWindow):
         self.controls = ControlPanel(s, self.show_error)
         self.controls.open_requested.connect(lambda clip: self.guard(self.open_dialog, clip))
         self.controls.export_requested.connect(
-            lambda every: self.guard(self.export_all_dialog if every else self.export_dialog))
+            lambda every: self.guard(self.export_all_dialog if every else self.export_dialog)
+        )
         self.controls.save_requested.connect(lambda: self.guard(self.save))
         self.controls.mapping_requested.connect(lambda: self.guard(self.show_mapping))
         self.controls.clip_c_dropped.connect(lambda paths: self.guard(self.open_files, paths, "c"))
@@ -180,7 +187,9 @@ class MainWindow(QMainWindow):
         self.setCentralWidget(main)
         self.status_label = QLabel()
         self.statusBar().addPermanentWidget(self.status_label)
-        self._error_box = QMessageBox(QMessageBox.Icon.Warning, "stylecomp", "", QMessageBox.StandardButton.Ok, self)
+        self._error_box = QMessageBox(
+            QMessageBox.Icon.Warning, "stylecomp", "", QMessageBox.StandardButton.Ok, self
+        )
 
     def resizeEvent(self, event) -> None:  # noqa: N802 - Qt override
         super().resizeEvent(event)
@@ -205,35 +214,67 @@ class MainWindow(QMainWindow):
         s = self.session
         menu = self.menuBar()
         file = self.file_menu = menu.addMenu("&File")
-        self.open_action = self._action("&Open\u2026", self.open_dialog, QKeySequence.StandardKey.Open,
-                                        "Open two BVH clips (A and B), one clip (replaces B) or a session")
+        self.open_action = self._action(
+            "&Open\u2026",
+            self.open_dialog,
+            QKeySequence.StandardKey.Open,
+            "Open two BVH clips (A and B), one clip (replaces B) or a session",
+        )
         file.addAction(self.open_action)
-        file.addAction(self._action("Open clip &A\u2026", lambda: self.open_dialog("a"), tip="Replace clip A"))
-        file.addAction(self._action("Open clip &B\u2026", lambda: self.open_dialog("b"), tip="Replace clip B"))
-        file.addAction(self._action("Apply style &to clip C\u2026", lambda: self.open_dialog("c"),
-                                    tip="Give a third clip on clip A's skeleton (a run) the change from A to B"))
-        self.clear_c_action = self._action("C&lear clip C", self.clear_clip_c, tip="Remove clip C and its result")
+        file.addAction(
+            self._action("Open clip &A\u2026", lambda: self.open_dialog("a"), tip="Replace clip A")
+        )
+        file.addAction(
+            self._action("Open clip &B\u2026", lambda: self.open_dialog("b"), tip="Replace clip B")
+        )
+        file.addAction(
+            self._action(
+                "Apply style &to clip C\u2026",
+                lambda: self.open_dialog("c"),
+                tip="Give a third clip on clip A's skeleton (a run) the change from A to B",
+            )
+        )
+        self.clear_c_action = self._action(
+            "C&lear clip C", self.clear_clip_c, tip="Remove clip C and its result"
+        )
         self.clear_c_action.setEnabled(s.state.path_c is not None)
         file.addAction(self.clear_c_action)
         self.recent_menu = file.addMenu("Open &recent")
         self._fill_recent()
-        file.addAction(self._action("Open bundled &samples", self.open_samples,
-                                    tip="The bundled walk and sneak"))
+        file.addAction(
+            self._action("Open bundled &samples", self.open_samples, tip="The bundled walk and sneak")
+        )
         file.addSeparator()
-        self.save_action = self._action("&Save session", self.save, QKeySequence.StandardKey.Save,
-                                        "Save every parameter and selection as a .stylecomp project")
+        self.save_action = self._action(
+            "&Save session",
+            self.save,
+            QKeySequence.StandardKey.Save,
+            "Save every parameter and selection as a .stylecomp project",
+        )
         file.addAction(self.save_action)
         file.addAction(self._action("Save session &as\u2026", self.save_as, QKeySequence.StandardKey.SaveAs))
         file.addSeparator()
-        self.export_action = self._action("&Export result as BVH\u2026", self.export_dialog, "Ctrl+E",
-                                          "Write the result chosen under Output as BVH, to the name you type")
+        self.export_action = self._action(
+            "&Export result as BVH\u2026",
+            self.export_dialog,
+            "Ctrl+E",
+            "Write the result chosen under Output as BVH, to the name you type",
+        )
         file.addAction(self.export_action)
         self.export_all_action = self._action(
-            "Export &all results\u2026", self.export_all_dialog, "Ctrl+Shift+E",
-            "Write both directions (and scaled components) at once, named after what they are")
+            "Export &all results\u2026",
+            self.export_all_dialog,
+            "Ctrl+Shift+E",
+            "Write both directions (and scaled components) at once, named after what they are",
+        )
         file.addAction(self.export_all_action)
-        file.addAction(self._action("&Batch\u2026", lambda: BatchDialog.show_for(self),
-                                    tip="Apply the current settings to many clips (as stylecomp batch)"))
+        file.addAction(
+            self._action(
+                "&Batch\u2026",
+                lambda: BatchDialog.show_for(self),
+                tip="Apply the current settings to many clips (as stylecomp batch)",
+            )
+        )
         file.addSeparator()
         self.quit_separator = file.addSeparator()
         file.addAction(self._action("&Quit", self.close, QKeySequence.StandardKey.Quit))
@@ -244,12 +285,21 @@ class MainWindow(QMainWindow):
         edit.addAction(self.redo_action)
         edit.addSeparator()
         edit.addAction(self._action("&Swap clips A and B", s.swap_clips, tip="Make clip A clip B and refit"))
-        edit.addAction(self._action("&Merge ticked components", s.merge_ticked, "Ctrl+M",
-                                    "Show the ticked components together in a new viewport"))
+        edit.addAction(
+            self._action(
+                "&Merge ticked components",
+                s.merge_ticked,
+                "Ctrl+M",
+                "Show the ticked components together in a new viewport",
+            )
+        )
         clips = self.clips_menu = menu.addMenu("&Clips")
         self.mapping_action = self._action(
-            "&Joint mapping\u2026", self.show_mapping, "Ctrl+J",
-            "Which of B's joints stands for which of A's when B is on another skeleton: see and edit the map")
+            "&Joint mapping\u2026",
+            self.show_mapping,
+            "Ctrl+J",
+            "Which of B's joints stands for which of A's when B is on another skeleton: see and edit the map",
+        )
         clips.addAction(self.mapping_action)
         view = menu.addMenu("&View")
         view.addAction(self._action("&Play / pause", lambda: s.set_playing(not s.playing), "Space"))
@@ -259,20 +309,37 @@ class MainWindow(QMainWindow):
         view.addAction(self._action("Last frame", lambda: s.set_frame(s.num_frames - 1), "End"))
         view.addSeparator()
         view.addAction(self._action("&Fit every view", self._fit_all, "F", "Frame every skeleton again"))
-        self.link_action = self._action("&Link cameras", lambda: None, "L",
-                                        "Orbit and zoom every view together with the one you move")
+        self.link_action = self._action(
+            "&Link cameras", lambda: None, "L", "Orbit and zoom every view together with the one you move"
+        )
         self.link_action.setCheckable(True)
         self.link_action.setChecked(self.settings.value(LINK_KEY, False, type=bool))
         self.link_action.toggled.connect(lambda on: self.settings.setValue(LINK_KEY, bool(on)))
         view.addAction(self.link_action)
-        view.addAction(self._action("&Maximise the view under the mouse / restore", self._toggle_maximise_here,
-                                    "Ctrl+Return", "Show one view over the whole grid, or every view again"
-                                    " (or double-click a view)"))
+        view.addAction(
+            self._action(
+                "&Maximise the view under the mouse / restore",
+                self._toggle_maximise_here,
+                "Ctrl+Return",
+                "Show one view over the whole grid, or every view again (or double-click a view)",
+            )
+        )
         help_menu = menu.addMenu("&Help")
-        help_menu.addAction(self._action("&Keyboard and mouse\u2026", self.show_shortcuts, "F1",
-                                         "Every shortcut and mouse gesture of the editor"))
-        help_menu.addAction(self._action("&How to transfer a style\u2026", self.show_walkthrough,
-                                         tip="A short walkthrough: from two clips to an exported BVH"))
+        help_menu.addAction(
+            self._action(
+                "&Keyboard and mouse\u2026",
+                self.show_shortcuts,
+                "F1",
+                "Every shortcut and mouse gesture of the editor",
+            )
+        )
+        help_menu.addAction(
+            self._action(
+                "&How to transfer a style\u2026",
+                self.show_walkthrough,
+                tip="A short walkthrough: from two clips to an exported BVH",
+            )
+        )
         help_menu.addAction(self._action("&About stylecomp", self.show_about, tip="Version and licence"))
         self._update_history((False, False))
 
@@ -294,7 +361,8 @@ class MainWindow(QMainWindow):
         # A release settles the amount the drag already shows: no "results" event follows,
         # so the whole clips are evaluated now rather than after the drag's pause.
         self.controls.amount_slider.sliderReleased.connect(
-            lambda: self._complete_timer.start(0) if self._preview else None)
+            lambda: self._complete_timer.start(0) if self._preview else None
+        )
 
     # ------------------------------------------------------------------ errors
     def guard(self, fn: Callable, *args):
@@ -323,23 +391,36 @@ class MainWindow(QMainWindow):
 
     def question_box(self, question: str) -> QMessageBox:
         """The box :meth:`confirm` asks with: Yes or No, No the default (Enter keeps the file)."""
-        box = QMessageBox(QMessageBox.Icon.Question, "stylecomp", question,
-                          QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No, self)
+        box = QMessageBox(
+            QMessageBox.Icon.Question,
+            "stylecomp",
+            question,
+            QMessageBox.StandardButton.Yes | QMessageBox.StandardButton.No,
+            self,
+        )
         box.setDefaultButton(QMessageBox.StandardButton.No)
         box.setEscapeButton(QMessageBox.StandardButton.No)
         return box
 
     def ask_save(self) -> QMessageBox.StandardButton:
         """Save, Discard or Cancel before the session is closed (blocking; tests replace it)."""
-        buttons = (QMessageBox.StandardButton.Save | QMessageBox.StandardButton.Discard
-                   | QMessageBox.StandardButton.Cancel)
+        buttons = (
+            QMessageBox.StandardButton.Save
+            | QMessageBox.StandardButton.Discard
+            | QMessageBox.StandardButton.Cancel
+        )
         name = self.session.project_path.name if self.session.project_path else "this untitled session"
         return QMessageBox.question(self, "stylecomp", f"Save the changes to {name}?", buttons)
 
     def ask_clip_target(self, name: str) -> tuple[str | None, bool]:
         """Which clip a recent BVH replaces: ("a" | "b" | None to cancel, remember the answer)."""
-        box = QMessageBox(QMessageBox.Icon.Question, "stylecomp", f"Open {name} as clip A or as clip B?",
-                          QMessageBox.StandardButton.Cancel, self)
+        box = QMessageBox(
+            QMessageBox.Icon.Question,
+            "stylecomp",
+            f"Open {name} as clip A or as clip B?",
+            QMessageBox.StandardButton.Cancel,
+            self,
+        )
         a = box.addButton("Clip A", QMessageBox.ButtonRole.AcceptRole)
         b = box.addButton("Clip B", QMessageBox.ButtonRole.AcceptRole)
         box.setDefaultButton(b)
@@ -398,9 +479,12 @@ class MainWindow(QMainWindow):
             stage(f"Checking {names}: preparing the transfer", 2, 2)
             return decomp, EditSession.prepare_results(request, decomp)
 
-        self.runner.start(stages, lambda done: self._open_checked(token, done),
-                          lambda exc: self._open_failed(token, exc),
-                          lambda text, n, total: self.controls.set_progress("clips", text, n, total))
+        self.runner.start(
+            stages,
+            lambda done: self._open_checked(token, done),
+            lambda exc: self._open_failed(token, exc),
+            lambda text, n, total: self.controls.set_progress("clips", text, n, total),
+        )
         return True
 
     def _open_checked(self, token, done) -> None:
@@ -534,7 +618,8 @@ class MainWindow(QMainWindow):
 
     def open_dialog(self, clip: str | None = None) -> None:
         title = {"a": "Open clip A", "b": "Open clip B", "c": "Apply the style to clip C"}.get(
-            clip, "Open clips or a session")
+            clip, "Open clips or a session"
+        )
         if clip == "c":
             path, _ = QFileDialog.getOpenFileName(self, title, self._last_folder(), "BVH motion (*.bvh)")
             paths = [path] if path else []
@@ -624,7 +709,9 @@ class MainWindow(QMainWindow):
         s = self.session.state
         stems = [Path(p).stem for p in (s.path_a, s.path_b) if p]
         default = str(Path(self._last_folder()) / (" and ".join(stems) + PROJECT_SUFFIX))
-        path, _ = QFileDialog.getSaveFileName(self, "Save session", default, "stylecomp session (*.stylecomp)")
+        path, _ = QFileDialog.getSaveFileName(
+            self, "Save session", default, "stylecomp session (*.stylecomp)"
+        )
         if not path:
             return None
         self._remember_folder(path)
@@ -641,13 +728,18 @@ class MainWindow(QMainWindow):
     def results_up_to_date(self) -> bool:
         """True when every result tile shows what the current settings give."""
         s = self.session
-        return (s.decomposition is not None and not s.fit_pending and not self.opening
-                and not any(s.live_pending(n) for n in s.result_names()))
+        return (
+            s.decomposition is not None
+            and not s.fit_pending
+            and not self.opening
+            and not any(s.live_pending(n) for n in s.result_names())
+        )
 
     def _refuse_stale(self) -> None:
         if not self.results_up_to_date():
-            raise StylecompError("the results are being recomputed for the new settings; "
-                                 "export once they are on screen")
+            raise StylecompError(
+                "the results are being recomputed for the new settings; export once they are on screen"
+            )
 
     def export_dialog(self) -> None:
         self._refuse_stale()
@@ -655,17 +747,28 @@ class MainWindow(QMainWindow):
         if name is None:
             raise StylecompError("open two clips first")
         default = str(Path(self._last_folder()) / f"{export_label(self.session, name)}.bvh")
-        path, _ = QFileDialog.getSaveFileName(self, f"Export {result_title(name, self.session.result_amount(name), self.session.retargeted is not None)[0]}"
-                                              " as BVH", default, "BVH motion (*.bvh)")
+        path, _ = QFileDialog.getSaveFileName(
+            self,
+            f"Export {result_title(name, self.session.result_amount(name), self.session.retargeted is not None)[0]}"
+            " as BVH",
+            default,
+            "BVH motion (*.bvh)",
+        )
         if path:
             self._remember_folder(path)
             self.export(name, _with_suffix(path))
 
     def export_all_dialog(self) -> None:
         self._refuse_stale()
-        names = ", ".join(f"\u201c\u2026 - {export_label(self.session, n)}.bvh\u201d" for n in self.export_all_names())
-        path, _ = QFileDialog.getSaveFileName(self, f"Export every result: a name to start them with ({names})",
-                                              str(Path(self._last_folder()) / "transfer.bvh"), "BVH motion (*.bvh)")
+        names = ", ".join(
+            f"\u201c\u2026 - {export_label(self.session, n)}.bvh\u201d" for n in self.export_all_names()
+        )
+        path, _ = QFileDialog.getSaveFileName(
+            self,
+            f"Export every result: a name to start them with ({names})",
+            str(Path(self._last_folder()) / "transfer.bvh"),
+            "BVH motion (*.bvh)",
+        )
         if path:
             self._remember_folder(path)
             self.export_all(path)
@@ -688,7 +791,10 @@ class MainWindow(QMainWindow):
         """Every result's file for *Export all*: ``<stem> - walk with sneak's style.bvh``, ..."""
         stem = Path(stem).expanduser()
         stem = stem.with_suffix("") if stem.suffix.lower() == ".bvh" else stem
-        return {n: stem.with_name(f"{stem.name} - {export_label(self.session, n)}.bvh") for n in self.export_all_names()}
+        return {
+            n: stem.with_name(f"{stem.name} - {export_label(self.session, n)}.bvh")
+            for n in self.export_all_names()
+        }
 
     def export_all(self, stem: str | os.PathLike, wait: bool = False) -> bool:
         """Export every result (both directions always) with names that say what each one is."""
@@ -728,8 +834,11 @@ class MainWindow(QMainWindow):
         # A GIF plays at most 50 fps: keep every n-th frame of a 120 fps clip.
         fps = self.session.base_motion("a").fps
         step = max(1, int(np.ceil(fps / GIF_FPS)))
-        self._write(lambda: self._write_gif(points[::step], parents, path, fps / step, colour), wait,
-                    f"Rendering the preview {Path(path).name}")
+        self._write(
+            lambda: self._write_gif(points[::step], parents, path, fps / step, colour),
+            wait,
+            f"Rendering the preview {Path(path).name}",
+        )
 
     @staticmethod
     def _write_gif(points, parents, path, fps, colour):
@@ -746,8 +855,9 @@ class MainWindow(QMainWindow):
         tile = self.grid.tiles[key]
         tag = self.presenter.text(key).title.replace("\u03a3", "sum").replace("'", "")
         default = str(Path(self._last_folder()) / f"{tag}.gif")
-        path, chosen = QFileDialog.getSaveFileName(self, "Export preview", default,
-                                                   "Animated GIF (*.gif);;MP4 video (*.mp4)")
+        path, chosen = QFileDialog.getSaveFileName(
+            self, "Export preview", default, "Animated GIF (*.gif);;MP4 video (*.mp4)"
+        )
         if path:
             self._remember_folder(path)
             if Path(path).suffix.lower() not in (".gif", ".mp4"):
@@ -785,8 +895,12 @@ class MainWindow(QMainWindow):
             stage("Preparing the transfer", 2, 2)
             return decomp, EditSession.prepare_results(request, decomp)
 
-        self.runner.start(stages, lambda done: self._fit_done(done, request), lambda exc: self._fit_failed(exc, request),
-                          lambda text, n, total: self.controls.set_progress("decomposition", text, n, total))
+        self.runner.start(
+            stages,
+            lambda done: self._fit_done(done, request),
+            lambda exc: self._fit_failed(exc, request),
+            lambda text, n, total: self.controls.set_progress("decomposition", text, n, total),
+        )
 
     def _fit_done(self, done, request) -> None:
         decomp, prepared = done
@@ -942,8 +1056,10 @@ class MainWindow(QMainWindow):
         s = self.session
         names = s.result_names() if s.decomposition is not None else []
         on_a = s.retargeted is not None
-        self.controls.show_exports([(n, result_title(n, s.result_amount(n), on_a)[0]) for n in names],
-                                   ready=self.results_up_to_date())
+        self.controls.show_exports(
+            [(n, result_title(n, s.result_amount(n), on_a)[0]) for n in names],
+            ready=self.results_up_to_date(),
+        )
 
     def _refresh_results(self) -> None:
         s = self.session
@@ -975,8 +1091,11 @@ class MainWindow(QMainWindow):
     def _build_pending(self) -> None:
         """Build the transfers the settings ask for in the worker (a warp on a long take takes
         seconds); the tiles keep the previous results until they land."""
-        jobs = {k: f for k, f in self.session.live_jobs().items()
-                if k not in self._building and k not in self._failed_builds}
+        jobs = {
+            k: f
+            for k, f in self.session.live_jobs().items()
+            if k not in self._building and k not in self._failed_builds
+        }
         if not jobs:
             return
         self._building |= set(jobs)
@@ -1035,8 +1154,13 @@ class MainWindow(QMainWindow):
             tile = self.grid.tiles.get(ViewKey("result", name))
             live = s.live(name, build=False)
             if tile is not None and live is not None and s.result_amount(name) == amount:
-                tile.set_points(self.presenter.result_points(name), self.presenter.parents(tile.key), follow=True, fit=False,
-                                decor=self.presenter.decor(tile.key, tile.colour))
+                tile.set_points(
+                    self.presenter.result_points(name),
+                    self.presenter.parents(tile.key),
+                    follow=True,
+                    fit=False,
+                    decor=self.presenter.decor(tile.key, tile.colour),
+                )
                 self._shown[name] = (live, amount)
         self._preview.clear()
 
@@ -1078,8 +1202,11 @@ class MainWindow(QMainWindow):
             report = s.result_report(name) if ready else None
             if report:
                 html = report_html(report)
-                parts.append(f"<b>{result_title(name, s.result_amount(name))[0]}</b><br>{html}" if len(names) > 1
-                             else html)
+                parts.append(
+                    f"<b>{result_title(name, s.result_amount(name))[0]}</b><br>{html}"
+                    if len(names) > 1
+                    else html
+                )
         self.controls.show_report("<br>".join(parts))
 
     def _show_frame(self, frame: int) -> None:
@@ -1110,7 +1237,9 @@ class MainWindow(QMainWindow):
         self._help_box("About stylecomp", help_pages.about_html())
 
     def _help_box(self, title: str, html: str) -> None:
-        box = QMessageBox(QMessageBox.Icon.NoIcon, f"stylecomp: {title}", html, QMessageBox.StandardButton.Close, self)
+        box = QMessageBox(
+            QMessageBox.Icon.NoIcon, f"stylecomp: {title}", html, QMessageBox.StandardButton.Close, self
+        )
         box.setTextFormat(Qt.TextFormat.RichText)
         box.setWindowModality(Qt.WindowModality.NonModal)
         box.show()

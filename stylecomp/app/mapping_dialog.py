@@ -55,8 +55,13 @@ class MappingDialog(QDialog):
 
     COLUMNS = ("A's point", "B's point", "conf.", "how")
 
-    def __init__(self, session: EditSession, on_error: Callable[[str], None], parent: QWidget | None = None,
-                 folder: Callable[[], str] | None = None) -> None:
+    def __init__(
+        self,
+        session: EditSession,
+        on_error: Callable[[str], None],
+        parent: QWidget | None = None,
+        folder: Callable[[], str] | None = None,
+    ) -> None:
         super().__init__(parent)
         self.session = session
         self.on_error = on_error
@@ -76,7 +81,9 @@ class MappingDialog(QDialog):
         header.setSectionResizeMode(2, QHeaderView.ResizeMode.ResizeToContents)
         header.setSectionResizeMode(3, QHeaderView.ResizeMode.ResizeToContents)
         layout.addWidget(self.table, 1)
-        self.buttons = QDialogButtonBox(QDialogButtonBox.StandardButton.Apply | QDialogButtonBox.StandardButton.Close)
+        self.buttons = QDialogButtonBox(
+            QDialogButtonBox.StandardButton.Apply | QDialogButtonBox.StandardButton.Close
+        )
         self.apply_button = self.buttons.button(QDialogButtonBox.StandardButton.Apply)
         self.apply_button.setToolTip("Use this table for the next fit (one undoable edit)")
         self.apply_button.clicked.connect(self.apply)
@@ -105,7 +112,9 @@ class MappingDialog(QDialog):
         """Open (or raise) the window's mapping table."""
         dialog = getattr(window, "mapping_dialog", None)
         if dialog is None:
-            dialog = window.mapping_dialog = cls(window.session, window.show_error, window, window._last_folder)
+            dialog = window.mapping_dialog = cls(
+                window.session, window.show_error, window, window._last_folder
+            )
         dialog.fill(window.session.joint_mapping())
         dialog.show()
         dialog.raise_()
@@ -148,7 +157,9 @@ class MappingDialog(QDialog):
 
     def pairs(self) -> dict[str, str | None]:
         """The table: every one of A's points -> B's point or None."""
-        return {name: (None if c.currentIndex() == 0 else c.currentText()) for name, c in self._combos.items()}
+        return {
+            name: (None if c.currentIndex() == 0 else c.currentText()) for name, c in self._combos.items()
+        }
 
     def set_pair(self, base: str, style: str | None) -> None:
         """Choose B's point for A's point ``base`` in the table (as the combo box does)."""
@@ -205,9 +216,11 @@ class MappingDialog(QDialog):
         s = self.session
         names = [Path(p).name for p in (s.state.path_a, s.state.path_b) if p]
         pending = pairs != {n: self._applied.get(n) for n in pairs}
-        text = (f"<b>{mapped} of {len(pairs)}</b> of A's points ({names[0] if names else 'A'}) take the motion of"
-                f" a point of B ({names[1] if len(names) > 1 else 'B'}). Points with none keep A's motion at"
-                " the ends of chains, or turn with their chain inside it.")
+        text = (
+            f"<b>{mapped} of {len(pairs)}</b> of A's points ({names[0] if names else 'A'}) take the motion of"
+            f" a point of B ({names[1] if len(names) > 1 else 'B'}). Points with none keep A's motion at"
+            " the ends of chains, or turn with their chain inside it."
+        )
         if pending:
             text += " <span style='color:#ffb454'>The table has edits: Apply to refit with them.</span>"
         self.summary.setText(text)

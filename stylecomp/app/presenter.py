@@ -53,12 +53,16 @@ TRANSFER_TITLES = {
 }
 # "B with A's style" when B is on another skeleton: B's copy on A's skeleton is its base (as
 # ``stylecomp transfer --both`` writes it), and the title says so.
-RETARGETED_B_TITLE = ("B on A's rig, A's style",
-                      "Clip B put onto clip A's skeleton (B's motion and timing, A's bones), with the ticked "
-                      "components of clip A. The result is on A's skeleton, like every result here")
-APPLY_TITLE = ("C with A\u2192B's style",
-               "Clip C's motion and timing with the change from clip A to clip B in the ticked components,"
-               " at the same point of C's own steps")
+RETARGETED_B_TITLE = (
+    "B on A's rig, A's style",
+    "Clip B put onto clip A's skeleton (B's motion and timing, A's bones), with the ticked "
+    "components of clip A. The result is on A's skeleton, like every result here",
+)
+APPLY_TITLE = (
+    "C with A\u2192B's style",
+    "Clip C's motion and timing with the change from clip A to clip B in the ticked components,"
+    " at the same point of C's own steps",
+)
 EXAGGERATIONS = (1.0, 2.0, 3.0, 5.0)
 MEAN_POSE_GHOST: RGB = (0.86, 0.89, 0.95)
 # Separation (0 to 1) from which a component is called a posture: it tells the clips apart.
@@ -122,8 +126,10 @@ def result_title(name: str, amount: float, retargeted: bool = False) -> tuple[st
         return APPLY_TITLE
     _, clip, index = name.split("_")
     component = int(index) + 1
-    return (f"{clip.upper()}, component {component} \u00d7{amount:g}",
-            f"Clip {clip.upper()} with its own component {component} scaled by {amount:g}")
+    return (
+        f"{clip.upper()}, component {component} \u00d7{amount:g}",
+        f"Clip {clip.upper()} with its own component {component} scaled by {amount:g}",
+    )
 
 
 def export_label(session: EditSession, name: str) -> str:
@@ -141,7 +147,9 @@ def export_label(session: EditSession, name: str) -> str:
         return f"{stems.get(base, base.upper())}{where} with {stems.get(style, style.upper())}'s style"
     _, clip, index = name.split("_")
     where = on_a if clip == "b" else ""
-    return f"{stems.get(clip, clip.upper())}{where}, component {int(index) + 1} x{session.result_amount(name):g}"
+    return (
+        f"{stems.get(clip, clip.upper())}{where}, component {int(index) + 1} x{session.result_amount(name):g}"
+    )
 
 
 def report_html(report: dict | None) -> str:
@@ -175,7 +183,9 @@ def report_html(report: dict | None) -> str:
     bones = report.get("bone_length")
     if bones and bones.get("max_relative_error") is not None:
         err = 100 * float(bones["max_relative_error"])
-        lines.append("Bone lengths kept exactly" if err < 0.01 else f"Bone lengths change by up to {err:.2g} %")
+        lines.append(
+            "Bone lengths kept exactly" if err < 0.01 else f"Bone lengths change by up to {err:.2g} %"
+        )
     jerk = report.get("jerk")
     if jerk and jerk.get("ratio") is not None:
         r = float(jerk["ratio"])
@@ -286,10 +296,18 @@ class ViewPresenter:
             r = s.retargeted
             if key.ident == "b" and r is not None:
                 stats += f" \u00b7 on its own rig, {len(r.mapping.mapped)} of {len(r.mapping.base_names)} of A's points mapped"
-                tip += (" It is on another skeleton than A's (or another up axis): it is shown as it is, and put onto A's"
-                        " skeleton for the decomposition (Clips > Joint mapping shows which joint is which).")
-            return TileText(f"{key.ident.upper()} \u00b7 {path.stem}", key.ident.upper(), colour, tip, stats,
-                            timing=key.ident)
+                tip += (
+                    " It is on another skeleton than A's (or another up axis): it is shown as it is, and put onto A's"
+                    " skeleton for the decomposition (Clips > Joint mapping shows which joint is which)."
+                )
+            return TileText(
+                f"{key.ident.upper()} \u00b7 {path.stem}",
+                key.ident.upper(),
+                colour,
+                tip,
+                stats,
+                timing=key.ident,
+            )
         if key.kind == "result":
             amount = s.result_amount(key.ident)
             title, tip = result_title(key.ident, amount, s.retargeted is not None)
@@ -297,40 +315,63 @@ class ViewPresenter:
             ticks = key.ident in TRANSFERS or key.ident == APPLY
             label = "amount" if ticks else "factor"
             unchanged = ticks and not s.ticked
-            stats = ("unchanged: tick a style component" if unchanged
-                     else f"{label} {amount:.2f} \u00b7 clip {timing.upper()}'s timing and path")
+            stats = (
+                "unchanged: tick a style component"
+                if unchanged
+                else f"{label} {amount:.2f} \u00b7 clip {timing.upper()}'s timing and path"
+            )
             short = {"a_gets_b": "A+B", "b_gets_a": "B+A", APPLY: "C+AB"}.get(key.ident, title.split(",")[0])
             if key.ident == APPLY:
                 tip = f"{tip}: {Path(s.state.path_c).name}. Drop a BVH file here to replace clip C"
-            return TileText(title, short, PALETTE.result, tip + ". Export it with File > Export.", stats,
-                            "The ghost is the base clip; yellow pins mark feet held in place", timing=timing)
+            return TileText(
+                title,
+                short,
+                PALETTE.result,
+                tip + ". Export it with File > Export.",
+                stats,
+                "The ghost is the base clip; yellow pins mark feet held in place",
+                timing=timing,
+            )
         if key.kind == "sum":
-            return TileText("\u03a3 all components", "\u03a3", PALETTE.sum,
-                            "The sum of every component: the decomposition's approximation of the joined clip",
-                            f"explains {100 * d.explained_variance_:.1f} % of the motion \u00b7 A then B")
+            return TileText(
+                "\u03a3 all components",
+                "\u03a3",
+                PALETTE.sum,
+                "The sum of every component: the decomposition's approximation of the joined clip",
+                f"explains {100 * d.explained_variance_:.1f} % of the motion \u00b7 A then B",
+            )
         if key.kind == "component":
             i = key.ident
             n = self.exaggeration.get(key, 1.0)
             caption = self.caption([i])
             return TileText(
-                f"Component {i + 1}", f"{i + 1}", component_colour(i),
+                f"Component {i + 1}",
+                f"{i + 1}",
+                component_colour(i),
                 f"Component {i + 1} over the mean pose (the ghost), clip A then clip B. Joints glow where it"
                 f" bends the body most. {caption[0].upper() + caption[1:]}.",
-                f"{caption} \u00b7 {100 * d.variance_share_[i]:.0f} %" + (f" \u00b7 \u00d7{n:g}" if n != 1 else ""),
+                f"{caption} \u00b7 {100 * d.variance_share_[i]:.0f} %"
+                + (f" \u00b7 \u00d7{n:g}" if n != 1 else ""),
                 f"Moves mostly these body parts; {'posture: it tells the clips apart' if self.is_posture([i]) else 'swing: it moves alike in both clips'}."
                 f" {100 * d.variance_share_[i]:.1f} % of the motion, separation {d.separation_[i]:.2f} (0 to 1).",
-                suggested=i in d.suggested_)
+                suggested=i in d.suggested_,
+            )
         names = "+".join(str(i + 1) for i in key.ident)
         share = sum(d.variance_share_[i] for i in key.ident)
-        return TileText(f"Merge {names}", names, PALETTE.merged, f"Components {names} together, over the mean pose",
-                        f"{self.caption(list(key.ident))} \u00b7 {100 * share:.0f} %")
+        return TileText(
+            f"Merge {names}",
+            names,
+            PALETTE.merged,
+            f"Components {names} together, over the mean pose",
+            f"{self.caption(list(key.ident))} \u00b7 {100 * share:.0f} %",
+        )
 
     def is_posture(self, components: list[int]) -> bool:
         d = self.session.decomposition
         return max(float(d.separation_[i]) for i in components) >= POSTURE_SEPARATION
 
     def caption(self, components: list[int]) -> str:
-        """"mostly spine and head; posture": what a component (or a merge) moves, in words."""
+        """ "mostly spine and head; posture": what a component (or a merge) moves, in words."""
         movement = self.movement(components, normalised=False)
         parts = self.anatomy().describe(movement)
         return f"mostly {parts}; {'posture' if self.is_posture(components) else 'swing'}"
@@ -482,8 +523,17 @@ class ViewPresenter:
             found = getattr(live, "contacts", None)
             if found is not None and found.mask.size:
                 contact_points, contacts = np.asarray(found.points), np.asarray(found.mask)
-        return Decor(len(anatomy.names), tints, scales, anatomy.head, anatomy.left, anatomy.right,
-                     contact_points, contacts, up="y")
+        return Decor(
+            len(anatomy.names),
+            tints,
+            scales,
+            anatomy.head,
+            anatomy.left,
+            anatomy.right,
+            contact_points,
+            contacts,
+            up="y",
+        )
 
 
 def _bend_change(poses: np.ndarray, mean: np.ndarray, parents: np.ndarray) -> np.ndarray:

@@ -27,8 +27,8 @@ from typing import TYPE_CHECKING
 from PySide6.QtCore import QObject, Qt, QTimer
 from PySide6.QtWidgets import QMessageBox, QPushButton, QWidget
 
-from stylecomp.session.autosave import AutosaveStore, Recovery, RecoveryChoice
 from stylecomp.core.errors import StylecompError
+from stylecomp.session.autosave import AutosaveStore, Recovery, RecoveryChoice
 
 if TYPE_CHECKING:
     from .main_window import MainWindow
@@ -64,9 +64,17 @@ class Autosaver(QObject):
         Runs a user action so that a refusal becomes a message (the window's ``guard``).
     """
 
-    def __init__(self, store: AutosaveStore, session, parent: QWidget | None = None, *,
-                 show_error: Callable[[str], None], notify: Callable[[str], None],
-                 may_replace: Callable[[], bool], guard: Callable | None = None) -> None:
+    def __init__(
+        self,
+        store: AutosaveStore,
+        session,
+        parent: QWidget | None = None,
+        *,
+        show_error: Callable[[str], None],
+        notify: Callable[[str], None],
+        may_replace: Callable[[], bool],
+        guard: Callable | None = None,
+    ) -> None:
         super().__init__(parent)
         self.parent_widget = parent
         self.session = session
@@ -95,8 +103,15 @@ class Autosaver(QObject):
     @classmethod
     def for_window(cls, window: MainWindow, store: AutosaveStore) -> Autosaver:
         """An autosaver for an editor window's session, reporting through the window."""
-        return cls(store, window.session, window, show_error=window.show_error, notify=window.notify,
-                   may_replace=window.keep_or_discard_changes, guard=window.guard)
+        return cls(
+            store,
+            window.session,
+            window,
+            show_error=window.show_error,
+            notify=window.notify,
+            may_replace=window.keep_or_discard_changes,
+            guard=window.guard,
+        )
 
     # ------------------------------------------------------------------ writing
     def notify_status(self, message: str) -> None:
@@ -129,8 +144,10 @@ class Autosaver(QObject):
         except OSError as exc:
             if not self._failing:
                 self._failing = True
-                self.show_error(f"Autosave failed ({exc.strerror or exc}): {self.store.folder}. "
-                                       "Save the session to keep your changes.")
+                self.show_error(
+                    f"Autosave failed ({exc.strerror or exc}): {self.store.folder}. "
+                    "Save the session to keep your changes."
+                )
             return None
         self._failing = False
         return path
@@ -177,9 +194,12 @@ class Autosaver(QObject):
         if not self.recoveries:
             return
         recovery = self.recoveries[0]
-        box = QMessageBox(QMessageBox.Icon.Question, "stylecomp: recover unsaved work",
-                          f"stylecomp did not quit cleanly. Restore its {recovery.describe()}?",
-                          parent=self.parent_widget)
+        box = QMessageBox(
+            QMessageBox.Icon.Question,
+            "stylecomp: recover unsaved work",
+            f"stylecomp did not quit cleanly. Restore its {recovery.describe()}?",
+            parent=self.parent_widget,
+        )
         if recovery.restorable:
             box.setInformativeText("Not now keeps it for the next start.")
         else:
@@ -263,9 +283,11 @@ def report_unexpected_errors(window: MainWindow) -> None:
             return
         try:
             kept = window.autosave is not None and window.autosave.save_now() is not None
-            window.show_error(f"Unexpected error ({kind.__name__}: {exc}); the editor goes on"
-                              + ("; your changes are autosaved" if kept else "")
-                              + ". Please report it with the details printed on the terminal.")
+            window.show_error(
+                f"Unexpected error ({kind.__name__}: {exc}); the editor goes on"
+                + ("; your changes are autosaved" if kept else "")
+                + ". Please report it with the details printed on the terminal."
+            )
         except Exception:  # noqa: BLE001 - the window itself may be what broke; stderr has it
             pass
 

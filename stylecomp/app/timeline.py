@@ -107,10 +107,20 @@ class TimelineBar(QWidget):
         P = QStyle.StandardPixmap
         self.start_button = self._button(P.SP_MediaSkipBackward, "First frame (Home)", lambda: s.set_frame(0))
         self.back_button = self._button(P.SP_MediaSeekBackward, "Previous frame (Left)", lambda: s.step(-1))
-        self.play_button = self._button(P.SP_MediaPlay, "Play / pause (Space)", lambda: s.set_playing(not s.playing))
+        self.play_button = self._button(
+            P.SP_MediaPlay, "Play / pause (Space)", lambda: s.set_playing(not s.playing)
+        )
         self.forward_button = self._button(P.SP_MediaSeekForward, "Next frame (Right)", lambda: s.step(1))
-        self.end_button = self._button(P.SP_MediaSkipForward, "Last frame (End)", lambda: s.set_frame(s.num_frames - 1))
-        for b in (self.start_button, self.back_button, self.play_button, self.forward_button, self.end_button):
+        self.end_button = self._button(
+            P.SP_MediaSkipForward, "Last frame (End)", lambda: s.set_frame(s.num_frames - 1)
+        )
+        for b in (
+            self.start_button,
+            self.back_button,
+            self.play_button,
+            self.forward_button,
+            self.end_button,
+        ):
             row.addWidget(b)
         self.slider = QSlider(Qt.Orientation.Horizontal, self)
         self.slider.setToolTip("Scrub the joined clip: clip A's frames, then clip B's")
@@ -120,8 +130,10 @@ class TimelineBar(QWidget):
         # A fixed size: the text changes on every frame played, and a label that may change
         # size asks its window to lay itself out again each time.
         metrics = self.frame_label.fontMetrics()
-        self.frame_label.setFixedSize(max(190, metrics.horizontalAdvance("00000 / 00000   clip B 00000/00000") + 8),
-                                      metrics.height() + 4)
+        self.frame_label.setFixedSize(
+            max(190, metrics.horizontalAdvance("00000 / 00000   clip B 00000/00000") + 8),
+            metrics.height() + 4,
+        )
         self.frame_label.setToolTip("Frame on the joined clip, and which clip's half is playing")
         row.addWidget(self.frame_label)
         self.loop_box = QCheckBox("Loop", self)

@@ -53,7 +53,8 @@ def dropped_paths(mime) -> list[str]:
 
 
 def css(rgb: RGB) -> str:
-    return "#%02x%02x%02x" % tuple(int(round(255 * c)) for c in rgb)
+    r, g, b = (int(round(255 * c)) for c in rgb)
+    return f"#{r:02x}{g:02x}{b:02x}"
 
 
 class ViewTile(QFrame):
@@ -114,10 +115,14 @@ class ViewTile(QFrame):
         self.exaggerate.setObjectName("Exaggerate")
         self.exaggerate.setAutoRaise(True)
         self.exaggerate.setPopupMode(QToolButton.ToolButtonPopupMode.InstantPopup)
-        self.exaggerate.setToolTip("Exaggerate the component over the mean pose (x1 is the component as fitted)")
+        self.exaggerate.setToolTip(
+            "Exaggerate the component over the mean pose (x1 is the component as fitted)"
+        )
         menu = QMenu(self.exaggerate)
         for factor in EXAGGERATIONS:
-            menu.addAction(f"exaggerate \u00d7{factor:g}", lambda f=factor: self.exaggeration_chosen.emit(self.key, f))
+            menu.addAction(
+                f"exaggerate \u00d7{factor:g}", lambda f=factor: self.exaggeration_chosen.emit(self.key, f)
+            )
         self.exaggerate.setMenu(menu)
         self.exaggerate.setVisible(self.key.kind in ("component", "merge"))
         self.set_exaggeration(1.0)
@@ -148,7 +153,9 @@ class ViewTile(QFrame):
 
     def _menu(self) -> QMenu:
         menu = QMenu(self)
-        menu.addAction("Fit view", lambda: self.view.fit()).setToolTip("Frame the whole clip (F frames every view)")
+        menu.addAction("Fit view", lambda: self.view.fit()).setToolTip(
+            "Frame the whole clip (F frames every view)"
+        )
         self.follow_action = menu.addAction("Follow the character")
         self.follow_action.setCheckable(True)
         self.follow_action.toggled.connect(self.view.set_follow)
@@ -172,8 +179,18 @@ class ViewTile(QFrame):
         self.set_stats(text.stats, text.stats_tip)
 
     def set_title(self, text: str, colour: RGB, tip: str) -> None:
-        self.set_text(TileText(text, text, colour, tip, self.stats.text(), self.stats.toolTip(),
-                               self.badge.isVisibleTo(self), self.timing))
+        self.set_text(
+            TileText(
+                text,
+                text,
+                colour,
+                tip,
+                self.stats.text(),
+                self.stats.toolTip(),
+                self.badge.isVisibleTo(self),
+                self.timing,
+            )
+        )
 
     def _fit_title(self) -> None:
         """The longest title and badge that fit the header: never "Compone \u2605 style"."""
@@ -183,12 +200,23 @@ class ViewTile(QFrame):
         bold = QFont(self.title.font())
         bold.setBold(True)
         metrics = QFontMetrics(bold)
-        others = sum(w.sizeHint().width() + 4 for w in (self.check, self.exaggerate, self.half, self.menu_button)
-                     if w.isVisibleTo(self))
+        others = sum(
+            w.sizeHint().width() + 4
+            for w in (self.check, self.exaggerate, self.half, self.menu_button)
+            if w.isVisibleTo(self)
+        )
         room = self.width() - 10 - others
         dot = metrics.horizontalAdvance("\u25cf ")
-        for title, badge in ((text.title, "\u2605 style"), (text.title, "\u2605"), (text.short_title, "\u2605")):
-            need = dot + metrics.horizontalAdvance(title) + (metrics.horizontalAdvance(badge) + 14 if text.suggested else 0)
+        for title, badge in (
+            (text.title, "\u2605 style"),
+            (text.title, "\u2605"),
+            (text.short_title, "\u2605"),
+        ):
+            need = (
+                dot
+                + metrics.horizontalAdvance(title)
+                + (metrics.horizontalAdvance(badge) + 14 if text.suggested else 0)
+            )
             if need <= room:
                 break
         self.badge.setText(badge)
@@ -222,8 +250,9 @@ class ViewTile(QFrame):
             self.style().unpolish(self)
             self.style().polish(self)
 
-    def set_points(self, points: np.ndarray, parents: np.ndarray, follow: bool, fit: bool,
-                   decor: Decor | None = None) -> None:
+    def set_points(
+        self, points: np.ndarray, parents: np.ndarray, follow: bool, fit: bool, decor: Decor | None = None
+    ) -> None:
         self.view.set_skeleton(parents)
         self.view.set_decor(decor)
         self.view.set_clip(points, self.colour)

@@ -49,9 +49,8 @@ import atexit
 import weakref
 from functools import partial
 
-import shiboken6
-
 import numpy as np
+import shiboken6
 from PySide6.QtCore import QCoreApplication, QEvent, QObject, QPointF, Qt, QTimer, Signal
 from PySide6.QtGui import (
     QColor,
@@ -193,7 +192,7 @@ class _Painter(QObject):
 
         try:
             self.ctx = moderngl.create_context(require=REQUIRED_GL[0] * 100 + REQUIRED_GL[1] * 10)
-        except Exception as exc:  # moderngl raises plain Exceptions naming what failed
+        except Exception as exc:  # noqa: BLE001 - moderngl raises plain Exceptions naming what failed
             self.error = str(exc)
             return False
         self._screen = self.ctx.detect_framebuffer(0)
@@ -483,7 +482,9 @@ class SkeletonViewport(QWidget):
 
     def has_pose(self, frame: int | None = None) -> bool:
         """Whether a :meth:`set_pose` pose is shown at ``frame`` (the current one when None)."""
-        return self._pose is not None and self._pose[0] == self._clamped(self._frame if frame is None else frame)
+        return self._pose is not None and self._pose[0] == self._clamped(
+            self._frame if frame is None else frame
+        )
 
     def set_colour(self, colour: RGB) -> None:
         self._colour = colour
@@ -644,15 +645,28 @@ class SkeletonViewport(QWidget):
             self._track = analyse(self._shown, shown_parents).track
             tints = None if decor is None else decor.tints_for(self._colour)
             scales = None if decor is None else decor.scales()
-            r.set_skeleton("clip", self._shown[self._clamped(self._frame)], shown_parents, self._colour,
-                           clip=self._shown, tints=tints, joint_scales=scales)
+            r.set_skeleton(
+                "clip",
+                self._shown[self._clamped(self._frame)],
+                shown_parents,
+                self._colour,
+                clip=self._shown,
+                tints=tints,
+                joint_scales=scales,
+            )
             self._ghost_dirty = True  # its decorations follow the clip's
         if self._ghost_dirty or (self._ghost is not None and "ghost" not in r.keys()):
             ghost = self._ghost
             if ghost is not None and ghost.shape[1:] == clip.shape[1:]:
                 self._ghost_shown = self._decorated(ghost, pins=False)
-                r.set_skeleton("ghost", self._ghost_shown[0], shown_parents, self._ghost_colour, ghost=True,
-                               clip=self._ghost_shown)
+                r.set_skeleton(
+                    "ghost",
+                    self._ghost_shown[0],
+                    shown_parents,
+                    self._ghost_colour,
+                    ghost=True,
+                    clip=self._ghost_shown,
+                )
             else:
                 self._ghost_shown = None
                 r.remove("ghost")
@@ -710,7 +724,9 @@ class SkeletonViewport(QWidget):
             return _rgba_array(image)[..., :3].copy()
         size = self._device_size()
         ctx = p.ctx
-        fbo = ctx.framebuffer(color_attachments=[ctx.renderbuffer(size)], depth_attachment=ctx.depth_renderbuffer(size))
+        fbo = ctx.framebuffer(
+            color_attachments=[ctx.renderbuffer(size)], depth_attachment=ctx.depth_renderbuffer(size)
+        )
         try:
             self._draw(fbo, size)
             pixels = np.frombuffer(fbo.read(components=3, alignment=1), dtype=np.uint8)
@@ -837,5 +853,5 @@ def _gl_renderer(qctx) -> str:
             return ""
         value = qctx.functions().glGetString(0x1F01)  # GL_RENDERER
         return value if isinstance(value, str) else ""
-    except Exception:  # a context that failed half-way may not answer; the message does without
+    except Exception:  # noqa: BLE001 - a context that failed half-way may not answer; the message does without
         return ""

@@ -67,8 +67,13 @@ class TaskRunner(QObject):
     def busy(self) -> bool:
         return bool(self._running)
 
-    def start(self, fn: Callable[..., Any], done: Callable[[Any], None], failed: Callable[[Exception], None],
-              progress: Callable[[str, int, int], None] | None = None) -> Task:
+    def start(
+        self,
+        fn: Callable[..., Any],
+        done: Callable[[Any], None],
+        failed: Callable[[Exception], None],
+        progress: Callable[[str, int, int], None] | None = None,
+    ) -> Task:
         """Run ``fn()`` in a worker; ``done(result)`` or ``failed(exc)`` on the GUI thread.
 
         With ``progress``, ``fn`` is called as ``fn(stage)`` and may call ``stage(text, n,

@@ -331,8 +331,9 @@ def override(onto: JointMap, joints: dict, where: str, how: str = "map file") ->
         if s is not None and not isinstance(s, str):
             raise StylecompError(f"{where}: joint {b!r}: expected a style joint name or null, got {s!r}")
         if s is not None and s not in sset:
-            raise StylecompError(f"{where}: joint {b!r}: no joint {s!r} in the style clip"
-                                 f"{_close(s, onto.style_names)}")
+            raise StylecompError(
+                f"{where}: joint {b!r}: no joint {s!r} in the style clip{_close(s, onto.style_names)}"
+            )
         if pairs.get(b) != s or hows.get(b, "").startswith("zero-length"):
             pairs[b], conf[b], hows[b] = s, FROM_FILE if s is not None else 0.0, how
     return JointMap(onto.base_names, onto.style_names, pairs, conf, hows, list(onto.notes))

@@ -86,17 +86,21 @@ class Retargeted:
         """What was mapped, what was not, how well it follows, in lines for a person (the
         command line prints them, the editor shows them)."""
         jmap = self.mapping
-        lines = [f"{style_name} retargeted onto {base_name}'s skeleton "
-                 f"(up {self.source_up} -> {self.target_up}, scale {self.scale:.4g}): "
-                 f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"]
+        lines = [
+            f"{style_name} retargeted onto {base_name}'s skeleton "
+            f"(up {self.source_up} -> {self.target_up}, scale {self.scale:.4g}): "
+            f"{len(jmap.mapped)} of {len(jmap.base_names)} points mapped"
+        ]
         if self.shared:
             lines.append("  share their chain's rotation (no counterpart): " + ", ".join(self.shared))
         if self.free:
             lines.append("  keep the base's motion (no counterpart): " + ", ".join(self.free))
         low = self.low_confidence()
         if low:
-            lines.append("  low confidence (check with 'stylecomp map'): "
-                         + ", ".join(f"{n} -> {jmap.pairs[n]}" for n in low))
+            lines.append(
+                "  low confidence (check with 'stylecomp map'): "
+                + ", ".join(f"{n} -> {jmap.pairs[n]}" for n in low)
+            )
         parts = []
         for chain, stats in self.errors.items():
             text = f"{chain} {stats['mean']:.2g} (max {stats['max']:.2g})"
@@ -462,7 +466,11 @@ def _same_rig(source: Motion, target: Motion, pairs: dict[int, int]) -> np.ndarr
     other names. None otherwise."""
     ssk, tsk = source.skeleton, target.skeleton
     j = tsk.num_joints
-    if ssk.num_joints != j or len(ssk.end_parents) != len(tsk.end_parents) or len(pairs) != j + len(tsk.end_parents):
+    if (
+        ssk.num_joints != j
+        or len(ssk.end_parents) != len(tsk.end_parents)
+        or len(pairs) != j + len(tsk.end_parents)
+    ):
         return None
     order = np.array([pairs.get(k, -1) for k in range(j)])
     if np.any(order < 0) or np.any(order >= j) or len(set(order.tolist())) != j:
@@ -476,14 +484,26 @@ def _same_rig(source: Motion, target: Motion, pairs: dict[int, int]) -> np.ndarr
         return None
     for e in range(len(tsk.end_parents)):
         mate = pairs.get(j + e, -1) - j
-        if not 0 <= mate < len(ssk.end_parents) or ssk.end_parents[mate] != order[tsk.end_parents[e]] \
-                or not np.allclose(tsk.end_offsets[e], ssk.end_offsets[mate], rtol=0.0, atol=1e-9 * size):
+        if (
+            not 0 <= mate < len(ssk.end_parents)
+            or ssk.end_parents[mate] != order[tsk.end_parents[e]]
+            or not np.allclose(tsk.end_offsets[e], ssk.end_offsets[mate], rtol=0.0, atol=1e-9 * size)
+        ):
             return None
     return order
 
 
-def _turn(a: int, goals: list[int], anchor: np.ndarray, pairs: dict[int, int], targets: np.ndarray,
-          ref_pts: np.ndarray, src: np.ndarray, src_parent: np.ndarray, across: set[int]) -> np.ndarray:
+def _turn(
+    a: int,
+    goals: list[int],
+    anchor: np.ndarray,
+    pairs: dict[int, int],
+    targets: np.ndarray,
+    ref_pts: np.ndarray,
+    src: np.ndarray,
+    src_parent: np.ndarray,
+    across: set[int],
+) -> np.ndarray:
     """The world turn (F, 4) of point ``a``'s reference bones that best aims them at ``goals``.
 
     Each goal point ``d`` is wanted on the ray from its mapped ancestor (whose target is
@@ -628,8 +648,14 @@ def retarget_auto(
     return retarget(source, target, mapping, source_up, target_up)
 
 
-def style_onto_base(base: Motion, style: Motion, base_up: str = "y", style_up: str = "y",
-                    map_file=None, pairs: dict | None = None) -> tuple[Motion, Retargeted | None]:
+def style_onto_base(
+    base: Motion,
+    style: Motion,
+    base_up: str = "y",
+    style_up: str = "y",
+    map_file=None,
+    pairs: dict | None = None,
+) -> tuple[Motion, Retargeted | None]:
     """The style clip on BASE's skeleton and up axis, ready to be decomposed with BASE.
 
     As it is (and None) when both clips are on one skeleton with one up axis and no map file

@@ -279,7 +279,9 @@ class Recovery:
         clips_data = clips_data if isinstance(clips_data, dict) else {}
         clips = (_clip_name(clips_data.get("a")), _clip_name(clips_data.get("b")))
         project = info.get("project") if isinstance(info.get("project"), str) else None
-        recovery = cls(path, pid, float(saved) if isinstance(saved, (int, float)) else saved_at, clips, project)
+        recovery = cls(
+            path, pid, float(saved) if isinstance(saved, (int, float)) else saved_at, clips, project
+        )
         recovery.problem = recovery._missing(clips_data)
         return recovery
 
@@ -329,8 +331,7 @@ class Recovery:
             folder.mkdir(exist_ok=True)
             os.replace(self.path, target)
         except OSError as exc:
-            message = (f"A damaged autosave could not be moved aside ({exc.strerror or exc}); "
-                       f"{self.problem}")
+            message = f"A damaged autosave could not be moved aside ({exc.strerror or exc}); {self.problem}"
         else:
             message = f"A damaged autosave was moved to {target}: {self.problem}"
         _remove_temporaries(self.path)

@@ -114,8 +114,23 @@ class Events:
 
 
 EVENT_NAMES = (
-    "clips", "fit", "fit_needed", "decomposition", "ticked", "merges", "transfer", "amount",
-    "scales", "results", "frame", "playing", "history", "modified", "project", "joint_map", "apply_to",
+    "clips",
+    "fit",
+    "fit_needed",
+    "decomposition",
+    "ticked",
+    "merges",
+    "transfer",
+    "amount",
+    "scales",
+    "results",
+    "frame",
+    "playing",
+    "history",
+    "modified",
+    "project",
+    "joint_map",
+    "apply_to",
 )
 
 
@@ -138,11 +153,23 @@ class ClipIO(Protocol):
 
     def read_bvh(self, path: str | os.PathLike) -> ClipFile: ...
 
-    def save_motion(self, path: str | os.PathLike, motion: Motion, reference: np.ndarray | None = None) -> None: ...
+    def save_motion(
+        self, path: str | os.PathLike, motion: Motion, reference: np.ndarray | None = None
+    ) -> None: ...
 
 
 # Fields whose change alters what the result viewports show.
-_RESULT_FIELDS = {"ticked", "warp_dof", "direction", "amount", "cutoff_hz", "keep_feet", "mask", "scales", "path_c"}
+_RESULT_FIELDS = {
+    "ticked",
+    "warp_dof",
+    "direction",
+    "amount",
+    "cutoff_hz",
+    "keep_feet",
+    "mask",
+    "scales",
+    "path_c",
+}
 _TRANSFER_FIELDS = {"warp_dof", "direction", "cutoff_hz", "keep_feet", "mask"}
 
 
@@ -334,8 +361,10 @@ class EditSession:
         merges = tuple(m for m in s.merges if all(i < k for i in m))
         scales = tuple(x for x in s.scales if x[1] < k)
         if (ticked, merges, scales) != (s.ticked, s.merges, s.scales):
-            self.open_notes.append(f"the decomposition has {k} components: ticks, merges and scales of "
-                                   "components past them were dropped")
+            self.open_notes.append(
+                f"the decomposition has {k} components: ticks, merges and scales of "
+                "components past them were dropped"
+            )
             self._amend(replace(s, ticked=ticked, merges=merges, scales=scales))
 
     def _amend(self, new: EditState) -> None:
@@ -365,7 +394,11 @@ class EditSession:
 
     def undo_description(self) -> str:
         """What :meth:`undo` would undo, in words ("amount change"); "" when nothing."""
-        anchor = self._preview_from if self._preview_from is not None and self._preview_from != self._state else None
+        anchor = (
+            self._preview_from
+            if self._preview_from is not None and self._preview_from != self._state
+            else None
+        )
         before = anchor if anchor is not None else (self._undo[-1] if self._undo else None)
         return "" if before is None else describe_edit(before, self._state)
 
@@ -392,8 +425,17 @@ class EditSession:
             dof = "auto"
         # The mapping table's pairs name the old clips' joints: a new clip starts automatic.
         joint_map = self._state.joint_map if (a, b) == (self._state.path_a, self._state.path_b) else ()
-        return replace(self._state, path_a=a, path_b=b, ticked=None, merges=(), scales=(), warp_dof=dof,
-                       joint_map=joint_map, path_c=self._c_on_rig_of(a))
+        return replace(
+            self._state,
+            path_a=a,
+            path_b=b,
+            ticked=None,
+            merges=(),
+            scales=(),
+            warp_dof=dof,
+            joint_map=joint_map,
+            path_c=self._c_on_rig_of(a),
+        )
 
     def _c_on_rig_of(self, path_a: str | None) -> str | None:
         """Clip C where it is on clip A's skeleton (new clips keep it), else None."""
@@ -410,8 +452,9 @@ class EditSession:
             return str(exc)
         return None
 
-    def check_clips(self, path_a: str | os.PathLike | None = None,
-                    path_b: str | os.PathLike | None = None) -> FitRequest | None:
+    def check_clips(
+        self, path_a: str | os.PathLike | None = None, path_b: str | os.PathLike | None = None
+    ) -> FitRequest | None:
         """What opening these clips would have to fit, without opening them.
 
         Reads the files (a bad file raises, naming it); the session's state does not change.
@@ -441,8 +484,13 @@ class EditSession:
         """Drop clips read for a check that was refused (they hold memory, a long take GBs)."""
         self._motions_changed()
 
-    def open_clips(self, path_a: str | os.PathLike | None = None, path_b: str | os.PathLike | None = None,
-                   *, new_session: bool = False) -> None:
+    def open_clips(
+        self,
+        path_a: str | os.PathLike | None = None,
+        path_b: str | os.PathLike | None = None,
+        *,
+        new_session: bool = False,
+    ) -> None:
         """Load clip A and/or clip B (one undoable edit). Raises before changing anything.
 
         A new pair of clips keeps the decomposition parameters and the transfer settings;
@@ -493,8 +541,18 @@ class EditSession:
         """Make clip A clip B and vice versa (a new decomposition); clip C stays where it is
         on the new clip A's skeleton."""
         s = self._state
-        self._commit(replace(s, path_a=s.path_b, path_b=s.path_a, ticked=None, merges=(), scales=(), joint_map=(),
-                             path_c=self._c_on_rig_of(s.path_b)))
+        self._commit(
+            replace(
+                s,
+                path_a=s.path_b,
+                path_b=s.path_a,
+                ticked=None,
+                merges=(),
+                scales=(),
+                joint_map=(),
+                path_c=self._c_on_rig_of(s.path_b),
+            )
+        )
 
     # ------------------------------------------------------------------ clip C, "apply to"
     def clip_c_state(self, path: str | os.PathLike | None) -> EditState:
@@ -514,8 +572,10 @@ class EditSession:
         problem = self._rig_problem(a, c)
         if problem is not None:
             self.forget_unused_clips()  # a refused clip holds no memory
-            raise StylecompError(f"{Path(c).name}: is not on clip A's skeleton ({Path(a).name}), so A to B's "
-                                 f"style cannot be applied to it: {problem}")
+            raise StylecompError(
+                f"{Path(c).name}: is not on clip A's skeleton ({Path(a).name}), so A to B's "
+                f"style cannot be applied to it: {problem}"
+            )
         return replace(self._state, path_c=c)
 
     def set_clip_c(self, path: str | os.PathLike | None) -> None:
@@ -578,7 +638,10 @@ class EditSession:
         pairs = dict(request.state.joint_map) or None
         b, retargeted = style_onto_base(a, b, up_a, up_b, pairs=pairs)
         model = StyleDecomposition(
-            n_components=p.n_components, variance=p.variance, representation=p.representation, seed=p.seed,
+            n_components=p.n_components,
+            variance=p.variance,
+            representation=p.representation,
+            seed=p.seed,
             up=cast(Up, up_a),  # resolve_up gives one of the three axes
         )
         decomp = model.fit(a, b)
@@ -593,9 +656,13 @@ class EditSession:
         ticked = tuple(int(i) for i in (decomp.suggested_ if state.ticked is None else state.ticked))
         names = [n for n in _result_names(state) if n in TRANSFERS] if ticked else []
         # Clip C's result is built afterwards, by the editor's live_jobs (it needs C's motion).
-        return {_live_key(request.key, n, state, ticked): _build_live(decomp, n, state, ticked) for n in names}
+        return {
+            _live_key(request.key, n, state, ticked): _build_live(decomp, n, state, ticked) for n in names
+        }
 
-    def apply_decomposition(self, decomp, request: FitRequest | None = None, prepared: dict | None = None) -> bool:
+    def apply_decomposition(
+        self, decomp, request: FitRequest | None = None, prepared: dict | None = None
+    ) -> bool:
         """Install a fitted decomposition (GUI thread). Returns False if it is stale.
 
         A fit for parameters the state no longer asks for (the user changed them while it
@@ -629,7 +696,7 @@ class EditSession:
             return False
         self._settle_preview()
         target = self._undo[-1 - steps]
-        del self._undo[len(self._undo) - 1 - steps:]
+        del self._undo[len(self._undo) - 1 - steps :]
         self._install(target)
         return True
 
@@ -689,7 +756,11 @@ class EditSession:
     def set_warp_dof(self, dof: str) -> None:
         """The DOF the clips are aligned on: "auto" or a name from :meth:`warp_dof_names`."""
         dof = dof.strip() or "auto"
-        if dof != "auto" and self.has_clips and dof not in self._shared_dofs(self._state.path_a, self._state.path_b):
+        if (
+            dof != "auto"
+            and self.has_clips
+            and dof not in self._shared_dofs(self._state.path_a, self._state.path_b)
+        ):
             raise StylecompError(f"no degree of freedom {dof!r} in both clips")
         self._commit(replace(self._state, warp_dof=dof))
 
@@ -770,11 +841,18 @@ class EditSession:
             return self._state.amount
         return self.scales.get(_scaled(name), 1.0)
 
-    def transfer_settings(self, direction: str, components: Sequence[int] | None = None, amount: float | None = None):
+    def transfer_settings(
+        self, direction: str, components: Sequence[int] | None = None, amount: float | None = None
+    ):
         """The :class:`TransferSettings` of the current state for ``direction``."""
         ticked = self.ticked if components is None else components
-        return _settings(self._state, direction, ticked, self._state.amount if amount is None else amount,
-                         self._decomposition)
+        return _settings(
+            self._state,
+            direction,
+            ticked,
+            self._state.amount if amount is None else amount,
+            self._decomposition,
+        )
 
     def live(self, name: ResultName, build: bool = True):
         """The :class:`LiveTransfer` (or :class:`LiveScale`) behind a result, built once per settings change.
@@ -792,8 +870,17 @@ class EditSession:
         if key not in self._live:
             if not build:
                 return None
-            self.install_live(key, _build_live(self._decomposition, name, self._state, self.ticked,
-                                               self._clip_c_at_rate(), self._clip_c_fps()))
+            self.install_live(
+                key,
+                _build_live(
+                    self._decomposition,
+                    name,
+                    self._state,
+                    self.ticked,
+                    self._clip_c_at_rate(),
+                    self._clip_c_fps(),
+                ),
+            )
         self._live.move_to_end(key)
         return self._live[key]
 
@@ -801,8 +888,9 @@ class EditSession:
         """True when the result needs a LiveTransfer/LiveScale that is not built yet."""
         return self.live(name, build=False) is None and self.live_jobs([name]) != {}
 
-    def live_jobs(self, names: Sequence[ResultName] | None = None,
-                  state: EditState | None = None) -> dict[tuple, Callable[[], Any]]:
+    def live_jobs(
+        self, names: Sequence[ResultName] | None = None, state: EditState | None = None
+    ) -> dict[tuple, Callable[[], Any]]:
         """The results' transfers still to build, as ``{key: build}``; ``build()`` is pure and
         may run in a worker, and :meth:`install_live` takes what it returns. ``state`` asks for
         another state's (one with the same fit: :meth:`clip_c_state`'s, checked before it is set)."""
@@ -1000,7 +1088,9 @@ class EditSession:
         live = self.live(name)
         if live is None:
             base = self.base_motion(self.result_timing(name))
-            return world_positions(base if frames is None else base[np.asarray(frames, dtype=np.intp)], end_sites=True)
+            return world_positions(
+                base if frames is None else base[np.asarray(frames, dtype=np.intp)], end_sites=True
+            )
         return live.points(self.result_amount(name) if amount is None else amount, frames=frames)
 
     def result_report(self, name: ResultName) -> dict | None:
@@ -1080,12 +1170,15 @@ class EditSession:
         """
         return self.export_job(name, path, allow_source=allow_source)()
 
-    def export_job(self, name: ResultName, path: str | os.PathLike, *, allow_source: bool = False) -> Callable[[], Path]:
+    def export_job(
+        self, name: ResultName, path: str | os.PathLike, *, allow_source: bool = False
+    ) -> Callable[[], Path]:
         """Check and evaluate an export now; return the file write, which may run in a worker."""
         path = Path(path).expanduser()
         if self.fit_pending:
-            raise StylecompError("the results are being recomputed for the new settings; "
-                                 "export once the decomposition is done")
+            raise StylecompError(
+                "the results are being recomputed for the new settings; export once the decomposition is done"
+            )
         if name not in self.result_names() and name not in TRANSFERS:
             raise StylecompError(f"no result named {name!r}")
         self._refuse_source(path, allow_source)
@@ -1177,8 +1270,10 @@ class EditSession:
         if state.path_c is not None and state.path_a is not None:
             problem = self._rig_problem(state.path_a, state.path_c)
             if problem is not None:  # the file changed since: the rest of the session still opens
-                self.open_notes.append(f"{path}: clip C, {Path(state.path_c).name}, is no longer on clip A's "
-                                       f"skeleton ({problem}); it was left out")
+                self.open_notes.append(
+                    f"{path}: clip C, {Path(state.path_c).name}, is no longer on clip A's "
+                    f"skeleton ({problem}); it was left out"
+                )
                 state = replace(state, path_c=None)
         self._preview_from = None
         self._undo.clear()
@@ -1193,10 +1288,17 @@ class EditSession:
 
 # What each field's change is called in the Edit menu ("Undo amount change").
 _EDIT_WORDS = {
-    "fit": "decomposition change", "ticked": "component ticks", "merges": "merge",
-    "warp_dof": "time-warp change", "direction": "direction change", "amount": "amount change",
-    "cutoff_hz": "low-pass change", "keep_feet": "foot contacts change", "mask": "body part change",
-    "scales": "component scaling", "joint_map": "joint mapping change",
+    "fit": "decomposition change",
+    "ticked": "component ticks",
+    "merges": "merge",
+    "warp_dof": "time-warp change",
+    "direction": "direction change",
+    "amount": "amount change",
+    "cutoff_hz": "low-pass change",
+    "keep_feet": "foot contacts change",
+    "mask": "body part change",
+    "scales": "component scaling",
+    "joint_map": "joint mapping change",
 }
 
 
@@ -1207,7 +1309,9 @@ def describe_edit(old: EditState, new: EditState) -> str:
     if (old.path_a, old.path_b) != (new.path_a, new.path_b):
         if (old.path_a, old.path_b) == (new.path_b, new.path_a):
             return "swap of A and B"
-        opened = [Path(q).name for p, q in ((old.path_a, new.path_a), (old.path_b, new.path_b)) if p != q and q]
+        opened = [
+            Path(q).name for p, q in ((old.path_a, new.path_a), (old.path_b, new.path_b)) if p != q and q
+        ]
         return "open " + " and ".join(opened) if opened else "open clips"
     if old.joint_map != new.joint_map:
         return "joint mapping change"
@@ -1241,10 +1345,14 @@ def _settings(state: EditState, direction: str, components: Sequence[int], amoun
     from stylecomp.core.pipeline import TransferSettings
 
     return TransferSettings(
-        components=list(components), amount=amount,
+        components=list(components),
+        amount=amount,
         direction=direction if direction in TRANSFERS else "a_gets_b",
-        warp_dof=state.warp_dof, cutoff_hz=state.cutoff_hz, keep_feet=state.keep_feet,
-        mask=None if state.mask is None else list(state.mask), keep_base=_keep_base(decomp),
+        warp_dof=state.warp_dof,
+        cutoff_hz=state.cutoff_hz,
+        keep_feet=state.keep_feet,
+        mask=None if state.mask is None else list(state.mask),
+        keep_base=_keep_base(decomp),
     )
 
 
@@ -1264,12 +1372,27 @@ def _live_key(fit_key: tuple | None, name: ResultName, state: EditState, ticked:
     if name in TRANSFERS:
         return (fit_key, name, ticked, state.warp_dof, state.cutoff_hz, state.keep_feet, state.mask)
     if name == APPLY:
-        return (fit_key, name, ticked, state.warp_dof, state.cutoff_hz, state.keep_feet, state.mask, state.path_c)
+        return (
+            fit_key,
+            name,
+            ticked,
+            state.warp_dof,
+            state.cutoff_hz,
+            state.keep_feet,
+            state.mask,
+            state.path_c,
+        )
     return (fit_key, name, (), None, state.cutoff_hz, state.keep_feet, state.mask)
 
 
-def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, ...], clip_c: Motion | None = None,
-                file_fps: float | None = None):
+def _build_live(
+    decomp,
+    name: ResultName,
+    state: EditState,
+    ticked: tuple[int, ...],
+    clip_c: Motion | None = None,
+    file_fps: float | None = None,
+):
     """The LiveTransfer (a direction), LiveApply (clip C at the decomposition's rate; its file
     ran at ``file_fps``) or LiveScale (a scaled component) of a result. Pure."""
     from stylecomp.core.pipeline import LiveApply, LiveScale, LiveTransfer
@@ -1281,7 +1404,9 @@ def _build_live(decomp, name: ResultName, state: EditState, ticked: tuple[int, .
             raise StylecompError("no clip C is chosen to apply the style to")
         live = LiveApply(decomp, clip_c, _settings(state, "a_gets_b", ticked, state.amount, decomp))
         if file_fps is not None and abs(file_fps - clip_c.fps) > 1e-3 * clip_c.fps:
-            live.notes.insert(0, f"clip C resampled from {file_fps:.4g} to {clip_c.fps:.4g} fps (clip A's rate)")
+            live.notes.insert(
+                0, f"clip C resampled from {file_fps:.4g} to {clip_c.fps:.4g} fps (clip A's rate)"
+            )
         return live
     clip, component = _scaled(name)
     factor = dict(((c, i), f) for c, i, f in state.scales).get((clip, component), 1.0)

@@ -36,8 +36,11 @@ def project_dict(state: EditState, folder: Path, frame: int) -> dict:
         "ticked": None if s.ticked is None else list(s.ticked),
         "merges": [list(m) for m in s.merges],
         "transfer": {
-            "warp_dof": s.warp_dof, "direction": s.direction, "amount": s.amount,
-            "cutoff_hz": s.cutoff_hz, "keep_feet": s.keep_feet,
+            "warp_dof": s.warp_dof,
+            "direction": s.direction,
+            "amount": s.amount,
+            "cutoff_hz": s.cutoff_hz,
+            "keep_feet": s.keep_feet,
             "mask": None if s.mask is None else list(s.mask),
         },
         "scales": [{"clip": c, "component": i, "factor": f} for c, i, f in s.scales],
@@ -72,12 +75,14 @@ def resolve_clip(ref: Any, folder: Path, where: str) -> str | None:
     if ref is None:
         return None
     if not isinstance(ref, dict):
-        raise StylecompError(f"{where}: a clip must be an object with \"path\" or \"sample\"")
+        raise StylecompError(f'{where}: a clip must be an object with "path" or "sample"')
     if "sample" in ref:
         if ref["sample"] not in samples.SAMPLES:
             raise StylecompError(f"{where}: no bundled sample {ref['sample']!r}")
         return str(Path(samples.sample_path(ref["sample"])).resolve())
-    candidates = [folder / ref[k] if k == "path" else Path(ref[k]) for k in ("path", "absolute") if ref.get(k)]
+    candidates = [
+        folder / ref[k] if k == "path" else Path(ref[k]) for k in ("path", "absolute") if ref.get(k)
+    ]
     for candidate in candidates:
         if candidate.is_file():
             return str(candidate.resolve())
@@ -104,9 +109,14 @@ def state_from_project(data: dict, path: Path) -> EditState:
             cutoff_hz=None if transfer.get("cutoff_hz") is None else float(transfer["cutoff_hz"]),
             keep_feet=bool(transfer.get("keep_feet", True)),
             mask=None if transfer.get("mask") is None else tuple(str(m) for m in transfer["mask"]),
-            scales=tuple(sorted((s["clip"], int(s["component"]), float(s["factor"])) for s in data.get("scales", []))),
-            joint_map=tuple(sorted((str(a), None if b is None else str(b))
-                                   for a, b in (data.get("joint_map") or {}).items())),
+            scales=tuple(
+                sorted((s["clip"], int(s["component"]), float(s["factor"])) for s in data.get("scales", []))
+            ),
+            joint_map=tuple(
+                sorted(
+                    (str(a), None if b is None else str(b)) for a, b in (data.get("joint_map") or {}).items()
+                )
+            ),
             path_c=resolve_clip(clips.get("c"), folder, f"{path}: clips.c"),
         )
     except StylecompError as exc:
@@ -116,5 +126,7 @@ def state_from_project(data: dict, path: Path) -> EditState:
     except (TypeError, ValueError, KeyError) as exc:
         raise StylecompError(f"{path}: malformed session ({exc})") from None
     if state.direction not in get_args(SessionDirection):
-        raise StylecompError(f"{path}: transfer.direction {state.direction!r} is not one of {get_args(SessionDirection)}")
+        raise StylecompError(
+            f"{path}: transfer.direction {state.direction!r} is not one of {get_args(SessionDirection)}"
+        )
     return state

@@ -66,7 +66,9 @@ def load_document(path: str | Path, autosave: bool = False) -> tuple[dict, list[
     except json.JSONDecodeError as exc:
         raise SessionError(f"{path}: line {exc.lineno}: not a stylecomp session ({exc.msg})") from None
     except RecursionError:
-        raise SessionError(f"{path}: not a stylecomp session (nested deeper than {MAX_DEPTH} levels)") from None
+        raise SessionError(
+            f"{path}: not a stylecomp session (nested deeper than {MAX_DEPTH} levels)"
+        ) from None
     except ValueError as exc:  # NaN, Infinity
         raise SessionError(f"{path}: not a stylecomp session ({exc})") from None
     notes: list[str] = []
@@ -102,7 +104,9 @@ class _Check:
     def fail(self, key: str, why: str) -> SessionError:
         return SessionError(f"{self.where}: {key} {why}")
 
-    def object(self, value: Any, key: str, allowed: tuple[str, ...] | None = None, optional: bool = True) -> dict:
+    def object(
+        self, value: Any, key: str, allowed: tuple[str, ...] | None = None, optional: bool = True
+    ) -> dict:
         if value is None and optional:
             return {}
         if not isinstance(value, dict):
@@ -145,8 +149,10 @@ class _Check:
         value = self.number(value, key)
         clamped = min(max(value, bounds[0]), bounds[1])
         if clamped != value:
-            self.notes.append(f"{self.where}: {key} {value:g} is outside the editor's {what} range "
-                              f"({bounds[0]:g} to {bounds[1]:g}); it is now {clamped:g}")
+            self.notes.append(
+                f"{self.where}: {key} {value:g} is outside the editor's {what} range "
+                f"({bounds[0]:g} to {bounds[1]:g}); it is now {clamped:g}"
+            )
         return clamped
 
     def string(self, value: Any, key: str, limit: int = vocabulary.MAX_NAME) -> str:
@@ -167,8 +173,14 @@ class _Check:
 def _kind(value: Any) -> str:
     if value is None:
         return "null"
-    return {bool: "true/false", int: "a number", float: "a number", str: "text", list: "a list",
-            dict: "an object"}.get(type(value), type(value).__name__)
+    return {
+        bool: "true/false",
+        int: "a number",
+        float: "a number",
+        str: "text",
+        list: "a list",
+        dict: "an object",
+    }.get(type(value), type(value).__name__)
 
 
 def _short(value: Any) -> str:
@@ -176,8 +188,19 @@ def _short(value: Any) -> str:
     return text if len(text) <= 24 else text[:12] + "..." + f" ({len(text)} digits)"
 
 
-_TOP = ("format", "version", "clips", "decomposition", "ticked", "merges", "transfer", "scales", "frame",
-        "autosave", "joint_map")
+_TOP = (
+    "format",
+    "version",
+    "clips",
+    "decomposition",
+    "ticked",
+    "merges",
+    "transfer",
+    "scales",
+    "frame",
+    "autosave",
+    "joint_map",
+)
 
 
 def validate(document: Any, where: str, notes: list[str], autosave: bool = False) -> None:
@@ -185,7 +208,7 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
     if _depth(document) > MAX_DEPTH:
         raise SessionError(f"{where}: not a stylecomp session (nested deeper than {MAX_DEPTH} levels)")
     if not isinstance(document, dict) or document.get("format") != PROJECT_FORMAT:
-        raise SessionError(f"{where}: not a stylecomp session (no \"format\": \"{PROJECT_FORMAT}\")")
+        raise SessionError(f'{where}: not a stylecomp session (no "format": "{PROJECT_FORMAT}")')
     c = _Check(where, notes)
     version = document.get("version")
     if isinstance(version, bool) or not isinstance(version, int) or version < 1:
@@ -196,8 +219,11 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
     clips = c.object(document.get("clips"), "clips", ("a", "b", "c"))  # c: the optional "apply to" clip
     for key in ("a", "b", "c"):
         _clip(c, clips.get(key), f"clips.{key}")
-    fit = c.object(document.get("decomposition"), "decomposition",
-                   ("n_components", "variance", "representation", "seed", "up"))
+    fit = c.object(
+        document.get("decomposition"),
+        "decomposition",
+        ("n_components", "variance", "representation", "seed", "up"),
+    )
     k_max = vocabulary.K_RANGE[1]
     if fit.get("n_components") is not None:
         k_max = c.integer(fit["n_components"], "decomposition.n_components", *vocabulary.K_RANGE)
@@ -207,13 +233,17 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
         raise c.fail("decomposition", "needs n_components or variance")
     if "representation" in fit and fit["representation"] not in get_args(Representation):
         shown = excerpt(str(fit["representation"]))
-        raise c.fail("decomposition.representation",
-                     f"is {shown!r}; it must be one of {', '.join(get_args(Representation))}")
+        raise c.fail(
+            "decomposition.representation",
+            f"is {shown!r}; it must be one of {', '.join(get_args(Representation))}",
+        )
     if "seed" in fit:
         c.integer(fit["seed"], "decomposition.seed", *vocabulary.SEED_RANGE)
     if "up" in fit and fit["up"] not in vocabulary.UP_CHOICES:
         shown = excerpt(fit["up"]) if isinstance(fit["up"], str) else _kind(fit["up"])
-        raise c.fail("decomposition.up", f"is {shown!r}; it must be one of {', '.join(vocabulary.UP_CHOICES)}")
+        raise c.fail(
+            "decomposition.up", f"is {shown!r}; it must be one of {', '.join(vocabulary.UP_CHOICES)}"
+        )
     if document.get("ticked") is not None:
         for i, index in enumerate(c.list(document["ticked"], "ticked")):
             _component(c, index, f"ticked[{i}]", k_max)
@@ -223,19 +253,33 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
             _component(c, index, f"merges[{i}][{j}]", k_max)
         if len(set(members)) < 2:
             raise c.fail(f"merges[{i}]", "must name two or more different components")
-    transfer = c.object(document.get("transfer"), "transfer",
-                        ("warp_dof", "direction", "amount", "cutoff_hz", "keep_feet", "mask"))
+    transfer = c.object(
+        document.get("transfer"),
+        "transfer",
+        ("warp_dof", "direction", "amount", "cutoff_hz", "keep_feet", "mask"),
+    )
     if "warp_dof" in transfer:
         c.string(transfer["warp_dof"], "transfer.warp_dof")
     if "direction" in transfer and transfer["direction"] not in get_args(SessionDirection):
-        shown = excerpt(transfer["direction"]) if isinstance(transfer["direction"], str) else _kind(transfer["direction"])
-        raise c.fail("transfer.direction", f"is {shown!r}; it must be one of {', '.join(get_args(SessionDirection))}")
+        shown = (
+            excerpt(transfer["direction"])
+            if isinstance(transfer["direction"], str)
+            else _kind(transfer["direction"])
+        )
+        raise c.fail(
+            "transfer.direction", f"is {shown!r}; it must be one of {', '.join(get_args(SessionDirection))}"
+        )
     if "amount" in transfer:
-        transfer["amount"] = c.clamped(transfer["amount"], "transfer.amount", vocabulary.EDITOR_AMOUNT_RANGE, "amount")
+        transfer["amount"] = c.clamped(
+            transfer["amount"], "transfer.amount", vocabulary.EDITOR_AMOUNT_RANGE, "amount"
+        )
     if transfer.get("cutoff_hz") is not None:
         cutoff = c.number(transfer["cutoff_hz"], "transfer.cutoff_hz")
-        transfer["cutoff_hz"] = None if cutoff == 0 else c.clamped(
-            cutoff, "transfer.cutoff_hz", vocabulary.EDITOR_CUTOFF_RANGE_HZ, "cutoff")
+        transfer["cutoff_hz"] = (
+            None
+            if cutoff == 0
+            else c.clamped(cutoff, "transfer.cutoff_hz", vocabulary.EDITOR_CUTOFF_RANGE_HZ, "cutoff")
+        )
     if "keep_feet" in transfer:
         c.boolean(transfer["keep_feet"], "transfer.keep_feet")
     if transfer.get("mask") is not None:
@@ -246,9 +290,11 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
         key = f"scales[{i}]"
         scale = c.object(scale, key, ("clip", "component", "factor"), optional=False)
         if scale.get("clip") not in ("a", "b"):
-            raise c.fail(f"{key}.clip", "must be \"a\" or \"b\"")
+            raise c.fail(f"{key}.clip", 'must be "a" or "b"')
         _component(c, scale.get("component"), f"{key}.component", k_max)
-        scale["factor"] = c.clamped(scale.get("factor"), f"{key}.factor", vocabulary.EDITOR_SCALE_RANGE, "scale")
+        scale["factor"] = c.clamped(
+            scale.get("factor"), f"{key}.factor", vocabulary.EDITOR_SCALE_RANGE, "scale"
+        )
         if (scale["clip"], scale["component"]) in seen:
             raise c.fail(key, "scales a component already scaled")
         seen.add((scale["clip"], scale["component"]))
@@ -265,7 +311,9 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
     if "frame" in document:
         c.integer(document["frame"], "frame", 0, 2**53)
     if autosave or "autosave" in document:
-        info = c.object(document.get("autosave"), "autosave", ("pid", "saved_at", "project"), optional=not autosave)
+        info = c.object(
+            document.get("autosave"), "autosave", ("pid", "saved_at", "project"), optional=not autosave
+        )
         if "pid" in info:
             c.integer(info["pid"], "autosave.pid", 0, 2**53)
         if "saved_at" in info:
@@ -283,7 +331,7 @@ def _clip(c: _Check, ref: Any, key: str) -> None:
             raise c.fail(key, f"names no bundled sample ({', '.join(samples.SAMPLES)})")
         return
     if "path" not in ref and "absolute" not in ref:
-        raise c.fail(key, "must be an object with \"path\" or \"sample\"")
+        raise c.fail(key, 'must be an object with "path" or "sample"')
     for part in ("path", "absolute"):
         if part in ref:
             if not c.string(ref[part], f"{key}.{part}", MAX_PATH):

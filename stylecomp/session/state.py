@@ -11,11 +11,25 @@ from dataclasses import dataclass, field
 
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.vocabulary import (
-    DIRECTIONS, MASK_PRESETS, MAX_COMPONENTS, UP_CHOICES, Clip, Representation, SessionDirection, check_fit_params,
+    DIRECTIONS,
+    MASK_PRESETS,
+    MAX_COMPONENTS,
+    UP_CHOICES,
+    Clip,
+    Representation,
+    SessionDirection,
+    check_fit_params,
 )
 
 __all__ = [
-    "MASK_PRESETS", "MAX_COMPONENTS", "TRANSFERS", "Clip", "EditState", "FitParams", "ResultName", "SessionDirection",
+    "MASK_PRESETS",
+    "MAX_COMPONENTS",
+    "TRANSFERS",
+    "Clip",
+    "EditState",
+    "FitParams",
+    "ResultName",
+    "SessionDirection",
 ]
 
 # A result is a transfer direction ("a_gets_b", "b_gets_a") or a scaled component,

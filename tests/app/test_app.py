@@ -6,15 +6,12 @@ See ``app_support`` for the display, the fixtures and why no test blocks on a di
 from __future__ import annotations
 
 import numpy as np
-
 from app_support import BACKGROUND, colour_pixels, make_window, tile_tints, tiles, xcb  # noqa: F401
+from PySide6.QtCore import Qt
+from PySide6.QtTest import QTest
 
-from PySide6.QtCore import Qt  # noqa: E402
-from PySide6.QtTest import QTest  # noqa: E402
-
-from stylecomp.app.viewgrid import ViewGrid, ViewKey  # noqa: E402
-from stylecomp.session import EditSession  # noqa: E402
-from stylecomp.render import PALETTE  # noqa: E402
+from stylecomp.app.viewgrid import ViewGrid, ViewKey
+from stylecomp.session import EditSession
 
 
 def drag_slider(slider, value: int) -> None:
@@ -216,8 +213,14 @@ def test_the_gui_command_opens_the_samples_or_says_why_not(qtbot, tmp_path, caps
 
 
 def test_every_control_explains_itself(window):
-    from PySide6.QtWidgets import (QAbstractButton, QAbstractSlider, QAbstractSpinBox, QComboBox, QScrollBar,
-                                   QWidget)
+    from PySide6.QtWidgets import (
+        QAbstractButton,
+        QAbstractSlider,
+        QAbstractSpinBox,
+        QComboBox,
+        QScrollBar,
+        QWidget,
+    )
 
     kinds = (QAbstractButton, QAbstractSlider, QAbstractSpinBox, QComboBox)
     silent = []
@@ -226,7 +229,9 @@ def test_every_control_explains_itself(window):
             if isinstance(widget, QScrollBar):  # Qt's own, inside lists and combo pop-ups
                 continue
             if isinstance(widget, kinds) and not widget.toolTip() and not isinstance(widget.parent(), kinds):
-                silent.append(f"{type(widget).__name__} {widget.objectName() or getattr(widget, 'text', str)()}")
+                silent.append(
+                    f"{type(widget).__name__} {widget.objectName() or getattr(widget, 'text', str)()}"
+                )
     assert not silent
     assert all(a.toolTip() for a in window.actions())
 
@@ -239,7 +244,9 @@ def test_choosing_a_warp_dof_realigns_and_shows_the_new_warp(window, qtbot):
     combo.setCurrentText("LeftUpLeg.Xrotation")
     combo.lineEdit().editingFinished.emit()
     assert window.session.state.warp_dof == "LeftUpLeg.Xrotation"
-    qtbot.waitUntil(lambda: "LeftUpLeg.Xrotation" in window.curves.warp_plot.plotItem.titleLabel.text, timeout=5000)
+    qtbot.waitUntil(
+        lambda: "LeftUpLeg.Xrotation" in window.curves.warp_plot.plotItem.titleLabel.text, timeout=5000
+    )
     window.wait_for_fit()  # the transfer is rebuilt in the worker
     assert not np.array_equal(window.session.live("a_gets_b").warp.path, before)
     combo.setCurrentText("NoSuchJoint.Xrotation")

@@ -13,15 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from app_support import make_window, xcb  # noqa: F401
-from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl  # noqa: E402
-from PySide6.QtGui import QDropEvent  # noqa: E402
-from PySide6.QtWidgets import QFileDialog  # noqa: E402
+from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
+from PySide6.QtGui import QDropEvent
+from PySide6.QtWidgets import QFileDialog
 
-from stylecomp import samples  # noqa: E402
-from stylecomp.app.presenter import ViewKey  # noqa: E402
-from stylecomp.core.kinematics import world_positions  # noqa: E402
-from stylecomp.io import bvh  # noqa: E402
-from stylecomp.session import APPLY, EditSession  # noqa: E402
+from stylecomp import samples
+from stylecomp.app.presenter import ViewKey
+from stylecomp.core.kinematics import world_positions
+from stylecomp.io import bvh
+from stylecomp.session import APPLY, EditSession
 
 WALK, OLD, RUN = (samples.sample_path(n) for n in ("walk", "oldwalk", "run"))
 C_TILE = ViewKey("result", APPLY)
@@ -172,8 +172,13 @@ def test_dropping_a_clip_on_cs_row_or_its_tile_sets_c(window, tmp_path):
     mime = QMimeData()
     mime.setUrls([QUrl.fromLocalFile(str(RUN))])
     label = window.controls.clip_c_label
-    event = QDropEvent(QPointF(label.rect().center()), Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton,
-                       Qt.KeyboardModifier.NoModifier)
+    event = QDropEvent(
+        QPointF(label.rect().center()),
+        Qt.DropAction.CopyAction,
+        mime,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
     label.dropEvent(event)
     window.wait_for_fit()
     assert window.session.state.path_c == str(Path(RUN).resolve()) and C_TILE in window.grid.tiles

@@ -7,12 +7,13 @@ import csv
 import json
 
 from app_support import SNEAK, WALK, make_window, xcb  # noqa: F401
+from PySide6.QtWidgets import QMenu
 
-from PySide6.QtWidgets import QMenu  # noqa: E402
-
-from stylecomp import cli  # noqa: E402
-from stylecomp.app.batch_dialog import BatchDialog  # noqa: E402
-from stylecomp import samples  # noqa: E402
+from stylecomp import (
+    cli,
+    samples,
+)
+from stylecomp.app.batch_dialog import BatchDialog
 
 RUN, OLD = samples.sample_path("run"), samples.sample_path("oldwalk")
 

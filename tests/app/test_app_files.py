@@ -7,15 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from app_support import SNEAK, WALK, make_window, xcb  # noqa: F401
+from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl
+from PySide6.QtGui import QDropEvent
 
-from PySide6.QtCore import QMimeData, QPointF, Qt, QUrl  # noqa: E402
-from PySide6.QtGui import QDropEvent  # noqa: E402
-
-from stylecomp import cli  # noqa: E402
-from stylecomp.app.viewgrid import ViewKey  # noqa: E402
-from stylecomp import samples  # noqa: E402
+from stylecomp import (
+    cli,
+    samples,
+)
+from stylecomp.app.viewgrid import ViewKey
 
 
 def test_a_bad_file_shows_its_line_and_the_window_stays_usable(window, tmp_path):
@@ -37,8 +37,26 @@ def test_export_writes_what_the_command_line_writes(window, tmp_path):
     assert window.export("a_gets_b", ours, wait=True)
     theirs = tmp_path / "cli.bvh"
     ticked = ",".join(str(i) for i in window.session.ticked)
-    assert cli.main(["transfer", str(WALK), str(SNEAK), "-o", str(theirs), "--components", ticked,
-                     "--amount", "0.75", "-k", "5", "--seed", "0"]) == 0
+    assert (
+        cli.main(
+            [
+                "transfer",
+                str(WALK),
+                str(SNEAK),
+                "-o",
+                str(theirs),
+                "--components",
+                ticked,
+                "--amount",
+                "0.75",
+                "-k",
+                "5",
+                "--seed",
+                "0",
+            ]
+        )
+        == 0
+    )
     assert ours.read_text() == theirs.read_text()
 
 
@@ -73,7 +91,9 @@ def test_dropping_a_clip_on_clip_a_replaces_it(window, qtbot):
     mime = QMimeData()
     mime.setUrls([QUrl.fromLocalFile(str(samples.sample_path("run")))])
     pos = QPointF(tile.mapTo(window, tile.rect().center()))
-    event = QDropEvent(pos, Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
+    event = QDropEvent(
+        pos, Qt.DropAction.CopyAction, mime, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier
+    )
     window.dropEvent(event)
     window.wait_for_fit()  # checked (decomposed) in the worker, then opened
     assert window.session.state.path_a.endswith("run.bvh")
@@ -114,7 +134,11 @@ def test_any_viewport_exports_an_mp4_preview(window, tmp_path):
 
     out = tmp_path / "result.mp4"
     window.export_gif(ViewKey("component", 0), out, wait=True)
-    probe = subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(out), "-f", "null", "-"],
-                           capture_output=True, text=True, timeout=60)
+    probe = subprocess.run(
+        [imageio_ffmpeg.get_ffmpeg_exe(), "-i", str(out), "-f", "null", "-"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert probe.returncode == 0, probe.stderr[-500:]
     assert re.search(rf"frame=\s*{window.session.num_frames}\b", probe.stderr)  # every frame

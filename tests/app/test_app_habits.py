@@ -8,18 +8,23 @@ import warnings
 
 import numpy as np
 import pytest
-
 from app_support import SNEAK, WALK, make_window, tiles, xcb  # noqa: F401
+from PySide6.QtCore import QEvent, QMimeData, QPoint, QPointF, Qt, QUrl
+from PySide6.QtGui import QDragEnterEvent, QDropEvent, QKeySequence
+from PySide6.QtTest import QTest
+from PySide6.QtWidgets import (
+    QAbstractButton,
+    QAbstractSpinBox,
+    QApplication,
+    QComboBox,
+    QLabel,
+    QSlider,
+    QWidget,
+)
 
-from PySide6.QtCore import QEvent, QMimeData, QPoint, QPointF, Qt, QUrl  # noqa: E402
-from PySide6.QtGui import QDragEnterEvent, QDropEvent, QKeySequence  # noqa: E402
-from PySide6.QtTest import QTest  # noqa: E402
-from PySide6.QtWidgets import (QAbstractButton, QAbstractSpinBox, QApplication, QComboBox,  # noqa: E402
-                               QLabel, QSlider, QWidget)
-
-from stylecomp import samples  # noqa: E402
-from stylecomp.app.presenter import ViewKey  # noqa: E402
-from stylecomp.session.state import MAX_COMPONENTS  # noqa: E402
+from stylecomp import samples
+from stylecomp.app.presenter import ViewKey
+from stylecomp.session.state import MAX_COMPONENTS
 
 
 def mime(*paths) -> QMimeData:
@@ -35,16 +40,24 @@ def test_a_bvh_dropped_on_a_clips_3d_picture_replaces_it_with_a_highlight_while_
     centre = QPoint(surface.width() // 2, surface.height() // 2)
     with warnings.catch_warnings():  # PySide6 marks Qt's only public constructor deprecated
         warnings.simplefilter("ignore", DeprecationWarning)
-        enter = QDragEnterEvent(centre, Qt.DropAction.CopyAction, data, Qt.MouseButton.LeftButton,
-                                Qt.KeyboardModifier.NoModifier)
+        enter = QDragEnterEvent(
+            centre, Qt.DropAction.CopyAction, data, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier
+        )
     QApplication.sendEvent(surface, enter)
     assert enter.isAccepted() and tile.drop_highlighted
-    drop = QDropEvent(QPointF(centre), Qt.DropAction.CopyAction, data, Qt.MouseButton.LeftButton,
-                      Qt.KeyboardModifier.NoModifier)
+    drop = QDropEvent(
+        QPointF(centre),
+        Qt.DropAction.CopyAction,
+        data,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
     QApplication.sendEvent(surface, drop)
     assert not tile.drop_highlighted
     window.wait_for_fit()
-    assert window.session.state.path_a.endswith("run.bvh") and window.session.state.path_b.endswith("sneak.bvh")
+    assert window.session.state.path_a.endswith("run.bvh") and window.session.state.path_b.endswith(
+        "sneak.bvh"
+    )
     assert not window.errors
 
 
@@ -82,8 +95,14 @@ def _double_click(widget):
     from PySide6.QtGui import QMouseEvent
 
     pos = QPointF(widget.width() / 2, widget.height() / 2)
-    return QMouseEvent(QEvent.Type.MouseButtonDblClick, pos, widget.mapToGlobal(pos), Qt.MouseButton.LeftButton,
-                       Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
+    return QMouseEvent(
+        QEvent.Type.MouseButtonDblClick,
+        pos,
+        widget.mapToGlobal(pos),
+        Qt.MouseButton.LeftButton,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
 
 
 def test_the_component_count_refits_when_typing_is_done_and_states_its_maximum(window):
@@ -113,8 +132,12 @@ def test_the_low_pass_field_keeps_what_was_typed(window):
 def test_a_click_on_the_amount_groove_jumps_there(window):
     slider = window.controls.amount_slider
     groove_x = int(slider.width() * 0.9)
-    QTest.mouseClick(slider, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier,
-                     QPoint(groove_x, slider.height() // 2))
+    QTest.mouseClick(
+        slider,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+        QPoint(groove_x, slider.height() // 2),
+    )
     expected = slider.minimum() + (slider.maximum() - slider.minimum()) * 0.9
     assert abs(slider.value() - expected) < 0.08 * (slider.maximum() - slider.minimum())
     assert window.session.state.amount == pytest.approx(slider.value() / 100)
@@ -135,7 +158,10 @@ def test_the_warp_dof_list_is_grouped_by_body_part_with_readable_names_and_auto_
     texts = [model.item(r).text() for r in range(model.rowCount())]
     headers = [model.item(r).text() for r in range(model.rowCount()) if not model.item(r).isEnabled()]
     assert headers[:2] == ["Hips", "Spine"] and "Legs" in headers and "Arms" in headers
-    assert texts[0].startswith("auto: which foot is ahead") and "left step never meets a right" in combo.toolTip()
+    assert (
+        texts[0].startswith("auto: which foot is ahead")
+        and "left step never meets a right" in combo.toolTip()
+    )
     assert any(t.strip().startswith("left knee: rotate X  (LeftLeg.Xrotation)") for t in texts)
 
 
@@ -200,7 +226,11 @@ def test_the_side_panel_fits_small_windows_and_large_ones_use_the_space(window, 
         if not isinstance(w, kinds) or not w.isVisibleTo(window.controls):
             continue
         left = w.mapTo(side, QPoint(0, 0)).x()
-        if left < 0 or left + w.width() > side.width() + 1 or w.width() < min(w.minimumSizeHint().width(), 60):
+        if (
+            left < 0
+            or left + w.width() > side.width() + 1
+            or w.width() < min(w.minimumSizeHint().width(), 60)
+        ):
             cut.append(f"{type(w).__name__} {getattr(w, 'text', lambda: '')()} {w.width()} px")
     assert not cut
     grid = window.grid.width()

@@ -39,7 +39,9 @@ def presenter(fitted) -> ViewPresenter:
 
 
 def test_the_presenter_needs_no_qt():
-    code = "import sys; import stylecomp.app.presenter, stylecomp.app.anatomy; print('PySide6' in sys.modules)"
+    code = (
+        "import sys; import stylecomp.app.presenter, stylecomp.app.anatomy; print('PySide6' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
@@ -48,8 +50,12 @@ def test_tiles_are_the_clips_results_sum_and_components_in_order(presenter):
     s = presenter.session
     s.set_direction("both")
     keys = presenter.keys()
-    assert keys[:4] == [ViewKey("clip", "a"), ViewKey("clip", "b"), ViewKey("result", "a_gets_b"),
-                        ViewKey("result", "b_gets_a")]
+    assert keys[:4] == [
+        ViewKey("clip", "a"),
+        ViewKey("clip", "b"),
+        ViewKey("result", "a_gets_b"),
+        ViewKey("result", "b_gets_a"),
+    ]
     assert keys[4] == ViewKey("sum") and [k.ident for k in keys[5:]] == list(range(s.num_components))
 
 
@@ -121,7 +127,7 @@ def test_kept_feet_get_pins_on_the_floor_while_planted(presenter):
     assert decor.pins >= 2
     points = s.result_points("a_gets_b")
     shown = decor.apply(points, floor=0.0, size=170.0)
-    pins = shown[:, -decor.pins:]
+    pins = shown[:, -decor.pins :]
     planted = decor.contacts
     assert planted.any() and (~planted).any()
     np.testing.assert_allclose(pins[planted][:, 1], 0.0)  # on the floor
@@ -132,13 +138,20 @@ def test_kept_feet_get_pins_on_the_floor_while_planted(presenter):
 
 def test_ten_components_never_share_a_colour():
     def lab(rgb):
-        c = np.where(np.asarray(rgb) > 0.04045, ((np.asarray(rgb) + 0.055) / 1.055) ** 2.4, np.asarray(rgb) / 12.92)
+        c = np.where(
+            np.asarray(rgb) > 0.04045, ((np.asarray(rgb) + 0.055) / 1.055) ** 2.4, np.asarray(rgb) / 12.92
+        )
         xyz = np.array([[0.4124, 0.3576, 0.1805], [0.2126, 0.7152, 0.0722], [0.0193, 0.1192, 0.9505]]) @ c
         f = np.cbrt(xyz / np.array([0.9505, 1.0, 1.089]))
         return np.array([116 * f[1] - 16, 500 * (f[0] - f[1]), 200 * (f[1] - f[2])])
 
-    colours = [component_colour(i) for i in range(10)] + [PALETTE.a, PALETTE.b, PALETTE.result, PALETTE.merged,
-                                                          PALETTE.sum]
+    colours = [component_colour(i) for i in range(10)] + [
+        PALETTE.a,
+        PALETTE.b,
+        PALETTE.result,
+        PALETTE.merged,
+        PALETTE.sum,
+    ]
     closest = min(np.linalg.norm(lab(p) - lab(q)) for p, q in itertools.combinations(colours, 2))
     assert closest > 25  # Delta E 1976: clearly different side by side
     assert len({component_colour(i) for i in range(16)}) == 16
@@ -167,11 +180,17 @@ def test_names_for_files_and_warp_dofs_are_readable(presenter):
     assert readable_dof("LeftFoot.y")[1] == "left ankle: up and down in the body's frame"
 
 
-@pytest.mark.parametrize("names, sides", [
-    (["Hips", "LeftUpLeg", "RightUpLeg", "Spine"], ["centre", "left", "right", "centre"]),
-    (["joint_Root", "UpperLeg_L", "LowerArm_R", "Chest"], ["centre", "left", "right", "centre"]),
-    (["Hips", "LHipJoint", "rhand", "lowerback", "LowerLeg_L"], ["centre", "left", "right", "centre", "left"]),
-])
+@pytest.mark.parametrize(
+    "names, sides",
+    [
+        (["Hips", "LeftUpLeg", "RightUpLeg", "Spine"], ["centre", "left", "right", "centre"]),
+        (["joint_Root", "UpperLeg_L", "LowerArm_R", "Chest"], ["centre", "left", "right", "centre"]),
+        (
+            ["Hips", "LHipJoint", "rhand", "lowerback", "LowerLeg_L"],
+            ["centre", "left", "right", "centre", "left"],
+        ),
+    ],
+)
 def test_sides_are_read_from_every_rigs_names(names, sides):
     class Sk:
         pass
@@ -190,7 +209,9 @@ def test_the_report_is_in_plain_words_with_warnings_first_and_the_worst_joint():
         "bone_length": {"max_relative_error": 2.6e-14},
         "jerk": {"ratio": 1.05},
         "warnings": ["the left knee bends 40\u00b0 past both clips"],
-        "worst_joint": "LeftLeg", "worst_joint_bend": 151.0, "worst_joint_inputs": 111.0,
+        "worst_joint": "LeftLeg",
+        "worst_joint_bend": 151.0,
+        "worst_joint_inputs": 111.0,
         "notes": [],
     }
     html = report_html(report)

@@ -13,8 +13,6 @@ must leave no autosave behind.
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import json
 import os
 import signal
@@ -23,10 +21,9 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
-
 import app_support  # noqa: F401 - a display for the editor processes (an Xvfb when none exists)
-
+import numpy as np
+from paths import PROJECT
 
 EDIT = """
 import json
@@ -89,17 +86,29 @@ def editor(tmp_path: Path, name: str, script: str) -> subprocess.Popen:
     """The editor (as ``stylecomp gui`` starts it) running ``script`` once its window is up."""
     path = tmp_path / f"{name}.py"
     path.write_text(script.format(out=str(tmp_path)))
-    env = dict(os.environ, STYLECOMP_STATE_DIR=str(tmp_path / "state"),
-               XDG_CONFIG_HOME=str(tmp_path / "config"), QT_QPA_PLATFORM="xcb")
-    return subprocess.Popen([sys.executable, str(PROJECT / "tests" / "editor_launcher.py"), str(path)], cwd=PROJECT, env=env,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    env = dict(
+        os.environ,
+        STYLECOMP_STATE_DIR=str(tmp_path / "state"),
+        XDG_CONFIG_HOME=str(tmp_path / "config"),
+        QT_QPA_PLATFORM="xcb",
+    )
+    return subprocess.Popen(
+        [sys.executable, str(PROJECT / "tests" / "editor_launcher.py"), str(path)],
+        cwd=PROJECT,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
 
 
 def wait_for(condition, proc: subprocess.Popen, timeout: float, what: str) -> None:
     deadline = time.monotonic() + timeout
     while not condition():
         if proc.poll() is not None:
-            raise AssertionError(f"the editor exited ({proc.returncode}) before {what}:\n{proc.stdout.read()}")
+            raise AssertionError(
+                f"the editor exited ({proc.returncode}) before {what}:\n{proc.stdout.read()}"
+            )
         if time.monotonic() > deadline:
             proc.kill()
             raise AssertionError(f"no {what} after {timeout} s:\n{proc.stdout.read()}")
@@ -112,9 +121,13 @@ def autosave_holds(folder: Path, expected: dict) -> bool:
             data = json.loads(path.read_text())
         except (OSError, ValueError):
             continue
-        if (data["decomposition"]["n_components"] == expected["k"] and data["ticked"] == expected["ticked"]
-                and data["merges"] == expected["merges"] and data["transfer"]["amount"] == expected["amount"]
-                and data["transfer"]["direction"] == expected["direction"]):
+        if (
+            data["decomposition"]["n_components"] == expected["k"]
+            and data["ticked"] == expected["ticked"]
+            and data["merges"] == expected["merges"]
+            and data["transfer"]["amount"] == expected["amount"]
+            and data["transfer"]["direction"] == expected["direction"]
+        ):
             return True
     return False
 

@@ -16,13 +16,13 @@ import shutil
 import numpy as np
 import pytest
 from app_support import colour_pixels, make_window, tile_tints, xcb  # noqa: F401
-from PySide6.QtWidgets import QDialogButtonBox  # noqa: E402
-from retarget_rigs import cmu_names, z_up  # noqa: E402
+from PySide6.QtWidgets import QDialogButtonBox
+from retarget_rigs import cmu_names, z_up
 
-from stylecomp import samples  # noqa: E402
-from stylecomp.app.presenter import ViewKey  # noqa: E402
-from stylecomp.core.kinematics import point_parents  # noqa: E402
-from stylecomp.io import bvh  # noqa: E402
+from stylecomp import samples
+from stylecomp.app.presenter import ViewKey
+from stylecomp.core.kinematics import point_parents
+from stylecomp.io import bvh
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +30,12 @@ def clips(tmp_path_factory):
     folder = tmp_path_factory.mktemp("rig-clips")
     walk = shutil.copy(samples.sample_path("walk"), folder / "walk.bvh")
     sneak = bvh.load_motion(samples.sample_path("sneak"))
-    out = {"walk": walk, "cmu": folder / "sneak_cmu.bvh", "walk_zup": folder / "walk_zup.bvh",
-           "sneak_zup": folder / "sneak_zup.bvh"}
+    out = {
+        "walk": walk,
+        "cmu": folder / "sneak_cmu.bvh",
+        "walk_zup": folder / "walk_zup.bvh",
+        "sneak_zup": folder / "sneak_zup.bvh",
+    }
     bvh.save_motion(out["cmu"], cmu_names(sneak))  # CMU's names: LeftShoulder is the upper arm
     bvh.save_motion(out["walk_zup"], z_up(bvh.load_motion(walk)))
     bvh.save_motion(out["sneak_zup"], z_up(sneak))
@@ -67,12 +71,20 @@ def test_a_clip_b_on_another_skeleton_opens_and_says_what_was_mapped(qtbot, tmp_
     assert "B on A's rig, A's style" in w.grid.tiles[ViewKey("result", "b_gets_a")].title.text()
     assert w.controls.direction_combo.itemText(1) == "B (on A's rig) gets A's style"
     choice = w.controls.export_choice
-    assert [choice.itemText(i) for i in range(choice.count())] == ["A with B's style", "B on A's rig, A's style"]
-    assert w.export_targets(tmp_path / "x")["b_gets_a"].name == "x - sneak_cmu on walk's rig with walk's style.bvh"
+    assert [choice.itemText(i) for i in range(choice.count())] == [
+        "A with B's style",
+        "B on A's rig, A's style",
+    ]
+    assert (
+        w.export_targets(tmp_path / "x")["b_gets_a"].name
+        == "x - sneak_cmu on walk's rig with walk's style.bvh"
+    )
     assert s.result_motion("b_gets_a").skeleton.names == s.motion("a").skeleton.names
 
 
-def test_a_mapping_row_edited_in_the_table_refits_and_undo_brings_the_automatic_map_back(qtbot, tmp_path, clips):
+def test_a_mapping_row_edited_in_the_table_refits_and_undo_brings_the_automatic_map_back(
+    qtbot, tmp_path, clips
+):
     w = opened(qtbot, tmp_path, clips["walk"], clips["cmu"])
     s = w.session
     before = s.result_points("a_gets_b")

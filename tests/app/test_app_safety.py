@@ -15,18 +15,16 @@ import time
 
 import numpy as np
 import pytest
-
 from app_support import SNEAK, WALK, make_window, tiles, xcb  # noqa: F401
+from PySide6.QtWidgets import QFileDialog, QMessageBox
 
-from PySide6.QtWidgets import QFileDialog, QMessageBox  # noqa: E402
-
-from stylecomp.app import recovery  # noqa: E402
-from stylecomp.app.main_window import MainWindow  # noqa: E402
-from stylecomp.app.viewgrid import ViewKey  # noqa: E402
-from stylecomp.app.viewport import SkeletonViewport  # noqa: E402
-from stylecomp.session.autosave import AutosaveStore  # noqa: E402
-from stylecomp.session import EditSession  # noqa: E402
-from stylecomp.io import bvh, files  # noqa: E402
+from stylecomp.app import recovery
+from stylecomp.app.main_window import MainWindow
+from stylecomp.app.viewgrid import ViewKey
+from stylecomp.app.viewport import SkeletonViewport
+from stylecomp.io import bvh, files
+from stylecomp.session import EditSession
+from stylecomp.session.autosave import AutosaveStore
 
 Button = QMessageBox.StandardButton
 
@@ -267,12 +265,16 @@ def no_new_files(*_a, **_k):
     raise PermissionError(errno.EACCES, "Permission denied")
 
 
-@pytest.mark.parametrize("where, failure, why", [
-    ("fsync", full_disk, "No space left on device"),
-    ("mkstemp", no_new_files, "Permission denied"),
-])
-def test_a_failed_export_keeps_the_old_file_says_why_and_the_editor_goes_on(window, qtbot, tmp_path, monkeypatch,
-                                                                             where, failure, why):
+@pytest.mark.parametrize(
+    "where, failure, why",
+    [
+        ("fsync", full_disk, "No space left on device"),
+        ("mkstemp", no_new_files, "Permission denied"),
+    ],
+)
+def test_a_failed_export_keeps_the_old_file_says_why_and_the_editor_goes_on(
+    window, qtbot, tmp_path, monkeypatch, where, failure, why
+):
     target = tmp_path / "result.bvh"
     target.write_text("the previous export\n")
     monkeypatch.setattr(files.os if where == "fsync" else files.tempfile, where, failure)

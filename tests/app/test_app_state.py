@@ -11,14 +11,12 @@ import re
 from pathlib import Path
 
 import numpy as np
-
 from app_support import SNEAK, WALK, make_window, tiles, xcb  # noqa: F401
+from PySide6.QtWidgets import QFileDialog, QMessageBox
 
-from PySide6.QtWidgets import QFileDialog, QMessageBox  # noqa: E402
-
-from stylecomp import samples  # noqa: E402
-from stylecomp.app.presenter import ViewKey  # noqa: E402
-from stylecomp.io import bvh  # noqa: E402
+from stylecomp import samples
+from stylecomp.app.presenter import ViewKey
+from stylecomp.io import bvh
 
 Button = QMessageBox.StandardButton
 
@@ -66,7 +64,9 @@ def snapshot(window) -> dict:
     """Everything a user sees of the session and what export would write."""
     s, c = window.session, window.controls
     return {
-        "state": s.state, "undo": list(s._undo), "title": window.windowTitle(),
+        "state": s.state,
+        "undo": list(s._undo),
+        "title": window.windowTitle(),
         "labels": {k: label.text() for k, label in c.clip_labels.items()},
         "tiles": {k: (t.title.text(), t.stats.text()) for k, t in window.grid.tiles.items()},
         "points": {k: t.view._clip.copy() for k, t in window.grid.tiles.items() if t.view._clip is not None},
@@ -84,7 +84,9 @@ def assert_same(before: dict, after: dict) -> None:
     np.testing.assert_array_equal(after["result"], before["result"])
 
 
-def test_a_clip_that_cannot_be_decomposed_changes_nothing_and_export_writes_the_result_on_screen(window, tmp_path):
+def test_a_clip_that_cannot_be_decomposed_changes_nothing_and_export_writes_the_result_on_screen(
+    window, tmp_path
+):
     window.controls.amount_spin.setValue(0.8)  # some history
     window.wait_for_fit()
     before = snapshot(window)
@@ -144,7 +146,9 @@ def test_a_failed_refit_goes_back_to_the_settings_on_screen(window, monkeypatch)
     assert not window.session.fit_pending and window.results_up_to_date()
 
 
-def test_export_writes_exactly_the_name_typed_and_export_all_readable_names_both_ways(window, tmp_path, monkeypatch):
+def test_export_writes_exactly_the_name_typed_and_export_all_readable_names_both_ways(
+    window, tmp_path, monkeypatch
+):
     typed = tmp_path / "sneaky_walk.bvh"
     monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda *a, **k: (str(typed), ""))
     window.session.set_direction("both")
@@ -161,8 +165,10 @@ def test_export_writes_exactly_the_name_typed_and_export_all_readable_names_both
     window.export_all_dialog()
     window.runner.wait()
     assert sorted(p.name for p in tmp_path.glob("*.bvh")) == [
-        "sneaky_walk - sneak with walk's style.bvh", "sneaky_walk - sneak, component 2 x3.bvh",
-        "sneaky_walk - walk with sneak's style.bvh"]
+        "sneaky_walk - sneak with walk's style.bvh",
+        "sneaky_walk - sneak, component 2 x3.bvh",
+        "sneaky_walk - walk with sneak's style.bvh",
+    ]
     assert not window.errors
 
 
@@ -199,8 +205,11 @@ def test_dialogs_start_in_the_last_folder_never_the_samples(window, tmp_path, mo
     window.wait_for_fit()
     assert Path(window._last_folder()).resolve() != Path(samples.sample_path("walk")).resolve().parent
     seen = []
-    monkeypatch.setattr(QFileDialog, "getSaveFileName", lambda _w, _t, start, _f: seen.append(start) or
-                        (str(tmp_path / "chosen" / "a.bvh"), ""))
+    monkeypatch.setattr(
+        QFileDialog,
+        "getSaveFileName",
+        lambda _w, _t, start, _f: seen.append(start) or (str(tmp_path / "chosen" / "a.bvh"), ""),
+    )
     (tmp_path / "chosen").mkdir()
     window.export_dialog()
     window.runner.wait()
@@ -220,7 +229,9 @@ def test_every_tile_frames_its_content_when_the_clips_change_size(window, tmp_pa
         image = tile.view.grab_array().astype(float)
         return int((np.linalg.norm(image - image[2, 2], axis=-1) > 40).sum())
 
-    before = {k.kind: drawn(t) for k, t in window.grid.tiles.items() if k.kind in ("result", "sum", "component")}
+    before = {
+        k.kind: drawn(t) for k, t in window.grid.tiles.items() if k.kind in ("result", "sum", "component")
+    }
     big = scaled(tmp_path, 10.0)
     other = tmp_path / "walk_x10_copy.bvh"
     other.write_text(big.read_text())

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
 from xdisplay import require_display
 
 require_display("1280x1024x24")
@@ -160,13 +159,25 @@ def test_mouse_orbit_pan_zoom_and_fit(qtbot):
     assert not np.allclose(view.camera.target, target)
     distance = view.camera.distance
     wheel = QWheelEvent(
-        QPointF(120, 90), QPointF(view.mapToGlobal(QPoint(120, 90))), QPoint(0, 0), QPoint(0, 120),
-        Qt.MouseButton.NoButton, Qt.KeyboardModifier.NoModifier, Qt.ScrollPhase.NoScrollPhase, False,
+        QPointF(120, 90),
+        QPointF(view.mapToGlobal(QPoint(120, 90))),
+        QPoint(0, 0),
+        QPoint(0, 120),
+        Qt.MouseButton.NoButton,
+        Qt.KeyboardModifier.NoModifier,
+        Qt.ScrollPhase.NoScrollPhase,
+        False,
     )
     QApplication.sendEvent(view.surface, wheel)
     assert view.camera.distance < distance
-    event = QMouseEvent(QEvent.Type.MouseButtonDblClick, QPointF(50, 50), view.mapToGlobal(QPointF(50, 50)),
-                        Qt.MouseButton.LeftButton, Qt.MouseButton.LeftButton, Qt.KeyboardModifier.NoModifier)
+    event = QMouseEvent(
+        QEvent.Type.MouseButtonDblClick,
+        QPointF(50, 50),
+        view.mapToGlobal(QPointF(50, 50)),
+        Qt.MouseButton.LeftButton,
+        Qt.MouseButton.LeftButton,
+        Qt.KeyboardModifier.NoModifier,
+    )
     QApplication.sendEvent(view.surface, event)
     every_point = view.camera.project(clip.reshape(-1, 3), SIZE)
     assert np.all((every_point >= 0) & (every_point <= SIZE))
@@ -359,8 +370,10 @@ def test_a_widgets_grab_shows_its_viewports(qtbot):
     window.show()
     qtbot.waitExposed(window)
     image = grab_with_views(window).toImage()
-    rgb = np.array([[image.pixelColor(x, y).getRgb()[:3] for x in range(0, SIZE[0], 2)]
-                    for y in range(0, SIZE[1], 2)], dtype=np.uint8)
+    rgb = np.array(
+        [[image.pixelColor(x, y).getRgb()[:3] for x in range(0, SIZE[0], 2)] for y in range(0, SIZE[1], 2)],
+        dtype=np.uint8,
+    )
     assert colour_mask(rgb, PALETTE.b).sum() > 20
     top = view.mapTo(window, view.rect().topLeft()).y()
     assert top > 5  # the label above it kept its own pixels

@@ -20,11 +20,10 @@ import numpy as np
 import pytest
 
 from stylecomp import samples
-from stylecomp.session import autosave
-from stylecomp.session.autosave import AutosaveStore, Recovery, state_dir
 from stylecomp.core.errors import StylecompError
-from stylecomp.session import EditSession
 from stylecomp.io import bvh
+from stylecomp.session import EditSession, autosave
+from stylecomp.session.autosave import AutosaveStore, state_dir
 
 WALK, SNEAK = samples.sample_path("walk"), samples.sample_path("sneak")
 
@@ -144,8 +143,12 @@ def test_an_editor_killed_with_sigkill_leaves_its_work_to_the_next(tmp_path):
         "print(AutosaveStore(sys.argv[1]).write(s), flush=True)\n"
         "sys.stdin.read()\n"  # alive until killed
     )
-    child = subprocess.Popen([sys.executable, "-c", script, str(tmp_path)], stdin=subprocess.PIPE,
-                             stdout=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [sys.executable, "-c", script, str(tmp_path)],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        text=True,
+    )
     try:
         path = Path(child.stdout.readline().strip())
         assert path.is_file()
@@ -245,7 +248,10 @@ def test_an_unreadable_autosave_is_moved_aside_naming_why(tmp_path):
     assert store.orphans() == []
     (message,) = store.damaged
     moved = tmp_path / "damaged" / junk.name
-    assert message == f"A damaged autosave was moved to {moved}: {junk}: not a stylecomp session (not UTF-8 text)"
+    assert (
+        message
+        == f"A damaged autosave was moved to {moved}: {junk}: not a stylecomp session (not UTF-8 text)"
+    )
     assert moved.read_bytes() == b"\xff\xfe not json"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["damaged"]
     assert AutosaveStore(tmp_path).orphans() == [] and AutosaveStore(tmp_path).damaged == []

@@ -10,8 +10,6 @@ valid ones and damaged ones; the editor rows run a real editor process under Xvf
 
 from __future__ import annotations
 
-from paths import PROJECT
-
 import copy
 import json
 import math
@@ -24,6 +22,7 @@ from pathlib import Path
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from paths import PROJECT
 
 from stylecomp.core import vocabulary
 from stylecomp.core.errors import StylecompError
@@ -35,16 +34,25 @@ from stylecomp.session.project import read_project, state_from_project
 from stylecomp.session.schema import MAX_DEPTH, SessionError, load_document
 
 
-
 def document(**changes) -> dict:
     """A valid project document of the bundled walk and sneak, with ``changes`` applied."""
     doc = {
-        "format": "stylecomp-session", "version": 1,
+        "format": "stylecomp-session",
+        "version": 1,
         "clips": {"a": {"sample": "walk"}, "b": {"sample": "sneak"}},
         "decomposition": {"n_components": 5, "variance": None, "representation": "points", "seed": 0},
-        "ticked": [2], "merges": [], "scales": [], "frame": 0,
-        "transfer": {"warp_dof": "auto", "direction": "a_gets_b", "amount": 1.0, "cutoff_hz": 6.0,
-                     "keep_feet": True, "mask": None},
+        "ticked": [2],
+        "merges": [],
+        "scales": [],
+        "frame": 0,
+        "transfer": {
+            "warp_dof": "auto",
+            "direction": "a_gets_b",
+            "amount": 1.0,
+            "cutoff_hz": 6.0,
+            "keep_feet": True,
+            "mask": None,
+        },
     }
     for path, value in changes.items():
         target = doc
@@ -62,25 +70,45 @@ def write(path: Path, doc) -> Path:
 
 # ------------------------------------------------------------------ the validator
 BAD = {
-    "non-finite amount": ('{"format": "stylecomp-session", "version": 1, "transfer": {"amount": 1e999}}',
-                          "transfer.amount must be a finite number"),
-    "NaN amount": ('{"format": "stylecomp-session", "version": 1, "transfer": {"amount": NaN}}',
-                   "NaN is not a number a session holds"),
+    "non-finite amount": (
+        '{"format": "stylecomp-session", "version": 1, "transfer": {"amount": 1e999}}',
+        "transfer.amount must be a finite number",
+    ),
+    "NaN amount": (
+        '{"format": "stylecomp-session", "version": 1, "transfer": {"amount": NaN}}',
+        "NaN is not a number a session holds",
+    ),
     "seed past 2**31": (document(decomposition__seed=2**31), "decomposition.seed is 2147483648; it must lie"),
     "negative seed": (document(decomposition__seed=-1), "decomposition.seed is -1"),
-    "huge k": (document(decomposition__n_components=10**400), "decomposition.n_components is 100000000000... (401 digits)"),
+    "huge k": (
+        document(decomposition__n_components=10**400),
+        "decomposition.n_components is 100000000000... (401 digits)",
+    ),
     "clips a list": (document(clips=[1, 2]), "clips must be an object, not a list"),
     "transfer text": (document(transfer="fast"), "transfer must be an object, not text"),
-    "a number where a path belongs": (document(clips__a={"path": 7}), "clips.a.path must be text, not a number"),
+    "a number where a path belongs": (
+        document(clips__a={"path": 7}),
+        "clips.a.path must be text, not a number",
+    ),
     "merge past k": (document(merges=[[0, 99]]), "merges[0][1] is component 99, but the decomposition has 5"),
     "merge of one": (document(merges=[[1, 1]]), "merges[0] must name two or more different components"),
     "tick past k": (document(ticked=[7]), "ticked[0] is component 7"),
     "bool as a component": (document(ticked=[True]), "ticked[0] must be a component number"),
-    "scale of a missing clip": (document(scales=[{"clip": "c", "component": 0, "factor": 2}]),
-                                "scales[0].clip must be \"a\" or \"b\""),
-    "deep nesting": ('{"format": "stylecomp-session", "version": 1, "transfer": {"mask": '
-                     + "[" * 100_000 + "]" * 100_000 + "}}", f"nested deeper than {MAX_DEPTH} levels"),
-    "deep but parseable": (document(transfer__mask=[[[[[[[["x"]]]]]]]]), f"nested deeper than {MAX_DEPTH} levels"),
+    "scale of a missing clip": (
+        document(scales=[{"clip": "c", "component": 0, "factor": 2}]),
+        'scales[0].clip must be "a" or "b"',
+    ),
+    "deep nesting": (
+        '{"format": "stylecomp-session", "version": 1, "transfer": {"mask": '
+        + "[" * 100_000
+        + "]" * 100_000
+        + "}}",
+        f"nested deeper than {MAX_DEPTH} levels",
+    ),
+    "deep but parseable": (
+        document(transfer__mask=[[[[[[[["x"]]]]]]]]),
+        f"nested deeper than {MAX_DEPTH} levels",
+    ),
     "direction": (document(transfer__direction="sideways"), "transfer.direction is 'sideways'"),
     "unknown key": (document(transfer__speed=3), "transfer has an unknown entry 'speed'"),
     "long name": (document(transfer__warp_dof="x" * 5000), "transfer.warp_dof is 5,000 characters long"),
@@ -105,8 +133,12 @@ def test_bad_session_files_are_named_with_the_reason(tmp_path, case):
 def test_values_the_editor_cannot_show_are_clamped_and_said(tmp_path):
     """``"amount": 5`` showed 2.00 in the editor and exported at 5: now it is 2 everywhere,
     and the editor says so."""
-    path = write(tmp_path / "x.stylecomp", document(transfer__amount=5, transfer__cutoff_hz=90,
-                                                    scales=[{"clip": "b", "component": 1, "factor": -7}]))
+    path = write(
+        tmp_path / "x.stylecomp",
+        document(
+            transfer__amount=5, transfer__cutoff_hz=90, scales=[{"clip": "b", "component": 1, "factor": -7}]
+        ),
+    )
     session = EditSession(bvh)
     session.open_project(path)
     assert session.state.amount == vocabulary.EDITOR_AMOUNT_RANGE[1] == 2.0
@@ -117,14 +149,16 @@ def test_values_the_editor_cannot_show_are_clamped_and_said(tmp_path):
         f"{path}: scales[0].factor -7 is outside the editor's scale range (-1 to 3); it is now -1",
     ]
     session.refit()
-    assert session.live("a_gets_b").settings.amount == 2.0   # what is exported is what is shown
+    assert session.live("a_gets_b").settings.amount == 2.0  # what is exported is what is shown
 
 
 def test_components_past_a_variance_chosen_k_are_dropped_and_said(tmp_path):
     """With k from a variance target the file cannot know k: a merge past it is dropped when
     the fit arrives (before: IndexError)."""
-    path = write(tmp_path / "x.stylecomp", document(decomposition__n_components=None, decomposition__variance=0.5,
-                                                    ticked=[0], merges=[[0, 9]]))
+    path = write(
+        tmp_path / "x.stylecomp",
+        document(decomposition__n_components=None, decomposition__variance=0.5, ticked=[0], merges=[[0, 9]]),
+    )
     session = EditSession(bvh)
     session.open_project(path)
     session.refit()
@@ -148,9 +182,11 @@ def test_an_error_quotes_only_a_short_printable_excerpt(tmp_path):
 # ------------------------------------------------------------------ hypothesis: whole documents
 names = st.text(st.characters(codec="utf-8"), max_size=30)
 finite = st.floats(allow_nan=False, allow_infinity=False, min_value=-1e6, max_value=1e6)
-anything = st.recursive(st.none() | st.booleans() | st.integers() | st.floats() | names,
-                        lambda inner: st.lists(inner, max_size=4) | st.dictionaries(names, inner, max_size=4),
-                        max_leaves=12)
+anything = st.recursive(
+    st.none() | st.booleans() | st.integers() | st.floats() | names,
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(names, inner, max_size=4),
+    max_leaves=12,
+)
 
 
 @st.composite
@@ -158,26 +194,43 @@ def sessions(draw, autosave: bool = False) -> dict:
     """Whole project documents the editor could have written (and some values it could not)."""
     k = draw(st.integers(2, 10))
     comp = st.integers(0, k - 1)
-    clip = st.one_of(st.none(), st.builds(lambda s: {"sample": s}, st.sampled_from(SAMPLES)),
-                     st.builds(lambda p: {"path": p, "absolute": "/" + p}, st.text(min_size=1, max_size=40)))
+    clip = st.one_of(
+        st.none(),
+        st.builds(lambda s: {"sample": s}, st.sampled_from(SAMPLES)),
+        st.builds(lambda p: {"path": p, "absolute": "/" + p}, st.text(min_size=1, max_size=40)),
+    )
     doc = {
-        "format": "stylecomp-session", "version": 1,
+        "format": "stylecomp-session",
+        "version": 1,
         "clips": {"a": draw(clip), "b": draw(clip)},
-        "decomposition": {"n_components": k, "variance": draw(st.none() | st.floats(0.5, 1.0)),
-                          "representation": draw(st.sampled_from(["points", "quaternions", "euler"])),
-                          "seed": draw(st.integers(*vocabulary.SEED_RANGE))},
+        "decomposition": {
+            "n_components": k,
+            "variance": draw(st.none() | st.floats(0.5, 1.0)),
+            "representation": draw(st.sampled_from(["points", "quaternions", "euler"])),
+            "seed": draw(st.integers(*vocabulary.SEED_RANGE)),
+        },
         "ticked": draw(st.none() | st.lists(comp, unique=True, max_size=k)),
         "merges": draw(st.lists(st.lists(comp, min_size=2, max_size=k, unique=True), max_size=3)),
-        "transfer": {"warp_dof": draw(names), "direction": draw(st.sampled_from(["a_gets_b", "b_gets_a", "both"])),
-                     "amount": draw(finite), "cutoff_hz": draw(st.none() | st.floats(0, 1000)),
-                     "keep_feet": draw(st.booleans()), "mask": draw(st.none() | st.lists(names, max_size=3))},
-        "scales": [{"clip": c, "component": i, "factor": draw(finite)}
-                   for c, i in draw(st.lists(st.tuples(st.sampled_from("ab"), comp), unique=True, max_size=3))],
+        "transfer": {
+            "warp_dof": draw(names),
+            "direction": draw(st.sampled_from(["a_gets_b", "b_gets_a", "both"])),
+            "amount": draw(finite),
+            "cutoff_hz": draw(st.none() | st.floats(0, 1000)),
+            "keep_feet": draw(st.booleans()),
+            "mask": draw(st.none() | st.lists(names, max_size=3)),
+        },
+        "scales": [
+            {"clip": c, "component": i, "factor": draw(finite)}
+            for c, i in draw(st.lists(st.tuples(st.sampled_from("ab"), comp), unique=True, max_size=3))
+        ],
         "frame": draw(st.integers(0, 10_000)),
     }
     if autosave:
-        doc["autosave"] = {"pid": draw(st.integers(0, 2**22)), "saved_at": draw(st.floats(0, 4e9)),
-                           "project": draw(st.none() | st.text(max_size=40))}
+        doc["autosave"] = {
+            "pid": draw(st.integers(0, 2**22)),
+            "saved_at": draw(st.floats(0, 4e9)),
+            "project": draw(st.none() | st.text(max_size=40)),
+        }
     return doc
 
 
@@ -220,7 +273,7 @@ def test_any_session_document_is_either_opened_in_range_or_named_with_the_reason
     try:
         data = read_project(path)
         state = state_from_project(data, path)
-    except StylecompError as exc:   # and nothing else: no TypeError, IndexError, OverflowError
+    except StylecompError as exc:  # and nothing else: no TypeError, IndexError, OverflowError
         text = str(exc)
         assert text.startswith(str(path)) and "\n" not in text
         return
@@ -243,18 +296,21 @@ def test_any_autosave_document_is_offered_or_moved_aside_never_a_crash(tmp_path,
     else:
         (recovery,) = found
         assert math.isfinite(recovery.saved_at)
-        recovery.describe()   # the prompt's line: never raises
+        recovery.describe()  # the prompt's line: never raises
         recovery.release()
 
 
 # ------------------------------------------------------------------ autosaves
-@pytest.mark.parametrize("content", [
-    json.dumps(document(autosave={"pid": 1, "saved_at": 1e300, "project": None})),
-    '{"format": "stylecomp-session", "version": 1, "autosave": {"saved_at": 1e999}}',
-    json.dumps(document(autosave={"pid": 1, "saved_at": 5.0, "project": 42})),
-    json.dumps(document(clips={"a": {"path": 3}})),
-    "[" * 50_000,
-])
+@pytest.mark.parametrize(
+    "content",
+    [
+        json.dumps(document(autosave={"pid": 1, "saved_at": 1e300, "project": None})),
+        '{"format": "stylecomp-session", "version": 1, "autosave": {"saved_at": 1e999}}',
+        json.dumps(document(autosave={"pid": 1, "saved_at": 5.0, "project": 42})),
+        json.dumps(document(clips={"a": {"path": 3}})),
+        "[" * 50_000,
+    ],
+)
 def test_a_damaged_autosave_goes_to_damaged_and_the_next_start_is_clean(tmp_path, content):
     path = write(tmp_path / "session-4242-ab.stylecomp", content)
     store = AutosaveStore(tmp_path)
@@ -278,10 +334,18 @@ def test_gui_with_a_bad_session_is_one_line_before_any_window(tmp_path):
     env = dict(os.environ, DISPLAY="", QT_QPA_PLATFORM="xcb", STYLECOMP_STATE_DIR=str(tmp_path / "state"))
     for name, doc in cases.items():
         path = write(tmp_path / name, doc)
-        result = subprocess.run([sys.executable, "-m", "stylecomp", "gui", str(path)], capture_output=True,
-                                text=True, cwd=PROJECT, env=env, timeout=120)
+        result = subprocess.run(
+            [sys.executable, "-m", "stylecomp", "gui", str(path)],
+            capture_output=True,
+            text=True,
+            cwd=PROJECT,
+            env=env,
+            timeout=120,
+        )
         assert result.returncode == 2, (name, result.stderr)
-        assert result.stderr.startswith("stylecomp: error: ") and result.stderr.count("\n") == 1, result.stderr
+        assert result.stderr.startswith("stylecomp: error: ") and result.stderr.count("\n") == 1, (
+            result.stderr
+        )
         assert "Traceback" not in result.stderr
 
 
@@ -309,12 +373,22 @@ def _run_editor(tmp_path: Path, args: list[str], name: str) -> dict:
     out = tmp_path / f"{name}.json"
     script = tmp_path / f"{name}.py"
     script.write_text(_EDITOR.format(out=str(out)))
-    env = dict(os.environ, STYLECOMP_STATE_DIR=str(tmp_path / "state"),
-               XDG_CONFIG_HOME=str(tmp_path / "config"), QT_QPA_PLATFORM="xcb")
+    env = dict(
+        os.environ,
+        STYLECOMP_STATE_DIR=str(tmp_path / "state"),
+        XDG_CONFIG_HOME=str(tmp_path / "config"),
+        QT_QPA_PLATFORM="xcb",
+    )
     # The editor as ``stylecomp gui ARGS`` starts it, with the script run once its window is up.
     launcher = PROJECT / "tests" / "editor_launcher.py"
-    result = subprocess.run([sys.executable, str(launcher), str(script), *args], cwd=PROJECT, env=env,
-                            capture_output=True, text=True, timeout=180)
+    result = subprocess.run(
+        [sys.executable, str(launcher), str(script), *args],
+        cwd=PROJECT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=180,
+    )
     assert result.returncode == 0, result.stdout + result.stderr
     return json.loads(out.read_text())
 
@@ -329,15 +403,18 @@ def test_the_editor_shows_a_clamped_amount_as_it_exports_it(tmp_path):
 def test_the_editor_moves_a_damaged_autosave_aside_and_starts_clean(tmp_path):
     state = tmp_path / "state"
     state.mkdir()
-    damaged_file = write(state / "session-4242-ab.stylecomp",
-                         document(autosave={"pid": 4242, "saved_at": float("1e300"), "project": None},
-                                  merges=[[0, 99]]))
+    damaged_file = write(
+        state / "session-4242-ab.stylecomp",
+        document(autosave={"pid": 4242, "saved_at": float("1e300"), "project": None}, merges=[[0, 99]]),
+    )
     first = _run_editor(tmp_path, [], "first")
     moved = state / "damaged" / damaged_file.name
     assert moved.exists() and not damaged_file.exists()
     assert first["offered"] == 0 and first["k"] == 5
-    assert any(f"A damaged autosave was moved to {moved}" in e and "merges[0][1] is component 99" in e
-               for e in first["errors"]), first["errors"]
+    assert any(
+        f"A damaged autosave was moved to {moved}" in e and "merges[0][1] is component 99" in e
+        for e in first["errors"]
+    ), first["errors"]
     second = _run_editor(tmp_path, [], "second")
     assert second["errors"] == [] and second["offered"] == 0
 
@@ -363,4 +440,4 @@ def test_state_of_a_copied_document_is_independent(tmp_path):
     doc = document(transfer__amount=9)
     path = write(tmp_path / "x.stylecomp", copy.deepcopy(doc))
     assert read_project(path)["transfer"]["amount"] == 2.0
-    assert json.loads(path.read_text())["transfer"]["amount"] == 9   # the file itself is left as it was
+    assert json.loads(path.read_text())["transfer"]["amount"] == 9  # the file itself is left as it was

@@ -20,8 +20,8 @@ import pytest
 from stylecomp import cli, samples
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.kinematics import world_positions
-from stylecomp.session import EditSession, EditState, Events
 from stylecomp.io import bvh
+from stylecomp.session import EditSession, EditState, Events
 
 CLIPS = Path(tempfile.mkdtemp(prefix="stylecomp-session-test-")) / "clips"
 CLIPS.mkdir()
@@ -385,9 +385,25 @@ def test_export_equals_the_command_line_transfer(session, tmp_path):
     session.set_cutoff(5.0)
     ours = session.export_all(tmp_path / "editor")
     theirs = [tmp_path / "cli_a_gets_b.bvh", tmp_path / "cli_b_gets_a.bvh"]
-    args = ["transfer", str(CLIP_A), str(CLIP_B), "-o", str(theirs[0]), "--both", str(theirs[1]),
-            "--components", ",".join(str(i) for i in session.ticked), "--amount", "0.8",
-            "--cutoff", "5", "-k", "5", "--seed", "0"]
+    args = [
+        "transfer",
+        str(CLIP_A),
+        str(CLIP_B),
+        "-o",
+        str(theirs[0]),
+        "--both",
+        str(theirs[1]),
+        "--components",
+        ",".join(str(i) for i in session.ticked),
+        "--amount",
+        "0.8",
+        "--cutoff",
+        "5",
+        "-k",
+        "5",
+        "--seed",
+        "0",
+    ]
     assert cli.main(args) == 0
     for mine, cli_file in zip(ours, theirs):
         assert mine.read_text() == cli_file.read_text(), mine.name

@@ -89,8 +89,9 @@ def test_clip_cs_result_follows_the_amount_and_the_transfer_settings(session):
     session.set_amount(0.5)
     np.testing.assert_allclose(session.result_points(APPLY), engine(session).points(0.5), atol=1e-9)
     session.set_amount(0.0)
-    np.testing.assert_allclose(session.result_points(APPLY), world_positions(bvh.load_motion(RUN), end_sites=True),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        session.result_points(APPLY), world_positions(bvh.load_motion(RUN), end_sites=True), atol=1e-9
+    )
     session.set_amount(1.0)
     whole = session.result_points(APPLY)
     session.set_mask(["upper"])
@@ -98,10 +99,13 @@ def test_clip_cs_result_follows_the_amount_and_the_transfer_settings(session):
     np.testing.assert_allclose(upper, engine(session, mask=["upper"]).points(), atol=1e-9)
     assert np.abs(upper - whole).max() > 1e-3
     session.set_cutoff(None)
-    np.testing.assert_allclose(session.result_points(APPLY),
-                               engine(session, mask=["upper"], cutoff_hz=None).points(), atol=1e-9)
+    np.testing.assert_allclose(
+        session.result_points(APPLY), engine(session, mask=["upper"], cutoff_hz=None).points(), atol=1e-9
+    )
     session.set_ticked([])  # nothing ticked: C as it is, as the transfers give their bases
-    np.testing.assert_array_equal(session.result_points(APPLY), world_positions(bvh.load_motion(RUN), end_sites=True))
+    np.testing.assert_array_equal(
+        session.result_points(APPLY), world_positions(bvh.load_motion(RUN), end_sites=True)
+    )
 
 
 def test_clip_cs_transfer_is_built_by_a_job_that_can_run_in_a_worker(session):
@@ -109,7 +113,7 @@ def test_clip_cs_transfer_is_built_by_a_job_that_can_run_in_a_worker(session):
     assert session.live_pending(APPLY)
     jobs = session.live_jobs()
     assert len(jobs) == 2  # the transfer and clip C's result
-    (key, build), = [(k, f) for k, f in jobs.items() if APPLY in k]
+    ((key, build),) = [(k, f) for k, f in jobs.items() if APPLY in k]
     built = build()
     assert isinstance(built, LiveApply)
     session.install_live(key, built)
@@ -186,8 +190,12 @@ def test_projects_without_c_still_open_and_a_bad_c_entry_is_refused(session, tmp
     other = EditSession(bvh)
     other.open_project(path)
     assert other.state.path_c is None and other.result_names() == ["a_gets_b"]
-    for bad, why in (([1, 2], "clips.c must be an object"), ({"file": "x"}, "clips.c has an unknown entry"),
-                     ({"path": ""}, "clips.c.path is empty"), ({"path": "gone.bvh"}, "clips.c: clip 'gone.bvh' not found")):
+    for bad, why in (
+        ([1, 2], "clips.c must be an object"),
+        ({"file": "x"}, "clips.c has an unknown entry"),
+        ({"path": ""}, "clips.c.path is empty"),
+        ({"path": "gone.bvh"}, "clips.c: clip 'gone.bvh' not found"),
+    ):
         data["clips"]["c"] = bad
         path.write_text(json.dumps(data))
         fresh = EditSession(bvh)
@@ -205,7 +213,9 @@ def test_a_project_whose_c_moved_to_another_rig_opens_without_it_and_says_so(ses
     other = EditSession(bvh)
     other.open_project(path)
     assert other.state.path_c is None and other.state.path_a == str(WALK.resolve())
-    assert len(other.open_notes) == 1 and "mine.bvh" in other.open_notes[0] and "left out" in other.open_notes[0]
+    assert (
+        len(other.open_notes) == 1 and "mine.bvh" in other.open_notes[0] and "left out" in other.open_notes[0]
+    )
 
 
 def test_clip_cs_result_exports_and_c_is_never_overwritten(session, tmp_path):
@@ -213,7 +223,9 @@ def test_clip_cs_result_exports_and_c_is_never_overwritten(session, tmp_path):
     out = session.export(APPLY, tmp_path / "old_run.bvh")
     written = bvh.load_motion(out)
     assert written.num_frames == bvh.load_motion(RUN).num_frames
-    np.testing.assert_allclose(world_positions(written, end_sites=True), session.result_points(APPLY), atol=1e-3)
+    np.testing.assert_allclose(
+        world_positions(written, end_sites=True), session.result_points(APPLY), atol=1e-3
+    )
     with pytest.raises(StylecompError, match="is a source clip"):
         session.export(APPLY, RUN)
     names = [p.name for p in session.export_all(tmp_path / "all")]
@@ -254,6 +266,26 @@ def test_clip_cs_export_is_what_transfer_with_neutral_writes(session, tmp_path):
     ours = session.export(APPLY, tmp_path / "editor.bvh")
     theirs = tmp_path / "cli.bvh"
     ticked = ",".join(str(i) for i in session.ticked)
-    assert cli.main(["transfer", str(RUN), str(OLD), "--neutral", str(WALK), "-o", str(theirs),
-                     "--components", ticked, "--amount", "0.8", "-k", "5", "--seed", "0"]) == 0
+    assert (
+        cli.main(
+            [
+                "transfer",
+                str(RUN),
+                str(OLD),
+                "--neutral",
+                str(WALK),
+                "-o",
+                str(theirs),
+                "--components",
+                ticked,
+                "--amount",
+                "0.8",
+                "-k",
+                "5",
+                "--seed",
+                "0",
+            ]
+        )
+        == 0
+    )
     assert ours.read_text() == theirs.read_text()

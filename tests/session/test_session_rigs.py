@@ -37,9 +37,11 @@ def clips(tmp_path_factory) -> dict[str, Path]:
     sneak = Path(shutil.copy(samples.sample_path("sneak"), folder / "sneak.bvh"))
     motion = bvh.load_motion(sneak)
     out = {"walk": walk, "sneak": sneak}
-    for name, copy in (("prefixed", lambda m: renamed(m, lambda n: "mixamorig:" + n)),
-                       ("renamed", lambda m: renamed(m, lambda n: n.replace("Left", "L_").replace("Right", "R_"))),
-                       ("zup", z_up)):
+    for name, copy in (
+        ("prefixed", lambda m: renamed(m, lambda n: "mixamorig:" + n)),
+        ("renamed", lambda m: renamed(m, lambda n: n.replace("Left", "L_").replace("Right", "R_"))),
+        ("zup", z_up),
+    ):
         out[name] = folder / f"sneak_{name}.bvh"
         bvh.save_motion(out[name], copy(motion))
     out["walk_zup"] = folder / "walk_zup.bvh"
@@ -82,8 +84,11 @@ def test_b_on_a_renamed_skeleton_gives_the_same_pair_result(clips, same, copy):
         assert s.result_motion(name).skeleton.names == same.motion("a").skeleton.names
     # B's own tile shows B as it is: its own names, its own points.
     assert s.clip_motion("b").skeleton.names == s.motion("b").skeleton.names != s.motion("a").skeleton.names
-    np.testing.assert_allclose(world_positions(s.clip_motion("b"), end_sites=True),
-                               world_positions(same.clip_motion("b"), end_sites=True), atol=1e-9 * height)
+    np.testing.assert_allclose(
+        world_positions(s.clip_motion("b"), end_sites=True),
+        world_positions(same.clip_motion("b"), end_sites=True),
+        atol=1e-9 * height,
+    )
     assert s.base_motion("b").skeleton.names == s.motion("a").skeleton.names
     lines = s.retarget_lines()
     assert lines[0].startswith(f"{clips[copy].name} retargeted onto walk.bvh's skeleton")
@@ -108,14 +113,22 @@ def test_a_z_up_copy_is_found_z_up_and_shown_standing(clips, same):
     assert s.retargeted is None  # one skeleton, one up axis: B as it is
     presenter = ViewPresenter(s)
     height = body_height(same.motion("a"))
-    for key in (ViewKey("clip", "a"), ViewKey("clip", "b"), ViewKey("result", "a_gets_b"), ViewKey("component", 0)):
+    for key in (
+        ViewKey("clip", "a"),
+        ViewKey("clip", "b"),
+        ViewKey("result", "a_gets_b"),
+        ViewKey("component", 0),
+    ):
         points = presenter.points(key)
         extent = np.ptp(points[0], axis=0)
         assert np.argmax(extent) == 1, (key, extent)  # upright: tallest along the viewports' Y
         assert np.ptp(points[0, :, 1]) > 0.8 * height
     # The upright Z-up result is the Y-up pair's result, turned (the same motion).
-    np.testing.assert_allclose(presenter.points(ViewKey("result", "a_gets_b")),
-                               ViewPresenter(same).points(ViewKey("result", "a_gets_b")), atol=1e-6 * height)
+    np.testing.assert_allclose(
+        presenter.points(ViewKey("result", "a_gets_b")),
+        ViewPresenter(same).points(ViewKey("result", "a_gets_b")),
+        atol=1e-6 * height,
+    )
 
 
 def test_a_z_up_b_against_a_y_up_a_is_turned_onto_a(clips, same):
@@ -128,8 +141,11 @@ def test_a_z_up_b_against_a_y_up_a_is_turned_onto_a(clips, same):
     assert np.argmax(np.ptp(b[0], axis=0)) == 1  # B's own tile, Z up, stands
     # The copy on A's skeleton is the Y-up sneak.
     height = body_height(same.motion("a"))
-    np.testing.assert_allclose(world_positions(s.base_motion("b"), end_sites=True),
-                               world_positions(same.base_motion("b"), end_sites=True), atol=1e-6 * height)
+    np.testing.assert_allclose(
+        world_positions(s.base_motion("b"), end_sites=True),
+        world_positions(same.base_motion("b"), end_sites=True),
+        atol=1e-6 * height,
+    )
 
 
 def test_the_up_choice_is_undoable_saved_and_checked(clips, tmp_path):
@@ -156,7 +172,9 @@ def test_the_up_choice_is_undoable_saved_and_checked(clips, tmp_path):
     data["decomposition"]["up"] = "down"
     bad = tmp_path / "bad.stylecomp"
     bad.write_text(json.dumps(data))
-    with pytest.raises(SessionError, match=r"bad.stylecomp: decomposition.up is 'down'; it must be one of auto"):
+    with pytest.raises(
+        SessionError, match=r"bad.stylecomp: decomposition.up is 'down'; it must be one of auto"
+    ):
         EditSession(bvh).open_project(bad)
 
 
@@ -171,8 +189,11 @@ def test_the_mapping_table_reaches_the_fit_and_is_saved(clips, tmp_path):
     assert auto.pairs["LeftHand"] == "mixamorig:LeftHand" and auto.how["LeftHand"] == "same name"
     # Unmap the left index finger: no counterpart and none below, it keeps A's motion.
     s.set_joint_map({"LeftHandIndex1": None, "LeftHandIndex2": None, "LeftHandIndex2 (End Site)": None})
-    assert s.state.joint_map == (("LeftHandIndex1", None), ("LeftHandIndex2", None),
-                                 ("LeftHandIndex2 (End Site)", None))
+    assert s.state.joint_map == (
+        ("LeftHandIndex1", None),
+        ("LeftHandIndex2", None),
+        ("LeftHandIndex2 (End Site)", None),
+    )
     assert s.fit_pending and s.undo_description() == "joint mapping change"
     s.refit()
     r = s.retargeted
