@@ -33,7 +33,7 @@ from .postprocess import apply_mask, body_mask, lowpass, subtree
 from .report import quality_report
 from .resample import resample
 from .trajectory import RootMotion
-from .transfer import apply_change, apply_delta, scale_delta, source_change, style_delta
+from .transfer import apply_change, base_matrix, change_delta, scale_delta, source_change
 from .vocabulary import ALIGNMENTS, DIRECTIONS, MAX_AMOUNT, Alignment, Clip, Direction, Representation, Up
 
 
@@ -471,16 +471,13 @@ class LiveTransfer(_Live):
         self.timings["warp"] = _ms(start)
         start = time.perf_counter()
         self.cyclic = cyclic_components(decomp, self.components, settings, base_clip)
-        X, delta = style_delta(decomp, self.components, settings.direction, self.warp.style_time, self.cyclic)
+        # The chosen sources' change, once: through the mixing matrix it is the positions'
+        # change (eq. 5), and the short bones' rotations follow the same change.
+        change = source_change(decomp, self.components, settings.direction, self.warp.style_time, self.cyclic)
+        X, delta = base_matrix(decomp, settings.direction), change_delta(decomp, self.components, change)
         self.timings["delta"] = _ms(start)
         self._prepare(decomp, settings, base_clip, X, delta)
-        self._prepare_joints(
-            self.style,
-            self.warp.style_time,
-            change=source_change(
-                decomp, self.components, settings.direction, self.warp.style_time, self.cyclic
-            ),
-        )
+        self._prepare_joints(self.style, self.warp.style_time, change=change)
         if self.warp.note:
             self.notes.append(self.warp.note)
 
@@ -686,7 +683,7 @@ def selection_report(decomp: StyleDecomposition, components: Sequence[int], cycl
 
 
 # ============================================================ a style learnt from a pair, applied to a third clip
-class LiveApply(_Live):
+class LiveApply(LiveTransfer):
     """The paper's clumsy run: the change from NEUTRAL to STYLE, applied to another clip.
 
     ``decomp`` is fitted on NEUTRAL (clip A) and STYLE (clip B), two clips with the same
@@ -694,7 +691,7 @@ class LiveApply(_Live):
     else. BASE (any clip on the same rig: a run) is projected on those components
     (:meth:`StyleDecomposition.transform`) and gets, frame by frame, the style components'
     change from NEUTRAL to STYLE at the same point of its own step
-    (:func:`stylecomp.core.transfer.apply_delta`): NEUTRAL and STYLE are each aligned to BASE
+    (:func:`stylecomp.core.transfer.apply_change`): NEUTRAL and STYLE are each aligned to BASE
     (:func:`align_clips`). With BASE = NEUTRAL this is the two-clip transfer of STYLE onto it.
 
     Parameters
@@ -727,21 +724,9 @@ class LiveApply(_Live):
         self.timings["warp"] = _ms(start)
         start = time.perf_counter()
         self.cyclic = cyclic_components(decomp, self.components, settings, None)
-        delta = apply_delta(
-            decomp,
-            self.components,
-            u_base,
-            decomp.sources_a_,
-            decomp.sources_b_,
-            self.neutral_warp.style_time,
-            self.warp.style_time,
-            self.cyclic,
-        )
-        self.timings["delta"] = _ms(start)
-        self._prepare(decomp, settings, "a", X, delta)
-        # The rotations the same components carry, for the short bones (as LiveTransfer's):
-        # the chosen sources' change from NEUTRAL to STYLE at each base frame, cyclic ones on
-        # BASE's own cycle as the positions take them.
+        # The chosen sources' change from NEUTRAL to STYLE at each base frame (cyclic ones on
+        # BASE's own cycle): the positions' change through the mixing matrix, and the rotations
+        # the same components carry for the short bones (as LiveTransfer's).
         change = apply_change(
             decomp,
             self.components,
@@ -752,6 +737,9 @@ class LiveApply(_Live):
             self.warp.style_time,
             self.cyclic,
         )
+        delta = change_delta(decomp, self.components, change)
+        self.timings["delta"] = _ms(start)
+        self._prepare(decomp, settings, "a", X, delta)
         self._prepare_joints(self.style, None, change, others=[self.neutral])
         for warp in (self.warp, self.neutral_warp):
             if warp.note and warp.note not in self.notes:
@@ -760,20 +748,9 @@ class LiveApply(_Live):
     def _base_and_root(self, decomp: StyleDecomposition, clip: Clip):
         return self._external
 
-    def evaluate(self, amount: float | None = None) -> Motion:
-        """The post-processed result at ``amount``; 0 returns the base motion itself."""
-        return self._evaluate(self.settings.amount if amount is None else float(amount), 0.0)
-
-    def points(self, amount: float | None = None, frames=None) -> np.ndarray:
-        """World points of the result, as :meth:`LiveTransfer.points`."""
-        t = self.settings.amount if amount is None else float(amount)
-        return self._points(t, 0.0) if frames is None else self._points_at(t, 0.0, frames)
-
     def result(self, amount: float | None = None) -> TransferResult:
         """The result with its quality report (posture distances against STYLE)."""
-        t = self.settings.amount if amount is None else float(amount)
-        result = self._result(t, 0.0, self.style, self.components, self.warp)
-        result.report["selection"] = selection_report(self.decomp, self.components, self.cyclic)
+        result = super().result(amount)
         result.report["neutral"] = {"frames": self.neutral.num_frames, "warp": self.neutral_warp.dof}
         return result
 

@@ -56,11 +56,19 @@ def style_delta(
         ``PA((u_style^s(style_time) - u_base^s) e_s)``, the style sources interpolated
         linearly between frames.
     """
-    idx = decomp.components_index(components)
     base, _ = _clips(direction)
-    X_base = _matrix(decomp, base)
-    delta = source_change(decomp, components, direction, style_time, cyclic) @ decomp.mixing_[:, idx].T
-    return X_base, delta
+    change = source_change(decomp, components, direction, style_time, cyclic)
+    return base_matrix(decomp, direction), change_delta(decomp, components, change)
+
+
+def base_matrix(decomp: StyleDecomposition, direction: Direction) -> np.ndarray:
+    """The base clip's own data matrix (a copy) for ``direction``."""
+    return _matrix(decomp, _clips(direction)[0])
+
+
+def change_delta(decomp: StyleDecomposition, components: Sequence[int], change: np.ndarray) -> np.ndarray:
+    """The data matrix's change ``PA(change e_s)`` (F, D) for a change of the chosen sources (F, c)."""
+    return change @ decomp.mixing_[:, decomp.components_index(components)].T
 
 
 def source_change(
@@ -112,7 +120,7 @@ def cycle_change(u_base: np.ndarray, u_from: np.ndarray, u_to: np.ndarray) -> np
     return (u_to.mean(axis=0) - u_from.mean(axis=0)) + (ratio - 1.0) * (u_base - u_base.mean(axis=0))
 
 
-def apply_delta(
+def apply_change(
     decomp: StyleDecomposition,
     components: Sequence[int],
     u_base: np.ndarray,
@@ -122,12 +130,13 @@ def apply_delta(
     to_time: np.ndarray,
     cyclic: Sequence[int] = (),
 ) -> np.ndarray:
-    """The change that gives a clip the difference from one fitted clip to the other (the
-    paper's clumsy run: a style learnt from two walks, applied to a run).
+    """The change of the chosen sources that gives a clip the difference from one fitted
+    clip to the other (the paper's clumsy run: a style learnt from two walks, applied to a
+    run), (F, c); :func:`change_delta` turns it into the data matrix's change.
 
-    ``PA((u_to^s(to_time) - u_from^s(from_time)) e_s)``: for every base frame, the style
-    sources' change between the two clips at the same point of the step; ``cyclic``
-    components change as :func:`cycle_change` says, on the base's own cycle.
+    ``u_to^s(to_time) - u_from^s(from_time)``: for every base frame, the style sources'
+    change between the two clips at the same point of the step; ``cyclic`` components
+    change as :func:`cycle_change` says, on the base's own cycle.
 
     Parameters
     ----------
@@ -140,29 +149,7 @@ def apply_delta(
         The sources of the clip the style is measured from and of the one it is measured to.
     from_time, to_time : ndarray of shape (F,)
         For every base frame, the fractional frame of each of those clips.
-
-    Returns
-    -------
-    ndarray of shape (F, D)
     """
-    idx = decomp.components_index(components)
-    return (
-        apply_change(decomp, components, u_base, u_from, u_to, from_time, to_time, cyclic)
-        @ decomp.mixing_[:, idx].T
-    )
-
-
-def apply_change(
-    decomp: StyleDecomposition,
-    components: Sequence[int],
-    u_base: np.ndarray,
-    u_from: np.ndarray,
-    u_to: np.ndarray,
-    from_time: np.ndarray,
-    to_time: np.ndarray,
-    cyclic: Sequence[int] = (),
-) -> np.ndarray:
-    """The change of the chosen sources that :func:`apply_delta` gives the base, (F, c)."""
     idx = decomp.components_index(components)
     n = len(u_base)
     a = interpolate_rows(u_from[:, idx], _check_time(from_time, n, len(u_from)))
