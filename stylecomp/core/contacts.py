@@ -562,12 +562,12 @@ def _set_world(rotations, rot, parents, joint, frames, world, r_parent) -> None:
 
 
 def two_bone_ik(
-    a: np.ndarray, b: np.ndarray, c: np.ndarray, target: np.ndarray, fallback_axis: np.ndarray
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, target: np.ndarray, side_axis: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """World rotations that bring the ankle of a hip-knee-ankle chain onto a target.
 
     The knee bends in the plane the chain already lies in (the result's own knee is the
-    pole); the law of cosines gives the hip and knee angles for the target distance, then
+    pole), to the anatomical side (``side_axis``); the law of cosines gives the hip and knee angles for the target distance, then
     the whole chain swings about the hip onto the target. A target out of reach is
     approached as closely as the bone lengths allow.
 
@@ -577,9 +577,11 @@ def two_bone_ik(
         World positions of hip, knee and ankle.
     target : ndarray of shape (N, 3)
         Wanted ankle positions.
-    fallback_axis : ndarray of shape (N, 3)
-        Bend axis where the chain is straight (its plane undefined), e.g. the body's
-        right-pointing lateral axis.
+    side_axis : ndarray of shape (N, 3)
+        The axis a correctly bent chain turns about from thigh to shin,
+        ``cross(ankle - hip, knee - hip)`` for a knee bent forward: the body's right-pointing
+        lateral axis. The knee always bends to that side, and about it where the chain is
+        straight (its plane undefined).
 
     Returns
     -------
@@ -595,10 +597,22 @@ def two_bone_ik(
     axis = cross(ac, ab)
     norm = np.linalg.norm(axis, axis=-1)
     straight = norm <= 1e-6 * l1 * np.maximum(np.linalg.norm(ac, axis=-1), eps)
-    axis = np.where(straight[:, None], fallback_axis, axis)
+    side = side_axis / np.maximum(np.linalg.norm(side_axis, axis=-1, keepdims=True), 1e-12)
+    # A knee bends one way. A chain bent backwards (a nearly straight leg whose knee a
+    # style's mixed pose put a little behind the hip-ankle line) would be bent further the
+    # wrong way in its own plane: on Bandai-Namco transfers 59 frames of the walk pairs'
+    # results had a knee 3 degrees or more backwards, against none in any input, and where
+    # the foot was pinned the knee swung through the leg (its jerk 8 times the base's). Such
+    # a chain is bent in the same plane to the other side: the axis reversed and its angles
+    # measured through straight (the thigh on the far side of the hip-ankle line, the knee's
+    # interior angle beyond a half turn), which agrees with the unmirrored solve where the
+    # chain is straight.
+    backwards = ~straight & (np.sum(axis * side, axis=-1) < 0.0)
+    axis = np.where(straight[:, None], side, np.where(backwards[:, None], -axis, axis))
     axis = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
-    hip_now = _angle(ac, ab)
+    hip_now = np.where(backwards, -1.0, 1.0) * _angle(ac, ab)
     knee_now = _angle(-ab, bc)
+    knee_now = np.where(backwards, 2.0 * np.pi - knee_now, knee_now)
     hip_want = np.arccos(np.clip((l2**2 - l1**2 - reach**2) / (-2.0 * l1 * reach), -1.0, 1.0))
     knee_want = np.arccos(np.clip((reach**2 - l1**2 - l2**2) / (-2.0 * l1 * l2), -1.0, 1.0))
     r0 = qfrom_axis_angle(axis, hip_want - hip_now)

@@ -571,6 +571,10 @@ def reach_leg_targets(
         met targets; fully where omitted.
     """
     out = targets.copy()
+    # The body's right: legs come left then right (contacts.find_legs). A knee bends forward
+    # only (see contacts.two_bone_ik); a bend direction behind the hip-ankle line, where a
+    # mixed pose put the knee target behind a nearly straight leg, is mirrored forward.
+    right = _unit_rows(targets[:, legs[1].hip] - targets[:, legs[0].hip]) if len(legs) == 2 else None
     for leg in legs:
         h, k, a = leg.hip, leg.knee, leg.ankle
         l1 = np.linalg.norm(reference[:, k] - reference[:, h], axis=-1)
@@ -584,21 +588,35 @@ def reach_leg_targets(
         rc = np.clip(r, np.abs(l1 - l2) + eps, l1 + l2 - eps)
         along = (l1**2 - l2**2 + rc**2) / (2.0 * rc)
         up = np.sqrt(np.maximum(l1**2 - along**2, 0.0))
-        bend = _off_line(knee - hip, e)
         ref_e = reference[:, a] - reference[:, h]
         ref_e = ref_e / np.maximum(np.linalg.norm(ref_e, axis=-1), 1e-12)[:, None]
         fallback = _off_line(reference[:, k] - reference[:, h], ref_e)
-        bend = _off_line(bend + 2.0 * fallback, e)
-        bend = bend / np.maximum(np.linalg.norm(bend, axis=-1), 1e-12)[:, None]
         # Targets the bones already meet (a clip decoded onto itself) stay as they are: near a
-        # straight leg the square root above would cost them their last digits.
+        # straight leg the square root below would cost them their last digits.
         meets = (np.abs(np.linalg.norm(knee - hip, axis=-1) - l1) <= _LENGTH_RTOL * l1) & (
             np.abs(np.linalg.norm(ankle - knee, axis=-1) - l2) <= _LENGTH_RTOL * l2
         )
+        if right is not None:
+            # On every frame, planted or not: a knee target behind the line is mirrored in
+            # front of it (continuous, since a target on the line is its own mirror image).
+            forward = _unit_rows(np.cross(right, e))
+            behind = np.minimum(np.sum((knee - hip) * forward, axis=-1), 0.0)
+            behind[meets] = 0.0
+            out[:, k] = knee = knee - 2.0 * behind[:, None] * forward
+        bend = _off_line(knee - hip, e)
+        bend = _off_line(bend + 2.0 * fallback, e)
+        if right is not None:
+            bend = bend - 2.0 * np.minimum(np.sum(bend * forward, axis=-1, keepdims=True), 0.0) * forward
+        bend = bend / np.maximum(np.linalg.norm(bend, axis=-1), 1e-12)[:, None]
         w = np.where(meets, 0.0, 1.0 if weight is None or a not in weight else weight[a])[:, None]
         out[:, k] = knee + w * (hip + along[:, None] * e + up[:, None] * bend - knee)
         out[:, below[a]] += (w * (rc - r)[:, None] * e)[:, None, :]
     return out
+
+
+def _unit_rows(v: np.ndarray) -> np.ndarray:
+    """Vectors (N, 3) scaled to unit length (a zero one stays zero)."""
+    return v / np.maximum(np.linalg.norm(v, axis=-1), 1e-12)[:, None]
 
 
 def _off_line(v: np.ndarray, e: np.ndarray) -> np.ndarray:

@@ -613,7 +613,8 @@ def two_bone_ik(
     thigh_dir = (axis + bend) / np.sqrt(2.0)
     shin_dir = (axis - bend) / np.sqrt(2.0)
     knee = hip + upper * thigh_dir
-    r_hip, r_knee = contacts.two_bone_ik(hip, knee, knee + lower * shin_dir, target, hinge)
+    # The chain turns from thigh to shin about -hinge (cross(axis, bend)): that is its side.
+    r_hip, r_knee = contacts.two_bone_ik(hip, knee, knee + lower * shin_dir, target, -hinge)
     thigh = Rotation.from_quat(r_hip) * _bone_frame(thigh_dir, hinge)
     shin = Rotation.from_quat(r_knee) * _bone_frame(shin_dir, hinge)
     return thigh, shin, dist / (upper + lower)
