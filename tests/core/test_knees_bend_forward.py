@@ -117,8 +117,8 @@ def test_real_transfers_bend_no_knee_backwards_and_do_not_pop(mocap_dir, base, s
         bend = _forward_bend_deg(p_r[:, leg.hip], p_r[:, leg.knee], p_r[:, leg.ankle], right)
         assert bend.min() > -3.0, f"{leg.side} knee {bend.min():.1f} deg backwards"
 
-        def jerk(p):
-            return np.linalg.norm(np.diff(p[:, leg.knee], n=3, axis=0), axis=-1).mean()
+        def jerk(p, knee=leg.knee):
+            return np.linalg.norm(np.diff(p[:, knee], n=3, axis=0), axis=-1).mean()
 
         # The knees' own jerk was 3-8.4 times the base's on these pairs (the knee swinging
         # through a pinned leg); what is left (up to 4.6 on runs given the proud walk) is the
