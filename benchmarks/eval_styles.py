@@ -50,7 +50,9 @@ its windows'.
     frame (the style is held still); ``-`` where there is no warp.
 ``bend``
     the largest bend of any joint (the angle between its bone and its longest child bone)
-    in the result beyond the largest that joint has in any input clip, degrees.
+    in the result beyond the largest that joint has in any input clip, degrees
+    (:func:`stylecomp.core.bends.bend_excess`; the translation joint, whose "bone" from a
+    static ground node is the global path, is not measured).
 ``exact``
     root path, bone lengths (1e-9), frames and frame time kept exactly in every transfer.
 
@@ -70,7 +72,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from _harness import MOCAP
 
-from stylecomp.core.kinematics import point_parents, world_positions
+from stylecomp.core.bends import bend_excess
+from stylecomp.core.kinematics import world_positions
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
 from stylecomp.core.postprocess import subtree
 from stylecomp.core.trajectory import body_height, find_translation_joint, remove_root_motion
@@ -207,39 +210,15 @@ def leave_one_half_out(clips: dict[str, object]) -> list[str]:
 
 
 # ============================================================================ measures
-def bends(motion) -> np.ndarray:
-    """Largest bend of every joint over the clip (degrees), NaN where it has no bend.
-
-    The bend of a joint is the angle between its own bone (parent to joint) and its longest
-    child bone (joint to child or End Site, by length); zero-length bones have none.
-    """
-    sk = motion.skeleton
-    pts = world_positions(motion, end_sites=True)
-    parents = point_parents(sk)
-    # Bone lengths from the first frame: Bandai-Namco's six-channel joints carry their bones
-    # in their translations, not in their OFFSETs.
-    lengths = np.linalg.norm(pts[0] - pts[0, np.maximum(parents, 0)], axis=-1)
-    scale = max(float(lengths.max()), 1e-12)
-    out = np.full(sk.num_joints, np.nan)
-    for j in range(sk.num_joints):
-        p = parents[j]
-        kids = np.flatnonzero(parents == j)
-        kids = kids[lengths[kids] > 1e-3 * scale]
-        if p < 0 or lengths[j] <= 1e-3 * scale or len(kids) == 0:
-            continue
-        c = kids[np.argmax(lengths[kids])]
-        u, v = pts[:, j] - pts[:, p], pts[:, c] - pts[:, j]
-        cos = np.sum(u * v, -1) / np.maximum(np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1), 1e-12)
-        out[j] = float(np.degrees(np.arccos(np.clip(cos, -1, 1))).max())
-    return out
-
-
 def bend_past(result, inputs) -> tuple[float, str]:
-    with np.errstate(invalid="ignore"):
-        inputs_max = np.max([bends(m) for m in inputs], axis=0)
-    past = np.nan_to_num(bends(result) - inputs_max, nan=-np.inf)
-    j = int(np.argmax(past))
-    return float(past[j]), result.skeleton.names[j]
+    """The worst joint's bend past the largest any input has (degrees) and its name.
+
+    :func:`stylecomp.core.bends.bend_excess`, the measure the report and
+    ``bench_joints.py`` use: the translation joint is not measured (its "bone" from a
+    static ground node is the global path, not a limb), nor joints above it.
+    """
+    ex = bend_excess(result, inputs)
+    return float(ex["degrees"]), str(ex["joint"])
 
 
 def foot_correlation(result, base) -> float:
