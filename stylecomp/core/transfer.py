@@ -22,6 +22,10 @@ from .decompose import SPREAD_LIMITS, StyleDecomposition
 from .errors import StylecompError
 from .vocabulary import Clip, Direction
 
+# How far a style's change learnt on two clips is rescaled to a third clip's own spread of
+# each source (apply_change): at most halved or doubled.
+CHANGE_SCALE_LIMITS = (0.5, 2.0)
+
 
 def style_delta(
     decomp: StyleDecomposition,
@@ -136,7 +140,10 @@ def apply_change(
 
     ``u_to^s(to_time) - u_from^s(from_time)``: for every base frame, the style sources'
     change between the two clips at the same point of the step; ``cyclic`` components
-    change as :func:`cycle_change` says, on the base's own cycle.
+    change as :func:`cycle_change` says, on the base's own cycle. Each source's change is
+    then multiplied by the base's spread of it over ``u_from``'s (``std u_base / std
+    u_from``, within :data:`CHANGE_SCALE_LIMITS`): the style's change in the base's own
+    measure.
 
     Parameters
     ----------
@@ -158,6 +165,22 @@ def apply_change(
     keep = np.isin(idx, np.asarray(list(cyclic), dtype=np.intp))
     if keep.any():
         change[:, keep] = cycle_change(u_base[:, idx[keep]], u_from[:, idx[keep]], u_to[:, idx[keep]])
+    # The change in the base's own measure: what the style moves a source by, in standard
+    # deviations of the clip it is measured from, the base gets in its own standard
+    # deviations of that source. A run moves every gait-bound source further than a walk
+    # does, and a walk's stoop measured against the walk's own sway is a small change of the
+    # run's: given as it is, the old walk's change named the style in 2 of 10 Bandai-Namco
+    # runs (mean P 0.26); in the base's measure in 5 of 10 (0.47), the runs still runs
+    # (benchmarks/eval_styles.py, docs/real-clips.md). The cyclic sources' spread already
+    # changes by a ratio; their change of mean is scaled like every other change. A base that
+    # is the clip the style is measured from (a fitted clip) has the scale 1 exactly.
+    spread = u_from[:, idx].std(axis=0)
+    scale = np.clip(u_base[:, idx].std(axis=0) / np.maximum(spread, 1e-12), *CHANGE_SCALE_LIMITS)
+    scale = np.where(spread > 0, scale, 1.0)
+    change[:, ~keep] *= scale[~keep]
+    if keep.any():
+        shift = u_to[:, idx[keep]].mean(axis=0) - u_from[:, idx[keep]].mean(axis=0)
+        change[:, keep] += (scale[keep] - 1.0) * shift
     return change
 
 

@@ -147,3 +147,27 @@ def test_bad_requests_are_refused(walk_sneak):
         style_delta(d, [0], "sideways", linear_time(90, 75))
     with pytest.raises(ValueError, match="clip"):
         scale_delta(d, [0], "ab")
+
+
+# --------------------------------------------------------------- a style applied to a third clip
+def test_a_third_clip_gets_the_change_in_its_own_measure(full_rank):
+    """apply_change: the change from one fitted clip to the other, each source's scaled by the
+    base's spread of it over the clip the change is measured from (within the limits)."""
+    from stylecomp.core.transfer import CHANGE_SCALE_LIMITS, apply_change
+
+    decomp = full_rank
+    k = decomp.n_components_
+    u_a, u_b = decomp.sources_a_, decomp.sources_b_
+    n = len(u_a)
+    same = np.arange(n, dtype=float)
+    t_b = np.linspace(0.0, len(u_b) - 1.0, n)
+    plain = apply_change(decomp, range(k), u_a, u_a, u_b, same, t_b)
+    # The clip the change is measured from, as the base: the change as it is (the two-clip
+    # transfer), frame for frame.
+    assert np.allclose(plain, interpolate_rows(u_b, t_b) - u_a)
+    # A base that moves each source 1.5 times as far (about the same mean) gets 1.5 times the
+    # change; 10 times as far, the upper limit.
+    for factor, expected in ((1.5, 1.5), (10.0, CHANGE_SCALE_LIMITS[1]), (0.1, CHANGE_SCALE_LIMITS[0])):
+        wide = u_a.mean(axis=0) + factor * (u_a - u_a.mean(axis=0))
+        got = apply_change(decomp, range(k), wide, u_a, u_b, same, t_b)
+        assert np.allclose(got, expected * plain)
