@@ -8,6 +8,7 @@ output, each value in one canonical form (``cutoff`` ``"6"`` and ``6.0`` hash al
 key            meaning (the ``stylecomp transfer`` option) default
 ============== ========================================== =====================
 k              number of components (``-k``)              5
+exact_k        exactly k, never more (``--exact-k``)      False
 variance       instead of k: variance covered (0, 1]      None
 representation points, quaternions or euler               points
 seed           FastICA's seed                             0
@@ -43,6 +44,7 @@ from stylecomp.core.vocabulary import (
 
 DEFAULTS: dict = {
     "k": 5,
+    "exact_k": False,
     "variance": None,
     "representation": "points",
     "seed": 0,
@@ -63,7 +65,7 @@ ALIASES = {"feet": "keep_feet", "cutoff_hz": "cutoff", "n_components": "k", "max
 
 # Bumped when the same inputs and settings would give a different output, so that a re-run
 # after such a change redoes the jobs instead of skipping them.
-HASH_VERSION = "stylecomp-batch-1"
+HASH_VERSION = "stylecomp-batch-2"
 
 _TRUE, _FALSE = ("1", "true", "yes", "on", "y"), ("0", "false", "no", "off", "n")
 
@@ -114,12 +116,12 @@ def parse_value(key: str, text: str):
             return float(text)
         except ValueError:
             raise StylecompError(f"{key} expects a number, got {text!r}") from None
-    if key == "keep_feet":
+    if key in ("keep_feet", "exact_k"):
         if text.lower() in _TRUE:
             return True
         if text.lower() in _FALSE:
             return False
-        raise StylecompError(f"keep_feet expects yes or no, got {text!r}")
+        raise StylecompError(f"{key} expects yes or no, got {text!r}")
     return text
 
 
@@ -144,6 +146,11 @@ def _canonical(s: dict) -> dict:
         "up": s["up"],
         "max_iter": s["max_iter"],
     }
+    for flag in ("keep_feet", "exact_k"):
+        if isinstance(s[flag], str):
+            s[flag] = parse_value(flag, s[flag])
+        if not isinstance(s[flag], bool):
+            raise StylecompError(f"{flag} must be true or false, got {s[flag]!r}")
     check_fit_params(
         options["n_components"],
         variance,
@@ -172,12 +179,9 @@ def _canonical(s: dict) -> dict:
     band = _opt_float(s["warp_band"], "warp_band")
     if band is not None and band < 0:
         raise StylecompError(f"warp_band must be a fraction of at least 0, got {band:g}")
-    if isinstance(s["keep_feet"], str):
-        s["keep_feet"] = parse_value("keep_feet", s["keep_feet"])
-    if not isinstance(s["keep_feet"], bool):
-        raise StylecompError(f"keep_feet must be true or false, got {s['keep_feet']!r}")
     return {
         "k": options["n_components"],
+        "exact_k": s["exact_k"],
         "variance": options["variance"],
         "representation": options["representation"],
         "seed": options["seed"],
@@ -212,6 +216,7 @@ def decomposition_kwargs(settings: dict) -> dict:
         "seed": settings["seed"],
         "up": settings["up"],
         "max_iter": settings["max_iter"],
+        "grow": not settings["exact_k"],
     }
 
 

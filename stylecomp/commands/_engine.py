@@ -30,7 +30,13 @@ def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
     """``-k``/``--variance``, ``--representation``, ``--seed``, ``--up``."""
     size = parser.add_mutually_exclusive_group()
     size.add_argument(
-        "-k", dest="k", type=int, default=5, metavar="K", help="number of style components (default 5)"
+        "-k",
+        dest="k",
+        type=int,
+        default=5,
+        metavar="K",
+        help="number of style components (default 5); where the suggested ones cover less than "
+        "80%% of the clips' difference, up to 3 more are tried (--exact-k keeps K)",
     )
     size.add_argument(
         "--variance",
@@ -38,6 +44,11 @@ def add_decomposition_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         metavar="FRACTION",
         help="instead of -k: as many components as cover this fraction of the variance, e.g. 0.95",
+    )
+    parser.add_argument(
+        "--exact-k",
+        action="store_true",
+        help="exactly K components, never more (see -k)",
     )
     parser.add_argument(
         "--representation",
@@ -163,6 +174,7 @@ def decomposition_options(args: argparse.Namespace) -> dict:
         "seed": args.seed,
         "up": args.up,
         "max_iter": args.max_iter,
+        "grow": not args.exact_k,
     }
 
 

@@ -104,6 +104,7 @@ def _settings(args: argparse.Namespace, job_settings) -> dict:
     decomposition_options(args)
     return job_settings(
         k=args.k,
+        exact_k=args.exact_k,
         variance=args.variance,
         representation=args.representation,
         seed=args.seed,

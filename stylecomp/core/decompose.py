@@ -34,7 +34,7 @@ from .features import FeatureSpace, Representation, Up, require_same_joints
 from .motion import Motion
 from .resample import resample
 from .trajectory import RootMotion
-from .vocabulary import check_fit_params
+from .vocabulary import K_RANGE, check_fit_params
 
 Clip = Literal["a", "b", "ab"]
 
@@ -82,6 +82,32 @@ CYCLIC_SHARE = 0.5
 # How far the transfer may scale the spread of a cyclic source (transfer.cycle_change), and
 # so how much of the clips' difference in spread such a component can carry.
 SPREAD_LIMITS = (0.7, 1.4)
+# Where the suggestion covers less than COVER, up to this many more components are tried
+# (StyleDecomposition's ``grow``).
+GROW = 3
+# What a fit at one k sets (StyleDecomposition._grow keeps the best k's).
+_FIT_ATTRIBUTES = (
+    "mixing_",
+    "unmixing_",
+    "sources_a_",
+    "sources_b_",
+    "n_components_",
+    "variance_share_",
+    "explained_variance_",
+    "separation_",
+    "effect_size_",
+    "phase_a_",
+    "phase_b_",
+    "cycle_share_",
+    "cyclic_",
+    "difference_",
+    "difference_parts_",
+    "coverage_",
+    "suggested_",
+    "suggested_coverage_",
+    "converged_",
+    "n_iter_",
+)
 # Below this (squared, in body heights) the clips do not differ in posture or movement.
 _NO_DIFFERENCE = 1e-12
 
@@ -223,8 +249,10 @@ class StyleDecomposition:
         max_iter: int = 1000,
         tol: float = 1e-4,
         n_init: int = 4,
+        grow: bool = True,
     ) -> None:
         self.n_components = n_components
+        self.grow = grow
         self.variance = variance
         self.representation = representation
         self.seed = seed
@@ -285,7 +313,6 @@ class StyleDecomposition:
         return resample(b, a.fps)
 
     def _fit_ica(self, X: np.ndarray) -> None:
-        n_a = len(self.X_a_)
         self.mean_ = X.mean(axis=0)
         centred = X - self.mean_
         total = float(np.einsum("ij,ij->", centred, centred))  # no squared copy of the data
@@ -293,7 +320,51 @@ class StyleDecomposition:
             raise StylecompError("neither clip moves: every column of the data is constant")
         with _single_blas_thread():
             k = self._choose_k(centred)
-            sources, mixing = self._run_fastica(X, k)
+            self._fit_k(X, centred, total, k)
+            if self.grow and self.variance is None and self.n_components is not None:
+                self._grow(X, centred, total)
+
+    def _grow(self, X: np.ndarray, centred: np.ndarray, total: float) -> None:
+        """Up to :data:`GROW` more components where the suggestion covers less than
+        :data:`COVER` of the clips' difference; the k whose suggestion covers most is kept.
+
+        A style ICA spreads over more sources than k gives room for is split across
+        components that each carry parts of it and of the shared motion: on the Bandai-Namco
+        old and tired walks against the angry one, five components' best set covers 50 % of
+        the difference, seven components' 88 %, and the default transfer named the angry
+        style in neither pair (P 0.22 and 0.11) where it does with seven (0.85, 0.77;
+        ``benchmarks/eval_styles.py``). A larger k is kept only where its suggestion covers
+        :data:`MIN_GAIN` more, so a k that already covers the difference stays as asked.
+        """
+        if self.suggested_coverage_ >= COVER:
+            return
+        first_k, first_cover = self.n_components_, self.suggested_coverage_
+        best = (first_cover, self._fitted_state())
+        top = min(first_k + GROW, self._rank, K_RANGE[1])
+        for k in range(first_k + 1, top + 1):
+            self._fit_k(X, centred, total, k)
+            if self.suggested_coverage_ > best[0] + MIN_GAIN:
+                best = (self.suggested_coverage_, self._fitted_state())
+            if best[0] >= COVER:
+                break
+        self.__dict__.update(best[1])
+        if self.n_components_ != first_k:
+            self.notes_.append(
+                f"{self.n_components_} components instead of {first_k}: their suggestion covers "
+                f"{100 * self.suggested_coverage_:.0f}% of the clips' difference, "
+                f"{first_k} components' {100 * first_cover:.0f}%"
+            )
+
+    def _fitted_state(self) -> dict:
+        """What :meth:`_fit_k` sets, to keep the best of several k (notes copied)."""
+        state = {name: getattr(self, name) for name in _FIT_ATTRIBUTES}
+        state["notes_"] = list(self.notes_)
+        return state
+
+    def _fit_k(self, X: np.ndarray, centred: np.ndarray, total: float, k: int) -> None:
+        """FastICA with ``k`` components and everything measured on it."""
+        n_a = len(self.X_a_)
+        sources, mixing = self._run_fastica(X, k)
         sources, mixing, share = canonicalise(sources, mixing, n_a, total / len(X))
         self.mixing_ = mixing
         self.unmixing_ = np.linalg.pinv(mixing)
@@ -377,6 +448,7 @@ class StyleDecomposition:
         else:
             var = np.linalg.eigvalsh(centred.T @ centred)[::-1].clip(min=0.0)
         rank = int(np.sum(var > var[0] * RANK_RTOL**2))
+        self._rank = rank
         if self.variance is not None or self.n_components is None:
             target = DEFAULT_VARIANCE if self.variance is None else float(self.variance)
             ratio = np.cumsum(var) / np.sum(var)
@@ -409,6 +481,7 @@ class StyleDecomposition:
                 best = run
         assert best is not None  # at least one run
         self.converged_, _, sources, mixing, self.n_iter_ = best
+        self.notes_ = [n for n in self.notes_ if not n.startswith(NOT_CONVERGED)]  # an earlier k's
         if not self.converged_:
             self.notes_.append(
                 f"{NOT_CONVERGED} in {self.max_iter} iterations; the components shown are "

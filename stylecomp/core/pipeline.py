@@ -579,10 +579,16 @@ def decompose_pair(
     representation: Representation = "points",
     seed: int = 0,
     up: Up = "y",
+    grow: bool = True,
 ) -> StyleDecomposition:
     """Fit the decomposition of ``base`` (clip A) and ``style`` (clip B)."""
     return StyleDecomposition(
-        n_components=n_components, variance=variance, representation=representation, seed=seed, up=up
+        n_components=n_components,
+        variance=variance,
+        representation=representation,
+        seed=seed,
+        up=up,
+        grow=grow,
     ).fit(base, style)
 
 
@@ -767,6 +773,7 @@ def transfer_with_neutral(
     seed=0,
     up: Up = "y",
     max_iter: int = 1000,
+    grow: bool = True,
 ) -> TransferResult:
     """Give ``base`` the change from ``neutral`` to ``style`` (:class:`LiveApply`).
 
@@ -789,6 +796,7 @@ def transfer_with_neutral(
         seed=seed,
         up=up,
         max_iter=max_iter,
+        grow=grow,
     ).fit(*clips)
     fit_ms = _ms(start)
     result = LiveApply(decomp, base, settings).result()

@@ -20,6 +20,7 @@ from typing import Any, get_args
 
 from stylecomp import samples
 from stylecomp.core import vocabulary
+from stylecomp.core.decompose import GROW
 from stylecomp.core.errors import StylecompError, excerpt
 from stylecomp.core.features import Representation
 from stylecomp.io.files import read_input
@@ -226,7 +227,9 @@ def validate(document: Any, where: str, notes: list[str], autosave: bool = False
     )
     k_max = vocabulary.K_RANGE[1]
     if fit.get("n_components") is not None:
-        k_max = c.integer(fit["n_components"], "decomposition.n_components", *vocabulary.K_RANGE)
+        k = c.integer(fit["n_components"], "decomposition.n_components", *vocabulary.K_RANGE)
+        # A fit may grow k by up to GROW components (StyleDecomposition's ``grow``).
+        k_max = min(k + GROW, vocabulary.K_RANGE[1])
     if fit.get("variance") is not None:
         c.within(fit["variance"], "decomposition.variance", vocabulary.EDITOR_VARIANCE_RANGE)
     elif "n_components" in fit and fit["n_components"] is None:
@@ -342,5 +345,7 @@ def _component(c: _Check, value: Any, key: str, k: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise c.fail(key, f"must be a component number, not {_kind(value)}")
     if not 0 <= value < k:
-        raise c.fail(key, f"is component {_short(value)}, but the decomposition has {k} (0 to {k - 1})")
+        raise c.fail(
+            key, f"is component {_short(value)}, but the decomposition can have at most {k} (0 to {k - 1})"
+        )
     return value

@@ -3,6 +3,8 @@ and movement (docs/method.md, section 3)."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from synthetic_gait import gait
@@ -88,3 +90,42 @@ def test_clips_that_do_not_differ_fall_back_to_the_separation_rule():
     walk = gait(0.0, frames=90)
     d = StyleDecomposition(n_components=3).fit(walk, walk)
     assert d.suggested_ and d.suggested_coverage_ == 0.0
+
+
+# ------------------------------------------------------------------ growing k
+@pytest.mark.parametrize("base, style", [("walk_old", "walk_angry"), ("walk_tired", "walk_angry")])
+def test_k_grows_where_the_suggestion_covers_too_little(mocap_dir, base, style):
+    """On the Bandai-Namco walks against the angry one five components' best set covers half
+    of the difference; the fit tries up to GROW more and keeps the k that covers most."""
+    from stylecomp.core.decompose import GROW
+    from stylecomp.io.bvh import load_motion
+
+    clips = [load_motion(mocap_dir / f"bandai1_{name}_001.bvh") for name in (base, style)]
+    exact = StyleDecomposition(n_components=5, grow=False).fit(*clips)
+    grown = StyleDecomposition(n_components=5).fit(*clips)
+    assert exact.n_components_ == 5 and exact.suggested_coverage_ < COVER
+    assert 5 < grown.n_components_ <= 5 + GROW
+    assert grown.suggested_coverage_ >= exact.suggested_coverage_ + MIN_GAIN
+    assert any(f"{grown.n_components_} components instead of 5" in n for n in grown.notes_)
+    # Every fitted array has the grown k.
+    assert grown.mixing_.shape[1] == grown.sources_a_.shape[1] == len(grown.coverage_) == grown.n_components_
+    # The same fit again gives the same arrays (the growth depends on the data and the seed).
+    again = StyleDecomposition(n_components=5).fit(*clips)
+    assert np.array_equal(again.mixing_, grown.mixing_) and again.suggested_ == grown.suggested_
+
+
+def test_k_stays_as_asked_where_the_suggestion_covers_the_difference(walk_sneak):
+    d = StyleDecomposition(n_components=3).fit(*walk_sneak)
+    assert d.n_components_ == 3 and d.suggested_coverage_ >= COVER
+    assert not any("components instead of" in n for n in d.notes_)
+
+
+def test_the_command_line_grows_k_unless_told_exactly(mocap_dir, capsys):
+    from stylecomp.cli import main
+
+    pair = [str(mocap_dir / f"bandai1_{n}_001.bvh") for n in ("walk_old", "walk_angry")]
+    assert main(["decompose", *pair, "--json"]) == 0
+    grown = json.loads(capsys.readouterr().out)
+    assert main(["decompose", *pair, "--json", "--exact-k"]) == 0
+    exact = json.loads(capsys.readouterr().out)
+    assert exact["n_components"] == 5 < grown["n_components"]

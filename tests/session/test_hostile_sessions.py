@@ -90,9 +90,12 @@ BAD = {
         document(clips__a={"path": 7}),
         "clips.a.path must be text, not a number",
     ),
-    "merge past k": (document(merges=[[0, 99]]), "merges[0][1] is component 99, but the decomposition has 5"),
+    "merge past k": (
+        document(merges=[[0, 99]]),
+        "merges[0][1] is component 99, but the decomposition can have at most 8",
+    ),
     "merge of one": (document(merges=[[1, 1]]), "merges[0] must name two or more different components"),
-    "tick past k": (document(ticked=[7]), "ticked[0] is component 7"),
+    "tick past k": (document(ticked=[8]), "ticked[0] is component 8"),
     "bool as a component": (document(ticked=[True]), "ticked[0] must be a component number"),
     "scale of a missing clip": (
         document(scales=[{"clip": "c", "component": 0, "factor": 2}]),
