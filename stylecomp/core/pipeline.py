@@ -400,7 +400,13 @@ class _Live:
         return extents
 
     def _result(
-        self, t: float, identity: float, style: Motion | None, components: list[int], warp: Warp | None
+        self,
+        t: float,
+        identity: float,
+        style: Motion | None,
+        components: list[int],
+        warp: Warp | None,
+        neutral: Motion | None = None,
     ) -> TransferResult:
         timings = dict(self.timings)
         start = time.perf_counter()
@@ -427,6 +433,7 @@ class _Live:
             warp=warp_info,
             notes=self.notes,
             settings=settings,
+            neutral=neutral,
         )
         timings["report"] = _ms(start)
         report["timings_ms"] = {k: round(v, 3) for k, v in timings.items()}
@@ -504,7 +511,8 @@ class LiveTransfer(_Live):
     def result(self, amount: float | None = None) -> TransferResult:
         """The result with its quality report."""
         t = self.settings.amount if amount is None else float(amount)
-        result = self._result(t, 0.0, self.style, self.components, self.warp)
+        neutral = getattr(self, "neutral", None)  # LiveApply's: the clip the style is measured from
+        result = self._result(t, 0.0, self.style, self.components, self.warp, neutral)
         result.report["selection"] = selection_report(self.decomp, self.components, self.cyclic)
         return result
 
@@ -755,7 +763,8 @@ class LiveApply(LiveTransfer):
         return self._external
 
     def result(self, amount: float | None = None) -> TransferResult:
-        """The result with its quality report (posture distances against STYLE)."""
+        """The result with its quality report (posture distances against the base's posture
+        plus the change from NEUTRAL to STYLE)."""
         result = super().result(amount)
         result.report["neutral"] = {"frames": self.neutral.num_frames, "warp": self.neutral_warp.dof}
         return result

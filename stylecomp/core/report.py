@@ -162,6 +162,7 @@ def quality_report(
     notes: Sequence[str] = (),
     timings_ms: dict | None = None,
     settings: dict | None = None,
+    neutral: Motion | None = None,
 ) -> dict:
     """The quality report of ``result`` against its ``base`` (module docstring).
 
@@ -184,6 +185,11 @@ def quality_report(
         Milliseconds per stage.
     settings : dict, optional
         The transfer settings, JSON-able.
+    neutral : Motion, optional
+        The clip the style was measured from when it is applied to a third clip
+        (``--neutral``): the posture distances are then those of the base's change of posture
+        to the change from ``neutral`` to ``style`` (a run does not take a walk's posture, it
+        takes the walk's change of it), and the joints' limits include it.
 
     Returns
     -------
@@ -207,11 +213,11 @@ def quality_report(
             contacts = _contacts_if_legs(base, up)
         report.update(_shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts))
     if style is not None:
-        report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b)
+        report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b, neutral)
     amount = float((settings or {}).get("amount", 1.0))
     report["joint_bends"] = bend_excess(
         result,
-        [base] + ([style] if style is not None else []),
+        [base] + [m for m in (style, neutral) if m is not None],
         translation_joint=joint,
         tolerance=fold_tolerance(amount),
         fk=fk_r,
@@ -330,14 +336,22 @@ def _shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts: Conta
     }
 
 
-def _posture_measures(result, base, style, joint, height, up, fk_r=None, fk_b=None) -> dict:
+def _posture_measures(result, base, style, joint, height, up, fk_r=None, fk_b=None, neutral=None) -> dict:
     joints = np.flatnonzero(subtree(base.skeleton, joint))
-    p_style = posture(style, up)
-    d_base = posture_distance(posture(base, up, fk=fk_b), p_style, joints)
-    d_result = posture_distance(posture(result, up, fk=fk_r), p_style, joints)
+    p_style, p_base = posture(style, up), posture(base, up, fk=fk_b)
+    p_result = posture(result, up, fk=fk_r)
+    if neutral is not None:
+        # The style is the change from the neutral clip to the style clip: the base's posture
+        # plus that change is where the result should go.
+        p_style = p_base + (p_style - posture(neutral, up))
+    d_base = posture_distance(p_base, p_style, joints)
+    d_result = posture_distance(p_result, p_style, joints)
     return {
         "base_to_style": d_base,
         "result_to_style": d_result,
         "ratio": _ratio(d_result, d_base, 1e-9 * height),
         "units": "file units (RMS over joints)",
+        "style": "the base's posture plus the neutral-to-style change"
+        if neutral is not None
+        else "the style clip's",
     }

@@ -35,6 +35,10 @@ def test_the_neutral_clip_as_base_is_the_two_clip_transfer():
     three = transfer_with_neutral(walk, sneak, walk)
     assert three.report["components"] == two.report["components"]
     np.testing.assert_allclose(world_positions(three.motion), world_positions(two.motion), atol=1e-9)
+    # The posture measures: the base's posture plus the neutral-to-style change is the style's
+    # own posture when the base is the neutral clip.
+    for key in ("base_to_style", "result_to_style"):
+        assert three.report["posture"][key] == pytest.approx(two.report["posture"][key], rel=1e-9)
 
 
 def test_a_normal_walk_with_an_old_walks_style_matches_the_two_clip_result(mocap_dir):
@@ -59,6 +63,11 @@ def test_a_run_takes_the_style_change_and_keeps_its_own_steps():
     assert r["bone_length"]["max_relative_error"] < 1e-9
     assert live.warp.dof.startswith("phase:") and live.neutral_warp.dof.startswith("phase:")
     assert r["neutral"]["frames"] == 120 and "selection" in r
+    # The posture is measured against the run's own posture plus the walk-to-sneak change (a
+    # run does not take the sneak's posture, it takes the sneak's change of it), and moves
+    # towards it.
+    assert "neutral" in r["posture"]["style"]
+    assert r["posture"]["result_to_style"] < 0.5 * r["posture"]["base_to_style"]
     # The hips come down by about what separates the sneak from the walk (14 cm), not to the
     # sneak's height: the change is what is applied.
     hips = run.skeleton.index("Hips")
