@@ -393,7 +393,9 @@ class ControlPanel(QWidget):
         self.k_spin.setKeyboardTracking(False)
         self.k_spin.setToolTip(
             f"How many components to split the motion into, 1 to {MAX_COMPONENTS}"
-            " (3 to 5 usually find the style; never more than the clips' motion holds)"
+            " (3 to 5 usually find the style; never more than the clips' motion holds)."
+            " Where the suggested ones carry less than 80 % of the clips' difference, up to"
+            " 3 more are tried and the fit that carries most is kept (the note says so)"
         )
         self.k_spin.valueChanged.connect(lambda k: self._guard(self.session.set_fit_params, n_components=k))
         self.variance_box = QCheckBox("by variance")
