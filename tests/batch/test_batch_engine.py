@@ -197,6 +197,16 @@ def test_settings_are_canonical_so_the_hash_is_stable():
         job_settings(amout=1)
 
 
+def test_exact_k_keeps_the_jobs_k():
+    from stylecomp.batch.settings import decomposition_kwargs
+
+    assert job_settings()["exact_k"] is False and decomposition_kwargs(job_settings())["grow"] is True
+    exact = job_settings(**{"exact-k": "yes"})
+    assert exact == job_settings(exact_k=True) and decomposition_kwargs(exact)["grow"] is False
+    with pytest.raises(StylecompError, match="exact_k expects yes or no"):
+        job_settings(exact_k="perhaps")
+
+
 def test_the_api_reads_each_input_once_and_writes_atomically(tmp_path, monkeypatch):
     import builtins
 
