@@ -398,14 +398,20 @@ def plan_feet(
     return FootPlan(contacts, weight, interval, planted, count, root, ramp, other, mix)
 
 
-def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
+def pin_feet(motion: Motion, plan: FootPlan, keep: np.ndarray | None = None) -> Motion:
     """Pin the feet of ``motion`` (the result, on the base's timeline) where the base's are.
 
     During each base contact of a foot the result's ankle and toe follow the base's plus the
     mean offset of the result's ankle from the base's over that contact. The leg reaches the
     ankle's pin by analytic two-bone IK (hip and knee; the knee's bend plane is the result's
-    own) and the foot turns so the toe meets its pin; outside contacts the pin is blended
-    out and the foot keeps the result's orientation.
+    own where its knee is bent forwards, else across the leg towards the body's front and the
+    toes: :func:`two_bone_ik`'s ``hinge``) and the foot turns so the toe meets its pin;
+    outside contacts the pin is blended out and the foot keeps the result's orientation.
+
+    ``keep`` (n_intervals,), in [0, 1], is the share of each contact's offset kept (1 where
+    omitted): 0 puts the foot on the base's own footprint. Any share keeps the foot still
+    through its contact; :class:`stylecomp.core.joints.PlantedLegs` takes less of the
+    offset where the leg cannot reach the result's footprint within its bend limits.
 
     Returns
     -------
@@ -417,7 +423,7 @@ def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
     if plan.n_intervals == 0 or not np.any(plan.weight > 0):
         return motion
     pos, rot = _legs_kinematics(motion, c.legs)
-    goals = [_ankle_goal(pos, plan, i, leg) for i, leg in enumerate(c.legs)]
+    goals = [_ankle_goal(pos, plan, i, leg, keep) for i, leg in enumerate(c.legs)]
     translations = motion.translations
     if plan.root is not None:
         drop = _root_drop(pos, plan, goals)
@@ -433,12 +439,14 @@ def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
     return motion.with_arrays(rotations=rotations, translations=translations)
 
 
-def _ankle_goal(pos: np.ndarray, plan: FootPlan, index: int, leg: Leg) -> tuple[np.ndarray, np.ndarray]:
+def _ankle_goal(
+    pos: np.ndarray, plan: FootPlan, index: int, leg: Leg, keep: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Pinned frames of a foot and its ankle's constant offset from the base's there."""
     c = plan.contacts
     frames = np.flatnonzero(plan.weight[:, index] > 0)
     base_ankle = c.positions[:, c.points.tolist().index(leg.ankle)]
-    offset = _offsets(pos[:, leg.ankle], base_ankle, plan, index)[frames]
+    offset = _offsets(pos[:, leg.ankle], base_ankle, plan, index, keep)[frames]
     return frames, offset
 
 
@@ -507,14 +515,19 @@ def _legs_kinematics(motion: Motion, legs: tuple[Leg, Leg]) -> tuple[np.ndarray,
     return pos, rot
 
 
-def _offsets(current: np.ndarray, base: np.ndarray, plan: FootPlan, foot: int) -> np.ndarray:
-    """Per frame, the mean of (current - base) ankle positions over its contact, (F, 3)."""
+def _offsets(
+    current: np.ndarray, base: np.ndarray, plan: FootPlan, foot: int, keep: np.ndarray | None = None
+) -> np.ndarray:
+    """Per frame, the mean of (current - base) ankle positions over its contact, (F, 3),
+    times ``keep`` (n_intervals,) of that contact where given."""
     on = plan.planted[:, foot]
     ids = plan.interval[on, foot]
     sums = np.zeros((plan.n_intervals, 3))
     np.add.at(sums, ids, (current - base)[on])
     counts = np.bincount(ids, minlength=plan.n_intervals)[:, None]
     means = sums / np.maximum(counts, 1)
+    if keep is not None:
+        means = means * keep[:, None]
     out = means[np.maximum(plan.interval[:, foot], 0)]
     if plan.other is not None:
         between = plan.other[:, foot] >= 0
@@ -535,7 +548,9 @@ def _pin_leg(rotations, pos, rot, parents, leg: Leg, plan: FootPlan, index: int,
     w = plan.weight[frames, index, None]
     a, b, ankle = pos[frames, leg.hip], pos[frames, leg.knee], pos[frames, leg.ankle]
     target = ankle + w * (c.positions[frames, points.index(leg.ankle)] + offset - ankle)
-    r_hip, r_knee = two_bone_ik(a, b, ankle, target, -lateral[frames])
+    r_hip, r_knee = two_bone_ik(
+        a, b, ankle, target, -lateral[frames], _knee_hinge(pos, leg, frames, lateral, c.up)
+    )
     ankle_w = rot[frames, leg.ankle]
     if leg.toe is not None and leg.toe in points:
         foot = pos[frames, leg.toe] - ankle
@@ -562,7 +577,12 @@ def _set_world(rotations, rot, parents, joint, frames, world, r_parent) -> None:
 
 
 def two_bone_ik(
-    a: np.ndarray, b: np.ndarray, c: np.ndarray, target: np.ndarray, fallback_axis: np.ndarray
+    a: np.ndarray,
+    b: np.ndarray,
+    c: np.ndarray,
+    target: np.ndarray,
+    fallback_axis: np.ndarray,
+    hinge: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """World rotations that bring the ankle of a hip-knee-ankle chain onto a target.
 
@@ -580,6 +600,12 @@ def two_bone_ik(
     fallback_axis : ndarray of shape (N, 3)
         Bend axis where the chain is straight (its plane undefined), e.g. the body's
         right-pointing lateral axis.
+    hinge : ndarray of shape (N, 3), optional
+        The knee's flexion axis in world space: the shin turns positively about it as the
+        knee flexes (``thigh x shin`` of a knee bent forwards). Given, the knee bends in the
+        chain's plane where the chain is bent forwards about it, and about the hinge where it
+        is straight or bent backwards (its plane then says nothing, or the wrong way: a leg
+        extrapolated past straight was folded backwards by 80 degrees).
 
     Returns
     -------
@@ -592,6 +618,8 @@ def two_bone_ik(
     l2 = np.linalg.norm(bc, axis=-1)
     eps = 1e-6 * (l1 + l2)
     reach = np.clip(np.linalg.norm(at, axis=-1), np.abs(l1 - l2) + eps, l1 + l2 - eps)
+    if hinge is not None:
+        return _two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge)
     axis = cross(ac, ab)
     norm = np.linalg.norm(axis, axis=-1)
     straight = norm <= 1e-6 * l1 * np.maximum(np.linalg.norm(ac, axis=-1), eps)
@@ -608,6 +636,89 @@ def two_bone_ik(
     swing = qbetween(c1, at)
     r_hip = qmul(swing, r0)
     return r_hip, qmul(r_hip, r1)
+
+
+# Below this sine of the knee's bend the chain's own plane gives way to the hinge (about 6
+# degrees): the blend of the two axes is continuous, so the knee turns no faster.
+_PLANE_TRUST = 0.1
+
+
+def _two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`two_bone_ik` about a known knee hinge (its parameters; ``reach`` clipped).
+
+    The knee bends in the chain's own plane where the chain is bent forwards about the
+    hinge; where it is about straight its plane says nothing, and where it is bent backwards
+    (past straight) the wrong thing: the hinge (across the thigh) takes over, continuously.
+    Where the shin then lies too far off the hinge's plane to reach (seldom), the chain's own
+    plane, turned forwards."""
+    h = hinge - np.einsum("nc,nc->n", hinge, ab)[:, None] * ab / np.maximum(l1 * l1, 1e-300)[:, None]
+    h /= np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
+    # The chain's flexion axis, sized by the sine of its bend, less any backward part.
+    own = cross(ab, bc) / np.maximum(l1 * l2, 1e-300)[:, None]
+    along = np.einsum("nc,nc->n", own, h)
+    axis = _unit(own - np.minimum(along, 0.0)[:, None] * h + _PLANE_TRUST * h)
+    delta, ok = _knee_turn(ab, bc, axis, l1, l2, reach)
+    own *= np.where(along < 0.0, -1.0, 1.0)[:, None]  # forwards, for the fallback below
+    # Out of the blended axis's range (a shin off the hinge's plane at full reach): the
+    # chain's own plane, where every reach is within range.
+    if not np.all(ok):
+        plane = np.linalg.norm(own, axis=-1) > 1e-9
+        swap = ~ok & plane
+        axis[swap] = _unit(own[swap])
+        delta[swap] = _knee_turn(ab[swap], bc[swap], axis[swap], l1[swap], l2[swap], reach[swap])[0]
+    r1 = qfrom_axis_angle(axis, delta)
+    c1 = ab + qrot(r1, bc)
+    # The hip turns about the axis so the ankle comes onto the old hip-ankle line (the leg's
+    # plane kept), then swings onto the target.
+    u = c1 - np.einsum("nc,nc->n", c1, axis)[:, None] * axis
+    v = ac - np.einsum("nc,nc->n", ac, axis)[:, None] * axis
+    turn = np.arctan2(np.einsum("nc,nc->n", cross(u, v), axis), np.einsum("nc,nc->n", u, v))
+    r0 = qfrom_axis_angle(axis, turn)
+    swing = qbetween(qrot(r0, c1), at)
+    r_hip = qmul(swing, r0)
+    return r_hip, qmul(r_hip, r1)
+
+
+def _knee_turn(ab, bc, axis, l1, l2, reach) -> tuple[np.ndarray, np.ndarray]:
+    """The turn of the shin about ``axis`` that puts the ankle ``reach`` from the hip, the
+    knee then bent forwards about the axis; and where that reach was within range.
+
+    ``|ab + R(delta) bc|^2 = reach^2`` is ``ab . R(delta) bc = (reach^2 - l1^2 - l2^2) / 2``,
+    with ``ab . R(delta) bc = p + rho cos(delta - psi)`` (bc split along and across the axis)."""
+    par = np.einsum("nc,nc->n", bc, axis)[:, None] * axis
+    perp = bc - par
+    p = np.einsum("nc,nc->n", ab, par)
+    x, y = np.einsum("nc,nc->n", ab, perp), np.einsum("nc,nc->n", ab, cross(axis, perp))
+    rho, psi = np.hypot(x, y), np.arctan2(y, x)
+    ratio = (0.5 * (reach**2 - l1**2 - l2**2) - p) / np.maximum(rho, 1e-300)
+    gap = np.arccos(np.clip(ratio, -1.0, 1.0))
+    # Of the two solutions psi +- gap, the one that leaves the knee bent forwards about the
+    # axis (in (0, pi)); where both do, the smaller turn.
+    bent = np.arctan2(np.einsum("nc,nc->n", cross(ab, bc), axis), np.einsum("nc,nc->n", ab, bc))
+    options = (np.stack([psi + gap, psi - gap]) + np.pi) % (2.0 * np.pi) - np.pi
+    after = (bent + options + np.pi) % (2.0 * np.pi) - np.pi
+    pick = np.argmax(np.where(after >= 0.0, 10.0, 0.0) - np.abs(options), axis=0)
+    delta = np.take_along_axis(options, pick[None], axis=0)[0]
+    return delta, np.abs(ratio) <= 1.0 + 1e-12
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+def _knee_hinge(pos: np.ndarray, leg: Leg, frames: np.ndarray, lateral: np.ndarray, up: Up) -> np.ndarray:
+    """The axis a leg's knee flexes about on ``frames`` (world, (n, 3)): across the hip-ankle
+    line, with the knee towards the body's front and the toes (a knee goes over its foot).
+
+    Taken from where the body and the foot face, not from the thigh's own frame: a style's
+    thigh may turn about itself (positions do not see it, a retargeted clip's twist differs)
+    while its knee turns back, and the thigh's frame then says nothing about the knee."""
+    line = _unit(pos[frames, leg.ankle] - pos[frames, leg.hip])
+    forward = _unit(cross(lateral[frames], np.broadcast_to(np.eye(3)[UP_AXES[up]], line.shape)))
+    if leg.toe is not None:
+        forward = forward + _unit(pos[frames, leg.toe] - pos[frames, leg.ankle])
+    across = forward - np.einsum("nc,nc->n", forward, line)[:, None] * line
+    return cross(_unit(across), line)
 
 
 def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -19,7 +19,9 @@ amount of 0.05). Two things keep the joints in range:
 * **Bend limits from the two clips.** No joint bends (the angle between its bone and its
   longest child bone, :mod:`stylecomp.core.bends`) past the largest bend it has in either
   clip by more than a margin it approaches smoothly: 8 degrees up to amount 1, growing with
-  the amount beyond (an exaggeration may exaggerate, in proportion).
+  the amount beyond (an exaggeration may exaggerate, in proportion). Planted legs too
+  (:class:`PlantedLegs`): they swivel about the hip-ankle line, and where that is not
+  enough the footprint moves towards the base's own, the foot still standing still.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import numpy as np
 from scipy import ndimage
 
 from .bends import bend_plan, joint_bends
+from .contacts import pin_feet
 from .decompose import StyleDecomposition
 from .ik import JointGuide
 from .kinematics import point_parents
@@ -253,6 +256,37 @@ class BendGuard:
         leaves the joint as it is (a leg whose foot is pinned there), 1 eases it fully."""
         if len(self.joints) == 0 or motion.num_frames == 0:
             return motion
+        rot = motion.rotations
+        own, d, n, sin, bend = self._measure(motion)
+        over = bend > self.limits
+        if not np.any(over):
+            return motion
+        margin = np.radians(margin_deg)
+        excess = (bend - self.limits)[over]
+        back = excess - margin * np.tanh(excess / margin)
+        if fade is not None:
+            back = back * np.asarray(fade, dtype=np.float64)[over]
+        axis = n[over]
+        flat = sin[over] <= 1e-12 * np.linalg.norm(own[over], axis=-1) * np.linalg.norm(d[over], axis=-1)
+        if np.any(flat):  # folded straight back: any axis across the bone
+            a = own[over][flat]
+            axis[flat] = cross(a, np.eye(3)[np.argmin(np.abs(a), axis=-1)])
+        axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-300)
+        q = rot[:, self.joints].copy()
+        q[over] = qmul(qfrom_axis_angle(axis, -back), q[over])
+        rotations = rot.copy()
+        rotations[:, self.joints] = q
+        return motion.with_arrays(rotations=rotations)
+
+    def bends(self, motion: Motion) -> np.ndarray:
+        """The bend of every limited joint on every frame, radians, (F, len(joints))."""
+        if len(self.joints) == 0 or motion.num_frames == 0:
+            return np.zeros((motion.num_frames, len(self.joints)))
+        return self._measure(motion)[4]
+
+    def _measure(self, motion: Motion):
+        """Per frame and limited joint: its own bone, its child bone as its parent sees it,
+        their cross product, its length and the bend (radians)."""
         sk = motion.skeleton
         rot, trans = motion.rotations, motion.translations
         own = trans[:, self.joints]
@@ -269,30 +303,11 @@ class BendGuard:
             for z in reversed(self.chains[k]):
                 v = qrot(rot[:, z], v)
             child[:, k] = v
-        q = rot[:, self.joints]
-        d = qrot(q, child)
+        d = qrot(rot[:, self.joints], child)
         n = cross(own, d)
         sin = np.sqrt(np.einsum("fkc,fkc->fk", n, n))
         bend = np.arctan2(sin, np.einsum("fkc,fkc->fk", own, d))
-        over = bend > self.limits
-        if not np.any(over):
-            return motion
-        margin = np.radians(margin_deg)
-        excess = (bend - self.limits)[over]
-        back = excess - margin * np.tanh(excess / margin)
-        if fade is not None:
-            back = back * np.asarray(fade, dtype=np.float64)[over]
-        axis = n[over]
-        flat = sin[over] <= 1e-12 * np.linalg.norm(own[over], axis=-1) * np.linalg.norm(d[over], axis=-1)
-        if np.any(flat):  # folded straight back: any axis across the bone
-            a = own[over][flat]
-            axis[flat] = cross(a, np.eye(3)[np.argmin(np.abs(a), axis=-1)])
-        axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-300)
-        q = q.copy()
-        q[over] = qmul(qfrom_axis_angle(axis, -back), q[over])
-        rotations = rot.copy()
-        rotations[:, self.joints] = q
-        return motion.with_arrays(rotations=rotations)
+        return own, d, n, sin, bend
 
 
 def trust_lengths(base: Motion, guided: np.ndarray, up: Up = "y", style: Motion | None = None) -> np.ndarray:
@@ -326,7 +341,9 @@ class LegSwivel:
     would fold either past the inputs' largest bend (a shin tilted sideways over a flat foot),
     the leg swivels by the least angle that brings both to where :class:`BendGuard` would ease
     them (``M + m tanh((b - M) / m)``), in proportion to the pin's weight, by at most
-    :data:`MAX_SWIVEL`; where no angle serves both, the one that leaves the smaller excess.
+    :data:`MAX_SWIVEL`, and keeps the other within its limit if it was (easing an ankle by
+    folding the hip 21 degrees past, as it did, is no help); where no angle serves both, the
+    one that leaves the smaller excess.
     The hip turns by the swivel and the ankle by its inverse, so the foot keeps its world
     rotation and position exactly.
 
@@ -503,12 +520,16 @@ class _Arc:
         bend = self.bend(np.zeros(len(x)))
         excess = bend - limit
         eased = excess - margin * np.tanh(excess / margin)
-        self.wanted = np.where(excess > 0, bend - weight * eased, bend)
+        # A joint within its limit may bend up to it, no further: the swivel that serves the
+        # other joint must not fold this one past the inputs instead (it did: a planted hip
+        # 21 degrees past, turned there to ease its ankle).
+        self.wanted = np.where(excess > 0, bend - weight * eased, limit)
         self.over = ok & (excess > 0) & (self.rho > 0)
+        self.bound = ok & (self.rho > 0)
         # Where the bend is at most ``wanted``: |phi - psi| <= gap (gap < 0: nowhere).
         ratio = (self.norm * np.cos(self.wanted) - self.c) / np.where(self.rho > 0, self.rho, 1.0)
         self.gap = np.where(ratio <= 1.0, np.arccos(np.clip(ratio, -1.0, 1.0)), -1.0)
-        self.gap = np.where(self.over, self.gap, np.pi)  # a joint within its limit takes any swivel
+        self.gap = np.where(self.bound, self.gap, np.pi)  # a bend no swivel changes takes any
 
     def bend(self, phi):
         cos = (self.c + self.rho * np.cos(phi - self.psi)) / np.where(self.norm > 0, self.norm, 1.0)
@@ -516,7 +537,7 @@ class _Arc:
 
     def excess(self, phi):
         """How far past ``wanted`` the bend is at ``phi`` (0 where within)."""
-        return np.where(self.over, np.maximum(self.bend(phi) - self.wanted, 0.0), 0.0)
+        return np.where(self.bound, np.maximum(self.bend(phi) - self.wanted, 0.0), 0.0)
 
 
 def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray, runs: np.ndarray) -> np.ndarray:
@@ -547,3 +568,119 @@ def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray, runs: np.n
     totals = [np.bincount(runs, weights=np.where(active, cost, 0.0), minlength=n + 1) for _, cost in sides]
     outwards = totals[0] <= totals[1]
     return np.where(outwards[runs], sides[0][0], sides[1][0])
+
+
+class PlantedLegs:
+    """Pins the feet and keeps the planted legs' hips, knees and ankles within their limits.
+
+    Pinning (:func:`stylecomp.core.contacts.pin_feet`) brings each foot onto its footprint,
+    :class:`LegSwivel` turns a planted leg about its hip-ankle line towards its limits, and a
+    :class:`BendGuard` on the legs' hips, knees and ankles eases them as far as the foot is
+    free (one minus the pin's weight). Where a leg still folds a joint more than the margin
+    past its limit (a walk given a dash's style: its feet land under the body, and over the
+    walk's footprint orientation the ankle folds 21 degrees past anything either clip does),
+    the footprint moves towards the base's own, where the base's legs reach it: each contact
+    keeps the largest share of its offset from the base's footprint at which its leg stays
+    within the margin (found on shares 1, 3/4, ... 0, and between two of them by linear
+    interpolation, so the share changes continuously with the amount). The foot still stands
+    still through every contact (foot skating stays the base's exactly), the hips keep their
+    ground path, and the change blends in and out with the pin as any offset does.
+
+    Parameters
+    ----------
+    motion : Motion
+        Gives the skeleton and the bone lengths.
+    legs : sequence of :class:`~stylecomp.core.contacts.Leg`
+        In the order of the foot plan's weight columns.
+    limits : ndarray of shape (J,)
+        Degrees, per joint (:func:`bend_limits`); the legs' hips, knees and ankles are used.
+    translation_joint : int, optional
+    """
+
+    #: The shares of a contact's offset tried, largest first.
+    SHARES = (1.0, 0.75, 0.5, 0.25, 0.0)
+
+    def __init__(
+        self, motion: Motion, legs, limits: np.ndarray, translation_joint: int | None = None
+    ) -> None:
+        pinned = {int(j): i for i, leg in enumerate(legs) for j in (leg.hip, leg.knee, leg.ankle)}
+        only_legs = np.full_like(np.asarray(limits, dtype=np.float64), np.nan)
+        only_legs[list(pinned)] = np.asarray(limits, dtype=np.float64)[list(pinned)]
+        self.guard = BendGuard(motion, only_legs, translation_joint)
+        self.swivel = LegSwivel(motion, legs, limits, translation_joint)
+        #: The foot plan's weight column of every guarded joint.
+        self.columns = np.array([pinned[int(j)] for j in self.guard.joints], dtype=np.intp)
+
+    def apply(
+        self, motion: Motion, plan, margin_deg: float, smooth: float = 0.0, search: bool = True
+    ) -> Motion | None:
+        """``motion`` with its feet pinned by ``plan`` (a :class:`~stylecomp.core.contacts.FootPlan`)
+        and its planted legs within their limits; ``smooth`` as :meth:`LegSwivel.apply`.
+
+        With ``search`` False (a few frames of a clip, whose contacts at the ends are cut
+        short), None where a footprint would have to move: the whole clip decides how far."""
+
+        def solve(keep):
+            pinned = pin_feet(motion, plan, keep)
+            pinned = self.swivel.apply(pinned, margin_deg, plan.weight, smooth)
+            return self.guard.apply(pinned, margin_deg, 1.0 - plan.weight[:, self.columns])
+
+        result = solve(None)
+        if plan.n_intervals == 0 or len(self.guard.joints) == 0:
+            return result
+        excess = [self._excess(result, plan, margin_deg)]
+        need = excess[0] > 0.0
+        if not np.any(need):
+            return result
+        if not search:
+            return None
+        # Shares tried in turn until every contact that needs one has found it.
+        for tried in self.SHARES[1:]:
+            excess.append(self._excess(solve(np.full(plan.n_intervals, tried)), plan, margin_deg))
+            if np.all(np.any(np.stack(excess)[:, need] <= 0.0, axis=0)):
+                break
+        share, safe = _largest_share(np.stack(excess), np.array(self.SHARES[: len(excess)]))
+        result = solve(share)
+        # Between two shares the excess need not follow the straight line (the other foot's
+        # share moves the hips too): a contact still past takes the share found within.
+        again = (self._excess(result, plan, margin_deg) > 0.0) & (safe < share)
+        if np.any(again):
+            result = solve(np.where(again, safe, share))
+        return result
+
+    def _excess(self, motion: Motion, plan, margin_deg: float) -> np.ndarray:
+        """Per contact, how far (radians) the legs' joints pass ``limit + margin`` at most on
+        the frames pinned to it (negative: within), (n_intervals,).
+
+        Both legs count on every frame: where one leg cannot reach its footprint the hips
+        are lowered (:func:`~stylecomp.core.contacts.pin_feet`), which folds the other leg,
+        and its own footprint moving nearer is what unfolds it (a walk given a backward
+        walk's style: an ankle 14 degrees past under hips lowered 10 cm for the other foot)."""
+        over = (self.guard.bends(motion) - self.guard.limits).max(axis=1) - np.radians(margin_deg)
+        out = np.full(plan.n_intervals, -np.inf)
+        for foot in range(plan.weight.shape[1]):
+            frames = np.flatnonzero(plan.interval[:, foot] >= 0)
+            if len(frames):
+                np.maximum.at(out, plan.interval[frames, foot], over[frames])
+        return out
+
+
+def _largest_share(excess: np.ndarray, shares: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per contact (columns of ``excess``, one row per share, largest share first), the
+    largest share at which the excess is at most 0: between the last share over and the
+    first within, where the straight line between their excesses crosses 0; where no share
+    is within, the share with the least excess. Also that first share within (the least
+    excess where none is), the one known to serve."""
+    within = excess <= 0.0
+    first = np.argmax(within, axis=0)
+    found = within.any(axis=0)
+    safe = np.where(found, shares[first], shares[np.argmin(excess, axis=0)])
+    out = safe.copy()
+    between = found & (first > 0)
+    if np.any(between):
+        cols = np.flatnonzero(between)
+        k = first[cols]
+        over, under = excess[k - 1, cols], excess[k, cols]
+        t = over / np.maximum(over - under, 1e-300)
+        out[cols] = shares[k - 1] + t * (shares[k] - shares[k - 1])
+    return out, safe

@@ -25,7 +25,16 @@ from .decompose import StyleDecomposition
 from .dtw import Warp, time_warp
 from .errors import StylecompError
 from .ik import JointGuide
-from .joints import BendGuard, LegSwivel, RotationChange, bend_limits, bend_margin, joint_guide, trust_lengths
+from .joints import (
+    BendGuard,
+    LegSwivel,
+    PlantedLegs,
+    RotationChange,
+    bend_limits,
+    bend_margin,
+    joint_guide,
+    trust_lengths,
+)
 from .kinematics import world_positions
 from .motion import Motion, within_channels
 from .phase import UNKNOWN, phase_warp
@@ -128,8 +137,9 @@ class _Live:
     bend_limit: np.ndarray | None
     trust_length: np.ndarray | None
     bend_guard: BendGuard | None
+    planted_legs: PlantedLegs | None
     leg_guard: BendGuard | None
-    leg_fade_columns: np.ndarray | None
+    leg_swivel: LegSwivel | None
 
     def _prepare(
         self,
@@ -190,7 +200,7 @@ class _Live:
         the decomposition was not fitted on (:class:`LiveApply`)."""
         start = time.perf_counter()
         self.rotation_change = self.bend_limit = self.trust_length = self.bend_guard = None
-        self.leg_guard = self.leg_fade_columns = None
+        self.planted_legs = self.leg_guard = self.leg_swivel = None
         d = self.decomp
         joint = d.features_.translation_joint_
         if d.representation == "points" and len(self.base.skeleton.children(joint)):
@@ -215,21 +225,19 @@ class _Live:
         not turn it), and those three per leg after it, each as much as its foot is free: by
         one minus the pin's weight, so a planted leg keeps the pose that reaches its footprint
         and easing fades in smoothly as the foot lifts."""
-        self.leg_guard = self.leg_fade_columns = None
+        self.planted_legs = self.leg_guard = self.leg_swivel = None
         assert self.bend_limit is not None  # set just before, for points
         if self.plan is None:
             self.bend_guard = BendGuard(self.base, self.bend_limit, joint)
             return
         legs = self.plan.contacts.legs
-        pinned = {j: i for i, leg in enumerate(legs) for j in (leg.hip, leg.knee, leg.ankle)}
         body = self.bend_limit.copy()
-        body[list(pinned)] = np.nan
+        body[[j for leg in legs for j in (leg.hip, leg.knee, leg.ankle)]] = np.nan
         self.bend_guard = BendGuard(self.base, body, joint)
-        only_legs = np.full_like(self.bend_limit, np.nan)
-        only_legs[list(pinned)] = self.bend_limit[list(pinned)]
-        self.leg_guard = BendGuard(self.base, only_legs, joint)
-        self.leg_swivel = LegSwivel(self.base, legs, self.bend_limit, joint)
-        self.leg_fade_columns = np.array([pinned[int(j)] for j in self.leg_guard.joints], dtype=np.intp)
+        # Pinning, the planted legs' swivel, their guard and, where a leg still cannot reach
+        # its footprint within its limits, a footprint nearer the base's (joints.PlantedLegs).
+        self.planted_legs = PlantedLegs(self.base, legs, self.bend_limit, joint)
+        self.leg_guard, self.leg_swivel = self.planted_legs.guard, self.planted_legs.swivel
 
     def _joint_guide(self, amount: float, frames: slice | None = None) -> JointGuide | None:
         if getattr(self, "rotation_change", None) is None:
@@ -258,6 +266,7 @@ class _Live:
         motion = self._postprocess(
             self.matrix(t - identity), {} if timings is None else timings, amount=t - identity
         )
+        assert motion is not None  # the whole clip always gives one
         self._last = (t, motion)
         return motion
 
@@ -272,9 +281,11 @@ class _Live:
 
     def _postprocess(
         self, X: np.ndarray, timings: dict, frames: slice | None = None, amount: float = 1.0
-    ) -> Motion:
+    ) -> Motion | None:
         """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only.
-        ``amount`` is the multiple of ``delta`` in ``X`` (for the joints' guide)."""
+        ``amount`` is the multiple of ``delta`` in ``X`` (for the joints' guide). None for
+        ``frames`` where a planted leg there needs its footprint moved (only the whole clip
+        tells how far: :meth:`_support`)."""
         start = time.perf_counter()
         guide = self._joint_guide(amount, frames)
         timings["guide"] = _ms(start)
@@ -300,19 +311,24 @@ class _Live:
             motion = guard.apply(motion, bend_margin(amount))
         bends_ms = _ms(start)
         start = time.perf_counter()
-        if plan is not None:
-            # The legs are pinned from the pose the file can hold, then held to it again.
-            motion = pin_feet(within_channels(motion), plan)
-        timings["feet"] = _ms(start)
-        start = time.perf_counter()
-        if guard is not None and self.leg_guard is not None:
-            assert plan is not None  # leg guards come with a foot plan
-            motion = self.leg_swivel.apply(
-                motion, bend_margin(amount), plan.weight, swivel_smoothing(plan.ramp)
+        # The legs are pinned from the pose the file can hold, then held to it again.
+        planted = getattr(self, "planted_legs", None)
+        if plan is not None and guard is not None and planted is not None:
+            pinned = planted.apply(
+                within_channels(motion),
+                plan,
+                bend_margin(amount),
+                swivel_smoothing(plan.ramp),
+                search=frames is None,
             )
-            fade = 1.0 - plan.weight[:, self.leg_fade_columns]
-            motion = self.leg_guard.apply(motion, bend_margin(amount), fade)
-        timings["bends"] = bends_ms + _ms(start)
+            if pinned is None:
+                return None
+            motion = pinned
+        elif plan is not None:
+            motion = pin_feet(within_channels(motion), plan)
+        # The planted legs' limits are part of pinning them.
+        timings["feet"] = _ms(start)
+        timings["bends"] = bends_ms
         # Joints with fewer than three rotation channels keep only their own axes' part: the
         # result (and its report) is what the BVH file will hold.
         motion = within_channels(motion)
@@ -347,6 +363,8 @@ class _Live:
         span = self._support(index)
         X = self.X_base[span] + (t - identity) * self.delta[span]
         motion = self._postprocess(X, {}, span, amount=t - identity)
+        if motion is None:  # a footprint there moves: the whole clip's result, then its frames
+            return self._points(t, identity)[index]
         return world_positions(motion, end_sites=True)[index - span.start]
 
     def _frame_index(self, frames) -> np.ndarray:
@@ -361,42 +379,61 @@ class _Live:
     def _support(self, index: np.ndarray) -> slice:
         """The stretch of frames whose post-processing the results at ``index`` depend on.
 
-        Pinning a foot moves its ankle by the mean offset over the whole contact, and the
-        hips' drop where a leg cannot reach is smoothed over the blend length (a maximum
-        filter of radius ``ramp``, then a Gaussian of sigma ``max(ramp / 2, 0.5)`` cut at 4
-        sigma: :func:`stylecomp.core.contacts.pin_feet`). So the stretch reaches that far on
-        either side, and over every contact those frames refer to; the filters' edges then
+        Pinning a foot moves its ankle by the mean offset over the whole contact, the hips'
+        drop where a leg cannot reach is smoothed over the blend length (a maximum filter of
+        radius ``ramp``, then a Gaussian of sigma ``max(ramp / 2, 0.5)`` cut at 4 sigma:
+        :func:`stylecomp.core.contacts.pin_feet`), and the planted legs' swivel over a few
+        frames (:func:`swivel_smoothing`, the same two filters). So the stretch reaches that far
+        on either side, and over every contact those frames refer to. Whether such a contact
+        keeps its whole offset (:class:`~stylecomp.core.joints.PlantedLegs`) is decided on
+        the legs over every frame pinned to it, so the stretch reaches that far around those
+        too, and over the contacts they refer to; where one does not keep it,
+        :meth:`_postprocess` says so and the whole clip is evaluated. The filters' edges then
         fall outside the frames asked for (or on the clip's own ends).
         """
         lo, hi = int(index.min()), int(index.max())
         plan = self.plan
         if plan is None:
             return slice(lo, hi + 1)
-        reach = plan.ramp + int(4.0 * max(plan.ramp / 2.0, 0.5) + 0.5)
-        lo, hi = max(lo - reach, 0), min(hi + reach, self.base.num_frames - 1)
-        ids = plan.interval[lo : hi + 1]
-        if plan.other is not None:  # frames between two contacts mix both offsets
-            ids = np.concatenate([ids.ravel(), plan.other[lo : hi + 1].ravel()])
-        ids = np.unique(ids[ids >= 0])
-        if len(ids):
-            first, last = self._contact_extents()
-            lo, hi = min(lo, int(first[ids].min())), max(hi, int(last[ids].max()))
+        n = self.base.num_frames
+        swivel = int(4.0 * swivel_smoothing(plan.ramp) + 0.5)
+        reach = plan.ramp + int(4.0 * max(plan.ramp / 2.0, 0.5) + 0.5) + 2 * swivel
+        planted, pinned = self._contact_extents()
+
+        def referred(a: int, b: int) -> np.ndarray:
+            ids = plan.interval[a : b + 1]
+            if plan.other is not None:  # frames between two contacts mix both offsets
+                ids = np.concatenate([ids.ravel(), plan.other[a : b + 1].ravel()])
+            return np.unique(ids[ids >= 0])
+
+        near = referred(max(lo - reach, 0), min(hi + reach, n - 1))
+        lo, hi = max(lo - reach, 0), min(hi + reach, n - 1)
+        if len(near):
+            a = max(int(pinned[0][near].min()) - reach, 0)
+            b = min(int(pinned[1][near].max()) + reach, n - 1)
+            ids = np.union1d(near, referred(a, b))
+            lo = min(lo, a, int(planted[0][ids].min()))
+            hi = max(hi, b, int(planted[1][ids].max()))
         return slice(lo, hi + 1)
 
-    def _contact_extents(self) -> tuple[np.ndarray, np.ndarray]:
-        """First and last planted frame of every contact of the plan, (n_intervals,) each."""
+    def _contact_extents(self) -> tuple[tuple[np.ndarray, np.ndarray], tuple[np.ndarray, np.ndarray]]:
+        """First and last frame of every contact of the plan, (n_intervals,) each: where its
+        foot is planted (its offset's frames), and where the pin refers to it (its blends)."""
         extents = getattr(self, "_extents", None)
         if extents is None:
             plan = self.plan
             assert plan is not None  # asked only where feet are pinned
-            first = np.full(plan.n_intervals, plan.weight.shape[0], dtype=np.intp)
-            last = np.full(plan.n_intervals, -1, dtype=np.intp)
-            for foot in range(plan.planted.shape[1]):
-                frames = np.flatnonzero(plan.planted[:, foot])
-                ids = plan.interval[frames, foot]
-                np.minimum.at(first, ids, frames)
-                np.maximum.at(last, ids, frames)
-            self._extents = extents = (first, last)
+            out = []
+            for mask in (plan.planted, plan.interval >= 0):
+                first = np.full(plan.n_intervals, plan.weight.shape[0], dtype=np.intp)
+                last = np.full(plan.n_intervals, -1, dtype=np.intp)
+                for foot in range(mask.shape[1]):
+                    frames = np.flatnonzero(mask[:, foot])
+                    ids = plan.interval[frames, foot]
+                    np.minimum.at(first, ids, frames)
+                    np.maximum.at(last, ids, frames)
+                out.append((first, last))
+            self._extents = extents = (out[0], out[1])
         return extents
 
     def _result(
