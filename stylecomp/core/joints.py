@@ -599,6 +599,10 @@ class PlantedLegs:
 
     #: The shares of a contact's offset tried, largest first.
     SHARES = (1.0, 0.75, 0.5, 0.25, 0.0)
+    #: Where no share brings a leg within, a footprint moves no further than the least excess
+    #: plus this (radians): a knee folded by hips too low (a sneak's crouch exaggerated) does
+    #: not unfold for a footprint moved, and moving all of them 17 cm bought 0.2 degrees.
+    SLACK = np.radians(1.0)
 
     def __init__(
         self, motion: Motion, legs, limits: np.ndarray, translation_joint: int | None = None
@@ -639,7 +643,7 @@ class PlantedLegs:
             excess.append(self._excess(solve(np.full(plan.n_intervals, tried)), plan, margin_deg))
             if np.all(np.any(np.stack(excess)[:, need] <= 0.0, axis=0)):
                 break
-        share, safe = _largest_share(np.stack(excess), np.array(self.SHARES[: len(excess)]))
+        share, safe = _largest_share(np.stack(excess), np.array(self.SHARES[: len(excess)]), self.SLACK)
         result = solve(share)
         # Between two shares the excess need not follow the straight line (the other foot's
         # share moves the hips too): a contact still past takes the share found within.
@@ -665,16 +669,17 @@ class PlantedLegs:
         return out
 
 
-def _largest_share(excess: np.ndarray, shares: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _largest_share(excess: np.ndarray, shares: np.ndarray, slack: float) -> tuple[np.ndarray, np.ndarray]:
     """Per contact (columns of ``excess``, one row per share, largest share first), the
     largest share at which the excess is at most 0: between the last share over and the
     first within, where the straight line between their excesses crosses 0; where no share
-    is within, the share with the least excess. Also that first share within (the least
-    excess where none is), the one known to serve."""
+    is within, the largest share whose excess is within ``slack`` of the least. Also that
+    first share within (the same where none is), the one known to serve."""
     within = excess <= 0.0
     first = np.argmax(within, axis=0)
     found = within.any(axis=0)
-    safe = np.where(found, shares[first], shares[np.argmin(excess, axis=0)])
+    enough = np.argmax(excess <= excess.min(axis=0) + slack, axis=0)
+    safe = np.where(found, shares[first], shares[enough])
     out = safe.copy()
     between = found & (first > 0)
     if np.any(between):

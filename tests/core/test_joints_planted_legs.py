@@ -162,3 +162,20 @@ def test_a_contact_keeping_none_of_its_offset_stands_on_the_base_footprint(mocap
         np.testing.assert_allclose(
             got[frames, leg.ankle], want[frames, leg.ankle], atol=1e-6 * body_height(base)
         )
+
+
+def test_a_contact_keeps_the_largest_share_of_its_offset_that_serves():
+    from stylecomp.core.joints import _largest_share
+
+    shares = np.array([1.0, 0.75, 0.5, 0.25, 0.0])
+    per_contact = {  # degrees past limit + margin at the shares 1, 3/4, 1/2, 1/4, 0
+        "within as it is": [-1.0, -2.0, -3.0, -4.0, -5.0],
+        "crosses between 1 and 3/4": [2.0, -1.0, -2.0, -3.0, -4.0],
+        "crosses between 3/4 and 1/2": [4.0, 2.0, -2.0, -3.0, -3.0],
+        "never within, 1/2 buys most": [4.5, 3.2, 2.1, 2.0, 1.9],
+        "never within, nothing bought": [2.1, 2.0, 2.0, 1.9, 1.9],
+    }
+    excess = np.radians(np.array(list(per_contact.values())).T)
+    share, safe = _largest_share(excess, shares, np.radians(1.0))
+    np.testing.assert_allclose(share, [1.0, 1.0 - 0.25 * 2.0 / 3.0, 0.625, 0.5, 1.0])
+    np.testing.assert_allclose(safe, [1.0, 0.75, 0.5, 0.5, 1.0])
