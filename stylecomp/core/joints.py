@@ -570,13 +570,24 @@ def _least_swivel(arcs: list[_Arc], limit: float, active: np.ndarray, runs: np.n
     return np.where(outwards[runs], sides[0][0], sides[1][0])
 
 
+def release(weight: np.ndarray) -> np.ndarray:
+    """How much a leg's joints are eased at a pin weight (0 planted, 1 free): ``1 - w^3``.
+
+    Not ``1 - w``: through the blend out of a contact the foot is already lifting, and a
+    leg eased only as far as its foot is free kept a walk's ankle 21.7 degrees past the
+    inputs at amount 2 (the Bandai tired walk given the dash's style, pin weight 0.61);
+    ``1 - w^3`` is 0 and flat where the foot is planted and eases most of the way once the
+    pin lets go (at most 17.4 degrees there, ``benchmarks/bench_joints.py``)."""
+    return 1.0 - weight**3
+
+
 class PlantedLegs:
     """Pins the feet and keeps the planted legs' hips, knees and ankles within their limits.
 
     Pinning (:func:`stylecomp.core.contacts.pin_feet`) brings each foot onto its footprint,
     :class:`LegSwivel` turns a planted leg about its hip-ankle line towards its limits, and a
     :class:`BendGuard` on the legs' hips, knees and ankles eases them as far as the foot is
-    free (one minus the pin's weight). Where a leg still folds a joint more than the margin
+    free (:func:`release` of the pin's weight). Where a leg still folds a joint more than the margin
     past its limit (a walk given a dash's style: its feet land under the body, and over the
     walk's footprint orientation the ankle folds 21 degrees past anything either clip does),
     the footprint moves towards the base's own, where the base's legs reach it: each contact
@@ -627,7 +638,7 @@ class PlantedLegs:
         def solve(keep):
             pinned = pin_feet(motion, plan, keep)
             pinned = self.swivel.apply(pinned, margin_deg, plan.weight, smooth)
-            return self.guard.apply(pinned, margin_deg, 1.0 - plan.weight[:, self.columns])
+            return self.guard.apply(pinned, margin_deg, release(plan.weight[:, self.columns]))
 
         result = solve(None)
         if plan.n_intervals == 0 or len(self.guard.joints) == 0:

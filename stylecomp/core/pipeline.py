@@ -223,7 +223,7 @@ class _Live:
         afterwards would move a planted foot again (the feet skated 1-2 % more than the base's
         on Bandai-Namco and CMU pairs). So every other joint is eased before pinning (which does
         not turn it), and those three per leg after it, each as much as its foot is free: by
-        one minus the pin's weight, so a planted leg keeps the pose that reaches its footprint
+        a release of the pin's weight (joints.release), so a planted leg keeps the pose that reaches its footprint
         and easing fades in smoothly as the foot lifts."""
         self.planted_legs = self.leg_guard = self.leg_swivel = None
         assert self.bend_limit is not None  # set just before, for points

@@ -30,6 +30,8 @@ from stylecomp.io.bvh import load_motion
 PAIRS = [
     ("bandai1_walk_angry_001", "bandai1_dash_normal_001"),
     ("bandai1_walk_proud_001", "bandai1_walk-back_normal_001"),
+    # An ankle 21.7 degrees past at amount 2 where its pin lets go (k grown to 6).
+    ("bandai1_walk_tired_001", "bandai1_dash_normal_001"),
 ]
 
 
@@ -52,7 +54,7 @@ def _feet_still(live, base, result) -> float:
     return worst
 
 
-@pytest.mark.parametrize("names", PAIRS, ids=["walk <- dash", "walk <- backward walk"])
+@pytest.mark.parametrize("names", PAIRS, ids=["walk <- dash", "walk <- backward walk", "tired walk <- dash"])
 def test_planted_legs_stay_in_range_with_their_feet_on_their_footprints(mocap_dir, names):
     base, style, live = _pair(mocap_dir, names)
     height = body_height(base)
