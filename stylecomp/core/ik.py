@@ -5,7 +5,8 @@ world positions, but BVH stores rotations, and the bones must keep their lengths
 module solves each joint's local rotation so that forward kinematics reproduces the target
 positions as closely as the skeleton's fixed offsets allow.
 
-The solve is one pass over the joints, parents first, vectorised over frames:
+The solve is one pass down the hierarchy, parents first, each depth's joints at once and
+vectorised over frames (:class:`_Level`):
 
 * the translation joint (and the static nodes above it) takes the target position; every
   other joint keeps the reference's local translation, so bone lengths are exact by
@@ -134,9 +135,23 @@ class JointGuide:
 
 
 class _Shaping:
-    """A :class:`JointGuide` prepared for one solve: trust weights, the prior joint-major."""
+    """A :class:`JointGuide` prepared for one solve.
 
-    def __init__(self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray, longest: dict) -> None:
+    Attributes
+    ----------
+    weight : ndarray of shape (J,)
+        How much each joint trusts the positions (1 where there is no guide).
+    prior : ndarray of shape (J, F, 4)
+        The guide's rotations, joint-major.
+    unaimed : ndarray of bool, shape (J,)
+        Joints with nothing to aim that take the prior.
+    longest : ndarray of int, shape (J,)
+        For each joint that aims, which of its plan's items is its longest bone.
+    """
+
+    def __init__(
+        self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray, longest: np.ndarray
+    ) -> None:
         self.weight, self.prior, self.unaimed, self.longest = weight, prior, unaimed, longest
 
     def block(self, f: slice) -> _Shaping:
@@ -156,29 +171,94 @@ _FULL_TRUST = 0.999
 _SWING_ONLY = 0.5
 
 
+@dataclass(frozen=True)
+class _Points:
+    """A plan's aimed points as arrays, for the weights of every call (:func:`_plan_points`).
+
+    Attributes
+    ----------
+    single : ndarray of int
+        Joints that aim one point, and ``single_point`` that point (a joint, or ``J + e``
+        for End Site ``e``).
+    multi : tuple of (int, ndarray)
+        The joints that aim several points, with those points.
+    count : ndarray of int, shape (J,)
+        How many points each joint aims.
+    """
+
+    single: np.ndarray
+    single_point: np.ndarray
+    multi: tuple[tuple[int, np.ndarray], ...]
+    count: np.ndarray
+
+
+def _point_of(item: _Item, n: int) -> int:
+    _, kind, idx = item
+    return idx if kind == "joint" else n + idx
+
+
+def _plan_points(plan: tuple[list[_Item], ...]) -> _Points:
+    n = len(plan)
+    single = [j for j in range(n) if len(plan[j]) == 1]
+    return _Points(
+        single=np.array(single, dtype=np.intp),
+        single_point=np.array([_point_of(plan[j][0], n) for j in single], dtype=np.intp),
+        multi=tuple(
+            (j, np.array([_point_of(it, n) for it in plan[j]], dtype=np.intp))
+            for j in range(n)
+            if len(plan[j]) > 1
+        ),
+        count=np.array([len(items) for items in plan], dtype=np.intp),
+    )
+
+
 def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: int) -> _Shaping:
     """Trust weights from the lengths of the bones each joint aims, and the prior joint-major."""
-    trust = np.broadcast_to(np.asarray(guide.trust_length, dtype=np.float64), (sk.num_joints,))
+    n = sk.num_joints
+    trust = np.broadcast_to(np.asarray(guide.trust_length, dtype=np.float64), (n,))
+    points = _memo(plan, "points", (), lambda: _plan_points(plan))
     # Rotations keep lengths, so a bone seen through zero-length joints is as long as its offset.
-    joint_length = np.sqrt(np.einsum("jfc,jfc->j", trans, trans) / max(frames, 1))
-    end_length = np.linalg.norm(sk.end_offsets, axis=-1)
-    weight = np.ones(sk.num_joints)
-    unaimed = np.zeros(sk.num_joints, dtype=bool)
-    longest = {}
-    for j, items in enumerate(plan):
-        if items and trust[j] > 0:
-            lengths = [joint_length[i] if kind == "joint" else end_length[i] for _, kind, i in items]
-            k = int(np.argmax(lengths))
-            length, longest[j] = lengths[k], items[k]
-            weight[j] = 0.0 if np.isinf(trust[j]) else length**2 / (length**2 + trust[j] ** 2)
-        elif trust[j] > 0:
-            unaimed[j] = True  # nothing to aim (a hand whose End Site is at the wrist): the prior
+    lengths = np.concatenate(
+        [
+            np.sqrt(np.einsum("jfc,jfc->j", trans, trans) / max(frames, 1)),
+            np.linalg.norm(sk.end_offsets, axis=-1),
+        ]
+    )
+    longest = np.zeros(n, dtype=np.intp)
+    length = np.zeros(n)
+    length[points.single] = lengths[points.single_point]
+    for j, aimed in points.multi:  # the few branching joints
+        longest[j] = int(np.argmax(lengths[aimed]))
+        length[j] = lengths[aimed[longest[j]]]
+    weight = np.ones(n)
+    shaped = (points.count > 0) & (trust > 0)
+    length, trust_ = length[shaped], trust[shaped]
+    weight[shaped] = np.where(np.isinf(trust_), 0.0, length**2 / (length**2 + trust_**2))
+    # Nothing to aim (a hand whose End Site is at the wrist): the prior.
+    unaimed = (points.count == 0) & (trust > 0)
     prior = np.asarray(guide.prior, dtype=np.float64)
-    if prior.shape != (sk.num_joints, frames, 4):
-        raise StylecompError(
-            f"the guide's rotations have shape {prior.shape}, expected ({sk.num_joints}, {frames}, 4)"
-        )
+    if prior.shape != (n, frames, 4):
+        raise StylecompError(f"the guide's rotations have shape {prior.shape}, expected ({n}, {frames}, 4)")
     return _Shaping(weight, prior, unaimed, longest)
+
+
+# Things derived from a plan and a few small masks, asked for again with the same ones on every
+# slider move: remembered here, each entry with its plan (so the plan's id is not reused while
+# the entry lives; plans come from _cached_plan, one object per skeleton and masks).
+_MEMO: dict[tuple, tuple] = {}
+_MEMO_SIZE = 64
+
+
+def _memo(plan: tuple, what: str, key: tuple, make):
+    k = (id(plan), what) + key
+    hit = _MEMO.get(k)
+    if hit is not None and hit[0] is plan:
+        return hit[1]
+    value = make()
+    _MEMO[k] = (plan, value)
+    while len(_MEMO) > _MEMO_SIZE:
+        _MEMO.pop(next(iter(_MEMO)))
+    return value
 
 
 def _blend(p: np.ndarray, q: np.ndarray, w: float) -> np.ndarray:
@@ -304,72 +384,183 @@ def _align(hard: tuple[np.ndarray, np.ndarray], soft: tuple[np.ndarray, np.ndarr
     return qmul(_twist(hard_goal[:, 0], qrot(swing[:, None], soft_cur), soft_goal), swing)
 
 
-def _bone(sk: Skeleton, item: _Item, ref_rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
-    """The vector (F, 3) or (3,) from a joint to an aimed point, in the joint's own frame."""
-    chain, kind, idx = item
-    v = trans[idx] if kind == "joint" else sk.end_offsets[idx]
-    for c in reversed(chain):
-        v = qrot(ref_rot[c], v)
-    return v
+# ---------------------------------------------------------------- the level-wise schedule
+#
+# A joint's solve needs only its parent's world rotation (and, aiming from the solved joints,
+# its own world position), so every joint at one depth of the hierarchy is solved at once,
+# with numpy over (joints, frames): a 31-joint skeleton is 10 levels, not 31 joints. Each
+# joint used to cost a dozen small array operations of its own, most of the slider's solve.
+#
+# What a joint does is one of:
+#
+# * swing: one direction (one bone, or a weakly trusted joint's longest bone) turned from where
+#   its start rotation points it towards its target direction, all of the way (``w = 1``, the
+#   reference as the start) or a fraction ``w`` (the guide's prior as the start);
+# * branch: several directions fitted at once (:func:`_align`): the hips, the chest; a couple
+#   of joints per skeleton, solved one by one;
+# * prior: nothing to aim, the guide's rotation; or nothing at all: the reference's rotation.
 
 
-def _solve_joint(
+@dataclass(frozen=True)
+class _Level:
+    """The joints at one depth of the hierarchy, as one step of the solve.
+
+    Attributes
+    ----------
+    joints : ndarray of int, shape (n,)
+        Ordered swing joints first, then branching ones, then the others.
+    parents : ndarray of int, shape (n,)
+        Their parents; -1 (a root) reads the world arrays' last row, the identity frame.
+    swing : slice
+        The swing joints' rows of the aim arrays (their first rows of ``joints`` too).
+    branches : tuple of (int, int, slice)
+        Per branching joint: its row of ``joints``, the joint, its rows of the aim arrays.
+    pinned, posed, branching : ndarray of int
+        Rows of ``joints`` that are pinned (their translation is solved), whose world position
+        is needed (a pinned child's, or every aiming joint's when aiming from the solved
+        joints), and that have children (whose world rotation is needed).
+    """
+
+    joints: np.ndarray
+    parents: np.ndarray
+    swing: slice
+    branches: tuple[tuple[int, int, slice], ...]
+    pinned: np.ndarray
+    posed: np.ndarray
+    branching: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Schedule:
+    """The solve's steps for one skeleton, plan and kind of guide (:func:`_schedule`).
+
+    The aim arrays hold one row per direction a joint aims: the swing joints' single rows in
+    the order of the levels, then each branching joint's rows.
+
+    Attributes
+    ----------
+    levels : list of _Level
+    row_joint : ndarray of int, shape (A,)
+        The joint that aims each row.
+    row_point : ndarray of int, shape (A,)
+        The point it aims at: a joint, or ``J + e`` for End Site ``e``.
+    row_prior : ndarray of bool, shape (A,)
+        Rows that start from the guide's prior and turn part of the way (the swing joints
+        trusted less than fully); the others start from the reference's rotation.
+    chain_steps : list of (ndarray, ndarray)
+        Zero-length joints looked through, as (rows, joints) pairs to apply in order: the
+        joint nearest the point first.
+    swings : int
+        How many rows are the swing joints' (the first rows).
+    hard : dict
+        Per branching joint, which of its rows are its own bones (no zero-length joint between).
+    prior : ndarray of int
+        The joints that take the guide's rotation (they need nothing of their parents).
+    """
+
+    levels: list[_Level]
+    row_joint: np.ndarray
+    row_point: np.ndarray
+    row_prior: np.ndarray
+    chain_steps: list[tuple[np.ndarray, np.ndarray]]
+    swings: int
+    hard: dict[int, np.ndarray]
+    prior: np.ndarray
+
+
+# What a joint does in the solve (see the comment above _Level).
+_REST, _SWING, _PART, _BRANCH, _PRIOR = range(5)
+
+
+def _schedule(
+    sk: Skeleton, plan: tuple[list[_Item], ...], pinned: np.ndarray, shaping: _Shaping | None, bones: bool
+) -> _Schedule:
+    """What each joint does in the solve, grouped by depth; remembered, as it depends only on
+    the plan, the pins and which joints the guide's weights put in which group."""
+    n = sk.num_joints
+    count = _memo(plan, "points", (), lambda: _plan_points(plan)).count
+    does = np.where(count == 1, _SWING, np.where(count > 1, _BRANCH, _REST))
+    longest = np.zeros(n, dtype=np.intp)
+    if shaping is not None:
+        w = shaping.weight
+        does[(count > 0) & (w < _FULL_TRUST) & ((count == 1) | (w < _SWING_ONLY))] = _PART
+        does[(count == 0) & shaping.unaimed] = _PRIOR
+        longest = shaping.longest
+    key = (does.tobytes(), longest.tobytes(), pinned.tobytes(), bones)
+    return _memo(plan, "schedule", key, lambda: _make_schedule(sk, plan, pinned, does, longest, bones))
+
+
+def _make_schedule(
     sk: Skeleton,
-    items: list[_Item],
-    ref_rot: np.ndarray,
-    trans: np.ndarray,
-    goal: dict[str, np.ndarray],
-    position: np.ndarray,
-    start: np.ndarray,
-    inv_parent: np.ndarray | None,
-) -> np.ndarray:
-    """One joint's local rotation (F, 4): ``start`` (the reference's) turned so that its bones
-    point at their targets, all in the parent's frame (``inv_parent`` undoes the parent's
-    world rotation; None for a root). ``position`` is where the bones are aimed from: the
-    joint's own target or its solved world position."""
-    if len(items) == 1:  # the common case, kept free of the general path's copies
-        _, kind, idx = items[0]
-        wanted = goal[kind][idx] - position
-        wanted = qrot(inv_parent, wanted) if inv_parent is not None else wanted
-        return qmul(qbetween(qrot(start, _bone(sk, items[0], ref_rot, trans)), wanted), start)
-    frames = len(start)
-    bones = np.empty((frames, len(items), 3))
-    wanted = np.empty((frames, len(items), 3))
-    for k, item in enumerate(items):
-        bones[:, k] = _bone(sk, item, ref_rot, trans)
-        wanted[:, k] = goal[item[1]][item[2]] - position
-    current = qrot(start[:, None], bones)
-    if inv_parent is not None:
-        wanted = qrot(inv_parent[:, None], wanted)
-    hard = np.array([not chain for chain, _, _ in items])
-    turn = _align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard]))
-    return qmul(turn, start)
+    plan: tuple[list[_Item], ...],
+    pinned: np.ndarray,
+    does: np.ndarray,
+    longest: np.ndarray,
+    bones: bool,
+) -> _Schedule:
+    n = sk.num_joints
+    parents = sk.parents
+    depth = sk.depth()
+    children = np.zeros(n, dtype=bool)
+    children[parents[parents >= 0]] = True
+    pinned_child = np.zeros(n, dtype=bool)
+    pinned_child[parents[pinned & (parents >= 0)]] = True
+
+    levels = int(depth.max(initial=-1)) + 1
+    groups: dict[int, list[list[int]]] = {g: [[] for _ in range(levels)] for g in range(5)}
+    items: dict[int, list[_Item]] = {}
+    for j in range(n):
+        groups[does[j]][depth[j]].append(j)
+        # A joint trusted less than fully swings its longest bone only.
+        items[j] = [plan[j][longest[j]]] if does[j] == _PART else plan[j]
+    # A level's swing joints: those that turn all the way, then those that turn part of it.
+    swing = [a + b for a, b in zip(groups[_SWING], groups[_PART])]
+    branch = groups[_BRANCH]
+
+    # Aim rows: the swing joints' in level order, then the branching joints'.
+    aimers = [j for level in swing for j in level] + [j for level in branch for j in level]
+    row_items = [(j, item) for j in aimers for item in items[j]]
+    row_joint = np.array([j for j, _ in row_items], dtype=np.intp)
+    row_point = np.array([_point_of(item, n) for _, item in row_items], dtype=np.intp)
+    row_prior = np.array([does[j] == _PART for j, _ in row_items], dtype=bool)
+    chains = [chain for _, (chain, _, _) in row_items]
+    steps = []
+    for k in range(max((len(c) for c in chains), default=0)):
+        # Step k applies the k-th joint from the point's end of every chain that long.
+        rows = np.array([r for r, c in enumerate(chains) if len(c) > k], dtype=np.intp)
+        steps.append((rows, np.array([chains[r][-1 - k] for r in rows], dtype=np.intp)))
+
+    swings = sum(len(level) for level in swing)
+    hard, out, row, at = {}, [], 0, swings
+    for d in range(levels):
+        joints = swing[d] + branch[d] + groups[_PRIOR][d] + groups[_REST][d]
+        branches = []
+        for k, j in enumerate(branch[d]):
+            branches.append((len(swing[d]) + k, j, slice(at, at + len(items[j]))))
+            hard[j] = np.array([not chain for chain, _, _ in items[j]])
+            at += len(items[j])
+        idx = np.array(joints, dtype=np.intp)
+        aiming = np.array([bool(plan[j]) for j in joints], dtype=bool)
+        level = _Level(
+            joints=idx,
+            parents=parents[idx],
+            swing=slice(row, row + len(swing[d])),
+            branches=tuple(branches),
+            pinned=np.flatnonzero(pinned[idx]),
+            posed=np.flatnonzero(pinned_child[idx] | (aiming & (not bones))),
+            branching=np.flatnonzero(children[idx]),
+        )
+        row += len(swing[d])
+        if swing[d] or branches or len(level.pinned) or len(level.posed) or len(level.branching):
+            out.append(level)  # else nothing to do there (leaves that keep a rotation)
+    prior = np.array([j for level in groups[_PRIOR] for j in level], dtype=np.intp)
+    return _Schedule(out, row_joint, row_point, row_prior, steps, swings, hard, prior)
 
 
-def _swing_part(
-    sk: Skeleton,
-    item: _Item,
-    ref_rot: np.ndarray,
-    trans: np.ndarray,
-    goal: dict[str, np.ndarray],
-    position: np.ndarray,
-    prior: np.ndarray,
-    inv_parent: np.ndarray | None,
-    w: float,
-) -> np.ndarray:
-    """A one-bone joint's rotation (F, 4) from a guide: ``prior`` swung a fraction ``w`` of the
-    way from where it points the bone towards the targets' direction (the unit directions
-    mixed ``1 - w`` to ``w``). The prior's twist is kept, as the reference's is in a plain solve:
-    positions say nothing about it, and the prior's is the base's plus the style's change."""
-    _, kind, idx = item
-    wanted = goal[kind][idx] - position
-    wanted = qrot(inv_parent, wanted) if inv_parent is not None else wanted
-    current = qrot(prior, _bone(sk, item, ref_rot, trans))
-    mixed = (
-        (1.0 - w) / np.maximum(np.sqrt(np.einsum("fc,fc->f", current, current)), 1e-300)[:, None] * current
-    )
-    mixed += w / np.maximum(np.sqrt(np.einsum("fc,fc->f", wanted, wanted)), 1e-300)[:, None] * wanted
-    return qmul(qbetween(current, mixed), prior)
+def _norm(v: np.ndarray) -> np.ndarray:
+    """Lengths (..., 1) of vectors (..., 3), never below 1e-300 (so a zero vector stays zero
+    when divided by it)."""
+    return np.maximum(np.sqrt(np.einsum("...c,...c->...", v, v)), 1e-300)[..., None]
 
 
 def positions_to_rotations(
@@ -457,6 +648,7 @@ def positions_to_rotations(
     if aim not in ("bones", "points"):
         raise StylecompError(f"aim must be 'bones' or 'points', got {aim!r}")
     shaping = None if guide is None else _shaping(sk, plan, guide, trans, frames)
+    schedule = _schedule(sk, plan, pinned, shaping, aim == "bones")
     local = ref_rot.copy()
     # Frames are independent, so they are solved a block at a time: a block's arrays stay in
     # cache through the pass over the joints, which on a long take is twice as fast.
@@ -464,8 +656,7 @@ def positions_to_rotations(
         f = slice(start, start + _BLOCK)
         _solve_frames(
             sk,
-            plan,
-            pinned,
+            schedule,
             ref_rot[:, f],
             trans[:, f],
             {k: v[:, f] for k, v in goal.items()},
@@ -476,10 +667,20 @@ def positions_to_rotations(
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 
 
+def _gather(joints: np.ndarray, ends: np.ndarray, point: np.ndarray, n: int) -> np.ndarray:
+    """Rows (A, B, 3) of the points ``point`` (a joint, or ``n + e`` for End Site ``e``) from
+    joint-major ``joints`` (J, B, 3) and ``ends`` (E, B or 1, 3)."""
+    out = np.empty((len(point),) + joints.shape[1:])
+    end = point >= n
+    out[~end] = joints[point[~end]]
+    if end.any():
+        out[end] = ends[point[end] - n]
+    return out
+
+
 def _solve_frames(
     sk: Skeleton,
-    plan: tuple[list[_Item], ...],
-    pinned: np.ndarray,
+    schedule: _Schedule,
     ref_rot: np.ndarray,
     trans: np.ndarray,
     goal: dict[str, np.ndarray],
@@ -487,35 +688,83 @@ def _solve_frames(
     bones: bool = True,
     shaping: _Shaping | None = None,
 ) -> None:
-    """One pass over the joints, parents first, for a block of frames (joint-major arrays
-    (J, B, k)); writes the solved rotations into ``local`` and the pinned joints'
-    translations into ``trans``. ``bones`` aims each bone from its joint's target (else from
-    the solved joint); ``shaping`` blends in the guide's rotations."""
-    world_rot = np.empty_like(ref_rot)
-    world_pos = np.empty_like(trans)
-    for j, p in enumerate(sk.parents):
+    """One pass over the levels of the hierarchy, parents first, for a block of frames
+    (joint-major arrays (J, B, k)); writes the solved rotations into ``local`` and the pinned
+    joints' translations into ``trans``. ``bones`` aims each bone from its joint's target
+    (else from the solved joint); ``shaping`` blends in the guide's rotations."""
+    n, frames = ref_rot.shape[:2]
+    s = schedule
+    # World rotations and positions with one row more, the identity frame that the roots hang
+    # from (parent -1 reads it): a root needs no case of its own, its products with it are exact.
+    world_rot = np.empty((n + 1, frames, 4))
+    world_rot[n] = IDENTITY
+    world_pos = np.empty((n + 1, frames, 3))
+    world_pos[n] = 0.0
+
+    # Everything about a row that its parent's solve does not change, for all rows at once:
+    # the direction it aims in its joint's own frame (through the zero-length joints looked
+    # through, by the reference's rotations), as the start rotation turns it, and its target.
+    bone = _gather(trans, sk.end_offsets[:, None], s.row_point, n)
+    for rows, joints in s.chain_steps:
+        bone[rows] = qrot(ref_rot[joints], bone[rows])
+    start = ref_rot[s.row_joint]
+    if shaping is not None and s.row_prior.any():
+        start[s.row_prior] = shaping.prior[s.row_joint[s.row_prior]]
+    current = qrot(start, bone)
+    target = _gather(goal["joint"], goal.get("end", np.empty((0, frames, 3))), s.row_point, n)
+    # A swing turns its current direction onto the unit directions mixed 1 - w to w: the
+    # current one's part is known now, the wanted one's once it is in the parent's frame
+    # (turned level by level; turning keeps its length, so it is scaled now).
+    count = s.swings
+    w = (
+        np.ones(count)
+        if shaping is None
+        else np.where(s.row_prior[:count], shaping.weight[s.row_joint[:count]], 1.0)
+    )
+    w = w[:, None, None]
+    swing_from = (1.0 - w) / _norm(current[:count]) * current[:count]
+    wanted = swing_to = None
+    if len(s.prior):
+        assert shaping is not None  # only a guide has a prior
+        local[s.prior] = shaping.prior[s.prior]
+    if bones:  # aimed from the targets: the wanted directions are known in the world now
+        wanted = target - goal["joint"][s.row_joint]
+        swing_to = w / _norm(wanted[:count]) * wanted[:count]
+
+    for level in s.levels:
+        js, ps = level.joints, level.parents
+        parent_rot = world_rot[ps]
         # Everything below is in the parent's frame, where the joint's rotation is local.
-        inv_parent = qconj(world_rot[p]) if p >= 0 else None
-        if pinned[j]:
-            to = goal["joint"][j] - world_pos[p] if p >= 0 else goal["joint"][j]
-            trans[j] = to if inv_parent is None else qrot(inv_parent, to)  # None at a root
-        world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
-        if plan[j]:
-            origin = goal["joint"][j] if bones else world_pos[j]
-            w = 1.0 if shaping is None else shaping.weight[j]
-            if w < _FULL_TRUST and (len(plan[j]) == 1 or w < _SWING_ONLY):
-                assert shaping is not None  # trusted less than fully: shaped
-                local[j] = _swing_part(
-                    sk, shaping.longest[j], ref_rot, trans, goal, origin, shaping.prior[j], inv_parent, w
-                )
-            else:
-                local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
-                if w < _FULL_TRUST:
-                    assert shaping is not None
-                    local[j] = shaping.shape(j, local[j])
-        elif shaping is not None and shaping.unaimed[j]:
-            local[j] = shaping.prior[j]
-        world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
+        inv = qconj(parent_rot)
+        if len(level.pinned):
+            r = level.pinned
+            trans[js[r]] = qrot(inv[r], goal["joint"][js[r]] - world_pos[ps[r]])
+        if len(level.posed):
+            r = level.posed
+            world_pos[js[r]] = world_pos[ps[r]] + qrot(parent_rot[r], trans[js[r]])
+        sw = level.swing
+        m = sw.stop - sw.start
+        if m:
+            if swing_to is not None:
+                to = swing_to[sw]
+            else:  # aimed from the solved joints, placed just now
+                to = target[sw] - world_pos[js[:m]]
+                to *= w[sw] / _norm(to)
+            mixed = swing_from[sw] + qrot(inv[:m], to)
+            local[js[:m]] = qmul(qbetween(current[sw], mixed), start[sw])
+        for row, j, aims in level.branches:
+            aim = wanted[aims] if wanted is not None else target[aims] - world_pos[j]
+            # (B, K, 3), as _align takes them: the K directions frame by frame.
+            cur = current[aims].transpose(1, 0, 2)
+            aim = qrot(inv[row], aim).transpose(1, 0, 2)
+            hard = s.hard[j]
+            turn = _align((cur[:, hard], aim[:, hard]), (cur[:, ~hard], aim[:, ~hard]))
+            local[j] = qmul(turn, ref_rot[j])
+            if shaping is not None:
+                local[j] = shaping.shape(j, local[j])
+        if len(level.branching):
+            r = level.branching
+            world_rot[js[r]] = qmul(parent_rot[r], local[js[r]])
 
 
 def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:

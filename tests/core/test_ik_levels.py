@@ -1,0 +1,156 @@
+"""The level-wise solve gives the joint-by-joint solve's rotations, to rounding.
+
+:func:`stylecomp.core.ik.positions_to_rotations` solves every joint at one depth of the
+hierarchy at once. The reference here is the solve as the module defines it, one joint at a
+time, parents first, each joint's directions gathered and turned on their own (the code the
+level-wise solve replaced). Both must agree on real rigs (zero-length bones, End Sites at the
+joint, six channels per joint), with every kind of joint a guide makes: turned all of the way,
+part of the way, branching and blended, taking the prior.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+from paths import MOCAP_DIR, SAMPLE_DIR
+from scipy.spatial.transform import Rotation
+
+from stylecomp.core import ik
+from stylecomp.core.ik import JointGuide, positions_to_rotations
+from stylecomp.core.kinematics import world_positions
+from stylecomp.core.motion import Motion
+from stylecomp.core.quat import qbetween, qconj, qmul, qrot
+from stylecomp.core.trajectory import body_height
+from stylecomp.io.bvh import load_motion
+
+CLIPS = [SAMPLE_DIR / "walk.bvh", MOCAP_DIR / "bandai1_walk_proud_001.bvh", MOCAP_DIR / "cmu_131_01.bvh"]
+
+
+@functools.cache
+def clip(path) -> Motion:
+    if not path.is_file():
+        pytest.skip(f"{path.name} absent")
+    m = load_motion(path)
+    return m[:: max(1, m.num_frames // 120)]
+
+
+def joint_by_joint(targets, reference, end_sites=None, free=None, aim="bones", guide=None):
+    """Rotations and translations (F, J, 4), (F, J, 3) solved one joint at a time."""
+    sk, frames, n = reference.skeleton, len(targets), reference.skeleton.num_joints
+    ref_rot = ik._unit(ik._joint_major(reference.rotations, frames))
+    trans = ik._joint_major(reference.translations, frames)
+    goal = {"joint": ik._joint_major(targets, frames)}
+    if end_sites is not None:
+        goal["end"] = ik._joint_major(end_sites, frames)
+    pinned = ik._pinned_joints(reference, None)
+    size = ik._ZERO_LENGTH * ik._scale(sk)
+    zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1) <= size * size
+    aimed = pinned if free is None else pinned | free[:n]
+    plan = ik._plan(sk, zero, aimed, end_sites is not None, None if free is None else free[n:])
+    shaping = None if guide is None else ik._shaping(sk, plan, guide, trans, frames)
+
+    def directions(j, items, start, origin, inv_parent):
+        """The joint's bones as ``start`` turns them, and where they should point (F, K, 3),
+        in the parent's frame."""
+        bones, wanted = np.empty((frames, len(items), 3)), np.empty((frames, len(items), 3))
+        for k, (chain, kind, idx) in enumerate(items):
+            v = trans[idx] if kind == "joint" else np.broadcast_to(sk.end_offsets[idx], (frames, 3))
+            for c in reversed(chain):
+                v = qrot(ref_rot[c], v)
+            bones[:, k] = qrot(start, v)
+            wanted[:, k] = goal[kind][idx] - origin
+        return bones, wanted if inv_parent is None else qrot(inv_parent[:, None], wanted)
+
+    local = ref_rot.copy()
+    world_rot, world_pos = np.empty_like(ref_rot), np.empty_like(trans)
+    for j, p in enumerate(sk.parents):
+        inv_parent = qconj(world_rot[p]) if p >= 0 else None
+        if pinned[j]:
+            to = goal["joint"][j] - world_pos[p] if p >= 0 else goal["joint"][j]
+            trans[j] = to if inv_parent is None else qrot(inv_parent, to)
+        world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
+        if plan[j]:
+            origin = goal["joint"][j] if aim == "bones" else world_pos[j]
+            w = 1.0 if shaping is None else shaping.weight[j]
+            if w < ik._FULL_TRUST and (len(plan[j]) == 1 or w < ik._SWING_ONLY):
+                # Part of the way: the prior's longest bone swung a fraction w to its target.
+                item = plan[j][shaping.longest[j]]
+                current, wanted = directions(j, [item], shaping.prior[j], origin, inv_parent)
+                mixed = (1.0 - w) * unit(current[:, 0]) + w * unit(wanted[:, 0])
+                local[j] = qmul(qbetween(current[:, 0], mixed), shaping.prior[j])
+            else:
+                current, wanted = directions(j, plan[j], ref_rot[j], origin, inv_parent)
+                hard = np.array([not chain for chain, _, _ in plan[j]])
+                turn = ik._align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard]))
+                local[j] = qmul(turn, ref_rot[j])
+                if w < ik._FULL_TRUST:
+                    local[j] = ik._blend(shaping.prior[j], local[j], w)
+        elif shaping is not None and shaping.unaimed[j]:
+            local[j] = shaping.prior[j]
+        world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
+    return ik._hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2)
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
+def noisy_points(m: Motion, scale: float, seed: int = 0) -> np.ndarray:
+    """The clip's points (joints, then End Sites) moved by noise of about ``scale`` of its height."""
+    rng = np.random.default_rng(seed)
+    points = world_positions(m, end_sites=True)
+    return points + scale * body_height(m) * rng.normal(size=points.shape)
+
+
+def guide_of(m: Motion) -> JointGuide:
+    """A guide with every kind of trust: none, little, some, and the prior alone."""
+    n = m.skeleton.num_joints
+    prior = Rotation.from_quat(np.roll(m.rotations, 5, axis=0).reshape(-1, 4)).as_quat()
+    trust = np.tile([0.0, 0.01, 0.04, 0.2, np.inf], n)[:n] * body_height(m)
+    return JointGuide(
+        prior=np.ascontiguousarray(prior.reshape(m.rotations.shape).transpose(1, 0, 2)), trust_length=trust
+    )
+
+
+def assert_same(solved: Motion, rotations: np.ndarray, translations: np.ndarray, m: Motion) -> None:
+    assert np.abs(solved.rotations - rotations).max() < 1e-9
+    assert np.abs(solved.translations - translations).max() < 1e-9 * body_height(m)
+
+
+@pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.stem)
+@pytest.mark.parametrize("aim", ["bones", "points"])
+@pytest.mark.parametrize("guided", [False, True], ids=["plain", "guided"])
+def test_levels_match_the_joint_by_joint_solve(path, aim, guided):
+    m = clip(path)
+    n = m.skeleton.num_joints
+    points = noisy_points(m, 0.01)
+    guide = guide_of(m) if guided else None
+    solved = positions_to_rotations(points[:, :n], m, end_sites=points[:, n:], aim=aim, guide=guide)
+    assert_same(solved, *joint_by_joint(points[:, :n], m, points[:, n:], aim=aim, guide=guide), m)
+
+
+@pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.stem)
+def test_levels_match_without_end_sites_and_with_free_points(path):
+    m = clip(path)
+    n = m.skeleton.num_joints
+    points = noisy_points(m, 0.02, seed=1)
+    one_frame = m[:1]  # a one-frame reference serves every frame
+    solved = positions_to_rotations(points[:, :n], one_frame, guide=guide_of(m))
+    assert_same(solved, *joint_by_joint(points[:, :n], one_frame, guide=guide_of(m)), m)
+    # The last joint's subtree and the last End Site have no targets (as retargeting marks them).
+    free = np.zeros(n + len(m.skeleton.end_parents), dtype=bool)
+    free[n - 1] = free[-1] = True
+    solved = positions_to_rotations(points[:, :n], m, end_sites=points[:, n:], free=free)
+    assert_same(solved, *joint_by_joint(points[:, :n], m, points[:, n:], free=free), m)
+
+
+def test_levels_match_across_blocks_of_frames(monkeypatch):
+    """Frames are solved a block at a time: a clip longer than a block matches too."""
+    m = clip(CLIPS[0])
+    n = m.skeleton.num_joints
+    monkeypatch.setattr(ik, "_BLOCK", 32)
+    points = noisy_points(m, 0.01, seed=2)
+    solved = positions_to_rotations(points[:, :n], m, end_sites=points[:, n:], guide=guide_of(m))
+    assert_same(solved, *joint_by_joint(points[:, :n], m, points[:, n:], guide=guide_of(m)), m)
