@@ -327,12 +327,29 @@ def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
 
     One vector: the minimal rotation (swing). Several: Kabsch's least-squares rotation;
     frames where they are collinear (the twist about their line is undetermined) swing.
-    scipy's ``Rotation.align_vectors`` solves one frame per call (scipy 1.17), so this is
-    the batched SVD form of the same method.
+    scipy's ``Rotation.align_vectors`` solves one frame per call (scipy 1.17), so this is the
+    batched form of the same method. Its rotation is the orthogonal polar factor of a matrix
+    made from ``h = sum_k goal_k current_k^T``, found for all frames at once (:func:`_polar`);
+    frames whose vectors are nearly collinear take the SVD of ``h``. ``np.linalg.svd`` calls
+    LAPACK once per 3 x 3 matrix, about 3 us each: with a skeleton's hips and chest that was
+    2 ms of the slider's 16 ms.
     """
     if current.shape[1] == 1:
         return qbetween(current[:, 0], goal[:, 0])
     h = goal.transpose(0, 2, 1) @ current  # sum over k of goal_k current_k^T, (F, 3, 3)
+    r, done = _polar(h)
+    if done.all():
+        return Rotation.from_matrix(r, assume_valid=True).as_quat()
+    q = np.empty((len(h), 4))
+    if done.any():
+        q[done] = Rotation.from_matrix(r[done], assume_valid=True).as_quat()
+    rest = ~done
+    q[rest] = _kabsch_svd(current[rest], goal[rest], h[rest])
+    return q
+
+
+def _kabsch_svd(current: np.ndarray, goal: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """:func:`_kabsch` by the SVD of ``h``, for any frames."""
     u, s, vt = np.linalg.svd(h)
     r = u @ vt
     # A reflection is the best orthogonal fit where the data are degenerate: flip the
@@ -344,6 +361,72 @@ def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     if np.any(collinear):
         q[collinear] = qbetween(current[collinear].sum(axis=1), goal[collinear].sum(axis=1))
     return q
+
+
+# The polar iteration takes the frames whose matrix m (see _polar) has det m above this
+# fraction of |m|^3 (Frobenius norm): then the second singular value of h is at least about
+# 1e-3 of the first (they are far from collinear) and m's condition number at most about 1e6,
+# so Newton's iteration converges in a few steps (six on a walk's hips and chest).
+_POLAR_DET = 1e-6
+# It stops when no entry moves by more than this: convergence is quadratic, so the factor is
+# then within rounding (the next step would move it by about the square of this).
+_POLAR_TOL = 1e-10
+_POLAR_STEPS = 30
+
+
+def _cofactors(x: np.ndarray) -> np.ndarray:
+    """Cofactor matrices of (3, 3, F) matrices, row by row (r1 x r2, r2 x r0, r0 x r1):
+    ``cof(X) = det(X) X^-T``."""
+    a, b = x[[1, 2, 0]], x[[2, 0, 1]]
+    out = np.empty_like(x)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def _polar(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Kabsch's rotations (F, 3, 3) from the matrices ``h`` (F, 3, 3), and which frames have
+    one here (F,); the others (nearly collinear vectors) are left for the SVD.
+
+    With ``h = U S V^T``, ``S = diag(s1, s2, d s3)`` and ``U``, ``V`` rotations (``d`` the sign
+    of ``det h``), Kabsch's rotation is ``U V^T``, the reflection of a negative ``det h``
+    undone. It is the orthogonal polar factor of ``m = h + cof(h) / |h|``: ``cof(h) =
+    U cof(S) V^T``, so ``m`` has the same singular vectors and the singular values
+    ``s1 + d s2 s3 / |h|``, ``s2 + d s1 s3 / |h|``, ``d s3 + s1 s2 / |h|``, all positive where
+    ``det m > 0`` (``|h| >= s1``). Unlike ``h``, ``m`` is invertible where the vectors lie in
+    a plane (two bones, or hips whose three bones lie in one, as Bandai-Namco's do), which is
+    what Newton's iteration needs.
+
+    Newton's iteration with determinant scaling (Higham, *Functions of Matrices*, 2008,
+    section 8.6): ``X <- (X / c + c X^-T) / 2`` with ``c = det(X)^(1/3)`` keeps the singular
+    vectors and takes every singular value to 1, quadratically. Every frame at once, on a
+    (3, 3, F) layout: each matrix entry is one contiguous row of frames.
+    """
+    x = np.ascontiguousarray(h.transpose(1, 2, 0))
+    norm = np.sqrt(np.einsum("ijf,ijf->f", x, x))
+    x = x + _cofactors(x) / np.where(norm > 0, norm, 1.0)
+    size = np.einsum("ijf,ijf->f", x, x)
+    suits = np.ones(len(h), dtype=bool)
+    moved = np.zeros(len(h))
+    for step in range(_POLAR_STEPS):
+        cof = _cofactors(x)
+        det = np.einsum("cf,cf->f", x[0], cof[0])
+        if step == 0:
+            suits = det > _POLAR_DET * size**1.5
+            if not suits.all():
+                x, cof, det = x[..., suits], cof[..., suits], det[suits]
+        c = np.cbrt(det)
+        new = x / (2.0 * c) + cof * (c / (2.0 * det))
+        moved = np.abs(new - x).max(axis=(0, 1), initial=0.0)
+        x = new
+        if moved.max(initial=0.0) <= _POLAR_TOL:
+            break
+    done = suits.copy()
+    done[suits] = moved <= _POLAR_TOL
+    out = np.empty(h.shape)
+    out[suits] = x.transpose(2, 0, 1)
+    return out, done
 
 
 def _det3(m: np.ndarray) -> np.ndarray:
