@@ -315,10 +315,12 @@ def _unit(q: np.ndarray) -> np.ndarray:
     """Quaternions (..., 4) made unit length in place, a zero one the identity (as
     :func:`~stylecomp.core.quat.qnormalize`, without its three full-size temporaries: on a
     long take each is tens of megabytes to fault in)."""
-    norm = np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
-    zero = ~(norm[..., 0] > 0)
-    np.divide(q, norm, out=q, where=~zero[..., None])
-    q[zero] = IDENTITY
+    norm = np.sqrt(np.einsum("...i,...i->...", q, q))
+    zero = ~(norm > 0)
+    if zero.any():  # rare: a divide with a ``where`` mask costs twice a plain one
+        norm[zero] = 1.0
+        q[zero] = IDENTITY
+    q /= norm[..., None]
     return q
 
 
@@ -854,11 +856,12 @@ def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Flip solved quaternions (J, F, 4) into the reference's hemisphere, then make them
     sign-continuous over frames (as :func:`~stylecomp.core.motion.unroll_quaternions`, in
     place on the joint-major layout)."""
-    # Dot products by einsum: no (J, F, 4) temporaries, each tens of megabytes on a long take.
-    local[np.einsum("jfc,jfc->jf", local, reference) < 0] *= -1.0
+    # Dot products by einsum: no (J, F, 4) temporaries, each tens of megabytes on a long take;
+    # the flips as a multiply by signs, which costs half a boolean-masked one.
+    local *= np.where(np.einsum("jfc,jfc->jf", local, reference) < 0, -1.0, 1.0)[..., None]
     if local.shape[1] > 1:
         flips = np.cumsum(np.einsum("jfc,jfc->jf", local[:, 1:], local[:, :-1]) < 0, axis=1) % 2 == 1
-        local[:, 1:][flips] *= -1.0
+        local[:, 1:] *= np.where(flips, -1.0, 1.0)[..., None]
     return local
 
 
