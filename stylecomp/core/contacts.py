@@ -36,7 +36,7 @@ from scipy import ndimage
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion, unroll_quaternions
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot
 from .trajectory import UP_AXES, facing_directions, side_pairs
 from .vocabulary import Up
 
@@ -574,10 +574,17 @@ def _set_world(rotations, rot, parents, joint, frames, world, r_parent) -> None:
     above), None when the parent is unchanged.
     """
     parent = parents[joint]
-    parent_w = np.where((parent >= 0)[:, None], rot[frames, np.maximum(parent, 0)], IDENTITY)
+    if np.all(parent >= 0):
+        parent_w = rot[frames, parent]
+    else:  # a leg hanging from a root
+        parent_w = np.where((parent >= 0)[:, None], rot[frames, np.maximum(parent, 0)], IDENTITY)
     if r_parent is not None:
         parent_w = qmul(r_parent, parent_w)
-    rotations[frames, joint] = qnormalize(qmul(qconj(parent_w), world))
+    local = qmul(qconj(parent_w), world)
+    # Products of unit quaternions: normalised against rounding only (qnormalize's guards
+    # against a zero quaternion cost three times as much on the slider path).
+    local /= _length(local)[:, None]
+    rotations[frames, joint] = local
 
 
 def two_bone_ik(
@@ -607,15 +614,15 @@ def two_bone_ik(
         ``r_knee * knee`` (``r_knee`` includes ``r_hip``).
     """
     ab, bc, ac, at = b - a, c - b, c - a, target - a
-    l1 = np.linalg.norm(ab, axis=-1)
-    l2 = np.linalg.norm(bc, axis=-1)
+    l1 = _length(ab)
+    l2 = _length(bc)
     eps = 1e-6 * (l1 + l2)
-    reach = np.clip(np.linalg.norm(at, axis=-1), np.abs(l1 - l2) + eps, l1 + l2 - eps)
+    reach = np.clip(_length(at), np.abs(l1 - l2) + eps, l1 + l2 - eps)
     axis = cross(ac, ab)
-    norm = np.linalg.norm(axis, axis=-1)
-    straight = norm <= 1e-6 * l1 * np.maximum(np.linalg.norm(ac, axis=-1), eps)
+    norm = _length(axis)
+    straight = norm <= 1e-6 * l1 * np.maximum(_length(ac), eps)
     axis = np.where(straight[:, None], fallback_axis, axis)
-    axis = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
+    axis = axis / np.maximum(_length(axis), 1e-12)[:, None]
     hip_now = _angle(ac, ab)
     knee_now = _angle(-ab, bc)
     hip_want = np.arccos(np.clip((l2**2 - l1**2 - reach**2) / (-2.0 * l1 * reach), -1.0, 1.0))
@@ -630,7 +637,11 @@ def two_bone_ik(
 
 
 def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    nu = np.linalg.norm(u, axis=-1)
-    nv = np.linalg.norm(v, axis=-1)
-    cos = np.sum(u * v, axis=-1) / np.maximum(nu * nv, 1e-300)
+    cos = np.einsum("...c,...c->...", u, v) / np.maximum(_length(u) * _length(v), 1e-300)
     return np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+def _length(v: np.ndarray) -> np.ndarray:
+    """Lengths of vectors (..., k): ``np.linalg.norm`` over the last axis, for half its cost on
+    the slider path's few hundred rows."""
+    return np.sqrt(np.einsum("...c,...c->...", v, v))

@@ -503,7 +503,7 @@ class _Level:
     pinned, posed, branching : ndarray of int
         Rows of ``joints`` that are pinned (their translation is solved), whose world position
         is needed (a pinned child's, or every aiming joint's when aiming from the solved
-        joints), and that have children (whose world rotation is needed).
+        joints), and whose world rotation is needed (a child of theirs reads it).
     """
 
     joints: np.ndarray
@@ -586,8 +586,12 @@ def _make_schedule(
     n = sk.num_joints
     parents = sk.parents
     depth = sk.depth()
-    children = np.zeros(n, dtype=bool)
-    children[parents[parents >= 0]] = True
+    # A joint's world rotation is needed where a child reads it: one that aims, is pinned, or
+    # whose own world rotation is needed (a leaf that keeps a rotation reads nothing).
+    needed = np.zeros(n, dtype=bool)
+    for j in range(n - 1, -1, -1):  # children come after their parents
+        if parents[j] >= 0 and (does[j] != _REST and does[j] != _PRIOR or pinned[j] or needed[j]):
+            needed[parents[j]] = True
     pinned_child = np.zeros(n, dtype=bool)
     pinned_child[parents[pinned & (parents >= 0)]] = True
 
@@ -633,7 +637,7 @@ def _make_schedule(
             branches=tuple(branches),
             pinned=np.flatnonzero(pinned[idx]),
             posed=np.flatnonzero(pinned_child[idx] | (aiming & (not bones))),
-            branching=np.flatnonzero(children[idx]),
+            branching=np.flatnonzero(needed[idx]),
         )
         row += len(swing[d])
         if swing[d] or branches or len(level.pinned) or len(level.posed) or len(level.branching):
