@@ -614,15 +614,15 @@ def two_bone_ik(
         ``r_knee * knee`` (``r_knee`` includes ``r_hip``).
     """
     ab, bc, ac, at = b - a, c - b, c - a, target - a
-    l1 = _length(ab)
-    l2 = _length(bc)
+    l1 = np.linalg.norm(ab, axis=-1)
+    l2 = np.linalg.norm(bc, axis=-1)
     eps = 1e-6 * (l1 + l2)
-    reach = np.clip(_length(at), np.abs(l1 - l2) + eps, l1 + l2 - eps)
+    reach = np.clip(np.linalg.norm(at, axis=-1), np.abs(l1 - l2) + eps, l1 + l2 - eps)
     axis = cross(ac, ab)
-    norm = _length(axis)
-    straight = norm <= 1e-6 * l1 * np.maximum(_length(ac), eps)
+    norm = np.linalg.norm(axis, axis=-1)
+    straight = norm <= 1e-6 * l1 * np.maximum(np.linalg.norm(ac, axis=-1), eps)
     axis = np.where(straight[:, None], fallback_axis, axis)
-    axis = axis / np.maximum(_length(axis), 1e-12)[:, None]
+    axis = axis / np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
     hip_now = _angle(ac, ab)
     knee_now = _angle(-ab, bc)
     hip_want = np.arccos(np.clip((l2**2 - l1**2 - reach**2) / (-2.0 * l1 * reach), -1.0, 1.0))
