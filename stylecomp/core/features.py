@@ -173,6 +173,7 @@ class FeatureSpace:
             raise ValueError("fit needs at least one motion")
         require_same_joints(motions)
         self.__dict__.pop("_reference_cache", None)  # decoding references of an earlier fit
+        self.__dict__.pop("_span_cache", None)
         self._fit_layout(motions[0])
         first_rr, full, roots, outside = None, [], [], []
         # One clip at a time, keeping only its columns, its root motion and the points of the
@@ -438,7 +439,7 @@ class FeatureSpace:
         like_rr, extra = self._decoding_reference(like)
         if frames is not None:
             assert root.ancestor_rotations is not None and root.ancestor_translations is not None
-            like_rr, extra = like_rr[frames], None if extra is None else extra[frames]
+            like_rr, extra = self._decoding_span(like_rr, extra, frames)
             root = replace(
                 root,
                 path=root.path[frames],
@@ -474,6 +475,26 @@ class FeatureSpace:
         while len(cache) > 4:
             cache.pop(next(iter(cache)))
         return like_rr, extra
+
+    def _decoding_span(
+        self, like_rr: Motion, extra: np.ndarray | None, frames: slice
+    ) -> tuple[Motion, np.ndarray | None]:
+        """``like_rr[frames]`` and ``extra[frames]``, the same objects for the same frames.
+
+        The solve remembers what it reads from its reference by the reference object
+        (:func:`stylecomp.core.ik._prepared`), and while a frame is on screen the editor asks
+        for the same stretch of frames on every slider move.
+        """
+        spans = self.__dict__.setdefault("_span_cache", {})
+        key = (id(like_rr), frames.start, frames.stop, frames.step)
+        hit = spans.get(key)
+        if hit is not None and hit[0] is like_rr:
+            return hit[1], hit[2]
+        span = like_rr[frames], None if extra is None else extra[frames]
+        spans[key] = (like_rr, *span)
+        while len(spans) > 8:
+            spans.pop(next(iter(spans)))
+        return span
 
     def _decode_points(
         self,

@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from .errors import StylecompError
 from .motion import Motion
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot
+from .quat import IDENTITY, cross, qbetween, qfrom_axis_angle, qmul, qrot
 from .skeleton import Skeleton
 from .trajectory import find_translation_joint
 
@@ -652,6 +652,61 @@ def _norm(v: np.ndarray) -> np.ndarray:
     return np.maximum(np.sqrt(np.einsum("...c,...c->...", v, v)), 1e-300)[..., None]
 
 
+class _Prepared:
+    """A reference motion as the solve reads it: its local rotations (unit) and translations
+    joint-major (J, F, 4) and (J, F, 3), read-only; the pinned joints and the zero-length bones;
+    and ``aims``, per schedule, the directions its rows aim in the reference's pose
+    (:func:`_solve_frames`)."""
+
+    def __init__(self, reference: Motion, frames: int, translation_joint: int | None) -> None:
+        sk = reference.skeleton
+        self.rotations = _unit(_joint_major(reference.rotations, frames))
+        self.translations = _joint_major(reference.translations, frames)
+        self.pinned = _pinned_joints(reference, translation_joint)
+        size = _ZERO_LENGTH * _scale(sk)
+        t = self.translations
+        self.zero = np.einsum("jfc,jfc->jf", t, t).max(axis=1, initial=0.0) <= size * size
+        self.rotations.flags.writeable = self.translations.flags.writeable = False
+        self.aims: dict[int, tuple] = {}
+
+
+# The editor's slider solves onto the same reference (the base clip, its root motion removed)
+# on every move, and laying it out joint-major, normalising it and gathering the directions its
+# bones aim was a third of a 300-frame solve. So it is remembered per reference motion, each
+# entry with a copy of the motion's arrays that they must still equal exactly (an array edited
+# in place is never served stale; the comparison costs a few tens of microseconds), and only
+# for clips of one block (a long take's entry would hold tens of megabytes).
+_PREPARED: dict[int, tuple] = {}
+_PREPARED_SIZE = 8
+
+
+def _prepared(reference: Motion, frames: int, translation_joint: int | None) -> _Prepared:
+    if frames > _BLOCK:
+        return _Prepared(reference, frames, translation_joint)
+    key = id(reference)
+    hit = _PREPARED.get(key)
+    if (
+        hit is not None
+        and hit[0] is reference
+        and hit[1] == (frames, translation_joint)
+        and np.array_equal(hit[2], reference.rotations)
+        and np.array_equal(hit[3], reference.translations)
+    ):
+        _PREPARED[key] = _PREPARED.pop(key)  # the most recently used last
+        return hit[4]
+    prepared = _Prepared(reference, frames, translation_joint)
+    _PREPARED[key] = (
+        reference,
+        (frames, translation_joint),
+        reference.rotations.copy(),
+        reference.translations.copy(),
+        prepared,
+    )
+    while len(_PREPARED) > _PREPARED_SIZE:
+        _PREPARED.pop(next(iter(_PREPARED)))
+    return prepared
+
+
 def positions_to_rotations(
     targets: np.ndarray,
     reference: Motion,
@@ -712,14 +767,12 @@ def positions_to_rotations(
         end_sites = _check_points(end_sites, len(sk.end_parents), "End Site targets")
         if len(end_sites) != frames:
             raise StylecompError(f"End Site targets have {len(end_sites)} frames, joint targets {frames}")
-    ref_rot = _unit(_joint_major(reference.rotations, frames))
-    trans = _joint_major(reference.translations, frames)
+    prepared = _prepared(reference, frames, translation_joint)
+    ref_rot, pinned, zero = prepared.rotations, prepared.pinned, prepared.zero
+    trans = prepared.translations.copy()  # the solve writes the pinned joints' translations
     goal = {"joint": _joint_major(targets, frames)}
     if end_sites is not None:
         goal["end"] = _joint_major(end_sites, frames)
-    pinned = _pinned_joints(reference, translation_joint)
-    size = _ZERO_LENGTH * _scale(sk)
-    zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1, initial=0.0) <= size * size
     free_ends = None
     if free is not None:
         free = np.asarray(free, dtype=bool).reshape(-1)
@@ -752,6 +805,7 @@ def positions_to_rotations(
             local[:, f],
             aim == "bones",
             None if shaping is None else shaping.block(f),
+            prepared.aims if frames <= _BLOCK else None,
         )
     return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
 
@@ -767,6 +821,66 @@ def _gather(joints: np.ndarray, ends: np.ndarray, point: np.ndarray, n: int) -> 
     return out
 
 
+# The level loop's quaternion arithmetic runs on component-major rows, (4, n, B) and (3, n, B):
+# each component of each joint one contiguous row of frames, as in kinematics._fk_block. The
+# same products on (n, B, 4) arrays read every component with a stride of four and took 1.7
+# times as long (qbetween and qmul on a level's joints); these are the quat module's formulas.
+
+
+def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products ``a * b`` (apply ``b`` first) of component-major quaternions (4, ...)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
+    out[0] = aw * bx + ax * bw + ay * bz - az * by
+    out[1] = aw * by - ax * bz + ay * bw + az * bx
+    out[2] = aw * bz + ax * by - ay * bx + az * bw
+    out[3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
+
+
+def _unturn(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors ``v`` (3, ...) turned by the inverses of unit quaternions ``q`` (4, ...): a
+    parent's frame seen from the world (``qrot(qconj(q), v)``, component-major)."""
+    x, y, z, w = q
+    vx, vy, vz = v
+    # v + w t - u x t with t = -2 u x v (u the vector part; the inverse's is -u).
+    tx = 2.0 * (z * vy - y * vz)
+    ty = 2.0 * (x * vz - z * vx)
+    tz = 2.0 * (y * vx - x * vy)
+    out = np.empty(v.shape)
+    out[0] = vx + w * tx - y * tz + z * ty
+    out[1] = vy + w * ty - z * tx + x * tz
+    out[2] = vz + w * tz - x * ty + y * tx
+    return out
+
+
+def _turned(a: np.ndarray, b: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """``start`` (4, ...) turned by the minimal rotation taking direction ``a`` onto ``b``
+    (3, ...): ``qmul(qbetween(a, b), start)``, component-major; the rare opposite or zero
+    directions go to :func:`~stylecomp.core.quat.qbetween` itself."""
+    ax, ay, az = a
+    bx, by, bz = b
+    q = np.empty((4,) + a.shape[1:])
+    q[0] = ay * bz - az * by
+    q[1] = az * bx - ax * bz
+    q[2] = ax * by - ay * bx
+    lengths = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+    q[3] = lengths + ax * bx + ay * by + az * bz
+    norm = np.sqrt(np.einsum("c...,c...->...", q, q))
+    odd = norm <= 1e-12 * lengths  # opposite directions, or a zero one (qbetween's cases)
+    if odd.any():
+        q[:, odd] = qbetween(a[:, odd].T, b[:, odd].T).T
+        norm[odd] = 1.0
+    q /= norm
+    return _mul(q, start)
+
+
+def _rows(a: np.ndarray) -> np.ndarray:
+    """(n, B, k) -> component-major (k, n, B), contiguous."""
+    return np.ascontiguousarray(a.transpose(2, 0, 1))
+
+
 def _solve_frames(
     sk: Skeleton,
     schedule: _Schedule,
@@ -776,30 +890,50 @@ def _solve_frames(
     local: np.ndarray,
     bones: bool = True,
     shaping: _Shaping | None = None,
+    aims: dict | None = None,
 ) -> None:
     """One pass over the levels of the hierarchy, parents first, for a block of frames
     (joint-major arrays (J, B, k)); writes the solved rotations into ``local`` and the pinned
     joints' translations into ``trans``. ``bones`` aims each bone from its joint's target
-    (else from the solved joint); ``shaping`` blends in the guide's rotations."""
+    (else from the solved joint); ``shaping`` blends in the guide's rotations. ``aims``
+    (:attr:`_Prepared.aims`, where the block is the whole clip) remembers what the rows aim in
+    the reference's pose."""
     n, frames = ref_rot.shape[:2]
     s = schedule
-    # World rotations and positions with one row more, the identity frame that the roots hang
-    # from (parent -1 reads it): a root needs no case of its own, its products with it are exact.
-    world_rot = np.empty((n + 1, frames, 4))
-    world_rot[n] = IDENTITY
+    if len(s.prior):
+        assert shaping is not None  # only a guide has a prior
+        local[s.prior] = shaping.prior[s.prior]
+    # Local and world rotations component-major (see _mul); the world arrays with one row more,
+    # the identity frame that the roots hang from (parent -1 reads it): a root needs no case
+    # of its own, its products with it are exact.
+    local_c = _rows(local)
+    world_rot = np.empty((4, n + 1, frames))
+    world_rot[:, n] = IDENTITY[:, None]
     world_pos = np.empty((n + 1, frames, 3))
     world_pos[n] = 0.0
 
     # Everything about a row that its parent's solve does not change, for all rows at once:
     # the direction it aims in its joint's own frame (through the zero-length joints looked
     # through, by the reference's rotations), as the start rotation turns it, and its target.
-    bone = _gather(trans, sk.end_offsets[:, None], s.row_point, n)
-    for rows, joints in s.chain_steps:
-        bone[rows] = qrot(ref_rot[joints], bone[rows])
-    start = ref_rot[s.row_joint]
+    known = None if aims is None else aims.get(id(s))
+    if known is not None and known[0] is s:
+        bone, start, current = known[1:]
+    else:
+        bone = _gather(trans, sk.end_offsets[:, None], s.row_point, n)
+        for rows, joints in s.chain_steps:
+            bone[rows] = qrot(ref_rot[joints], bone[rows])
+        start = ref_rot[s.row_joint]
+        current = qrot(start, bone)
+        if aims is not None:
+            for a in (bone, start, current):
+                a.flags.writeable = False
+            aims[id(s)] = (s, bone, start, current)
     if shaping is not None and s.row_prior.any():
-        start[s.row_prior] = shaping.prior[s.row_joint[s.row_prior]]
-    current = qrot(start, bone)
+        # Rows trusted less than fully start from the guide's rotations instead.
+        p = s.row_prior
+        start, current = start.copy(), current.copy()
+        start[p] = shaping.prior[s.row_joint[p]]
+        current[p] = qrot(start[p], bone[p])
     target = _gather(goal["joint"], goal.get("end", np.empty((0, frames, 3))), s.row_point, n)
     # A swing turns its current direction onto the unit directions mixed 1 - w to w: the
     # current one's part is known now, the wanted one's once it is in the parent's frame
@@ -811,49 +945,49 @@ def _solve_frames(
         else np.where(s.row_prior[:count], shaping.weight[s.row_joint[:count]], 1.0)
     )
     w = w[:, None, None]
-    swing_from = (1.0 - w) / _norm(current[:count]) * current[:count]
+    swing_current, swing_start = _rows(current[:count]), _rows(start[:count])
+    swing_from = _rows((1.0 - w) / _norm(current[:count]) * current[:count])
     wanted = swing_to = None
-    if len(s.prior):
-        assert shaping is not None  # only a guide has a prior
-        local[s.prior] = shaping.prior[s.prior]
     if bones:  # aimed from the targets: the wanted directions are known in the world now
         wanted = target - goal["joint"][s.row_joint]
-        swing_to = w / _norm(wanted[:count]) * wanted[:count]
+        swing_to = _rows(w / _norm(wanted[:count]) * wanted[:count])
 
     for level in s.levels:
         js, ps = level.joints, level.parents
-        parent_rot = world_rot[ps]
+        parent_rot = world_rot[:, ps]
         # Everything below is in the parent's frame, where the joint's rotation is local.
-        inv = qconj(parent_rot)
         if len(level.pinned):
             r = level.pinned
-            trans[js[r]] = qrot(inv[r], goal["joint"][js[r]] - world_pos[ps[r]])
+            to = goal["joint"][js[r]] - world_pos[ps[r]]
+            trans[js[r]] = _unturn(parent_rot[:, r], to.transpose(2, 0, 1)).transpose(1, 2, 0)
         if len(level.posed):
             r = level.posed
-            world_pos[js[r]] = world_pos[ps[r]] + qrot(parent_rot[r], trans[js[r]])
+            world_pos[js[r]] = world_pos[ps[r]] + qrot(parent_rot[:, r].transpose(1, 2, 0), trans[js[r]])
         sw = level.swing
         m = sw.stop - sw.start
         if m:
             if swing_to is not None:
-                to = swing_to[sw]
+                to = swing_to[:, sw]
             else:  # aimed from the solved joints, placed just now
-                to = target[sw] - world_pos[js[:m]]
-                to *= w[sw] / _norm(to)
-            mixed = swing_from[sw] + qrot(inv[:m], to)
-            local[js[:m]] = qmul(qbetween(current[sw], mixed), start[sw])
-        for row, j, aims in level.branches:
-            aim = wanted[aims] if wanted is not None else target[aims] - world_pos[j]
+                aimed = target[sw] - world_pos[js[:m]]
+                to = _rows(w[sw] / _norm(aimed) * aimed)
+            mixed = swing_from[:, sw] + _unturn(parent_rot[:, :m], to)
+            local_c[:, js[:m]] = _turned(swing_current[:, sw], mixed, swing_start[:, sw])
+        for row, j, its in level.branches:
+            aim = wanted[its] if wanted is not None else target[its] - world_pos[j]
             # (B, K, 3), as _align takes them: the K directions frame by frame.
-            cur = current[aims].transpose(1, 0, 2)
-            aim = qrot(inv[row], aim).transpose(1, 0, 2)
+            cur = current[its].transpose(1, 0, 2)
+            aim = _unturn(parent_rot[:, row, None], aim.transpose(2, 0, 1)).transpose(2, 1, 0)
             hard = s.hard[j]
             turn = _align((cur[:, hard], aim[:, hard]), (cur[:, ~hard], aim[:, ~hard]))
-            local[j] = qmul(turn, ref_rot[j])
+            q = qmul(turn, ref_rot[j])
             if shaping is not None:
-                local[j] = shaping.shape(j, local[j])
+                q = shaping.shape(j, q)
+            local_c[:, j] = q.T
         if len(level.branching):
             r = level.branching
-            world_rot[js[r]] = qmul(parent_rot[r], local[js[r]])
+            world_rot[:, js[r]] = _mul(parent_rot[:, r], local_c[:, js[r]])
+    local[...] = local_c.transpose(1, 2, 0)
 
 
 def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
@@ -862,10 +996,16 @@ def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
     place on the joint-major layout)."""
     # Dot products by einsum: no (J, F, 4) temporaries, each tens of megabytes on a long take;
     # the flips as a multiply by signs, which costs half a boolean-masked one.
-    local *= np.where(np.einsum("jfc,jfc->jf", local, reference) < 0, -1.0, 1.0)[..., None]
+    # Both are rare (a solved rotation starts from the reference's or the guide's), so they are
+    # skipped where nothing flips.
+    away = np.einsum("jfc,jfc->jf", local, reference) < 0
+    if away.any():
+        local *= np.where(away, -1.0, 1.0)[..., None]
     if local.shape[1] > 1:
-        flips = np.cumsum(np.einsum("jfc,jfc->jf", local[:, 1:], local[:, :-1]) < 0, axis=1) % 2 == 1
-        local[:, 1:] *= np.where(flips, -1.0, 1.0)[..., None]
+        turns = np.einsum("jfc,jfc->jf", local[:, 1:], local[:, :-1]) < 0
+        if turns.any():
+            flips = np.cumsum(turns, axis=1) % 2 == 1
+            local[:, 1:] *= np.where(flips, -1.0, 1.0)[..., None]
     return local
 
 

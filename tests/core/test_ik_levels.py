@@ -154,3 +154,37 @@ def test_levels_match_across_blocks_of_frames(monkeypatch):
     points = noisy_points(m, 0.01, seed=2)
     solved = positions_to_rotations(points[:, :n], m, end_sites=points[:, n:], guide=guide_of(m))
     assert_same(solved, *joint_by_joint(points[:, :n], m, points[:, n:], guide=guide_of(m)), m)
+
+
+def test_a_reference_edited_in_place_is_solved_afresh():
+    """The solve remembers what it reads from a reference motion; a reference whose arrays
+    were changed in place since must be read again, not served from memory."""
+    m = clip(CLIPS[0])
+    n = m.skeleton.num_joints
+    reference = Motion(m.skeleton, m.frame_time, m.rotations.copy(), m.translations.copy())
+    points = noisy_points(m, 0.01, seed=3)
+    first = positions_to_rotations(points[:, :n], reference, end_sites=points[:, n:])
+    # A joint with one bone keeps the reference's twist about it: twist an arm's reference.
+    sk = m.skeleton
+    j = next(i for i in range(n) if len(sk.children(i)) == 1 and "Arm" in sk.names[i])
+    twist = Rotation.from_rotvec(
+        0.4 * sk.offsets[sk.children(j)[0]] / np.linalg.norm(sk.offsets[sk.children(j)[0]])
+    )
+    reference.rotations[:, j] = (Rotation.from_quat(reference.rotations[:, j]) * twist).as_quat()
+    again = positions_to_rotations(points[:, :n], reference, end_sites=points[:, n:])
+    assert np.abs(again.rotations[:, j] - first.rotations[:, j]).max() > 0.1
+    fresh = Motion(m.skeleton, m.frame_time, reference.rotations.copy(), reference.translations.copy())
+    assert_same(again, *joint_by_joint(points[:, :n], fresh, points[:, n:]), m)
+
+
+def test_the_level_loops_turn_matches_qbetween_on_opposite_and_zero_directions():
+    """The component-major swing hands qbetween's special cases to qbetween itself."""
+    rng = np.random.default_rng(4)
+    a = rng.normal(size=(3, 2, 50))
+    b = rng.normal(size=(3, 2, 50))
+    b[:, 0, :10] = -2.0 * a[:, 0, :10]  # opposite
+    b[:, 1, :5] = 0.0  # no direction
+    start = Rotation.random(100, random_state=5).as_quat().reshape(2, 50, 4)
+    expected = qmul(qbetween(a.transpose(1, 2, 0), b.transpose(1, 2, 0)), start)
+    got = ik._turned(a, b, np.ascontiguousarray(start.transpose(2, 0, 1))).transpose(1, 2, 0)
+    assert np.abs(got - expected).max() < 1e-12
