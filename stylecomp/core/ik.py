@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from .errors import StylecompError
 from .motion import Motion
-from .quat import IDENTITY, cross, qbetween, qfrom_axis_angle, qmul, qrot
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot
 from .skeleton import Skeleton
 from .trajectory import find_translation_joint
 
@@ -327,31 +327,43 @@ def _unit(q: np.ndarray) -> np.ndarray:
 def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """The rotation (F, 4) that best turns vectors ``current`` onto ``goal`` (F, K, 3).
 
-    One vector: the minimal rotation (swing). Several: Kabsch's least-squares rotation;
-    frames where they are collinear (the twist about their line is undetermined) swing.
-    scipy's ``Rotation.align_vectors`` solves one frame per call (scipy 1.17), so this is the
-    batched form of the same method. Its rotation is the orthogonal polar factor of a matrix
-    made from ``h = sum_k goal_k current_k^T``, found for all frames at once (:func:`_polar`);
-    frames whose vectors are nearly collinear take the SVD of ``h``. ``np.linalg.svd`` calls
-    LAPACK once per 3 x 3 matrix, about 3 us each: with a skeleton's hips and chest that was
-    2 ms of the slider's 16 ms.
+    One vector: the minimal rotation (swing). Several: Kabsch's least-squares rotation
+    (:func:`_fit`); frames where they are collinear (the twist about their line is
+    undetermined) swing.
     """
     if current.shape[1] == 1:
         return qbetween(current[:, 0], goal[:, 0])
-    h = goal.transpose(0, 2, 1) @ current  # sum over k of goal_k current_k^T, (F, 3, 3)
-    r, done = _polar(h)
-    if done.all():
-        return Rotation.from_matrix(r, assume_valid=True).as_quat()
-    q = np.empty((len(h), 4))
-    if done.any():
-        q[done] = Rotation.from_matrix(r[done], assume_valid=True).as_quat()
-    rest = ~done
-    q[rest] = _kabsch_svd(current[rest], goal[rest], h[rest])
+    q, collinear = _fit(goal.transpose(0, 2, 1) @ current)
+    if np.any(collinear):
+        q[collinear] = qbetween(current[collinear].sum(axis=1), goal[collinear].sum(axis=1))
     return q
 
 
-def _kabsch_svd(current: np.ndarray, goal: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """:func:`_kabsch` by the SVD of ``h``, for any frames."""
+def _fit(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Kabsch's rotations (F, 4) from ``h = sum_k goal_k current_k^T`` (F, 3, 3), and the
+    frames whose vectors are collinear (F,), where the caller swings instead.
+
+    scipy's ``Rotation.align_vectors`` solves one frame per call (scipy 1.17), so this is the
+    batched form of the same method. The rotation is the orthogonal polar factor of a matrix
+    made from ``h``, found for all frames at once (:func:`_polar`); frames whose vectors are
+    nearly collinear take the SVD of ``h``. ``np.linalg.svd`` calls LAPACK once per 3 x 3
+    matrix, about 3 us each: with a skeleton's hips and chest that was 2 ms of the slider's
+    16 ms. For a rotation ``R``, ``_fit(R h)`` is ``R _fit(h)`` (the solve uses it to fit every
+    branching joint before the pass down the hierarchy).
+    """
+    r, done = _polar(h)
+    q = np.empty((len(h), 4))
+    collinear = np.zeros(len(h), dtype=bool)
+    if done.any():
+        q[done] = Rotation.from_matrix(r[done], assume_valid=True).as_quat()
+    rest = ~done
+    if rest.any():
+        q[rest], collinear[rest] = _fit_svd(h[rest])
+    return q, collinear
+
+
+def _fit_svd(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_fit` by the SVD of ``h``, for any frames."""
     u, s, vt = np.linalg.svd(h)
     r = u @ vt
     # A reflection is the best orthogonal fit where the data are degenerate: flip the
@@ -359,10 +371,7 @@ def _kabsch_svd(current: np.ndarray, goal: np.ndarray, h: np.ndarray) -> np.ndar
     d = np.sign(_det3(r))
     u[:, :, 2] *= np.where(d == 0, 1.0, d)[:, None]
     q = Rotation.from_matrix(u @ vt, assume_valid=True).as_quat()
-    collinear = s[:, 1] <= _COLLINEAR * s[:, 0]
-    if np.any(collinear):
-        q[collinear] = qbetween(current[collinear].sum(axis=1), goal[collinear].sum(axis=1))
-    return q
+    return q, s[:, 1] <= _COLLINEAR * s[:, 0]
 
 
 # The polar iteration takes the frames whose matrix m (see _polar) has det m above this
@@ -532,6 +541,8 @@ class _Schedule:
     row_prior : ndarray of bool, shape (A,)
         Rows that start from the guide's prior and turn part of the way (the swing joints
         trusted less than fully); the others start from the reference's rotation.
+    prior_rows : ndarray of int
+        Their indices.
     chain_steps : list of (ndarray, ndarray)
         Zero-length joints looked through, as (rows, joints) pairs to apply in order: the
         joint nearest the point first.
@@ -539,6 +550,9 @@ class _Schedule:
         How many rows are the swing joints' (the first rows).
     hard : dict
         Per branching joint, which of its rows are its own bones (no zero-length joint between).
+    fits : dict
+        Per branching joint whose rotation is a best fit alone (:func:`_align`: two or more
+        own bones, or none and several behind zero-length joints), the rows fitted.
     prior : ndarray of int
         The joints that take the guide's rotation (they need nothing of their parents).
     """
@@ -547,9 +561,11 @@ class _Schedule:
     row_joint: np.ndarray
     row_point: np.ndarray
     row_prior: np.ndarray
+    prior_rows: np.ndarray
     chain_steps: list[tuple[np.ndarray, np.ndarray]]
     swings: int
     hard: dict[int, np.ndarray]
+    fits: dict[int, np.ndarray]
     prior: np.ndarray
 
 
@@ -620,13 +636,17 @@ def _make_schedule(
         steps.append((rows, np.array([chains[r][-1 - k] for r in rows], dtype=np.intp)))
 
     swings = sum(len(level) for level in swing)
-    hard, out, row, at = {}, [], 0, swings
+    hard, fits, out, row, at = {}, {}, [], 0, swings
     for d in range(levels):
         joints = swing[d] + branch[d] + groups[_PRIOR][d] + groups[_REST][d]
         branches = []
         for k, j in enumerate(branch[d]):
             branches.append((len(swing[d]) + k, j, slice(at, at + len(items[j]))))
             hard[j] = np.array([not chain for chain, _, _ in items[j]])
+            if hard[j].sum() >= 2:
+                fits[j] = at + np.flatnonzero(hard[j])
+            elif not hard[j].any():
+                fits[j] = at + np.arange(len(items[j]))
             at += len(items[j])
         idx = np.array(joints, dtype=np.intp)
         aiming = np.array([bool(plan[j]) for j in joints], dtype=bool)
@@ -643,7 +663,9 @@ def _make_schedule(
         if swing[d] or branches or len(level.pinned) or len(level.posed) or len(level.branching):
             out.append(level)  # else nothing to do there (leaves that keep a rotation)
     prior = np.array([j for level in groups[_PRIOR] for j in level], dtype=np.intp)
-    return _Schedule(out, row_joint, row_point, row_prior, steps, swings, hard, prior)
+    return _Schedule(
+        out, row_joint, row_point, row_prior, np.flatnonzero(row_prior), steps, swings, hard, fits, prior
+    )
 
 
 def _norm(v: np.ndarray) -> np.ndarray:
@@ -917,23 +939,19 @@ def _solve_frames(
     # through, by the reference's rotations), as the start rotation turns it, and its target.
     known = None if aims is None else aims.get(id(s))
     if known is not None and known[0] is s:
-        bone, start, current = known[1:]
+        bone = known[1]
     else:
         bone = _gather(trans, sk.end_offsets[:, None], s.row_point, n)
         for rows, joints in s.chain_steps:
             bone[rows] = qrot(ref_rot[joints], bone[rows])
-        start = ref_rot[s.row_joint]
-        current = qrot(start, bone)
         if aims is not None:
-            for a in (bone, start, current):
-                a.flags.writeable = False
-            aims[id(s)] = (s, bone, start, current)
-    if shaping is not None and s.row_prior.any():
+            bone.flags.writeable = False
+            aims[id(s)] = (s, bone)
+    start = ref_rot[s.row_joint]
+    if shaping is not None and len(s.prior_rows):
         # Rows trusted less than fully start from the guide's rotations instead.
-        p = s.row_prior
-        start, current = start.copy(), current.copy()
-        start[p] = shaping.prior[s.row_joint[p]]
-        current[p] = qrot(start[p], bone[p])
+        start[s.prior_rows] = shaping.prior[s.row_joint[s.prior_rows]]
+    current = qrot(start, bone)
     target = _gather(goal["joint"], goal.get("end", np.empty((0, frames, 3))), s.row_point, n)
     # A swing turns its current direction onto the unit directions mixed 1 - w to w: the
     # current one's part is known now, the wanted one's once it is in the parent's frame
@@ -948,9 +966,22 @@ def _solve_frames(
     swing_current, swing_start = _rows(current[:count]), _rows(start[:count])
     swing_from = _rows((1.0 - w) / _norm(current[:count]) * current[:count])
     wanted = swing_to = None
+    fitted: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     if bones:  # aimed from the targets: the wanted directions are known in the world now
         wanted = target - goal["joint"][s.row_joint]
         swing_to = _rows(w / _norm(wanted[:count]) * wanted[:count])
+        if s.fits:
+            # The branching joints' fits in the world frame, all at once (one polar iteration):
+            # in the parent's frame each is the parent's inverse times its world fit.
+            h = np.concatenate(
+                [
+                    wanted[rows].transpose(1, 2, 0) @ current[rows].transpose(1, 0, 2)
+                    for rows in s.fits.values()
+                ]
+            )
+            q, collinear = _fit(h)
+            for k, j in enumerate(s.fits):
+                fitted[j] = q[k * frames : (k + 1) * frames], collinear[k * frames : (k + 1) * frames]
 
     for level in s.levels:
         js, ps = level.joints, level.parents
@@ -974,12 +1005,21 @@ def _solve_frames(
             mixed = swing_from[:, sw] + _unturn(parent_rot[:, :m], to)
             local_c[:, js[:m]] = _turned(swing_current[:, sw], mixed, swing_start[:, sw])
         for row, j, its in level.branches:
-            aim = wanted[its] if wanted is not None else target[its] - world_pos[j]
-            # (B, K, 3), as _align takes them: the K directions frame by frame.
-            cur = current[its].transpose(1, 0, 2)
-            aim = _unturn(parent_rot[:, row, None], aim.transpose(2, 0, 1)).transpose(2, 1, 0)
-            hard = s.hard[j]
-            turn = _align((cur[:, hard], aim[:, hard]), (cur[:, ~hard], aim[:, ~hard]))
+            if j in fitted:
+                world_fit, collinear = fitted[j]
+                turn = qmul(qconj(parent_rot[:, row].T), world_fit)
+                if collinear.any():  # the swing of the summed directions, in the parent's frame
+                    assert wanted is not None  # fitted only when aiming from the targets
+                    rows = s.fits[j]
+                    aim = _unturn(parent_rot[:, row, collinear], wanted[rows][:, collinear].sum(axis=0).T)
+                    turn[collinear] = qbetween(current[rows][:, collinear].sum(axis=0), aim.T)
+            else:
+                aim = wanted[its] if wanted is not None else target[its] - world_pos[j]
+                # (B, K, 3), as _align takes them: the K directions frame by frame.
+                cur = current[its].transpose(1, 0, 2)
+                aim = _unturn(parent_rot[:, row, None], aim.transpose(2, 0, 1)).transpose(2, 1, 0)
+                hard = s.hard[j]
+                turn = _align((cur[:, hard], aim[:, hard]), (cur[:, ~hard], aim[:, ~hard]))
             q = qmul(turn, ref_rot[j])
             if shaping is not None:
                 q = shaping.shape(j, q)

@@ -22,6 +22,7 @@ from stylecomp.core.ik import JointGuide, positions_to_rotations
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
 from stylecomp.core.quat import qbetween, qconj, qmul, qrot
+from stylecomp.core.skeleton import Skeleton
 from stylecomp.core.trajectory import body_height
 from stylecomp.io.bvh import load_motion
 
@@ -188,3 +189,39 @@ def test_the_level_loops_turn_matches_qbetween_on_opposite_and_zero_directions()
     expected = qmul(qbetween(a.transpose(1, 2, 0), b.transpose(1, 2, 0)), start)
     got = ik._turned(a, b, np.ascontiguousarray(start.transpose(2, 0, 1))).transpose(1, 2, 0)
     assert np.abs(got - expected).max() < 1e-12
+
+
+def test_levels_match_where_a_branching_joints_bones_are_collinear():
+    """A chest whose two bones lie on one line (a T-pose's shoulders) fits no twist about
+    it: both solves swing the line there, the level-wise one in the parent's frame after
+    fitting every branching joint at once."""
+    zyx = ("Zrotation", "Yrotation", "Xrotation")
+    pos = ("Xposition", "Yposition", "Zposition")
+    names = ["Hips", "Chest", "LeftArm", "LeftHand", "RightArm", "RightHand", "LeftLeg", "RightLeg"]
+    parents = [-1, 0, 1, 2, 1, 4, 0, 0]
+    offsets = [
+        (0, 90, 0),
+        (0, 40, 0),
+        (20, 0, 0),
+        (25, 0, 0),
+        (-20, 0, 0),
+        (-25, 0, 0),
+        (10, -45, 0),
+        (-10, -45, 0),
+    ]
+    sk = Skeleton(
+        names,
+        np.array(parents),
+        np.array(offsets, dtype=float),
+        [pos + zyx] + [zyx] * 7,
+        np.array([3, 5, 6, 7]),
+        np.array([(8, 0, 0), (-8, 0, 0), (0, -40, 0), (0, -40, 0)], dtype=float),
+    )
+    frames = 40
+    rng = np.random.default_rng(6)
+    rotations = Rotation.from_rotvec(0.3 * rng.normal(size=(frames * 8, 3))).as_quat().reshape(frames, 8, 4)
+    translations = np.broadcast_to(sk.offsets, (frames, 8, 3)).copy()
+    m = Motion(sk, 1 / 30, rotations, translations)
+    points = noisy_points(m, 0.01, seed=7)
+    solved = positions_to_rotations(points[:, :8], m, end_sites=points[:, 8:])
+    assert_same(solved, *joint_by_joint(points[:, :8], m, points[:, 8:]), m)
