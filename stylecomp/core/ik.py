@@ -490,8 +490,9 @@ def _align(hard: tuple[np.ndarray, np.ndarray], soft: tuple[np.ndarray, np.ndarr
 # * swing: one direction (one bone, or a weakly trusted joint's longest bone) turned from where
 #   its start rotation points it towards its target direction, all of the way (``w = 1``, the
 #   reference as the start) or a fraction ``w`` (the guide's prior as the start);
-# * branch: several directions fitted at once (:func:`_align`): the hips, the chest; a couple
-#   of joints per skeleton, solved one by one;
+# * branch: several directions fitted at once (:func:`_align`): the hips, the chest, a couple
+#   of joints per skeleton; aiming from the targets, their best fits are all found before the
+#   pass (in the world frame, see _solve_frames) and only taken into the parent's frame in it;
 # * prior: nothing to aim, the guide's rotation; or nothing at all: the reference's rotation.
 
 
@@ -677,8 +678,8 @@ def _norm(v: np.ndarray) -> np.ndarray:
 class _Prepared:
     """A reference motion as the solve reads it: its local rotations (unit) and translations
     joint-major (J, F, 4) and (J, F, 3), read-only; the pinned joints and the zero-length bones;
-    and ``aims``, per schedule, the directions its rows aim in the reference's pose
-    (:func:`_solve_frames`)."""
+    and ``aims``, per schedule, the bones its rows aim along, in their joints' frames through
+    the reference's zero-length joints (:func:`_solve_frames`)."""
 
     def __init__(self, reference: Motion, frames: int, translation_joint: int | None) -> None:
         sk = reference.skeleton
@@ -696,10 +697,11 @@ class _Prepared:
 # on every move, and laying it out joint-major, normalising it and gathering the directions its
 # bones aim was a third of a 300-frame solve. So it is remembered per reference motion, each
 # entry with a copy of the motion's arrays that they must still equal exactly (an array edited
-# in place is never served stale; the comparison costs a few tens of microseconds), and only
-# for clips of one block (a long take's entry would hold tens of megabytes).
+# in place is never served stale; the comparison costs a few tens of microseconds), for clips
+# of one block and within a few tens of megabytes in all (an entry holds about five times its
+# motion's rotations: 5 MB for a 1,250-frame CMU clip).
 _PREPARED: dict[int, tuple] = {}
-_PREPARED_SIZE = 8
+_PREPARED_BYTES = 48_000_000
 
 
 def _prepared(reference: Motion, frames: int, translation_joint: int | None) -> _Prepared:
@@ -724,8 +726,11 @@ def _prepared(reference: Motion, frames: int, translation_joint: int | None) -> 
         reference.translations.copy(),
         prepared,
     )
-    while len(_PREPARED) > _PREPARED_SIZE:
-        _PREPARED.pop(next(iter(_PREPARED)))
+    while (
+        len(_PREPARED) > 1
+        and sum(3 * (e[2].nbytes + e[3].nbytes) for e in _PREPARED.values()) > _PREPARED_BYTES
+    ):
+        _PREPARED.pop(next(iter(_PREPARED)))  # the least recently used
     return prepared
 
 
@@ -918,8 +923,8 @@ def _solve_frames(
     (joint-major arrays (J, B, k)); writes the solved rotations into ``local`` and the pinned
     joints' translations into ``trans``. ``bones`` aims each bone from its joint's target
     (else from the solved joint); ``shaping`` blends in the guide's rotations. ``aims``
-    (:attr:`_Prepared.aims`, where the block is the whole clip) remembers what the rows aim in
-    the reference's pose."""
+    (:attr:`_Prepared.aims`, where the block is the whole clip) remembers the bones the rows
+    aim along."""
     n, frames = ref_rot.shape[:2]
     s = schedule
     if len(s.prior):
