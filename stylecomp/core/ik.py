@@ -311,17 +311,25 @@ def _joint_major(a: np.ndarray, frames: int) -> np.ndarray:
     return np.array(a.transpose(1, 0, 2), order="C")
 
 
-def _unit(q: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4) made unit length in place, a zero one the identity (as
+def _unit_rows(q: np.ndarray, frames: int) -> np.ndarray:
+    """Quaternions (F or 1, J, 4) as a new unit, component-major (4, J, F) array, a one-frame
+    reference broadcast and a zero quaternion the identity (as
     :func:`~stylecomp.core.quat.qnormalize`, without its three full-size temporaries: on a
     long take each is tens of megabytes to fault in)."""
-    norm = np.sqrt(np.einsum("...i,...i->...", q, q))
+    q = np.array(np.broadcast_to(q, (frames,) + q.shape[1:]).transpose(2, 1, 0), order="C")
+    norm = np.sqrt(np.einsum("cjf,cjf->jf", q, q))
     zero = ~(norm > 0)
     if zero.any():  # rare: a divide with a ``where`` mask costs twice a plain one
         norm[zero] = 1.0
-        q[zero] = IDENTITY
-    q /= norm[..., None]
+        q[:, zero] = IDENTITY[:, None]
+    q /= norm
     return q
+
+
+def _point_rows(targets: np.ndarray, end_sites: np.ndarray | None) -> np.ndarray:
+    """Target points (F, J, 3) and (F, E, 3) as one component-major (3, J + E, F) array."""
+    points = targets if end_sites is None else np.concatenate([targets, end_sites], axis=1)
+    return np.ascontiguousarray(points.transpose(2, 1, 0))
 
 
 def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -669,21 +677,22 @@ def _make_schedule(
     )
 
 
-def _norm(v: np.ndarray) -> np.ndarray:
-    """Lengths (..., 1) of vectors (..., 3), never below 1e-300 (so a zero vector stays zero
-    when divided by it)."""
-    return np.maximum(np.sqrt(np.einsum("...c,...c->...", v, v)), 1e-300)[..., None]
+def _length(v: np.ndarray) -> np.ndarray:
+    """Lengths (...) of component-major vectors (3, ...), never below 1e-300 (so a zero
+    vector stays zero when divided by it)."""
+    return np.maximum(np.sqrt(np.einsum("c...,c...->...", v, v)), 1e-300)
 
 
 class _Prepared:
-    """A reference motion as the solve reads it: its local rotations (unit) and translations
-    joint-major (J, F, 4) and (J, F, 3), read-only; the pinned joints and the zero-length bones;
-    and ``aims``, per schedule, the bones its rows aim along, in their joints' frames through
-    the reference's zero-length joints (:func:`_solve_frames`)."""
+    """A reference motion as the solve reads it: its local rotations, unit and component-major
+    (4, J, F), and its local translations joint-major (J, F, 3), both read-only; the pinned
+    joints and the zero-length bones; and ``aims``, per schedule, the bones its rows aim
+    along, in their joints' frames through the reference's zero-length joints
+    (:func:`_solve_frames`)."""
 
     def __init__(self, reference: Motion, frames: int, translation_joint: int | None) -> None:
         sk = reference.skeleton
-        self.rotations = _unit(_joint_major(reference.rotations, frames))
+        self.rotations = _unit_rows(reference.rotations, frames)
         self.translations = _joint_major(reference.translations, frames)
         self.pinned = _pinned_joints(reference, translation_joint)
         size = _ZERO_LENGTH * _scale(sk)
@@ -797,9 +806,7 @@ def positions_to_rotations(
     prepared = _prepared(reference, frames, translation_joint)
     ref_rot, pinned, zero = prepared.rotations, prepared.pinned, prepared.zero
     trans = prepared.translations.copy()  # the solve writes the pinned joints' translations
-    goal = {"joint": _joint_major(targets, frames)}
-    if end_sites is not None:
-        goal["end"] = _joint_major(end_sites, frames)
+    goal = _point_rows(targets, end_sites)
     free_ends = None
     if free is not None:
         free = np.asarray(free, dtype=bool).reshape(-1)
@@ -826,15 +833,15 @@ def positions_to_rotations(
         _solve_frames(
             sk,
             schedule,
-            ref_rot[:, f],
+            ref_rot[:, :, f],
             trans[:, f],
-            {k: v[:, f] for k, v in goal.items()},
-            local[:, f],
+            goal[:, :, f],
+            local[:, :, f],
             aim == "bones",
             None if shaping is None else shaping.block(f),
             prepared.aims if frames <= _BLOCK else None,
         )
-    return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
+    return reference.with_arrays(_hemisphere(local, ref_rot).transpose(2, 1, 0), trans.transpose(1, 0, 2))
 
 
 def _gather(joints: np.ndarray, ends: np.ndarray, point: np.ndarray, n: int) -> np.ndarray:
@@ -848,10 +855,25 @@ def _gather(joints: np.ndarray, ends: np.ndarray, point: np.ndarray, n: int) -> 
     return out
 
 
-# The level loop's quaternion arithmetic runs on component-major rows, (4, n, B) and (3, n, B):
-# each component of each joint one contiguous row of frames, as in kinematics._fk_block. The
-# same products on (n, B, 4) arrays read every component with a stride of four and took 1.7
+# The solve's arrays are component-major, (4, n, B) quaternions and (3, n, B) vectors: each
+# component of each joint one contiguous row of frames, as in kinematics._fk_block. The same
+# products on (n, B, 4) arrays read every component with a stride of four and took 1.5 to 1.8
 # times as long (qbetween and qmul on a level's joints); these are the quat module's formulas.
+
+
+def _turn(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors ``v`` (3, ...) turned by unit quaternions ``q`` (4, ...) (``qrot``)."""
+    x, y, z, w = q
+    vx, vy, vz = v
+    # v + w t + u x t with t = 2 u x v (u the vector part).
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    out = np.empty((3,) + np.broadcast_shapes(q.shape[1:], v.shape[1:]))
+    out[0] = vx + w * tx + y * tz - z * ty
+    out[1] = vy + w * ty + z * tx - x * tz
+    out[2] = vz + w * tz + x * ty - y * tx
+    return out
 
 
 def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -911,53 +933,54 @@ def _rows(a: np.ndarray) -> np.ndarray:
 def _solve_frames(
     sk: Skeleton,
     schedule: _Schedule,
-    ref_rot: np.ndarray,
+    ref: np.ndarray,
     trans: np.ndarray,
-    goal: dict[str, np.ndarray],
+    goal: np.ndarray,
     local: np.ndarray,
     bones: bool = True,
     shaping: _Shaping | None = None,
     aims: dict | None = None,
 ) -> None:
-    """One pass over the levels of the hierarchy, parents first, for a block of frames
-    (joint-major arrays (J, B, k)); writes the solved rotations into ``local`` and the pinned
-    joints' translations into ``trans``. ``bones`` aims each bone from its joint's target
-    (else from the solved joint); ``shaping`` blends in the guide's rotations. ``aims``
-    (:attr:`_Prepared.aims`, where the block is the whole clip) remembers the bones the rows
-    aim along."""
-    n, frames = ref_rot.shape[:2]
+    """One pass over the levels of the hierarchy, parents first, for a block of B frames:
+    the reference's local rotations ``ref`` (4, J, B), the target points ``goal`` (3, J + E, B)
+    (joints, then End Sites), component-major, and the local translations ``trans`` (J, B, 3);
+    writes the solved rotations into ``local`` (4, J, B) and the pinned joints' translations
+    into ``trans``. ``bones`` aims each bone from its joint's target (else from the solved
+    joint); ``shaping`` blends in the guide's rotations. ``aims`` (:attr:`_Prepared.aims`,
+    where the block is the whole clip) remembers the bones the rows aim along."""
+    n, frames = ref.shape[1:]
     s = schedule
     if len(s.prior):
         assert shaping is not None  # only a guide has a prior
-        local[s.prior] = shaping.prior[s.prior]
-    # Local and world rotations component-major (see _mul); the world arrays with one row more,
-    # the identity frame that the roots hang from (parent -1 reads it): a root needs no case
-    # of its own, its products with it are exact.
-    local_c = _rows(local)
+        local[:, s.prior] = shaping.prior[s.prior].transpose(2, 0, 1)
+    # The world arrays have one row more, the identity frame that the roots hang from (parent
+    # -1 reads it): a root needs no case of its own, its products with it are exact.
     world_rot = np.empty((4, n + 1, frames))
     world_rot[:, n] = IDENTITY[:, None]
-    world_pos = np.empty((n + 1, frames, 3))
-    world_pos[n] = 0.0
+    world_pos = np.empty((3, n + 1, frames))
+    world_pos[:, n] = 0.0
 
     # Everything about a row that its parent's solve does not change, for all rows at once:
-    # the direction it aims in its joint's own frame (through the zero-length joints looked
-    # through, by the reference's rotations), as the start rotation turns it, and its target.
+    # the bone it aims along in its joint's own frame (through the zero-length joints looked
+    # through, by the reference's rotations), that bone as the start rotation turns it, and
+    # the point it aims at.
     known = None if aims is None else aims.get(id(s))
     if known is not None and known[0] is s:
         bone = known[1]
     else:
-        bone = _gather(trans, sk.end_offsets[:, None], s.row_point, n)
+        along = _gather(trans, sk.end_offsets[:, None], s.row_point, n)
         for rows, joints in s.chain_steps:
-            bone[rows] = qrot(ref_rot[joints], bone[rows])
+            along[rows] = qrot(ref[:, joints].transpose(1, 2, 0), along[rows])
+        bone = _rows(along)
         if aims is not None:
             bone.flags.writeable = False
             aims[id(s)] = (s, bone)
-    start = ref_rot[s.row_joint]
+    start = ref[:, s.row_joint]
     if shaping is not None and len(s.prior_rows):
         # Rows trusted less than fully start from the guide's rotations instead.
-        start[s.prior_rows] = shaping.prior[s.row_joint[s.prior_rows]]
-    current = qrot(start, bone)
-    target = _gather(goal["joint"], goal.get("end", np.empty((0, frames, 3))), s.row_point, n)
+        start[:, s.prior_rows] = shaping.prior[s.row_joint[s.prior_rows]].transpose(2, 0, 1)
+    current = _turn(start, bone)
+    target = goal[:, s.row_point]
     # A swing turns its current direction onto the unit directions mixed 1 - w to w: the
     # current one's part is known now, the wanted one's once it is in the parent's frame
     # (turned level by level; turning keeps its length, so it is scaled now).
@@ -966,23 +989,18 @@ def _solve_frames(
         np.ones(count)
         if shaping is None
         else np.where(s.row_prior[:count], shaping.weight[s.row_joint[:count]], 1.0)
-    )
-    w = w[:, None, None]
-    swing_current, swing_start = _rows(current[:count]), _rows(start[:count])
-    swing_from = _rows((1.0 - w) / _norm(current[:count]) * current[:count])
+    )[:, None]
+    swing_from = (1.0 - w) / _length(current[:, :count]) * current[:, :count]
     wanted = swing_to = None
     fitted: dict[int, tuple[np.ndarray, np.ndarray]] = {}
     if bones:  # aimed from the targets: the wanted directions are known in the world now
-        wanted = target - goal["joint"][s.row_joint]
-        swing_to = _rows(w / _norm(wanted[:count]) * wanted[:count])
+        wanted = target - goal[:, s.row_joint]
+        swing_to = w / _length(wanted[:, :count]) * wanted[:, :count]
         if s.fits:
             # The branching joints' fits in the world frame, all at once (one polar iteration):
             # in the parent's frame each is the parent's inverse times its world fit.
             h = np.concatenate(
-                [
-                    wanted[rows].transpose(1, 2, 0) @ current[rows].transpose(1, 0, 2)
-                    for rows in s.fits.values()
-                ]
+                [np.einsum("ikb,jkb->bij", wanted[:, rows], current[:, rows]) for rows in s.fits.values()]
             )
             q, collinear = _fit(h)
             for k, j in enumerate(s.fits):
@@ -994,21 +1012,23 @@ def _solve_frames(
         # Everything below is in the parent's frame, where the joint's rotation is local.
         if len(level.pinned):
             r = level.pinned
-            to = goal["joint"][js[r]] - world_pos[ps[r]]
-            trans[js[r]] = _unturn(parent_rot[:, r], to.transpose(2, 0, 1)).transpose(1, 2, 0)
+            to = goal[:, js[r]] - world_pos[:, ps[r]]
+            trans[js[r]] = _unturn(parent_rot[:, r], to).transpose(1, 2, 0)
         if len(level.posed):
             r = level.posed
-            world_pos[js[r]] = world_pos[ps[r]] + qrot(parent_rot[:, r].transpose(1, 2, 0), trans[js[r]])
+            world_pos[:, js[r]] = world_pos[:, ps[r]] + _turn(
+                parent_rot[:, r], trans[js[r]].transpose(2, 0, 1)
+            )
         sw = level.swing
         m = sw.stop - sw.start
         if m:
             if swing_to is not None:
                 to = swing_to[:, sw]
             else:  # aimed from the solved joints, placed just now
-                aimed = target[sw] - world_pos[js[:m]]
-                to = _rows(w[sw] / _norm(aimed) * aimed)
+                to = target[:, sw] - world_pos[:, js[:m]]
+                to = to * (w[sw] / _length(to))
             mixed = swing_from[:, sw] + _unturn(parent_rot[:, :m], to)
-            local_c[:, js[:m]] = _turned(swing_current[:, sw], mixed, swing_start[:, sw])
+            local[:, js[:m]] = _turned(current[:, sw], mixed, start[:, sw])
         for row, j, its in level.branches:
             if j in fitted:
                 world_fit, collinear = fitted[j]
@@ -1016,41 +1036,39 @@ def _solve_frames(
                 if collinear.any():  # the swing of the summed directions, in the parent's frame
                     assert wanted is not None  # fitted only when aiming from the targets
                     rows = s.fits[j]
-                    aim = _unturn(parent_rot[:, row, collinear], wanted[rows][:, collinear].sum(axis=0).T)
-                    turn[collinear] = qbetween(current[rows][:, collinear].sum(axis=0), aim.T)
+                    aim = _unturn(parent_rot[:, row, collinear], wanted[:, rows][:, :, collinear].sum(axis=1))
+                    turn[collinear] = qbetween(current[:, rows][:, :, collinear].sum(axis=1).T, aim.T)
             else:
-                aim = wanted[its] if wanted is not None else target[its] - world_pos[j]
+                aim = wanted[:, its] if wanted is not None else target[:, its] - world_pos[:, j, None]
                 # (B, K, 3), as _align takes them: the K directions frame by frame.
-                cur = current[its].transpose(1, 0, 2)
-                aim = _unturn(parent_rot[:, row, None], aim.transpose(2, 0, 1)).transpose(2, 1, 0)
+                cur = current[:, its].transpose(2, 1, 0)
+                aim = _unturn(parent_rot[:, row, None], aim).transpose(2, 1, 0)
                 hard = s.hard[j]
                 turn = _align((cur[:, hard], aim[:, hard]), (cur[:, ~hard], aim[:, ~hard]))
-            q = qmul(turn, ref_rot[j])
+            q = qmul(turn, ref[:, j].T)
             if shaping is not None:
                 q = shaping.shape(j, q)
-            local_c[:, j] = q.T
+            local[:, j] = q.T
         if len(level.branching):
             r = level.branching
-            world_rot[:, js[r]] = _mul(parent_rot[:, r], local_c[:, js[r]])
-    local[...] = local_c.transpose(1, 2, 0)
+            world_rot[:, js[r]] = _mul(parent_rot[:, r], local[:, js[r]])
 
 
 def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """Flip solved quaternions (J, F, 4) into the reference's hemisphere, then make them
-    sign-continuous over frames (as :func:`~stylecomp.core.motion.unroll_quaternions`, in
-    place on the joint-major layout)."""
-    # Dot products by einsum: no (J, F, 4) temporaries, each tens of megabytes on a long take;
-    # the flips as a multiply by signs, which costs half a boolean-masked one.
-    # Both are rare (a solved rotation starts from the reference's or the guide's), so they are
-    # skipped where nothing flips.
-    away = np.einsum("jfc,jfc->jf", local, reference) < 0
+    """Flip solved quaternions (4, J, F) into the reference's hemisphere, then make them
+    sign-continuous over frames (as :func:`~stylecomp.core.motion.unroll_quaternions`), in
+    place on the component-major layout."""
+    # Dot products by einsum: no full-size temporaries, each tens of megabytes on a long take.
+    # Flips are rare (a solved rotation starts from the reference's or the guide's): the
+    # multiplies by signs are skipped where there are none.
+    away = np.einsum("cjf,cjf->jf", local, reference) < 0
     if away.any():
-        local *= np.where(away, -1.0, 1.0)[..., None]
-    if local.shape[1] > 1:
-        turns = np.einsum("jfc,jfc->jf", local[:, 1:], local[:, :-1]) < 0
+        local *= np.where(away, -1.0, 1.0)
+    if local.shape[2] > 1:
+        turns = np.einsum("cjf,cjf->jf", local[:, :, 1:], local[:, :, :-1]) < 0
         if turns.any():
             flips = np.cumsum(turns, axis=1) % 2 == 1
-            local[:, 1:] *= np.where(flips, -1.0, 1.0)[..., None]
+            local[:, :, 1:] *= np.where(flips, -1.0, 1.0)
     return local
 
 

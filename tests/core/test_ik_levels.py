@@ -20,7 +20,7 @@ from scipy.spatial.transform import Rotation
 from stylecomp.core import ik
 from stylecomp.core.ik import JointGuide, positions_to_rotations
 from stylecomp.core.kinematics import world_positions
-from stylecomp.core.motion import Motion
+from stylecomp.core.motion import Motion, unroll_quaternions
 from stylecomp.core.quat import qbetween, qconj, qmul, qrot
 from stylecomp.core.skeleton import Skeleton
 from stylecomp.core.trajectory import body_height
@@ -40,11 +40,16 @@ def clip(path) -> Motion:
 def joint_by_joint(targets, reference, end_sites=None, free=None, aim="bones", guide=None):
     """Rotations and translations (F, J, 4), (F, J, 3) solved one joint at a time."""
     sk, frames, n = reference.skeleton, len(targets), reference.skeleton.num_joints
-    ref_rot = ik._unit(ik._joint_major(reference.rotations, frames))
-    trans = ik._joint_major(reference.translations, frames)
-    goal = {"joint": ik._joint_major(targets, frames)}
+
+    def joint_major(a):  # (F or 1, J, k) -> a new (J, F, k)
+        return np.array(np.broadcast_to(a, (frames,) + a.shape[1:]).transpose(1, 0, 2))
+
+    ref_rot = joint_major(reference.rotations)
+    ref_rot /= np.linalg.norm(ref_rot, axis=-1, keepdims=True)
+    trans = joint_major(reference.translations)
+    goal = {"joint": joint_major(targets)}
     if end_sites is not None:
-        goal["end"] = ik._joint_major(end_sites, frames)
+        goal["end"] = joint_major(end_sites)
     pinned = ik._pinned_joints(reference, None)
     size = ik._ZERO_LENGTH * ik._scale(sk)
     zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1) <= size * size
@@ -91,7 +96,9 @@ def joint_by_joint(targets, reference, end_sites=None, free=None, aim="bones", g
         elif shaping is not None and shaping.unaimed[j]:
             local[j] = shaping.prior[j]
         world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
-    return ik._hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2)
+    # In the reference's hemisphere, then sign-continuous over frames.
+    local[np.sum(local * ref_rot, axis=-1) < 0] *= -1.0
+    return unroll_quaternions(local, axis=1).transpose(1, 0, 2), trans.transpose(1, 0, 2)
 
 
 def unit(v: np.ndarray) -> np.ndarray:
