@@ -11,6 +11,7 @@ Run from the project root::
 
     python benchmarks/bench_engine.py              # median of 9 runs (fewer for the slow cases)
     python benchmarks/bench_engine.py --repeat 21
+    python benchmarks/bench_engine.py --stages     # where a re-evaluation's time goes
 
 Each row gives the median [fastest-slowest] in milliseconds and the median CPU time. The DTW
 rows also give the peak memory traced by ``tracemalloc`` during one run. The clips are the
@@ -27,7 +28,7 @@ import sys
 import tracemalloc
 
 import numpy as np
-from _harness import MOCAP, Table, measure, print_table, sectioned
+from _harness import MOCAP, Stat, Table, measure, print_table, sectioned
 
 from stylecomp.core.dtw import dof_signal, dtw_path, warp_features
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
@@ -98,6 +99,37 @@ def transfer_table(repeat: int) -> Table:
     return sectioned("engine", "Transfer and re-evaluation (2 x 300 frames)", COLUMNS, body)
 
 
+STAGES = ("guide", "decode", "feet", "bends")
+
+
+def stages_table(repeat: int) -> Table:
+    """The re-evaluation's stages as the pipeline times them (``result().report["timings_ms"]``:
+    the joint guide's rotations, decoding (the legs' reach, positions to rotations, the root
+    motion), pinning the feet, easing and swivelling the bends), the fastest and the median
+    of ``repeat`` evaluations at new amounts. On a machine whose speed varies, the fastest says
+    what each stage costs."""
+
+    def body(t: Table) -> None:
+        for label, a, b in pairs():
+            live = LiveTransfer(decompose_pair(a, b), TransferSettings())
+            runs = [live.result(float(x)).report["timings_ms"] for x in np.linspace(0.1, 1.5, repeat)]
+            cells = []
+            for stage in (*STAGES, "evaluate"):
+                values = Stat([r[stage] for r in runs])
+                cells.append(f"{values.low:.2f} ({values.median:.2f})")
+            t.rows.append([label, *cells])
+        t.notes.append(
+            "Fastest (median) ms; evaluate is the whole re-evaluation, the four stages and the rest."
+        )
+
+    return sectioned(
+        "engine_stages",
+        f"Where a re-evaluation's time goes ({repeat} amounts, 2 x 300 frames)",
+        ["clips", *STAGES, "evaluate"],
+        body,
+    )
+
+
 def gait_signal(n: int, stretch: float) -> tuple[np.ndarray, np.ndarray]:
     """A real gait's auto-DOF features tiled to ``n`` frames, played ``stretch`` times slower."""
     clip = load_motion(MOCAP / "bandai1_walk_normal_001.bvh") if MOCAP.is_dir() else generate("walk")
@@ -153,8 +185,9 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeat", type=int, default=9, help="runs per measurement (default 9)")
     parser.add_argument("--quick", action="store_true", help="DTW up to 12,000 frames only")
+    parser.add_argument("--stages", action="store_true", help="only the re-evaluation's stages (31 amounts)")
     args = parser.parse_args()
-    for table in tables(args.repeat, args.quick):
+    for table in [stages_table(31)] if args.stages else tables(args.repeat, args.quick):
         print_table(table)
     return 0
 
