@@ -36,7 +36,7 @@ from scipy import ndimage
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion, unroll_quaternions
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
 from .trajectory import UP_AXES, facing_directions, side_pairs
 from .vocabulary import Up
 
@@ -426,7 +426,8 @@ def pin_feet(motion: Motion, plan: FootPlan) -> Motion:
             pos = pos - drop[:, None, None] * np.eye(3)[UP_AXES[c.up]]
     rotations = motion.rotations.copy()
     lateral = pos[:, c.legs[0].hip] - pos[:, c.legs[1].hip]
-    _pin_legs(rotations, pos, rot, motion.skeleton.parents, plan, goals, lateral)
+    for i, leg in enumerate(c.legs):
+        _pin_leg(rotations, pos, rot, motion.skeleton.parents, leg, plan, i, goals[i], lateral)
     changed = [j for leg in c.legs for j in (leg.hip, leg.knee, leg.ankle)]
     rotations[:, changed] = unroll_quaternions(rotations[:, changed])  # only these were solved
     return motion.with_arrays(rotations=rotations, translations=translations)
@@ -524,67 +525,40 @@ def _offsets(current: np.ndarray, base: np.ndarray, plan: FootPlan, foot: int) -
     return out
 
 
-def _pin_legs(rotations, pos, rot, parents, plan: FootPlan, goals, lateral) -> None:
-    """Two-bone IK of the legs on the frames each is pinned, writing local rotations in place.
-
-    Both legs are solved in one pass over their pinned frames, one row per leg and frame (a
-    walk pins each leg on nearly every frame, counting the blends): the IK is the same
-    arithmetic row by row, and one pass costs half the array operations of one per leg.
-    """
+def _pin_leg(rotations, pos, rot, parents, leg: Leg, plan: FootPlan, index: int, goal, lateral) -> None:
+    """Two-bone IK of one leg on the frames it is pinned, writing local rotations in place."""
     c = plan.contacts
-    points = c.points.tolist()
-    legs = list(c.legs)
-    leg = np.concatenate([np.full(len(frames), i) for i, (frames, _) in enumerate(goals)]).astype(np.intp)
-    if len(leg) == 0:
+    frames, offset = goal
+    if len(frames) == 0:
         return
-    fr = np.concatenate([frames for frames, _ in goals])
-    offset = np.concatenate([offset for _, offset in goals])
-
-    def joints(name: str) -> np.ndarray:
-        return np.array([getattr(each, name) for each in legs], dtype=np.intp)[leg]
-
-    hip, knee, ankle_j = joints("hip"), joints("knee"), joints("ankle")
-    w = plan.weight[fr, leg, None]
-    a, b, ankle = pos[fr, hip], pos[fr, knee], pos[fr, ankle_j]
-    pin_ankle = c.positions[fr, np.array([points.index(each.ankle) for each in legs])[leg]]
-    target = ankle + w * (pin_ankle + offset - ankle)
-    r_hip, r_knee = two_bone_ik(a, b, ankle, target, -lateral[fr])
-    ankle_w = rot[fr, ankle_j]
-    # The foot turns so the toe meets its pin, on the legs that have a toe point.
-    toed = np.array([each.toe is not None and each.toe in points for each in legs])[leg]
-    if np.any(toed):
-        t = np.flatnonzero(toed)
-        toe = np.array([each.toe if each.toe is not None else -1 for each in legs])[leg[t]]
-        foot = pos[fr[t], toe] - ankle[t]
-        new_ankle = a[t] + qrot(r_hip[t], b[t] - a[t]) + qrot(r_knee[t], ankle[t] - b[t])
-        toe_point = np.array([points.index(each.toe) if each.toe in points else -1 for each in legs])
-        pin_toe = c.positions[fr[t], toe_point[leg[t]]] + offset[t]
-        toe_goal = new_ankle + foot + w[t] * (pin_toe - new_ankle - foot)
-        ankle_w[t] = qmul(qbetween(foot, toe_goal - new_ankle), ankle_w[t])
-    _set_world(rotations, rot, parents, hip, fr, qmul(r_hip, rot[fr, hip]), None)
-    _set_world(rotations, rot, parents, knee, fr, qmul(r_knee, rot[fr, knee]), r_hip)
-    _set_world(rotations, rot, parents, ankle_j, fr, ankle_w, r_knee)
+    points = c.points.tolist()
+    w = plan.weight[frames, index, None]
+    a, b, ankle = pos[frames, leg.hip], pos[frames, leg.knee], pos[frames, leg.ankle]
+    target = ankle + w * (c.positions[frames, points.index(leg.ankle)] + offset - ankle)
+    r_hip, r_knee = two_bone_ik(a, b, ankle, target, -lateral[frames])
+    ankle_w = rot[frames, leg.ankle]
+    if leg.toe is not None and leg.toe in points:
+        foot = pos[frames, leg.toe] - ankle
+        new_ankle = a + qrot(r_hip, b - a) + qrot(r_knee, ankle - b)
+        pin_toe = c.positions[frames, points.index(leg.toe)] + offset
+        toe_goal = new_ankle + foot + w * (pin_toe - new_ankle - foot)
+        ankle_w = qmul(qbetween(foot, toe_goal - new_ankle), ankle_w)
+    _set_world(rotations, rot, parents, leg.hip, frames, qmul(r_hip, rot[frames, leg.hip]), None)
+    _set_world(rotations, rot, parents, leg.knee, frames, qmul(r_knee, rot[frames, leg.knee]), r_hip)
+    _set_world(rotations, rot, parents, leg.ankle, frames, ankle_w, r_knee)
 
 
 def _set_world(rotations, rot, parents, joint, frames, world, r_parent) -> None:
-    """Write the local rotations that give ``joint`` world rotations ``world``.
+    """Write the local rotation that gives ``joint`` world rotation ``world``.
 
-    ``joint`` and ``frames`` (N,) give one joint and frame per row. ``r_parent`` is the world
-    rotation the IK applied to the joint's parent (and every joint between it and the IK joint
-    above), None when the parent is unchanged.
+    ``r_parent`` is the world rotation the IK applied to the joint's parent (and every joint
+    between it and the IK joint above), None when the parent is unchanged.
     """
     parent = parents[joint]
-    if np.all(parent >= 0):
-        parent_w = rot[frames, parent]
-    else:  # a leg hanging from a root
-        parent_w = np.where((parent >= 0)[:, None], rot[frames, np.maximum(parent, 0)], IDENTITY)
+    parent_w = rot[frames, parent] if parent >= 0 else np.broadcast_to(IDENTITY, world.shape)
     if r_parent is not None:
         parent_w = qmul(r_parent, parent_w)
-    local = qmul(qconj(parent_w), world)
-    # Products of unit quaternions: normalised against rounding only (qnormalize's guards
-    # against a zero quaternion cost three times as much on the slider path).
-    local /= _length(local)[:, None]
-    rotations[frames, joint] = local
+    rotations[frames, joint] = qnormalize(qmul(qconj(parent_w), world))
 
 
 def two_bone_ik(
@@ -637,11 +611,7 @@ def two_bone_ik(
 
 
 def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    cos = np.einsum("...c,...c->...", u, v) / np.maximum(_length(u) * _length(v), 1e-300)
+    nu = np.linalg.norm(u, axis=-1)
+    nv = np.linalg.norm(v, axis=-1)
+    cos = np.sum(u * v, axis=-1) / np.maximum(nu * nv, 1e-300)
     return np.arccos(np.clip(cos, -1.0, 1.0))
-
-
-def _length(v: np.ndarray) -> np.ndarray:
-    """Lengths of vectors (..., k): ``np.linalg.norm`` over the last axis, for half its cost on
-    the slider path's few hundred rows."""
-    return np.sqrt(np.einsum("...c,...c->...", v, v))
