@@ -311,7 +311,7 @@ def _joint_major(a: np.ndarray, frames: int) -> np.ndarray:
     return np.array(a.transpose(1, 0, 2), order="C")
 
 
-def _unit_rows(q: np.ndarray, frames: int) -> np.ndarray:
+def _quaternion_rows(q: np.ndarray, frames: int) -> np.ndarray:
     """Quaternions (F or 1, J, 4) as a new unit, component-major (4, J, F) array, a one-frame
     reference broadcast and a zero quaternion the identity (as
     :func:`~stylecomp.core.quat.qnormalize`, without its three full-size temporaries: on a
@@ -692,7 +692,7 @@ class _Prepared:
 
     def __init__(self, reference: Motion, frames: int, translation_joint: int | None) -> None:
         sk = reference.skeleton
-        self.rotations = _unit_rows(reference.rotations, frames)
+        self.rotations = _quaternion_rows(reference.rotations, frames)
         self.translations = _joint_major(reference.translations, frames)
         self.pinned = _pinned_joints(reference, translation_joint)
         size = _ZERO_LENGTH * _scale(sk)
