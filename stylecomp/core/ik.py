@@ -5,7 +5,8 @@ world positions, but BVH stores rotations, and the bones must keep their lengths
 module solves each joint's local rotation so that forward kinematics reproduces the target
 positions as closely as the skeleton's fixed offsets allow.
 
-The solve is one pass over the joints, parents first, vectorised over frames:
+The solve is one pass down the hierarchy, parents first, each depth's joints at once and
+vectorised over frames (:class:`_Level`):
 
 * the translation joint (and the static nodes above it) takes the target position; every
   other joint keeps the reference's local translation, so bone lengths are exact by
@@ -134,9 +135,23 @@ class JointGuide:
 
 
 class _Shaping:
-    """A :class:`JointGuide` prepared for one solve: trust weights, the prior joint-major."""
+    """A :class:`JointGuide` prepared for one solve.
 
-    def __init__(self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray, longest: dict) -> None:
+    Attributes
+    ----------
+    weight : ndarray of shape (J,)
+        How much each joint trusts the positions (1 where there is no guide).
+    prior : ndarray of shape (J, F, 4)
+        The guide's rotations, joint-major.
+    unaimed : ndarray of bool, shape (J,)
+        Joints with nothing to aim that take the prior.
+    longest : ndarray of int, shape (J,)
+        For each joint that aims, which of its plan's items is its longest bone.
+    """
+
+    def __init__(
+        self, weight: np.ndarray, prior: np.ndarray, unaimed: np.ndarray, longest: np.ndarray
+    ) -> None:
         self.weight, self.prior, self.unaimed, self.longest = weight, prior, unaimed, longest
 
     def block(self, f: slice) -> _Shaping:
@@ -156,29 +171,94 @@ _FULL_TRUST = 0.999
 _SWING_ONLY = 0.5
 
 
+@dataclass(frozen=True)
+class _Points:
+    """A plan's aimed points as arrays, for the weights of every call (:func:`_plan_points`).
+
+    Attributes
+    ----------
+    single : ndarray of int
+        Joints that aim one point, and ``single_point`` that point (a joint, or ``J + e``
+        for End Site ``e``).
+    multi : tuple of (int, ndarray)
+        The joints that aim several points, with those points.
+    count : ndarray of int, shape (J,)
+        How many points each joint aims.
+    """
+
+    single: np.ndarray
+    single_point: np.ndarray
+    multi: tuple[tuple[int, np.ndarray], ...]
+    count: np.ndarray
+
+
+def _point_of(item: _Item, n: int) -> int:
+    _, kind, idx = item
+    return idx if kind == "joint" else n + idx
+
+
+def _plan_points(plan: tuple[list[_Item], ...]) -> _Points:
+    n = len(plan)
+    single = [j for j in range(n) if len(plan[j]) == 1]
+    return _Points(
+        single=np.array(single, dtype=np.intp),
+        single_point=np.array([_point_of(plan[j][0], n) for j in single], dtype=np.intp),
+        multi=tuple(
+            (j, np.array([_point_of(it, n) for it in plan[j]], dtype=np.intp))
+            for j in range(n)
+            if len(plan[j]) > 1
+        ),
+        count=np.array([len(items) for items in plan], dtype=np.intp),
+    )
+
+
 def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: int) -> _Shaping:
     """Trust weights from the lengths of the bones each joint aims, and the prior joint-major."""
-    trust = np.broadcast_to(np.asarray(guide.trust_length, dtype=np.float64), (sk.num_joints,))
+    n = sk.num_joints
+    trust = np.broadcast_to(np.asarray(guide.trust_length, dtype=np.float64), (n,))
+    points = _memo(plan, "points", (), lambda: _plan_points(plan))
     # Rotations keep lengths, so a bone seen through zero-length joints is as long as its offset.
-    joint_length = np.sqrt(np.einsum("jfc,jfc->j", trans, trans) / max(frames, 1))
-    end_length = np.linalg.norm(sk.end_offsets, axis=-1)
-    weight = np.ones(sk.num_joints)
-    unaimed = np.zeros(sk.num_joints, dtype=bool)
-    longest = {}
-    for j, items in enumerate(plan):
-        if items and trust[j] > 0:
-            lengths = [joint_length[i] if kind == "joint" else end_length[i] for _, kind, i in items]
-            k = int(np.argmax(lengths))
-            length, longest[j] = lengths[k], items[k]
-            weight[j] = 0.0 if np.isinf(trust[j]) else length**2 / (length**2 + trust[j] ** 2)
-        elif trust[j] > 0:
-            unaimed[j] = True  # nothing to aim (a hand whose End Site is at the wrist): the prior
+    lengths = np.concatenate(
+        [
+            np.sqrt(np.einsum("jfc,jfc->j", trans, trans) / max(frames, 1)),
+            np.linalg.norm(sk.end_offsets, axis=-1),
+        ]
+    )
+    longest = np.zeros(n, dtype=np.intp)
+    length = np.zeros(n)
+    length[points.single] = lengths[points.single_point]
+    for j, aimed in points.multi:  # the few branching joints
+        longest[j] = int(np.argmax(lengths[aimed]))
+        length[j] = lengths[aimed[longest[j]]]
+    weight = np.ones(n)
+    shaped = (points.count > 0) & (trust > 0)
+    length, trust_ = length[shaped], trust[shaped]
+    weight[shaped] = np.where(np.isinf(trust_), 0.0, length**2 / (length**2 + trust_**2))
+    # Nothing to aim (a hand whose End Site is at the wrist): the prior.
+    unaimed = (points.count == 0) & (trust > 0)
     prior = np.asarray(guide.prior, dtype=np.float64)
-    if prior.shape != (sk.num_joints, frames, 4):
-        raise StylecompError(
-            f"the guide's rotations have shape {prior.shape}, expected ({sk.num_joints}, {frames}, 4)"
-        )
+    if prior.shape != (n, frames, 4):
+        raise StylecompError(f"the guide's rotations have shape {prior.shape}, expected ({n}, {frames}, 4)")
     return _Shaping(weight, prior, unaimed, longest)
+
+
+# Things derived from a plan and a few small masks, asked for again with the same ones on every
+# slider move: remembered here, each entry with its plan (so the plan's id is not reused while
+# the entry lives; plans come from _cached_plan, one object per skeleton and masks).
+_MEMO: dict[tuple, tuple] = {}
+_MEMO_SIZE = 64
+
+
+def _memo(plan: tuple, what: str, key: tuple, make):
+    k = (id(plan), what) + key
+    hit = _MEMO.get(k)
+    if hit is not None and hit[0] is plan:
+        return hit[1]
+    value = make()
+    _MEMO[k] = (plan, value)
+    while len(_MEMO) > _MEMO_SIZE:
+        _MEMO.pop(next(iter(_MEMO)))
+    return value
 
 
 def _blend(p: np.ndarray, q: np.ndarray, w: float) -> np.ndarray:
@@ -231,28 +311,67 @@ def _joint_major(a: np.ndarray, frames: int) -> np.ndarray:
     return np.array(a.transpose(1, 0, 2), order="C")
 
 
-def _unit(q: np.ndarray) -> np.ndarray:
-    """Quaternions (..., 4) made unit length in place, a zero one the identity (as
+def _quaternion_rows(q: np.ndarray, frames: int) -> np.ndarray:
+    """Quaternions (F or 1, J, 4) as a new unit, component-major (4, J, F) array, a one-frame
+    reference broadcast and a zero quaternion the identity (as
     :func:`~stylecomp.core.quat.qnormalize`, without its three full-size temporaries: on a
     long take each is tens of megabytes to fault in)."""
-    norm = np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
-    zero = ~(norm[..., 0] > 0)
-    np.divide(q, norm, out=q, where=~zero[..., None])
-    q[zero] = IDENTITY
+    q = np.array(np.broadcast_to(q, (frames,) + q.shape[1:]).transpose(2, 1, 0), order="C")
+    norm = np.sqrt(np.einsum("cjf,cjf->jf", q, q))
+    zero = ~(norm > 0)
+    if zero.any():  # rare: a divide with a ``where`` mask costs twice a plain one
+        norm[zero] = 1.0
+        q[:, zero] = IDENTITY[:, None]
+    q /= norm
     return q
+
+
+def _point_rows(targets: np.ndarray, end_sites: np.ndarray | None) -> np.ndarray:
+    """Target points (F, J, 3) and (F, E, 3) as one component-major (3, J + E, F) array."""
+    points = targets if end_sites is None else np.concatenate([targets, end_sites], axis=1)
+    return np.ascontiguousarray(points.transpose(2, 1, 0))
 
 
 def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     """The rotation (F, 4) that best turns vectors ``current`` onto ``goal`` (F, K, 3).
 
-    One vector: the minimal rotation (swing). Several: Kabsch's least-squares rotation;
-    frames where they are collinear (the twist about their line is undetermined) swing.
-    scipy's ``Rotation.align_vectors`` solves one frame per call (scipy 1.17), so this is
-    the batched SVD form of the same method.
+    One vector: the minimal rotation (swing). Several: Kabsch's least-squares rotation
+    (:func:`_fit`); frames where they are collinear (the twist about their line is
+    undetermined) swing.
     """
     if current.shape[1] == 1:
         return qbetween(current[:, 0], goal[:, 0])
-    h = goal.transpose(0, 2, 1) @ current  # sum over k of goal_k current_k^T, (F, 3, 3)
+    q, collinear = _fit(goal.transpose(0, 2, 1) @ current)
+    if np.any(collinear):
+        q[collinear] = qbetween(current[collinear].sum(axis=1), goal[collinear].sum(axis=1))
+    return q
+
+
+def _fit(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Kabsch's rotations (F, 4) from ``h = sum_k goal_k current_k^T`` (F, 3, 3), and the
+    frames whose vectors are collinear (F,), where the caller swings instead.
+
+    scipy's ``Rotation.align_vectors`` solves one frame per call (scipy 1.17), so this is the
+    batched form of the same method. The rotation is the orthogonal polar factor of a matrix
+    made from ``h``, found for all frames at once (:func:`_polar`); frames whose vectors are
+    nearly collinear take the SVD of ``h``. ``np.linalg.svd`` calls LAPACK once per 3 x 3
+    matrix, about 3 us each: with a skeleton's hips and chest that was 2 ms of the slider's
+    16 ms. For a rotation ``R``, ``_fit(R h)`` is ``R _fit(h)`` (the solve uses it to fit every
+    branching joint before the pass down the hierarchy).
+    """
+    r, done = _polar(h)
+    q = np.empty((len(h), 4))
+    collinear = np.zeros(len(h), dtype=bool)
+    if done.any():
+        q[done] = Rotation.from_matrix(r[done], assume_valid=True).as_quat()
+    rest = ~done
+    if rest.any():
+        q[rest], collinear[rest] = _fit_svd(h[rest])
+    return q, collinear
+
+
+def _fit_svd(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`_fit` by the SVD of ``h``, for any frames."""
     u, s, vt = np.linalg.svd(h)
     r = u @ vt
     # A reflection is the best orthogonal fit where the data are degenerate: flip the
@@ -260,10 +379,73 @@ def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     d = np.sign(_det3(r))
     u[:, :, 2] *= np.where(d == 0, 1.0, d)[:, None]
     q = Rotation.from_matrix(u @ vt, assume_valid=True).as_quat()
-    collinear = s[:, 1] <= _COLLINEAR * s[:, 0]
-    if np.any(collinear):
-        q[collinear] = qbetween(current[collinear].sum(axis=1), goal[collinear].sum(axis=1))
-    return q
+    return q, s[:, 1] <= _COLLINEAR * s[:, 0]
+
+
+# The polar iteration takes the frames whose matrix m (see _polar) has det m above this
+# fraction of |m|^3 (Frobenius norm): then the second singular value of h is at least about
+# 1e-3 of the first (they are far from collinear) and m's condition number at most about 1e6,
+# so Newton's iteration converges in a few steps (six on a walk's hips and chest).
+_POLAR_DET = 1e-6
+# It stops when no entry moves by more than this: convergence is quadratic, so the factor is
+# then within rounding (the next step would move it by about the square of this).
+_POLAR_TOL = 1e-10
+_POLAR_STEPS = 30
+
+
+def _cofactors(x: np.ndarray) -> np.ndarray:
+    """Cofactor matrices of (3, 3, F) matrices, row by row (r1 x r2, r2 x r0, r0 x r1):
+    ``cof(X) = det(X) X^-T``."""
+    a, b = x[[1, 2, 0]], x[[2, 0, 1]]
+    out = np.empty_like(x)
+    out[:, 0] = a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1]
+    out[:, 1] = a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2]
+    out[:, 2] = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    return out
+
+
+def _polar(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Kabsch's rotations (F, 3, 3) from the matrices ``h`` (F, 3, 3), and which frames have
+    one here (F,); the others (nearly collinear vectors) are left for the SVD.
+
+    With ``h = U S V^T``, ``S = diag(s1, s2, d s3)`` and ``U``, ``V`` rotations (``d`` the sign
+    of ``det h``), Kabsch's rotation is ``U V^T``, the reflection of a negative ``det h``
+    undone. It is the orthogonal polar factor of ``m = h + cof(h) / |h|``: ``cof(h) =
+    U cof(S) V^T``, so ``m`` has the same singular vectors and the singular values
+    ``s1 + d s2 s3 / |h|``, ``s2 + d s1 s3 / |h|``, ``d s3 + s1 s2 / |h|``, all positive where
+    ``det m > 0`` (``|h| >= s1``). Unlike ``h``, ``m`` is invertible where the vectors lie in
+    a plane (two bones, or hips whose three bones lie in one, as Bandai-Namco's do), which is
+    what Newton's iteration needs.
+
+    Newton's iteration with determinant scaling (Higham, *Functions of Matrices*, 2008,
+    section 8.6): ``X <- (X / c + c X^-T) / 2`` with ``c = det(X)^(1/3)`` keeps the singular
+    vectors and takes every singular value to 1, quadratically. Every frame at once, on a
+    (3, 3, F) layout: each matrix entry is one contiguous row of frames.
+    """
+    x = np.ascontiguousarray(h.transpose(1, 2, 0))
+    norm = np.sqrt(np.einsum("ijf,ijf->f", x, x))
+    x = x + _cofactors(x) / np.where(norm > 0, norm, 1.0)
+    size = np.einsum("ijf,ijf->f", x, x)
+    suits = np.ones(len(h), dtype=bool)
+    moved = np.zeros(len(h))
+    for step in range(_POLAR_STEPS):
+        cof = _cofactors(x)
+        det = np.einsum("cf,cf->f", x[0], cof[0])
+        if step == 0:
+            suits = det > _POLAR_DET * size**1.5
+            if not suits.all():
+                x, cof, det = x[..., suits], cof[..., suits], det[suits]
+        c = np.cbrt(det)
+        new = x / (2.0 * c) + cof * (c / (2.0 * det))
+        moved = np.abs(new - x).max(axis=(0, 1), initial=0.0)
+        x = new
+        if moved.max(initial=0.0) <= _POLAR_TOL:
+            break
+    done = suits.copy()
+    done[suits] = moved <= _POLAR_TOL
+    out = np.empty(h.shape)
+    out[suits] = x.transpose(2, 0, 1)
+    return out, done
 
 
 def _det3(m: np.ndarray) -> np.ndarray:
@@ -304,72 +486,261 @@ def _align(hard: tuple[np.ndarray, np.ndarray], soft: tuple[np.ndarray, np.ndarr
     return qmul(_twist(hard_goal[:, 0], qrot(swing[:, None], soft_cur), soft_goal), swing)
 
 
-def _bone(sk: Skeleton, item: _Item, ref_rot: np.ndarray, trans: np.ndarray) -> np.ndarray:
-    """The vector (F, 3) or (3,) from a joint to an aimed point, in the joint's own frame."""
-    chain, kind, idx = item
-    v = trans[idx] if kind == "joint" else sk.end_offsets[idx]
-    for c in reversed(chain):
-        v = qrot(ref_rot[c], v)
-    return v
+# ---------------------------------------------------------------- the level-wise schedule
+#
+# A joint's solve needs only its parent's world rotation (and, aiming from the solved joints,
+# its own world position), so every joint at one depth of the hierarchy is solved at once,
+# with numpy over (joints, frames): a 31-joint skeleton is 10 levels, not 31 joints. Each
+# joint used to cost a dozen small array operations of its own, most of the slider's solve.
+#
+# What a joint does is one of:
+#
+# * swing: one direction (one bone, or a weakly trusted joint's longest bone) turned from where
+#   its start rotation points it towards its target direction, all of the way (``w = 1``, the
+#   reference as the start) or a fraction ``w`` (the guide's prior as the start);
+# * branch: several directions fitted at once (:func:`_align`): the hips, the chest, a couple
+#   of joints per skeleton; aiming from the targets, their best fits are all found before the
+#   pass (in the world frame, see _solve_frames) and only taken into the parent's frame in it;
+# * prior: nothing to aim, the guide's rotation; or nothing at all: the reference's rotation.
 
 
-def _solve_joint(
+@dataclass(frozen=True)
+class _Level:
+    """The joints at one depth of the hierarchy, as one step of the solve.
+
+    Attributes
+    ----------
+    joints : ndarray of int, shape (n,)
+        Ordered swing joints first, then branching ones, then the others.
+    parents : ndarray of int, shape (n,)
+        Their parents; -1 (a root) reads the world arrays' last row, the identity frame.
+    swing : slice
+        The swing joints' rows of the aim arrays (their first rows of ``joints`` too).
+    branches : tuple of (int, int, slice)
+        Per branching joint: its row of ``joints``, the joint, its rows of the aim arrays.
+    pinned, posed, branching : ndarray of int
+        Rows of ``joints`` that are pinned (their translation is solved), whose world position
+        is needed (a pinned child's, or every aiming joint's when aiming from the solved
+        joints), and whose world rotation is needed (a child of theirs reads it).
+    """
+
+    joints: np.ndarray
+    parents: np.ndarray
+    swing: slice
+    branches: tuple[tuple[int, int, slice], ...]
+    pinned: np.ndarray
+    posed: np.ndarray
+    branching: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Schedule:
+    """The solve's steps for one skeleton, plan and kind of guide (:func:`_schedule`).
+
+    The aim arrays hold one row per direction a joint aims: the swing joints' single rows in
+    the order of the levels, then each branching joint's rows.
+
+    Attributes
+    ----------
+    levels : list of _Level
+    row_joint : ndarray of int, shape (A,)
+        The joint that aims each row.
+    row_point : ndarray of int, shape (A,)
+        The point it aims at: a joint, or ``J + e`` for End Site ``e``.
+    row_prior : ndarray of bool, shape (A,)
+        Rows that start from the guide's prior and turn part of the way (the swing joints
+        trusted less than fully); the others start from the reference's rotation.
+    prior_rows : ndarray of int
+        Their indices.
+    chain_steps : list of (ndarray, ndarray)
+        Zero-length joints looked through, as (rows, joints) pairs to apply in order: the
+        joint nearest the point first.
+    swings : int
+        How many rows are the swing joints' (the first rows).
+    hard : dict
+        Per branching joint, which of its rows are its own bones (no zero-length joint between).
+    fits : dict
+        Per branching joint whose rotation is a best fit alone (:func:`_align`: two or more
+        own bones, or none and several behind zero-length joints), the rows fitted.
+    prior : ndarray of int
+        The joints that take the guide's rotation (they need nothing of their parents).
+    """
+
+    levels: list[_Level]
+    row_joint: np.ndarray
+    row_point: np.ndarray
+    row_prior: np.ndarray
+    prior_rows: np.ndarray
+    chain_steps: list[tuple[np.ndarray, np.ndarray]]
+    swings: int
+    hard: dict[int, np.ndarray]
+    fits: dict[int, np.ndarray]
+    prior: np.ndarray
+
+
+# What a joint does in the solve (see the comment above _Level).
+_REST, _SWING, _PART, _BRANCH, _PRIOR = range(5)
+
+
+def _schedule(
+    sk: Skeleton, plan: tuple[list[_Item], ...], pinned: np.ndarray, shaping: _Shaping | None, bones: bool
+) -> _Schedule:
+    """What each joint does in the solve, grouped by depth; remembered, as it depends only on
+    the plan, the pins and which joints the guide's weights put in which group."""
+    n = sk.num_joints
+    count = _memo(plan, "points", (), lambda: _plan_points(plan)).count
+    does = np.where(count == 1, _SWING, np.where(count > 1, _BRANCH, _REST))
+    longest = np.zeros(n, dtype=np.intp)
+    if shaping is not None:
+        w = shaping.weight
+        does[(count > 0) & (w < _FULL_TRUST) & ((count == 1) | (w < _SWING_ONLY))] = _PART
+        does[(count == 0) & shaping.unaimed] = _PRIOR
+        longest = shaping.longest
+    key = (does.tobytes(), longest.tobytes(), pinned.tobytes(), bones)
+    return _memo(plan, "schedule", key, lambda: _make_schedule(sk, plan, pinned, does, longest, bones))
+
+
+def _make_schedule(
     sk: Skeleton,
-    items: list[_Item],
-    ref_rot: np.ndarray,
-    trans: np.ndarray,
-    goal: dict[str, np.ndarray],
-    position: np.ndarray,
-    start: np.ndarray,
-    inv_parent: np.ndarray | None,
-) -> np.ndarray:
-    """One joint's local rotation (F, 4): ``start`` (the reference's) turned so that its bones
-    point at their targets, all in the parent's frame (``inv_parent`` undoes the parent's
-    world rotation; None for a root). ``position`` is where the bones are aimed from: the
-    joint's own target or its solved world position."""
-    if len(items) == 1:  # the common case, kept free of the general path's copies
-        _, kind, idx = items[0]
-        wanted = goal[kind][idx] - position
-        wanted = qrot(inv_parent, wanted) if inv_parent is not None else wanted
-        return qmul(qbetween(qrot(start, _bone(sk, items[0], ref_rot, trans)), wanted), start)
-    frames = len(start)
-    bones = np.empty((frames, len(items), 3))
-    wanted = np.empty((frames, len(items), 3))
-    for k, item in enumerate(items):
-        bones[:, k] = _bone(sk, item, ref_rot, trans)
-        wanted[:, k] = goal[item[1]][item[2]] - position
-    current = qrot(start[:, None], bones)
-    if inv_parent is not None:
-        wanted = qrot(inv_parent[:, None], wanted)
-    hard = np.array([not chain for chain, _, _ in items])
-    turn = _align((current[:, hard], wanted[:, hard]), (current[:, ~hard], wanted[:, ~hard]))
-    return qmul(turn, start)
+    plan: tuple[list[_Item], ...],
+    pinned: np.ndarray,
+    does: np.ndarray,
+    longest: np.ndarray,
+    bones: bool,
+) -> _Schedule:
+    n = sk.num_joints
+    parents = sk.parents
+    depth = sk.depth()
+    # A joint's world rotation is needed where a child reads it: one that aims, is pinned, or
+    # whose own world rotation is needed (a leaf that keeps a rotation reads nothing).
+    needed = np.zeros(n, dtype=bool)
+    for j in range(n - 1, -1, -1):  # children come after their parents
+        if parents[j] >= 0 and (does[j] != _REST and does[j] != _PRIOR or pinned[j] or needed[j]):
+            needed[parents[j]] = True
+    pinned_child = np.zeros(n, dtype=bool)
+    pinned_child[parents[pinned & (parents >= 0)]] = True
 
+    levels = int(depth.max(initial=-1)) + 1
+    groups: dict[int, list[list[int]]] = {g: [[] for _ in range(levels)] for g in range(5)}
+    items: dict[int, list[_Item]] = {}
+    for j in range(n):
+        groups[does[j]][depth[j]].append(j)
+        # A joint trusted less than fully swings its longest bone only.
+        items[j] = [plan[j][longest[j]]] if does[j] == _PART else plan[j]
+    # A level's swing joints: those that turn all the way, then those that turn part of it.
+    swing = [a + b for a, b in zip(groups[_SWING], groups[_PART])]
+    branch = groups[_BRANCH]
 
-def _swing_part(
-    sk: Skeleton,
-    item: _Item,
-    ref_rot: np.ndarray,
-    trans: np.ndarray,
-    goal: dict[str, np.ndarray],
-    position: np.ndarray,
-    prior: np.ndarray,
-    inv_parent: np.ndarray | None,
-    w: float,
-) -> np.ndarray:
-    """A one-bone joint's rotation (F, 4) from a guide: ``prior`` swung a fraction ``w`` of the
-    way from where it points the bone towards the targets' direction (the unit directions
-    mixed ``1 - w`` to ``w``). The prior's twist is kept, as the reference's is in a plain solve:
-    positions say nothing about it, and the prior's is the base's plus the style's change."""
-    _, kind, idx = item
-    wanted = goal[kind][idx] - position
-    wanted = qrot(inv_parent, wanted) if inv_parent is not None else wanted
-    current = qrot(prior, _bone(sk, item, ref_rot, trans))
-    mixed = (
-        (1.0 - w) / np.maximum(np.sqrt(np.einsum("fc,fc->f", current, current)), 1e-300)[:, None] * current
+    # Aim rows: the swing joints' in level order, then the branching joints'.
+    aimers = [j for level in swing for j in level] + [j for level in branch for j in level]
+    row_items = [(j, item) for j in aimers for item in items[j]]
+    row_joint = np.array([j for j, _ in row_items], dtype=np.intp)
+    row_point = np.array([_point_of(item, n) for _, item in row_items], dtype=np.intp)
+    row_prior = np.array([does[j] == _PART for j, _ in row_items], dtype=bool)
+    chains = [chain for _, (chain, _, _) in row_items]
+    steps = []
+    for k in range(max((len(c) for c in chains), default=0)):
+        # Step k applies the k-th joint from the point's end of every chain that long.
+        rows = np.array([r for r, c in enumerate(chains) if len(c) > k], dtype=np.intp)
+        steps.append((rows, np.array([chains[r][-1 - k] for r in rows], dtype=np.intp)))
+
+    swings = sum(len(level) for level in swing)
+    hard, fits, out, row, at = {}, {}, [], 0, swings
+    for d in range(levels):
+        joints = swing[d] + branch[d] + groups[_PRIOR][d] + groups[_REST][d]
+        branches = []
+        for k, j in enumerate(branch[d]):
+            branches.append((len(swing[d]) + k, j, slice(at, at + len(items[j]))))
+            hard[j] = np.array([not chain for chain, _, _ in items[j]])
+            if hard[j].sum() >= 2:
+                fits[j] = at + np.flatnonzero(hard[j])
+            elif not hard[j].any():
+                fits[j] = at + np.arange(len(items[j]))
+            at += len(items[j])
+        idx = np.array(joints, dtype=np.intp)
+        aiming = np.array([bool(plan[j]) for j in joints], dtype=bool)
+        level = _Level(
+            joints=idx,
+            parents=parents[idx],
+            swing=slice(row, row + len(swing[d])),
+            branches=tuple(branches),
+            pinned=np.flatnonzero(pinned[idx]),
+            posed=np.flatnonzero(pinned_child[idx] | (aiming & (not bones))),
+            branching=np.flatnonzero(needed[idx]),
+        )
+        row += len(swing[d])
+        if swing[d] or branches or len(level.pinned) or len(level.posed) or len(level.branching):
+            out.append(level)  # else nothing to do there (leaves that keep a rotation)
+    prior = np.array([j for level in groups[_PRIOR] for j in level], dtype=np.intp)
+    return _Schedule(
+        out, row_joint, row_point, row_prior, np.flatnonzero(row_prior), steps, swings, hard, fits, prior
     )
-    mixed += w / np.maximum(np.sqrt(np.einsum("fc,fc->f", wanted, wanted)), 1e-300)[:, None] * wanted
-    return qmul(qbetween(current, mixed), prior)
+
+
+def _length(v: np.ndarray) -> np.ndarray:
+    """Lengths (...) of component-major vectors (3, ...), never below 1e-300 (so a zero
+    vector stays zero when divided by it)."""
+    return np.maximum(np.sqrt(np.einsum("c...,c...->...", v, v)), 1e-300)
+
+
+class _Prepared:
+    """A reference motion as the solve reads it: its local rotations, unit and component-major
+    (4, J, F), and its local translations joint-major (J, F, 3), both read-only; the pinned
+    joints and the zero-length bones; and ``aims``, per schedule, the bones its rows aim
+    along, in their joints' frames through the reference's zero-length joints
+    (:func:`_solve_frames`)."""
+
+    def __init__(self, reference: Motion, frames: int, translation_joint: int | None) -> None:
+        sk = reference.skeleton
+        self.rotations = _quaternion_rows(reference.rotations, frames)
+        self.translations = _joint_major(reference.translations, frames)
+        self.pinned = _pinned_joints(reference, translation_joint)
+        size = _ZERO_LENGTH * _scale(sk)
+        t = self.translations
+        self.zero = np.einsum("jfc,jfc->jf", t, t).max(axis=1, initial=0.0) <= size * size
+        self.rotations.flags.writeable = self.translations.flags.writeable = False
+        self.aims: dict[int, tuple] = {}
+
+
+# The editor's slider solves onto the same reference (the base clip, its root motion removed)
+# on every move, and laying it out joint-major, normalising it and gathering the directions its
+# bones aim was a third of a 300-frame solve. So it is remembered per reference motion, each
+# entry with a copy of the motion's arrays that they must still equal exactly (an array edited
+# in place is never served stale; the comparison costs a few tens of microseconds), for clips
+# of one block and within a few tens of megabytes in all (an entry holds about five times its
+# motion's rotations: 5 MB for a 1,250-frame CMU clip).
+_PREPARED: dict[int, tuple] = {}
+_PREPARED_BYTES = 48_000_000
+
+
+def _prepared(reference: Motion, frames: int, translation_joint: int | None) -> _Prepared:
+    if frames > _BLOCK:
+        return _Prepared(reference, frames, translation_joint)
+    key = id(reference)
+    hit = _PREPARED.get(key)
+    if (
+        hit is not None
+        and hit[0] is reference
+        and hit[1] == (frames, translation_joint)
+        and np.array_equal(hit[2], reference.rotations)
+        and np.array_equal(hit[3], reference.translations)
+    ):
+        _PREPARED[key] = _PREPARED.pop(key)  # the most recently used last
+        return hit[4]
+    prepared = _Prepared(reference, frames, translation_joint)
+    _PREPARED[key] = (
+        reference,
+        (frames, translation_joint),
+        reference.rotations.copy(),
+        reference.translations.copy(),
+        prepared,
+    )
+    while (
+        len(_PREPARED) > 1
+        and sum(3 * (e[2].nbytes + e[3].nbytes) for e in _PREPARED.values()) > _PREPARED_BYTES
+    ):
+        _PREPARED.pop(next(iter(_PREPARED)))  # the least recently used
+    return prepared
 
 
 def positions_to_rotations(
@@ -432,14 +803,10 @@ def positions_to_rotations(
         end_sites = _check_points(end_sites, len(sk.end_parents), "End Site targets")
         if len(end_sites) != frames:
             raise StylecompError(f"End Site targets have {len(end_sites)} frames, joint targets {frames}")
-    ref_rot = _unit(_joint_major(reference.rotations, frames))
-    trans = _joint_major(reference.translations, frames)
-    goal = {"joint": _joint_major(targets, frames)}
-    if end_sites is not None:
-        goal["end"] = _joint_major(end_sites, frames)
-    pinned = _pinned_joints(reference, translation_joint)
-    size = _ZERO_LENGTH * _scale(sk)
-    zero = np.einsum("jfc,jfc->jf", trans, trans).max(axis=1, initial=0.0) <= size * size
+    prepared = _prepared(reference, frames, translation_joint)
+    ref_rot, pinned, zero = prepared.rotations, prepared.pinned, prepared.zero
+    trans = prepared.translations.copy()  # the solve writes the pinned joints' translations
+    goal = _point_rows(targets, end_sites)
     free_ends = None
     if free is not None:
         free = np.asarray(free, dtype=bool).reshape(-1)
@@ -457,6 +824,7 @@ def positions_to_rotations(
     if aim not in ("bones", "points"):
         raise StylecompError(f"aim must be 'bones' or 'points', got {aim!r}")
     shaping = None if guide is None else _shaping(sk, plan, guide, trans, frames)
+    schedule = _schedule(sk, plan, pinned, shaping, aim == "bones")
     local = ref_rot.copy()
     # Frames are independent, so they are solved a block at a time: a block's arrays stay in
     # cache through the pass over the joints, which on a long take is twice as fast.
@@ -464,69 +832,243 @@ def positions_to_rotations(
         f = slice(start, start + _BLOCK)
         _solve_frames(
             sk,
-            plan,
-            pinned,
-            ref_rot[:, f],
+            schedule,
+            ref_rot[:, :, f],
             trans[:, f],
-            {k: v[:, f] for k, v in goal.items()},
-            local[:, f],
+            goal[:, :, f],
+            local[:, :, f],
             aim == "bones",
             None if shaping is None else shaping.block(f),
+            prepared.aims if frames <= _BLOCK else None,
         )
-    return reference.with_arrays(_hemisphere(local, ref_rot).transpose(1, 0, 2), trans.transpose(1, 0, 2))
+    return reference.with_arrays(_hemisphere(local, ref_rot).transpose(2, 1, 0), trans.transpose(1, 0, 2))
+
+
+def _gather(joints: np.ndarray, ends: np.ndarray, point: np.ndarray, n: int) -> np.ndarray:
+    """Rows (A, B, 3) of the points ``point`` (a joint, or ``n + e`` for End Site ``e``) from
+    joint-major ``joints`` (J, B, 3) and ``ends`` (E, B or 1, 3)."""
+    out = np.empty((len(point),) + joints.shape[1:])
+    end = point >= n
+    out[~end] = joints[point[~end]]
+    if end.any():
+        out[end] = ends[point[end] - n]
+    return out
+
+
+# The solve's arrays are component-major, (4, n, B) quaternions and (3, n, B) vectors: each
+# component of each joint one contiguous row of frames, as in kinematics._fk_block. The same
+# products on (n, B, 4) arrays read every component with a stride of four and took 1.5 to 1.8
+# times as long (qbetween and qmul on a level's joints); these are the quat module's formulas.
+
+
+def _turn(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors ``v`` (3, ...) turned by unit quaternions ``q`` (4, ...) (``qrot``)."""
+    x, y, z, w = q
+    vx, vy, vz = v
+    # v + w t + u x t with t = 2 u x v (u the vector part).
+    tx = 2.0 * (y * vz - z * vy)
+    ty = 2.0 * (z * vx - x * vz)
+    tz = 2.0 * (x * vy - y * vx)
+    out = np.empty((3,) + np.broadcast_shapes(q.shape[1:], v.shape[1:]))
+    out[0] = vx + w * tx + y * tz - z * ty
+    out[1] = vy + w * ty + z * tx - x * tz
+    out[2] = vz + w * tz + x * ty - y * tx
+    return out
+
+
+def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products ``a * b`` (apply ``b`` first) of component-major quaternions (4, ...)."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
+    out[0] = aw * bx + ax * bw + ay * bz - az * by
+    out[1] = aw * by - ax * bz + ay * bw + az * bx
+    out[2] = aw * bz + ax * by - ay * bx + az * bw
+    out[3] = aw * bw - ax * bx - ay * by - az * bz
+    return out
+
+
+def _unturn(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Vectors ``v`` (3, ...) turned by the inverses of unit quaternions ``q`` (4, ...): a
+    parent's frame seen from the world (``qrot(qconj(q), v)``, component-major)."""
+    x, y, z, w = q
+    vx, vy, vz = v
+    # v + w t - u x t with t = -2 u x v (u the vector part; the inverse's is -u).
+    tx = 2.0 * (z * vy - y * vz)
+    ty = 2.0 * (x * vz - z * vx)
+    tz = 2.0 * (y * vx - x * vy)
+    out = np.empty(v.shape)
+    out[0] = vx + w * tx - y * tz + z * ty
+    out[1] = vy + w * ty - z * tx + x * tz
+    out[2] = vz + w * tz - x * ty + y * tx
+    return out
+
+
+def _turned(a: np.ndarray, b: np.ndarray, start: np.ndarray) -> np.ndarray:
+    """``start`` (4, ...) turned by the minimal rotation taking direction ``a`` onto ``b``
+    (3, ...): ``qmul(qbetween(a, b), start)``, component-major; the rare opposite or zero
+    directions go to :func:`~stylecomp.core.quat.qbetween` itself."""
+    ax, ay, az = a
+    bx, by, bz = b
+    q = np.empty((4,) + a.shape[1:])
+    q[0] = ay * bz - az * by
+    q[1] = az * bx - ax * bz
+    q[2] = ax * by - ay * bx
+    lengths = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
+    q[3] = lengths + ax * bx + ay * by + az * bz
+    norm = np.sqrt(np.einsum("c...,c...->...", q, q))
+    odd = norm <= 1e-12 * lengths  # opposite directions, or a zero one (qbetween's cases)
+    if odd.any():
+        q[:, odd] = qbetween(a[:, odd].T, b[:, odd].T).T
+        norm[odd] = 1.0
+    q /= norm
+    return _mul(q, start)
+
+
+def _rows(a: np.ndarray) -> np.ndarray:
+    """(n, B, k) -> component-major (k, n, B), contiguous."""
+    return np.ascontiguousarray(a.transpose(2, 0, 1))
 
 
 def _solve_frames(
     sk: Skeleton,
-    plan: tuple[list[_Item], ...],
-    pinned: np.ndarray,
-    ref_rot: np.ndarray,
+    schedule: _Schedule,
+    ref: np.ndarray,
     trans: np.ndarray,
-    goal: dict[str, np.ndarray],
+    goal: np.ndarray,
     local: np.ndarray,
     bones: bool = True,
     shaping: _Shaping | None = None,
+    aims: dict | None = None,
 ) -> None:
-    """One pass over the joints, parents first, for a block of frames (joint-major arrays
-    (J, B, k)); writes the solved rotations into ``local`` and the pinned joints'
-    translations into ``trans``. ``bones`` aims each bone from its joint's target (else from
-    the solved joint); ``shaping`` blends in the guide's rotations."""
-    world_rot = np.empty_like(ref_rot)
-    world_pos = np.empty_like(trans)
-    for j, p in enumerate(sk.parents):
+    """One pass over the levels of the hierarchy, parents first, for a block of B frames:
+    the reference's local rotations ``ref`` (4, J, B), the target points ``goal`` (3, J + E, B)
+    (joints, then End Sites), component-major, and the local translations ``trans`` (J, B, 3);
+    writes the solved rotations into ``local`` (4, J, B) and the pinned joints' translations
+    into ``trans``. ``bones`` aims each bone from its joint's target (else from the solved
+    joint); ``shaping`` blends in the guide's rotations. ``aims`` (:attr:`_Prepared.aims`,
+    where the block is the whole clip) remembers the bones the rows aim along."""
+    n, frames = ref.shape[1:]
+    s = schedule
+    if len(s.prior):
+        assert shaping is not None  # only a guide has a prior
+        local[:, s.prior] = shaping.prior[s.prior].transpose(2, 0, 1)
+    # The world arrays have one row more, the identity frame that the roots hang from (parent
+    # -1 reads it): a root needs no case of its own, its products with it are exact.
+    world_rot = np.empty((4, n + 1, frames))
+    world_rot[:, n] = IDENTITY[:, None]
+    world_pos = np.empty((3, n + 1, frames))
+    world_pos[:, n] = 0.0
+
+    # Everything about a row that its parent's solve does not change, for all rows at once:
+    # the bone it aims along in its joint's own frame (through the zero-length joints looked
+    # through, by the reference's rotations), that bone as the start rotation turns it, and
+    # the point it aims at.
+    known = None if aims is None else aims.get(id(s))
+    if known is not None and known[0] is s:
+        bone = known[1]
+    else:
+        along = _gather(trans, sk.end_offsets[:, None], s.row_point, n)
+        for rows, joints in s.chain_steps:
+            along[rows] = qrot(ref[:, joints].transpose(1, 2, 0), along[rows])
+        bone = _rows(along)
+        if aims is not None:
+            bone.flags.writeable = False
+            aims[id(s)] = (s, bone)
+    start = ref[:, s.row_joint]
+    if shaping is not None and len(s.prior_rows):
+        # Rows trusted less than fully start from the guide's rotations instead.
+        start[:, s.prior_rows] = shaping.prior[s.row_joint[s.prior_rows]].transpose(2, 0, 1)
+    current = _turn(start, bone)
+    target = goal[:, s.row_point]
+    # A swing turns its current direction onto the unit directions mixed 1 - w to w: the
+    # current one's part is known now, the wanted one's once it is in the parent's frame
+    # (turned level by level; turning keeps its length, so it is scaled now).
+    count = s.swings
+    w = (
+        np.ones(count)
+        if shaping is None
+        else np.where(s.row_prior[:count], shaping.weight[s.row_joint[:count]], 1.0)
+    )[:, None]
+    swing_from = (1.0 - w) / _length(current[:, :count]) * current[:, :count]
+    wanted = swing_to = None
+    fitted: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+    if bones:  # aimed from the targets: the wanted directions are known in the world now
+        wanted = target - goal[:, s.row_joint]
+        swing_to = w / _length(wanted[:, :count]) * wanted[:, :count]
+        if s.fits:
+            # The branching joints' fits in the world frame, all at once (one polar iteration):
+            # in the parent's frame each is the parent's inverse times its world fit.
+            h = np.concatenate(
+                [np.einsum("ikb,jkb->bij", wanted[:, rows], current[:, rows]) for rows in s.fits.values()]
+            )
+            q, collinear = _fit(h)
+            for k, j in enumerate(s.fits):
+                fitted[j] = q[k * frames : (k + 1) * frames], collinear[k * frames : (k + 1) * frames]
+
+    for level in s.levels:
+        js, ps = level.joints, level.parents
+        parent_rot = world_rot[:, ps]
         # Everything below is in the parent's frame, where the joint's rotation is local.
-        inv_parent = qconj(world_rot[p]) if p >= 0 else None
-        if pinned[j]:
-            to = goal["joint"][j] - world_pos[p] if p >= 0 else goal["joint"][j]
-            trans[j] = to if inv_parent is None else qrot(inv_parent, to)  # None at a root
-        world_pos[j] = world_pos[p] + qrot(world_rot[p], trans[j]) if p >= 0 else trans[j]
-        if plan[j]:
-            origin = goal["joint"][j] if bones else world_pos[j]
-            w = 1.0 if shaping is None else shaping.weight[j]
-            if w < _FULL_TRUST and (len(plan[j]) == 1 or w < _SWING_ONLY):
-                assert shaping is not None  # trusted less than fully: shaped
-                local[j] = _swing_part(
-                    sk, shaping.longest[j], ref_rot, trans, goal, origin, shaping.prior[j], inv_parent, w
-                )
+        if len(level.pinned):
+            r = level.pinned
+            to = goal[:, js[r]] - world_pos[:, ps[r]]
+            trans[js[r]] = _unturn(parent_rot[:, r], to).transpose(1, 2, 0)
+        if len(level.posed):
+            r = level.posed
+            world_pos[:, js[r]] = world_pos[:, ps[r]] + _turn(
+                parent_rot[:, r], trans[js[r]].transpose(2, 0, 1)
+            )
+        sw = level.swing
+        m = sw.stop - sw.start
+        if m:
+            if swing_to is not None:
+                to = swing_to[:, sw]
+            else:  # aimed from the solved joints, placed just now
+                to = target[:, sw] - world_pos[:, js[:m]]
+                to = to * (w[sw] / _length(to))
+            mixed = swing_from[:, sw] + _unturn(parent_rot[:, :m], to)
+            local[:, js[:m]] = _turned(current[:, sw], mixed, start[:, sw])
+        for row, j, its in level.branches:
+            if j in fitted:
+                world_fit, collinear = fitted[j]
+                turn = qmul(qconj(parent_rot[:, row].T), world_fit)
+                if collinear.any():  # the swing of the summed directions, in the parent's frame
+                    assert wanted is not None  # fitted only when aiming from the targets
+                    rows = s.fits[j]
+                    aim = _unturn(parent_rot[:, row, collinear], wanted[:, rows][:, :, collinear].sum(axis=1))
+                    turn[collinear] = qbetween(current[:, rows][:, :, collinear].sum(axis=1).T, aim.T)
             else:
-                local[j] = _solve_joint(sk, plan[j], ref_rot, trans, goal, origin, ref_rot[j], inv_parent)
-                if w < _FULL_TRUST:
-                    assert shaping is not None
-                    local[j] = shaping.shape(j, local[j])
-        elif shaping is not None and shaping.unaimed[j]:
-            local[j] = shaping.prior[j]
-        world_rot[j] = qmul(world_rot[p], local[j]) if p >= 0 else local[j]
+                aim = wanted[:, its] if wanted is not None else target[:, its] - world_pos[:, j, None]
+                # (B, K, 3), as _align takes them: the K directions frame by frame.
+                cur = current[:, its].transpose(2, 1, 0)
+                aim = _unturn(parent_rot[:, row, None], aim).transpose(2, 1, 0)
+                hard = s.hard[j]
+                turn = _align((cur[:, hard], aim[:, hard]), (cur[:, ~hard], aim[:, ~hard]))
+            q = qmul(turn, ref[:, j].T)
+            if shaping is not None:
+                q = shaping.shape(j, q)
+            local[:, j] = q.T
+        if len(level.branching):
+            r = level.branching
+            world_rot[:, js[r]] = _mul(parent_rot[:, r], local[:, js[r]])
 
 
 def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
-    """Flip solved quaternions (J, F, 4) into the reference's hemisphere, then make them
-    sign-continuous over frames (as :func:`~stylecomp.core.motion.unroll_quaternions`, in
-    place on the joint-major layout)."""
-    # Dot products by einsum: no (J, F, 4) temporaries, each tens of megabytes on a long take.
-    local[np.einsum("jfc,jfc->jf", local, reference) < 0] *= -1.0
-    if local.shape[1] > 1:
-        flips = np.cumsum(np.einsum("jfc,jfc->jf", local[:, 1:], local[:, :-1]) < 0, axis=1) % 2 == 1
-        local[:, 1:][flips] *= -1.0
+    """Flip solved quaternions (4, J, F) into the reference's hemisphere, then make them
+    sign-continuous over frames (as :func:`~stylecomp.core.motion.unroll_quaternions`), in
+    place on the component-major layout."""
+    # Dot products by einsum: no full-size temporaries, each tens of megabytes on a long take.
+    # Flips are rare (a solved rotation starts from the reference's or the guide's): the
+    # multiplies by signs are skipped where there are none.
+    away = np.einsum("cjf,cjf->jf", local, reference) < 0
+    if away.any():
+        local *= np.where(away, -1.0, 1.0)
+    if local.shape[2] > 1:
+        turns = np.einsum("cjf,cjf->jf", local[:, :, 1:], local[:, :, :-1]) < 0
+        if turns.any():
+            flips = np.cumsum(turns, axis=1) % 2 == 1
+            local[:, :, 1:] *= np.where(flips, -1.0, 1.0)
     return local
 
 
