@@ -20,7 +20,10 @@ at a new amount (``LiveTransfer.points(frames=...)``, what the editor shows firs
 process per tree stays up (its transfers prepared once) and the two are asked in turn for a
 few calls at a time, the same amounts and frames in both, so that a busy machine slows both
 alike: on a machine shared with other work, runs of whole processes a few seconds apart saw
-loads different enough to swamp a 20 % change.
+loads different enough to swamp a 20 % change. Both processes are pinned to the same CPU
+(where the system allows it): the development machine's two virtual CPUs ran at speeds up to
+40 % apart at times, so two processes on different CPUs could differ by that much whatever
+they ran.
 """
 
 from __future__ import annotations
@@ -97,6 +100,10 @@ SLIDER_PAIRS = ("Bandai proud 300 + old 285", "CMU 131_01 300 + 131_02 300")
 def slider(trees: dict[str, Path], runs: int, calls: int = 7) -> dict[tuple[str, str, str], list[tuple]]:
     """Per (tree, pair, case), the wall and CPU seconds of ``runs`` x ``calls`` slider calls,
     the trees asked in turn (the first tree first on even runs)."""
+    pin = None
+    if hasattr(os, "sched_setaffinity"):
+        cpu = min(os.sched_getaffinity(0))
+        pin = lambda: os.sched_setaffinity(0, {cpu})  # noqa: E731
     workers = {
         name: subprocess.Popen(
             [sys.executable, "-c", SLIDER, str(MOCAP)],
@@ -105,6 +112,7 @@ def slider(trees: dict[str, Path], runs: int, calls: int = 7) -> dict[tuple[str,
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
+            preexec_fn=pin,
         )
         for name, tree in trees.items()
     }

@@ -327,9 +327,15 @@ def _quaternion_rows(q: np.ndarray, frames: int) -> np.ndarray:
 
 
 def _point_rows(targets: np.ndarray, end_sites: np.ndarray | None) -> np.ndarray:
-    """Target points (F, J, 3) and (F, E, 3) as one component-major (3, J + E, F) array."""
-    points = targets if end_sites is None else np.concatenate([targets, end_sites], axis=1)
-    return np.ascontiguousarray(points.transpose(2, 1, 0))
+    """Target points (F, J, 3) and (F, E, 3) as one component-major (3, J + E, F) array
+    (written in place: a concatenation first would be one more copy, tens of megabytes on a
+    long take)."""
+    n = targets.shape[1]
+    out = np.empty((3, n + (0 if end_sites is None else end_sites.shape[1]), len(targets)))
+    out[:, :n] = targets.transpose(2, 1, 0)
+    if end_sites is not None:
+        out[:, n:] = end_sites.transpose(2, 1, 0)
+    return out
 
 
 def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
