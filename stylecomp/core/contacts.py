@@ -36,7 +36,7 @@ from scipy import ndimage
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion, unroll_quaternions
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot, unit
 from .trajectory import UP_AXES, facing_directions, side_pairs
 from .vocabulary import Up
 
@@ -672,7 +672,7 @@ def _two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge) -> tuple[np.ndarray, 
     # The chain's flexion axis, sized by the sine of its bend, less any backward part.
     own = cross(ab, bc) / np.maximum(l1 * l2, 1e-300)[:, None]
     along = np.einsum("nc,nc->n", own, h)
-    axis = _unit(own - np.minimum(along, 0.0)[:, None] * h + _PLANE_TRUST * h)
+    axis = unit(own - np.minimum(along, 0.0)[:, None] * h + _PLANE_TRUST * h)
     delta, ok = _knee_turn(ab, bc, axis, l1, l2, reach)
     own *= np.where(along < 0.0, -1.0, 1.0)[:, None]  # forwards, for the fallback below
     # Out of the blended axis's range (a shin off the hinge's plane at full reach): the
@@ -680,7 +680,7 @@ def _two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge) -> tuple[np.ndarray, 
     if not np.all(ok):
         plane = np.linalg.norm(own, axis=-1) > 1e-9
         swap = ~ok & plane
-        axis[swap] = _unit(own[swap])
+        axis[swap] = unit(own[swap])
         delta[swap] = _knee_turn(ab[swap], bc[swap], axis[swap], l1[swap], l2[swap], reach[swap])[0]
     r1 = qfrom_axis_angle(axis, delta)
     c1 = ab + qrot(r1, bc)
@@ -718,10 +718,6 @@ def _knee_turn(ab, bc, axis, l1, l2, reach) -> tuple[np.ndarray, np.ndarray]:
     return delta, np.abs(ratio) <= 1.0 + 1e-12
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
-
-
 def _knee_hinge(pos: np.ndarray, leg: Leg, frames: np.ndarray, lateral: np.ndarray, up: Up) -> np.ndarray:
     """The axis a leg's knee flexes about on ``frames`` (world, (n, 3)): across the hip-ankle
     line, with the knee towards the body's front and the toes (a knee goes over its foot).
@@ -729,12 +725,12 @@ def _knee_hinge(pos: np.ndarray, leg: Leg, frames: np.ndarray, lateral: np.ndarr
     Taken from where the body and the foot face, not from the thigh's own frame: a style's
     thigh may turn about itself (positions do not see it, a retargeted clip's twist differs)
     while its knee turns back, and the thigh's frame then says nothing about the knee."""
-    line = _unit(pos[frames, leg.ankle] - pos[frames, leg.hip])
-    forward = _unit(cross(lateral[frames], np.broadcast_to(np.eye(3)[UP_AXES[up]], line.shape)))
+    line = unit(pos[frames, leg.ankle] - pos[frames, leg.hip])
+    forward = unit(cross(lateral[frames], np.broadcast_to(np.eye(3)[UP_AXES[up]], line.shape)))
     if leg.toe is not None:
-        forward = forward + _unit(pos[frames, leg.toe] - pos[frames, leg.ankle])
+        forward = forward + unit(pos[frames, leg.toe] - pos[frames, leg.ankle])
     across = forward - np.einsum("nc,nc->n", forward, line)[:, None] * line
-    return cross(_unit(across), line)
+    return cross(unit(across), line)
 
 
 def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:

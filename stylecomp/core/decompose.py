@@ -288,6 +288,11 @@ class StyleDecomposition:
             [self.motion_a_, self.motion_b_]
         )
         self._note_identical()
+        from .phase import gait_phase
+
+        # The clips' gait phases do not depend on k: found once, not for every k tried (_grow).
+        self.phase_a_ = gait_phase(self.motion_a_, self.up)
+        self.phase_b_ = gait_phase(self.motion_b_, self.up)
         self._fit_ica(np.concatenate([self.X_a_, self.X_b_], axis=0))
         return self
 
@@ -378,11 +383,9 @@ class StyleDecomposition:
 
     def _fit_difference(self) -> None:
         """The gait cycles, the difference in the body and the suggestion (docs/method.md, 3)."""
-        from .phase import cyclic_share, gait_phase
+        from .phase import cyclic_share
 
         k = self.n_components_
-        self.phase_a_ = gait_phase(self.motion_a_, self.up)
-        self.phase_b_ = gait_phase(self.motion_b_, self.up)
         self.cycle_share_ = np.zeros((k, 2))
         if self.phase_a_ is not None and self.phase_b_ is not None:
             self.cycle_share_[:, 0] = cyclic_share(self.sources_a_, self.phase_a_)

@@ -35,7 +35,7 @@ from scipy.spatial.transform import Rotation
 
 from .errors import StylecompError
 from .motion import Motion
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot
+from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot, unit
 from .skeleton import Skeleton
 from .trajectory import find_translation_joint
 
@@ -1122,7 +1122,7 @@ def reach_leg_targets(
     # The body's right: legs come left then right (contacts.find_legs). A knee bends forward
     # only (see contacts.two_bone_ik); a bend direction behind the hip-ankle line, where a
     # mixed pose put the knee target behind a nearly straight leg, is mirrored forward.
-    right = _unit_rows(targets[:, legs[1].hip] - targets[:, legs[0].hip]) if len(legs) == 2 else None
+    right = unit(targets[:, legs[1].hip] - targets[:, legs[0].hip]) if len(legs) == 2 else None
     for leg in legs:
         h, k, a = leg.hip, leg.knee, leg.ankle
         l1 = np.linalg.norm(reference[:, k] - reference[:, h], axis=-1)
@@ -1147,7 +1147,7 @@ def reach_leg_targets(
         if right is not None:
             # On every frame, planted or not: a knee target behind the line is mirrored in
             # front of it (continuous, since a target on the line is its own mirror image).
-            forward = _unit_rows(np.cross(right, e))
+            forward = unit(cross(right, e))
             behind = np.minimum(np.sum((knee - hip) * forward, axis=-1), 0.0)
             behind[meets] = 0.0
             out[:, k] = knee = knee - 2.0 * behind[:, None] * forward
@@ -1160,11 +1160,6 @@ def reach_leg_targets(
         out[:, k] = knee + w * (hip + along[:, None] * e + up[:, None] * bend - knee)
         out[:, below[a]] += (w * (rc - r)[:, None] * e)[:, None, :]
     return out
-
-
-def _unit_rows(v: np.ndarray) -> np.ndarray:
-    """Vectors (N, 3) scaled to unit length (a zero one stays zero)."""
-    return v / np.maximum(np.linalg.norm(v, axis=-1), 1e-12)[:, None]
 
 
 def _off_line(v: np.ndarray, e: np.ndarray) -> np.ndarray:

@@ -39,7 +39,7 @@ from .ik import JointGuide
 from .kinematics import point_parents
 from .motion import Motion, unroll_quaternions
 from .postprocess import lowpass
-from .quat import cross, qconj, qfrom_axis_angle, qmul, qrot
+from .quat import cross, qconj, qfrom_axis_angle, qmul, qrot, unit
 from .trajectory import body_height
 from .transfer import interpolate_rows
 from .vocabulary import Up
@@ -446,8 +446,8 @@ class LegSwivel:
                 rotations = rot.copy()
             lh, lk, la = rotations[frames, hip], rot[frames, knee], rotations[frames, ankle]
             shin = trans[frames, ankle]
-            line_knee = _unit(qrot(qconj(lk), trans[frames, knee]) + shin)
-            line_parent = _unit(qrot(lh, trans[frames, knee] + qrot(lk, shin)))
+            line_knee = unit(qrot(qconj(lk), trans[frames, knee]) + shin)
+            line_parent = unit(qrot(lh, trans[frames, knee] + qrot(lk, shin)))
             # Turning the leg by phi about the line: the hip's local rotation turns about the
             # line as its parent sees it, the ankle's by the inverse as the knee sees it.
             rotations[frames, hip] = qmul(qfrom_axis_angle(line_parent, phi), lh)
@@ -484,8 +484,8 @@ class LegSwivel:
         runs, _ = ndimage.label(need)
         shin = trans[frames[sub], ankle]
         lines = {
-            "knee": _unit(qrot(qconj(lk[sub]), trans[frames[sub], knee]) + shin),
-            "parent": _unit(qrot(lh[sub], trans[frames[sub], knee] + qrot(lk[sub], shin))),
+            "knee": unit(qrot(qconj(lk[sub]), trans[frames[sub], knee]) + shin),
+            "parent": unit(qrot(lh[sub], trans[frames[sub], knee] + qrot(lk[sub], shin))),
         }
         arcs = [
             _Arc(x[sub], y[sub], lines[line], limit, margin, w[frames[sub]], sign)
@@ -497,10 +497,6 @@ class LegSwivel:
         phi = np.zeros(len(frames))
         phi[sub] = np.where(active, _least_swivel(arcs, self.MAX_SWIVEL, active, runs[sub]), 0.0)
         return phi if np.any(phi) else None
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
 
 
 class _Arc:

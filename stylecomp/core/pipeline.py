@@ -498,6 +498,10 @@ class LiveTransfer(_Live):
         Milliseconds each precomputed stage took.
     """
 
+    # The clip the style is measured from when it is applied to a third clip (LiveApply's
+    # NEUTRAL); the report measures posture against the base's plus that change.
+    neutral: Motion | None = None
+
     def __init__(self, decomp: StyleDecomposition, settings: TransferSettings | None = None) -> None:
         settings = TransferSettings() if settings is None else settings
         if settings.direction not in DIRECTIONS:
@@ -548,8 +552,7 @@ class LiveTransfer(_Live):
     def result(self, amount: float | None = None) -> TransferResult:
         """The result with its quality report."""
         t = self.settings.amount if amount is None else float(amount)
-        neutral = getattr(self, "neutral", None)  # LiveApply's: the clip the style is measured from
-        result = self._result(t, 0.0, self.style, self.components, self.warp, neutral)
+        result = self._result(t, 0.0, self.style, self.components, self.warp, self.neutral)
         result.report["selection"] = selection_report(self.decomp, self.components, self.cyclic)
         return result
 

@@ -56,6 +56,11 @@ def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def unit(v: np.ndarray) -> np.ndarray:
+    """Vectors (..., 3) scaled to unit length over the last axis; a zero vector stays zero."""
+    return v / np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-300)
+
+
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product over the last axis, (..., 3); written out because ``np.cross`` is
     several times slower on short batches."""
