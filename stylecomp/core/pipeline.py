@@ -806,6 +806,7 @@ class LiveApply(LiveTransfer):
         """The result with its quality report (posture distances against the base's posture
         plus the change from NEUTRAL to STYLE)."""
         result = super().result(amount)
+        assert self.neutral is not None  # set in __init__
         result.report["neutral"] = {"frames": self.neutral.num_frames, "warp": self.neutral_warp.dof}
         return result
 
