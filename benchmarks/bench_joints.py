@@ -1,7 +1,8 @@
 """How far the default transfer folds joints past anything either clip does.
 
 For every ordered pair of clips on one rig (each Bandai-Namco clip against every other, the
-two CMU clips, the bundled samples) this runs the default transfer (``stylecomp transfer BASE
+two CMU clips, the bundled samples, and the Bandai-Namco walks and runs on a rig with full
+hands, ``benchmarks/_hands.py``) this runs the default transfer (``stylecomp transfer BASE
 STYLE -o OUT``: points, five components, the suggested ones, feet kept) at amounts 0.25, 0.5,
 0.75 and 1, and reports the worst joint: its largest bend (the angle between its bone and its
 longest child bone) minus the largest bend that joint has in either input
@@ -11,11 +12,13 @@ in [0, 1]; the 2x column shows the growth rule beyond 1 (at most 20 degrees at a
 Run from the project root::
 
     python benchmarks/bench_joints.py               # every pair, one row each, and a summary
-    python benchmarks/bench_joints.py --rig samples # one rig only (bandai, cmu, samples)
+    python benchmarks/bench_joints.py --rig samples # one rig only (bandai, cmu, samples, hands)
     python benchmarks/bench_joints.py --summary     # the per-rig summary only
 
 The shared clips are read from ``../shared/mocap`` beside the project; rigs whose files are
-absent are skipped.
+absent are skipped. On the hands rig a third table says whether the fingers take the style:
+their mean curl in the base, the style and the result at amount 1, and the share of the way
+from the base's to the style's that the result goes.
 """
 
 from __future__ import annotations
@@ -25,10 +28,12 @@ import itertools
 import sys
 import time
 
+import _hands
 import numpy as np
 from _harness import MOCAP, ROOT, Table, print_table, sectioned
 
 from stylecomp.core.bends import bend_excess, bend_plan
+from stylecomp.core.motion import Motion
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
 from stylecomp.io.bvh import load_motion
 
@@ -45,8 +50,8 @@ COLUMNS = [
 ]
 
 
-def rigs() -> dict[str, list[tuple[str, object]]]:
-    """Clips by rig: name -> [(label, motion)]."""
+def rigs(only: str | None = None) -> dict[str, list[tuple[str, object]]]:
+    """Clips by rig: name -> [(label, motion)] (``only`` skips making the hands rig's clips)."""
     out: dict[str, list[tuple[str, object]]] = {}
     samples = sorted((ROOT / "data" / "samples").glob("*.bvh"))
     if samples:
@@ -60,27 +65,39 @@ def rigs() -> dict[str, list[tuple[str, object]]]:
         cmu = sorted(MOCAP.glob("cmu_*.bvh"))
         if len(cmu) >= 2:
             out["cmu"] = [(p.stem.removeprefix("cmu_"), load_motion(p)) for p in cmu]
+        hands = _hands.clips() if only in (None, "hands") else []
+        if len(hands) >= 2:
+            out["hands"] = hands
     return out
 
 
-def worst(base, style) -> tuple[dict, float, float]:
-    """The worst excess over AMOUNTS (its report and amount) and the excess at amount 2."""
+def worst(base, style) -> tuple[dict, float, float, Motion]:
+    """The worst excess over AMOUNTS (its report and amount), the excess at amount 2 and the
+    result at amount 1."""
     decomp = decompose_pair(base, style)
     live = LiveTransfer(decomp, TransferSettings())
     plan = bend_plan(base)
-    best, at = None, None
+    best, at, full = None, None, None
     for t in AMOUNTS:
-        ex = bend_excess(live.evaluate(t), [base, style], plan=plan)
+        result = live.evaluate(t)
+        ex = bend_excess(result, [base, style], plan=plan)
         if best is None or ex["degrees"] > best["degrees"]:
             best, at = ex, t
+        if t == 1.0:
+            full = result
     double = bend_excess(live.evaluate(2.0), [base, style], plan=plan)["degrees"]
-    return best, at, double
+    return best, at, double, full
 
 
 def table(only: str | None = None, summary_only: bool = False) -> list[Table]:
-    clips = rigs()
+    clips = rigs(only)
     per_rig: dict[str, list[float]] = {}
     doubles: dict[str, list[float]] = {}
+    fingers = Table(
+        "joints-fingers",
+        "Do the fingers take the style? (hands rig, amount 1)",
+        ["pair", "base curl (deg)", "style curl (deg)", "result curl (deg)", "share of the way"],
+    )
     started = time.perf_counter()
 
     def fill(t: Table) -> None:
@@ -88,9 +105,21 @@ def table(only: str | None = None, summary_only: bool = False) -> list[Table]:
             if only and rig != only:
                 continue
             for (a_label, a), (b_label, b) in itertools.permutations(members, 2):
-                ex, at, double = worst(a, b)
+                ex, at, double, full = worst(a, b)
                 per_rig.setdefault(rig, []).append(ex["degrees"])
                 doubles.setdefault(rig, []).append(double)
+                if rig == "hands":
+                    ca, cb, cr = (_hands.finger_curl(m) for m in (a, b, full))
+                    if abs(cb - ca) >= 5.0:  # styles whose hands differ
+                        fingers.rows.append(
+                            [
+                                f"{a_label} <- {b_label}",
+                                f"{ca:.0f}",
+                                f"{cb:.0f}",
+                                f"{cr:.0f}",
+                                f"{(cr - ca) / (cb - ca):.2f}",
+                            ]
+                        )
                 if summary_only:
                     continue
                 verdict = "met" if ex["degrees"] <= TARGET_DEG else "missed"
@@ -129,12 +158,20 @@ def table(only: str | None = None, summary_only: bool = False) -> list[Table]:
     summary.notes.append(
         f"{sum(len(v) for v in per_rig.values())} pairs in {time.perf_counter() - started:.0f} s."
     )
-    return [summary] if summary_only else [pairs, summary]
+    if fingers.rows:
+        shares = [float(r[-1]) for r in fingers.rows]
+        fingers.notes.append(
+            f"{len(shares)} pairs whose styles' hands differ by 5 degrees or more: share of the way "
+            f"median {np.median(shares):.2f}, least {min(shares):.2f}."
+        )
+    if summary_only:
+        return [summary]
+    return [pairs, summary] + ([fingers] if fingers.rows else [])
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rig", choices=("samples", "bandai", "cmu"), default=None)
+    parser.add_argument("--rig", choices=("samples", "bandai", "cmu", "hands"), default=None)
     parser.add_argument("--summary", action="store_true", help="print the per-rig summary only")
     args = parser.parse_args(argv)
     for t in table(args.rig, args.summary):
