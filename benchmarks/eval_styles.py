@@ -9,6 +9,7 @@ has it. Run from the project root::
     python benchmarks/eval_styles.py            # the summary table
     python benchmarks/eval_styles.py --pairs    # and one row per transfer
     python benchmarks/eval_styles.py --check    # the classifiers' own leave-one-half-out check
+    python benchmarks/eval_styles.py --other-actor   # style (and neutral) clips by another actor
 
 Groups of transfers
 -------------------
@@ -21,6 +22,13 @@ run <- walk, --neutral
     the style walk, applied to the run.
 CMU
     131_01 and 131_02, both ways: no classifier, the other measures only.
+
+``--other-actor``
+    the style clip (and the neutral) of every Bandai transfer as another actor's take on the
+    same joints: legs 12 % longer, the other bones 4 % (``tests/retarget_rigs.py``,
+    ``other_actor``), put onto the base's skeleton as ``stylecomp transfer`` does
+    (:func:`stylecomp.retarget.solve.style_onto_base`). The classifiers are trained on the
+    clips as they are.
 
 Measures
 --------
@@ -67,10 +75,11 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from _harness import MOCAP
+from _harness import MOCAP, ROOT
 
 from stylecomp.core.bends import bend_excess
 from stylecomp.core.kinematics import world_positions
@@ -309,27 +318,40 @@ def neutral_transfer(base, style, neutral):
     return None if fn is None else fn(base, style, neutral, TransferSettings())
 
 
-def run_all(clips, style_clf, kind_clf) -> list[Row]:
+def other_actors(clips) -> Callable:
+    """``onto(base, name)``: the clip ``name`` as another actor's take, on ``base``'s skeleton."""
+    sys.path.insert(0, str(ROOT / "tests"))
+    from retarget_rigs import other_actor
+
+    from stylecomp.retarget.solve import style_onto_base
+
+    takes = {n: other_actor(m) for n, m in clips.items()}
+    return lambda base, name: style_onto_base(base, takes[name])[0]
+
+
+def run_all(clips, style_clf, kind_clf, onto: Callable | None = None) -> list[Row]:
+    """Every transfer of the groups; ``onto(base, name)`` gives the style (and neutral) clip
+    ``name`` for ``base`` (default: the clip as it is)."""
+    if onto is None:
+        onto = lambda base, name: clips[name]  # noqa: E731
     rows = []
     for b in WALKS:
         for s in WALKS:
             if s == b:
                 continue
-            decomp = decompose_pair(clips[b], clips[s])
+            style = onto(clips[b], s)
+            decomp = decompose_pair(clips[b], style)
             result = LiveTransfer(decomp, TransferSettings()).result()
-            rows.append(
-                measure("walk <- walk", b, s, result, [clips[b], clips[s]], style_clf, kind_clf, None)
-            )
+            rows.append(measure("walk <- walk", b, s, result, [clips[b], style], style_clf, kind_clf, None))
     for b in RUNS:
         for s in WALKS[1:]:
             if style_of(s) == style_of(b):
                 continue
-            decomp = decompose_pair(clips[b], clips[s])
+            style, neutral = onto(clips[b], s), onto(clips[b], "walk_normal")
+            decomp = decompose_pair(clips[b], style)
             result = LiveTransfer(decomp, TransferSettings()).result()
-            rows.append(
-                measure("run <- walk", b, s, result, [clips[b], clips[s]], style_clf, kind_clf, "run")
-            )
-            result = neutral_transfer(clips[b], clips[s], clips["walk_normal"])
+            rows.append(measure("run <- walk", b, s, result, [clips[b], style], style_clf, kind_clf, "run"))
+            result = neutral_transfer(clips[b], style, neutral)
             if result is not None:
                 rows.append(
                     measure(
@@ -337,7 +359,7 @@ def run_all(clips, style_clf, kind_clf) -> list[Row]:
                         b,
                         s,
                         result,
-                        [clips[b], clips[s], clips["walk_normal"]],
+                        [clips[b], style, neutral],
                         style_clf,
                         kind_clf,
                         "run",
@@ -405,6 +427,11 @@ def main(argv=None) -> int:
     parser.add_argument(
         "--check", action="store_true", help="print the classifiers' leave-one-half-out check"
     )
+    parser.add_argument(
+        "--other-actor",
+        action="store_true",
+        help="style and neutral clips as another actor's takes (bones scaled), put onto the base's",
+    )
     args = parser.parse_args(argv)
     if not MOCAP.is_dir():
         print(f"no clips: {MOCAP} is absent", file=sys.stderr)
@@ -414,7 +441,7 @@ def main(argv=None) -> int:
         print("\n".join(leave_one_half_out(clips)))
         print()
     style_clf, kind_clf = train(clips)
-    rows = run_all(clips, style_clf, kind_clf)
+    rows = run_all(clips, style_clf, kind_clf, other_actors(clips) if args.other_actor else None)
     print("\n".join(summary(rows)))
     if args.pairs:
         print()

@@ -5,7 +5,8 @@ bones, three spine joints); ``walk()`` animates it. The other functions rebuild 
 changed copy of its skeleton *with the same world positions*: renamed joints, a name prefix,
 other rest poses and bone axes (each joint's frame turned, which is how an A-pose rest or a
 rig with bones along X differ from a T-pose rig with bones along Y), other rotation orders,
-Z up, an extra spine joint.
+Z up, an extra spine joint. ``other_actor()`` makes a clip another actor's take on the same
+joints: its bones scaled.
 """
 
 from __future__ import annotations
@@ -275,3 +276,19 @@ def with_extra_spine(motion: Motion, after: str = "Spine1") -> Motion:
             rot[:, i] = motion.rotations[:, old]
             trans[:, i] = motion.translations[:, old] / 2 if old == child else motion.translations[:, old]
     return Motion(new, motion.frame_time, rot, trans)
+
+
+def other_actor(motion: Motion, legs: float = 1.12, rest: float = 1.04) -> Motion:
+    """``motion`` as an actor with legs ``legs`` times as long and the other bones ``rest``
+    times, on the same joints (the path scaled with the legs)."""
+    sk = motion.skeleton.copy()
+    leg = np.array([any(k in n for k in ("Leg", "Foot", "Toe")) for n in sk.names])
+    factor = np.where(leg, legs, rest)
+    sk.offsets = sk.offsets * factor[:, None]
+    sk.end_offsets = sk.end_offsets * factor[sk.end_parents][:, None]
+    translations = motion.translations * factor[None, :, None]
+    top = sk.parents < 0  # the roots carry the path
+    translations[:, top] = motion.translations[:, top] * legs
+    if sk.names[0] == "joint_Root":  # Bandai-Namco: the hips under a static ground node carry it
+        translations[:, 1] = motion.translations[:, 1] * legs
+    return Motion(sk, motion.frame_time, motion.rotations.copy(), translations)

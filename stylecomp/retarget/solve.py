@@ -39,6 +39,7 @@ from stylecomp.core.errors import StylecompError
 from stylecomp.core.ik import _kabsch, positions_to_rotations
 from stylecomp.core.kinematics import forward_kinematics, point_parents, world_positions
 from stylecomp.core.motion import Motion
+from stylecomp.core.postprocess import subtree
 from stylecomp.core.quat import qconj, qmul, qrot
 from stylecomp.core.trajectory import UP_AXES, find_translation_joint
 
@@ -49,6 +50,9 @@ from .mapping import JointMap
 _BLOCK = 4096
 # Below this confidence a pair is worth checking (names that disagree with the shape).
 LOW_CONFIDENCE = 0.75
+# Two clips on the same joints are one body when their bones' lengths differ by no more than
+# this share of the body's summed bone length, summed over the bones (:func:`proportions_differ`).
+PROPORTIONS_RTOL = 2e-3
 
 
 @dataclass(eq=False)
@@ -666,14 +670,58 @@ def style_onto_base(
     """
     from .mapping import auto_map, load_map, override
 
-    if map_file is None and not pairs and base_up == style_up and base.skeleton.same_joints(style.skeleton):
+    same_joints = base_up == style_up and base.skeleton.same_joints(style.skeleton)
+    differ = proportions_differ(base, style) if same_joints else None
+    if map_file is None and not pairs and same_joints and differ is None:
         return style, None
     jmap = auto_map(base, style, base_up, style_up)
     if map_file is not None:
         jmap = load_map(map_file, jmap)
     if pairs:
         jmap = override(jmap, pairs, "the joint mapping", how="mapping table")
-    return (result := retarget(style, base, jmap, style_up, base_up)).motion, result
+    result = retarget(style, base, jmap, style_up, base_up)
+    if differ is not None:
+        name, share = differ
+        result.notes.append(
+            f"the same joints with other bone lengths ({name} {share:+.0%}): another actor or "
+            "calibration, put onto the base's proportions"
+        )
+    return result.motion, result
+
+
+def bone_lengths(motion: Motion, translation_joint: int) -> np.ndarray:
+    """Every joint's bone length (the median over frames of its offset from its parent), 0 for
+    ``translation_joint`` and the joints above it, whose "bone" is the path."""
+    inside = subtree(motion.skeleton, translation_joint)
+    inside[translation_joint] = False
+    out = np.zeros(motion.skeleton.num_joints)
+    out[inside] = np.median(np.linalg.norm(motion.translations[:, inside], axis=-1), axis=0)
+    return out
+
+
+def proportions_differ(base: Motion, style: Motion) -> tuple[str, float] | None:
+    """Whether two clips on the same joints have other bones: the bone that differs most (its
+    name and relative difference, style against base), or None where the bones' differences
+    sum to no more than ``PROPORTIONS_RTOL`` of the body's summed bone length.
+
+    One actor's takes on a studio's rig have the same bones (the shared clips of each rig
+    agree exactly); another actor, or the same one calibrated again, has others, and a
+    decomposition of the two as they are would take the difference in proportions for
+    style: a taller actor's feet sit lower under the hips, and the base's legs would be
+    stretched towards them. End Sites are left out: exporters write them with and without
+    length for one body.
+    """
+    h = find_translation_joint(base)
+    a, b = bone_lengths(base, h), bone_lengths(style, h)
+    total = max(a.sum(), b.sum(), 1e-300)
+    if np.abs(b - a).sum() <= PROPORTIONS_RTOL * total:
+        return None
+    # the bone that differs most for its length, of those longer than 1 % of the longest (a
+    # bone of no length, or a finger's few millimetres, would say nothing)
+    long = a > 0.01 * a.max(initial=0.0)
+    rel = np.where(long, np.abs(b - a) / np.where(long, a, 1.0), -1.0)
+    k = int(np.argmax(rel))
+    return base.skeleton.names[k], float((b[k] - a[k]) / a[k])
 
 
 def bend_angles(motion: Motion) -> tuple[list[str], np.ndarray]:
