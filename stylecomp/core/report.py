@@ -17,7 +17,9 @@ foot skating
     has them planted, in the result and in the base (file units per second); the ratio is None
     when the base has no planted frame, the whole entry None when it has no two legs.
 jerk
-    mean magnitude of the third time derivative of the joint positions (file units / s^3).
+    mean magnitude of the third time derivative of the joint positions (file units / s^3);
+    with a style clip, the style clip's own beside it (``style``, ``style_ratio``): a sharp
+    style (an angry walk's snapped arm swings) brings its jerk with it.
 posture distance
     the posture of a clip is the mean over its frames of its root-removed, heading-aligned
     joint positions; the distance of two postures is the root-mean-square over joints of the
@@ -30,7 +32,8 @@ warnings
     one line each, for what an animator would reject: a joint folding more than
     :data:`FOLD_WARNING_DEGREES` past anything either clip does (times the amount beyond 1:
     :func:`fold_tolerance`), jerk more than
-    :data:`JERK_WARNING_RATIO` times the base's, a posture further from the style than the
+    :data:`JERK_WARNING_RATIO` times the base's (saying so when the style clip's own jerk is
+    as large: then it is the style's, not noise), a posture further from the style than the
     base's (with a positive amount).
 """
 
@@ -213,7 +216,14 @@ def quality_report(
             contacts = _contacts_if_legs(base, up)
         report.update(_shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts))
     if style is not None:
-        report["posture"] = _posture_measures(result, base, style, joint, height, up, fk_r, fk_b, neutral)
+        fk_s = forward_kinematics(style)
+        report["posture"] = _posture_measures(
+            result, base, style, joint, height, up, fk_r, fk_b, neutral, fk_s
+        )
+        if same and style.skeleton.num_joints == base.skeleton.num_joints:
+            jerk_s = jerk(fk_s[0], style.frame_time)
+            report["jerk"]["style"] = jerk_s
+            report["jerk"]["style_ratio"] = _ratio(jerk_s, report["jerk"]["base"], 1e-9 * height)
     amount = float((settings or {}).get("amount", 1.0))
     report["joint_bends"] = bend_excess(
         result,
@@ -265,10 +275,18 @@ def report_warnings(report: dict) -> list[str]:
     # style brings is "infinitely" more, and saying so would not help anyone.
     moving = jerk_.get("base", 1.0) > 1e-6 * report.get("body_height", 1.0)
     if jerk_.get("ratio") is not None and jerk_["ratio"] > JERK_WARNING_RATIO and moving:
-        out.append(
-            f"jerk is {jerk_['ratio']:.1f} times the base's (over {JERK_WARNING_RATIO:g}): the result "
-            "shakes; try a lower --cutoff or fewer components"
-        )
+        own = jerk_.get("style_ratio")
+        if own is not None and own >= jerk_["ratio"]:
+            out.append(
+                f"jerk is {jerk_['ratio']:.1f} times the base's (over {JERK_WARNING_RATIO:g}), as the "
+                f"style clip's own is ({own:.1f} times): its sharp movements come with the style; a "
+                "lower amount or --cutoff softens them"
+            )
+        else:
+            out.append(
+                f"jerk is {jerk_['ratio']:.1f} times the base's (over {JERK_WARNING_RATIO:g}): the result "
+                "shakes; try a lower --cutoff or fewer components"
+            )
     posture_ = report.get("posture") or {}
     if (
         posture_
@@ -336,9 +354,11 @@ def _shape_measures(result, base, fk_r, fk_b, joint, height, up, contacts: Conta
     }
 
 
-def _posture_measures(result, base, style, joint, height, up, fk_r=None, fk_b=None, neutral=None) -> dict:
+def _posture_measures(
+    result, base, style, joint, height, up, fk_r=None, fk_b=None, neutral=None, fk_s=None
+) -> dict:
     joints = np.flatnonzero(subtree(base.skeleton, joint))
-    p_style, p_base = posture(style, up), posture(base, up, fk=fk_b)
+    p_style, p_base = posture(style, up, fk=fk_s), posture(base, up, fk=fk_b)
     p_result = posture(result, up, fk=fk_r)
     if neutral is not None:
         # The style is the change from the neutral clip to the style clip: the base's posture

@@ -165,3 +165,24 @@ def test_cli_report_has_one_schema_with_or_without_both(tmp_path, capsys):
     # the walk-like sneak is reported about the sneak (its base) and the walk (its style)
     back = second["results"][1]
     assert back["files"]["base"] == sneak and back["files"]["style"] == walk
+
+
+def test_jerk_the_style_brings_is_said_to_be_the_styles():
+    report = {
+        "body_height": 170.0,
+        "jerk": {"ratio": 2.3, "base": 1.0, "style_ratio": 4.8},
+        "settings": {"amount": 1.0},
+    }
+    (line,) = report_warnings(report)
+    assert "jerk is 2.3 times the base's" in line and "style clip's own is (4.8 times)" in line
+    report["jerk"]["style_ratio"] = 1.1  # a smooth style: the shaking is the transfer's
+    (line,) = report_warnings(report)
+    assert "the result shakes" in line
+
+
+def test_the_report_has_the_style_clips_own_jerk():
+    walk, sneak = generate("walk"), generate("sneak")
+    report = LiveTransfer(decompose_pair(walk, sneak), TransferSettings()).result().report
+    jerk = report["jerk"]
+    assert jerk["style"] > 0
+    assert jerk["style_ratio"] == pytest.approx(jerk["style"] / jerk["base"])
