@@ -63,12 +63,17 @@ def run_job(base_data: bytes, style_data: bytes, base_name: str, style_name: str
 def _transfer(base_data: bytes, style_data: bytes, base_name: str, style_name: str, settings: dict) -> dict:
     from stylecomp.core.decompose import StyleDecomposition
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
+    from stylecomp.core.reference import describe, reference_frames, with_reference
     from stylecomp.io.bvh import BVHFile, format_bvh, parse_bvh
     from stylecomp.retarget.solve import style_onto_base
     from stylecomp.retarget.up import resolve_up
 
     base_file, style_file = parse_bvh(base_data, base_name), parse_bvh(style_data, style_name)
-    base, style = base_file.to_motion(), style_file.to_motion()
+    whole_base, style = base_file.to_motion(), style_file.to_motion()
+    # As ``stylecomp transfer``: a reference pose before the motion is left out (and the
+    # base's written back at the front of the result).
+    lead_base, lead_style = reference_frames(whole_base), reference_frames(style)
+    base, style = whole_base[lead_base:], style[lead_style:]
     # As ``stylecomp transfer``: each clip's up axis found from its body unless the settings
     # name one; a style clip on another skeleton is put onto the base's first.
     options = decomposition_kwargs(settings)
@@ -79,7 +84,9 @@ def _transfer(base_data: bytes, style_data: bytes, base_name: str, style_name: s
         joints = set(base.skeleton.names)
         transfer.keep_base = [n for n in retargeted.free if n in joints] or None
     decomp = StyleDecomposition(**options).fit(base, style)
-    result = LiveTransfer(decomp, transfer).result()
+    result = with_reference(LiveTransfer(decomp, transfer).result(), whole_base, lead_base, base_name)
+    if lead_style:
+        result.report["notes"].append(describe(lead_style, style_name))
     motion = result.motion
     # As ``stylecomp transfer`` saves: unchanged joints keep the base file's own angles.
     same_timing = motion.num_frames == base_file.num_frames and motion.frame_time == base_file.frame_time
@@ -89,7 +96,7 @@ def _transfer(base_data: bytes, style_data: bytes, base_name: str, style_name: s
         )
     )
     report = result.report
-    report["headline"] = headline(report, motion, decomp.motion_a_, decomp.motion_b_)
+    report["headline"] = headline(report, motion[lead_base:], decomp.motion_a_, decomp.motion_b_)
     return {"bvh": text, "report": report}
 
 

@@ -222,3 +222,17 @@ def warn(notes) -> list[str]:
         else:
             rest.append(printable(note))
     return rest
+
+
+def split_reference(motion):
+    """``motion`` without the reference pose before its motion, and how many frames that was."""
+    from stylecomp.core.reference import reference_frames
+
+    n = reference_frames(motion)
+    return (motion[n:] if n else motion), n
+
+
+def reference_note(n: int, name: str) -> str:
+    from stylecomp.core.reference import describe
+
+    return describe(n, name)

@@ -13,7 +13,13 @@ import argparse
 import json
 from pathlib import Path
 
-from stylecomp.commands._engine import add_decomposition_arguments, decomposition_options, warn
+from stylecomp.commands._engine import (
+    add_decomposition_arguments,
+    decomposition_options,
+    reference_note,
+    split_reference,
+    warn,
+)
 from stylecomp.commands._retarget import add_retarget_arguments, style_onto_base
 from stylecomp.commands._retarget import describe as describe_retarget
 
@@ -34,10 +40,15 @@ def run(args: argparse.Namespace) -> int:
 
     options = decomposition_options(args)
     a, b = load_motion(args.a), load_motion(args.b)
+    # A reference pose before the motion (a T-pose frame) is not decomposed, as in transfer.
+    (a, lead_a), (b, lead_b) = split_reference(a), split_reference(b)
     # Clip B on another skeleton (or up axis) is put onto A's first (issue 13).
     b, options["up"], retargeted = style_onto_base(a, b, args, args.b, args.a)
     decomp = StyleDecomposition(**options).fit(a, b)
     summary = describe(decomp, args.a, args.b)
+    summary["notes"] = [
+        reference_note(n, path.name) for n, path in ((lead_a, args.a), (lead_b, args.b)) if n
+    ] + summary["notes"]
     if retargeted is not None:
         summary["retarget"] = retargeted.report()
         summary["notes"] = describe_retarget(retargeted, args.b, args.a) + summary["notes"]

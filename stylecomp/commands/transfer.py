@@ -24,6 +24,8 @@ from stylecomp.commands._engine import (
     add_transfer_arguments,
     check_outputs,
     decomposition_options,
+    reference_note,
+    split_reference,
     transfer_settings,
     warn,
     write_texts_atomic,
@@ -69,6 +71,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from stylecomp.core.decompose import StyleDecomposition
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
+    from stylecomp.core.reference import with_reference
     from stylecomp.io.bvh import read_bvh
 
     inputs = [args.base, args.style] + ([args.neutral] if args.neutral is not None else [])
@@ -83,11 +86,11 @@ def run(args: argparse.Namespace) -> int:
     if args.neutral is not None:
         return _run_neutral(args, settings, options, read_bvh)
     base_file, style_file = read_bvh(args.base), read_bvh(args.style)
-    base = base_file.to_motion()
+    whole_base, whole_style = base_file.to_motion(), style_file.to_motion()
+    # A reference pose before the motion (a T-pose frame) is left out, and written back.
+    (base, lead_base), (style, lead_style) = split_reference(whole_base), split_reference(whole_style)
     # A style clip on another skeleton (or up axis) is put onto BASE's first (issue 13).
-    style, options["up"], retargeted = style_onto_base(
-        base, style_file.to_motion(), args, args.style, args.base
-    )
+    style, options["up"], retargeted = style_onto_base(base, style, args, args.style, args.base)
     if retargeted is not None:
         print_lines(describe(retargeted, args.style, args.base))
         joints = set(base.skeleton.names)
@@ -101,6 +104,12 @@ def run(args: argparse.Namespace) -> int:
     for direction, out, source in jobs:
         live = LiveTransfer(decomp, replace(settings, direction=direction))
         result = live.result()
+        if direction == "a_gets_b":
+            result = with_reference(result, whole_base, lead_base, args.base.name)
+        elif retargeted is None:  # the reverse is STYLE's own clip (else on BASE's skeleton)
+            result = with_reference(result, whole_style, lead_style, args.style.name)
+        if lead_style and not (direction == "b_gets_a" and retargeted is None):
+            result.report["notes"].append(reference_note(lead_style, args.style.name))
         texts.append((out, _text(out, result.motion, source)))
         result.report["direction"] = direction
         result.report["files"] = {
@@ -126,23 +135,34 @@ def run(args: argparse.Namespace) -> int:
 def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) -> int:
     """BASE given the change from NEUTRAL to STYLE (the engine's LiveApply)."""
     from stylecomp.core.pipeline import transfer_with_neutral
+    from stylecomp.core.reference import with_reference
 
     base_file = read_bvh(args.base)
-    base = base_file.to_motion()
-    # STYLE and NEUTRAL on another skeleton (or up axis) are put onto BASE's first.
+    whole_base = base_file.to_motion()
+    base, lead_base = split_reference(whole_base)
+    # STYLE and NEUTRAL on another skeleton (or up axis) are put onto BASE's first, each
+    # without a reference pose before its motion.
     free: list[str] = []
     clips = []
+    leads = []
     for path in (args.style, args.neutral):
-        clip, options["up"], retargeted = style_onto_base(
-            base, read_bvh(path).to_motion(), args, path, args.base
-        )
+        clip, lead = split_reference(read_bvh(path).to_motion())
+        if lead:
+            leads.append(reference_note(lead, path.name))
+        clip, options["up"], retargeted = style_onto_base(base, clip, args, path, args.base)
         if retargeted is not None:
             print_lines(describe(retargeted, path, args.base))
             free += [n for n in retargeted.free if n in base.skeleton.names and n not in free]
         clips.append(clip)
     if free:
         settings.keep_base = free
-    result = transfer_with_neutral(base, clips[0], clips[1], settings, **options)
+    result = with_reference(
+        transfer_with_neutral(base, clips[0], clips[1], settings, **options),
+        whole_base,
+        lead_base,
+        args.base.name,
+    )
+    result.report["notes"] += leads
     result.report["files"] = {
         "base": str(args.base),
         "style": str(args.style),
