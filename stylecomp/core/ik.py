@@ -353,6 +353,25 @@ def _kabsch(current: np.ndarray, goal: np.ndarray) -> np.ndarray:
     return q
 
 
+def _valid_matrix_option() -> dict:
+    """``assume_valid=True`` where scipy has it (1.16 and later): the matrices given are
+    rotations already, and need not be orthonormalised again. Older scipy orthonormalises
+    every matrix, which changes an orthonormal one by rounding only."""
+    try:
+        Rotation.from_matrix(np.eye(3), assume_valid=True)
+    except TypeError:
+        return {}
+    return {"assume_valid": True}
+
+
+_VALID_MATRIX = _valid_matrix_option()
+
+
+def _from_matrix(r: np.ndarray) -> np.ndarray:
+    """Quaternions (..., 4) of the rotation matrices ``r`` (..., 3, 3), orthonormal already."""
+    return Rotation.from_matrix(r, **_VALID_MATRIX).as_quat()
+
+
 def _fit(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Kabsch's rotations (F, 4) from ``h = sum_k goal_k current_k^T`` (F, 3, 3), and the
     frames whose vectors are collinear (F,), where the caller swings instead.
@@ -369,7 +388,7 @@ def _fit(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     q = np.empty((len(h), 4))
     collinear = np.zeros(len(h), dtype=bool)
     if done.any():
-        q[done] = Rotation.from_matrix(r[done], assume_valid=True).as_quat()
+        q[done] = _from_matrix(r[done])
     rest = ~done
     if rest.any():
         q[rest], collinear[rest] = _fit_svd(h[rest])
@@ -384,7 +403,7 @@ def _fit_svd(h: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     # least significant axis to make it a rotation.
     d = np.sign(_det3(r))
     u[:, :, 2] *= np.where(d == 0, 1.0, d)[:, None]
-    q = Rotation.from_matrix(u @ vt, assume_valid=True).as_quat()
+    q = _from_matrix(u @ vt)
     return q, s[:, 1] <= _COLLINEAR * s[:, 0]
 
 
