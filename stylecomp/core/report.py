@@ -23,7 +23,9 @@ jerk
 posture distance
     the posture of a clip is the mean over its frames of its root-removed, heading-aligned
     joint positions; the distance of two postures is the root-mean-square over joints of the
-    difference (file units). A transfer should bring the base's posture closer to the style's.
+    difference (file units). A transfer should bring the base's posture closer to the style's;
+    ``share_of_the_way`` says how far along the way from the base's to the style's it went
+    (the projection onto it: 1 all the way, above 1 past it, below 0 the other way).
 joint bends
     the largest bend of each joint (the angle between its bone and its longest child bone,
     :mod:`stylecomp.core.bends`) in the result against the largest that joint has in either
@@ -34,7 +36,7 @@ warnings
     :func:`fold_tolerance`), jerk more than
     :data:`JERK_WARNING_RATIO` times the base's (saying so when the style clip's own jerk is
     as large: then it is the style's, not noise), a posture further from the style than the
-    base's (with a positive amount).
+    base's (with a positive amount) that has not gone past it.
 """
 
 from __future__ import annotations
@@ -288,10 +290,14 @@ def report_warnings(report: dict) -> list[str]:
                 "shakes; try a lower --cutoff or fewer components"
             )
     posture_ = report.get("posture") or {}
+    # Further from the style's posture than the base, and not because it went past it (the
+    # neutral's change in the base's own measure may take a run beyond the walks' change).
+    share = posture_.get("share_of_the_way") if posture_ else None
     if (
         posture_
         and amount > 0
         and posture_["result_to_style"] > posture_["base_to_style"] + 1e-6 * report["body_height"]
+        and (share is None or share < 1.0)
     ):
         out.append(
             f"the posture moves away from the style: {posture_['result_to_style']:.3g} from it against "
@@ -366,10 +372,16 @@ def _posture_measures(
         p_style = p_base + (p_style - posture(neutral, up))
     d_base = posture_distance(p_base, p_style, joints)
     d_result = posture_distance(p_result, p_style, joints)
+    # How far along the way from the base's posture to the style's the result went (1: all
+    # of it, above 1: past it, below 0: the other way), by projection onto that way.
+    way = (p_style - p_base)[joints].ravel()
+    moved = (p_result - p_base)[joints].ravel()
+    share = float(moved @ way / (way @ way)) if way @ way > (1e-9 * height) ** 2 else None
     return {
         "base_to_style": d_base,
         "result_to_style": d_result,
         "ratio": _ratio(d_result, d_base, 1e-9 * height),
+        "share_of_the_way": share,
         "units": "file units (RMS over joints)",
         "style": "the base's posture plus the neutral-to-style change"
         if neutral is not None

@@ -186,3 +186,30 @@ def test_the_report_has_the_style_clips_own_jerk():
     jerk = report["jerk"]
     assert jerk["style"] > 0
     assert jerk["style_ratio"] == pytest.approx(jerk["style"] / jerk["base"])
+
+
+def test_a_posture_past_the_style_is_not_moving_away():
+    report = {
+        "body_height": 170.0,
+        "posture": {"base_to_style": 8.4, "result_to_style": 10.5, "share_of_the_way": 2.05},
+        "settings": {"amount": 1.0},
+    }
+    assert report_warnings(report) == []  # went twice the way: past the style, not away
+    report["posture"]["share_of_the_way"] = 0.3  # a third of the way and further off: away
+    (line,) = report_warnings(report)
+    assert "moves away from the style" in line
+
+
+def test_the_share_of_the_way_is_measured_along_the_style(mocap_dir):
+    from stylecomp.core.pipeline import transfer_with_neutral
+    from stylecomp.io.bvh import load_motion
+
+    run, old, normal = (
+        load_motion(mocap_dir / f"bandai1_{n}_001.bvh") for n in ("run_normal", "walk_old", "walk_normal")
+    )
+    report = transfer_with_neutral(run, old, normal, TransferSettings()).report
+    # the normal walk-to-old change, in the run's own measure, takes the run past the walks' change
+    assert report["posture"]["share_of_the_way"] > 1.0
+    assert not any("moves away" in w for w in report["warnings"])
+    two = LiveTransfer(decompose_pair(normal, old), TransferSettings()).result().report
+    assert 0.5 < two["posture"]["share_of_the_way"] < 1.2
