@@ -2,19 +2,19 @@
 
 Some exports start with a pose that is not part of the take: CMU's clips as converted for
 MotionBuilder begin with a T-pose written as integers, Kinect/OpenNI recordings with a frame
-of zeros (``docs/hostile-inputs.md``). A style transfer that takes
-that frame for motion fits a component to it, aligns steps against it and low-passes across
-its jump. The frames are found here; the transfer leaves them out of everything it fits and
-measures, and writes them back unchanged at the front of the result, so the file keeps its
-frame count and its reference pose.
+of zeros (``docs/hostile-inputs.md``). A style transfer that takes that frame for motion fits
+a component to it, aligns steps against it and low-passes across its jump. The frames are
+found here; the transfer leaves them out of everything it fits and measures, and writes them
+back unchanged at the front of the result, so the file keeps its frame count and its
+reference pose.
 
 A leading frame counts as a reference pose when the pose jumps from it to the next frame by
 far more than the motion ever moves between two frames: on average over the joints at least
 :data:`MIN_JUMP_DEGREES`, and at least :data:`JUMP_RATIO` times the largest frame-to-frame
 change of the rest of the clip. A run of identical leading frames before such a jump counts
-as one reference pose. On the shared Bandai-Namco, CMU and bundled clips the first frame
-changes by 0.5-1.1 times the clip's median change (the largest anywhere 1.2-18 times it); a
-T-pose put before them jumps by 11-75 times it, 2.8 times the largest at the least.
+as one reference pose. ``tests/core/test_reference_frames.py`` checks on every shared and
+bundled clip that none is found in the clip as it is, and that a T-pose, a held T-pose and a
+frame of zeros put before it are.
 """
 
 from __future__ import annotations
