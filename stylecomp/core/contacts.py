@@ -28,6 +28,7 @@ pin
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Literal
 
 import numpy as np
@@ -36,7 +37,7 @@ from scipy import ndimage
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion, unroll_quaternions
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot, unit
+from .quat import cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot, unit
 from .trajectory import UP_AXES, facing_directions, side_pairs
 from .vocabulary import Up
 
@@ -341,6 +342,127 @@ class FootPlan:
     other: np.ndarray | None = None
     mix: np.ndarray | None = None
 
+    @cached_property
+    def pinned_rows(self) -> _PinRows:
+        """Both feet's pinned frames as one list of rows (:class:`_PinRows`), gathered once.
+
+        Everything in it follows from the plan alone, so the slider, which pins the same
+        plan on every move, gathers it once; a plan is not changed in place (a stretch of it
+        is a new plan, :func:`dataclasses.replace`), so it is never stale."""
+        return _PinRows.of(self)
+
+
+@dataclass(frozen=True)
+class _PinRows:
+    """A foot plan's pinned (frame, foot) pairs, the left foot's frames then the right's, and
+    what pinning reads of the plan on them.
+
+    Pinning works on both legs in one pass over these rows: on the slider path each of its
+    array operations costs more in numpy's call overhead than in arithmetic (a leg is a few
+    hundred frames), so the two legs pinned together cost little more than one did alone.
+
+    Attributes
+    ----------
+    frame, foot : ndarray of int, shape (N,)
+        The frame and the foot (the plan's weight column) of every row: the frames where
+        the foot's pin weight is above zero.
+    hip, knee, ankle : ndarray of int, shape (N,)
+        The row's leg's joints.
+    hinge_toe : ndarray of int, shape (N,)
+        The joint the knee's hinge looks towards with the body's front: the leg's toe, or
+        its ankle where it has none (which adds nothing, :func:`_knee_hinge`).
+    weight : ndarray of shape (N, 1)
+        The pin weight.
+    contact : ndarray of int, shape (N,)
+        The contact the row's pin refers to.
+    base_ankle : ndarray of shape (N, 3)
+        The base's ankle (the footprint's ankle before the offset).
+    toe_rows : slice or ndarray of int
+        The rows whose foot turns so its toe meets a pin (its leg's toe is a contact point).
+    toe, base_toe : ndarray, shapes (T,), (T, 3)
+        Those rows' toe joint and the base's toe.
+    between, other, mix : ndarray, shapes (M,), (M,), (M, 1)
+        Rows between two contacts whose blends meet, the other contact and its share of
+        the offset (:attr:`FootPlan.other`, :attr:`FootPlan.mix`).
+    on_frame, on_foot, on_contact : ndarray of int, shape (P,)
+        The planted frames of each foot and their contact (the offsets' means are over them).
+    on_base : ndarray of shape (P, 3)
+        The base's ankle there.
+    on_count : ndarray of shape (n_intervals, 1)
+        The planted frames of every contact (at least 1).
+    ankles : list of int
+        Each foot's ankle joint (columns of ``on_foot``).
+    """
+
+    frame: np.ndarray
+    foot: np.ndarray
+    hip: np.ndarray
+    knee: np.ndarray
+    ankle: np.ndarray
+    hinge_toe: np.ndarray
+    weight: np.ndarray
+    contact: np.ndarray
+    base_ankle: np.ndarray
+    toe_rows: slice | np.ndarray
+    toe: np.ndarray
+    base_toe: np.ndarray
+    between: np.ndarray
+    other: np.ndarray
+    mix: np.ndarray
+    on_frame: np.ndarray
+    on_foot: np.ndarray
+    on_contact: np.ndarray
+    on_base: np.ndarray
+    on_count: np.ndarray
+    ankles: list[int]
+
+    @classmethod
+    def of(cls, plan: FootPlan) -> _PinRows:
+        c = plan.contacts
+        points = c.points.tolist()
+        rows = [np.flatnonzero(plan.weight[:, i] > 0) for i in range(plan.weight.shape[1])]
+        frame = np.concatenate(rows)
+        foot = np.repeat(np.arange(len(rows)), [len(r) for r in rows])
+
+        def per_row(values) -> np.ndarray:  # one value per leg, spread over its rows
+            return np.asarray(values, dtype=np.intp)[foot]
+
+        legs = c.legs
+        toe_point = [
+            points.index(leg.toe) if leg.toe is not None and leg.toe in points else -1 for leg in legs
+        ]
+        has_toe = per_row(toe_point) >= 0
+        toe_rows: slice | np.ndarray = slice(None) if has_toe.all() else np.flatnonzero(has_toe)
+        ankle_point = [points.index(leg.ankle) for leg in legs]
+        other = np.full(len(frame), -1, dtype=np.intp) if plan.other is None else plan.other[frame, foot]
+        between = np.flatnonzero(other >= 0)
+        on_foot, on_frame = np.nonzero(plan.planted.T)  # foot by foot, frames ascending
+        on_contact = plan.interval[on_frame, on_foot]
+        count = np.bincount(on_contact, minlength=plan.n_intervals)[:, None]
+        return cls(
+            frame=frame,
+            foot=foot,
+            hip=per_row([leg.hip for leg in legs]),
+            knee=per_row([leg.knee for leg in legs]),
+            ankle=per_row([leg.ankle for leg in legs]),
+            hinge_toe=per_row([leg.ankle if leg.toe is None else leg.toe for leg in legs]),
+            weight=plan.weight[frame, foot, None],
+            contact=plan.interval[frame, foot],
+            base_ankle=c.positions[frame, per_row(ankle_point)],
+            toe_rows=toe_rows,
+            toe=per_row([-1 if leg.toe is None else leg.toe for leg in legs])[toe_rows],
+            base_toe=c.positions[frame[toe_rows], per_row(toe_point)[toe_rows]],
+            between=between,
+            other=other[between],
+            mix=np.zeros((0, 1)) if plan.mix is None else plan.mix[frame[between], foot[between], None],
+            on_frame=on_frame,
+            on_foot=on_foot,
+            on_contact=on_contact,
+            on_base=c.positions[on_frame, np.asarray(ankle_point, dtype=np.intp)[on_foot]],
+            on_count=np.maximum(count, 1).astype(np.float64),
+            ankles=[leg.ankle for leg in legs],
+        )
+
 
 def plan_feet(
     contacts: Contacts, frame_time: float, blend_seconds: float = BLEND_SECONDS, root: int | None = None
@@ -422,61 +544,47 @@ def pin_feet(motion: Motion, plan: FootPlan, keep: np.ndarray | None = None) -> 
     c = plan.contacts
     if plan.n_intervals == 0 or not np.any(plan.weight > 0):
         return motion
+    rows = plan.pinned_rows
     pos, rot = _legs_kinematics(motion, c.legs)
-    goals = [_ankle_goal(pos, plan, i, leg, keep) for i, leg in enumerate(c.legs)]
+    offset = _offsets(pos[:, rows.ankles], rows, plan.n_intervals, keep)
+    pin = rows.base_ankle + offset  # where each pinned row's ankle goes at full weight
     translations = motion.translations
     if plan.root is not None:
-        drop = _root_drop(pos, plan, goals)
+        drop = _root_drop(pos, plan, pin)
         if drop is not None:
             translations = _lower(motion, rot, plan.root, drop, UP_AXES[c.up])
             pos = pos - drop[:, None, None] * np.eye(3)[UP_AXES[c.up]]
     rotations = motion.rotations.copy()
     lateral = pos[:, c.legs[0].hip] - pos[:, c.legs[1].hip]
-    for i, leg in enumerate(c.legs):
-        _pin_leg(rotations, pos, rot, motion.skeleton.parents, leg, plan, i, goals[i], lateral)
+    _pin_legs(rotations, pos, rot, motion.skeleton.parents, rows, pin, offset, lateral, c.up)
     changed = [j for leg in c.legs for j in (leg.hip, leg.knee, leg.ankle)]
     rotations[:, changed] = unroll_quaternions(rotations[:, changed])  # only these were solved
     return motion.with_arrays(rotations=rotations, translations=translations)
 
 
-def _ankle_goal(
-    pos: np.ndarray, plan: FootPlan, index: int, leg: Leg, keep: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Pinned frames of a foot and its ankle's constant offset from the base's there."""
-    c = plan.contacts
-    frames = np.flatnonzero(plan.weight[:, index] > 0)
-    base_ankle = c.positions[:, c.points.tolist().index(leg.ankle)]
-    offset = _offsets(pos[:, leg.ankle], base_ankle, plan, index, keep)[frames]
-    return frames, offset
-
-
-def _root_drop(pos: np.ndarray, plan: FootPlan, goals) -> np.ndarray | None:
+def _root_drop(pos: np.ndarray, plan: FootPlan, pin: np.ndarray) -> np.ndarray | None:
     """How far to lower the root on each frame so both legs reach their pins, (F,) or None.
 
     A style can lengthen the legs' reach beyond what the bones allow (higher hips over the
     base's footprints); lowering the hips there (Kovar et al.'s footskate cleanup does the
     same) keeps the feet planted. Smoothed over the blend length so it eases in and out.
+    ``pin`` is where each of the plan's pinned rows puts its ankle at full weight.
     """
-    c = plan.contacts
-    u = UP_AXES[c.up]
+    rows = plan.pinned_rows
+    u = UP_AXES[plan.contacts.up]
+    f = rows.frame
+    hip, knee, ankle = pos[f, rows.hip], pos[f, rows.knee], pos[f, rows.ankle]
+    goal = ankle + rows.weight * (pin - ankle)
+    reach = _REACH * (np.linalg.norm(knee - hip, axis=-1) + np.linalg.norm(ankle - knee, axis=-1))
+    v = goal - hip
+    # Smallest drop d with |v + d up| = reach; where none exists, the lowest the hip can go.
+    vu = v[:, u]
+    length2 = np.sum(v * v, axis=-1)
+    disc = vu**2 - (length2 - reach**2)
+    need = np.where(disc >= 0, -vu - np.sqrt(np.maximum(disc, 0.0)), -vu)
     drop = np.zeros(len(pos))
-    for i, (leg, (frames, offset)) in enumerate(zip(c.legs, goals)):
-        if len(frames) == 0:
-            continue
-        w = plan.weight[frames, i]
-        base_ankle = c.positions[frames, c.points.tolist().index(leg.ankle)]
-        goal = pos[frames, leg.ankle] + w[:, None] * (base_ankle + offset - pos[frames, leg.ankle])
-        reach = _REACH * (
-            np.linalg.norm(pos[frames, leg.knee] - pos[frames, leg.hip], axis=-1)
-            + np.linalg.norm(pos[frames, leg.ankle] - pos[frames, leg.knee], axis=-1)
-        )
-        v = goal - pos[frames, leg.hip]
-        # Smallest drop d with |v + d up| = reach; where none exists, the lowest the hip can go.
-        vu = v[:, u]
-        disc = vu**2 - (np.sum(v * v, axis=-1) - reach**2)
-        need = np.where(disc >= 0, -vu - np.sqrt(np.maximum(disc, 0.0)), -vu)
-        too_far = np.sum(v * v, axis=-1) > reach**2
-        drop[frames] = np.maximum(drop[frames], np.where(too_far, np.maximum(need, 0.0), 0.0))
+    # The larger of the two legs' drops on every frame.
+    np.maximum.at(drop, f, np.where(length2 > reach**2, np.maximum(need, 0.0), 0.0))
     if not np.any(drop > 0):
         return None
     r = plan.ramp
@@ -516,64 +624,59 @@ def _legs_kinematics(motion: Motion, legs: tuple[Leg, Leg]) -> tuple[np.ndarray,
 
 
 def _offsets(
-    current: np.ndarray, base: np.ndarray, plan: FootPlan, foot: int, keep: np.ndarray | None = None
+    ankles: np.ndarray, rows: _PinRows, n_intervals: int, keep: np.ndarray | None = None
 ) -> np.ndarray:
-    """Per frame, the mean of (current - base) ankle positions over its contact, (F, 3),
-    times ``keep`` (n_intervals,) of that contact where given."""
-    on = plan.planted[:, foot]
-    ids = plan.interval[on, foot]
-    sums = np.zeros((plan.n_intervals, 3))
-    np.add.at(sums, ids, (current - base)[on])
-    counts = np.bincount(ids, minlength=plan.n_intervals)[:, None]
-    means = sums / np.maximum(counts, 1)
+    """Per pinned row, the mean of (current - base) ankle positions over its contact, (N, 3),
+    times ``keep`` (n_intervals,) of that contact where given; ``ankles`` (F, feet, 3) are
+    the current ankles. Between two contacts whose blends meet, the mix of both means."""
+    sums = np.zeros((n_intervals, 3))
+    np.add.at(sums, rows.on_contact, ankles[rows.on_frame, rows.on_foot] - rows.on_base)
+    means = sums / rows.on_count
     if keep is not None:
         means = means * keep[:, None]
-    out = means[np.maximum(plan.interval[:, foot], 0)]
-    if plan.other is not None:
-        between = plan.other[:, foot] >= 0
-        if np.any(between):
-            assert plan.mix is not None  # given with other
-            m = plan.mix[between, foot, None]
-            out[between] = (1.0 - m) * out[between] + m * means[plan.other[between, foot]]
+    out = means[rows.contact]
+    if len(rows.between):
+        m = rows.mix
+        out[rows.between] = (1.0 - m) * out[rows.between] + m * means[rows.other]
     return out
 
 
-def _pin_leg(rotations, pos, rot, parents, leg: Leg, plan: FootPlan, index: int, goal, lateral) -> None:
-    """Two-bone IK of one leg on the frames it is pinned, writing local rotations in place."""
-    c = plan.contacts
-    frames, offset = goal
-    if len(frames) == 0:
-        return
-    points = c.points.tolist()
-    w = plan.weight[frames, index, None]
-    a, b, ankle = pos[frames, leg.hip], pos[frames, leg.knee], pos[frames, leg.ankle]
-    target = ankle + w * (c.positions[frames, points.index(leg.ankle)] + offset - ankle)
+def _pin_legs(rotations, pos, rot, parents, rows: _PinRows, pin, offset, lateral, up: Up) -> None:
+    """Two-bone IK of both legs on the frames they are pinned (``rows``), writing local
+    rotations in place; ``pin`` (N, 3) is where each row's ankle goes at full weight, the
+    base's ankle plus ``offset``, its contact's offset (the toe's pin has it too)."""
+    f, w = rows.frame, rows.weight
+    a, b, ankle = pos[f, rows.hip], pos[f, rows.knee], pos[f, rows.ankle]
+    target = ankle + w * (pin - ankle)
+    side = lateral[f]
     r_hip, r_knee = two_bone_ik(
-        a, b, ankle, target, -lateral[frames], _knee_hinge(pos, leg, frames, lateral, c.up)
+        a, b, ankle, target, -side, _knee_hinge(a, ankle, pos[f, rows.hinge_toe], side, up)
     )
-    ankle_w = rot[frames, leg.ankle]
-    if leg.toe is not None and leg.toe in points:
-        foot = pos[frames, leg.toe] - ankle
-        new_ankle = a + qrot(r_hip, b - a) + qrot(r_knee, ankle - b)
-        pin_toe = c.positions[frames, points.index(leg.toe)] + offset
-        toe_goal = new_ankle + foot + w * (pin_toe - new_ankle - foot)
-        ankle_w = qmul(qbetween(foot, toe_goal - new_ankle), ankle_w)
-    _set_world(rotations, rot, parents, leg.hip, frames, qmul(r_hip, rot[frames, leg.hip]), None)
-    _set_world(rotations, rot, parents, leg.knee, frames, qmul(r_knee, rot[frames, leg.knee]), r_hip)
-    _set_world(rotations, rot, parents, leg.ankle, frames, ankle_w, r_knee)
+    ankle_w = rot[f, rows.ankle]
+    if len(rows.toe):
+        t = rows.toe_rows
+        foot = pos[f[t], rows.toe] - ankle[t]
+        new_ankle = a[t] + qrot(r_hip[t], b[t] - a[t]) + qrot(r_knee[t], ankle[t] - b[t])
+        pin_toe = rows.base_toe + offset[t]
+        toe_goal = new_ankle + foot + w[t] * (pin_toe - new_ankle - foot)
+        ankle_w[t] = qmul(qbetween(foot, toe_goal - new_ankle), ankle_w[t])
+    _set_world(rotations, rot, parents, f, rows.hip, qmul(r_hip, rot[f, rows.hip]), None)
+    _set_world(rotations, rot, parents, f, rows.knee, qmul(r_knee, rot[f, rows.knee]), r_hip)
+    _set_world(rotations, rot, parents, f, rows.ankle, ankle_w, r_knee)
 
 
-def _set_world(rotations, rot, parents, joint, frames, world, r_parent) -> None:
-    """Write the local rotation that gives ``joint`` world rotation ``world``.
+def _set_world(rotations, rot, parents, frames, joints, world, r_parent) -> None:
+    """Write the local rotations that give ``joints`` (one per frame of ``frames``) world
+    rotations ``world``.
 
-    ``r_parent`` is the world rotation the IK applied to the joint's parent (and every joint
-    between it and the IK joint above), None when the parent is unchanged.
+    ``r_parent`` is the world rotation the IK applied to each joint's parent (and every joint
+    between it and the IK joint above), None when the parent is unchanged. A leg's joints
+    always have a parent (the legs branch below the body).
     """
-    parent = parents[joint]
-    parent_w = rot[frames, parent] if parent >= 0 else np.broadcast_to(IDENTITY, world.shape)
+    parent_w = rot[frames, parents[joints]]
     if r_parent is not None:
         parent_w = qmul(r_parent, parent_w)
-    rotations[frames, joint] = qnormalize(qmul(qconj(parent_w), world))
+    rotations[frames, joints] = qnormalize(qmul(qconj(parent_w), world))
 
 
 def two_bone_ik(
@@ -718,17 +821,20 @@ def _knee_turn(ab, bc, axis, l1, l2, reach) -> tuple[np.ndarray, np.ndarray]:
     return delta, np.abs(ratio) <= 1.0 + 1e-12
 
 
-def _knee_hinge(pos: np.ndarray, leg: Leg, frames: np.ndarray, lateral: np.ndarray, up: Up) -> np.ndarray:
-    """The axis a leg's knee flexes about on ``frames`` (world, (n, 3)): across the hip-ankle
-    line, with the knee towards the body's front and the toes (a knee goes over its foot).
+def _knee_hinge(
+    hip: np.ndarray, ankle: np.ndarray, toe: np.ndarray, lateral: np.ndarray, up: Up
+) -> np.ndarray:
+    """The axis a leg's knee flexes about (world, (n, 3)), from its hip, ankle and toe
+    positions (n, 3) and the body's lateral axis: across the hip-ankle line, with the knee
+    towards the body's front and the toes (a knee goes over its foot). A leg without a toe
+    gives its ankle as ``toe`` (the foot's direction, a zero vector, then adds nothing).
 
     Taken from where the body and the foot face, not from the thigh's own frame: a style's
     thigh may turn about itself (positions do not see it, a retargeted clip's twist differs)
     while its knee turns back, and the thigh's frame then says nothing about the knee."""
-    line = unit(pos[frames, leg.ankle] - pos[frames, leg.hip])
-    forward = unit(cross(lateral[frames], np.broadcast_to(np.eye(3)[UP_AXES[up]], line.shape)))
-    if leg.toe is not None:
-        forward = forward + unit(pos[frames, leg.toe] - pos[frames, leg.ankle])
+    line = unit(ankle - hip)
+    forward = unit(cross(lateral, np.broadcast_to(np.eye(3)[UP_AXES[up]], line.shape)))
+    forward = forward + unit(toe - ankle)
     across = forward - np.einsum("nc,nc->n", forward, line)[:, None] * line
     return cross(unit(across), line)
 

@@ -17,7 +17,7 @@ import pytest
 from retarget_rigs import a_pose, cmu_names, walk, z_up
 
 from stylecomp.core.bends import bend_excess
-from stylecomp.core.contacts import Contacts, plan_feet
+from stylecomp.core.contacts import Contacts, Leg, plan_feet
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
 from stylecomp.core.quat import qconj, qmul
@@ -79,8 +79,9 @@ def test_the_pin_offset_moves_between_close_contacts_without_a_jump():
     mask = np.zeros((frames, 2), bool)
     mask[5:15, 0] = True  # two contacts of the left foot, 6 frames apart: their blends meet
     mask[21:32, 0] = True
+    legs = (Leg("left", 0, 0, 0, 0, None), Leg("right", 1, 1, 1, 1, None))  # the ankles are points 0, 1
     contacts = Contacts(
-        legs=(None, None),
+        legs=legs,
         points=np.array([0, 1]),
         leg=np.array([0, 1]),
         is_toe=np.array([False, False]),
@@ -91,10 +92,13 @@ def test_the_pin_offset_moves_between_close_contacts_without_a_jump():
     plan = plan_feet(contacts, 1.0 / 30.0)
     from stylecomp.core.contacts import _offsets
 
-    current = np.zeros((frames, 3))
-    current[:16, 0] = 1.0  # the result's foot 1 unit off on the first contact, 3 on the second
-    current[16:, 0] = 3.0
-    offset = _offsets(current, np.zeros((frames, 3)), plan, 0)[:, 0]
+    current = np.zeros((frames, 2, 3))
+    current[:16, 0, 0] = 1.0  # the result's foot 1 unit off on the first contact, 3 on the second
+    current[16:, 0, 0] = 3.0
+    rows = plan.pinned_rows
+    left = rows.foot == 0
+    offset = np.full(frames, np.nan)
+    offset[rows.frame[left]] = _offsets(current, rows, plan.n_intervals)[left, 0]
     pinned = plan.weight[:, 0] > 0
     assert pinned[15:21].all()  # the gap is pinned throughout
     assert offset[5:16].tolist() == [1.0] * 11 and offset[20:32].tolist() == [3.0] * 12
