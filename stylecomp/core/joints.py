@@ -402,6 +402,14 @@ class LegSwivel:
                 )
             )
         self.end_offsets = sk.end_offsets
+        # Legs measured alike (the same kind of child bone, the pelvis or not: on every rig
+        # both legs) are swivelled together, in one pass over all their planted frames: on
+        # the slider path each array operation here costs more in numpy's call overhead than
+        # in arithmetic, so two legs in one pass cost little more than one.
+        groups: dict[tuple, list[int]] = {}
+        for i, (_, _, _, _, child, pelvis, _, _) in enumerate(self.legs):
+            groups.setdefault((None if child is None else child[0], pelvis), []).append(i)
+        self._groups = [_SwivelGroup([self.legs[i] for i in group]) for group in groups.values()]
 
     def apply(self, motion: Motion, margin_deg: float, weight: np.ndarray, smooth: float = 0.0) -> Motion:
         """``motion`` with each planted leg swivelled where its hip or ankle bends past its
@@ -417,31 +425,36 @@ class LegSwivel:
         rot, trans = motion.rotations, motion.translations
         margin = np.radians(margin_deg)
         rotations = None
-        for column, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit in self.legs:
-            w = weight[:, column]
-            frames = np.flatnonzero(w > 0)
+        for group in self._groups:
+            # One row per (planted frame, leg), leg by leg.
+            frames = [np.flatnonzero(weight[:, column] > 0) for column in group.column]
+            which = np.repeat(np.arange(len(frames)), [len(f) for f in frames])
+            frames = np.concatenate(frames)
             if not len(frames):
                 continue
-            phi = self._angles(
-                rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit
-            )
+            phi = self._angles(rot, trans, frames, group, which, weight[frames, group.column[which]], margin)
             if phi is None:
                 continue
-            full = np.zeros(len(w))
-            full[frames] = phi
+            full = np.zeros((len(weight), len(group.column)))
+            full[frames, which] = phi
             if smooth > 0:
                 # Each sign widened by a maximum filter of the Gaussian's reach first (as the
                 # hips' drop is, contacts._root_drop), so no frame swivels less than it needs.
                 reach = int(4.0 * smooth + 0.5)
                 parts = [
-                    ndimage.maximum_filter1d(np.maximum(sign * full, 0.0), 2 * reach + 1, mode="nearest")
+                    ndimage.maximum_filter1d(
+                        np.maximum(sign * full, 0.0), 2 * reach + 1, axis=0, mode="nearest"
+                    )
                     for sign in (1.0, -1.0)
                 ]
                 full = ndimage.gaussian_filter1d(
-                    parts[0], smooth, mode="nearest", truncate=4.0
-                ) - ndimage.gaussian_filter1d(parts[1], smooth, mode="nearest", truncate=4.0)
-            frames = np.flatnonzero(full != 0.0)
-            phi = full[frames]
+                    parts[0], smooth, axis=0, mode="nearest", truncate=4.0
+                ) - ndimage.gaussian_filter1d(parts[1], smooth, axis=0, mode="nearest", truncate=4.0)
+            frames, which = np.nonzero(full != 0.0)
+            if not len(frames):
+                continue
+            phi = full[frames, which]
+            hip, knee, ankle = group.hip[which], group.knee[which], group.ankle[which]
             if rotations is None:
                 rotations = rot.copy()
             lh, lk, la = rotations[frames, hip], rot[frames, knee], rotations[frames, ankle]
@@ -454,25 +467,26 @@ class LegSwivel:
             rotations[frames, ankle] = qmul(qfrom_axis_angle(line_knee, -phi), la)
         return motion if rotations is None else motion.with_arrays(rotations=rotations)
 
-    def _angles(
-        self, rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit
-    ) -> np.ndarray | None:
-        """The least swivel (radians) on ``frames``, or None where no joint is past."""
+    def _angles(self, rot, trans, frames, group: _SwivelGroup, which, w, margin) -> np.ndarray | None:
+        """The least swivel (radians) of every row (``frames``, the leg ``which`` of ``group``,
+        its pin weight ``w``), or None where no joint is past."""
+        hip, knee, ankle = group.hip[which], group.knee[which], group.ankle[which]
         lh, lk, la = rot[frames, hip], rot[frames, knee], rot[frames, ankle]
         # (x, y, which line, limit, sign): the bend is the angle between R(sign phi) x and y.
         bends = []
-        if child is not None:
-            kind, idx = child
+        if group.child is not None:
             local = (
-                trans[frames, idx]
-                if kind == "joint"
-                else np.broadcast_to(self.end_offsets[idx], lk.shape[:1] + (3,))
+                trans[frames, group.child[which]]
+                if group.child_kind == "joint"
+                else self.end_offsets[group.child[which]]
             )
             # The shin turns by phi about the line, the foot stays.
-            bends.append((trans[frames, ankle], qrot(la, local), "knee", ankle_limit, 1.0))
-        if pelvis:
+            bends.append((trans[frames, ankle], qrot(la, local), "knee", group.ankle_limit[which], 1.0))
+        if group.pelvis:
             # The thigh turns by phi, the pelvis stays: angle(R(-phi) pelvis, thigh).
-            bends.append((trans[frames, hip], qrot(lh, trans[frames, knee]), "parent", hip_limit, -1.0))
+            bends.append(
+                (trans[frames, hip], qrot(lh, trans[frames, knee]), "parent", group.hip_limit[which], -1.0)
+            )
         # Only frames where a joint is past need the arcs (most planted frames are within).
         need = np.zeros(len(frames), dtype=bool)
         for x, y, _, limit, _ in bends:
@@ -481,14 +495,16 @@ class LegSwivel:
         if not np.any(need):
             return None
         sub = np.flatnonzero(need)
-        runs, _ = ndimage.label(need)
-        shin = trans[frames[sub], ankle]
+        # Runs of frames in need, each within one leg (a run is numbered where it starts).
+        start = need & np.concatenate([[True], ~need[:-1] | (which[1:] != which[:-1])])
+        runs = np.cumsum(start) * need
+        shin = trans[frames[sub], ankle[sub]]
         lines = {
-            "knee": unit(qrot(qconj(lk[sub]), trans[frames[sub], knee]) + shin),
-            "parent": unit(qrot(lh[sub], trans[frames[sub], knee] + qrot(lk[sub], shin))),
+            "knee": unit(qrot(qconj(lk[sub]), trans[frames[sub], knee[sub]]) + shin),
+            "parent": unit(qrot(lh[sub], trans[frames[sub], knee[sub]] + qrot(lk[sub], shin))),
         }
         arcs = [
-            _Arc(x[sub], y[sub], lines[line], limit, margin, w[frames[sub]], sign)
+            _Arc(x[sub], y[sub], lines[line], limit[sub], margin, w[sub], sign)
             for x, y, line, limit, sign in bends
         ]
         active = np.any([arc.over for arc in arcs], axis=0)
@@ -497,6 +513,21 @@ class LegSwivel:
         phi = np.zeros(len(frames))
         phi[sub] = np.where(active, _least_swivel(arcs, self.MAX_SWIVEL, active, runs[sub]), 0.0)
         return phi if np.any(phi) else None
+
+
+class _SwivelGroup:
+    """Legs a :class:`LegSwivel` measures alike, as arrays over the legs (one entry a leg):
+    their weight columns, joints, child bones (joint or End Site indices, of one kind) and
+    limits (radians)."""
+
+    def __init__(self, legs: list[tuple]) -> None:
+        column, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit = zip(*legs)
+        self.column = np.array(column, dtype=np.intp)
+        self.hip, self.knee, self.ankle = (np.array(j, dtype=np.intp) for j in (hip, knee, ankle))
+        self.child_kind = None if child[0] is None else child[0][0]
+        self.child = None if child[0] is None else np.array([c[1] for c in child], dtype=np.intp)
+        self.pelvis = bool(pelvis[0])
+        self.ankle_limit, self.hip_limit = np.array(ankle_limit), np.array(hip_limit)
 
 
 class _Arc:
