@@ -290,7 +290,7 @@ class _Live:
         guide = self._joint_guide(amount, frames)
         timings["guide"] = _ms(start)
         start = time.perf_counter()
-        plan = None if self.plan is None else self.plan if frames is None else _plan_slice(self.plan, frames)
+        plan = None if self.plan is None else self.plan if frames is None else self._plan_span(frames)
         # A planted foot goes to the base's footprint: its leg need not reach the edited ankle.
         reach = (
             None
@@ -361,11 +361,29 @@ class _Live:
         if len(index) == 0:
             return np.zeros((0, self.base.skeleton.num_joints + len(self.base.skeleton.end_parents), 3))
         span = self._support(index)
+        if span.stop - span.start == self.base.num_frames:
+            # The frames depend on the whole clip (CMU 131's feet stay planted across it): its
+            # result, remembered for the whole clip the editor asks for next at this amount.
+            return self._points(t, identity)[index]
         X = self.X_base[span] + (t - identity) * self.delta[span]
         motion = self._postprocess(X, {}, span, amount=t - identity)
         if motion is None:  # a footprint there moves: the whole clip's result, then its frames
             return self._points(t, identity)[index]
         return world_positions(motion, end_sites=True)[index - span.start]
+
+    def _plan_span(self, frames: slice) -> FootPlan:
+        """The foot plan's stretch ``frames``, the same object for the same stretch: while a
+        frame is on screen the editor asks for the same stretch on every slider move, and
+        what pinning gathers from a plan is kept with it (``FootPlan.pinned_rows``)."""
+        assert self.plan is not None  # asked only where feet are pinned
+        spans = self.__dict__.setdefault("_plan_spans", {})
+        key = (frames.start, frames.stop, frames.step)
+        plan = spans.get(key)
+        if plan is None:
+            plan = spans[key] = _plan_slice(self.plan, frames)
+            while len(spans) > 8:
+                spans.pop(next(iter(spans)))
+        return plan
 
     def _frame_index(self, frames) -> np.ndarray:
         index = np.asarray(frames).reshape(-1)
