@@ -427,9 +427,9 @@ class LegSwivel:
         rotations = None
         for group in self._groups:
             # One row per (planted frame, leg), leg by leg.
-            frames = [np.flatnonzero(weight[:, column] > 0) for column in group.column]
-            which = np.repeat(np.arange(len(frames)), [len(f) for f in frames])
-            frames = np.concatenate(frames)
+            per_leg = [np.flatnonzero(weight[:, column] > 0) for column in group.column]
+            which = np.repeat(np.arange(len(per_leg)), [len(f) for f in per_leg])
+            frames = np.concatenate(per_leg)
             if not len(frames):
                 continue
             phi = self._angles(rot, trans, frames, group, which, weight[frames, group.column[which]], margin)
