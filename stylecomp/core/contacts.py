@@ -37,7 +37,23 @@ from scipy import ndimage
 from .errors import StylecompError
 from .kinematics import forward_kinematics, joint_positions
 from .motion import Motion, unroll_quaternions
-from .quat import cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot, unit
+from .quat import (
+    cross,
+    qbetween,
+    qconj,
+    qfrom_axis_angle,
+    qmul,
+    qrot,
+    rows_cross,
+    rows_dot,
+    rows_from_axis_angle,
+    rows_local,
+    rows_mul,
+    rows_norm,
+    rows_turn,
+    rows_turned,
+    rows_unit,
+)
 from .trajectory import UP_AXES, facing_directions, side_pairs
 from .vocabulary import Up
 
@@ -357,9 +373,11 @@ class _PinRows:
     """A foot plan's pinned (frame, foot) pairs, the left foot's frames then the right's, and
     what pinning reads of the plan on them.
 
-    Pinning works on both legs in one pass over these rows: on the slider path each of its
-    array operations costs more in numpy's call overhead than in arithmetic (a leg is a few
-    hundred frames), so the two legs pinned together cost little more than one did alone.
+    Pinning works on both legs in one pass over these rows, on component-major arrays ((3, N)
+    vectors, (4, N) quaternions: :mod:`stylecomp.core.quat`'s ``rows_*``): on the slider path
+    each of its array operations on a few hundred rows costs more in numpy's call overhead and
+    strided reads than in arithmetic, so the two legs pinned together cost little more than
+    one did alone.
 
     Attributes
     ----------
@@ -368,30 +386,32 @@ class _PinRows:
         the foot's pin weight is above zero.
     hip, knee, ankle : ndarray of int, shape (N,)
         The row's leg's joints.
-    hinge_toe : ndarray of int, shape (N,)
-        The joint the knee's hinge looks towards with the body's front: the leg's toe, or
-        its ankle where it has none (which adds nothing, :func:`_knee_hinge`).
-    weight : ndarray of shape (N, 1)
+    points : ndarray of int, shape (N, 6)
+        The joints whose positions pinning reads on the row: its leg's hip, knee, ankle and
+        toe (the ankle again where the leg has no toe: the foot's direction is then a zero
+        vector, which adds nothing to the knee's hinge), and the left and the right hip (the
+        body's lateral axis).
+    weight : ndarray of shape (N,)
         The pin weight.
     contact : ndarray of int, shape (N,)
         The contact the row's pin refers to.
-    base_ankle : ndarray of shape (N, 3)
+    base_ankle : ndarray of shape (3, N)
         The base's ankle (the footprint's ankle before the offset).
     toe_rows : slice or ndarray of int
-        The rows whose foot turns so its toe meets a pin (its leg's toe is a contact point).
-    toe, base_toe : ndarray, shapes (T,), (T, 3)
-        Those rows' toe joint and the base's toe.
-    between, other, mix : ndarray, shapes (M,), (M,), (M, 1)
+        The rows whose foot turns so its toe meets a pin (its leg's toe is a contact point);
+        ``slice(None)`` where every row's does.
+    base_toe : ndarray of shape (3, T)
+        The base's toe on those rows.
+    between, other, mix : ndarray, shape (M,)
         Rows between two contacts whose blends meet, the other contact and its share of
         the offset (:attr:`FootPlan.other`, :attr:`FootPlan.mix`).
-    on_frame, on_foot, on_contact : ndarray of int, shape (P,)
-        The planted frames of each foot and their contact (the offsets' means are over them).
+    on_frame, on_ankle, on_contact : ndarray of int, shape (P,)
+        The planted frames of each foot, its ankle and their contact (the offsets are means
+        over them).
     on_base : ndarray of shape (P, 3)
         The base's ankle there.
     on_count : ndarray of shape (n_intervals, 1)
         The planted frames of every contact (at least 1).
-    ankles : list of int
-        Each foot's ankle joint (columns of ``on_foot``).
     """
 
     frame: np.ndarray
@@ -399,27 +419,25 @@ class _PinRows:
     hip: np.ndarray
     knee: np.ndarray
     ankle: np.ndarray
-    hinge_toe: np.ndarray
+    points: np.ndarray
     weight: np.ndarray
     contact: np.ndarray
     base_ankle: np.ndarray
     toe_rows: slice | np.ndarray
-    toe: np.ndarray
     base_toe: np.ndarray
     between: np.ndarray
     other: np.ndarray
     mix: np.ndarray
     on_frame: np.ndarray
-    on_foot: np.ndarray
+    on_ankle: np.ndarray
     on_contact: np.ndarray
     on_base: np.ndarray
     on_count: np.ndarray
-    ankles: list[int]
 
     @classmethod
     def of(cls, plan: FootPlan) -> _PinRows:
         c = plan.contacts
-        points = c.points.tolist()
+        legs, points = c.legs, c.points.tolist()
         rows = [np.flatnonzero(plan.weight[:, i] > 0) for i in range(plan.weight.shape[1])]
         frame = np.concatenate(rows)
         foot = np.repeat(np.arange(len(rows)), [len(r) for r in rows])
@@ -427,13 +445,16 @@ class _PinRows:
         def per_row(values) -> np.ndarray:  # one value per leg, spread over its rows
             return np.asarray(values, dtype=np.intp)[foot]
 
-        legs = c.legs
         toe_point = [
             points.index(leg.toe) if leg.toe is not None and leg.toe in points else -1 for leg in legs
         ]
         has_toe = per_row(toe_point) >= 0
         toe_rows: slice | np.ndarray = slice(None) if has_toe.all() else np.flatnonzero(has_toe)
-        ankle_point = [points.index(leg.ankle) for leg in legs]
+        ankle_point = np.array([points.index(leg.ankle) for leg in legs], dtype=np.intp)
+        hip = per_row([leg.hip for leg in legs])
+        ankle = per_row([leg.ankle for leg in legs])
+        toe = per_row([leg.ankle if leg.toe is None else leg.toe for leg in legs])
+        sides = np.broadcast_to(np.array([legs[0].hip, legs[1].hip], dtype=np.intp), (len(frame), 2))
         other = np.full(len(frame), -1, dtype=np.intp) if plan.other is None else plan.other[frame, foot]
         between = np.flatnonzero(other >= 0)
         on_foot, on_frame = np.nonzero(plan.planted.T)  # foot by foot, frames ascending
@@ -442,25 +463,23 @@ class _PinRows:
         return cls(
             frame=frame,
             foot=foot,
-            hip=per_row([leg.hip for leg in legs]),
+            hip=hip,
             knee=per_row([leg.knee for leg in legs]),
-            ankle=per_row([leg.ankle for leg in legs]),
-            hinge_toe=per_row([leg.ankle if leg.toe is None else leg.toe for leg in legs]),
-            weight=plan.weight[frame, foot, None],
+            ankle=ankle,
+            points=np.column_stack([hip, per_row([leg.knee for leg in legs]), ankle, toe, sides]),
+            weight=plan.weight[frame, foot],
             contact=plan.interval[frame, foot],
-            base_ankle=c.positions[frame, per_row(ankle_point)],
+            base_ankle=np.ascontiguousarray(c.positions[frame, ankle_point[foot]].T),
             toe_rows=toe_rows,
-            toe=per_row([-1 if leg.toe is None else leg.toe for leg in legs])[toe_rows],
-            base_toe=c.positions[frame[toe_rows], per_row(toe_point)[toe_rows]],
+            base_toe=np.ascontiguousarray(c.positions[frame[toe_rows], per_row(toe_point)[toe_rows]].T),
             between=between,
             other=other[between],
-            mix=np.zeros((0, 1)) if plan.mix is None else plan.mix[frame[between], foot[between], None],
+            mix=np.zeros(0) if plan.mix is None else plan.mix[frame[between], foot[between]],
             on_frame=on_frame,
-            on_foot=on_foot,
+            on_ankle=np.array([leg.ankle for leg in legs], dtype=np.intp)[on_foot],
             on_contact=on_contact,
-            on_base=c.positions[on_frame, np.asarray(ankle_point, dtype=np.intp)[on_foot]],
+            on_base=c.positions[on_frame, ankle_point[on_foot]],
             on_count=np.maximum(count, 1).astype(np.float64),
-            ankles=[leg.ankle for leg in legs],
         )
 
 
@@ -546,45 +565,47 @@ def pin_feet(motion: Motion, plan: FootPlan, keep: np.ndarray | None = None) -> 
         return motion
     rows = plan.pinned_rows
     pos, rot = _legs_kinematics(motion, c.legs)
-    offset = _offsets(pos[:, rows.ankles], rows, plan.n_intervals, keep)
+    offset = _offsets(pos, rows, plan.n_intervals, keep)
     pin = rows.base_ankle + offset  # where each pinned row's ankle goes at full weight
+    # The legs' points on the pinned rows (rows.points), component-major (3, 6, N).
+    at = np.ascontiguousarray(pos[rows.frame[:, None], rows.points].transpose(2, 1, 0))
     translations = motion.translations
     if plan.root is not None:
-        drop = _root_drop(pos, plan, pin)
+        drop = _root_drop(at, plan, pin)
         if drop is not None:
-            translations = _lower(motion, rot, plan.root, drop, UP_AXES[c.up])
-            pos = pos - drop[:, None, None] * np.eye(3)[UP_AXES[c.up]]
+            u = UP_AXES[c.up]
+            translations = _lower(motion, rot, plan.root, drop, u)
+            at = at - drop[rows.frame] * np.eye(3)[u][:, None, None]
     rotations = motion.rotations.copy()
-    lateral = pos[:, c.legs[0].hip] - pos[:, c.legs[1].hip]
-    _pin_legs(rotations, pos, rot, motion.skeleton.parents, rows, pin, offset, lateral, c.up)
+    _pin_legs(rotations, at, rot, motion.skeleton.parents, rows, pin, offset, c.up)
     changed = [j for leg in c.legs for j in (leg.hip, leg.knee, leg.ankle)]
     rotations[:, changed] = unroll_quaternions(rotations[:, changed])  # only these were solved
     return motion.with_arrays(rotations=rotations, translations=translations)
 
 
-def _root_drop(pos: np.ndarray, plan: FootPlan, pin: np.ndarray) -> np.ndarray | None:
+def _root_drop(at: np.ndarray, plan: FootPlan, pin: np.ndarray) -> np.ndarray | None:
     """How far to lower the root on each frame so both legs reach their pins, (F,) or None.
 
     A style can lengthen the legs' reach beyond what the bones allow (higher hips over the
     base's footprints); lowering the hips there (Kovar et al.'s footskate cleanup does the
     same) keeps the feet planted. Smoothed over the blend length so it eases in and out.
-    ``pin`` is where each of the plan's pinned rows puts its ankle at full weight.
+    ``at`` (3, 6, N) are the legs' points on the plan's pinned rows (``_PinRows.points``),
+    ``pin`` (3, N) where each row puts its ankle at full weight.
     """
     rows = plan.pinned_rows
     u = UP_AXES[plan.contacts.up]
-    f = rows.frame
-    hip, knee, ankle = pos[f, rows.hip], pos[f, rows.knee], pos[f, rows.ankle]
+    hip, knee, ankle = at[:, 0], at[:, 1], at[:, 2]
     goal = ankle + rows.weight * (pin - ankle)
-    reach = _REACH * (np.linalg.norm(knee - hip, axis=-1) + np.linalg.norm(ankle - knee, axis=-1))
+    reach = _REACH * (rows_norm(knee - hip) + rows_norm(ankle - knee))
     v = goal - hip
     # Smallest drop d with |v + d up| = reach; where none exists, the lowest the hip can go.
-    vu = v[:, u]
-    length2 = np.sum(v * v, axis=-1)
+    vu = v[u]
+    length2 = rows_dot(v, v)
     disc = vu**2 - (length2 - reach**2)
     need = np.where(disc >= 0, -vu - np.sqrt(np.maximum(disc, 0.0)), -vu)
-    drop = np.zeros(len(pos))
+    drop = np.zeros(len(plan.weight))
     # The larger of the two legs' drops on every frame.
-    np.maximum.at(drop, f, np.where(length2 > reach**2, np.maximum(need, 0.0), 0.0))
+    np.maximum.at(drop, rows.frame, np.where(length2 > reach**2, np.maximum(need, 0.0), 0.0))
     if not np.any(drop > 0):
         return None
     r = plan.ramp
@@ -623,60 +644,73 @@ def _legs_kinematics(motion: Motion, legs: tuple[Leg, Leg]) -> tuple[np.ndarray,
     return pos, rot
 
 
-def _offsets(
-    ankles: np.ndarray, rows: _PinRows, n_intervals: int, keep: np.ndarray | None = None
-) -> np.ndarray:
-    """Per pinned row, the mean of (current - base) ankle positions over its contact, (N, 3),
-    times ``keep`` (n_intervals,) of that contact where given; ``ankles`` (F, feet, 3) are
-    the current ankles. Between two contacts whose blends meet, the mix of both means."""
+def _offsets(pos: np.ndarray, rows: _PinRows, n_intervals: int, keep: np.ndarray | None = None) -> np.ndarray:
+    """Per pinned row, the mean of (current - base) ankle positions over its contact, (3, N),
+    times ``keep`` (n_intervals,) of that contact where given; ``pos`` (F, J, 3) are the
+    current joint positions. Between two contacts whose blends meet, the mix of both means."""
     sums = np.zeros((n_intervals, 3))
-    np.add.at(sums, rows.on_contact, ankles[rows.on_frame, rows.on_foot] - rows.on_base)
+    np.add.at(sums, rows.on_contact, pos[rows.on_frame, rows.on_ankle] - rows.on_base)
     means = sums / rows.on_count
     if keep is not None:
         means = means * keep[:, None]
-    out = means[rows.contact]
+    means = means.T
+    out = means[:, rows.contact]
     if len(rows.between):
         m = rows.mix
-        out[rows.between] = (1.0 - m) * out[rows.between] + m * means[rows.other]
+        out[:, rows.between] = (1.0 - m) * out[:, rows.between] + m * means[:, rows.other]
     return out
 
 
-def _pin_legs(rotations, pos, rot, parents, rows: _PinRows, pin, offset, lateral, up: Up) -> None:
+def _pin_legs(rotations, at, rot, parents, rows: _PinRows, pin, offset, up: Up) -> None:
     """Two-bone IK of both legs on the frames they are pinned (``rows``), writing local
-    rotations in place; ``pin`` (N, 3) is where each row's ankle goes at full weight, the
-    base's ankle plus ``offset``, its contact's offset (the toe's pin has it too)."""
+    rotations in place. ``at`` (3, 6, N) are the legs' points there (``_PinRows.points``),
+    ``pin`` (3, N) where each row's ankle goes at full weight, the base's ankle plus
+    ``offset``, its contact's offset (the toe's pin has it too)."""
     f, w = rows.frame, rows.weight
-    a, b, ankle = pos[f, rows.hip], pos[f, rows.knee], pos[f, rows.ankle]
+    a, b, ankle, toe = at[:, 0], at[:, 1], at[:, 2], at[:, 3]
     target = ankle + w * (pin - ankle)
-    side = lateral[f]
-    r_hip, r_knee = two_bone_ik(
-        a, b, ankle, target, -side, _knee_hinge(a, ankle, pos[f, rows.hinge_toe], side, up)
-    )
-    ankle_w = rot[f, rows.ankle]
-    if len(rows.toe):
-        t = rows.toe_rows
-        foot = pos[f[t], rows.toe] - ankle[t]
-        new_ankle = a[t] + qrot(r_hip[t], b[t] - a[t]) + qrot(r_knee[t], ankle[t] - b[t])
-        pin_toe = rows.base_toe + offset[t]
+    side = at[:, 4] - at[:, 5]
+    hinge = _knee_hinge(a, ankle, toe, side, up)
+    r_hip, r_knee = _two_bone_rows(a, b, ankle, target, hinge)
+    hip_w, knee_w = (np.ascontiguousarray(rot[f, j].T) for j in (rows.hip, rows.knee))
+    ankle_w = np.ascontiguousarray(rot[f, rows.ankle].T)
+    t = rows.toe_rows
+    if len(rows.base_toe[0]):
+        foot = toe[:, t] - ankle[:, t]
+        new_ankle = (
+            a[:, t]
+            + rows_turn(r_hip[:, t], b[:, t] - a[:, t])
+            + rows_turn(r_knee[:, t], ankle[:, t] - b[:, t])
+        )
+        pin_toe = rows.base_toe + offset[:, t]
         toe_goal = new_ankle + foot + w[t] * (pin_toe - new_ankle - foot)
-        ankle_w[t] = qmul(qbetween(foot, toe_goal - new_ankle), ankle_w[t])
-    _set_world(rotations, rot, parents, f, rows.hip, qmul(r_hip, rot[f, rows.hip]), None)
-    _set_world(rotations, rot, parents, f, rows.knee, qmul(r_knee, rot[f, rows.knee]), r_hip)
-    _set_world(rotations, rot, parents, f, rows.ankle, ankle_w, r_knee)
+        ankle_w[:, t] = rows_turned(foot, toe_goal - new_ankle, ankle_w[:, t])
+    # World rotations, then the local ones under each joint's (turned) parent. Where the
+    # parent is the IK's joint above (hip to knee to ankle, on every rig so far), its new
+    # world rotation is the one just found.
+    hip_w, knee_w = rows_mul(r_hip, hip_w), rows_mul(r_knee, knee_w)
+    _set_local(rotations, rot, parents, f, rows.hip, hip_w, None, None)
+    _set_local(rotations, rot, parents, f, rows.knee, knee_w, r_hip, (rows.hip, hip_w))
+    _set_local(rotations, rot, parents, f, rows.ankle, ankle_w, r_knee, (rows.knee, knee_w))
 
 
-def _set_world(rotations, rot, parents, frames, joints, world, r_parent) -> None:
+def _set_local(rotations, rot, parents, frames, joints, world, r_parent, above) -> None:
     """Write the local rotations that give ``joints`` (one per frame of ``frames``) world
-    rotations ``world``.
+    rotations ``world`` (4, N).
 
-    ``r_parent`` is the world rotation the IK applied to each joint's parent (and every joint
-    between it and the IK joint above), None when the parent is unchanged. A leg's joints
-    always have a parent (the legs branch below the body).
+    ``r_parent`` (4, N) is the world rotation the IK applied to each joint's parent (and
+    every joint between it and the IK joint above), None when the parent is unchanged;
+    ``above`` that IK joint and its new world rotation, used where it is the parent. A leg's
+    joints always have a parent (the legs branch below the body).
     """
-    parent_w = rot[frames, parents[joints]]
-    if r_parent is not None:
-        parent_w = qmul(r_parent, parent_w)
-    rotations[frames, joints] = qnormalize(qmul(qconj(parent_w), world))
+    parent = parents[joints]
+    if above is not None and np.array_equal(parent, above[0]):
+        parent_w = above[1]
+    else:
+        parent_w = np.ascontiguousarray(rot[frames, parent].T)
+        if r_parent is not None:
+            parent_w = rows_mul(r_parent, parent_w)
+    rotations[frames, joints] = rows_local(parent_w, world).T
 
 
 def two_bone_ik(
@@ -720,13 +754,14 @@ def two_bone_ik(
         World rotations to apply: the hip's new world rotation is ``r_hip * hip``, the knee's
         ``r_knee * knee`` (``r_knee`` includes ``r_hip``).
     """
+    if hinge is not None:
+        r_hip, r_knee = _two_bone_rows(*(np.ascontiguousarray(v.T) for v in (a, b, c, target, hinge)))
+        return r_hip.T, r_knee.T
     ab, bc, ac, at = b - a, c - b, c - a, target - a
     l1 = np.linalg.norm(ab, axis=-1)
     l2 = np.linalg.norm(bc, axis=-1)
     eps = 1e-6 * (l1 + l2)
     reach = np.clip(np.linalg.norm(at, axis=-1), np.abs(l1 - l2) + eps, l1 + l2 - eps)
-    if hinge is not None:
-        return _two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge)
     axis = cross(ac, ab)
     norm = np.linalg.norm(axis, axis=-1)
     straight = norm <= 1e-6 * l1 * np.maximum(np.linalg.norm(ac, axis=-1), eps)
@@ -762,81 +797,88 @@ def two_bone_ik(
 _PLANE_TRUST = 0.1
 
 
-def _two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge) -> tuple[np.ndarray, np.ndarray]:
-    """:func:`two_bone_ik` about a known knee hinge (its parameters; ``reach`` clipped).
+def _two_bone_rows(a, b, c, target, hinge) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`two_bone_ik` about a known knee hinge, on component-major rows: positions and
+    the hinge (3, N), the world rotations to apply (4, N).
 
     The knee bends in the chain's own plane where the chain is bent forwards about the
     hinge; where it is about straight its plane says nothing, and where it is bent backwards
     (past straight) the wrong thing: the hinge (across the thigh) takes over, continuously.
     Where the shin then lies too far off the hinge's plane to reach (seldom), the chain's own
     plane, turned forwards."""
-    h = hinge - np.einsum("nc,nc->n", hinge, ab)[:, None] * ab / np.maximum(l1 * l1, 1e-300)[:, None]
-    h /= np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
+    ab, bc, ac, at = b - a, c - b, c - a, target - a
+    l1, l2 = rows_norm(ab), rows_norm(bc)
+    eps = 1e-6 * (l1 + l2)
+    reach = np.clip(rows_norm(at), np.abs(l1 - l2) + eps, l1 + l2 - eps)
+    h = hinge - rows_dot(hinge, ab) * ab / np.maximum(l1 * l1, 1e-300)
+    h /= np.maximum(rows_norm(h), 1e-300)
     # The chain's flexion axis, sized by the sine of its bend, less any backward part.
-    own = cross(ab, bc) / np.maximum(l1 * l2, 1e-300)[:, None]
-    along = np.einsum("nc,nc->n", own, h)
-    axis = unit(own - np.minimum(along, 0.0)[:, None] * h + _PLANE_TRUST * h)
-    delta, ok = _knee_turn(ab, bc, axis, l1, l2, reach)
-    own *= np.where(along < 0.0, -1.0, 1.0)[:, None]  # forwards, for the fallback below
+    bent = rows_cross(ab, bc)
+    own = bent / np.maximum(l1 * l2, 1e-300)
+    along = rows_dot(own, h)
+    axis = rows_unit(own - np.minimum(along, 0.0) * h + _PLANE_TRUST * h)
+    delta, ok = _knee_turn(ab, bc, bent, axis, l1, l2, reach)
+    own *= np.where(along < 0.0, -1.0, 1.0)  # forwards, for the fallback below
     # Out of the blended axis's range (a shin off the hinge's plane at full reach): the
     # chain's own plane, where every reach is within range.
     if not np.all(ok):
-        plane = np.linalg.norm(own, axis=-1) > 1e-9
+        plane = rows_norm(own) > 1e-9
         swap = ~ok & plane
-        axis[swap] = unit(own[swap])
-        delta[swap] = _knee_turn(ab[swap], bc[swap], axis[swap], l1[swap], l2[swap], reach[swap])[0]
-    r1 = qfrom_axis_angle(axis, delta)
-    c1 = ab + qrot(r1, bc)
+        axis[:, swap] = rows_unit(own[:, swap])
+        delta[swap] = _knee_turn(
+            ab[:, swap], bc[:, swap], bent[:, swap], axis[:, swap], l1[swap], l2[swap], reach[swap]
+        )[0]
+    r1 = rows_from_axis_angle(axis, delta)
+    c1 = ab + rows_turn(r1, bc)
     # The hip turns about the axis so the ankle comes onto the old hip-ankle line (the leg's
     # plane kept), then swings onto the target.
-    u = c1 - np.einsum("nc,nc->n", c1, axis)[:, None] * axis
-    v = ac - np.einsum("nc,nc->n", ac, axis)[:, None] * axis
-    turn = np.arctan2(np.einsum("nc,nc->n", cross(u, v), axis), np.einsum("nc,nc->n", u, v))
-    r0 = qfrom_axis_angle(axis, turn)
-    swing = qbetween(qrot(r0, c1), at)
-    r_hip = qmul(swing, r0)
-    return r_hip, qmul(r_hip, r1)
+    u = c1 - rows_dot(c1, axis) * axis
+    v = ac - rows_dot(ac, axis) * axis
+    r0 = rows_from_axis_angle(axis, np.arctan2(rows_dot(rows_cross(u, v), axis), rows_dot(u, v)))
+    r_hip = rows_turned(rows_turn(r0, c1), at, r0)
+    return r_hip, rows_mul(r_hip, r1)
 
 
-def _knee_turn(ab, bc, axis, l1, l2, reach) -> tuple[np.ndarray, np.ndarray]:
+def _knee_turn(ab, bc, bent, axis, l1, l2, reach) -> tuple[np.ndarray, np.ndarray]:
     """The turn of the shin about ``axis`` that puts the ankle ``reach`` from the hip, the
     knee then bent forwards about the axis; and where that reach was within range.
+    Component-major rows; ``bent`` is ``ab x bc``.
 
     ``|ab + R(delta) bc|^2 = reach^2`` is ``ab . R(delta) bc = (reach^2 - l1^2 - l2^2) / 2``,
     with ``ab . R(delta) bc = p + rho cos(delta - psi)`` (bc split along and across the axis)."""
-    par = np.einsum("nc,nc->n", bc, axis)[:, None] * axis
+    par = rows_dot(bc, axis) * axis
     perp = bc - par
-    p = np.einsum("nc,nc->n", ab, par)
-    x, y = np.einsum("nc,nc->n", ab, perp), np.einsum("nc,nc->n", ab, cross(axis, perp))
+    p = rows_dot(ab, par)
+    x, y = rows_dot(ab, perp), rows_dot(ab, rows_cross(axis, perp))
     rho, psi = np.hypot(x, y), np.arctan2(y, x)
     ratio = (0.5 * (reach**2 - l1**2 - l2**2) - p) / np.maximum(rho, 1e-300)
     gap = np.arccos(np.clip(ratio, -1.0, 1.0))
     # Of the two solutions psi +- gap, the one that leaves the knee bent forwards about the
     # axis (in (0, pi)); where both do, the smaller turn.
-    bent = np.arctan2(np.einsum("nc,nc->n", cross(ab, bc), axis), np.einsum("nc,nc->n", ab, bc))
+    now = np.arctan2(rows_dot(bent, axis), rows_dot(ab, bc))
     options = (np.stack([psi + gap, psi - gap]) + np.pi) % (2.0 * np.pi) - np.pi
-    after = (bent + options + np.pi) % (2.0 * np.pi) - np.pi
+    after = (now + options + np.pi) % (2.0 * np.pi) - np.pi
     pick = np.argmax(np.where(after >= 0.0, 10.0, 0.0) - np.abs(options), axis=0)
-    delta = np.take_along_axis(options, pick[None], axis=0)[0]
-    return delta, np.abs(ratio) <= 1.0 + 1e-12
+    return np.where(pick == 0, options[0], options[1]), np.abs(ratio) <= 1.0 + 1e-12
 
 
 def _knee_hinge(
     hip: np.ndarray, ankle: np.ndarray, toe: np.ndarray, lateral: np.ndarray, up: Up
 ) -> np.ndarray:
-    """The axis a leg's knee flexes about (world, (n, 3)), from its hip, ankle and toe
-    positions (n, 3) and the body's lateral axis: across the hip-ankle line, with the knee
-    towards the body's front and the toes (a knee goes over its foot). A leg without a toe
-    gives its ankle as ``toe`` (the foot's direction, a zero vector, then adds nothing).
+    """The axis a leg's knee flexes about (world, component-major (3, n)), from its hip,
+    ankle and toe positions (3, n) and the body's lateral axis: across the hip-ankle line,
+    with the knee towards the body's front and the toes (a knee goes over its foot). A leg
+    without a toe gives its ankle as ``toe`` (the foot's direction, a zero vector, then adds
+    nothing).
 
     Taken from where the body and the foot face, not from the thigh's own frame: a style's
     thigh may turn about itself (positions do not see it, a retargeted clip's twist differs)
     while its knee turns back, and the thigh's frame then says nothing about the knee."""
-    line = unit(ankle - hip)
-    forward = unit(cross(lateral, np.broadcast_to(np.eye(3)[UP_AXES[up]], line.shape)))
-    forward = forward + unit(toe - ankle)
-    across = forward - np.einsum("nc,nc->n", forward, line)[:, None] * line
-    return cross(unit(across), line)
+    line = rows_unit(ankle - hip)
+    forward = rows_unit(rows_cross(lateral, np.eye(3)[UP_AXES[up]][:, None]))
+    forward = forward + rows_unit(toe - ankle)
+    across = forward - rows_dot(forward, line) * line
+    return rows_cross(rows_unit(across), line)
 
 
 def _angle(u: np.ndarray, v: np.ndarray) -> np.ndarray:

@@ -36,6 +36,10 @@ from scipy.spatial.transform import Rotation
 from .errors import StylecompError
 from .motion import Motion
 from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot, unit
+from .quat import rows_mul as _mul
+from .quat import rows_turn as _turn
+from .quat import rows_turned as _turned
+from .quat import rows_unturn as _unturn
 from .skeleton import Skeleton
 from .trajectory import find_translation_joint
 
@@ -862,73 +866,8 @@ def _gather(joints: np.ndarray, ends: np.ndarray, point: np.ndarray, n: int) -> 
 
 
 # The solve's arrays are component-major, (4, n, B) quaternions and (3, n, B) vectors: each
-# component of each joint one contiguous row of frames, as in kinematics._fk_block. The same
-# products on (n, B, 4) arrays read every component with a stride of four and took 1.5 to 1.8
-# times as long (qbetween and qmul on a level's joints); these are the quat module's formulas.
-
-
-def _turn(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Vectors ``v`` (3, ...) turned by unit quaternions ``q`` (4, ...) (``qrot``)."""
-    x, y, z, w = q
-    vx, vy, vz = v
-    # v + w t + u x t with t = 2 u x v (u the vector part).
-    tx = 2.0 * (y * vz - z * vy)
-    ty = 2.0 * (z * vx - x * vz)
-    tz = 2.0 * (x * vy - y * vx)
-    out = np.empty((3,) + np.broadcast_shapes(q.shape[1:], v.shape[1:]))
-    out[0] = vx + w * tx + y * tz - z * ty
-    out[1] = vy + w * ty + z * tx - x * tz
-    out[2] = vz + w * tz + x * ty - y * tx
-    return out
-
-
-def _mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Hamilton products ``a * b`` (apply ``b`` first) of component-major quaternions (4, ...)."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    out = np.empty(a.shape if a.shape == b.shape else np.broadcast_shapes(a.shape, b.shape))
-    out[0] = aw * bx + ax * bw + ay * bz - az * by
-    out[1] = aw * by - ax * bz + ay * bw + az * bx
-    out[2] = aw * bz + ax * by - ay * bx + az * bw
-    out[3] = aw * bw - ax * bx - ay * by - az * bz
-    return out
-
-
-def _unturn(q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Vectors ``v`` (3, ...) turned by the inverses of unit quaternions ``q`` (4, ...): a
-    parent's frame seen from the world (``qrot(qconj(q), v)``, component-major)."""
-    x, y, z, w = q
-    vx, vy, vz = v
-    # v + w t - u x t with t = -2 u x v (u the vector part; the inverse's is -u).
-    tx = 2.0 * (z * vy - y * vz)
-    ty = 2.0 * (x * vz - z * vx)
-    tz = 2.0 * (y * vx - x * vy)
-    out = np.empty(v.shape)
-    out[0] = vx + w * tx - y * tz + z * ty
-    out[1] = vy + w * ty - z * tx + x * tz
-    out[2] = vz + w * tz - x * ty + y * tx
-    return out
-
-
-def _turned(a: np.ndarray, b: np.ndarray, start: np.ndarray) -> np.ndarray:
-    """``start`` (4, ...) turned by the minimal rotation taking direction ``a`` onto ``b``
-    (3, ...): ``qmul(qbetween(a, b), start)``, component-major; the rare opposite or zero
-    directions go to :func:`~stylecomp.core.quat.qbetween` itself."""
-    ax, ay, az = a
-    bx, by, bz = b
-    q = np.empty((4,) + a.shape[1:])
-    q[0] = ay * bz - az * by
-    q[1] = az * bx - ax * bz
-    q[2] = ax * by - ay * bx
-    lengths = np.sqrt((ax * ax + ay * ay + az * az) * (bx * bx + by * by + bz * bz))
-    q[3] = lengths + ax * bx + ay * by + az * bz
-    norm = np.sqrt(np.einsum("c...,c...->...", q, q))
-    odd = norm <= 1e-12 * lengths  # opposite directions, or a zero one (qbetween's cases)
-    if odd.any():
-        q[:, odd] = qbetween(a[:, odd].T, b[:, odd].T).T
-        norm[odd] = 1.0
-    q /= norm
-    return _mul(q, start)
+# component of each joint one contiguous row of frames, as in kinematics._fk_block (the quat
+# module's rows_* functions).
 
 
 def _rows(a: np.ndarray) -> np.ndarray:

@@ -1,9 +1,10 @@
 """The feet pinned both legs in one pass give the leg-by-leg pinning's result, to rounding.
 
 :func:`stylecomp.core.contacts.pin_feet` gathers both legs' pinned frames once per foot plan
-(``FootPlan.pinned_rows``) and solves them together. The reference here is the pinning as the
-module defines it, written the plain way: each leg on its own, its frames and offsets found
-afresh on every call (the code the one-pass pinning replaced). Both must agree on real rigs
+(``FootPlan.pinned_rows``) and solves them together on component-major rows. The reference
+here is the pinning as the module defines it, written the plain way: each leg on its own, its
+frames and offsets found afresh on every call, its vectors (n, 3) arrays (the code the
+one-pass pinning replaced, its two-bone solve included). Both must agree on real rigs
 (Bandai-Namco's six channels per joint, CMU's zero-length hips, the bundled samples), on what
 the slider really pins (the decoded, bend-eased result at several amounts), with the hips
 lowered where a leg cannot reach, with footprints moved towards the base's (``keep``), and on
@@ -19,10 +20,10 @@ import pytest
 from paths import MOCAP_DIR, SAMPLE_DIR
 from scipy import ndimage
 
-from stylecomp.core.contacts import _REACH, UP_AXES, _legs_kinematics, _lower, _two_bone_hinged, pin_feet
+from stylecomp.core.contacts import _PLANE_TRUST, _REACH, UP_AXES, _legs_kinematics, _lower, pin_feet
 from stylecomp.core.motion import unroll_quaternions
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, _plan_slice, decompose_pair
-from stylecomp.core.quat import cross, qbetween, qconj, qmul, qnormalize, qrot, unit
+from stylecomp.core.quat import cross, qbetween, qconj, qfrom_axis_angle, qmul, qnormalize, qrot, unit
 from stylecomp.io.bvh import load_motion
 
 PAIRS = {
@@ -162,7 +163,66 @@ def two_bone(a, b, c, target, hinge):
     l1, l2 = np.linalg.norm(ab, axis=-1), np.linalg.norm(bc, axis=-1)
     eps = 1e-6 * (l1 + l2)
     reach = np.clip(np.linalg.norm(at, axis=-1), np.abs(l1 - l2) + eps, l1 + l2 - eps)
-    return _two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge)
+    return two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge)
+
+
+def two_bone_hinged(ab, bc, ac, at, l1, l2, reach, hinge) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`two_bone_ik` about a known knee hinge (its parameters; ``reach`` clipped).
+
+    The knee bends in the chain's own plane where the chain is bent forwards about the
+    hinge; where it is about straight its plane says nothing, and where it is bent backwards
+    (past straight) the wrong thing: the hinge (across the thigh) takes over, continuously.
+    Where the shin then lies too far off the hinge's plane to reach (seldom), the chain's own
+    plane, turned forwards."""
+    h = hinge - np.einsum("nc,nc->n", hinge, ab)[:, None] * ab / np.maximum(l1 * l1, 1e-300)[:, None]
+    h /= np.maximum(np.linalg.norm(h, axis=-1, keepdims=True), 1e-300)
+    # The chain's flexion axis, sized by the sine of its bend, less any backward part.
+    own = cross(ab, bc) / np.maximum(l1 * l2, 1e-300)[:, None]
+    along = np.einsum("nc,nc->n", own, h)
+    axis = unit(own - np.minimum(along, 0.0)[:, None] * h + _PLANE_TRUST * h)
+    delta, ok = knee_turn(ab, bc, axis, l1, l2, reach)
+    own *= np.where(along < 0.0, -1.0, 1.0)[:, None]  # forwards, for the fallback below
+    # Out of the blended axis's range (a shin off the hinge's plane at full reach): the
+    # chain's own plane, where every reach is within range.
+    if not np.all(ok):
+        plane = np.linalg.norm(own, axis=-1) > 1e-9
+        swap = ~ok & plane
+        axis[swap] = unit(own[swap])
+        delta[swap] = knee_turn(ab[swap], bc[swap], axis[swap], l1[swap], l2[swap], reach[swap])[0]
+    r1 = qfrom_axis_angle(axis, delta)
+    c1 = ab + qrot(r1, bc)
+    # The hip turns about the axis so the ankle comes onto the old hip-ankle line (the leg's
+    # plane kept), then swings onto the target.
+    u = c1 - np.einsum("nc,nc->n", c1, axis)[:, None] * axis
+    v = ac - np.einsum("nc,nc->n", ac, axis)[:, None] * axis
+    turn = np.arctan2(np.einsum("nc,nc->n", cross(u, v), axis), np.einsum("nc,nc->n", u, v))
+    r0 = qfrom_axis_angle(axis, turn)
+    swing = qbetween(qrot(r0, c1), at)
+    r_hip = qmul(swing, r0)
+    return r_hip, qmul(r_hip, r1)
+
+
+def knee_turn(ab, bc, axis, l1, l2, reach) -> tuple[np.ndarray, np.ndarray]:
+    """The turn of the shin about ``axis`` that puts the ankle ``reach`` from the hip, the
+    knee then bent forwards about the axis; and where that reach was within range.
+
+    ``|ab + R(delta) bc|^2 = reach^2`` is ``ab . R(delta) bc = (reach^2 - l1^2 - l2^2) / 2``,
+    with ``ab . R(delta) bc = p + rho cos(delta - psi)`` (bc split along and across the axis)."""
+    par = np.einsum("nc,nc->n", bc, axis)[:, None] * axis
+    perp = bc - par
+    p = np.einsum("nc,nc->n", ab, par)
+    x, y = np.einsum("nc,nc->n", ab, perp), np.einsum("nc,nc->n", ab, cross(axis, perp))
+    rho, psi = np.hypot(x, y), np.arctan2(y, x)
+    ratio = (0.5 * (reach**2 - l1**2 - l2**2) - p) / np.maximum(rho, 1e-300)
+    gap = np.arccos(np.clip(ratio, -1.0, 1.0))
+    # Of the two solutions psi +- gap, the one that leaves the knee bent forwards about the
+    # axis (in (0, pi)); where both do, the smaller turn.
+    bent = np.arctan2(np.einsum("nc,nc->n", cross(ab, bc), axis), np.einsum("nc,nc->n", ab, bc))
+    options = (np.stack([psi + gap, psi - gap]) + np.pi) % (2.0 * np.pi) - np.pi
+    after = (bent + options + np.pi) % (2.0 * np.pi) - np.pi
+    pick = np.argmax(np.where(after >= 0.0, 10.0, 0.0) - np.abs(options), axis=0)
+    delta = np.take_along_axis(options, pick[None], axis=0)[0]
+    return delta, np.abs(ratio) <= 1.0 + 1e-12
 
 
 def knee_hinge(pos, leg, frames, lateral, up):

@@ -92,13 +92,13 @@ def test_the_pin_offset_moves_between_close_contacts_without_a_jump():
     plan = plan_feet(contacts, 1.0 / 30.0)
     from stylecomp.core.contacts import _offsets
 
-    current = np.zeros((frames, 2, 3))
+    current = np.zeros((frames, 2, 3))  # the two ankles' positions (joints 0 and 1)
     current[:16, 0, 0] = 1.0  # the result's foot 1 unit off on the first contact, 3 on the second
     current[16:, 0, 0] = 3.0
     rows = plan.pinned_rows
     left = rows.foot == 0
     offset = np.full(frames, np.nan)
-    offset[rows.frame[left]] = _offsets(current, rows, plan.n_intervals)[left, 0]
+    offset[rows.frame[left]] = _offsets(current, rows, plan.n_intervals)[0, left]
     pinned = plan.weight[:, 0] > 0
     assert pinned[15:21].all()  # the gap is pinned throughout
     assert offset[5:16].tolist() == [1.0] * 11 and offset[20:32].tolist() == [3.0] * 12

@@ -148,7 +148,7 @@ def test_the_knee_hinge_is_the_way_real_knees_bend(mocap_dir, name):
         thigh, shin = pos[:, leg.knee] - pos[:, leg.hip], pos[:, leg.ankle] - pos[:, leg.knee]
         flex = np.cross(thigh, shin) / (np.linalg.norm(thigh, axis=1) * np.linalg.norm(shin, axis=1))[:, None]
         bent = np.linalg.norm(flex, axis=1) > np.sin(np.radians(20.0))
-        hinge = _knee_hinge(pos[:, leg.hip], pos[:, leg.ankle], pos[:, leg.toe], lateral, "y")
+        hinge = _knee_hinge(pos[:, leg.hip].T, pos[:, leg.ankle].T, pos[:, leg.toe].T, lateral.T, "y").T
         agree = np.einsum("fc,fc->f", hinge[bent], flex[bent]) / np.linalg.norm(flex[bent], axis=1)
         assert bent.sum() > 10 and np.median(agree) > 0.9 and agree.min() > 0.0, leg.side
 
