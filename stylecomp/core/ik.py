@@ -35,7 +35,19 @@ from scipy.spatial.transform import Rotation
 
 from .errors import StylecompError
 from .motion import Motion
-from .quat import IDENTITY, cross, qbetween, qconj, qfrom_axis_angle, qmul, qrot, unit
+from .quat import (
+    IDENTITY,
+    cross,
+    qbetween,
+    qconj,
+    qfrom_axis_angle,
+    qmul,
+    qrot,
+    rows_cross,
+    rows_dot,
+    rows_norm,
+    rows_unit,
+)
 from .quat import rows_mul as _mul
 from .quat import rows_turn as _turn
 from .quat import rows_turned as _turned
@@ -1058,49 +1070,75 @@ def reach_leg_targets(
         met targets; fully where omitted.
     """
     out = targets.copy()
+    n = len(legs)
+    if n == 0:
+        return out
+    # Both legs at once, component-major (3, legs, F): they read and move only their own
+    # points, and on the slider path each array operation costs more in numpy's overhead and
+    # strided reads than in arithmetic.
+    h, k, a = ([getattr(leg, name) for leg in legs] for name in ("hip", "knee", "ankle"))
+    hip, knee, ankle = (
+        np.ascontiguousarray(out[:, h + k + a].transpose(2, 1, 0)).reshape(3, 3, n, -1).swapaxes(0, 1)
+    )
+    l1, l2, fallback = _leg_reference(reference, legs)
+    span = ankle - hip
+    r = rows_norm(span)
+    e = span / np.maximum(r, 1e-12)
+    # The law of cosines needs a triangle: strictly inside the reach, as two_bone_ik keeps it.
+    eps = 1e-6 * (l1 + l2)
+    rc = np.clip(r, np.abs(l1 - l2) + eps, l1 + l2 - eps)
+    along = (l1**2 - l2**2 + rc**2) / (2.0 * rc)
+    up = np.sqrt(np.maximum(l1**2 - along**2, 0.0))
+    # Targets the bones already meet (a clip decoded onto itself) stay as they are: near a
+    # straight leg the square root below would cost them their last digits.
+    meets = (np.abs(rows_norm(knee - hip) - l1) <= _LENGTH_RTOL * l1) & (
+        np.abs(rows_norm(ankle - knee) - l2) <= _LENGTH_RTOL * l2
+    )
     # The body's right: legs come left then right (contacts.find_legs). A knee bends forward
     # only (see contacts.two_bone_ik); a bend direction behind the hip-ankle line, where a
     # mixed pose put the knee target behind a nearly straight leg, is mirrored forward.
-    right = unit(targets[:, legs[1].hip] - targets[:, legs[0].hip]) if len(legs) == 2 else None
-    for leg in legs:
-        h, k, a = leg.hip, leg.knee, leg.ankle
-        l1 = np.linalg.norm(reference[:, k] - reference[:, h], axis=-1)
-        l2 = np.linalg.norm(reference[:, a] - reference[:, k], axis=-1)
-        hip, knee, ankle = out[:, h], out[:, k], out[:, a]
-        span = ankle - hip
-        r = np.linalg.norm(span, axis=-1)
-        e = span / np.maximum(r, 1e-12)[:, None]
-        # The law of cosines needs a triangle: strictly inside the reach, as two_bone_ik keeps it.
-        eps = 1e-6 * (l1 + l2)
-        rc = np.clip(r, np.abs(l1 - l2) + eps, l1 + l2 - eps)
-        along = (l1**2 - l2**2 + rc**2) / (2.0 * rc)
-        up = np.sqrt(np.maximum(l1**2 - along**2, 0.0))
-        ref_e = reference[:, a] - reference[:, h]
-        ref_e = ref_e / np.maximum(np.linalg.norm(ref_e, axis=-1), 1e-12)[:, None]
-        fallback = _off_line(reference[:, k] - reference[:, h], ref_e)
-        # Targets the bones already meet (a clip decoded onto itself) stay as they are: near a
-        # straight leg the square root below would cost them their last digits.
-        meets = (np.abs(np.linalg.norm(knee - hip, axis=-1) - l1) <= _LENGTH_RTOL * l1) & (
-            np.abs(np.linalg.norm(ankle - knee, axis=-1) - l2) <= _LENGTH_RTOL * l2
-        )
-        if right is not None:
-            # On every frame, planted or not: a knee target behind the line is mirrored in
-            # front of it (continuous, since a target on the line is its own mirror image).
-            forward = unit(cross(right, e))
-            behind = np.minimum(np.sum((knee - hip) * forward, axis=-1), 0.0)
-            behind[meets] = 0.0
-            out[:, k] = knee = knee - 2.0 * behind[:, None] * forward
-        bend = _off_line(knee - hip, e)
-        bend = _off_line(bend + 2.0 * fallback, e)
-        if right is not None:
-            bend = bend - 2.0 * np.minimum(np.sum(bend * forward, axis=-1, keepdims=True), 0.0) * forward
-        bend = bend / np.maximum(np.linalg.norm(bend, axis=-1), 1e-12)[:, None]
-        w = np.where(meets, 0.0, 1.0 if weight is None or a not in weight else weight[a])[:, None]
-        out[:, k] = knee + w * (hip + along[:, None] * e + up[:, None] * bend - knee)
-        out[:, below[a]] += (w * (rc - r)[:, None] * e)[:, None, :]
+    forward = None
+    if n == 2:
+        right = rows_unit((targets[:, legs[1].hip] - targets[:, legs[0].hip]).T)
+        # On every frame, planted or not: a knee target behind the line is mirrored in
+        # front of it (continuous, since a target on the line is its own mirror image).
+        forward = rows_unit(rows_cross(right[:, None], e))
+        behind = np.minimum(rows_dot(knee - hip, forward), 0.0)
+        behind[meets] = 0.0
+        knee = knee - 2.0 * behind * forward
+    bend = _off_line(knee - hip, e)
+    bend = _off_line(bend + 2.0 * fallback, e)
+    if forward is not None:
+        bend = bend - 2.0 * np.minimum(rows_dot(bend, forward), 0.0) * forward
+    bend = bend / np.maximum(rows_norm(bend), 1e-12)
+    moved = np.ones(r.shape)
+    for i, leg in enumerate(legs):
+        if weight is not None and leg.ankle in weight:
+            moved[i] = weight[leg.ankle]
+    w = np.where(meets, 0.0, moved)
+    out[:, k] = (knee + w * (hip + along * e + up * bend - knee)).transpose(2, 1, 0)
+    shift = w * (rc - r) * e
+    for i, leg in enumerate(legs):
+        out[:, below[leg.ankle]] += shift[:, i].T[:, None, :]
     return out
 
 
+def _leg_reference(reference: np.ndarray, legs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What :func:`reach_leg_targets` reads of the reference points (F, P, 3): per leg and
+    frame the thigh's and the shin's lengths (legs, F) and the reference knee's offset from
+    its hip-ankle line (3, legs, F)."""
+    h, k, a = ([getattr(leg, name) for leg in legs] for name in ("hip", "knee", "ankle"))
+    hip, knee, ankle = (
+        np.ascontiguousarray(reference[:, h + k + a].transpose(2, 1, 0))
+        .reshape(3, 3, len(legs), -1)
+        .swapaxes(0, 1)
+    )
+    l1, l2 = rows_norm(knee - hip), rows_norm(ankle - knee)
+    ref_e = ankle - hip
+    ref_e = ref_e / np.maximum(rows_norm(ref_e), 1e-12)
+    return l1, l2, _off_line(knee - hip, ref_e)
+
+
 def _off_line(v: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """The part of vectors ``v`` (N, 3) perpendicular to unit vectors ``e`` (N, 3)."""
-    return v - np.sum(v * e, axis=-1, keepdims=True) * e
+    """The part of component-major vectors ``v`` (3, ...) perpendicular to unit vectors ``e``."""
+    return v - rows_dot(v, e) * e
