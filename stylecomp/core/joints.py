@@ -246,6 +246,8 @@ class BendGuard:
         self._end_offsets = (
             sk.end_offsets[self.ends[self._to_end] - sk.num_joints] if len(self._to_end) else np.zeros((0, 3))
         )
+        # Whether a limited joint lies on another's chain (then easing it moves that one's child).
+        self._chains_eased = bool(set(self.joints.tolist()) & {z for c in self.chains for z in c})
 
     def apply(self, motion: Motion, margin_deg: float, fade: np.ndarray | None = None) -> Motion:
         """``motion`` with every limited joint's bend ``b`` above its limit ``M`` brought to
@@ -254,13 +256,22 @@ class BendGuard:
 
         ``fade`` (F, len(joints)), in [0, 1], scales each joint's easing on each frame: 0
         leaves the joint as it is (a leg whose foot is pinned there), 1 eases it fully."""
+        return self.apply_measured(motion, margin_deg, fade)[0]
+
+    def apply_measured(
+        self, motion: Motion, margin_deg: float, fade: np.ndarray | None = None
+    ) -> tuple[Motion, np.ndarray]:
+        """:meth:`apply`, and the bends of the motion it returns (its :meth:`bends`, (F,
+        len(joints))) without measuring it all again: only the eased joints' bends changed,
+        and those are measured as :meth:`bends` measures them (the planted legs check every
+        pinning they try this way)."""
         if len(self.joints) == 0 or motion.num_frames == 0:
-            return motion
+            return motion, np.zeros((motion.num_frames, len(self.joints)))
         rot = motion.rotations
-        own, d, n, sin, bend = self._measure(motion)
+        own, child, d, n, sin, bend = self._measure(motion)
         over = bend > self.limits
         if not np.any(over):
-            return motion
+            return motion, bend
         margin = np.radians(margin_deg)
         excess = (bend - self.limits)[over]
         back = excess - margin * np.tanh(excess / margin)
@@ -276,17 +287,26 @@ class BendGuard:
         q[over] = qmul(qfrom_axis_angle(axis, -back), q[over])
         rotations = rot.copy()
         rotations[:, self.joints] = q
-        return motion.with_arrays(rotations=rotations)
+        eased = motion.with_arrays(rotations=rotations)
+        if self._chains_eased:
+            return eased, self.bends(eased)
+        # A joint's bend reads its own rotation and its child bone (unchanged: no eased joint
+        # lies on another's chain), so only the eased entries change.
+        bend = bend.copy()
+        d = qrot(q[over], child[over])
+        n = cross(own[over], d)
+        bend[over] = np.arctan2(np.sqrt(np.einsum("mc,mc->m", n, n)), np.einsum("mc,mc->m", own[over], d))
+        return eased, bend
 
     def bends(self, motion: Motion) -> np.ndarray:
         """The bend of every limited joint on every frame, radians, (F, len(joints))."""
         if len(self.joints) == 0 or motion.num_frames == 0:
             return np.zeros((motion.num_frames, len(self.joints)))
-        return self._measure(motion)[4]
+        return self._measure(motion)[5]
 
     def _measure(self, motion: Motion):
-        """Per frame and limited joint: its own bone, its child bone as its parent sees it,
-        their cross product, its length and the bend (radians)."""
+        """Per frame and limited joint: its own bone, its child bone (in its own frame and as
+        its parent sees it), their cross product, its length and the bend (radians)."""
         sk = motion.skeleton
         rot, trans = motion.rotations, motion.translations
         own = trans[:, self.joints]
@@ -307,7 +327,7 @@ class BendGuard:
         n = cross(own, d)
         sin = np.sqrt(np.einsum("fkc,fkc->fk", n, n))
         bend = np.arctan2(sin, np.einsum("fkc,fkc->fk", own, d))
-        return own, d, n, sin, bend
+        return own, child, d, n, sin, bend
 
 
 def trust_lengths(base: Motion, guided: np.ndarray, up: Up = "y", style: Motion | None = None) -> np.ndarray:
@@ -663,14 +683,15 @@ class PlantedLegs:
         short), None where a footprint would have to move: the whole clip decides how far."""
 
         def solve(keep):
+            """The legs pinned keeping ``keep`` of each offset, and their joints' bends."""
             pinned = pin_feet(motion, plan, keep)
             pinned = self.swivel.apply(pinned, margin_deg, plan.weight, smooth)
-            return self.guard.apply(pinned, margin_deg, release(plan.weight[:, self.columns]))
+            return self.guard.apply_measured(pinned, margin_deg, release(plan.weight[:, self.columns]))
 
-        result = solve(None)
+        result, bends = solve(None)
         if plan.n_intervals == 0 or len(self.guard.joints) == 0:
             return result
-        excess = [self._excess(result, plan, margin_deg)]
+        excess = [self._excess(bends, plan, margin_deg)]
         need = excess[0] > 0.0
         if not np.any(need):
             return result
@@ -678,27 +699,28 @@ class PlantedLegs:
             return None
         # Shares tried in turn until every contact that needs one has found it.
         for tried in self.SHARES[1:]:
-            excess.append(self._excess(solve(np.full(plan.n_intervals, tried)), plan, margin_deg))
+            excess.append(self._excess(solve(np.full(plan.n_intervals, tried))[1], plan, margin_deg))
             if np.all(np.any(np.stack(excess)[:, need] <= 0.0, axis=0)):
                 break
         share, safe = _largest_share(np.stack(excess), np.array(self.SHARES[: len(excess)]), self.SLACK)
-        result = solve(share)
+        result, bends = solve(share)
         # Between two shares the excess need not follow the straight line (the other foot's
         # share moves the hips too): a contact still past takes the share found within.
-        again = (self._excess(result, plan, margin_deg) > 0.0) & (safe < share)
+        again = (self._excess(bends, plan, margin_deg) > 0.0) & (safe < share)
         if np.any(again):
-            result = solve(np.where(again, safe, share))
+            result = solve(np.where(again, safe, share))[0]
         return result
 
-    def _excess(self, motion: Motion, plan, margin_deg: float) -> np.ndarray:
+    def _excess(self, bends: np.ndarray, plan, margin_deg: float) -> np.ndarray:
         """Per contact, how far (radians) the legs' joints pass ``limit + margin`` at most on
-        the frames pinned to it (negative: within), (n_intervals,).
+        the frames pinned to it (negative: within), (n_intervals,), from the guarded joints'
+        ``bends`` (F, len(joints)).
 
         Both legs count on every frame: where one leg cannot reach its footprint the hips
         are lowered (:func:`~stylecomp.core.contacts.pin_feet`), which folds the other leg,
         and its own footprint moving nearer is what unfolds it (a walk given a backward
         walk's style: an ankle 14 degrees past under hips lowered 10 cm for the other foot)."""
-        over = (self.guard.bends(motion) - self.guard.limits).max(axis=1) - np.radians(margin_deg)
+        over = (bends - self.guard.limits).max(axis=1) - np.radians(margin_deg)
         out = np.full(plan.n_intervals, -np.inf)
         for foot in range(plan.weight.shape[1]):
             frames = np.flatnonzero(plan.interval[:, foot] >= 0)

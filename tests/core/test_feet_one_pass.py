@@ -40,7 +40,8 @@ PAIRS = {
 
 @functools.cache
 def pinned_inputs(name: str):
-    """The motions the slider's pinning is given at amounts 0.4, 1 and 2, and the foot plan."""
+    """The motions the slider's pinning is given at amounts 0.4, 1 and 2, the foot plan and
+    the transfer."""
     paths = PAIRS[name]
     for path in paths:
         if not path.is_file():
@@ -57,7 +58,7 @@ def pinned_inputs(name: str):
     live.planted_legs.apply = capture
     for amount in (0.4, 1.0, 2.0):
         live.evaluate(amount)
-    return seen, live.plan
+    return seen, live.plan, live
 
 
 # ------------------------------------------------------------------ the leg-by-leg reference
@@ -246,7 +247,7 @@ def assert_same(got, want):
 
 @pytest.mark.parametrize("name", list(PAIRS))
 def test_both_legs_in_one_pass_pin_as_each_on_its_own(name):
-    motions, plan = pinned_inputs(name)
+    motions, plan, _ = pinned_inputs(name)
     rng = np.random.default_rng(3)
     for motion in motions:
         for keep in (None, np.zeros(plan.n_intervals), rng.uniform(0.0, 1.0, plan.n_intervals)):
@@ -256,7 +257,7 @@ def test_both_legs_in_one_pass_pin_as_each_on_its_own(name):
 
 
 def test_the_hips_are_lowered_the_same_where_a_leg_cannot_reach():
-    motions, plan = pinned_inputs("Bandai tired + dash")
+    motions, plan, _ = pinned_inputs("Bandai tired + dash")
     # Lifted a tenth of the body's height, the legs cannot reach their footprints: the hips drop.
     assert plan.root is not None
     motion = motions[-1]
@@ -271,8 +272,22 @@ def test_the_hips_are_lowered_the_same_where_a_leg_cannot_reach():
 @pytest.mark.parametrize("name", ["Bandai proud + old", "CMU 131_01 + 131_02"])
 def test_a_stretch_of_the_plan_pins_as_the_reference_does(name):
     """The editor's one-frame path pins a stretch of the clip with the plan's stretch."""
-    motions, plan = pinned_inputs(name)
+    motions, plan, _ = pinned_inputs(name)
     for frames in (slice(0, 40), slice(37, 161), slice(250, 300)):
         stretch = _plan_slice(plan, frames)
         for motion in motions:
             assert_same(pin_feet(motion[frames], stretch), reference_pin_feet(motion[frames], stretch))
+
+
+@pytest.mark.parametrize("name", ["Bandai proud + old", "Bandai tired + dash"])
+def test_the_legs_guard_reports_the_bends_of_what_it_returns(name):
+    """The planted legs check every pinning they try by the bends the guard leaves: measured
+    only where it eased a joint, they are the eased motion's bends as measured afresh."""
+    motions, plan, live = pinned_inputs(name)
+    guard, fade = live.leg_guard, 1.0 - plan.weight[:, live.planted_legs.columns] ** 3
+    for motion in motions:
+        pinned = live.leg_swivel.apply(pin_feet(motion, plan), 8.0, plan.weight)
+        eased, bends = guard.apply_measured(pinned, 8.0, fade)
+        assert eased is not pinned  # some joint was eased
+        np.testing.assert_array_equal(eased.rotations, guard.apply(pinned, 8.0, fade).rotations)
+        np.testing.assert_allclose(bends, guard.bends(eased), rtol=0, atol=1e-12)
