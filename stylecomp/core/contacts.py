@@ -451,8 +451,7 @@ class _PinRows:
         has_toe = per_row(toe_point) >= 0
         toe_rows: slice | np.ndarray = slice(None) if has_toe.all() else np.flatnonzero(has_toe)
         ankle_point = np.array([points.index(leg.ankle) for leg in legs], dtype=np.intp)
-        hip = per_row([leg.hip for leg in legs])
-        ankle = per_row([leg.ankle for leg in legs])
+        hip, knee, ankle = (per_row([getattr(leg, j) for leg in legs]) for j in ("hip", "knee", "ankle"))
         toe = per_row([leg.ankle if leg.toe is None else leg.toe for leg in legs])
         sides = np.broadcast_to(np.array([legs[0].hip, legs[1].hip], dtype=np.intp), (len(frame), 2))
         other = np.full(len(frame), -1, dtype=np.intp) if plan.other is None else plan.other[frame, foot]
@@ -464,9 +463,9 @@ class _PinRows:
             frame=frame,
             foot=foot,
             hip=hip,
-            knee=per_row([leg.knee for leg in legs]),
+            knee=knee,
             ankle=ankle,
-            points=np.column_stack([hip, per_row([leg.knee for leg in legs]), ankle, toe, sides]),
+            points=np.column_stack([hip, knee, ankle, toe, sides]),
             weight=plan.weight[frame, foot],
             contact=plan.interval[frame, foot],
             base_ankle=np.ascontiguousarray(c.positions[frame, ankle_point[foot]].T),
@@ -675,7 +674,7 @@ def _pin_legs(rotations, at, rot, parents, rows: _PinRows, pin, offset, up: Up) 
     hip_w, knee_w = (np.ascontiguousarray(rot[f, j].T) for j in (rows.hip, rows.knee))
     ankle_w = np.ascontiguousarray(rot[f, rows.ankle].T)
     t = rows.toe_rows
-    if len(rows.base_toe[0]):
+    if rows.base_toe.shape[1]:  # some leg's toe is a contact point: the foot turns to its pin
         foot = toe[:, t] - ankle[:, t]
         new_ankle = (
             a[:, t]
