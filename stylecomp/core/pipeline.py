@@ -355,21 +355,24 @@ class _Live:
         index = self._frame_index(frames)
         if t == identity:
             return world_positions(self.base[index], end_sites=True)
-        last, cached = getattr(self, "_last", None), getattr(self, "_last_points", None)
-        if last is not None and last[0] == t and cached is not None and cached[0] is last[1]:
-            return cached[1][index]  # the whole clip at this amount is at hand
         if len(index) == 0:
             return np.zeros((0, self.base.skeleton.num_joints + len(self.base.skeleton.end_parents), 3))
+        last, cached = getattr(self, "_last", None), getattr(self, "_last_points", None)
+        if last is not None and last[0] == t:
+            if cached is not None and cached[0] is last[1]:
+                return cached[1][index]  # the whole clip's points at this amount are at hand
+            return world_positions(last[1][index], end_sites=True)  # and its motion is
         span = self._support(index)
         if span.stop - span.start == self.base.num_frames:
             # The frames depend on the whole clip (CMU 131's feet stay planted across it): its
             # result, remembered for the whole clip the editor asks for next at this amount.
-            return self._points(t, identity)[index]
+            return world_positions(self._evaluate(t, identity)[index], end_sites=True)
         X = self.X_base[span] + (t - identity) * self.delta[span]
         motion = self._postprocess(X, {}, span, amount=t - identity)
         if motion is None:  # a footprint there moves: the whole clip's result, then its frames
-            return self._points(t, identity)[index]
-        return world_positions(motion, end_sites=True)[index - span.start]
+            return world_positions(self._evaluate(t, identity)[index], end_sites=True)
+        # Forward kinematics works frame by frame: only the frames asked for.
+        return world_positions(motion[index - span.start], end_sites=True)
 
     def _plan_span(self, frames: slice) -> FootPlan:
         """The foot plan's stretch ``frames``, the same object for the same stretch: while a

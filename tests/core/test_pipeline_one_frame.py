@@ -6,7 +6,8 @@ the last amount. Where the frame's result depends on every frame of the clip (CM
 stay planted across it, so its contacts reach from end to end), the one-frame path evaluates
 the whole clip, once, and the whole clip asked for next at that amount is the one remembered;
 where it depends on a stretch (a Bandai-Namco walk's frame), only that stretch is solved.
-Either way the frame is the whole clip's result there.
+Either way the frame is the whole clip's result there, and only the frames asked for are
+turned into points.
 """
 
 from __future__ import annotations
@@ -32,10 +33,12 @@ def test_a_frame_that_depends_on_the_whole_clip_leaves_the_whole_clip_remembered
     frame = np.array([150])
     assert live._support(frame) == slice(0, live.base.num_frames)  # the contacts reach end to end
     got = live.points(0.7, frames=frame)
-    # The whole clip at this amount is at hand: the complete after a drag costs nothing.
-    assert live._last[0] == 0.7 and live._last_points[0] is live._last[1]
+    # The whole clip at this amount is at hand: the complete after a drag solves nothing.
+    assert live._last[0] == 0.7
+    motion = live._last[1]
+    assert live.evaluate(0.7) is motion
     whole = live.points(0.7)
-    assert whole is live._last_points[1]
+    np.testing.assert_array_equal(live.points(0.7, frames=[7, 150]), whole[[7, 150]])
     np.testing.assert_array_equal(got, whole[frame])
     fresh = _live("cmu_131_01", "cmu_131_02").points(0.7)  # the whole clip, asked for first
     np.testing.assert_allclose(whole, fresh, rtol=0, atol=1e-9)
