@@ -246,6 +246,8 @@ class BendGuard:
         self._end_offsets = (
             sk.end_offsets[self.ends[self._to_end] - sk.num_joints] if len(self._to_end) else np.zeros((0, 3))
         )
+        # Whether a limited joint lies on another's chain (then easing it moves that one's child).
+        self._chains_eased = bool(set(self.joints.tolist()) & {z for c in self.chains for z in c})
 
     def apply(self, motion: Motion, margin_deg: float, fade: np.ndarray | None = None) -> Motion:
         """``motion`` with every limited joint's bend ``b`` above its limit ``M`` brought to
@@ -254,13 +256,22 @@ class BendGuard:
 
         ``fade`` (F, len(joints)), in [0, 1], scales each joint's easing on each frame: 0
         leaves the joint as it is (a leg whose foot is pinned there), 1 eases it fully."""
+        return self.apply_measured(motion, margin_deg, fade)[0]
+
+    def apply_measured(
+        self, motion: Motion, margin_deg: float, fade: np.ndarray | None = None
+    ) -> tuple[Motion, np.ndarray]:
+        """:meth:`apply`, and the bends of the motion it returns (its :meth:`bends`, (F,
+        len(joints))) without measuring it all again: only the eased joints' bends changed,
+        and those are measured as :meth:`bends` measures them (the planted legs check every
+        pinning they try this way)."""
         if len(self.joints) == 0 or motion.num_frames == 0:
-            return motion
+            return motion, np.zeros((motion.num_frames, len(self.joints)))
         rot = motion.rotations
-        own, d, n, sin, bend = self._measure(motion)
+        own, child, d, n, sin, bend = self._measure(motion)
         over = bend > self.limits
         if not np.any(over):
-            return motion
+            return motion, bend
         margin = np.radians(margin_deg)
         excess = (bend - self.limits)[over]
         back = excess - margin * np.tanh(excess / margin)
@@ -276,17 +287,26 @@ class BendGuard:
         q[over] = qmul(qfrom_axis_angle(axis, -back), q[over])
         rotations = rot.copy()
         rotations[:, self.joints] = q
-        return motion.with_arrays(rotations=rotations)
+        eased = motion.with_arrays(rotations=rotations)
+        if self._chains_eased:
+            return eased, self.bends(eased)
+        # A joint's bend reads its own rotation and its child bone (unchanged: no eased joint
+        # lies on another's chain), so only the eased entries change.
+        bend = bend.copy()
+        d = qrot(q[over], child[over])
+        n = cross(own[over], d)
+        bend[over] = np.arctan2(np.sqrt(np.einsum("mc,mc->m", n, n)), np.einsum("mc,mc->m", own[over], d))
+        return eased, bend
 
     def bends(self, motion: Motion) -> np.ndarray:
         """The bend of every limited joint on every frame, radians, (F, len(joints))."""
         if len(self.joints) == 0 or motion.num_frames == 0:
             return np.zeros((motion.num_frames, len(self.joints)))
-        return self._measure(motion)[4]
+        return self._measure(motion)[5]
 
     def _measure(self, motion: Motion):
-        """Per frame and limited joint: its own bone, its child bone as its parent sees it,
-        their cross product, its length and the bend (radians)."""
+        """Per frame and limited joint: its own bone, its child bone (in its own frame and as
+        its parent sees it), their cross product, its length and the bend (radians)."""
         sk = motion.skeleton
         rot, trans = motion.rotations, motion.translations
         own = trans[:, self.joints]
@@ -307,7 +327,7 @@ class BendGuard:
         n = cross(own, d)
         sin = np.sqrt(np.einsum("fkc,fkc->fk", n, n))
         bend = np.arctan2(sin, np.einsum("fkc,fkc->fk", own, d))
-        return own, d, n, sin, bend
+        return own, child, d, n, sin, bend
 
 
 def trust_lengths(base: Motion, guided: np.ndarray, up: Up = "y", style: Motion | None = None) -> np.ndarray:
@@ -402,6 +422,14 @@ class LegSwivel:
                 )
             )
         self.end_offsets = sk.end_offsets
+        # Legs measured alike (the same kind of child bone, the pelvis or not: on every rig
+        # both legs) are swivelled together, in one pass over all their planted frames: on
+        # the slider path each array operation here costs more in numpy's call overhead than
+        # in arithmetic, so two legs in one pass cost little more than one.
+        groups: dict[tuple, list[int]] = {}
+        for i, (_, _, _, _, child, pelvis, _, _) in enumerate(self.legs):
+            groups.setdefault((None if child is None else child[0], pelvis), []).append(i)
+        self._groups = [_SwivelGroup([self.legs[i] for i in group]) for group in groups.values()]
 
     def apply(self, motion: Motion, margin_deg: float, weight: np.ndarray, smooth: float = 0.0) -> Motion:
         """``motion`` with each planted leg swivelled where its hip or ankle bends past its
@@ -417,31 +445,36 @@ class LegSwivel:
         rot, trans = motion.rotations, motion.translations
         margin = np.radians(margin_deg)
         rotations = None
-        for column, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit in self.legs:
-            w = weight[:, column]
-            frames = np.flatnonzero(w > 0)
+        for group in self._groups:
+            # One row per (planted frame, leg), leg by leg.
+            per_leg = [np.flatnonzero(weight[:, column] > 0) for column in group.column]
+            which = np.repeat(np.arange(len(per_leg)), [len(f) for f in per_leg])
+            frames = np.concatenate(per_leg)
             if not len(frames):
                 continue
-            phi = self._angles(
-                rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit
-            )
+            phi = self._angles(rot, trans, frames, group, which, weight[frames, group.column[which]], margin)
             if phi is None:
                 continue
-            full = np.zeros(len(w))
-            full[frames] = phi
+            full = np.zeros((len(weight), len(group.column)))
+            full[frames, which] = phi
             if smooth > 0:
                 # Each sign widened by a maximum filter of the Gaussian's reach first (as the
                 # hips' drop is, contacts._root_drop), so no frame swivels less than it needs.
                 reach = int(4.0 * smooth + 0.5)
                 parts = [
-                    ndimage.maximum_filter1d(np.maximum(sign * full, 0.0), 2 * reach + 1, mode="nearest")
+                    ndimage.maximum_filter1d(
+                        np.maximum(sign * full, 0.0), 2 * reach + 1, axis=0, mode="nearest"
+                    )
                     for sign in (1.0, -1.0)
                 ]
                 full = ndimage.gaussian_filter1d(
-                    parts[0], smooth, mode="nearest", truncate=4.0
-                ) - ndimage.gaussian_filter1d(parts[1], smooth, mode="nearest", truncate=4.0)
-            frames = np.flatnonzero(full != 0.0)
-            phi = full[frames]
+                    parts[0], smooth, axis=0, mode="nearest", truncate=4.0
+                ) - ndimage.gaussian_filter1d(parts[1], smooth, axis=0, mode="nearest", truncate=4.0)
+            frames, which = np.nonzero(full != 0.0)
+            if not len(frames):
+                continue
+            phi = full[frames, which]
+            hip, knee, ankle = group.hip[which], group.knee[which], group.ankle[which]
             if rotations is None:
                 rotations = rot.copy()
             lh, lk, la = rotations[frames, hip], rot[frames, knee], rotations[frames, ankle]
@@ -454,25 +487,26 @@ class LegSwivel:
             rotations[frames, ankle] = qmul(qfrom_axis_angle(line_knee, -phi), la)
         return motion if rotations is None else motion.with_arrays(rotations=rotations)
 
-    def _angles(
-        self, rot, trans, frames, w, margin, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit
-    ) -> np.ndarray | None:
-        """The least swivel (radians) on ``frames``, or None where no joint is past."""
+    def _angles(self, rot, trans, frames, group: _SwivelGroup, which, w, margin) -> np.ndarray | None:
+        """The least swivel (radians) of every row (``frames``, the leg ``which`` of ``group``,
+        its pin weight ``w``), or None where no joint is past."""
+        hip, knee, ankle = group.hip[which], group.knee[which], group.ankle[which]
         lh, lk, la = rot[frames, hip], rot[frames, knee], rot[frames, ankle]
         # (x, y, which line, limit, sign): the bend is the angle between R(sign phi) x and y.
         bends = []
-        if child is not None:
-            kind, idx = child
+        if group.child is not None:
             local = (
-                trans[frames, idx]
-                if kind == "joint"
-                else np.broadcast_to(self.end_offsets[idx], lk.shape[:1] + (3,))
+                trans[frames, group.child[which]]
+                if group.child_kind == "joint"
+                else self.end_offsets[group.child[which]]
             )
             # The shin turns by phi about the line, the foot stays.
-            bends.append((trans[frames, ankle], qrot(la, local), "knee", ankle_limit, 1.0))
-        if pelvis:
+            bends.append((trans[frames, ankle], qrot(la, local), "knee", group.ankle_limit[which], 1.0))
+        if group.pelvis:
             # The thigh turns by phi, the pelvis stays: angle(R(-phi) pelvis, thigh).
-            bends.append((trans[frames, hip], qrot(lh, trans[frames, knee]), "parent", hip_limit, -1.0))
+            bends.append(
+                (trans[frames, hip], qrot(lh, trans[frames, knee]), "parent", group.hip_limit[which], -1.0)
+            )
         # Only frames where a joint is past need the arcs (most planted frames are within).
         need = np.zeros(len(frames), dtype=bool)
         for x, y, _, limit, _ in bends:
@@ -481,14 +515,16 @@ class LegSwivel:
         if not np.any(need):
             return None
         sub = np.flatnonzero(need)
-        runs, _ = ndimage.label(need)
-        shin = trans[frames[sub], ankle]
+        # Runs of frames in need, each within one leg (a run is numbered where it starts).
+        start = need & np.concatenate([[True], ~need[:-1] | (which[1:] != which[:-1])])
+        runs = np.cumsum(start) * need
+        shin = trans[frames[sub], ankle[sub]]
         lines = {
-            "knee": unit(qrot(qconj(lk[sub]), trans[frames[sub], knee]) + shin),
-            "parent": unit(qrot(lh[sub], trans[frames[sub], knee] + qrot(lk[sub], shin))),
+            "knee": unit(qrot(qconj(lk[sub]), trans[frames[sub], knee[sub]]) + shin),
+            "parent": unit(qrot(lh[sub], trans[frames[sub], knee[sub]] + qrot(lk[sub], shin))),
         }
         arcs = [
-            _Arc(x[sub], y[sub], lines[line], limit, margin, w[frames[sub]], sign)
+            _Arc(x[sub], y[sub], lines[line], limit[sub], margin, w[sub], sign)
             for x, y, line, limit, sign in bends
         ]
         active = np.any([arc.over for arc in arcs], axis=0)
@@ -497,6 +533,21 @@ class LegSwivel:
         phi = np.zeros(len(frames))
         phi[sub] = np.where(active, _least_swivel(arcs, self.MAX_SWIVEL, active, runs[sub]), 0.0)
         return phi if np.any(phi) else None
+
+
+class _SwivelGroup:
+    """Legs a :class:`LegSwivel` measures alike, as arrays over the legs (one entry a leg):
+    their weight columns, joints, child bones (joint or End Site indices, of one kind) and
+    limits (radians)."""
+
+    def __init__(self, legs: list[tuple]) -> None:
+        column, hip, knee, ankle, child, pelvis, ankle_limit, hip_limit = zip(*legs)
+        self.column = np.array(column, dtype=np.intp)
+        self.hip, self.knee, self.ankle = (np.array(j, dtype=np.intp) for j in (hip, knee, ankle))
+        self.child_kind = None if child[0] is None else child[0][0]
+        self.child = None if child[0] is None else np.array([c[1] for c in child], dtype=np.intp)
+        self.pelvis = bool(pelvis[0])
+        self.ankle_limit, self.hip_limit = np.array(ankle_limit), np.array(hip_limit)
 
 
 class _Arc:
@@ -632,14 +683,15 @@ class PlantedLegs:
         short), None where a footprint would have to move: the whole clip decides how far."""
 
         def solve(keep):
+            """The legs pinned keeping ``keep`` of each offset, and their joints' bends."""
             pinned = pin_feet(motion, plan, keep)
             pinned = self.swivel.apply(pinned, margin_deg, plan.weight, smooth)
-            return self.guard.apply(pinned, margin_deg, release(plan.weight[:, self.columns]))
+            return self.guard.apply_measured(pinned, margin_deg, release(plan.weight[:, self.columns]))
 
-        result = solve(None)
+        result, bends = solve(None)
         if plan.n_intervals == 0 or len(self.guard.joints) == 0:
             return result
-        excess = [self._excess(result, plan, margin_deg)]
+        excess = [self._excess(bends, plan, margin_deg)]
         need = excess[0] > 0.0
         if not np.any(need):
             return result
@@ -647,27 +699,28 @@ class PlantedLegs:
             return None
         # Shares tried in turn until every contact that needs one has found it.
         for tried in self.SHARES[1:]:
-            excess.append(self._excess(solve(np.full(plan.n_intervals, tried)), plan, margin_deg))
+            excess.append(self._excess(solve(np.full(plan.n_intervals, tried))[1], plan, margin_deg))
             if np.all(np.any(np.stack(excess)[:, need] <= 0.0, axis=0)):
                 break
         share, safe = _largest_share(np.stack(excess), np.array(self.SHARES[: len(excess)]), self.SLACK)
-        result = solve(share)
+        result, bends = solve(share)
         # Between two shares the excess need not follow the straight line (the other foot's
         # share moves the hips too): a contact still past takes the share found within.
-        again = (self._excess(result, plan, margin_deg) > 0.0) & (safe < share)
+        again = (self._excess(bends, plan, margin_deg) > 0.0) & (safe < share)
         if np.any(again):
-            result = solve(np.where(again, safe, share))
+            result = solve(np.where(again, safe, share))[0]
         return result
 
-    def _excess(self, motion: Motion, plan, margin_deg: float) -> np.ndarray:
+    def _excess(self, bends: np.ndarray, plan, margin_deg: float) -> np.ndarray:
         """Per contact, how far (radians) the legs' joints pass ``limit + margin`` at most on
-        the frames pinned to it (negative: within), (n_intervals,).
+        the frames pinned to it (negative: within), (n_intervals,), from the guarded joints'
+        ``bends`` (F, len(joints)).
 
         Both legs count on every frame: where one leg cannot reach its footprint the hips
         are lowered (:func:`~stylecomp.core.contacts.pin_feet`), which folds the other leg,
         and its own footprint moving nearer is what unfolds it (a walk given a backward
         walk's style: an ankle 14 degrees past under hips lowered 10 cm for the other foot)."""
-        over = (self.guard.bends(motion) - self.guard.limits).max(axis=1) - np.radians(margin_deg)
+        over = (bends - self.guard.limits).max(axis=1) - np.radians(margin_deg)
         out = np.full(plan.n_intervals, -np.inf)
         for foot in range(plan.weight.shape[1]):
             frames = np.flatnonzero(plan.interval[:, foot] >= 0)
