@@ -63,7 +63,7 @@ import json
 import os
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any, Literal, Protocol, cast, get_args
 
@@ -356,16 +356,10 @@ class EditSession:
     def _drop_missing_components(self, k: int) -> None:
         """Ticks, merges and scales of components a fit does not have (a session whose k
         came from a variance target, or was clipped to the data's rank) are dropped, and said."""
-        s = self._state
-        ticked = None if s.ticked is None else tuple(i for i in s.ticked if i < k)
-        merges = tuple(m for m in s.merges if all(i < k for i in m))
-        scales = tuple(x for x in s.scales if x[1] < k)
-        if (ticked, merges, scales) != (s.ticked, s.merges, s.scales):
-            self.open_notes.append(
-                f"the decomposition has {k} components: ticks, merges and scales of "
-                "components past them were dropped"
-            )
-            self._amend(replace(s, ticked=ticked, merges=merges, scales=scales))
+        new, note = _within_components(self._state, k)
+        if note:
+            self.open_notes.append(note)
+            self._amend(new)
 
     def _amend(self, new: EditState) -> None:
         was_saved = self._saved_state == self._state
@@ -409,12 +403,23 @@ class EditSession:
     # ------------------------------------------------------------------ clips
     def _load(self, path: str | os.PathLike) -> str:
         """Read a clip (cached by its absolute path); returns that path."""
-        key = str(Path(path).expanduser().resolve())
+        key = clip_key(path)
         if key not in self._motions:
-            clip = self._io.read_bvh(key)
-            self._motions[key] = clip.to_motion()
-            self._channels[key] = clip.values
+            self._remember_clip(key, read_clip(self._io, key))
         return key
+
+    def _remember_clip(self, key: str, clip: tuple[Motion, np.ndarray | None]) -> None:
+        """Keep a clip read elsewhere (a worker): ``(motion, the file's channel values)``."""
+        motion, values = clip
+        if key not in self._motions:
+            self._motions[key] = motion
+            if values is not None:
+                self._channels[key] = values
+
+    def known_clips(self) -> dict[str, tuple[Motion, np.ndarray | None]]:
+        """The clips read so far, ``{path: (motion, channel values)}``: a snapshot a worker may
+        take so it reads no file twice (the motions are never changed in place)."""
+        return {p: (m, self._channels.get(p)) for p, m in self._motions.items()}
 
     def _with_clips(self, path_a: str | os.PathLike | None, path_b: str | os.PathLike | None) -> EditState:
         """The state that opening these clips gives (reads them; changes nothing else)."""
@@ -446,11 +451,7 @@ class EditSession:
 
     def _rig_problem(self, path_a: str, path_c: str) -> str | None:
         """Why clip C cannot take clip A's decomposition (another skeleton), or None."""
-        try:
-            check_skeletons(self._motions[path_a].skeleton, self._motions[path_c].skeleton, "A", "C")
-        except StylecompError as exc:
-            return str(exc)
-        return None
+        return _rig_problem_of(self._motions[path_a], self._motions[path_c])
 
     def check_clips(
         self, path_a: str | os.PathLike | None = None, path_b: str | os.PathLike | None = None
@@ -584,6 +585,60 @@ class EditSession:
         Raises before changing anything (see :meth:`clip_c_state`).
         """
         self._commit(self.clip_c_state(path))
+
+    def clip_c_job(self, path: str | os.PathLike) -> Callable[[], ClipCLoad]:
+        """Choosing clip C, to run in a worker before anything changes: read the file, check
+        it is on clip A's skeleton, put it at the fit's frame rate (a long take resamples for
+        seconds) and build its transfer. Pure: what it needs of the session is taken now. Hand
+        what it returns to :meth:`install_clip_c`; it raises, naming the file, when the clip
+        cannot be clip C.
+
+        Raises
+        ------
+        StylecompError
+            At once, when clips A and B are not open.
+        """
+        a = self._state.path_a
+        if a is None or a not in self._motions:
+            raise StylecompError("open clips A and B before choosing a clip to apply their style to")
+        key = clip_key(path)
+        known, motion_a, io = self.known_clips().get(key), self._motions[a], self._io
+        state = replace(self._state, path_c=key)
+        decomp = self._decomposition if not self.fit_pending else None
+        fit_key, ticked = self._decomposition_key, state.ticked or ()
+        at_rate = self._at_rate.get((key, float(decomp.motion_a_.fps))) if decomp is not None else None
+
+        def job() -> ClipCLoad:
+            clip = known if known is not None else read_clip(io, key)
+            problem = _rig_problem_of(motion_a, clip[0])
+            if problem is not None:
+                raise StylecompError(
+                    f"{Path(key).name}: is not on clip A's skeleton ({Path(a).name}), so A to B's "
+                    f"style cannot be applied to it: {problem}"
+                )
+            load = ClipCLoad(key, clip)
+            if decomp is None:
+                return load  # its transfer is built with the others once the fit is there
+            fps = float(decomp.motion_a_.fps)
+            motion = at_rate if at_rate is not None else _at_rate(clip[0], fps)
+            if motion is not clip[0]:
+                load.at_rate = ((key, fps), motion)
+            if ticked:
+                load.lives[_live_key(fit_key, APPLY, state, ticked)] = _build_live(
+                    decomp, APPLY, state, ticked, motion, float(clip[0].fps)
+                )
+            return load
+
+        return job
+
+    def install_clip_c(self, load: ClipCLoad) -> None:
+        """Make a clip C that :meth:`clip_c_job` read and built clip C (one undoable edit)."""
+        self._remember_clip(load.path, load.clip)
+        if load.at_rate is not None:
+            self._at_rate[load.at_rate[0]] = load.at_rate[1]
+        for key, live in load.lives.items():
+            self.install_live(key, live)
+        self.set_clip_c(load.path)
 
     def warp_dof_names(self) -> list[str]:
         """Every DOF both clips have (for the warp DOF chooser), in clip A's order."""
@@ -898,14 +953,24 @@ class EditSession:
         if self._decomposition is None or (self.has_clips and self._decomposition_key != state.fit_key()):
             return {}
         decomp, ticked = self._decomposition, state.ticked or ()
-        clip_c, fps = self._clip_c_at_rate(state), self._clip_c_fps(state)
+        own = self._motions.get(state.path_c or "")
+        # Clip C at the fit's rate as far as it is known: resampling a long take takes seconds,
+        # so a job that needs it resamples it in the worker (install_live keeps it).
+        known = self._clip_c_at_rate(state, build=False)
         jobs = {}
         for name in _result_names(state) if names is None else names:
-            if (_takes_ticks(name) and not ticked) or (name == APPLY and clip_c is None):
+            if (_takes_ticks(name) and not ticked) or (name == APPLY and own is None):
                 continue
             key = _live_key(self._decomposition_key, name, state, ticked)
             if key not in self._live:
-                jobs[key] = lambda n=name: _build_live(decomp, n, state, ticked, clip_c, fps)
+                jobs[key] = lambda n=name: _build_live(
+                    decomp,
+                    n,
+                    state,
+                    ticked,
+                    None if n != APPLY else known or _at_rate(own, float(decomp.motion_a_.fps)),
+                    None if own is None else float(own.fps),
+                )
         return jobs
 
     def _clip_c_fps(self, state: EditState | None = None) -> float | None:
@@ -913,8 +978,11 @@ class EditSession:
         motion = self._motions.get((self._state if state is None else state).path_c or "")
         return None if motion is None else float(motion.fps)
 
-    def _clip_c_at_rate(self, state: EditState | None = None) -> Motion | None:
-        """Clip C at the decomposition's frame rate (resampled once where it differs), or None."""
+    def _clip_c_at_rate(self, state: EditState | None = None, build: bool = True) -> Motion | None:
+        """Clip C at the decomposition's frame rate (resampled once where it differs), or None.
+
+        ``build=False``: None where it would have to be resampled first (the GUI thread's
+        frame arithmetic must not resample a long take; a worker does, :meth:`live_jobs`)."""
         path = (self._state if state is None else state).path_c
         d = self._decomposition
         if path is None or path not in self._motions:
@@ -924,13 +992,20 @@ class EditSession:
             return motion
         key = (path, float(d.motion_a_.fps))
         if key not in self._at_rate:
-            from stylecomp.core.resample import resample
-
-            self._at_rate[key] = resample(motion, d.motion_a_.fps)
+            if not build:
+                return None
+            self._at_rate[key] = _at_rate(motion, float(d.motion_a_.fps))
         return self._at_rate[key]
 
     def install_live(self, key: tuple, live) -> None:
-        """Keep a result's transfer built elsewhere (a worker); the results then use it."""
+        """Keep a result's transfer built elsewhere (a worker); the results then use it.
+
+        Clip C's (a :class:`LiveApply`) brings clip C at the fit's rate with it (its
+        ``base``), so the GUI thread never resamples it."""
+        if key[1] == APPLY and key[-1] is not None and hasattr(live, "base"):
+            fps = float(live.neutral.fps)
+            if abs(live.base.fps - fps) <= 1e-3 * fps and live.base is not self._motions.get(key[-1]):
+                self._at_rate.setdefault((key[-1], fps), live.base)
         self._live[key] = live
         self._live.move_to_end(key)
         while len(self._live) > _LIVE_CACHE:
@@ -1128,7 +1203,7 @@ class EditSession:
         t = self._frame if frame is None else frame
         fa, fb = self.clip_frames
         if timing == "c":
-            motion = self._clip_c_at_rate()
+            motion = self._clip_c_at_rate(build=False)  # not resampled here: on the GUI thread
             return t % motion.num_frames if motion is not None and motion.num_frames else t
         if timing == "ab" or fa == 0 or fb == 0:
             return t
@@ -1252,38 +1327,263 @@ class EditSession:
         """Open the autosave of unsaved work: as :meth:`open_project`, but the session stays
         modified, and *Save session* writes ``project_path`` (the project the work came from;
         None for a session never saved), never the autosave itself."""
-        self.open_project(path)
-        self._project_path = None if project_path is None else Path(project_path)
-        self._saved_state = None  # nothing on the disk holds this state but the autosave
-        self.events.emit("modified", True)
-        self.events.emit("project", self._project_path)
+        load = load_project(path, self._io, self.known_clips(), fit=False)
+        self.install_project(load, recovered=True, project_path=project_path)
 
     def open_project(self, path: str | os.PathLike) -> None:
-        """Replace the session with a saved project. Raises, changing nothing, on a bad file."""
-        path = Path(path).expanduser()
-        data = read_project(path)
-        state = state_from_project(data, path)
-        self.open_notes = list(data.get("notes", []))
-        for clip_path in (state.path_a, state.path_b, state.path_c):
-            if clip_path is not None:
-                self._load(clip_path)
-        if state.path_c is not None and state.path_a is not None:
-            problem = self._rig_problem(state.path_a, state.path_c)
-            if problem is not None:  # the file changed since: the rest of the session still opens
-                self.open_notes.append(
-                    f"{path}: clip C, {Path(state.path_c).name}, is no longer on clip A's "
-                    f"skeleton ({problem}); it was left out"
-                )
-                state = replace(state, path_c=None)
+        """Replace the session with a saved project. Raises, changing nothing, on a bad file.
+
+        The clips are read and checked here, on the calling thread; the fit follows (the
+        ``fit_needed`` event). An editor calls :meth:`project_job` instead, which does all of
+        it, the fit included, in a worker before anything changes.
+        """
+        self.install_project(load_project(path, self._io, self.known_clips(), fit=False))
+
+    def project_job(self, path: str | os.PathLike) -> Callable[..., ProjectLoad]:
+        """The whole opening of a project file, to run in a worker: read and validate the
+        document, read every clip, decompose and build the transfers it shows first. Pure:
+        what it needs of the session (the clips read and the fits made so far) is taken now.
+        Call it as ``job()`` or ``job(stage)`` (``stage(text, n, stages)`` says how far it
+        is); hand what it returns to :meth:`install_project`. It raises on anything wrong
+        with the file, its clips or their fit, and nothing has changed then."""
+        known, fits, io = self.known_clips(), dict(self._fits), self._io
+
+        def job(stage: Callable[[str, int, int], None] | None = None) -> ProjectLoad:
+            return load_project(path, io, known, fits, fit=True, stage=stage)
+
+        return job
+
+    def install_project(
+        self,
+        load: ProjectLoad,
+        *,
+        recovered: bool = False,
+        project_path: str | os.PathLike | None = None,
+    ) -> None:
+        """Make a project read by :func:`load_project` the session, all at once (GUI thread).
+
+        With its fit (:meth:`project_job`'s), the decomposition and the results are there
+        with the new state: nothing of the old session stays on screen beside the new.
+        ``recovered``: an autosave of unsaved work, which stays modified and whose *Save
+        session* writes ``project_path`` (the project the work came from; None for a
+        session never saved), never the autosave itself.
+        """
+        for key, clip in load.clips.items():
+            self._remember_clip(key, clip)
+        if load.clip_c is not None:
+            self._at_rate[load.clip_c[0]] = load.clip_c[1]
+        key = load.state.fit_key()
+        if load.decomposition is not None:
+            self._fits[key] = load.decomposition
+            self._fits.move_to_end(key)
+            while len(self._fits) > _FIT_CACHE:
+                self._fits.popitem(last=False)
+            self._prepared[key] = dict(load.prepared)
+        self.open_notes = list(load.notes)
         self._preview_from = None
         self._undo.clear()
         self._redo.clear()
-        self._saved_state = state
-        self._project_path = path
-        self._install(state)
-        self.events.emit("project", path)
-        frame = data.get("frame", 0)
-        self.set_frame(frame if isinstance(frame, int) else 0)
+        self._saved_state = load.state
+        self._project_path = load.path
+        self._install(load.state)
+        leftover = self._prepared.pop(key, None) if load.decomposition is not None else None
+        if leftover and self._decomposition_key == key:  # the fit on screen already (the same project)
+            for live_key, live in leftover.items():
+                self.install_live(live_key, live)
+        if recovered:
+            self._project_path = None if project_path is None else Path(project_path)
+            self._saved_state = None  # nothing on the disk holds this state but the autosave
+            self.events.emit("modified", True)
+        self.events.emit("project", self._project_path)
+        self.set_frame(load.frame)
+        if leftover:
+            self.events.emit("results")
+
+
+# ---------------------------------------------------------------------------- reading off the GUI thread
+def clip_key(path: str | os.PathLike) -> str:
+    """The name a session keeps a clip under: its absolute path."""
+    return str(Path(path).expanduser().resolve())
+
+
+def read_clip(clip_io: ClipIO, path: str | os.PathLike) -> tuple[Motion, np.ndarray | None]:
+    """Read one clip file: ``(motion, the file's channel values)``. Pure (any thread); a bad
+    file raises, naming it."""
+    clip = clip_io.read_bvh(path)
+    return clip.to_motion(), clip.values
+
+
+def _rig_problem_of(a: Motion, c: Motion) -> str | None:
+    """Why clip C cannot take clip A's decomposition (another skeleton), or None."""
+    try:
+        check_skeletons(a.skeleton, c.skeleton, "A", "C")
+    except StylecompError as exc:
+        return str(exc)
+    return None
+
+
+def _within_components(state: EditState, k: int) -> tuple[EditState, str]:
+    """``state`` without the ticks, merges and scales of components a fit of ``k`` does not
+    have (a session whose k came from a variance target, or was clipped to the data's rank),
+    and the sentence that says so ("" when nothing was dropped)."""
+    ticked = None if state.ticked is None else tuple(i for i in state.ticked if i < k)
+    merges = tuple(m for m in state.merges if all(i < k for i in m))
+    scales = tuple(x for x in state.scales if x[1] < k)
+    if (ticked, merges, scales) == (state.ticked, state.merges, state.scales):
+        return state, ""
+    note = (
+        f"the decomposition has {k} components: ticks, merges and scales of components past them were dropped"
+    )
+    return replace(state, ticked=ticked, merges=merges, scales=scales), note
+
+
+def _at_rate(motion: Motion, fps: float) -> Motion:
+    """``motion`` at ``fps`` (resampled where its own rate differs: seconds on a long take)."""
+    if abs(motion.fps - fps) <= 1e-3 * fps:
+        return motion
+    from stylecomp.core.resample import resample
+
+    return resample(motion, fps)
+
+
+@dataclass
+class ClipCLoad:
+    """A clip C read and checked by :meth:`EditSession.clip_c_job`: its file, ``(motion,
+    channel values)``, the motion at the fit's frame rate where it was resampled
+    (``((path, fps), motion)``) and its transfer (``{live key: LiveApply}``)."""
+
+    path: str
+    clip: tuple[Motion, np.ndarray | None]
+    at_rate: tuple[tuple, Motion] | None = None
+    lives: dict = field(default_factory=dict)
+
+
+@dataclass
+class ProjectLoad:
+    """A project file read and checked by :func:`load_project`: what
+    :meth:`EditSession.install_project` makes the session at once.
+
+    Attributes
+    ----------
+    path : Path
+        The project file.
+    state : EditState
+        The state it describes (values clamped, a clip C on another rig left out, and with a
+        fit the components past its k dropped).
+    frame : int
+        The timeline frame it was saved at.
+    notes : list of str
+        What was clamped, dropped or left out, one sentence each.
+    clips : dict
+        Every clip it names, ``{absolute path: (motion, channel values)}``.
+    decomposition : StyleDecomposition or None
+        The state's fit, when it was made (``fit=True``).
+    prepared : dict
+        The transfers built for that fit, clip C's included (``{live key: transfer}``).
+    clip_c : tuple or None
+        ``((path, fps), motion)``: clip C at the fit's frame rate, where it was resampled.
+    """
+
+    path: Path
+    state: EditState
+    frame: int
+    notes: list[str]
+    clips: dict[str, tuple[Motion, np.ndarray | None]]
+    decomposition: Any = None
+    prepared: dict = field(default_factory=dict)
+    clip_c: tuple[tuple, Motion] | None = None
+
+
+def load_project(
+    path: str | os.PathLike,
+    clip_io: ClipIO,
+    known: dict[str, tuple[Motion, np.ndarray | None]] | None = None,
+    fits: dict[tuple, Any] | None = None,
+    *,
+    fit: bool = True,
+    stage: Callable[[str, int, int], None] | None = None,
+) -> ProjectLoad:
+    """Read, validate and (with ``fit``) decompose a project file. Pure: runs in a worker.
+
+    Everything that can be wrong with a project is found here, before a session changes:
+    the document (:mod:`stylecomp.session.schema`), every clip file (missing, damaged), the
+    warp DOF and the body mask against the clips, and with ``fit`` the decomposition of A and
+    B and the transfers the session shows first (clip C's included). ``known`` holds clips
+    read already (by absolute path), ``fits`` fits made already (by fit key), so neither is
+    done twice. ``stage(text, n, stages)`` is told how far it is.
+
+    Raises
+    ------
+    StylecompError
+        Naming the file (and the key, or the clip and its line) and why.
+    """
+    from stylecomp.core.dtw import resolve_dof
+
+    path = Path(path).expanduser()
+    say = stage or (lambda *_a: None)
+    stages = 3 if fit else 1
+    say(f"Reading {path.name}", 1, stages)
+    data = read_project(path)
+    state = state_from_project(data, path)
+    notes = list(data.get("notes", []))
+    known = known or {}
+    clips: dict[str, tuple[Motion, np.ndarray | None]] = {}
+    for clip_path in (state.path_a, state.path_b, state.path_c):
+        if clip_path is not None and clip_path not in clips:
+            clips[clip_path] = known[clip_path] if clip_path in known else read_clip(clip_io, clip_path)
+    a = clips[state.path_a][0] if state.path_a is not None else None
+    b = clips[state.path_b][0] if state.path_b is not None else None
+    if state.path_c is not None and a is not None:
+        problem = _rig_problem_of(a, clips[state.path_c][0])
+        if problem is not None:  # the file changed since: the rest of the session still opens
+            notes.append(
+                f"{path}: clip C, {Path(state.path_c).name}, is no longer on clip A's "
+                f"skeleton ({problem}); it was left out"
+            )
+            clips.pop(state.path_c)
+            state = replace(state, path_c=None)
+    if a is not None and state.warp_dof != "auto":
+        aligned = [a] if b is None or not a.skeleton.same_joints(b.skeleton) else [a, b]
+        try:
+            for motion in aligned:  # B put onto A's skeleton is aligned on A's DOFs
+                resolve_dof(motion, state.warp_dof)
+        except StylecompError as exc:
+            raise StylecompError(f"{path}: transfer.warp_dof: {exc}") from None
+    if a is not None and state.mask:
+        bad = [m for m in state.mask if m not in MASK_PRESETS and m not in a.skeleton]
+        if bad:
+            raise StylecompError(f"{path}: transfer.mask names {bad[0]!r}, which clip A has no joint of")
+    frame = data.get("frame", 0)
+    load = ProjectLoad(path, state, frame if isinstance(frame, int) else 0, notes, clips)
+    if fit and a is not None and b is not None:
+        _fit_project(load, a, b, fits or {}, say)
+    return load
+
+
+def _fit_project(load: ProjectLoad, a: Motion, b: Motion, fits: dict, say: Callable) -> None:
+    """Decompose a project's clips and build what it shows first (a worker's part of
+    :func:`load_project`)."""
+    state, key = load.state, load.state.fit_key()
+    decomp = fits.get(key)
+    if decomp is None:
+        say(f"Opening {load.path.name}: decomposing", 2, 3)
+        decomp = EditSession.compute_decomposition(FitRequest(key, a, b, state.fit, state))
+    state, note = _within_components(state, int(decomp.n_components_))
+    if note:
+        load.notes.append(note)
+    say(f"Opening {load.path.name}: preparing the transfer", 3, 3)
+    prepared = EditSession.prepare_results(FitRequest(key, a, b, state.fit, state), decomp)
+    ticked = tuple(int(i) for i in (decomp.suggested_ if state.ticked is None else state.ticked))
+    if state.path_c is not None:
+        own = load.clips[state.path_c][0]
+        clip_c = _at_rate(own, float(decomp.motion_a_.fps))
+        if clip_c is not own:
+            load.clip_c = ((state.path_c, float(decomp.motion_a_.fps)), clip_c)
+        if ticked:
+            prepared[_live_key(key, APPLY, state, ticked)] = _build_live(
+                decomp, APPLY, replace(state, ticked=ticked), ticked, clip_c, float(own.fps)
+            )
+    load.state, load.decomposition, load.prepared = state, decomp, prepared
 
 
 # What each field's change is called in the Edit menu ("Undo amount change").
