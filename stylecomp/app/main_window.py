@@ -126,6 +126,8 @@ class MainWindow(QMainWindow):
         self._building: set[tuple] = set()  # transfers being built in the worker
         self._failed_builds: set[tuple] = set()  # transfers whose build failed: not retried
         self._opening_c: object | None = None  # the clip C being checked in the worker
+        self._opening_project: _Pending | None = None  # the project being checked in the worker
+        self.autosave: Autosaver | None = None
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
         self._report_timer = self._single_shot(REPORT_DELAY_MS, self._show_report)
@@ -465,6 +467,8 @@ class MainWindow(QMainWindow):
         else:
             pair = (paths[0], None) if clip == "a" else (None, paths[0])
         request = self.session.check_clips(*pair)  # reads the files: a bad one raises here
+        if self._opening_project is not None:  # the newest open wins: that project is not opened
+            self._cancel_open()
         self._opening = (paths, pair, request)
         if request is None:
             self._finish_open()
@@ -530,7 +534,13 @@ class MainWindow(QMainWindow):
     @property
     def opening(self) -> bool:
         """True while clips are being checked before they open."""
-        return self._opening is not None or self._opening_c is not None
+        restoring = self.autosave is not None and self.autosave.restoring is not None
+        return (
+            self._opening is not None
+            or self._opening_c is not None
+            or self._opening_project is not None
+            or restoring
+        )
 
     def open_clip_c(self, path: str | os.PathLike) -> bool:
         """Choose clip C ("apply to"): it gets the change from clip A to clip B.
@@ -542,31 +552,27 @@ class MainWindow(QMainWindow):
         """
         path = Path(path)
         s = self.session
-        state = s.clip_c_state(path)  # reads the file, checks the rig: raises, changing nothing
-        jobs = s.live_jobs([APPLY], state)
-        if not jobs:  # no decomposition yet (or nothing ticked): built with the other results
-            s.set_clip_c(path)
-            return True
+        job = s.clip_c_job(path)  # raises at once only without clips A and B
+        # The newest choice wins: a clip C still being checked is not opened after this one.
         token = self._opening_c = object()
         self.controls.set_progress("clips", f"Applying the style to {path.name}", 0, 0)
 
-        def done(built) -> None:
+        def done(load) -> None:
             if token is not self._opening_c:
-                return
+                return  # superseded by a newer choice (or a new session): never shown
             self._opening_c = None
-            for key, live in built.items():
-                s.install_live(key, live)
-            self.guard(s.set_clip_c, path)
-            self.statusBar().showMessage(f"Clip C: {path.name}", 5000)
+            self.controls.hide_progress("clips")
+            if self.guard(s.install_clip_c, load) is not False:
+                self.statusBar().showMessage(f"Clip C: {path.name}", 5000)
 
         def failed(exc) -> None:
             if token is not self._opening_c:
                 return
             self._opening_c = None
-            s.forget_unused_clips()
+            self.controls.hide_progress("clips")
             self.show_error(f"{path.name} not opened as clip C: {_message(exc)}. Nothing was changed.")
 
-        self.runner.start(lambda: {key: make() for key, make in jobs.items()}, done, failed)
+        self.runner.start(job, done, failed)
         return True
 
     def clear_clip_c(self) -> None:
@@ -577,15 +583,81 @@ class MainWindow(QMainWindow):
         return self.open_files([samples.sample_path("walk"), samples.sample_path("sneak")])
 
     def open_project(self, path: str | os.PathLike) -> bool:
+        """Open a ``.stylecomp`` session: checked in full before anything changes.
+
+        The document, every clip it names, their decomposition and the transfers it shows
+        first are read and made in a worker (:meth:`EditSession.project_job`); the window
+        keeps the session it has until then. A bad or damaged project (or a clip of it
+        missing, damaged or that cannot be decomposed) is refused in one line with nothing
+        changed; only a project that opens in full offers unsaved edits for saving and
+        replaces the session, at once. Returns True when it is being opened.
+        """
+        path = Path(path)
+        self._cancel_open()  # the newest open wins: clips being checked are not opened after it
+        return self.check_project(
+            path,
+            f"Opening {path.name}",
+            lambda load: self._project_checked(path, load),
+            lambda exc: self._project_failed(path, exc),
+        )
+
+    def _project_failed(self, path: Path, exc: Exception) -> None:
+        self.show_error(f"{path.name} not opened: {_message(exc)}. Nothing was changed.")
+        if not self.session.has_clips:
+            self.guard(self.open_samples)  # a first start always lands in a working editor
+
+    def check_project(
+        self,
+        path: str | os.PathLike,
+        what: str,
+        done: Callable[[object], None],
+        failed: Callable[[Exception], None],
+        cancelled: Callable[[], None] | None = None,
+    ) -> bool:
+        """Read, validate and decompose a project file (or an autosave) in the worker, then
+        ``done(load)`` (a :class:`~stylecomp.session.model.ProjectLoad` to install) or
+        ``failed(exc)`` on the GUI thread; ``cancelled()`` instead when a newer open
+        superseded it. The session does not change here."""
+        job = self.session.project_job(path)
+        if self._opening_project is not None:  # the newest project wins
+            pending, self._opening_project = self._opening_project, None
+            if pending.cancelled is not None:
+                pending.cancelled()
+        token = self._opening_project = _Pending(cancelled)
+        self.statusBar().showMessage(f"{what}\u2026")
+        self.controls.set_progress("clips", what, 0, 0)
+
+        def finish(fn, arg) -> None:
+            if token is not self._opening_project:
+                return  # another open replaced this one: its result is never shown
+            self._opening_project = None
+            self.controls.hide_progress("clips")
+            self.guard(fn, arg)
+
+        self.runner.start(
+            job,
+            lambda load: finish(done, load),
+            lambda exc: finish(failed, exc),
+            lambda text, n, total: self.controls.set_progress("clips", text, n, total),
+        )
+        return True
+
+    def _project_checked(self, path: Path, load) -> None:
         if not self._keep_or_discard_changes():
-            return False
+            self.statusBar().showMessage("Kept the session as it was", 5000)
+            return
+        self.install_checked(load)
+        self._add_recent(path)
+        self.statusBar().showMessage(f"Opened session {path.name}", 5000)
+
+    def install_checked(self, load, **recovery) -> None:
+        """Make a checked project the session (:meth:`EditSession.install_project`) and say
+        what opening it clamped, dropped or left out."""
         self._cancel_open()
-        self.session.open_project(path)
-        self._add_recent(Path(path))
-        self.statusBar().showMessage(f"Opened session {Path(path).name}", 5000)
+        self.session.install_project(load, **recovery)
         for note in self.session.open_notes:  # values clamped to the controls' ranges
             self.show_error(note)
-        return True
+        self._say_retarget()
 
     def keep_or_discard_changes(self) -> bool:
         """Before something replaces the session (a recovery): offer to save the edits made.
@@ -597,6 +669,11 @@ class MainWindow(QMainWindow):
         return True
 
     def _cancel_open(self) -> None:
+        if self._opening_project is not None:
+            pending, self._opening_project = self._opening_project, None
+            self.controls.hide_progress("clips")
+            if pending.cancelled is not None:
+                pending.cancelled()
         if self._opening_c is not None:
             self._opening_c = None
             self.controls.hide_progress("clips")
@@ -1266,6 +1343,13 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{title}[*] \u2014 stylecomp")
         self.setWindowModified(s.modified)
         self.status_label.setText(title)
+
+
+class _Pending:
+    """A project being checked in the worker; ``cancelled()`` when a newer open replaces it."""
+
+    def __init__(self, cancelled: Callable[[], None] | None) -> None:
+        self.cancelled = cancelled
 
 
 def _is_samples_folder(folder: Path) -> bool:

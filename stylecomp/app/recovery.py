@@ -62,6 +62,14 @@ class Autosaver(QObject):
         False to keep them (the recovery is then not restored).
     guard : callable(fn, *args)
         Runs a user action so that a refusal becomes a message (the window's ``guard``).
+    check : callable(path, what, done, failed), optional
+        Reads, validates and decomposes an autosave off the GUI thread, then calls
+        ``done(load)`` or ``failed(exc)`` (the window's ``check_project``); without it the
+        autosave is read on this thread. Either way the session changes only once the
+        whole of it has loaded.
+    install : callable(load, recovered=True, project_path=...), optional
+        Makes the checked autosave the session (the window's ``install_checked``; the
+        session's ``install_project`` by default).
     """
 
     def __init__(
@@ -74,8 +82,14 @@ class Autosaver(QObject):
         notify: Callable[[str], None],
         may_replace: Callable[[], bool],
         guard: Callable | None = None,
+        check: Callable | None = None,
+        install: Callable | None = None,
     ) -> None:
         super().__init__(parent)
+        self.check = check or self._check_here
+        self.install = install or session.install_project
+        # The recovery being read and checked (a worker), or None.
+        self.restoring: Recovery | None = None
         self.parent_widget = parent
         self.session = session
         self.store = store
@@ -111,7 +125,17 @@ class Autosaver(QObject):
             notify=window.notify,
             may_replace=window.keep_or_discard_changes,
             guard=window.guard,
+            check=window.check_project,
+            install=window.install_checked,
         )
+
+    def _check_here(self, path, _what: str, done: Callable, failed: Callable, _cancelled=None) -> None:
+        try:
+            load = self.session.project_job(path)()
+        except Exception as exc:  # noqa: BLE001 - handed on, as a worker would
+            failed(exc)
+        else:
+            done(load)
 
     # ------------------------------------------------------------------ writing
     def notify_status(self, message: str) -> None:
@@ -161,9 +185,10 @@ class Autosaver(QObject):
         self._clock.stop()
         for name in _EDIT_EVENTS:
             self.session.events.disconnect(name, self._edited)
-        for recovery in self.recoveries:
+        for recovery in self.recoveries + ([self.restoring] if self.restoring is not None else []):
             recovery.release()
         self.recoveries.clear()
+        self.restoring = None
         if self.box is not None:
             self.box.done(0)
             self.box = None
@@ -226,48 +251,78 @@ class Autosaver(QObject):
         self.guard(self.answer, choice)
 
     def answer(self, choice: RecoveryChoice) -> bool:
-        """Act on the prompt's answer for the autosave it shows; True when it was restored.
+        """Act on the prompt's answer for the autosave it shows; True when a restore began.
 
-        ``"restore"`` opens it (asking first to save edits made meanwhile), ``"discard"``
-        deletes it, ``"later"`` keeps it for the next start. The next autosave is offered
-        after.
+        ``"restore"`` reads, validates and decomposes it (in a worker, with a window), then
+        asks to save edits made meanwhile and opens it; a damaged autosave, or one whose
+        clips are damaged or cannot be decomposed, is said in one line with the session and
+        the autosave as they were. ``"discard"`` deletes it, ``"later"`` keeps it for the
+        next start. The next autosave is offered after (after the restore, for a restore).
         """
-        if not self.recoveries:
+        if not self.recoveries or self.restoring is not None:
             return False
         recovery = self.recoveries.pop(0)
         if self.box is not None:
             self.box.done(0)
+            self.box, self.buttons = None, {}
+        if choice == "restore":
+            try:
+                self._restore(recovery)  # the next offer comes once it is done
+            except BaseException:
+                recovery.release()
+                self._prompt()
+                raise
+            return True
         try:
-            restored = self._restore(recovery) if choice == "restore" else False
             if choice == "discard":
                 recovery.discard()
-            elif not restored:
+            else:
                 recovery.release()
-        except BaseException:
-            recovery.release()
-            raise
         finally:
             self._prompt()
-        return restored
+        return False
 
-    def _restore(self, recovery: Recovery) -> bool:
+    def _restore(self, recovery: Recovery) -> None:
+        """Read, validate and decompose the autosave (a worker), then ask to save edits made
+        meanwhile and replace the session; a damaged autosave or clip is said, with the
+        session and the autosave as they were."""
         kept = f"; the autosave is kept in {recovery.path}"
         if not recovery.restorable:  # before asking to save anything
             raise StylecompError(f"cannot restore the autosaved session: {recovery.problem}{kept}")
-        if not self.may_replace():
-            return False
-        try:
-            recovery.restore(self.session)
-        except StylecompError as exc:
-            raise StylecompError(f"{exc}{kept}") from None
-        # The restored work goes into this editor's own autosave before the dead editor's
-        # goes: at no moment is it in neither.
-        if self.save_now() is None:
+        self.restoring = recovery
+
+        def done(load) -> None:
+            self.restoring = None
+            try:
+                if not self.may_replace():
+                    recovery.release()  # kept for the next start
+                    return
+                self.install(load, recovered=True, project_path=recovery.project_file())
+                # The restored work goes into this editor's own autosave before the dead
+                # editor's goes: at no moment is it in neither.
+                if self.save_now() is None:
+                    recovery.release()
+                else:
+                    recovery.discard()
+                self.notify_status(f"Restored the {recovery.describe()}")
+            except BaseException:
+                recovery.release()
+                raise
+            finally:
+                self._prompt()
+
+        def failed(exc) -> None:
+            self.restoring = None
             recovery.release()
-        else:
-            recovery.discard()
-        self.notify_status(f"Restored the {recovery.describe()}")
-        return True
+            self.show_error(f"The autosaved session was not restored: {exc}{kept}. Nothing was changed.")
+            self._prompt()
+
+        def cancelled() -> None:  # another open replaced it: as "Not now"
+            self.restoring = None
+            recovery.release()
+            self._prompt()
+
+        self.check(recovery.path, f"Restoring the {recovery.describe()}", done, failed, cancelled)
 
 
 def report_unexpected_errors(window: MainWindow) -> None:

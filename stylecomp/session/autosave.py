@@ -319,8 +319,11 @@ class Recovery:
         """
         if self.problem:
             raise StylecompError(f"cannot restore the autosaved session: {self.problem}")
-        project = self.project if self.project and Path(self.project).is_file() else None
-        session.recover_project(self.path, project)
+        session.recover_project(self.path, self.project_file())
+
+    def project_file(self) -> str | None:
+        """The project file the work belongs to, where it still is (None: save asks a name)."""
+        return self.project if self.project and Path(self.project).is_file() else None
 
     def move_aside(self) -> str:
         """Move a damaged autosave into the state folder's ``damaged/`` subfolder, so the

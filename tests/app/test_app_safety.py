@@ -176,9 +176,11 @@ def test_a_killed_editors_work_is_offered_and_restored_to_the_same_result(window
     assert saver.box.isVisible() and not saver.box.isModal()  # the editor stays usable behind it
     assert "walk.bvh + sneak.bvh" in saver.box.text() and saver.buttons["restore"].isEnabled()
     saver.buttons["restore"].click()
-    assert saver.box is None and other.session.state == state_before and other.session.frame == 40
-    assert other.session.modified and "[*]" in other.windowTitle() and other.isWindowModified()
+    assert saver.box is None and saver.restoring is offered and other.opening  # read in the worker
+    assert other.session.state != state_before and not other.session.modified  # nothing changed yet
     other.wait_for_fit()
+    assert other.session.state == state_before and other.session.frame == 40
+    assert other.session.modified and "[*]" in other.windowTitle() and other.isWindowModified()
     assert ViewKey("merge", (1, 3)) in other.grid.tiles and other.controls.amount_spin.value() == 1.3
     for name, points in expected.items():
         np.testing.assert_allclose(other.session.result_points(name), points, atol=1e-6)
@@ -200,8 +202,9 @@ def test_edits_made_before_answering_are_offered_for_saving_first(window, qtbot,
     saver.offer()
     other.controls.amount_spin.setValue(0.9)  # the prompt does not block the editor
     other.ask_save = lambda: Button.Cancel
-    assert not saver.answer("restore")
-    assert other.session.state.amount == 0.9
+    assert saver.answer("restore")  # read and checked first, then the question
+    other.wait_for_fit()
+    assert other.session.state.amount == 0.9 and saver.restoring is None
     (again,) = AutosaveStore(state).orphans()  # not lost: kept for the next start
     again.release()
 
