@@ -55,6 +55,7 @@ from . import help as help_pages
 from .batch_dialog import BatchDialog
 from .controls import ControlPanel
 from .curves import CurvesPanel
+from .export_dialog import ExportAllDialog, existing_targets, replace_question
 from .mapping_dialog import MappingDialog
 from .presenter import TRANSFER_TITLES, ViewKey, ViewPresenter, export_label, report_html, result_title
 from .recovery import Autosaver
@@ -835,20 +836,11 @@ class MainWindow(QMainWindow):
             self._remember_folder(path)
             self.export(name, _with_suffix(path))
 
-    def export_all_dialog(self) -> None:
+    def export_all_dialog(self) -> ExportAllDialog:
+        """*Export all*: a folder and the start of the names, every file listed before it is
+        written (:class:`~stylecomp.app.export_dialog.ExportAllDialog`)."""
         self._refuse_stale()
-        names = ", ".join(
-            f"\u201c\u2026 - {export_label(self.session, n)}.bvh\u201d" for n in self.export_all_names()
-        )
-        path, _ = QFileDialog.getSaveFileName(
-            self,
-            f"Export every result: a name to start them with ({names})",
-            str(Path(self._last_folder()) / "transfer.bvh"),
-            "BVH motion (*.bvh)",
-        )
-        if path:
-            self._remember_folder(path)
-            self.export_all(path)
+        return ExportAllDialog.show_for(self)
 
     def export(self, name: str, path: str | os.PathLike, wait: bool = False) -> bool:
         """Export one result to exactly ``path``; over a source clip only when the user says so."""
@@ -874,9 +866,17 @@ class MainWindow(QMainWindow):
         }
 
     def export_all(self, stem: str | os.PathLike, wait: bool = False) -> bool:
-        """Export every result (both directions always) with names that say what each one is."""
+        """Export every result (both directions always) with names that say what each one is.
+
+        Files that are there already are replaced only when the user says so (one question
+        for all of them, No by default: then none is written); a source clip among them is
+        asked about as for any export. Returns True when the writing began."""
         self._refuse_stale()
         targets = self.export_targets(stem)
+        existing = [p for p in existing_targets(targets) if not self.session.is_source(p)]
+        if existing and not self.confirm(replace_question(existing)):
+            self.statusBar().showMessage("Nothing exported: the files there were kept", 8000)
+            return False
         allow = self._allow_source(list(targets.values()))
         if allow is None:
             return False

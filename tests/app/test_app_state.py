@@ -162,7 +162,10 @@ def test_export_writes_exactly_the_name_typed_and_export_all_readable_names_both
     window.session.set_direction("a_gets_b")  # one direction shown: Export all still writes both
     window.session.set_scale("b", 1, 3.0)
     window.wait_for_fit()
-    window.export_all_dialog()
+    dialog = window.export_all_dialog()  # the folder and the start of the names, every file listed
+    dialog.folder_edit.setText(str(tmp_path))
+    dialog.name_edit.setText("sneaky_walk")
+    dialog.export_button.click()
     window.runner.wait()
     assert sorted(p.name for p in tmp_path.glob("*.bvh")) == [
         "sneaky_walk - sneak with walk's style.bvh",
