@@ -639,7 +639,7 @@ class MainWindow(QMainWindow):
             job,
             lambda load: finish(done, load),
             lambda exc: finish(failed, exc),
-            lambda text, n, total: self.controls.set_progress("clips", text, n, total),
+            lambda text, n, total: self.controls.set_progress("clips", f"{what}: {text}", n, total),
         )
         return True
 

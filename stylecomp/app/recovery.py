@@ -322,7 +322,7 @@ class Autosaver(QObject):
             recovery.release()
             self._prompt()
 
-        self.check(recovery.path, f"Restoring the {recovery.describe()}", done, failed, cancelled)
+        self.check(recovery.path, "Restoring the unsaved work", done, failed, cancelled)
 
 
 def report_unexpected_errors(window: MainWindow) -> None:

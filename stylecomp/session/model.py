@@ -1522,7 +1522,7 @@ def load_project(
     path = Path(path).expanduser()
     say = stage or (lambda *_a: None)
     stages = 3 if fit else 1
-    say(f"Reading {path.name}", 1, stages)
+    say("reading it and its clips", 1, stages)
     data = read_project(path)
     state = state_from_project(data, path)
     notes = list(data.get("notes", []))
@@ -1566,12 +1566,12 @@ def _fit_project(load: ProjectLoad, a: Motion, b: Motion, fits: dict, say: Calla
     state, key = load.state, load.state.fit_key()
     decomp = fits.get(key)
     if decomp is None:
-        say(f"Opening {load.path.name}: decomposing", 2, 3)
+        say("decomposing", 2, 3)
         decomp = EditSession.compute_decomposition(FitRequest(key, a, b, state.fit, state))
     state, note = _within_components(state, int(decomp.n_components_))
     if note:
         load.notes.append(note)
-    say(f"Opening {load.path.name}: preparing the transfer", 3, 3)
+    say("preparing the transfer", 3, 3)
     prepared = EditSession.prepare_results(FitRequest(key, a, b, state.fit, state), decomp)
     ticked = tuple(int(i) for i in (decomp.suggested_ if state.ticked is None else state.ticked))
     if state.path_c is not None:
