@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
@@ -84,6 +85,10 @@ _FIT_CACHE = 8
 _LIVE_CACHE = 8
 # The result of clip C given the change from A to B (LiveApply).
 APPLY: ResultName = "apply_c"
+# Fits in workers run one at a time: FastICA's warnings are read through
+# warnings.catch_warnings, whose state is the whole process's, so two fits at once (a project
+# being checked while a refit runs) could take each other's convergence warnings for their own.
+_ONE_FIT_AT_A_TIME = threading.Lock()
 
 
 # ---------------------------------------------------------------------------- events
@@ -683,6 +688,11 @@ class EditSession:
         retargeting as ``retarget_`` (a :class:`~stylecomp.retarget.solve.Retargeted`, or None
         when B was used as it is).
         """
+        with _ONE_FIT_AT_A_TIME:
+            return EditSession._decompose(request)
+
+    @staticmethod
+    def _decompose(request: FitRequest):
         from stylecomp.core.decompose import StyleDecomposition
         from stylecomp.retarget.solve import style_onto_base
         from stylecomp.retarget.up import resolve_up

@@ -191,7 +191,7 @@ def test_the_newest_of_two_projects_opened_quickly_is_the_one_opened(edited, tmp
     open_with_dialog(edited, monkeypatch, first)
     open_with_dialog(edited, monkeypatch, second)  # before the first one's check came back
     edited.wait_for_fit()
-    assert edited.session.project_path == second and edited.session.state.amount == 1.9
+    assert edited.session.project_path == second and edited.session.state.amount == 1.9, edited.errors
     assert edited.controls.amount_spin.value() == 1.9 and not edited.errors
 
 
