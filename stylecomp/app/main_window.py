@@ -447,9 +447,10 @@ class MainWindow(QMainWindow):
     def open_files(self, paths: list[str | os.PathLike], clip: str | None = None) -> bool:
         """Open a session, two clips (A then B), or one clip (as ``clip``, default B).
 
-        Clips are read now (a bad file raises, changing nothing) and decomposed in a worker;
-        only when that succeeds are unsaved edits offered for saving and the clips opened, as a
-        new untitled session. Returns True when the clips are being opened.
+        Clips are read and decomposed in a worker (a long take reads for seconds); a bad file
+        or a pair that cannot be decomposed is one line, changing nothing. Only when both
+        succeed are unsaved edits offered for saving and the clips opened, as a new untitled
+        session. Returns True when the clips are being opened.
         """
         paths = [Path(p) for p in paths]
         projects = [p for p in paths if p.suffix == PROJECT_SUFFIX]
@@ -467,9 +468,37 @@ class MainWindow(QMainWindow):
             pair: tuple = (paths[0], paths[1])
         else:
             pair = (paths[0], None) if clip == "a" else (None, paths[0])
-        request = self.session.check_clips(*pair)  # reads the files: a bad one raises here
         if self._opening_project is not None:  # the newest open wins: that project is not opened
             self._cancel_open()
+        token = self._opening = (paths, pair, None)
+        reads = self.session.read_job([p for p in pair if p is not None])
+        if reads is None:  # read already
+            try:
+                return self._check_opened(token)
+            except BaseException:
+                self._opening = None
+                raise
+        names = " and ".join(p.name for p in paths)
+        self.statusBar().showMessage(f"Reading {names}\u2026")
+        self.controls.set_progress("clips", f"Reading {names}", 0, 0)
+
+        def done(clips) -> None:
+            if token is not self._opening:
+                return  # another open replaced this one
+            self.session.remember_clips(clips)
+            if self.guard(self._check_opened, token) is None:
+                self._opening = None
+                self.controls.hide_progress("clips")
+                self.session.forget_unused_clips()
+
+        self.runner.start(reads, done, lambda exc: self._open_failed(token, exc))
+        return True
+
+    def _check_opened(self, token) -> bool:
+        """The clips of an open are read: decompose them in the worker (unless that fit is
+        cached), then open them."""
+        paths, pair, _ = token
+        request = self.session.check_clips(*pair)  # the clips are read: no file is read here
         self._opening = (paths, pair, request)
         if request is None:
             self._finish_open()

@@ -421,6 +421,21 @@ class EditSession:
             if values is not None:
                 self._channels[key] = values
 
+    def read_job(self, paths: Sequence[str | os.PathLike]) -> Callable[[], dict] | None:
+        """Reading the clips of ``paths`` not read yet, to run in a worker (a long take reads
+        for seconds); None when every one is read. Hand what it returns to
+        :meth:`remember_clips`; it raises, naming the file and line, on a bad one."""
+        todo = [k for k in dict.fromkeys(clip_key(p) for p in paths) if k not in self._motions]
+        if not todo:
+            return None
+        io = self._io
+        return lambda: {key: read_clip(io, key) for key in todo}
+
+    def remember_clips(self, clips: dict[str, tuple[Motion, np.ndarray | None]]) -> None:
+        """Keep clips a :meth:`read_job` read: the next :meth:`check_clips` finds them."""
+        for key, clip in clips.items():
+            self._remember_clip(key, clip)
+
     def known_clips(self) -> dict[str, tuple[Motion, np.ndarray | None]]:
         """The clips read so far, ``{path: (motion, channel values)}``: a snapshot a worker may
         take so it reads no file twice (the motions are never changed in place)."""

@@ -22,9 +22,12 @@ def test_a_bad_file_shows_its_line_and_the_window_stays_usable(window, tmp_path)
     bad = tmp_path / "broken.bvh"
     bad.write_text(WALK.read_text().replace("OFFSET", "OFFSET x", 1))
     before = window.session.state
-    assert window.guard(window.open_files, [bad]) is None
+    assert window.guard(window.open_files, [bad])  # read in the worker: a long take reads for seconds
+    assert window.session.state == before and not window.errors
+    window.wait_for_fit()
     message = window.errors[-1]
-    assert "broken.bvh" in message and "line" in message
+    assert message.startswith("broken.bvh not opened: ") and "broken.bvh" in message and "line" in message
+    assert message.endswith("Nothing was changed.") and "\n" not in message
     assert window.statusBar().currentMessage() == message
     assert window.session.state == before
     window.controls.amount_spin.setValue(0.5)
