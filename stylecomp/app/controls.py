@@ -687,7 +687,8 @@ class ControlPanel(QWidget):
         for row in range(model.rowCount()):
             item = model.item(row)
             dof = item.data(Qt.ItemDataRole.UserRole)
-            if dof and (item.text() == text or dof.lower() == lowered):
+            # The items are indented under their body part's heading: compare without it.
+            if dof and (item.text().strip() == text or dof.lower() == lowered):
                 return dof
         return text or "auto"
 
