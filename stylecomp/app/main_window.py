@@ -1205,6 +1205,7 @@ class MainWindow(QMainWindow):
         if not jobs:
             return
         self._building |= set(jobs)
+        state = self.session.state
         self.controls.set_progress("transfer", "Rebuilding the transfer (time warp, filter, feet)", 0, 0)
 
         def build():
@@ -1219,7 +1220,12 @@ class MainWindow(QMainWindow):
         def failed(exc) -> None:
             self._building -= set(jobs)
             self._failed_builds |= set(jobs)  # said once; another setting tries again
-            self.show_error(f"The transfer failed: {_message(exc)}")
+            # The edit that asked for it is refused: the tiles, the controls and an export
+            # show the settings of the results on screen, not ones that cannot be built.
+            if self.session.abandon_edit(state):
+                self.show_error(f"The transfer failed: {_message(exc)}. The previous settings are back.")
+            else:
+                self.show_error(f"The transfer failed: {_message(exc)}. Change a setting to try again.")
 
         self.runner.start(build, done, failed)
 

@@ -780,6 +780,19 @@ class EditSession:
         self._install(target)
         return True
 
+    def abandon_edit(self, state: EditState) -> bool:
+        """A result for ``state`` cannot be built (a warp DOF that never moves in the base, a
+        clip C whose steps cannot be found): go back to the state before the edit that asked
+        for it, which leaves the history (it cannot be shown). Returns False, changing
+        nothing, when the user has moved on already or there is no edit to go back from."""
+        if self._state != state or not self._undo:
+            return False
+        self._settle_preview()
+        if not self._undo:
+            return False
+        self._install(self._undo.pop())
+        return True
+
     def refit(self):
         """Fit the state's decomposition now, on this thread, and install it."""
         request = self.fit_request()
