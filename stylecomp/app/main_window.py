@@ -14,10 +14,14 @@ State that never lies
 - Opening clips reads them and decomposes them in a worker *before* anything changes: a pair
   that cannot be decomposed is refused with the labels, tiles, results, undo history and
   export names exactly as they were. Then, and only then, unsaved edits are offered for
-  saving (once), and the clips open as a new, untitled session.
+  saving (once), and the clips open as a new, untitled session. A project file or an
+  autosave is read, validated and decomposed in a worker in the same way, and replaces the
+  session at once (its fit and first results with it) or not at all. Clip C is read,
+  resampled to clip A's rate and built in a worker; the newest choice wins.
+- A transfer setting whose result cannot be built is refused, with the previous one back.
 - A refit that fails goes back to the last settings whose fit is on screen.
 - Export writes the result on screen to exactly the name typed, and refuses while a result
-  is being recomputed.
+  is being recomputed; *Export all* lists every file it writes and asks before replacing one.
 
 Errors never escape as tracebacks: every user action runs through :meth:`MainWindow.guard`,
 which shows a refusal or a bad file (naming its line) in the status bar and a non-blocking
