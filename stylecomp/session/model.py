@@ -1406,8 +1406,8 @@ class EditSession:
         session* writes ``project_path`` (the project the work came from; None for a
         session never saved), never the autosave itself.
         """
-        for key, clip in load.clips.items():
-            self._remember_clip(key, clip)
+        for path, clip in load.clips.items():
+            self._remember_clip(path, clip)
         if load.clip_c is not None:
             self._at_rate[load.clip_c[0]] = load.clip_c[1]
         key = load.state.fit_key()

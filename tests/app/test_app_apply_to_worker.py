@@ -97,7 +97,9 @@ def test_a_c_at_another_rate_is_resampled_in_the_worker_and_shown_only_when_read
     shown = tile.view._clip
     assert abs(shown.shape[0] - own.num_frames / 2) <= 1  # at clip A's 30 fps
     np.testing.assert_allclose(shown, window.session.result_points(APPLY), atol=1e-4)
-    assert "clip C resampled from 60 to 30 fps (clip A's rate)" in window.session.live(APPLY, build=False).notes
+    assert (
+        "clip C resampled from 60 to 30 fps (clip A's rate)" in window.session.live(APPLY, build=False).notes
+    )
     # Playing it, stepping and moving the amount never resample on the GUI thread either.
     for _ in range(5):
         window.session.step(7)
