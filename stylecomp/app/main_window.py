@@ -596,7 +596,8 @@ class MainWindow(QMainWindow):
                 return  # superseded by a newer choice (or a new session): never shown
             self._opening_c = None
             self.controls.hide_progress("clips")
-            if self.guard(s.install_clip_c, load) is not False:
+            self.guard(s.install_clip_c, load)  # a refusal (clips changed meanwhile) is said
+            if s.state.path_c == load.path:
                 self.statusBar().showMessage(f"Clip C: {path.name}", 5000)
 
         def failed(exc) -> None:

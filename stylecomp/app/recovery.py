@@ -269,6 +269,7 @@ class Autosaver(QObject):
             try:
                 self._restore(recovery)  # the next offer comes once it is done
             except BaseException:
+                self.restoring = None
                 recovery.release()
                 self._prompt()
                 raise

@@ -203,8 +203,8 @@ def test_the_gui_command_opens_the_samples_or_says_why_not(qtbot, tmp_path, caps
     w = open_editor([tmp_path / "missing.bvh"], settings=settings)
     qtbot.addWidget(w)
     w.ask_save = lambda: None
+    w.wait_for_fit()  # the clip is read in the worker; then the samples open
     assert "missing.bvh" in w.errors[0]  # the user is told, and lands on the samples
-    w.wait_for_fit()
     assert len(tiles(w, "component")) == 5
     assert cli.main(["gui", str(tmp_path / "missing.bvh")]) == 2
     assert cli.main(["gui", "a.bvh", "b.bvh", "c.bvh"]) == 2
