@@ -14,10 +14,14 @@ State that never lies
 - Opening clips reads them and decomposes them in a worker *before* anything changes: a pair
   that cannot be decomposed is refused with the labels, tiles, results, undo history and
   export names exactly as they were. Then, and only then, unsaved edits are offered for
-  saving (once), and the clips open as a new, untitled session.
+  saving (once), and the clips open as a new, untitled session. A project file or an
+  autosave is read, validated and decomposed in a worker in the same way, and replaces the
+  session at once (its fit and first results with it) or not at all. Clip C is read,
+  resampled to clip A's rate and built in a worker; the newest choice wins.
+- A transfer setting whose result cannot be built is refused, with the previous one back.
 - A refit that fails goes back to the last settings whose fit is on screen.
 - Export writes the result on screen to exactly the name typed, and refuses while a result
-  is being recomputed.
+  is being recomputed; *Export all* lists every file it writes and asks before replacing one.
 
 Errors never escape as tracebacks: every user action runs through :meth:`MainWindow.guard`,
 which shows a refusal or a bad file (naming its line) in the status bar and a non-blocking
@@ -55,6 +59,7 @@ from . import help as help_pages
 from .batch_dialog import BatchDialog
 from .controls import ControlPanel
 from .curves import CurvesPanel
+from .export_dialog import ExportAllDialog, existing_targets, replace_question
 from .mapping_dialog import MappingDialog
 from .presenter import TRANSFER_TITLES, ViewKey, ViewPresenter, export_label, report_html, result_title
 from .recovery import Autosaver
@@ -126,6 +131,8 @@ class MainWindow(QMainWindow):
         self._building: set[tuple] = set()  # transfers being built in the worker
         self._failed_builds: set[tuple] = set()  # transfers whose build failed: not retried
         self._opening_c: object | None = None  # the clip C being checked in the worker
+        self._opening_project: _Pending | None = None  # the project being checked in the worker
+        self.autosave: Autosaver | None = None
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
         self._report_timer = self._single_shot(REPORT_DELAY_MS, self._show_report)
@@ -444,9 +451,10 @@ class MainWindow(QMainWindow):
     def open_files(self, paths: list[str | os.PathLike], clip: str | None = None) -> bool:
         """Open a session, two clips (A then B), or one clip (as ``clip``, default B).
 
-        Clips are read now (a bad file raises, changing nothing) and decomposed in a worker;
-        only when that succeeds are unsaved edits offered for saving and the clips opened, as a
-        new untitled session. Returns True when the clips are being opened.
+        Clips are read and decomposed in a worker (a long take reads for seconds); a bad file
+        or a pair that cannot be decomposed is one line, changing nothing. Only when both
+        succeed are unsaved edits offered for saving and the clips opened, as a new untitled
+        session. Returns True when the clips are being opened.
         """
         paths = [Path(p) for p in paths]
         projects = [p for p in paths if p.suffix == PROJECT_SUFFIX]
@@ -464,7 +472,37 @@ class MainWindow(QMainWindow):
             pair: tuple = (paths[0], paths[1])
         else:
             pair = (paths[0], None) if clip == "a" else (None, paths[0])
-        request = self.session.check_clips(*pair)  # reads the files: a bad one raises here
+        if self._opening_project is not None:  # the newest open wins: that project is not opened
+            self._cancel_open()
+        token = self._opening = (paths, pair, None)
+        reads = self.session.read_job([p for p in pair if p is not None])
+        if reads is None:  # read already
+            try:
+                return self._check_opened(token)
+            except BaseException:
+                self._opening = None
+                raise
+        names = " and ".join(p.name for p in paths)
+        self.statusBar().showMessage(f"Reading {names}\u2026")
+        self.controls.set_progress("clips", f"Reading {names}", 0, 0)
+
+        def done(clips) -> None:
+            if token is not self._opening:
+                return  # another open replaced this one
+            self.session.remember_clips(clips)
+            if self.guard(self._check_opened, token) is None:
+                self._opening = None
+                self.controls.hide_progress("clips")
+                self.session.forget_unused_clips()
+
+        self.runner.start(reads, done, lambda exc: self._open_failed(token, exc))
+        return True
+
+    def _check_opened(self, token) -> bool:
+        """The clips of an open are read: decompose them in the worker (unless that fit is
+        cached), then open them."""
+        paths, pair, _ = token
+        request = self.session.check_clips(*pair)  # the clips are read: no file is read here
         self._opening = (paths, pair, request)
         if request is None:
             self._finish_open()
@@ -530,7 +568,13 @@ class MainWindow(QMainWindow):
     @property
     def opening(self) -> bool:
         """True while clips are being checked before they open."""
-        return self._opening is not None or self._opening_c is not None
+        restoring = self.autosave is not None and self.autosave.restoring is not None
+        return (
+            self._opening is not None
+            or self._opening_c is not None
+            or self._opening_project is not None
+            or restoring
+        )
 
     def open_clip_c(self, path: str | os.PathLike) -> bool:
         """Choose clip C ("apply to"): it gets the change from clip A to clip B.
@@ -542,31 +586,28 @@ class MainWindow(QMainWindow):
         """
         path = Path(path)
         s = self.session
-        state = s.clip_c_state(path)  # reads the file, checks the rig: raises, changing nothing
-        jobs = s.live_jobs([APPLY], state)
-        if not jobs:  # no decomposition yet (or nothing ticked): built with the other results
-            s.set_clip_c(path)
-            return True
+        job = s.clip_c_job(path)  # raises at once only without clips A and B
+        # The newest choice wins: a clip C still being checked is not opened after this one.
         token = self._opening_c = object()
         self.controls.set_progress("clips", f"Applying the style to {path.name}", 0, 0)
 
-        def done(built) -> None:
+        def done(load) -> None:
             if token is not self._opening_c:
-                return
+                return  # superseded by a newer choice (or a new session): never shown
             self._opening_c = None
-            for key, live in built.items():
-                s.install_live(key, live)
-            self.guard(s.set_clip_c, path)
-            self.statusBar().showMessage(f"Clip C: {path.name}", 5000)
+            self.controls.hide_progress("clips")
+            self.guard(s.install_clip_c, load)  # a refusal (clips changed meanwhile) is said
+            if s.state.path_c == load.path:
+                self.statusBar().showMessage(f"Clip C: {path.name}", 5000)
 
         def failed(exc) -> None:
             if token is not self._opening_c:
                 return
             self._opening_c = None
-            s.forget_unused_clips()
+            self.controls.hide_progress("clips")
             self.show_error(f"{path.name} not opened as clip C: {_message(exc)}. Nothing was changed.")
 
-        self.runner.start(lambda: {key: make() for key, make in jobs.items()}, done, failed)
+        self.runner.start(job, done, failed)
         return True
 
     def clear_clip_c(self) -> None:
@@ -577,15 +618,81 @@ class MainWindow(QMainWindow):
         return self.open_files([samples.sample_path("walk"), samples.sample_path("sneak")])
 
     def open_project(self, path: str | os.PathLike) -> bool:
+        """Open a ``.stylecomp`` session: checked in full before anything changes.
+
+        The document, every clip it names, their decomposition and the transfers it shows
+        first are read and made in a worker (:meth:`EditSession.project_job`); the window
+        keeps the session it has until then. A bad or damaged project (or a clip of it
+        missing, damaged or that cannot be decomposed) is refused in one line with nothing
+        changed; only a project that opens in full offers unsaved edits for saving and
+        replaces the session, at once. Returns True when it is being opened.
+        """
+        path = Path(path)
+        self._cancel_open()  # the newest open wins: clips being checked are not opened after it
+        return self.check_project(
+            path,
+            f"Opening {path.name}",
+            lambda load: self._project_checked(path, load),
+            lambda exc: self._project_failed(path, exc),
+        )
+
+    def _project_failed(self, path: Path, exc: Exception) -> None:
+        self.show_error(f"{path.name} not opened: {_message(exc)}. Nothing was changed.")
+        if not self.session.has_clips:
+            self.guard(self.open_samples)  # a first start always lands in a working editor
+
+    def check_project(
+        self,
+        path: str | os.PathLike,
+        what: str,
+        done: Callable[[object], None],
+        failed: Callable[[Exception], None],
+        cancelled: Callable[[], None] | None = None,
+    ) -> bool:
+        """Read, validate and decompose a project file (or an autosave) in the worker, then
+        ``done(load)`` (a :class:`~stylecomp.session.model.ProjectLoad` to install) or
+        ``failed(exc)`` on the GUI thread; ``cancelled()`` instead when a newer open
+        superseded it. The session does not change here."""
+        job = self.session.project_job(path)
+        if self._opening_project is not None:  # the newest project wins
+            pending, self._opening_project = self._opening_project, None
+            if pending.cancelled is not None:
+                pending.cancelled()
+        token = self._opening_project = _Pending(cancelled)
+        self.statusBar().showMessage(f"{what}\u2026")
+        self.controls.set_progress("clips", what, 0, 0)
+
+        def finish(fn, arg) -> None:
+            if token is not self._opening_project:
+                return  # another open replaced this one: its result is never shown
+            self._opening_project = None
+            self.controls.hide_progress("clips")
+            self.guard(fn, arg)
+
+        self.runner.start(
+            job,
+            lambda load: finish(done, load),
+            lambda exc: finish(failed, exc),
+            lambda text, n, total: self.controls.set_progress("clips", f"{what}: {text}", n, total),
+        )
+        return True
+
+    def _project_checked(self, path: Path, load) -> None:
         if not self._keep_or_discard_changes():
-            return False
+            self.statusBar().showMessage("Kept the session as it was", 5000)
+            return
+        self.install_checked(load)
+        self._add_recent(path)
+        self.statusBar().showMessage(f"Opened session {path.name}", 5000)
+
+    def install_checked(self, load, **recovery) -> None:
+        """Make a checked project the session (:meth:`EditSession.install_project`) and say
+        what opening it clamped, dropped or left out."""
         self._cancel_open()
-        self.session.open_project(path)
-        self._add_recent(Path(path))
-        self.statusBar().showMessage(f"Opened session {Path(path).name}", 5000)
+        self.session.install_project(load, **recovery)
         for note in self.session.open_notes:  # values clamped to the controls' ranges
             self.show_error(note)
-        return True
+        self._say_retarget()
 
     def keep_or_discard_changes(self) -> bool:
         """Before something replaces the session (a recovery): offer to save the edits made.
@@ -597,6 +704,11 @@ class MainWindow(QMainWindow):
         return True
 
     def _cancel_open(self) -> None:
+        if self._opening_project is not None:
+            pending, self._opening_project = self._opening_project, None
+            self.controls.hide_progress("clips")
+            if pending.cancelled is not None:
+                pending.cancelled()
         if self._opening_c is not None:
             self._opening_c = None
             self.controls.hide_progress("clips")
@@ -758,20 +870,11 @@ class MainWindow(QMainWindow):
             self._remember_folder(path)
             self.export(name, _with_suffix(path))
 
-    def export_all_dialog(self) -> None:
+    def export_all_dialog(self) -> ExportAllDialog:
+        """*Export all*: a folder and the start of the names, every file listed before it is
+        written (:class:`~stylecomp.app.export_dialog.ExportAllDialog`)."""
         self._refuse_stale()
-        names = ", ".join(
-            f"\u201c\u2026 - {export_label(self.session, n)}.bvh\u201d" for n in self.export_all_names()
-        )
-        path, _ = QFileDialog.getSaveFileName(
-            self,
-            f"Export every result: a name to start them with ({names})",
-            str(Path(self._last_folder()) / "transfer.bvh"),
-            "BVH motion (*.bvh)",
-        )
-        if path:
-            self._remember_folder(path)
-            self.export_all(path)
+        return ExportAllDialog.show_for(self)
 
     def export(self, name: str, path: str | os.PathLike, wait: bool = False) -> bool:
         """Export one result to exactly ``path``; over a source clip only when the user says so."""
@@ -797,9 +900,17 @@ class MainWindow(QMainWindow):
         }
 
     def export_all(self, stem: str | os.PathLike, wait: bool = False) -> bool:
-        """Export every result (both directions always) with names that say what each one is."""
+        """Export every result (both directions always) with names that say what each one is.
+
+        Files that are there already are replaced only when the user says so (one question
+        for all of them, No by default: then none is written); a source clip among them is
+        asked about as for any export. Returns True when the writing began."""
         self._refuse_stale()
         targets = self.export_targets(stem)
+        existing = [p for p in existing_targets(targets) if not self.session.is_source(p)]
+        if existing and not self.confirm(replace_question(existing)):
+            self.statusBar().showMessage("Nothing exported: the files there were kept", 8000)
+            return False
         allow = self._allow_source(list(targets.values()))
         if allow is None:
             return False
@@ -1099,6 +1210,7 @@ class MainWindow(QMainWindow):
         if not jobs:
             return
         self._building |= set(jobs)
+        state = self.session.state
         self.controls.set_progress("transfer", "Rebuilding the transfer (time warp, filter, feet)", 0, 0)
 
         def build():
@@ -1113,7 +1225,12 @@ class MainWindow(QMainWindow):
         def failed(exc) -> None:
             self._building -= set(jobs)
             self._failed_builds |= set(jobs)  # said once; another setting tries again
-            self.show_error(f"The transfer failed: {_message(exc)}")
+            # The edit that asked for it is refused: the tiles, the controls and an export
+            # show the settings of the results on screen, not ones that cannot be built.
+            if self.session.abandon_edit(state):
+                self.show_error(f"The transfer failed: {_message(exc)}. The previous settings are back.")
+            else:
+                self.show_error(f"The transfer failed: {_message(exc)}. Change a setting to try again.")
 
         self.runner.start(build, done, failed)
 
@@ -1266,6 +1383,13 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{title}[*] \u2014 stylecomp")
         self.setWindowModified(s.modified)
         self.status_label.setText(title)
+
+
+class _Pending:
+    """A project being checked in the worker; ``cancelled()`` when a newer open replaces it."""
+
+    def __init__(self, cancelled: Callable[[], None] | None) -> None:
+        self.cancelled = cancelled
 
 
 def _is_samples_folder(folder: Path) -> bool:
