@@ -564,6 +564,7 @@ class MainWindow(QMainWindow):
             self._add_recent(p)
         self.statusBar().showMessage("Opened " + " and ".join(p.name for p in paths), 5000)
         self._say_retarget()
+        self._say_reference()
 
     @property
     def opening(self) -> bool:
@@ -693,6 +694,7 @@ class MainWindow(QMainWindow):
         for note in self.session.open_notes:  # values clamped to the controls' ranges
             self.show_error(note)
         self._say_retarget()
+        self._say_reference()
 
     def keep_or_discard_changes(self) -> bool:
         """Before something replaces the session (a recovery): offer to save the edits made.
@@ -1037,6 +1039,13 @@ class MainWindow(QMainWindow):
         if not self.session.has_clips:
             raise StylecompError("open two clips to map B's joints onto A's")
         return MappingDialog.show_for(self)
+
+    def _say_reference(self) -> None:
+        """A clip whose file starts with a reference pose (a T-pose frame): that it is left
+        out, and written back on export, in the status bar."""
+        line = self.session.reference_note()
+        if line:
+            self.notify(line)
 
     def _say_retarget(self) -> None:
         """After a fit that put B onto A's skeleton: what was mapped, in the status bar."""

@@ -1295,8 +1295,9 @@ class EditSession:
         if name not in self.result_names() and name not in TRANSFERS:
             raise StylecompError(f"no result named {name!r}")
         self._refuse_source(path, allow_source)
-        motion = self.result_motion(name)
-        reference = self._reference(self.result_timing(name), motion)
+        timing = self.result_timing(name)
+        motion = self._with_reference_frames(timing, self.result_motion(name))
+        reference = self._reference(timing, motion)
         save = self._io.save_motion
 
         def write() -> Path:
@@ -1314,9 +1315,52 @@ class EditSession:
         source = self._motions.get(path)
         if values is None or source is None:
             return None
-        same = motion.num_frames == source.num_frames and motion.frame_time == source.frame_time
+        same = len(values) == motion.num_frames and motion.frame_time == source.frame_time
         # A clip B put onto A's skeleton: B's file angles are for another skeleton.
         return values if same and source.skeleton.same_joints(motion.skeleton) else None
+
+    def reference_note(self) -> str:
+        """One line naming the open clips whose files start with a reference pose ("" when
+        none does)."""
+        leads = {}
+        for clip in ("a", "b", "c"):
+            lead, path = self.reference_frames(clip), self._path(clip)
+            if lead and path is not None:
+                leads[Path(path).name] = lead
+        if not leads:
+            return ""
+        names = " and ".join(leads)
+        which = "frame 1 is" if set(leads.values()) == {1} else "the first frames are"
+        return (
+            f"{names}: {which} a reference pose, not motion: left out of the decomposition "
+            "and the transfer, and written back on export"
+        )
+
+    def reference_frames(self, clip: Clip | Literal["c"]) -> int:
+        """How many frames of a clip's file are a reference pose before its motion (left out
+        of the clip as the session has it, written back at the front of its exports)."""
+        path = self._path(clip)
+        values = None if path is None else self._channels.get(path)
+        motion = None if path is None else self._motions.get(path)
+        return 0 if values is None or motion is None else max(0, len(values) - motion.num_frames)
+
+    def _with_reference_frames(self, clip: Clip | Literal["c"], motion: Motion) -> Motion:
+        """``motion`` (a result on ``clip``'s frames) with the file's reference pose put back
+        before it, where the clip's file has one and the result is on its skeleton."""
+        lead = self.reference_frames(clip)
+        path = self._path(clip)
+        source = None if path is None else self._motions.get(path)
+        if not lead or path is None or source is None or motion.num_frames != source.num_frames:
+            return motion
+        if not source.skeleton.same_joints(motion.skeleton):
+            return motion
+        pose = Motion.from_channels(motion.skeleton, self._channels[path][:lead], motion.frame_time)
+        return Motion(
+            motion.skeleton,
+            motion.frame_time,
+            np.concatenate([pose.rotations, motion.rotations]),
+            np.concatenate([pose.translations, motion.translations]),
+        )
 
     def export_all(self, stem: str | os.PathLike, *, allow_source: bool = False) -> list[Path]:
         """Write every result as ``<stem>_<result>.bvh`` (both directions at once)."""
@@ -1446,9 +1490,18 @@ def clip_key(path: str | os.PathLike) -> str:
 
 def read_clip(clip_io: ClipIO, path: str | os.PathLike) -> tuple[Motion, np.ndarray | None]:
     """Read one clip file: ``(motion, the file's channel values)``. Pure (any thread); a bad
-    file raises, naming it."""
+    file raises, naming it.
+
+    A reference pose before the motion (a T-pose frame, :mod:`stylecomp.core.reference`) is
+    left out of the motion, as ``stylecomp transfer`` leaves it out: the values keep every
+    frame of the file, so the leading rows they have beyond the motion's are that pose, and an
+    export writes them back at the front (:meth:`EditSession.reference_frames`)."""
+    from stylecomp.core.reference import reference_frames
+
     clip = clip_io.read_bvh(path)
-    return clip.to_motion(), clip.values
+    motion = clip.to_motion()
+    lead = reference_frames(motion)
+    return (motion[lead:] if lead else motion), clip.values
 
 
 def _rig_problem_of(a: Motion, c: Motion) -> str | None:
