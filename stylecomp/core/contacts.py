@@ -71,6 +71,9 @@ MAX_GAP_SECONDS = 0.05
 BLEND_SECONDS = 0.2
 # A pin further from the hip than this fraction of the leg's length lowers the hips.
 _REACH = 0.995
+# The least pin weight the hips' rise is worked out for (_root_rise): a rise divided by a
+# weight near zero would be unbounded for a row whose target is its own ankle anyway.
+_MIN_RISE_WEIGHT = 0.2
 # Frames used to find the legs (evenly spread over the clip).
 _LEG_FRAMES = 64
 # A bone shorter than this fraction of the body height is zero-length (CMU's LHipJoint).
@@ -538,7 +541,9 @@ def plan_feet(
     return FootPlan(contacts, weight, interval, planted, count, root, ramp, other, mix)
 
 
-def pin_feet(motion: Motion, plan: FootPlan, keep: np.ndarray | None = None) -> Motion:
+def pin_feet(
+    motion: Motion, plan: FootPlan, keep: np.ndarray | None = None, fold: np.ndarray | None = None
+) -> Motion:
     """Pin the feet of ``motion`` (the result, on the base's timeline) where the base's are.
 
     During each base contact of a foot the result's ankle and toe follow the base's plus the
@@ -552,6 +557,11 @@ def pin_feet(motion: Motion, plan: FootPlan, keep: np.ndarray | None = None) -> 
     omitted): 0 puts the foot on the base's own footprint. Any share keeps the foot still
     through its contact; :class:`stylecomp.core.joints.PlantedLegs` takes less of the
     offset where the leg cannot reach the result's footprint within its bend limits.
+
+    ``fold`` (2,), radians, is the most each foot's knee may bend: where a pinned leg's hip
+    sits so near its pin that its knee would fold further, the hips rise until it does not
+    (no further than the other pinned leg still reaches), as they come down where a leg cannot
+    reach (:func:`_root_drop`).
 
     Returns
     -------
@@ -570,7 +580,7 @@ def pin_feet(motion: Motion, plan: FootPlan, keep: np.ndarray | None = None) -> 
     at = np.ascontiguousarray(pos[rows.frame[:, None], rows.points].transpose(2, 1, 0))
     translations = motion.translations
     if plan.root is not None:
-        drop = _root_drop(at, plan, pin)
+        drop = _root_drop(at, plan, pin, fold)
         if drop is not None:
             u = UP_AXES[c.up]
             translations = _lower(motion, rot, plan.root, drop, u)
@@ -582,12 +592,20 @@ def pin_feet(motion: Motion, plan: FootPlan, keep: np.ndarray | None = None) -> 
     return motion.with_arrays(rotations=rotations, translations=translations)
 
 
-def _root_drop(at: np.ndarray, plan: FootPlan, pin: np.ndarray) -> np.ndarray | None:
-    """How far to lower the root on each frame so both legs reach their pins, (F,) or None.
+def _root_drop(
+    at: np.ndarray, plan: FootPlan, pin: np.ndarray, fold: np.ndarray | None = None
+) -> np.ndarray | None:
+    """How far to lower the root on each frame so both legs reach their pins, (F,) or None;
+    negative where it rises so that no pinned knee folds past ``fold`` (see :func:`pin_feet`).
 
     A style can lengthen the legs' reach beyond what the bones allow (higher hips over the
     base's footprints); lowering the hips there (Kovar et al.'s footskate cleanup does the
-    same) keeps the feet planted. Smoothed over the blend length so it eases in and out.
+    same) keeps the feet planted. A crouching style given to a clip with longer steps does the
+    opposite: hips as low as the crouch's over footprints as far apart as the base's fold the
+    planted knees past anything either clip does (a CMU walk given the bundled run's style: 12
+    degrees past); raising them there unfolds the knees and leaves the feet where they are.
+    Reaching comes first: the hips rise only as far as every pinned leg still reaches, and
+    not on frames that need them lowered. Smoothed over the blend length so it eases in and out.
     ``at`` (3, 6, N) are the legs' points on the plan's pinned rows (``_PinRows.points``),
     ``pin`` (3, N) where each row puts its ankle at full weight.
     """
@@ -595,7 +613,8 @@ def _root_drop(at: np.ndarray, plan: FootPlan, pin: np.ndarray) -> np.ndarray | 
     u = UP_AXES[plan.contacts.up]
     hip, knee, ankle = at[:, 0], at[:, 1], at[:, 2]
     goal = ankle + rows.weight * (pin - ankle)
-    reach = _REACH * (rows_norm(knee - hip) + rows_norm(ankle - knee))
+    thigh, shin = rows_norm(knee - hip), rows_norm(ankle - knee)
+    reach = _REACH * (thigh + shin)
     v = goal - hip
     # Smallest drop d with |v + d up| = reach; where none exists, the lowest the hip can go.
     vu = v[u]
@@ -605,11 +624,55 @@ def _root_drop(at: np.ndarray, plan: FootPlan, pin: np.ndarray) -> np.ndarray | 
     drop = np.zeros(len(plan.weight))
     # The larger of the two legs' drops on every frame.
     np.maximum.at(drop, rows.frame, np.where(length2 > reach**2, np.maximum(need, 0.0), 0.0))
-    if not np.any(drop > 0):
+    rise = _root_rise(plan, rows, v, vu, length2, reach, thigh, shin, fold, drop)
+    if not np.any(drop > 0) and rise is None:
         return None
     r = plan.ramp
     wide = ndimage.maximum_filter1d(drop, 2 * r + 1, mode="nearest")
-    return ndimage.gaussian_filter1d(wide, max(r / 2.0, 0.5), mode="nearest")
+    out = ndimage.gaussian_filter1d(wide, max(r / 2.0, 0.5), mode="nearest")
+    if rise is not None:
+        # The rise is eased in and out the same way; it never lifts a frame past the height
+        # at which one of its pinned legs would stop reaching (the bound is taken before
+        # smoothing, so the smoothed rise, which is at most the widened one, keeps to it).
+        wide_rise = ndimage.maximum_filter1d(rise, 2 * r + 1, mode="nearest")
+        eased = ndimage.gaussian_filter1d(wide_rise, max(r / 2.0, 0.5), mode="nearest")
+        out -= np.minimum(eased, _rise_bound(plan, rows, v, vu, length2, reach))
+    return out
+
+
+def _root_rise(plan, rows, v, vu, length2, reach, thigh, shin, fold, drop) -> np.ndarray | None:
+    """Per frame, how far the hips must rise so that no pinned knee bends past ``fold``, (F,)
+    (0 where the hips are lowered instead); None where no frame needs it."""
+    if fold is None:
+        return None
+    limit = np.asarray(fold, dtype=np.float64)[rows.foot]
+    # The hip-to-ankle distance at which the knee bends by its limit (law of cosines).
+    least2 = thigh**2 + shin**2 + 2.0 * thigh * shin * np.cos(limit)
+    short = (length2 < least2) & (rows.weight > 0)
+    if not np.any(short):
+        return None
+    # Raising the root raises the whole leg, and a row's target (its ankle blended towards
+    # the pin by the weight w) with it by (1 - w) of the rise: the hip gains w h on it. The
+    # smallest rise h with |v - w h up| = least (the weight held off zero: where it is small
+    # the target is the leg's own ankle, as far from the hip as the leg's own pose has it).
+    w = np.maximum(rows.weight, _MIN_RISE_WEIGHT)
+    need = (vu + np.sqrt(np.maximum(vu**2 - (length2 - least2), 0.0))) / w
+    rise = np.zeros(len(plan.weight))
+    np.maximum.at(rise, rows.frame[short], np.maximum(need[short], 0.0))
+    rise[drop > 0] = 0.0
+    return rise if np.any(rise > 0) else None
+
+
+def _rise_bound(plan, rows, v, vu, length2, reach) -> np.ndarray:
+    """Per frame, the most the hips may rise with every pinned leg still reaching, (F,)."""
+    # Largest h with |v - w h up| <= reach (the hip gains w h on the row's target, as in
+    # _root_rise): w h = vu + sqrt(vu^2 - |v|^2 + reach^2).
+    disc = vu**2 - (length2 - reach**2)
+    w = np.maximum(rows.weight, _MIN_RISE_WEIGHT)
+    most = np.where(disc >= 0, (vu + np.sqrt(np.maximum(disc, 0.0))) / w, 0.0)
+    bound = np.full(len(plan.weight), np.inf)  # frames with no foot pinned: no bound
+    np.minimum.at(bound, rows.frame, np.maximum(most, 0.0))
+    return bound
 
 
 def _lower(motion: Motion, rot: np.ndarray, joint: int, drop: np.ndarray, u: int) -> np.ndarray:

@@ -672,6 +672,9 @@ class PlantedLegs:
         self.swivel = LegSwivel(motion, legs, limits, translation_joint)
         #: The foot plan's weight column of every guarded joint.
         self.columns = np.array([pinned[int(j)] for j in self.guard.joints], dtype=np.intp)
+        #: Each foot's knee limit (degrees; NaN unmeasured): pinning raises the hips where a
+        #: planted knee would fold past it (:func:`~stylecomp.core.contacts.pin_feet`'s ``fold``).
+        self.knee_limits = np.array([np.asarray(limits, dtype=np.float64)[leg.knee] for leg in legs])
 
     def apply(
         self, motion: Motion, plan, margin_deg: float, smooth: float = 0.0, search: bool = True
@@ -682,9 +685,11 @@ class PlantedLegs:
         With ``search`` False (a few frames of a clip, whose contacts at the ends are cut
         short), None where a footprint would have to move: the whole clip decides how far."""
 
+        fold = np.radians(self.knee_limits + margin_deg)
+
         def solve(keep):
             """The legs pinned keeping ``keep`` of each offset, and their joints' bends."""
-            pinned = pin_feet(motion, plan, keep)
+            pinned = pin_feet(motion, plan, keep, fold)
             pinned = self.swivel.apply(pinned, margin_deg, plan.weight, smooth)
             return self.guard.apply_measured(pinned, margin_deg, release(plan.weight[:, self.columns]))
 
