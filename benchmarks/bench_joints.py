@@ -13,10 +13,13 @@ Run from the project root::
 
     python benchmarks/bench_joints.py               # every pair, one row each, and a summary
     python benchmarks/bench_joints.py --rig samples # one rig only (bandai, cmu, samples, hands)
+    python benchmarks/bench_joints.py --rig cross   # styles from another rig, put onto the base's
     python benchmarks/bench_joints.py --summary     # the per-rig summary only
 
 The shared clips are read from ``../shared/mocap`` beside the project; rigs whose files are
-absent are skipped. On the hands rig a third table says whether the fingers take the style:
+absent are skipped. ``cross`` is every pair of clips on different rigs among a walk and a run
+(or what there is) of each rig, the style put onto the base's skeleton first as ``stylecomp
+transfer`` does. On the hands rig a third table says whether the fingers take the style:
 their mean curl in the base, the style and the result at amount 1, and the share of the way
 from the base's to the style's that the result goes.
 """
@@ -36,6 +39,8 @@ from stylecomp.core.bends import bend_excess, bend_plan
 from stylecomp.core.motion import Motion
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
 from stylecomp.io.bvh import load_motion
+from stylecomp.retarget.solve import style_onto_base
+from stylecomp.retarget.up import resolve_up
 
 AMOUNTS = (0.25, 0.5, 0.75, 1.0)
 TARGET_DEG = 10.0
@@ -65,17 +70,40 @@ def rigs(only: str | None = None) -> dict[str, list[tuple[str, object]]]:
         cmu = sorted(MOCAP.glob("cmu_*.bvh"))
         if len(cmu) >= 2:
             out["cmu"] = [(p.stem.removeprefix("cmu_"), load_motion(p)) for p in cmu]
-        hands = _hands.clips() if only in (None, "hands") else []
-        if len(hands) >= 2:
+        hands = _hands.clips() if only in (None, "hands", "cross") else []
+        if len(hands) >= 2 and only in (None, "hands"):
             out["hands"] = hands
+        if only in (None, "cross"):
+            out["cross"] = _cross_clips(out, hands)
+    return out
+
+
+def _cross_clips(rigs_: dict, hands: list) -> list[tuple[str, object]]:
+    """A walk and a run (or what there is) of every rig, for the pairs across rigs."""
+    chosen = {
+        "bandai": ("walk_normal", "run_old", "walk_angry"),
+        "cmu": ("131_01", "131_02"),
+        "samples": ("oldwalk", "run", "sneak", "walk"),
+    }
+    out = []
+    for rig, names in chosen.items():
+        out += [(f"{rig}:{n}", m) for n, m in rigs_.get(rig, []) if n in names]
+    out += [(f"hands:{n}", m) for n, m in hands if n in ("walk_old", "run_tired")]
     return out
 
 
 def worst(base, style) -> tuple[dict, float, float, Motion]:
     """The worst excess over AMOUNTS (its report and amount), the excess at amount 2 and the
-    result at amount 1."""
-    decomp = decompose_pair(base, style)
-    live = LiveTransfer(decomp, TransferSettings())
+    result at amount 1. A style on another skeleton is put onto the base's first, as
+    ``stylecomp transfer`` does (each clip's up axis found from its body)."""
+    settings = TransferSettings()
+    up = resolve_up("auto", base)
+    if not base.skeleton.same_joints(style.skeleton):
+        style, moved = style_onto_base(base, style, up, resolve_up("auto", style))
+        if moved is not None:
+            settings.keep_base = [n for n in moved.free if n in base.skeleton.names] or None
+    decomp = decompose_pair(base, style, up=up)
+    live = LiveTransfer(decomp, settings)
     plan = bend_plan(base)
     best, at, full = None, None, None
     for t in AMOUNTS:
@@ -105,6 +133,8 @@ def table(only: str | None = None, summary_only: bool = False) -> list[Table]:
             if only and rig != only:
                 continue
             for (a_label, a), (b_label, b) in itertools.permutations(members, 2):
+                if rig == "cross" and a.skeleton.same_joints(b.skeleton):
+                    continue  # the pairs within a rig are the rig's own rows
                 ex, at, double, full = worst(a, b)
                 per_rig.setdefault(rig, []).append(ex["degrees"])
                 doubles.setdefault(rig, []).append(double)
@@ -171,7 +201,7 @@ def table(only: str | None = None, summary_only: bool = False) -> list[Table]:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--rig", choices=("samples", "bandai", "cmu", "hands"), default=None)
+    parser.add_argument("--rig", choices=("samples", "bandai", "cmu", "hands", "cross"), default=None)
     parser.add_argument("--summary", action="store_true", help="print the per-rig summary only")
     args = parser.parse_args(argv)
     for t in table(args.rig, args.summary):

@@ -32,7 +32,7 @@ from threadpoolctl import ThreadpoolController
 from .errors import StylecompError
 from .features import FeatureSpace, Representation, Up, require_same_joints
 from .motion import Motion
-from .resample import resample
+from .resample import FPS_RTOL, resample
 from .trajectory import RootMotion
 from .vocabulary import K_RANGE, check_fit_params
 
@@ -45,9 +45,6 @@ DEFAULT_VARIANCE = 0.95
 # from zero-length bones, points that move rigidly together); ICA must not whiten them up.
 RANK_RTOL = 1e-6
 
-# Frame rates closer than this (relative) are the same rate written with different rounding
-# (0.0083333 and 0.008333 are both 120 fps).
-FPS_RTOL = 1e-3
 
 # Iteration limit of the restarts after the first FastICA start. Where the sources are well
 # defined FastICA converges in 6-40 iterations (the bundled samples, the CMU and Bandai-Namco

@@ -21,6 +21,9 @@ from .motion import Motion, unroll_quaternions
 # (``--fps 1e6``, a base clip at ``Frame Time: 0.000001``) is refused at once rather than
 # filling the memory.
 MAX_JOINT_FRAMES = 20_000_000
+# Frame rates closer than this (relative) are the same rate written with different rounding
+# (0.0083333 and 0.008333 are both 120 fps).
+FPS_RTOL = 1e-3
 
 
 def check_frame_count(frames: float, joints: int, what: str) -> None:

@@ -41,6 +41,7 @@ from stylecomp.core.kinematics import forward_kinematics, point_parents, world_p
 from stylecomp.core.motion import Motion
 from stylecomp.core.postprocess import subtree
 from stylecomp.core.quat import qconj, qmul, qrot
+from stylecomp.core.resample import FPS_RTOL, resample
 from stylecomp.core.trajectory import UP_AXES, find_translation_joint
 
 from .body import ALIAS_RTOL, Body, analyse, point_names
@@ -679,7 +680,19 @@ def style_onto_base(
         jmap = load_map(map_file, jmap)
     if pairs:
         jmap = override(jmap, pairs, "the joint mapping", how="mapping table")
+    # At the base's frame rate before it is retargeted, not after: the retargeting solves each
+    # frame's rotations from positions, and a bone whose twist about itself the source does not
+    # fix (a collar bone, an elbow) may turn a long way between two frames where the arms move
+    # fast; interpolated afterwards, those turns swung the points below them through poses the
+    # clip never has (a CMU walk given the angry Bandai walk's style: a shoulder 20 degrees
+    # past both clips, from the 30 fps style resampled to 120).
+    resampled = None
+    if abs(style.fps - base.fps) > FPS_RTOL * base.fps:
+        resampled = f"style clip resampled from {style.fps:.4g} to {base.fps:.4g} fps"
+        style = resample(style, base.fps)
     result = retarget(style, base, jmap, style_up, base_up)
+    if resampled is not None:
+        result.notes.append(resampled)
     if differ is not None:
         name, share = differ
         result.notes.append(
