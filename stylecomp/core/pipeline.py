@@ -264,7 +264,7 @@ class _Live:
         if last is not None and last[0] == t and timings is None:
             return last[1]  # the same amount again (points after evaluate, a redraw)
         motion = self._postprocess(
-            self.matrix(t - identity), {} if timings is None else timings, amount=t - identity
+            self.matrix(t - identity), {} if timings is None else timings, amount=t - identity, margin_at=t
         )
         assert motion is not None  # the whole clip always gives one
         self._last = (t, motion)
@@ -280,12 +280,21 @@ class _Live:
         return points
 
     def _postprocess(
-        self, X: np.ndarray, timings: dict, frames: slice | None = None, amount: float = 1.0
+        self,
+        X: np.ndarray,
+        timings: dict,
+        frames: slice | None = None,
+        amount: float = 1.0,
+        margin_at: float | None = None,
     ) -> Motion | None:
         """Decode, mask and pin ``X``: the whole clip's rows, or (``frames``) those frames' only.
-        ``amount`` is the multiple of ``delta`` in ``X`` (for the joints' guide). None for
-        ``frames`` where a planted leg there needs its footprint moved (only the whole clip
-        tells how far: :meth:`_support`)."""
+        ``amount`` is the multiple of ``delta`` in ``X`` (for the joints' guide); ``margin_at``
+        the amount or factor the user asked for, which sets how far past the inputs' bends a
+        joint may go (:func:`bend_margin`; ``amount`` where omitted): a clip's own style scaled
+        by 2 may exaggerate its bends as a transfer at amount 2 may. None for ``frames`` where
+        a planted leg there needs its footprint moved (only the whole clip tells how far:
+        :meth:`_support`)."""
+        margin = bend_margin(amount if margin_at is None else margin_at)
         start = time.perf_counter()
         guide = self._joint_guide(amount, frames)
         timings["guide"] = _ms(start)
@@ -308,7 +317,7 @@ class _Live:
         start = time.perf_counter()
         guard = getattr(self, "bend_guard", None)
         if guard is not None:
-            motion = guard.apply(motion, bend_margin(amount))
+            motion = guard.apply(motion, margin)
         bends_ms = _ms(start)
         start = time.perf_counter()
         # The legs are pinned from the pose the file can hold, then held to it again.
@@ -317,7 +326,7 @@ class _Live:
             pinned = planted.apply(
                 within_channels(motion),
                 plan,
-                bend_margin(amount),
+                margin,
                 swivel_smoothing(plan.ramp),
                 search=frames is None,
             )
@@ -368,7 +377,7 @@ class _Live:
             # result, remembered for the whole clip the editor asks for next at this amount.
             return world_positions(self._evaluate(t, identity)[index], end_sites=True)
         X = self.X_base[span] + (t - identity) * self.delta[span]
-        motion = self._postprocess(X, {}, span, amount=t - identity)
+        motion = self._postprocess(X, {}, span, amount=t - identity, margin_at=t)
         if motion is None:  # a footprint there moves: the whole clip's result, then its frames
             return world_positions(self._evaluate(t, identity)[index], end_sites=True)
         # Forward kinematics works frame by frame: only the frames asked for.
