@@ -230,9 +230,3 @@ def split_reference(motion):
 
     n = reference_frames(motion)
     return (motion[n:] if n else motion), n
-
-
-def reference_note(n: int, name: str) -> str:
-    from stylecomp.core.reference import describe
-
-    return describe(n, name)

@@ -16,7 +16,6 @@ from pathlib import Path
 from stylecomp.commands._engine import (
     add_decomposition_arguments,
     decomposition_options,
-    reference_note,
     split_reference,
     warn,
 )
@@ -36,6 +35,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from stylecomp.core.decompose import StyleDecomposition
+    from stylecomp.core.reference import describe as describe_reference
     from stylecomp.io.bvh import load_motion
 
     options = decomposition_options(args)
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     decomp = StyleDecomposition(**options).fit(a, b)
     summary = describe(decomp, args.a, args.b)
     summary["notes"] = [
-        reference_note(n, path.name) for n, path in ((lead_a, args.a), (lead_b, args.b)) if n
+        describe_reference(n, path.name) for n, path in ((lead_a, args.a), (lead_b, args.b)) if n
     ] + summary["notes"]
     if retargeted is not None:
         summary["retarget"] = retargeted.report()

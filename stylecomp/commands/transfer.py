@@ -24,7 +24,6 @@ from stylecomp.commands._engine import (
     add_transfer_arguments,
     check_outputs,
     decomposition_options,
-    reference_note,
     split_reference,
     transfer_settings,
     warn,
@@ -71,6 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from stylecomp.core.decompose import StyleDecomposition
     from stylecomp.core.pipeline import LiveTransfer, TransferSettings
+    from stylecomp.core.reference import describe as describe_reference
     from stylecomp.core.reference import with_reference
     from stylecomp.io.bvh import read_bvh
 
@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> int:
         elif retargeted is None:  # the reverse is STYLE's own clip (else on BASE's skeleton)
             result = with_reference(result, whole_style, lead_style, args.style.name)
         if lead_style and not (direction == "b_gets_a" and retargeted is None):
-            result.report["notes"].append(reference_note(lead_style, args.style.name))
+            result.report["notes"].append(describe_reference(lead_style, args.style.name))
         texts.append((out, _text(out, result.motion, source)))
         result.report["direction"] = direction
         result.report["files"] = {
@@ -135,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
 def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) -> int:
     """BASE given the change from NEUTRAL to STYLE (the engine's LiveApply)."""
     from stylecomp.core.pipeline import transfer_with_neutral
+    from stylecomp.core.reference import describe as describe_reference
     from stylecomp.core.reference import with_reference
 
     base_file = read_bvh(args.base)
@@ -148,7 +149,7 @@ def _run_neutral(args: argparse.Namespace, settings, options: dict, read_bvh) ->
     for path in (args.style, args.neutral):
         clip, lead = split_reference(read_bvh(path).to_motion())
         if lead:
-            leads.append(reference_note(lead, path.name))
+            leads.append(describe_reference(lead, path.name))
         clip, options["up"], retargeted = style_onto_base(base, clip, args, path, args.base)
         if retargeted is not None:
             print_lines(describe(retargeted, path, args.base))

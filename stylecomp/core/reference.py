@@ -67,6 +67,16 @@ def describe(n: int, name: str, written_back: bool = False) -> str:
     )
 
 
+def prepend(lead: Motion, motion: Motion) -> Motion:
+    """``lead``'s frames (a reference pose) before ``motion``'s, on ``motion``'s skeleton."""
+    return Motion(
+        motion.skeleton,
+        motion.frame_time,
+        np.concatenate([lead.rotations, motion.rotations]),
+        np.concatenate([lead.translations, motion.translations]),
+    )
+
+
 def with_reference(result, base: Motion, n: int, name: str = "the base"):
     """``result`` (a :class:`~stylecomp.core.pipeline.TransferResult` of ``base[n:]``) with
     ``base``'s ``n`` reference frames put back at the front, unchanged; its report's frame
@@ -74,14 +84,7 @@ def with_reference(result, base: Motion, n: int, name: str = "the base"):
     are the base's own, and their jump would swamp the jerk)."""
     if n == 0:
         return result
-    motion = result.motion
-    lead = base[:n]
-    whole = Motion(
-        motion.skeleton,
-        motion.frame_time,
-        np.concatenate([lead.rotations, motion.rotations]),
-        np.concatenate([lead.translations, motion.translations]),
-    )
+    whole = prepend(base[:n], result.motion)
     report = dict(result.report)
     frames = dict(report.get("frames") or {})
     frames.update(

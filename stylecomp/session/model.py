@@ -1354,13 +1354,10 @@ class EditSession:
             return motion
         if not source.skeleton.same_joints(motion.skeleton):
             return motion
+        from stylecomp.core.reference import prepend
+
         pose = Motion.from_channels(motion.skeleton, self._channels[path][:lead], motion.frame_time)
-        return Motion(
-            motion.skeleton,
-            motion.frame_time,
-            np.concatenate([pose.rotations, motion.rotations]),
-            np.concatenate([pose.translations, motion.translations]),
-        )
+        return prepend(pose, motion)
 
     def export_all(self, stem: str | os.PathLike, *, allow_source: bool = False) -> list[Path]:
         """Write every result as ``<stem>_<result>.bvh`` (both directions at once)."""
