@@ -402,8 +402,12 @@ def _carried_reference(
     (in the target's axes), built down the hierarchy as a retargeter characterises two rigs
     in a common pose: the parent's ``A`` first, then the least turn of the bones hanging
     from ``j`` onto the source's (a swing for one bone, so no twist is invented; the best
-    fit for several). The source joint that orients a bone's last segment then gives, on
-    every frame, the target joint's world rotation ``T G_s T^-1 A_j`` (``T`` the up turn).
+    fit for several). The source's side of that fit is the chord to the bones' counterparts
+    as the owner (the source joint that orients the last segment into them) sees it,
+    averaged over the clip: the rest pose's chord where the chord is the owner's own
+    segment, and what the owner's rotation actually carries where the source has joints the
+    target lacks in between (a collar). The owner then gives, on every frame, the target
+    joint's world rotation ``T G_s T^-1 A_j`` (``T`` the up turn).
     On a renamed or re-posed copy of the source's own skeleton this is its own rotation
     exactly, so the solve's swings vanish and the retargeted clip has the source's local
     rotations, not only its positions; on another rig the swings then correct the bones'
@@ -423,6 +427,9 @@ def _carried_reference(
     identity = np.array([0.0, 0.0, 0.0, 1.0])
     align = np.tile(identity, (nj, 1))
     owner = np.full(nj, -1)
+    _, source_world = forward_kinematics(source)
+    src_pts = world_positions(source, end_sites=True)
+    up = Rotation.from_matrix(turn).as_quat()
     for jt in range(nj):
         p = int(tsk.parents[jt])
         align[jt] = align[p] if p >= 0 else identity
@@ -432,24 +439,37 @@ def _carried_reference(
         goals = [d for c in hanging.get(jt, []) for d in first.get(c, [])]
         if not goals:
             continue
+        # The source joint that orients the last segment into a goal's counterpart, one whose
+        # bone starts at the counterpart of ``jt`` where there is one.
+        owners = [int(s_parents[pairs[d]]) for d in goals]
+        candidates = [o for o in owners if 0 <= o < ssk.num_joints]
+        start = int(source_canon[pairs[here]])
+        at_start = [o for o in candidates if int(source_canon[o]) == start]
+        o = (at_start or candidates or [-1])[0]
+        # The directions of the goals' counterparts in that joint's own frame, averaged over
+        # the clip: what its world rotation turns onto the source's chords. Where the chord is
+        # one of its own segments this is the rest pose's (rigid with it, the same on every
+        # frame). Where the source has joints the target lacks in between (a collar: the
+        # target's bone from the chest to the upper arm, the source's from the chest through
+        # its collar), the rest pose's chord is not what the owner's rotation carries: a
+        # Bandai-Namco collar's local rotation is about 120 degrees, so the rest chord pointed
+        # a CMU collar bone 137 degrees away from where it goes, and the solve's swing from
+        # there spun the chest and collars by up to 177 degrees between frames on a walk with
+        # lifted shoulders.
         u = t_rest[goals] - t_rest[here]
-        v = s_rest[[pairs[d] for d in goals]] - s_rest[pairs[here]]
+        if o >= 0:
+            chords = (src_pts[:, [pairs[d] for d in goals]] - src_pts[:, [pairs[here]]]) @ turn.T
+            own = qconj(qmul(qmul(up, source_world[:, o]), qconj(up)))
+            v = qrot(own[:, None], chords).mean(axis=0)
+        else:
+            v = s_rest[[pairs[d] for d in goals]] - s_rest[pairs[here]]
         ok = (np.linalg.norm(u, axis=-1) > 0) & (np.linalg.norm(v, axis=-1) > 0)
         if not ok.any():
             continue
         align[jt] = qmul(_rotation(qrot(align[jt], u[ok])[None], v[ok][None])[0], align[jt])
-        # The source joint that orients the last segment into a goal's counterpart, one whose
-        # bone starts at the counterpart of ``jt`` where there is one.
-        owners = [int(s_parents[pairs[d]]) for d, k in zip(goals, ok) if k]
-        owners = [o for o in owners if 0 <= o < ssk.num_joints]
-        start = int(source_canon[pairs[here]])
-        at_start = [o for o in owners if int(source_canon[o]) == start]
-        if owners:
-            owner[jt] = (at_start or owners)[0]
+        owner[jt] = o
     # World rotations: carried where a joint has a source owner, else the reference's local
     # rotation under the parent's.
-    _, source_world = forward_kinematics(source)
-    up = Rotation.from_matrix(turn).as_quat()
     ref_local = ref.rotations[0]
     world = np.empty((source.num_frames, nj, 4))
     local = np.empty_like(world)
