@@ -624,19 +624,31 @@ def _root_drop(
     drop = np.zeros(len(plan.weight))
     # The larger of the two legs' drops on every frame.
     np.maximum.at(drop, rows.frame, np.where(length2 > reach**2, np.maximum(need, 0.0), 0.0))
+    r = plan.ramp
+    out = np.zeros(len(plan.weight))
+    if np.any(drop > 0):
+        wide = ndimage.maximum_filter1d(drop, 2 * r + 1, mode="nearest")
+        out = ndimage.gaussian_filter1d(wide, max(r / 2.0, 0.5), mode="nearest")
+    # The rise is worked out from the hips as lowered: the drop is eased over the frames
+    # around a leg that needs it, and a knee folded there (a crouch exaggerated, the other
+    # foot planted far out) folds further for it. Lowering the root by D gains a row's hip
+    # w D on its target, as rising loses it (_root_rise). Worked out from the hips before
+    # the drop instead, CMU 131_02 given 131_01's style at amount 2 rose 0.2 where the eased
+    # drop had lowered it 2.4, and a planted knee folded 21 degrees past both clips.
+    if fold is not None and np.any(out > 0):
+        v = v.copy()
+        v[u] += rows.weight * out[rows.frame]
+        vu, length2 = v[u], rows_dot(v, v)
     rise = _root_rise(plan, rows, v, vu, length2, reach, thigh, shin, fold, drop)
     if not np.any(drop > 0) and rise is None:
         return None
-    r = plan.ramp
-    wide = ndimage.maximum_filter1d(drop, 2 * r + 1, mode="nearest")
-    out = ndimage.gaussian_filter1d(wide, max(r / 2.0, 0.5), mode="nearest")
     if rise is not None:
         # The rise is eased in and out the same way; it never lifts a frame past the height
         # at which one of its pinned legs would stop reaching (the bound is taken before
         # smoothing, so the smoothed rise, which is at most the widened one, keeps to it).
         wide_rise = ndimage.maximum_filter1d(rise, 2 * r + 1, mode="nearest")
         eased = ndimage.gaussian_filter1d(wide_rise, max(r / 2.0, 0.5), mode="nearest")
-        out -= np.minimum(eased, _rise_bound(plan, rows, v, vu, length2, reach))
+        out = out - np.minimum(eased, _rise_bound(plan, rows, v, vu, length2, reach))
     return out
 
 

@@ -105,6 +105,8 @@ class RotationChange:
         frame. The rotations must follow the positions' rule: a cyclic component's rotations
         replaced frame for frame would give the short bones the style's steps (and its held
         frames under DTW) while the long bones keep the base's.
+    fixed : ndarray of bool, shape (J,), optional
+        Joints whose rotations do not change (:func:`fixed_joints`): they keep the base's.
     """
 
     def __init__(
@@ -117,6 +119,7 @@ class RotationChange:
         guided: np.ndarray,
         external: tuple[Motion, np.ndarray] | None = None,
         change: np.ndarray | None = None,
+        fixed: np.ndarray | None = None,
     ) -> None:
         a, b = decomp.motion_a_, decomp.motion_b_
         joints = np.flatnonzero(guided)
@@ -158,6 +161,10 @@ class RotationChange:
             fps = (a if clip == "a" else b).fps
         delta = change @ coef[idx]
         delta, _ = lowpass(delta, fps, cutoff_hz)
+        if fixed is not None and np.any(fixed[joints]):
+            delta = np.asarray(delta).reshape(len(delta), n, 3).copy()
+            delta[:, np.asarray(fixed, dtype=bool)[joints]] = 0.0
+            delta = delta.reshape(len(delta), 3 * n)
         # Joint-major, as the solve reads them.
         self.base_log = np.ascontiguousarray(base_logs.reshape(-1, n, 3).transpose(1, 0, 2))
         self.delta_log = np.ascontiguousarray(np.asarray(delta).reshape(-1, n, 3).transpose(1, 0, 2))
@@ -328,6 +335,39 @@ class BendGuard:
         sin = np.sqrt(np.einsum("fkc,fkc->fk", n, n))
         bend = np.arctan2(sin, np.einsum("fkc,fkc->fk", own, d))
         return own, child, d, n, sin, bend
+
+
+def fixed_joints(base: Motion, guided: np.ndarray, translation_joint: int) -> np.ndarray:
+    """The pelvis's zero-length joints that the base never turns, (J,) bool: guided joints
+    with no bone of their own hanging from ``translation_joint`` (or from another such
+    joint) whose rotation is the same on every frame.
+
+    A zero-length joint there (CMU's ``LHipJoint`` and ``RHipJoint``) only orients the bone
+    from the hips' centre to one hip: turned, it bends the pelvis out of shape. A capture
+    that never turns one holds the pelvis rigid, so the result keeps the base's rotation
+    (rotations alone, no change). Solved from positions instead, each took up what the rest
+    of the solve left over: a style put onto CMU's skeleton from another rig turns them by
+    20-30 degrees (its hips' rotation is carried across the rigs' rest poses, its pelvis kept
+    rigid in the world), an amount of 2 doubled that, CMU's pelvis bones swung apart and a
+    planted hip or knee folded up to 27 degrees past both clips (``benchmarks/bench_joints.py
+    --rig cross``, amount 2). Zero-length joints elsewhere (CMU's collars and palms) stay free:
+    a style may shrug the shoulders or turn the hands of a base that holds them still, and
+    fixing them too raised the CMU pair's jerk (``benchmarks/eval_styles.py``, 1.43 to 1.46
+    of the base's) for no joint kept nearer the inputs."""
+    sk = base.skeleton
+    out = np.zeros(sk.num_joints, dtype=bool)
+    if base.num_frames < 2:
+        return out
+    size = max(float(np.abs(base.translations).max(initial=0.0)), 1e-300)
+    zero = np.abs(base.translations).max(axis=0).max(axis=-1) <= 1e-9 * size
+    q = base.rotations
+    q = q * np.where(np.einsum("fjc,jc->fj", q, q[0]) < 0, -1.0, 1.0)[..., None]
+    still = np.ptp(q, axis=0).max(axis=-1) <= 1e-9
+    rigid = np.asarray(guided, dtype=bool) & zero & still
+    for j in range(sk.num_joints):  # parents come before their children
+        p = int(sk.parents[j])
+        out[j] = rigid[j] and p >= 0 and (p == translation_joint or out[p])
+    return out
 
 
 def trust_lengths(base: Motion, guided: np.ndarray, up: Up = "y", style: Motion | None = None) -> np.ndarray:

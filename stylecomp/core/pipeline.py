@@ -32,6 +32,7 @@ from .joints import (
     RotationChange,
     bend_limits,
     bend_margin,
+    fixed_joints,
     joint_guide,
     trust_lengths,
 )
@@ -208,10 +209,13 @@ class _Live:
             guided[joint] = False
             clip: Clip = "a" if self.base is d.motion_a_ else "b"
             external = None if external_change is None else (self.base, external_change)
+            # The rigid pelvis's zero-length joints keep the base's rotations (joints.fixed_joints).
+            fixed = fixed_joints(self.base, guided, joint)
             self.rotation_change = RotationChange(
-                d, self.components, clip, style_time, self.settings.cutoff_hz, guided, external, change
+                d, self.components, clip, style_time, self.settings.cutoff_hz, guided, external, change, fixed
             )
             self.trust_length = trust_lengths(self.base, guided, d.up, style)
+            self.trust_length[fixed] = np.inf
             inputs = [self.base] + ([style] if style is not None else []) + list(others)
             self.bend_limit = bend_limits(inputs, joint)
             self._prepare_guards(joint)

@@ -4,7 +4,9 @@ the hips (``contacts.pin_feet``'s ``fold``), not by moving the feet.
 A CMU walk (long steps, hips high) given the bundled run's style (hips low) folded a planted
 knee 12 degrees past anything either clip does, in the blends in and out of its contacts; the
 bundled sneak's crouch on a Mixamo-like walk 10. The hips now rise there, no higher than both
-planted legs still reach, and the feet stay on their footprints.
+planted legs still reach, and the feet stay on their footprints. Where the hips are lowered
+near such a frame (eased over the frames around a leg that cannot reach), the rise is worked
+out from the lowered hips.
 """
 
 from __future__ import annotations
@@ -14,6 +16,7 @@ import pytest
 from paths import SAMPLE_DIR
 
 from stylecomp.core.contacts import detect_contacts, pin_feet, plan_feet
+from stylecomp.core.joints import bend_margin
 from stylecomp.core.kinematics import world_positions
 from stylecomp.core.motion import Motion
 from stylecomp.core.pipeline import LiveTransfer, TransferSettings, decompose_pair
@@ -32,6 +35,21 @@ def test_a_crouching_style_on_long_steps_keeps_the_knees_within(mocap_dir):
     bends = result.report["joint_bends"]
     assert bends["degrees"] <= 10.0, bends["joint"]
     assert result.report["foot_skating"]["ratio"] <= 1.0 + 1e-3  # the feet did not move for it
+
+
+def test_an_exaggerated_crouch_rises_from_the_hips_as_lowered(mocap_dir):
+    # CMU 131_02 given 131_01's style at amount 2: the hips come down for a leg planted far
+    # out, eased over the frames around it, and the other leg's knee, planted under a
+    # doubled crouch, folded 19-21 degrees past both clips where the rise was worked out
+    # from the hips before they came down (0.2 of rise against 2.4 of drop).
+    base = load_motion(mocap_dir / "cmu_131_02.bvh")
+    style = load_motion(mocap_dir / "cmu_131_01.bvh")
+    live = LiveTransfer(decompose_pair(base, style), TransferSettings())
+    result = live.result(2.0)
+    bends = result.report["joint_bends"]
+    # The planted knees stay within the margin the guard keeps everything else in at 2.
+    assert bends["degrees"] <= bend_margin(2.0) + 1.0, (bends["joint"], bends["degrees"])
+    assert result.report["foot_skating"]["ratio"] <= 1.0 + 1e-3
 
 
 def _crouched(motion: Motion, down: float) -> Motion:
