@@ -69,7 +69,7 @@ def transfer_table(repeat: int) -> Table:
             t.rows.append(
                 _row(
                     label,
-                    "decomposition (k = 5)",
+                    "decomposition (k = 5, grown where it covers too little)",
                     measure(lambda: decompose_pair(a, b), repeat),
                     5000.0,
                     "paper: < 5 s",
