@@ -10,6 +10,7 @@ has it. Run from the project root::
     python benchmarks/eval_styles.py --pairs    # and one row per transfer
     python benchmarks/eval_styles.py --check    # the classifiers' own leave-one-half-out check
     python benchmarks/eval_styles.py --other-actor   # style (and neutral) clips by another actor
+    python benchmarks/eval_styles.py --no-feet  # the feet not kept (the transfer alone)
 
 Groups of transfers
 -------------------
@@ -310,12 +311,21 @@ def measure(group, base_name, style_name, result, inputs, style_clf, kind_clf, t
     )
 
 
+#: What every transfer here is made with besides the defaults (``--no-feet``: feet not kept).
+SETTINGS: dict = {}
+
+
+def settings(**kwargs) -> TransferSettings:
+    """The defaults, with :data:`SETTINGS` and ``kwargs``."""
+    return TransferSettings(**{**SETTINGS, **kwargs})
+
+
 def neutral_transfer(base, style, neutral):
     """The engine's three-clip transfer, if this revision has it (else None)."""
     from stylecomp.core import pipeline
 
     fn = getattr(pipeline, "transfer_with_neutral", None)
-    return None if fn is None else fn(base, style, neutral, TransferSettings())
+    return None if fn is None else fn(base, style, neutral, settings())
 
 
 def other_actors(clips) -> Callable:
@@ -341,7 +351,7 @@ def run_all(clips, style_clf, kind_clf, onto: Callable | None = None) -> list[Ro
                 continue
             style = onto(clips[b], s)
             decomp = decompose_pair(clips[b], style)
-            result = LiveTransfer(decomp, TransferSettings()).result()
+            result = LiveTransfer(decomp, settings()).result()
             rows.append(measure("walk <- walk", b, s, result, [clips[b], style], style_clf, kind_clf, None))
     for b in RUNS:
         for s in WALKS[1:]:
@@ -349,7 +359,7 @@ def run_all(clips, style_clf, kind_clf, onto: Callable | None = None) -> list[Ro
                 continue
             style, neutral = onto(clips[b], s), onto(clips[b], "walk_normal")
             decomp = decompose_pair(clips[b], style)
-            result = LiveTransfer(decomp, TransferSettings()).result()
+            result = LiveTransfer(decomp, settings()).result()
             rows.append(measure("run <- walk", b, s, result, [clips[b], style], style_clf, kind_clf, "run"))
             result = neutral_transfer(clips[b], style, neutral)
             if result is not None:
@@ -368,7 +378,7 @@ def run_all(clips, style_clf, kind_clf, onto: Callable | None = None) -> list[Ro
     cmu = [load_motion(MOCAP / f"cmu_131_0{i}.bvh") for i in (1, 2)]
     decomp = decompose_pair(*cmu)
     for direction, (b, s) in (("a_gets_b", (0, 1)), ("b_gets_a", (1, 0))):
-        result = LiveTransfer(decomp, TransferSettings(direction=direction)).result()
+        result = LiveTransfer(decomp, settings(direction=direction)).result()
         rows.append(
             measure("CMU 131", f"131_0{b + 1}", f"131_0{s + 1}", result, [cmu[b], cmu[s]], None, None, None)
         )
@@ -432,7 +442,12 @@ def main(argv=None) -> int:
         action="store_true",
         help="style and neutral clips as another actor's takes (bones scaled), put onto the base's",
     )
+    parser.add_argument(
+        "--no-feet", action="store_true", help="transfers without the feet kept (keep_feet=False)"
+    )
     args = parser.parse_args(argv)
+    if args.no_feet:
+        SETTINGS["keep_feet"] = False
     if not MOCAP.is_dir():
         print(f"no clips: {MOCAP} is absent", file=sys.stderr)
         return 1

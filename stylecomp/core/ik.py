@@ -1050,6 +1050,10 @@ def _hemisphere(local: np.ndarray, reference: np.ndarray) -> np.ndarray:
 
 # Target bone lengths within this fraction of the bones' are met already (reach_leg_targets).
 _LENGTH_RTOL = 1e-9
+#: The share of a leg's length (thigh and shin) over which :func:`reach_leg_targets` eases an
+#: ankle target towards the reach limit (``docs/method.md``, section 5, *Soft reach*: 2 %
+#: smoothed less on ``benchmarks/eval_styles.py --no-feet``, 4 % named one run pair fewer).
+SOFT_REACH = 0.03
 
 
 def reach_leg_targets(
@@ -1072,8 +1076,9 @@ def reach_leg_targets(
     ankle target, bent towards the sum of the knee target's and the reference knee's offsets
     from the hip-ankle line (the target's offset alone turns about the line where the target
     leg is nearly straight, and the knees' jerk rose to 5 times the base's); an ankle target
-    out of reach moves onto the reach limit along the hip-ankle line, the foot's points with
-    it. Targets whose lengths are the bones' already are kept.
+    within :data:`SOFT_REACH` of the reach limit or past it moves along the hip-ankle line
+    onto a distance that eases towards the limit (soft reach), the foot's points with it.
+    Targets whose lengths are the bones' already are kept.
 
     Parameters
     ----------
@@ -1105,7 +1110,16 @@ def reach_leg_targets(
     e = span / np.maximum(r, 1e-12)
     # The law of cosines needs a triangle: strictly inside the reach, as two_bone_ik keeps it.
     eps = 1e-6 * (l1 + l2)
-    rc = np.clip(r, np.abs(l1 - l2) + eps, l1 + l2 - eps)
+    # Soft reach (the "soft IK" of game engines' leg solvers): within SOFT_REACH of a
+    # straight leg the hip-ankle distance eases towards the reach limit instead of meeting
+    # it. Clamped at the limit, an ankle target past it snaps the leg straight and back,
+    # and the knee, whose offset from the hip-ankle line goes as the square root of the
+    # distance left, jumps in and out of straight: a tired run given the proud walk's
+    # straight legs had its knees' jerk four times the base's with the feet not kept.
+    soft = SOFT_REACH * (l1 + l2)
+    start = l1 + l2 - soft
+    r_soft = np.where(r > start, start + soft * (1.0 - np.exp(-np.maximum(r - start, 0.0) / soft)), r)
+    rc = np.clip(r_soft, np.abs(l1 - l2) + eps, l1 + l2 - eps)
     along = (l1**2 - l2**2 + rc**2) / (2.0 * rc)
     up = np.sqrt(np.maximum(l1**2 - along**2, 0.0))
     # Targets the bones already meet (a clip decoded onto itself) stay as they are: near a

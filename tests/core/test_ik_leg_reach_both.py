@@ -43,7 +43,10 @@ def leg_by_leg(targets, reference, legs, below, weight=None):
         r = np.linalg.norm(span, axis=-1)
         e = span / np.maximum(r, 1e-12)[:, None]
         eps = 1e-6 * (l1 + l2)
-        rc = np.clip(r, np.abs(l1 - l2) + eps, l1 + l2 - eps)
+        soft = ik.SOFT_REACH * (l1 + l2)  # soft reach: eased towards the limit, not clamped
+        start = l1 + l2 - soft
+        r_soft = np.where(r > start, start + soft * (1.0 - np.exp(-np.maximum(r - start, 0.0) / soft)), r)
+        rc = np.clip(r_soft, np.abs(l1 - l2) + eps, l1 + l2 - eps)
         along = (l1**2 - l2**2 + rc**2) / (2.0 * rc)
         up = np.sqrt(np.maximum(l1**2 - along**2, 0.0))
         ref_e = reference[:, a] - reference[:, h]
