@@ -56,6 +56,8 @@ RESTART_MAX_ITER = 100
 # data with duplicate columns (zero-length bones) always has. Harmless here: k is clipped to
 # the numerical rank first, so whitening keeps only directions far above them.
 _DEGENERATE_WARNING = "There are some small singular values"
+# The module FastICA warns from (its whitening and its ConvergenceWarning).
+_FASTICA_MODULE = r"sklearn\.decomposition\._fastica"
 
 # The start of the note a fit that hit max_iter leaves; the command line prints it as a warning.
 NOT_CONVERGED = "FastICA did not converge"
@@ -141,6 +143,56 @@ def _single_blas_thread():
             if _BLAS_USERS == 0:
                 assert _BLAS_LIMIT is not None  # set by the first user
                 _BLAS_LIMIT.restore_original_limits()
+
+
+# FastICA says two things only as warnings: that whitening met directions of no variance
+# (harmless, above) and that it did not converge. Both used to be read with
+# warnings.catch_warnings(record=True), which swaps the whole process's filters and
+# showwarning for its block and puts back what it found when it leaves: with the editor's
+# fits in a worker and the GUI thread entering such blocks of its own (pyqtgraph does, drawing
+# the curves), one thread can leave the other's recorder or filters installed for good, and a
+# filter the GUI thread set for a moment ("ignore") swallowed a fit's ConvergenceWarning.
+# So convergence is read from FastICA's n_iter_ instead (it stops early only when it
+# converged), and the two warnings are kept off the user's screen by two filters narrowed to
+# FastICA's module, put in front of the process's filters (in front of an "error", as the
+# test suite has) while a fit runs and taken out by the last fit to finish: nothing else is
+# swapped or recorded. Another thread's catch_warnings block that spans a fit's start or end
+# can at worst keep these two filters (harmless: they match only FastICA's own two warnings)
+# or drop them early (a warning line on stderr); no fit's result depends on either.
+_QUIET_LOCK = threading.Lock()
+_QUIET_USERS = 0
+_QUIET_FILTERS: list[tuple] = []
+
+
+@contextmanager
+def _quiet_fastica():
+    """A context in which FastICA's whitening and convergence warnings are not shown."""
+    global _QUIET_USERS
+    with _QUIET_LOCK:
+        if _QUIET_USERS == 0:
+            warnings.filterwarnings("ignore", category=ConvergenceWarning, module=_FASTICA_MODULE)
+            warnings.filterwarnings(
+                "ignore", message=_DEGENERATE_WARNING, category=UserWarning, module=_FASTICA_MODULE
+            )
+            # The entries just put in front (by identity, to take out exactly them).
+            _QUIET_FILTERS[:] = [
+                f
+                for f in warnings.filters[:8]
+                if f[0] == "ignore" and f[3] is not None and f[3].pattern == _FASTICA_MODULE
+            ]
+        _QUIET_USERS += 1
+    try:
+        yield
+    finally:
+        with _QUIET_LOCK:
+            _QUIET_USERS -= 1
+            if _QUIET_USERS == 0:
+                for entry in _QUIET_FILTERS:
+                    for i, f in enumerate(warnings.filters):
+                        if f is entry:
+                            del warnings.filters[i]
+                            break
+                _QUIET_FILTERS.clear()
 
 
 # Canonical sign: below this difference of clip means (sources have unit variance) the
@@ -503,15 +555,11 @@ class StyleDecomposition:
             max_iter=max_iter,
             tol=self.tol,
         )
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with _quiet_fastica():
             sources = ica.fit_transform(X)
-        converged = True
-        for w in caught:
-            if issubclass(w.category, ConvergenceWarning):
-                converged = False
-            elif not str(w.message).startswith(_DEGENERATE_WARNING):
-                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+        # FastICA stops before max_iter only where it converged; a start that converges on its
+        # very last iteration is taken as not converged (it is one iteration from the limit).
+        converged = int(ica.n_iter_) < max_iter
         # FastICA centres with its own mean, which is ours: X = sources @ mixing.T + mean_.
         return converged, negentropy(sources), sources, ica.mixing_, int(ica.n_iter_)
 

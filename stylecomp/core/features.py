@@ -30,6 +30,7 @@ whitening step singular.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from dataclasses import replace
 from typing import cast
@@ -60,6 +61,12 @@ CONSTANT_RTOL = 1e-9
 # What one body height of translation counts as in each rotation representation: a rotation of
 # one radian changes a quaternion component by about 0.5 and an Euler angle by 57.3 degrees.
 _TRANSLATION_UNIT = {"quaternions": 0.5, "euler": float(np.degrees(1.0))}
+# The decoding caches below are a fitted space's, and the editor decodes with one space on two
+# threads at once (the slider's preview on the GUI thread, a report or an export in a worker).
+# Their look-ups, insertions and evictions hold this lock: an eviction must not pop a key
+# another thread popped first, nor iterate a dict while it changes size. The work that makes
+# an entry runs outside it.
+_CACHE_LOCK = threading.Lock()
 
 
 def require_same_joints(motions: Sequence[Motion], labels: Sequence[str] | None = None) -> None:
@@ -464,16 +471,18 @@ class FeatureSpace:
         points, puts the first fitted clip's in it.
         """
         cache = self.__dict__.setdefault("_reference_cache", {})
-        hit = cache.get(id(like))
+        with _CACHE_LOCK:
+            hit = cache.get(id(like))
         if hit is not None and hit[0] is like:
             return hit[1], hit[2]
         (like_rr, _), extra = self._remove_root_points(like)
         assert like_rr is not None  # need_motion
         if self.representation == "euler":
             extra = self._in_layout(like_rr).to_channels()
-        cache[id(like)] = (like, like_rr, extra)
-        while len(cache) > 4:
-            cache.pop(next(iter(cache)))
+        with _CACHE_LOCK:
+            cache[id(like)] = (like, like_rr, extra)
+            while len(cache) > 4:
+                cache.pop(next(iter(cache)))
         return like_rr, extra
 
     def _decoding_span(
@@ -487,13 +496,15 @@ class FeatureSpace:
         """
         spans = self.__dict__.setdefault("_span_cache", {})
         key = (id(like_rr), frames.start, frames.stop, frames.step)
-        hit = spans.get(key)
+        with _CACHE_LOCK:
+            hit = spans.get(key)
         if hit is not None and hit[0] is like_rr:
             return hit[1], hit[2]
         span = like_rr[frames], None if extra is None else extra[frames]
-        spans[key] = (like_rr, *span)
-        while len(spans) > 8:
-            spans.pop(next(iter(spans)))
+        with _CACHE_LOCK:
+            spans[key] = (like_rr, *span)
+            while len(spans) > 8:
+                spans.pop(next(iter(spans)))
         return span
 
     def _decode_points(

@@ -26,6 +26,7 @@ vectorised over frames (:class:`_Level`):
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Literal
@@ -263,17 +264,26 @@ def _shaping(sk: Skeleton, plan, guide: JointGuide, trans: np.ndarray, frames: i
 # the entry lives; plans come from _cached_plan, one object per skeleton and masks).
 _MEMO: dict[tuple, tuple] = {}
 _MEMO_SIZE = 64
+# The editor solves on two threads at once (the slider's preview on the GUI thread, a report or
+# an export in a worker): the memo's look-up, insertion and eviction hold this lock, so an
+# eviction never pops a key another thread popped first (KeyError) or iterates the dict while
+# it changes size (RuntimeError). ``make`` runs outside it: two threads may both make a value
+# (they are equal, the later one stays), and a make that asks the memo again cannot deadlock.
+# Uncontended, the lock costs well under a microsecond a call, a few calls a solve.
+_MEMO_LOCK = threading.Lock()
 
 
 def _memo(plan: tuple, what: str, key: tuple, make):
     k = (id(plan), what) + key
-    hit = _MEMO.get(k)
+    with _MEMO_LOCK:
+        hit = _MEMO.get(k)
     if hit is not None and hit[0] is plan:
         return hit[1]
     value = make()
-    _MEMO[k] = (plan, value)
-    while len(_MEMO) > _MEMO_SIZE:
-        _MEMO.pop(next(iter(_MEMO)))
+    with _MEMO_LOCK:
+        _MEMO[k] = (plan, value)
+        while len(_MEMO) > _MEMO_SIZE:
+            _MEMO.pop(next(iter(_MEMO)))
     return value
 
 
@@ -752,13 +762,18 @@ class _Prepared:
 # motion's rotations: 5 MB for a 1,250-frame CMU clip).
 _PREPARED: dict[int, tuple] = {}
 _PREPARED_BYTES = 48_000_000
+# As _MEMO_LOCK: the GUI thread and a worker solve at once. The comparison with the entry's
+# copies and the preparation itself run outside it. A _Prepared is read-only but for its
+# ``aims``, whose entries are only ever added whole (one dict assignment each).
+_PREPARED_LOCK = threading.Lock()
 
 
 def _prepared(reference: Motion, frames: int, translation_joint: int | None) -> _Prepared:
     if frames > _BLOCK:
         return _Prepared(reference, frames, translation_joint)
     key = id(reference)
-    hit = _PREPARED.get(key)
+    with _PREPARED_LOCK:
+        hit = _PREPARED.get(key)
     if (
         hit is not None
         and hit[0] is reference
@@ -766,21 +781,25 @@ def _prepared(reference: Motion, frames: int, translation_joint: int | None) -> 
         and np.array_equal(hit[2], reference.rotations)
         and np.array_equal(hit[3], reference.translations)
     ):
-        _PREPARED[key] = _PREPARED.pop(key)  # the most recently used last
+        with _PREPARED_LOCK:
+            if _PREPARED.get(key) is hit:
+                _PREPARED[key] = _PREPARED.pop(key)  # the most recently used last
         return hit[4]
     prepared = _Prepared(reference, frames, translation_joint)
-    _PREPARED[key] = (
+    entry = (
         reference,
         (frames, translation_joint),
         reference.rotations.copy(),
         reference.translations.copy(),
         prepared,
     )
-    while (
-        len(_PREPARED) > 1
-        and sum(3 * (e[2].nbytes + e[3].nbytes) for e in _PREPARED.values()) > _PREPARED_BYTES
-    ):
-        _PREPARED.pop(next(iter(_PREPARED)))  # the least recently used
+    with _PREPARED_LOCK:
+        _PREPARED[key] = entry
+        while (
+            len(_PREPARED) > 1
+            and sum(3 * (e[2].nbytes + e[3].nbytes) for e in _PREPARED.values()) > _PREPARED_BYTES
+        ):
+            _PREPARED.pop(next(iter(_PREPARED)))  # the least recently used
     return prepared
 
 

@@ -85,9 +85,9 @@ _FIT_CACHE = 8
 _LIVE_CACHE = 8
 # The result of clip C given the change from A to B (LiveApply).
 APPLY: ResultName = "apply_c"
-# Fits in workers run one at a time: FastICA's warnings are read through
-# warnings.catch_warnings, whose state is the whole process's, so two fits at once (a project
-# being checked while a refit runs) could take each other's convergence warnings for their own.
+# Fits in workers run one at a time (a project being checked while a refit runs): on a few
+# cores two at once only share them, and the newest wins anyway. (FastICA's convergence no
+# longer goes through the process's warnings: stylecomp.core.decompose, _quiet_fastica.)
 _ONE_FIT_AT_A_TIME = threading.Lock()
 
 
