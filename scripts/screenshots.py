@@ -106,7 +106,6 @@ def walk_and_sneak(app, window) -> dict:
     s.set_direction("both")
     s.set_amount(1.0)
     window.wait_for_fit()
-    window._show_report()
     s.set_frame(s.clip_frames[0] + 40)  # in clip B's half: the sneak and the walk-like sneak
     settle(app)
     shots = {
@@ -146,7 +145,6 @@ def apply_to_run(app, window):
     s.set_amount(1.0)
     window.open_files([samples.sample_path("run")], "c")
     window.wait_for_fit()
-    window._show_report()
     s.set_frame(40)
     settle(app, 30)
     return grab_with_views(window)

@@ -80,6 +80,8 @@ AUTO_DOF_TIP = (
     " so a left step never meets a right one; clips without a gait are aligned on their"
     " overall pose instead"
 )
+# What the report panel says while the report of the settings on screen is being made.
+REPORT_UPDATING = "Updating the quality report\u2026"
 DOF_GROUPS = ("Gait", "Hips", "Spine", "Head and neck", "Arms", "Legs")
 
 
@@ -816,7 +818,15 @@ class ControlPanel(QWidget):
         )
 
     def show_report(self, text: str) -> None:
+        """The quality report of the results on screen (rich text; "" for none)."""
+        self.report_label.setMinimumHeight(0)
         self.report_label.setText(text)
+
+    def show_report_updating(self) -> None:
+        """The report on screen is of settings the user has left: say so until the new one
+        lands, keeping the panel's height (the controls below do not jump on every move)."""
+        self.report_label.setMinimumHeight(self.report_label.height() if self.report_label.text() else 0)
+        self.report_label.setText(f"<i>{REPORT_UPDATING}</i>")
 
     def show_exports(self, results: list[tuple[str, str]], ready: bool = True) -> None:
         """The results Export BVH can write (name, title), and whether they are up to date."""

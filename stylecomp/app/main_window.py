@@ -117,6 +117,10 @@ class MainWindow(QMainWindow):
         self.presenter = ViewPresenter(self.session)
         self.errors: list[str] = []
         self.runner = TaskRunner(self)
+        # Work that must not hold the controls while it runs (the quality report, merged
+        # tiles' content, file writes): the window stays live, and what lands for a state
+        # the user has since left is dropped.
+        self.background = TaskRunner(self)
         self.player = Player(self.session, self)
         self._filled: dict[ViewKey, object] = {}
         self._framed: dict[ViewKey, object] = {}
@@ -132,6 +136,11 @@ class MainWindow(QMainWindow):
         self._failed_builds: set[tuple] = set()  # transfers whose build failed: not retried
         self._opening_c: object | None = None  # the clip C being checked in the worker
         self._opening_project: _Pending | None = None  # the project being checked in the worker
+        self._report_shown: tuple | None = None  # what the report panel shows a report of
+        self._reporting: tuple | None = None  # what the worker is making a report of
+        self._merging: set[tuple] = set()  # merged tiles' content being made in the worker
+        self._failed_merges: dict[tuple, object] = {}  # said once; not made again
+        self._writing = 0  # exports and previews being written
         self.autosave: Autosaver | None = None
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
@@ -442,7 +451,7 @@ class MainWindow(QMainWindow):
         self._show_ticks()
         self._show_exports()
         if not busy:
-            for group in ("clips", "decomposition", "transfer", "output"):
+            for group in ("clips", "decomposition", "transfer"):  # writes: _write
                 self.controls.hide_progress(group)
             if any(self.session.live_pending(n) for n in self.session.result_names()):
                 self._results_timer.start()
@@ -930,14 +939,28 @@ class MainWindow(QMainWindow):
         return None
 
     def _write(self, job: Callable, wait: bool, what: str = "Writing") -> None:
+        """Run a file write in the worker, the controls live meanwhile: ``job`` holds what it
+        writes already (taken when the user asked), so moving the slider changes nothing of it."""
+
+        def finished() -> None:
+            self._writing -= 1
+            if not self._writing:
+                self.controls.hide_progress("output")
+
         def done(result) -> None:
+            finished()
             written = result if isinstance(result, list) else [result]
             self.statusBar().showMessage("Wrote " + ", ".join(Path(p).name for p in written), 8000)
 
+        def failed(exc) -> None:
+            finished()
+            self.show_error(_line(exc))
+
+        self._writing += 1
         self.controls.set_progress("output", f"{what}\u2026", 0, 0)
-        self.runner.start(job, done, lambda exc: self.show_error(_message(exc)))
+        self.background.start(job, done, failed)
         if wait:
-            self.runner.wait()
+            self.background.wait()
 
     def export_gif(self, key: ViewKey, path: str | os.PathLike, wait: bool = False) -> None:
         """Write an animated preview of one viewport's clip, GIF or MP4 by the suffix of
@@ -1056,8 +1079,9 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(lines[0] + extra, 15000)
 
     def wait_for_fit(self, timeout_ms: int = 60000) -> None:
-        """Start a pending fit now and wait for it, and for the checks and transfer builds in
-        the worker (tests and scripts)."""
+        """Start a pending fit now and wait for it, for the checks and transfer builds in the
+        worker, and for what the worker makes after them: the merged tiles' content and the
+        quality report of the results on screen (tests and scripts)."""
         clock = QElapsedTimer()
         clock.start()
 
@@ -1082,6 +1106,26 @@ class MainWindow(QMainWindow):
         if self._preview:  # the whole clips at the amount shown, not only the frame on screen
             self._complete_timer.stop()
             self.guard(self._complete_results)
+        self.wait_for_background(max(timeout_ms - clock.elapsed(), 0))
+
+    def wait_for_background(self, timeout_ms: int = 60000) -> None:
+        """Make the quality report now (not after the slider's pause) and wait until it, the
+        merged tiles' content and the files being written have landed (tests and scripts)."""
+        clock = QElapsedTimer()
+        clock.start()
+        self._report_timer.stop()
+        self.guard(self._show_report)
+        dragging = self.controls.amount_slider.isSliderDown  # the report waits for the release
+
+        while (self.background.busy or (self._report_timer.isActive() and not dragging())) and (
+            clock.elapsed() < timeout_ms
+        ):
+            if self._report_timer.isActive() and not dragging():
+                self._report_timer.stop()
+                self.guard(self._show_report)
+            self.background.wait(50)
+            QCoreApplication.processEvents()
+        QCoreApplication.processEvents()
 
     # ------------------------------------------------------------------ viewports
     def refresh_views(self) -> None:
@@ -1119,8 +1163,42 @@ class MainWindow(QMainWindow):
         tile.set_text(self.presenter.text(key))
         if key.kind == "result":
             return  # results load in _refresh_results
+        if not self.presenter.content_ready(key):
+            # A merge over a long take takes seconds to make: in the worker. Until it lands
+            # the tile shows nothing (not another fit's or exaggeration's merge) and says so.
+            if self._filled.pop(key, None) is not None:
+                tile.view.clear()
+            self._make_content(key)
+            return
         self._filled[key] = token
         self._load(key, tile, self.presenter.points(key), follow=key.kind == "clip")
+
+    def _make_content(self, key: ViewKey) -> None:
+        """Make a merge tile's points and movement in the worker, then fill the tile (if it
+        still shows that merge of that fit at that exaggeration)."""
+        p, d = self.presenter, self.session.decomposition
+        tag = (id(d), key.ident, p.exaggeration.get(key, 1.0))
+        # Failures are said once per fit (each entry holds its decomposition: ids are reused).
+        self._failed_merges = {t: f for t, f in self._failed_merges.items() if f is d}
+        if tag in self._merging or tag in self._failed_merges:
+            return
+        self._merging.add(tag)
+
+        def done(made) -> None:
+            self._merging.discard(tag)
+            p.install_content(made)  # another fit's is dropped
+            tile = self.grid.tiles.get(key)
+            if tile is not None:  # shown if it is the tile's; made again if not
+                self.guard(self._fill, key, tile)
+                self._show_frame(self.session.frame)
+
+        def failed(exc) -> None:
+            self._merging.discard(tag)
+            self._failed_merges[tag] = d
+            names = "+".join(str(i + 1) for i in key.ident)
+            self.show_error(f"Merge {names} could not be made: {_line(exc)}")
+
+        self.background.start(p.content_job(key), done, failed)
 
     def _load(self, key: ViewKey, tile: ViewTile, points: np.ndarray, follow: bool) -> None:
         """Put new content in a tile, framing it when what it is made of changed."""
@@ -1206,6 +1284,7 @@ class MainWindow(QMainWindow):
         self._show_warp()
         self._show_exports()
         self._show_frame(s.frame)
+        self._report_stale()
         self._report_timer.start()
 
     def _build_pending(self) -> None:
@@ -1316,23 +1395,69 @@ class MainWindow(QMainWindow):
             self._warp_shown = shown
             self.curves.show_warp(*shown)
 
+    def _report_wanted(self) -> tuple[tuple, list]:
+        """What the report panel should show a report of now, ``(what, jobs)``: per reported
+        result ``(name, transfer, amount)`` (None where there is none to make: nothing ticked,
+        a refit or a build under way), and the jobs that make them (:meth:`EditSession.report_job`)."""
+        whats, jobs = [], []
+        for name in self._reported():
+            made = self.session.report_job(name)
+            whats.append(None if made is None else made[0])
+            jobs.append(None if made is None else made[1])
+        return tuple(whats), jobs
+
+    def _report_stale(self) -> None:
+        """The settings moved on from the report on screen: say it is being updated (its
+        numbers are of another amount, other ticks or another fit) until the new one lands."""
+        wanted, _ = self._report_wanted()
+        if wanted != self._report_shown and self._report_shown != ("updating",):
+            self._report_shown = ("updating",)
+            self.controls.show_report_updating()
+
     def _show_report(self) -> None:
-        s = self.session
+        """Make the quality report of the results on screen in the worker (it evaluates the
+        whole clip: seconds on a long take), one at a time; a report that lands for settings
+        the user has since changed is dropped and the newest asked for."""
         if self.controls.amount_slider.isSliderDown():
-            self._report_timer.start()  # not during a drag: it evaluates the whole clip
+            self._report_timer.start()  # not during a drag
+            return
+        wanted, jobs = self._report_wanted()
+        if wanted == self._report_shown or wanted == self._reporting:
+            return  # on screen, or on its way
+        if not any(jobs):
+            if any(self.session.live_pending(n) for n in self._reported()):
+                self._report_stale()  # its transfer is being built: the report comes after it
+                return
+            self._report_shown = wanted
+            self.controls.show_report("")
+            return
+        self._report_stale()
+        if self._reporting is not None:
+            return  # one at a time: the newest is asked for when this one lands
+        self._reporting = wanted
+        self.background.start(
+            lambda: [None if job is None else job() for job in jobs],
+            lambda reports: self._report_landed(wanted, reports, None),
+            lambda exc: self._report_landed(wanted, None, exc),
+        )
+
+    def _report_landed(self, wanted: tuple, reports: list | None, exc: Exception | None) -> None:
+        self._reporting = None
+        if wanted != self._report_wanted()[0]:
+            self.guard(self._show_report)  # made for settings left since: dropped
+            return
+        self._report_shown = wanted
+        if exc is not None:
+            self.controls.show_report("")
+            self.notify(f"The quality report could not be made: {_line(exc)}")
             return
         parts = []
-        names = self._reported()
-        for name in names:
-            ready = not s.fit_pending and s.live(name, build=False) is not None
-            report = s.result_report(name) if ready else None
-            if report:
-                html = report_html(report)
-                parts.append(
-                    f"<b>{result_title(name, s.result_amount(name))[0]}</b><br>{html}"
-                    if len(names) > 1
-                    else html
-                )
+        for what, report in zip(wanted, reports or []):
+            if what is None or not report:
+                continue
+            name, _, amount = what
+            html = report_html(report)
+            parts.append(f"<b>{result_title(name, amount)[0]}</b><br>{html}" if len(wanted) > 1 else html)
         self.controls.show_report("<br>".join(parts))
 
     def _show_frame(self, frame: int) -> None:
@@ -1420,3 +1545,9 @@ def _message(exc: BaseException) -> str:
     if isinstance(exc, OSError) and exc.filename:
         return f"{exc.filename}: {exc.strerror or exc}"
     return str(exc) or type(exc).__name__
+
+
+def _line(exc: BaseException) -> str:
+    """:func:`_message` as one line (a worker's failure in the status bar): its first."""
+    lines = _message(exc).strip().splitlines()
+    return lines[0] if lines else type(exc).__name__

@@ -67,6 +67,8 @@ EXAGGERATIONS = (1.0, 2.0, 3.0, 5.0)
 MEAN_POSE_GHOST: RGB = (0.86, 0.89, 0.95)
 # Separation (0 to 1) from which a component is called a posture: it tells the clips apart.
 POSTURE_SEPARATION = 0.5
+# Merges' points made in a worker kept at once (each a whole joined clip; the tile has its copy).
+_MERGED_KEPT = 4
 
 
 @dataclass(frozen=True)
@@ -233,7 +235,10 @@ class ViewPresenter:
         self.exaggeration: dict[ViewKey, float] = {}
         self._points: dict[str, tuple] = {}
         self._anatomy: dict[int, Anatomy] = {}
-        self._movement: dict[tuple, np.ndarray] = {}
+        # Every component's and merge's movement, and merges' points over the joined clip made
+        # in a worker (content_job); each entry holds the decomposition it is of.
+        self._movement: dict[tuple, tuple] = {}
+        self._merged: dict[tuple, tuple] = {}
         self._mean: tuple | None = None
 
     # ------------------------------------------------------------------ which tiles
@@ -358,13 +363,73 @@ class ViewPresenter:
             )
         names = "+".join(str(i + 1) for i in key.ident)
         share = sum(d.variance_share_[i] for i in key.ident)
+        caption = self.caption(list(key.ident)) if self.content_ready(key) else "merging\u2026"
         return TileText(
             f"Merge {names}",
             names,
             PALETTE.merged,
             f"Components {names} together, over the mean pose",
-            f"{self.caption(list(key.ident))} \u00b7 {100 * share:.0f} %",
+            f"{caption} \u00b7 {100 * share:.0f} %",
         )
+
+    # ------------------------------------------------------------------ made in a worker
+    def content_ready(self, key: ViewKey) -> bool:
+        """False for a merge tile whose points (at its exaggeration) or movement are not made
+        yet: on a long take they take seconds (the joined clip decoded, its joints' bends), so
+        the window makes them in a worker (:meth:`content_job`) and the tile waits, its
+        caption saying so. Every other tile is always ready."""
+        if key.kind != "merge":
+            return True
+        d, members = self.session.decomposition, tuple(key.ident)
+        return self._merged_points(d, members, self.exaggeration.get(key, 1.0)) is not None and (
+            self._movement_of(d, members) is not None
+        )
+
+    def content_job(self, key: ViewKey):
+        """A merge tile's points and movement as a pure function, ``job() -> made``, of what
+        the session holds now (the decomposition, its mean pose, the bones as drawn, the
+        tile's exaggeration, all gathered here on the GUI thread); :meth:`install_content`
+        takes ``made`` back. The job reads nothing of the session or the presenter."""
+        d, members = self.session.decomposition, tuple(key.ident)
+        factor = float(self.exaggeration.get(key, 1.0))
+        mean = self.mean_pose()[0]
+        parents = display_parents(self.clip_points("a"), self.parents(ViewKey("component", 0)))
+        known = self._movement_of(d, members)
+
+        def job():
+            plain = d.component_points(list(members), clip="ab") if factor == 1.0 or known is None else None
+            points = plain if factor == 1.0 else _exaggerated(d, list(members), factor)
+            movement = known if known is not None else _bend_change(plain, mean, parents)
+            return d, members, factor, points, movement
+
+        return job
+
+    def install_content(self, made) -> bool:
+        """Keep what :meth:`content_job` made; False when the decomposition it was made for
+        is no longer the session's (a refit landed meanwhile): then it is dropped."""
+        d, members, factor, points, movement = made
+        if d is not self.session.decomposition:
+            return False
+        # Only the current fit's, and a few: each is a whole joined clip (the tile has its copy).
+        kept = [(k, v) for k, v in self._merged.items() if v[0] is d][-(_MERGED_KEPT - 1) :]
+        self._merged = dict(kept)
+        self._merged[(id(d), members, factor)] = (d, points)
+        self._keep_movement(d, members, movement)
+        return True
+
+    def _merged_points(self, d, members: tuple, factor: float) -> np.ndarray | None:
+        hit = self._merged.get((id(d), members, float(factor)))
+        return hit[1] if hit is not None and hit[0] is d else None
+
+    def _movement_of(self, d, members: tuple) -> np.ndarray | None:
+        hit = self._movement.get((id(d), members))
+        return hit[1] if hit is not None and hit[0] is d else None
+
+    def _keep_movement(self, d, members: tuple, movement: np.ndarray) -> None:
+        if len(self._movement) > 64:
+            self._movement.clear()
+        # The decomposition is kept with it: an id is unique only while its object lives.
+        self._movement[(id(d), members)] = (d, movement)
 
     def is_posture(self, components: list[int]) -> bool:
         d = self.session.decomposition
@@ -444,11 +509,12 @@ class ViewPresenter:
     def component_points(self, components: list[int], factor: float = 1.0) -> np.ndarray:
         """``E{x} + factor * sum_i PA u_i e_i`` as points over the joined clip."""
         d = self.session.decomposition
+        made = self._merged_points(d, tuple(components), factor)
+        if made is not None:  # a merge's, made in a worker
+            return made
         if factor == 1.0:
             return self.session.component_points(components)
-        idx = d.components_index(components)
-        X = d.mean_ + factor * (d.sources("ab")[:, idx] @ d.mixing_[:, idx].T)
-        return d.features_.points(X)
+        return _exaggerated(d, components, factor)
 
     def movement(self, components: list[int], normalised: bool = True) -> np.ndarray:
         """How much the components turn each joint away from the mean pose, (P,).
@@ -460,16 +526,13 @@ class ViewPresenter:
         divided by the largest, so 1 is the joint it turns most.
         """
         d = self.session.decomposition
-        key = (id(d), tuple(components))
-        rms = self._movement.get(key)
+        rms = self._movement_of(d, tuple(components))
         if rms is None:
             # The bones as drawn: a static ground root's link to the hips is no bone to bend.
             mean = self.mean_pose()
             parents = display_parents(self.clip_points("a"), self.parents(ViewKey("component", 0)))
             rms = _bend_change(self.session.component_points(components), mean[0], parents)
-            if len(self._movement) > 64:
-                self._movement.clear()
-            self._movement[key] = rms
+            self._keep_movement(d, tuple(components), rms)
         if not normalised:
             return rms
         top = float(rms.max()) if rms.size else 0.0
@@ -534,6 +597,14 @@ class ViewPresenter:
             contacts,
             up="y",
         )
+
+
+def _exaggerated(d, components, factor: float) -> np.ndarray:
+    """``E{x} + factor * sum_i PA u_i e_i`` as points over the joined clip (the features'
+    decoding is not linear in general: the points are decoded from the scaled matrix)."""
+    idx = d.components_index(components)
+    X = d.mean_ + factor * (d.sources("ab")[:, idx] @ d.mixing_[:, idx].T)
+    return d.features_.points(X)
 
 
 def _bend_change(poses: np.ndarray, mean: np.ndarray, parents: np.ndarray) -> np.ndarray:

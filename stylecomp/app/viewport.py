@@ -465,6 +465,16 @@ class SkeletonViewport(QWidget):
             self.fit()
         self.update()
 
+    def clear(self) -> None:
+        """Show no skeleton (the floor and the camera stay) until the next :meth:`set_clip`:
+        what the view showed is no longer what it stands for, and its content is on its way."""
+        if self._clip is None:
+            return
+        self._clip = None
+        self._pose = None
+        self._clip_dirty = True
+        self.update()
+
     def set_pose(self, points: np.ndarray, frame: int | None = None) -> None:
         """Show ``points`` (P, 3) at ``frame`` (the current one when None) instead of the clip's.
 

@@ -1211,6 +1211,20 @@ class EditSession:
         live = self.live(name)
         return None if live is None else live.result(self.result_amount(name)).report
 
+    def report_job(self, name: ResultName) -> tuple[tuple, Callable[[], dict]] | None:
+        """The quality report of a result as the session has it now, to compute anywhere (a
+        worker): ``(what, job)``, ``what`` naming the transfer and the amount it is for
+        (compare it with a later call's to know whether the report still holds). None where
+        there is no report to make now: nothing ticked, a refit pending or the result's
+        transfer not built yet."""
+        if self.fit_pending:
+            return None
+        live = self.live(name, build=False)
+        if live is None:
+            return None
+        amount = self.result_amount(name)
+        return (name, live, amount), lambda: live.result(amount).report
+
     def component_points(self, components: Sequence[int]) -> np.ndarray:
         """Reconstruction of the joined clip from ``components`` (eq. 3/4), (Fa + Fb, P, 3)."""
         if self._decomposition is None:
@@ -1286,7 +1300,13 @@ class EditSession:
     def export_job(
         self, name: ResultName, path: str | os.PathLike, *, allow_source: bool = False
     ) -> Callable[[], Path]:
-        """Check and evaluate an export now; return the file write, which may run in a worker."""
+        """Check an export now and take what it writes as the session has it now; return the
+        evaluation and the file write, which may run in a worker.
+
+        The snapshot is the result's transfer (built or, where it is not yet, its build), its
+        amount or factor, and the base file's values and reference pose: edits made while the
+        job runs change nothing it writes. Nothing of the session is read when it runs.
+        """
         path = Path(path).expanduser()
         if self.fit_pending:
             raise StylecompError(
@@ -1296,28 +1316,42 @@ class EditSession:
             raise StylecompError(f"no result named {name!r}")
         self._refuse_source(path, allow_source)
         timing = self.result_timing(name)
-        motion = self._with_reference_frames(timing, self.result_motion(name))
-        reference = self._reference(timing, motion)
+        evaluate = self.result_job(name)
+        source = self._file_source(timing)
         save = self._io.save_motion
 
         def write() -> Path:
-            save(path, motion, reference)
+            motion = _with_reference_frames(source, evaluate())
+            save(path, motion, _file_values(source, motion))
             return path
 
         return write
 
-    def _reference(self, clip: str, motion: Motion) -> np.ndarray | None:
-        """The base file's channel values, where the result has its frames (not resampled)."""
+    def result_job(self, name: ResultName, amount: float | None = None) -> Callable[[], Motion]:
+        """The result ``name`` at ``amount`` (the slider's or the factor now when None) as a
+        pure function of what the session holds now, to run anywhere (a worker): the result's
+        transfer is taken as it is, or built in the job where it is not built yet."""
+        amount = self.result_amount(name) if amount is None else float(amount)
+        live = self.live(name, build=False)
+        if live is not None:
+            return lambda: live.evaluate(amount)
+        jobs = self.live_jobs([name])
+        if not jobs:  # nothing ticked: the transfer leaves the base as it was
+            base = self.base_motion(self.result_timing(name))
+            return lambda: base
+        (build,) = jobs.values()
+        return lambda: build().evaluate(amount)
+
+    def _file_source(self, clip: Clip | Literal["c"]) -> tuple | None:
+        """What an export of a result on ``clip``'s frames reads of the clip's file: its motion
+        as the session has it, its channel values and how many of their frames lead as a
+        reference pose. None for a clip that came from no file."""
         path = self._path(clip)
-        if path is None:  # a clip that came from no file has no channel values
+        values = None if path is None else self._channels.get(path)
+        motion = None if path is None else self._motions.get(path)
+        if values is None or motion is None:
             return None
-        values = self._channels.get(path)
-        source = self._motions.get(path)
-        if values is None or source is None:
-            return None
-        same = len(values) == motion.num_frames and motion.frame_time == source.frame_time
-        # A clip B put onto A's skeleton: B's file angles are for another skeleton.
-        return values if same and source.skeleton.same_joints(motion.skeleton) else None
+        return motion, values, self.reference_frames(clip)
 
     def reference_note(self) -> str:
         """One line naming the open clips whose files start with a reference pose ("" when
@@ -1343,21 +1377,6 @@ class EditSession:
         values = None if path is None else self._channels.get(path)
         motion = None if path is None else self._motions.get(path)
         return 0 if values is None or motion is None else max(0, len(values) - motion.num_frames)
-
-    def _with_reference_frames(self, clip: Clip | Literal["c"], motion: Motion) -> Motion:
-        """``motion`` (a result on ``clip``'s frames) with the file's reference pose put back
-        before it, where the clip's file has one and the result is on its skeleton."""
-        lead = self.reference_frames(clip)
-        path = self._path(clip)
-        source = None if path is None else self._motions.get(path)
-        if not lead or path is None or source is None or motion.num_frames != source.num_frames:
-            return motion
-        if not source.skeleton.same_joints(motion.skeleton):
-            return motion
-        from stylecomp.core.reference import prepend
-
-        pose = Motion.from_channels(motion.skeleton, self._channels[path][:lead], motion.frame_time)
-        return prepend(pose, motion)
 
     def export_all(self, stem: str | os.PathLike, *, allow_source: bool = False) -> list[Path]:
         """Write every result as ``<stem>_<result>.bvh`` (both directions at once)."""
@@ -1499,6 +1518,31 @@ def read_clip(clip_io: ClipIO, path: str | os.PathLike) -> tuple[Motion, np.ndar
     motion = clip.to_motion()
     lead = reference_frames(motion)
     return (motion[lead:] if lead else motion), clip.values
+
+
+def _with_reference_frames(source: tuple | None, motion: Motion) -> Motion:
+    """``motion`` (a result on the frames of the clip ``source`` is of, :meth:`EditSession.
+    _file_source`) with the file's reference pose put back before it, where the clip's file
+    has one and the result is on its skeleton."""
+    if source is None:
+        return motion
+    clip, values, lead = source
+    if not lead or motion.num_frames != clip.num_frames or not clip.skeleton.same_joints(motion.skeleton):
+        return motion
+    from stylecomp.core.reference import prepend
+
+    pose = Motion.from_channels(motion.skeleton, values[:lead], motion.frame_time)
+    return prepend(pose, motion)
+
+
+def _file_values(source: tuple | None, motion: Motion) -> np.ndarray | None:
+    """The base file's channel values, where the result has its frames (not resampled)."""
+    if source is None:  # a clip that came from no file has no channel values
+        return None
+    clip, values, _ = source
+    same = len(values) == motion.num_frames and motion.frame_time == clip.frame_time
+    # A clip B put onto A's skeleton: B's file angles are for another skeleton.
+    return values if same and clip.skeleton.same_joints(motion.skeleton) else None
 
 
 def _rig_problem_of(a: Motion, c: Motion) -> str | None:

@@ -134,7 +134,8 @@ def test_playing_at_a_settled_amount_evaluates_nothing(window, qtbot, monkeypatc
     s = window.session
     drag_slider(window.controls.amount_slider, 50)
     # Settled: the whole clip evaluated and the quality report made (once, after the drag).
-    qtbot.waitUntil(lambda: not window._preview and not window._report_timer.isActive(), timeout=3000)
+    window.wait_for_fit()
+    assert not window._preview and not window._report_timer.isActive() and not window.background.busy
     live = s.live("a_gets_b")
     calls = []
     for name in ("points", "evaluate", "result"):
@@ -159,6 +160,7 @@ def test_ticking_two_components_and_merging_adds_a_viewport(window, qtbot):
     qtbot.mouseClick(window.controls.merge_button, Qt.MouseButton.LeftButton)
     merge = window.grid.tiles.get(ViewKey("merge", (1, 3)))
     assert merge is not None and merge.check.isChecked()
+    window.wait_for_background()  # its points are made in the worker
     assert colour_pixels(merge.view.grab_array(), tile_tints(merge)) > 150
     window.undo_action.trigger()
     assert ViewKey("merge", (1, 3)) not in window.grid.tiles

@@ -78,7 +78,7 @@ def test_choosing_c_adds_its_result_tile_in_the_results_row_built_in_the_worker(
     assert np.abs(shown - run_points()).max() > 1.0  # a run with the old walk's carriage, not the run
     np.testing.assert_allclose(shown, window.session.result_points(APPLY), atol=1e-4)
     assert "run.bvh" in window.controls.clip_c_label.text() and window.controls.clear_c_button.isEnabled()
-    window._show_report()
+    window.wait_for_background()  # the report is made in the worker
     report = window.controls.report_label.text()
     assert "<b>A with B's style</b>" in report and "<b>C with A\u2192B's style</b>" in report
     assert report.count("Posture") == 2
