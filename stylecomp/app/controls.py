@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QFont, QStandardItem, QStandardItemModel
+from PySide6.QtGui import QColor, QFont, QPainter, QStandardItem, QStandardItemModel
 from PySide6.QtWidgets import (
     QCheckBox,
     QComboBox,
@@ -118,6 +118,13 @@ class JumpSlider(QSlider):
                 self.setSliderDown(False)  # emits sliderReleased: the amount settles
 
 
+def _compact(button: QPushButton) -> QPushButton:
+    """A clip row's button only as wide as its words: the style's 80 px minimum would leave
+    the file name beside the buttons no room in a 1280 px window."""
+    button.setFixedWidth(button.fontMetrics().horizontalAdvance(button.text()) + 24)
+    return button
+
+
 def blocked(widget, setter: Callable, *args) -> None:
     """Call ``setter(*args)`` with ``widget``'s signals blocked (a model-to-view update)."""
     old = widget.blockSignals(True)
@@ -127,9 +134,48 @@ def blocked(widget, setter: Callable, *args) -> None:
         widget.blockSignals(old)
 
 
-class DropLabel(QLabel):
-    """A label that takes BVH files dropped on it (clip C's row: C has no viewport of its own
-    until it is chosen)."""
+class NameLabel(QLabel):
+    """A clip's file name after a dot in the clip's colour, elided in the middle where the
+    row is narrower than the name (its start and its ``.bvh`` stay: a 1280 px window leaves
+    clip C's name about 70 px beside its buttons). :meth:`text` and the tooltip keep the
+    whole name."""
+
+    def __init__(self, parent: QWidget | None = None) -> None:
+        super().__init__(parent)
+        self._name: tuple[str, str] | None = None  # (the dot's colour, the name)
+        self.setTextFormat(Qt.TextFormat.RichText)
+        self.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
+
+    def show_name(self, colour: str, name: str | None) -> None:
+        """``name`` after a dot in ``colour`` (a CSS colour), or "none" in italics."""
+        self._name = None if not name else (colour, name)
+        self.setText(f"<span style='color:{colour}'>\u25cf</span> {name}" if name else "<i>none</i>")
+
+    def shown_name(self) -> str:
+        """The name as drawn now: elided to the label's width where it does not fit."""
+        if self._name is None:
+            return ""
+        metrics = self.fontMetrics()
+        room = self.contentsRect().width() - metrics.horizontalAdvance("\u25cf ")
+        return metrics.elidedText(self._name[1], Qt.TextElideMode.ElideMiddle, max(room, 0))
+
+    def paintEvent(self, event) -> None:  # noqa: N802 - Qt override
+        if self._name is None:
+            super().paintEvent(event)
+            return
+        painter = QPainter(self)
+        rect = self.contentsRect()
+        align = Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignVCenter
+        painter.setPen(QColor(self._name[0]))
+        painter.drawText(rect, align, "\u25cf")
+        painter.setPen(self.palette().color(self.foregroundRole()))
+        dot = self.fontMetrics().horizontalAdvance("\u25cf ")
+        painter.drawText(rect.adjusted(dot, 0, 0, 0), align, self.shown_name())
+
+
+class DropLabel(NameLabel):
+    """A name label that takes BVH files dropped on it (clip C's row: C has no viewport of
+    its own until it is chosen)."""
 
     files_dropped = Signal(list)
 
@@ -253,10 +299,8 @@ class ControlPanel(QWidget):
         g = _Group("Clips")
         self.clip_labels = {}
         for clip in ("a", "b"):
-            label = QLabel()
-            label.setTextFormat(Qt.TextFormat.RichText)
-            label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
-            button = QPushButton("Open\u2026")
+            label = NameLabel()
+            button = _compact(QPushButton("Open\u2026"))
             button.setToolTip(
                 f"Replace clip {clip.upper()} with another BVH file (or drop one on its viewport)"
             )
@@ -267,16 +311,14 @@ class ControlPanel(QWidget):
             g.form.addRow(f"Clip {clip.upper()}", row)
             self.clip_labels[clip] = label
         self.clip_c_label = label = DropLabel()
-        label.setTextFormat(Qt.TextFormat.RichText)
-        label.setSizePolicy(QSizePolicy.Policy.Ignored, QSizePolicy.Policy.Preferred)
         label.files_dropped.connect(self.clip_c_dropped.emit)
-        self.clip_c_button = QPushButton("Open\u2026")
+        self.clip_c_button = _compact(QPushButton("Open\u2026"))
         self.clip_c_button.setToolTip(
             "Give a third clip on clip A's skeleton (a run) the change from A to B"
             " (a walk to an old walk): the paper's clumsy run. Or drop one here"
         )
         self.clip_c_button.clicked.connect(lambda: self.open_requested.emit("c"))
-        self.clear_c_button = QPushButton("Clear")
+        self.clear_c_button = _compact(QPushButton("Clear"))
         self.clear_c_button.setToolTip("Remove clip C and its result")
         self.clear_c_button.clicked.connect(lambda: self._guard(self.session.set_clip_c, None))
         row = QHBoxLayout()
@@ -763,9 +805,7 @@ class ControlPanel(QWidget):
     def show_clips(self) -> None:
         for clip, label in self.clip_labels.items():
             path = self.session.state.path_a if clip == "a" else self.session.state.path_b
-            colour = css(PALETTE.a if clip == "a" else PALETTE.b)
-            name = Path(path).name if path else "<i>none</i>"
-            label.setText(f"<span style='color:{colour}'>\u25cf</span> {name}")
+            label.show_name(css(PALETTE.a if clip == "a" else PALETTE.b), Path(path).name if path else None)
             label.setToolTip(path or "No clip open")
         self.show_clip_c()
         ready = self.session.has_clips
@@ -778,9 +818,7 @@ class ControlPanel(QWidget):
 
     def show_clip_c(self) -> None:
         path = self.session.state.path_c
-        colour = css(PALETTE.result)
-        name = f"<span style='color:{colour}'>\u25cf</span> {Path(path).name}" if path else "<i>none</i>"
-        self.clip_c_label.setText(name)
+        self.clip_c_label.show_name(css(PALETTE.result), Path(path).name if path else None)
         self.clip_c_label.setToolTip(
             f"Clip C: {path}. It gets the change from clip A to clip B"
             if path
