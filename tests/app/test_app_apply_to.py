@@ -203,3 +203,24 @@ def test_a_c_whose_transfer_fails_in_the_worker_is_not_opened_and_nothing_change
     assert window.session.state == before_state and window.session._undo == before_undo
     assert C_TILE not in window.grid.tiles and not window.opening
     assert window.controls.export_button.isEnabled()
+
+
+@pytest.mark.parametrize("size", [(1280, 800), (1600, 1000)])
+def test_a_long_clip_c_name_is_elided_in_the_middle_never_cut(window, monkeypatch, tmp_path, qtbot, size):
+    long_name = "old_mans_run_take_03_cleaned_for_retarget.bvh"
+    path = tmp_path / long_name
+    path.write_text(RUN.read_text())
+    window.resize(*size)
+    choose_c(window, path, monkeypatch)
+    qtbot.wait(50)  # laid out at that size
+    label = window.controls.clip_c_label
+    metrics = label.fontMetrics()
+    room = label.contentsRect().width() - metrics.horizontalAdvance("\u25cf ")
+    shown = label.shown_name()
+    assert room > 80  # the row's buttons leave the name room to say something
+    assert "\u2026" in shown and shown.startswith("old_ma") and shown.endswith(".bvh")
+    assert metrics.horizontalAdvance(shown) <= room  # drawn whole: nothing cut at the edge
+    assert long_name in label.text() and long_name in label.toolTip()  # the whole name is kept
+    # The buttons beside it are whole too.
+    for button in (window.controls.clip_c_button, window.controls.clear_c_button):
+        assert button.fontMetrics().horizontalAdvance(button.text()) < button.width()
