@@ -1130,8 +1130,12 @@ class MainWindow(QMainWindow):
     # ------------------------------------------------------------------ viewports
     def refresh_views(self) -> None:
         """Make the grid show the session's viewports and load what changed into them."""
-        if self.session.fit_pending and self.session.decomposition is not None:
-            return  # the old components stay until the new fit lands
+        s = self.session
+        if s.fit_pending and (s.decomposition is not None or s.fit_at_hand):
+            # The old components stay until the new fit lands; and an edit that brings its
+            # fit (clips or a project opened, checked first) installs it at its end: the
+            # tiles are refreshed then, once, not first with the clips alone.
+            return
         new, removed = self.grid.sync(self.presenter.keys())
         for tile in new:
             tile.ticked.connect(self._tile_ticked)

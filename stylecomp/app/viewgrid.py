@@ -255,7 +255,7 @@ class ViewTile(QFrame):
     ) -> None:
         self.view.set_skeleton(parents)
         self.view.set_decor(decor)
-        self.view.set_clip(points, self.colour)
+        self.view.set_clip(points, self.colour, fit=False if fit else None)  # framed once, below
         self.follow_action.blockSignals(True)
         self.follow_action.setChecked(follow)
         self.follow_action.blockSignals(False)
@@ -327,6 +327,10 @@ class ViewGrid(QWidget):
             self._order = list(keys)
             self._columns = 0
             self._reflow()
+            # Size the tiles now, before they are filled: a tile framed at its first size and
+            # resized by the next layout pass is framed twice (a long take's framing reads
+            # every frame).
+            self._layout.activate()
         return new, removed
 
     @staticmethod

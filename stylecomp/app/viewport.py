@@ -70,7 +70,7 @@ from PySide6.QtWidgets import QLabel, QVBoxLayout, QWidget
 from stylecomp.render import OrbitCamera, SkeletonRenderer, release_programs
 from stylecomp.render.camera import UpAxis
 from stylecomp.render.decor import Decor
-from stylecomp.render.framing import fit_clip, floor_height
+from stylecomp.render.framing import ClipBounds, clip_bounds, fit_bounds, floor_height
 from stylecomp.render.geometry import analyse
 from stylecomp.render.palette import PALETTE, RGB
 
@@ -401,6 +401,7 @@ class SkeletonViewport(QWidget):
         self._label_dirty = True
         self._fitted = False
         self._untouched = True  # no orbit, pan or zoom since the last fit
+        self._bounds: tuple[np.ndarray, np.ndarray, str, ClipBounds] | None = None  # framing's
         self._drag: tuple[Qt.MouseButton, QPointF] | None = None
         self.double_click_fits = True
         self._build()
@@ -447,21 +448,29 @@ class SkeletonViewport(QWidget):
                 self.fit()
             self.update()
 
-    def set_clip(self, points: np.ndarray, colour: RGB | None = None) -> None:
+    def set_clip(self, points: np.ndarray, colour: RGB | None = None, fit: bool | None = None) -> None:
         """Show ``points`` of shape (F, P, 3) (world, scene units) in ``colour``.
 
         The first clip is fitted into the view; later ones keep the camera (call
-        :meth:`fit` to refit). A pose set by :meth:`set_pose` is dropped.
+        :meth:`fit` to refit). ``fit=False``: not even the first, the caller frames it (a
+        long take's framing reads every frame: once is enough). A pose set by
+        :meth:`set_pose` is dropped.
         """
         clip = np.ascontiguousarray(points, dtype=np.float32)
         if clip.ndim != 3 or clip.shape[2] != 3 or len(clip) == 0:
             raise ValueError(f"clip points must have shape (F, P, 3) with F > 0, got {clip.shape}")
         self._clip = clip
         self._pose = None
+        self._bounds = None  # another clip's (and its points) need not be kept
         if colour is not None:
             self._colour = colour
         self._clip_dirty = True
-        if not self._fitted and self._parents is not None and len(self._parents) == clip.shape[1]:
+        if (
+            fit is not False
+            and not self._fitted
+            and self._parents is not None
+            and len(self._parents) == clip.shape[1]
+        ):
             self.fit()
         self.update()
 
@@ -472,6 +481,7 @@ class SkeletonViewport(QWidget):
             return
         self._clip = None
         self._pose = None
+        self._bounds = None
         self._clip_dirty = True
         self.update()
 
@@ -558,7 +568,12 @@ class SkeletonViewport(QWidget):
         """Frame the clip: the whole of it, or (following) one pose around the root."""
         if self._clip is None or self._parents is None or len(self._parents) != self._clip.shape[1]:
             return
-        fit_clip(self.camera, self._clip, self._parents, self._aspect(), frame=self._clamped(self._frame))
+        clip, parents, up = self._clip, self._parents, self.camera.up
+        cached = self._bounds
+        if cached is None or cached[0] is not clip or cached[1] is not parents or cached[2] != up:
+            # Read once per clip: the refits at every new shape of the tile cost nothing.
+            cached = self._bounds = (clip, parents, up, clip_bounds(clip, parents, up))
+        fit_bounds(self.camera, cached[3], self._aspect(), frame=self._clamped(self._frame))
         self._fitted = True
         self._untouched = True
         self.update()

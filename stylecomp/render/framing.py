@@ -6,6 +6,8 @@ viewport it came from frame the character the same way.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import geometry
@@ -56,6 +58,77 @@ def auto_camera(points: np.ndarray, parents: np.ndarray, aspect: float, up: UpAx
     return cam
 
 
+@dataclass(frozen=True)
+class ClipBounds:
+    """What framing a clip needs of its points, read once (:func:`clip_bounds`): a long
+    take's framing reads every frame, and a viewport frames its clip again at every new
+    shape (:func:`fit_bounds` then costs nothing).
+
+    Attributes
+    ----------
+    lo, hi : ndarray of shape (3,)
+        The box of every drawn point of every frame (non-finite points left out).
+    near_lo, near_hi : ndarray of shape (F, 3)
+        Each frame's box of its drawn points, relative to its root's ground position.
+    root : ndarray of shape (F, 3)
+        The tracked point (the root) on every frame.
+    root_ground : ndarray of shape (F, 3)
+        The root's ground position (its height along up taken away).
+    """
+
+    lo: np.ndarray
+    hi: np.ndarray
+    near_lo: np.ndarray
+    near_hi: np.ndarray
+    root: np.ndarray
+    root_ground: np.ndarray
+
+
+def clip_bounds(points: np.ndarray, parents: np.ndarray, up: UpAxis = "y") -> ClipBounds:
+    """Read the boxes :func:`fit_bounds` frames a clip ``(F, P, 3)`` (or a pose) by."""
+    pts = np.asarray(points)
+    pts = pts[None] if pts.ndim == 2 else pts
+    upv = ground_basis(up)[1]
+    topo = geometry.analyse(pts, parents)
+    root = np.asarray(pts[:, topo.track], dtype=np.float64)
+    drawn = pts[:, topo.drawn]  # in the clip's own precision: min and max are exact in it
+    finite = np.all(np.isfinite(drawn), axis=-1, keepdims=True)
+    low = np.where(finite, drawn, np.inf).min(axis=1).astype(np.float64)
+    high = np.where(finite, drawn, -np.inf).max(axis=1).astype(np.float64)
+    root_ground = root - (root @ upv)[:, None] * upv
+    return ClipBounds(
+        low.min(axis=0), high.max(axis=0), low - root_ground, high - root_ground, root, root_ground
+    )
+
+
+def fit_bounds(
+    camera: OrbitCamera, bounds: ClipBounds, aspect: float, follow: bool | None = None, frame: int = 0
+) -> None:
+    """:func:`fit_clip` from a clip's :class:`ClipBounds`."""
+    follow = camera.follow if follow is None else follow
+    frame = int(np.clip(frame, 0, len(bounds.root) - 1))
+    if not follow:
+        camera.set_follow(False)
+        _fit_box(camera, bounds.lo, bounds.hi, aspect)
+        return
+    # Every pose moved to the root's ground position on ``frame``: the box of one pose.
+    here = bounds.root_ground[frame]
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.isfinite(bounds.near_lo) & np.isfinite(bounds.near_hi), axis=1)
+    if ok.any():
+        _fit_box(camera, bounds.near_lo[ok].min(axis=0) + here, bounds.near_hi[ok].max(axis=0) + here, aspect)
+    # Follow from here without re-centring on the root: the poses' centre (a sneak leans
+    # well ahead of its hips) stays in the middle of the view.
+    camera.set_follow(True)
+    camera.track(bounds.root[frame])
+
+
+def _fit_box(camera: OrbitCamera, lo: np.ndarray, hi: np.ndarray, aspect: float) -> None:
+    """:meth:`OrbitCamera.fit` on a box's two corners (nothing where no point was finite)."""
+    if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)):
+        camera.fit(np.stack([lo, hi]), aspect)
+
+
 def fit_clip(
     camera: OrbitCamera,
     points: np.ndarray,
@@ -82,21 +155,4 @@ def fit_clip(
     frame : int
         The frame shown now (where a following camera starts).
     """
-    pts = np.asarray(points, dtype=np.float64)
-    pts = pts[None] if pts.ndim == 2 else pts
-    follow = camera.follow if follow is None else follow
-    upv = ground_basis(camera.up)[1]
-    topo = geometry.analyse(pts, parents)
-    root = pts[:, topo.track]
-    drawn = pts[:, topo.drawn]
-    frame = int(np.clip(frame, 0, len(pts) - 1))
-    if not follow:
-        camera.set_follow(False)
-        camera.fit(drawn, aspect)
-        return
-    root_ground = root - (root @ upv)[:, None] * upv
-    camera.fit(drawn - root_ground[:, None, :] + root_ground[frame], aspect)
-    # Follow from here without re-centring on the root: the poses' centre (a sneak leans
-    # well ahead of its hips) stays in the middle of the view.
-    camera.set_follow(True)
-    camera.track(root[frame])
+    fit_bounds(camera, clip_bounds(points, parents, camera.up), aspect, follow, frame)

@@ -243,6 +243,12 @@ class EditSession:
         return self.has_clips and self._decomposition_key != self._state.fit_key()
 
     @property
+    def fit_at_hand(self) -> bool:
+        """True when the fit the state asks for is cached though not installed: only in the
+        middle of an edit (its events are emitted before the fit is installed, at its end)."""
+        return self.fit_pending and self._state.fit_key() in self._fits
+
+    @property
     def has_clips(self) -> bool:
         return self._state.path_a is not None and self._state.path_b is not None
 

@@ -15,8 +15,9 @@ import threading
 
 import numpy as np
 import pytest
-from app_support import tiles, xcb  # noqa: F401
+from app_support import make_window, tiles, xcb  # noqa: F401
 
+from stylecomp import samples
 from stylecomp.app.controls import REPORT_UPDATING
 from stylecomp.app.presenter import ViewKey, report_html
 from stylecomp.core.decompose import StyleDecomposition
@@ -207,3 +208,44 @@ def test_a_merge_made_for_a_fit_replaced_meanwhile_is_never_shown(window, qtbot,
     assert all(v[0] is s.decomposition for v in window.presenter._merged.values())
     np.testing.assert_array_equal(tile.view._clip, shown)
     assert not window.errors
+
+
+def test_opening_clips_refreshes_the_tiles_once(qtbot, tmp_path, monkeypatch):
+    """A fresh window opening clips: the grid is built once (not first with the clips alone,
+    then again with the fit), and each tile is loaded once and reads its framing once."""
+    import stylecomp.app.viewport as viewport
+
+    w = make_window(qtbot, tmp_path)
+    built, loads, bounds = [], [], []
+    sync = w.grid.sync
+
+    def counted_sync(keys):
+        new, removed = sync(keys)
+        if new or removed:
+            built.append(list(keys))
+        return new, removed
+
+    monkeypatch.setattr(w.grid, "sync", counted_sync)
+    load = w._load
+    monkeypatch.setattr(w, "_load", lambda key, *a, **k: (loads.append(key), load(key, *a, **k))[1])
+    real_bounds = viewport.clip_bounds
+    monkeypatch.setattr(viewport, "clip_bounds", lambda *a: (bounds.append(1), real_bounds(*a))[1])
+    w.open_samples()
+    w.wait_for_fit()
+    qtbot.wait(100)  # the layout settles, the views paint
+    assert built == [list(w.grid.tiles)]  # once, with every tile
+    assert sorted(loads, key=str) == sorted(w.grid.tiles, key=str)  # each loaded once
+    assert len(bounds) == len(w.grid.tiles)  # each framed from its points once
+    # A new shape frames every tile again, from what it read of its points already.
+    w.resize(1000, 700)
+    qtbot.wait(100)
+    assert len(bounds) == len(w.grid.tiles)
+    # Other clips into the tiles there (the grid reflows after they are loaded): still once.
+    bounds.clear()
+    loads.clear()
+    w.open_files([samples.sample_path("walk"), samples.sample_path("oldwalk")])
+    w.wait_for_fit()
+    qtbot.wait(100)
+    assert sorted(loads, key=str) == sorted((k for k in w.grid.tiles if k != ViewKey("clip", "a")), key=str)
+    assert len(bounds) == len(loads)  # (clip A, the same walk, is not loaded again)
+    assert not w.errors
