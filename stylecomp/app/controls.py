@@ -119,9 +119,9 @@ class JumpSlider(QSlider):
 
 
 def _compact(button: QPushButton) -> QPushButton:
-    """A clip row's button only as wide as its words: the style's 80 px minimum would leave
-    the file name beside the buttons no room in a 1280 px window."""
-    button.setFixedWidth(button.fontMetrics().horizontalAdvance(button.text()) + 24)
+    """A clip row's button only as wide as its words (and 60 px, an easy target): the style's
+    80 px minimum would leave the file name beside the buttons no room in a 1280 px window."""
+    button.setFixedWidth(max(button.fontMetrics().horizontalAdvance(button.text()) + 24, 60))
     return button
 
 

@@ -218,7 +218,7 @@ def test_a_long_clip_c_name_is_elided_in_the_middle_never_cut(window, monkeypatc
     room = label.contentsRect().width() - metrics.horizontalAdvance("\u25cf ")
     shown = label.shown_name()
     assert room > 80  # the row's buttons leave the name room to say something
-    assert "\u2026" in shown and shown.startswith("old_ma") and shown.endswith(".bvh")
+    assert "\u2026" in shown and shown.startswith("old_") and shown.endswith(".bvh")
     assert metrics.horizontalAdvance(shown) <= room  # drawn whole: nothing cut at the edge
     assert long_name in label.text() and long_name in label.toolTip()  # the whole name is kept
     # The buttons beside it are whole too.
