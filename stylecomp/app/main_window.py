@@ -5,9 +5,12 @@ reflowing grid; the side panel holds the controls; below are the timeline and th
 The window owns no editing state: everything lives in the :class:`EditSession`, which the
 widgets observe and change through its methods, and what each viewport shows is decided by
 the :class:`~stylecomp.app.presenter.ViewPresenter` (no Qt; tested without a display). Fits,
-transfer rebuilds and file writes run in workers (:mod:`stylecomp.app.workers`); their
-results are applied here on the GUI thread, and until they land the previous ones stay on
-screen, which is what an export then refuses to write.
+transfer rebuilds, the quality report, merged tiles' content and file writes run in workers
+(:mod:`stylecomp.app.workers`); their results are applied here on the GUI thread, and until
+they land the previous ones stay on screen, which is what an export then refuses to write.
+The report, the merges and the writes do not hold the controls (:attr:`MainWindow.background`):
+the slider stays live while they run, and what lands for settings the user has left since
+is dropped, never shown.
 
 State that never lies
 ---------------------
@@ -22,6 +25,10 @@ State that never lies
 - A refit that fails goes back to the last settings whose fit is on screen.
 - Export writes the result on screen to exactly the name typed, and refuses while a result
   is being recomputed; *Export all* lists every file it writes and asks before replacing one.
+  What an export writes is taken when it is asked for: moving the slider while it writes
+  changes nothing in the file.
+- The quality report says it is updating as soon as the amount, the ticks or the fit move
+  on, and a merged tile says it is merging until its content lands.
 
 Errors never escape as tracebacks: every user action runs through :meth:`MainWindow.guard`,
 which shows a refusal or a bad file (naming its line) in the status bar and a non-blocking
