@@ -677,6 +677,8 @@ class ControlPanel(QWidget):
         g.form.addRow("Body", self.mask_combo)
         self.report_label = QLabel()
         self.report_label.setWordWrap(True)
+        # At the top: while it is updating it keeps the height of the report it replaces.
+        self.report_label.setAlignment(Qt.AlignmentFlag.AlignLeft | Qt.AlignmentFlag.AlignTop)
         self.report_label.setObjectName("Note")
         self.report_label.setToolTip("How the result compares with its base and the style clip")
         g.form.addRow(self.report_label)

@@ -409,6 +409,37 @@ def test_export_equals_the_command_line_transfer(session, tmp_path):
         assert mine.read_text() == cli_file.read_text(), mine.name
 
 
+def test_an_export_job_writes_what_the_session_held_when_it_was_taken(session, tmp_path):
+    """The editor takes the job on the GUI thread and runs it in a worker: edits made
+    meanwhile (the slider, the ticks, a new transfer setting) change nothing it writes."""
+    session.set_direction("both")
+    session.set_amount(0.9)
+    expected = [session.export(n, tmp_path / f"now_{n}.bvh") for n in ("a_gets_b", "b_gets_a")]
+    # b_gets_a's transfer not built yet: the job builds it where it runs.
+    session._live.clear()
+    jobs = [session.export_job(n, tmp_path / f"job_{n}.bvh") for n in ("a_gets_b", "b_gets_a")]
+    session.set_amount(0.2)
+    session.set_cutoff(2.0)
+    session.set_ticked([0])
+    written = [job() for job in jobs]
+    assert [p.read_text() for p in written] == [p.read_text() for p in expected]
+
+
+def test_a_report_job_names_the_transfer_and_amount_it_is_for(session):
+    session.set_ticked(session.decomposition.suggested_)
+    session.set_amount(0.7)
+    assert session.report_job("a_gets_b") is None  # its transfer is not built: nothing to report yet
+    session.live("a_gets_b")
+    what, job = session.report_job("a_gets_b")
+    session.set_amount(0.4)  # the job still makes 0.7's report
+    assert what == ("a_gets_b", session.live("a_gets_b"), 0.7) != session.report_job("a_gets_b")[0]
+    report = job()
+    assert report["settings"]["amount"] == 0.7
+    assert report["posture"] == session.live("a_gets_b").result(0.7).report["posture"]
+    session.set_ticked([])
+    assert session.report_job("a_gets_b") is None  # nothing ticked: the base, no report
+
+
 def test_a_worker_can_build_the_new_fits_transfers_for_the_gui_thread(walks, monkeypatch):
     s = EditSession(bvh)
     s.set_direction("both")
