@@ -148,6 +148,8 @@ class MainWindow(QMainWindow):
         self._merging: set[tuple] = set()  # merged tiles' content being made in the worker
         self._failed_merges: dict[tuple, object] = {}  # said once; not made again
         self._writing = 0  # exports and previews being written
+        self._completing = False  # previewed results' whole clips being evaluated in the worker
+        self._complete_again = False
         self.autosave: Autosaver | None = None
         self._results_timer = self._single_shot(0, self._refresh_results)
         self._fit_timer = self._single_shot(FIT_DEBOUNCE_MS, self._start_fit)
@@ -1117,19 +1119,24 @@ class MainWindow(QMainWindow):
 
     def wait_for_background(self, timeout_ms: int = 60000) -> None:
         """Make the quality report now (not after the slider's pause) and wait until it, the
-        merged tiles' content and the files being written have landed (tests and scripts)."""
+        results' whole clips, the merged tiles' content and the files being written have
+        landed (tests and scripts)."""
         clock = QElapsedTimer()
         clock.start()
         self._report_timer.stop()
         self.guard(self._show_report)
         dragging = self.controls.amount_slider.isSliderDown  # the report waits for the release
 
-        while (self.background.busy or (self._report_timer.isActive() and not dragging())) and (
-            clock.elapsed() < timeout_ms
-        ):
-            if self._report_timer.isActive() and not dragging():
-                self._report_timer.stop()
-                self.guard(self._show_report)
+        timers = ((self._complete_timer, self._complete_results), (self._report_timer, self._show_report))
+
+        def due() -> bool:
+            return not dragging() and any(timer.isActive() for timer, _ in timers)
+
+        while (self.background.busy or due()) and clock.elapsed() < timeout_ms:
+            for timer, slot in timers if not dragging() else ():
+                if timer.isActive():
+                    timer.stop()
+                    self.guard(slot)
             self.background.wait(50)
             QCoreApplication.processEvents()
         QCoreApplication.processEvents()
@@ -1312,8 +1319,15 @@ class MainWindow(QMainWindow):
         state = self.session.state
         self.controls.set_progress("transfer", "Rebuilding the transfer (time warp, filter, feet)", 0, 0)
 
+        amounts = {key: self.session.result_amount(key[1]) for key in jobs}  # key[1]: the result
+
         def build():
-            return {key: make() for key, make in jobs.items()}
+            built = {key: make() for key, make in jobs.items()}
+            for key, live in built.items():
+                # The whole clip at the amount on screen, remembered by the transfer: the
+                # tile that loads it next finds it made (a long take's takes seconds).
+                live.points(amounts[key])
+            return built
 
         def done(built) -> None:
             self._building -= set(jobs)
@@ -1362,14 +1376,46 @@ class MainWindow(QMainWindow):
             tile.view.set_pose(pose, frame)
 
     def _complete_results(self) -> None:
-        """Evaluate the previewed results' whole clips, so playback needs no engine work."""
+        """Evaluate the previewed results' whole clips in the worker, so playback needs no
+        engine work; one at a time. The tiles show the frame on screen at the new amount
+        meanwhile, and take the whole clip when it lands if it is still that amount's."""
         s = self.session
-        if s.decomposition is None or s.fit_pending:
+        if s.decomposition is None or s.fit_pending or not self._preview:
             return
+        if self._completing:
+            self._complete_again = True  # the newest amount goes next
+            return
+        wanted = {}
         for name, (amount, _) in list(self._preview.items()):
-            tile = self.grid.tiles.get(ViewKey("result", name))
             live = s.live(name, build=False)
-            if tile is not None and live is not None and s.result_amount(name) == amount:
+            if (
+                ViewKey("result", name) in self.grid.tiles
+                and live is not None
+                and s.result_amount(name) == amount
+            ):
+                wanted[name] = (live, amount)
+            else:  # gone, not built, or another amount's on its way: not previewed any more
+                del self._preview[name]
+        if not wanted:
+            return
+        self._completing = True
+
+        def evaluate():
+            for live, amount in wanted.values():
+                live.points(amount)  # remembered by the transfer for the GUI thread's look
+
+        def landed(_result=None) -> None:
+            self._completing = False
+            for name, (live, amount) in wanted.items():
+                tile = self.grid.tiles.get(ViewKey("result", name))
+                preview = self._preview.get(name)
+                if (
+                    tile is None
+                    or preview is None
+                    or preview[0] != amount
+                    or s.live(name, build=False) is not live
+                ):
+                    continue  # the user moved on: another amount's (or transfer's) is on its way
                 tile.set_points(
                     self.presenter.result_points(name),
                     self.presenter.parents(tile.key),
@@ -1378,7 +1424,16 @@ class MainWindow(QMainWindow):
                     decor=self.presenter.decor(tile.key, tile.colour),
                 )
                 self._shown[name] = (live, amount)
-        self._preview.clear()
+                del self._preview[name]
+            if self._complete_again or self._preview:
+                self._complete_again = False
+                dragging = self.controls.amount_slider.isSliderDown()
+                self._complete_timer.start(COMPLETE_DELAY_MS if dragging else 0)
+
+        def failed(exc) -> None:
+            self.guard(landed)  # evaluated on the GUI thread then: a refusal is said
+
+        self.background.start(evaluate, landed, failed)
 
     def _clip_points(self, clip: str) -> np.ndarray:
         return self.presenter.clip_points(clip)

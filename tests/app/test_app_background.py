@@ -118,6 +118,39 @@ def test_a_report_that_lands_for_an_amount_left_since_is_dropped(window, qtbot, 
     assert not window.errors
 
 
+def test_a_new_amount_shows_the_frame_on_screen_at_once_and_the_whole_clip_from_the_worker(
+    window, qtbot, held, monkeypatch
+):
+    s = window.session
+    # Without pinned feet a frame needs only itself (pinned, a walk's frame depends on contacts
+    # spanning the clip, and the engine evaluates the whole of it for that frame).
+    window.controls.feet_box.setChecked(False)
+    window.wait_for_fit()
+    tile = window.grid.tiles[ViewKey("result", RESULT)]
+    s.set_frame(40)
+    whole = []  # (on the GUI thread?) for every whole-clip evaluation
+    real = LiveTransfer._postprocess
+
+    def watched(live, X, timings, frames=None, *args, **kwargs):
+        if frames is None:
+            whole.append(on_main_thread())
+        return real(live, X, timings, frames, *args, **kwargs)
+
+    monkeypatch.setattr(LiveTransfer, "_postprocess", watched)
+    held.hold(LiveTransfer, "points", when=lambda live, args: args == (0.4,))
+    before = tile.view._clip.copy()
+    window.controls.amount_spin.setValue(0.4)
+    qtbot.waitUntil(held.waiting.is_set, timeout=5000)  # the whole clip at 0.4, in the worker
+    assert tile.view.has_pose()  # the frame on screen shows 0.4 already
+    np.testing.assert_allclose(tile.view._pose[1], s.result_points(RESULT, 0.4, frames=[40])[0], atol=1e-4)
+    np.testing.assert_array_equal(tile.view._clip, before)
+    held.release()
+    qtbot.waitUntil(lambda: not tile.view.has_pose(), timeout=10000)
+    np.testing.assert_allclose(tile.view._clip, s.result_points(RESULT, 0.4), atol=1e-4)
+    assert whole and not any(whole)  # never on the GUI thread
+    assert not window.errors
+
+
 def test_an_export_writes_the_amount_it_was_asked_for_while_the_slider_moves(window, qtbot, held, tmp_path):
     s = window.session
     window.controls.amount_spin.setValue(1.0)
