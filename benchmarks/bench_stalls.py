@@ -9,10 +9,10 @@ Two long takes of CMU 131 (``tests/long_takes.py``, seeds 1 and 2, ``--frames`` 
 in a 1280x800 window and are decomposed; then, one at a time and each until the window has
 nothing left to do (no worker busy): the amount typed (0.5: the quality report and the
 result's whole clip at the new amount), components 1 and 2 ticked and merged (the transfer
-rebuilt and the merge tile made), and the result exported. A 10 ms timer on the GUI thread
-records the gaps between its ticks: what a user feels as a freeze (the slider and the
-viewports do not move). The numbers are the longest gap of each action and the seconds until
-it was done.
+rebuilt and the merge tile made), the result exported, and another guess asked for (a
+refit: new component tiles). A 10 ms timer on the GUI thread records the gaps between its
+ticks: what a user feels as a freeze (the slider and the viewports do not move). The
+numbers are the longest gap of each action and the seconds until it was done.
 """
 
 from __future__ import annotations
@@ -78,7 +78,13 @@ def main(argv=None) -> int:
     runners = [window.runner] + [getattr(window, "background", window.runner)]
 
     def busy() -> bool:
-        return any(r.busy for r in runners) or window._report_timer.isActive() or bool(window._preview)
+        pending = window.session.fit_pending or window._fit_timer.isActive()
+        return (
+            pending
+            or any(r.busy for r in runners)
+            or window._report_timer.isActive()
+            or bool(window._preview)
+        )
 
     def action(what: str, fn) -> None:
         gaps.clear()
@@ -98,6 +104,7 @@ def main(argv=None) -> int:
     action("amount typed (0.5)", lambda: window.controls.amount_spin.setValue(0.5))
     action("components 1 and 2 ticked, merged", merge)
     action("result exported", lambda: window.export("a_gets_b", folder / "out.bvh"))
+    action("another guess (a refit)", window.controls.seed_button.click)
     if not (folder / "out.bvh").exists() or window.errors:
         print("not done:", window.errors or "no file written")
         return 1
