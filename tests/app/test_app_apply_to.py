@@ -78,7 +78,7 @@ def test_choosing_c_adds_its_result_tile_in_the_results_row_built_in_the_worker(
     assert np.abs(shown - run_points()).max() > 1.0  # a run with the old walk's carriage, not the run
     np.testing.assert_allclose(shown, window.session.result_points(APPLY), atol=1e-4)
     assert "run.bvh" in window.controls.clip_c_label.text() and window.controls.clear_c_button.isEnabled()
-    window._show_report()
+    window.wait_for_background()  # the report is made in the worker
     report = window.controls.report_label.text()
     assert "<b>A with B's style</b>" in report and "<b>C with A\u2192B's style</b>" in report
     assert report.count("Posture") == 2
@@ -203,3 +203,24 @@ def test_a_c_whose_transfer_fails_in_the_worker_is_not_opened_and_nothing_change
     assert window.session.state == before_state and window.session._undo == before_undo
     assert C_TILE not in window.grid.tiles and not window.opening
     assert window.controls.export_button.isEnabled()
+
+
+@pytest.mark.parametrize("size", [(1280, 800), (1600, 1000)])
+def test_a_long_clip_c_name_is_elided_in_the_middle_never_cut(window, monkeypatch, tmp_path, qtbot, size):
+    long_name = "old_mans_run_take_03_cleaned_for_retarget.bvh"
+    path = tmp_path / long_name
+    path.write_text(RUN.read_text())
+    window.resize(*size)
+    choose_c(window, path, monkeypatch)
+    qtbot.wait(50)  # laid out at that size
+    label = window.controls.clip_c_label
+    metrics = label.fontMetrics()
+    room = label.contentsRect().width() - metrics.horizontalAdvance("\u25cf ")
+    shown = label.shown_name()
+    assert room > 80  # the row's buttons leave the name room to say something
+    assert "\u2026" in shown and shown.startswith("old_") and shown.endswith(".bvh")
+    assert metrics.horizontalAdvance(shown) <= room  # drawn whole: nothing cut at the edge
+    assert long_name in label.text() and long_name in label.toolTip()  # the whole name is kept
+    # The buttons beside it are whole too.
+    for button in (window.controls.clip_c_button, window.controls.clear_c_button):
+        assert button.fontMetrics().horizontalAdvance(button.text()) < button.width()
