@@ -15,7 +15,6 @@ from pathlib import Path
 
 import numpy as np
 from PySide6.QtCore import Qt, Signal
-from PySide6.QtGui import QFont, QFontMetrics
 from PySide6.QtWidgets import (
     QCheckBox,
     QFrame,
@@ -96,6 +95,7 @@ class ViewTile(QFrame):
         layout.setSpacing(2)
         header = QHBoxLayout()
         header.setSpacing(4)
+        self._header = header
         self.check = QCheckBox(self)
         self.check.setToolTip("Tick to transfer this component (its style) between the clips")
         self.check.toggled.connect(lambda on: self.ticked.emit(self.key, on))
@@ -193,34 +193,35 @@ class ViewTile(QFrame):
         )
 
     def _fit_title(self) -> None:
-        """The longest title and badge that fit the header: never "Compone \u2605 style"."""
+        """The longest title and badge that fit the header: never "Compone \u2605 style".
+
+        Measured as the labels will draw them (their size hints, rich text and the badge's
+        style included) against the header's width less its margins, spacing and the other
+        widgets: estimated from font metrics instead, "Component 10" was chosen where it
+        needed 113 px and got 107."""
         text = self._text
         if text is None:
             return
-        bold = QFont(self.title.font())
-        bold.setBold(True)
-        metrics = QFontMetrics(bold)
+        spacing = self._header.spacing()
+        margins = self.layout().contentsMargins()
         others = sum(
-            w.sizeHint().width() + 4
+            w.sizeHint().width() + spacing
             for w in (self.check, self.exaggerate, self.half, self.menu_button)
             if w.isVisibleTo(self)
         )
-        room = self.width() - 10 - others
-        dot = metrics.horizontalAdvance("\u25cf ")
+        room = self.width() - margins.left() - margins.right() - others
         for title, badge in (
             (text.title, "\u2605 style"),
             (text.title, "\u2605"),
             (text.short_title, "\u2605"),
         ):
-            need = (
-                dot
-                + metrics.horizontalAdvance(title)
-                + (metrics.horizontalAdvance(badge) + 14 if text.suggested else 0)
-            )
+            self.title.setText(f"<span style='color:{css(text.colour)}'>\u25cf</span> <b>{title}</b>")
+            need = self.title.sizeHint().width()
+            if text.suggested:
+                self.badge.setText(badge)
+                need += self.badge.sizeHint().width() + spacing
             if need <= room:
                 break
-        self.badge.setText(badge)
-        self.title.setText(f"<span style='color:{css(text.colour)}'>\u25cf</span> <b>{title}</b>")
 
     def resizeEvent(self, event) -> None:  # noqa: N802 - Qt override
         super().resizeEvent(event)
@@ -268,7 +269,10 @@ class ViewTile(QFrame):
         if half is not None and half != self._half_shown:  # it changes twice a loop, not every frame
             self._half_shown = half
             colour = PALETTE.a if half == "a" else PALETTE.b
+            before = self.half.sizeHint().width()
             self.half.setText(f"<span style='color:{css(colour)}'>\u25b6 {half.upper()}</span>")
+            if self.half.sizeHint().width() != before:  # the first time: the title's room shrinks
+                self._fit_title()
 
     # ------------------------------------------------------------------ drops
     @property

@@ -260,7 +260,8 @@ def test_ten_components_each_have_their_own_colour_and_an_uncut_title(window, qt
     window.controls.k_spin.setValue(10)
     window.wait_for_fit()
     comps = tiles(window, "component")
-    assert len(comps) == 10 and len({t.colour for t in comps}) == 10
+    # k is the least; a fit may grow it by up to three (see test_app.py's ten-component test)
+    assert 10 <= len(comps) <= 13 and len({t.colour for t in comps}) == len(comps)
     QApplication.processEvents()
     for tile in comps:
         label = tile.title
