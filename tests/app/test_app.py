@@ -55,7 +55,7 @@ def test_ten_components_fit_the_window_without_scrolling(window, qtbot):
     window.wait_for_fit()
     comps = tiles(window, "component")
     # k is the least: a fit whose suggestion covers too little grows it by up to three (on the
-    # bundled pair 10 or 11, with the floating-point details of the machine's BLAS).
+    # bundled pair 10 or 11 from one environment to another).
     assert 10 <= len(comps) <= 13 and len(comps) == window.session.decomposition.n_components_
     grid = window.grid.rect()
     for tile in window.grid.tiles.values():
