@@ -3,7 +3,23 @@ a test asks for a window (the presenter's tests, which need none, never import i
 
 from __future__ import annotations
 
+import sys
+
 import pytest
+
+
+@pytest.fixture(autouse=True)
+def delete_closed_widgets():
+    """After each test, delete the widgets it closed (pytest-qt closes them and calls
+    ``deleteLater``, which only a running event loop carries out): otherwise the windows of
+    earlier tests, their GL viewports and timers, pile up and slow every later test."""
+    yield
+    if "PySide6.QtCore" not in sys.modules:  # a test that never imported Qt made no widgets
+        return
+    from PySide6.QtCore import QCoreApplication, QEvent
+
+    if QCoreApplication.instance() is not None:
+        QCoreApplication.sendPostedEvents(None, QEvent.Type.DeferredDelete)
 
 
 @pytest.fixture
