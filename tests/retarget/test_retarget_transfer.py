@@ -182,9 +182,25 @@ def _cross(mocap_dir, base_name, style_name):
     return base, style, (up_b, up_s), moved, transfer(base, moved.motion, settings)
 
 
+@pytest.fixture(scope="module")
+def crossed():
+    """``crossed(mocap_dir, base_name, style_name)`` is ``_cross`` of that pair, worked out
+    once per module: both real-rig tests read the same pair's retarget and transfer (and
+    neither changes them)."""
+    cache: dict[tuple, tuple] = {}
+
+    def cross(mocap_dir, base_name, style_name):
+        key = (str(mocap_dir), base_name, style_name)
+        if key not in cache:
+            cache[key] = _cross(mocap_dir, base_name, style_name)
+        return cache[key]
+
+    return cross
+
+
 @pytest.mark.parametrize("base_name, style_name", PAIRS)
-def test_real_rigs_both_ways(mocap_dir, base_name, style_name):
-    base, style, ups, moved, result = _cross(mocap_dir, base_name, style_name)
+def test_real_rigs_both_ways(mocap_dir, crossed, base_name, style_name):
+    base, style, ups, moved, result = crossed(mocap_dir, base_name, style_name)
     assert ups == ("y", "y")
     for chain in ("spine", "L.arm", "R.arm", "L.leg", "R.leg"):
         assert moved.errors[chain]["bones"] >= 2 and moved.errors[chain]["max"] < 1e-3, (chain, moved.errors)
@@ -220,8 +236,8 @@ def test_real_rigs_both_ways(mocap_dir, base_name, style_name):
 
 
 @pytest.mark.parametrize("base_name, style_name", PAIRS)
-def test_real_rigs_no_joint_bends_past_the_inputs(mocap_dir, base_name, style_name):
-    base, _, _, moved, result = _cross(mocap_dir, base_name, style_name)
+def test_real_rigs_no_joint_bends_past_the_inputs(mocap_dir, crossed, base_name, style_name):
+    base, _, _, moved, result = crossed(mocap_dir, base_name, style_name)
     assert _bend_excess(result.motion, [base, moved.motion]) <= 10.0
 
 
