@@ -22,7 +22,7 @@ import threading
 import warnings
 from collections.abc import Sequence
 from contextlib import contextmanager
-from typing import Any, Literal
+from typing import Any, Literal, cast
 
 import numpy as np
 from sklearn.decomposition import FastICA
@@ -187,10 +187,13 @@ def _quiet_fastica():
         with _QUIET_LOCK:
             _QUIET_USERS -= 1
             if _QUIET_USERS == 0:
+                # A list at run time (typeshed declares a Sequence); an "ignore" match leaves
+                # nothing in the modules' warning registries, so no cache needs clearing.
+                filters = cast(list, warnings.filters)
                 for entry in _QUIET_FILTERS:
-                    for i, f in enumerate(warnings.filters):
+                    for i, f in enumerate(filters):
                         if f is entry:
-                            del warnings.filters[i]
+                            del filters[i]
                             break
                 _QUIET_FILTERS.clear()
 
