@@ -27,7 +27,6 @@ from typing import Any, Literal, cast
 import numpy as np
 from sklearn.decomposition import FastICA
 from sklearn.exceptions import ConvergenceWarning
-from threadpoolctl import ThreadpoolController
 
 from .errors import StylecompError
 from .features import FeatureSpace, Representation, Up, require_same_joints
@@ -109,41 +108,6 @@ _FIT_ATTRIBUTES = (
 )
 # Below this (squared, in body heights) the clips do not differ in posture or movement.
 _NO_DIFFERENCE = 1e-12
-
-# The BLAS thread pools, found once (finding them walks the loaded libraries, ~1 ms), and how
-# many fits are inside the one-thread limit: fits may run in several worker threads, and only
-# the last one out may restore the pools' own sizes.
-_THREADPOOLS: ThreadpoolController | None = None
-_BLAS_LOCK = threading.Lock()
-_BLAS_USERS = 0
-_BLAS_LIMIT = None
-
-
-@contextmanager
-def _single_blas_thread():
-    """A context in which BLAS runs on one thread.
-
-    The decomposition's matrices are a few hundred frames by ~100 columns: far below the size
-    where BLAS threads pay, and when other work competes for the cores (the editor's GUI
-    thread, a test run) OpenBLAS threads spin waiting for each other, so a fit on busy cores
-    took several times as long with two BLAS threads as with one (docs/performance.md).
-    """
-    global _THREADPOOLS, _BLAS_USERS, _BLAS_LIMIT
-    with _BLAS_LOCK:
-        if _THREADPOOLS is None:
-            _THREADPOOLS = ThreadpoolController()
-        if _BLAS_USERS == 0:
-            _BLAS_LIMIT = _THREADPOOLS.limit(limits=1, user_api="blas")
-        _BLAS_USERS += 1
-    try:
-        yield
-    finally:
-        with _BLAS_LOCK:
-            _BLAS_USERS -= 1
-            if _BLAS_USERS == 0:
-                assert _BLAS_LIMIT is not None  # set by the first user
-                _BLAS_LIMIT.restore_original_limits()
-
 
 # FastICA says two things only as warnings: that whitening met directions of no variance
 # (harmless, above) and that it did not converge. Both used to be read with
@@ -375,11 +339,11 @@ class StyleDecomposition:
         total = float(np.einsum("ij,ij->", centred, centred))  # no squared copy of the data
         if X.shape[1] == 0 or total <= 0.0:
             raise StylecompError("neither clip moves: every column of the data is constant")
-        with _single_blas_thread():
-            k = self._choose_k(centred)
-            self._fit_k(X, centred, total, k)
-            if self.grow and self.variance is None and self.n_components is not None:
-                self._grow(X, centred, total)
+        # BLAS runs on one thread here as everywhere in the engine (stylecomp.core.threads).
+        k = self._choose_k(centred)
+        self._fit_k(X, centred, total, k)
+        if self.grow and self.variance is None and self.n_components is not None:
+            self._grow(X, centred, total)
 
     def _grow(self, X: np.ndarray, centred: np.ndarray, total: float) -> None:
         """Up to :data:`GROW` more components where the suggestion covers less than
