@@ -304,6 +304,14 @@ def _scale(sk: Skeleton) -> float:
     return max(float(largest), 1.0)
 
 
+def zero_length_joints(motion: Motion) -> np.ndarray:
+    """Joints whose bone has no length on any frame (CMU's ``LHipJoint``, ``lhand``), (J,)
+    bool: their local translation within :data:`_ZERO_LENGTH` of the skeleton's scale."""
+    size = _ZERO_LENGTH * _scale(motion.skeleton)
+    t = motion.translations
+    return np.einsum("fjc,fjc->fj", t, t).max(axis=0, initial=0.0) <= size * size
+
+
 def _pinned_joints(reference: Motion, translation_joint: int | None) -> np.ndarray:
     """Joints placed at their targets: roots and the path down to the translation joint.
 
@@ -742,13 +750,10 @@ class _Prepared:
     (:func:`_solve_frames`)."""
 
     def __init__(self, reference: Motion, frames: int, translation_joint: int | None) -> None:
-        sk = reference.skeleton
         self.rotations = _quaternion_rows(reference.rotations, frames)
         self.translations = _joint_major(reference.translations, frames)
         self.pinned = _pinned_joints(reference, translation_joint)
-        size = _ZERO_LENGTH * _scale(sk)
-        t = self.translations
-        self.zero = np.einsum("jfc,jfc->jf", t, t).max(axis=1, initial=0.0) <= size * size
+        self.zero = zero_length_joints(reference)
         self.rotations.flags.writeable = self.translations.flags.writeable = False
         self.aims: dict[int, tuple] = {}
 

@@ -35,7 +35,7 @@ from scipy import ndimage
 from .bends import bend_plan, joint_bends
 from .contacts import pin_feet
 from .decompose import StyleDecomposition
-from .ik import JointGuide
+from .ik import JointGuide, zero_length_joints
 from .kinematics import point_parents
 from .motion import Motion, unroll_quaternions
 from .postprocess import lowpass
@@ -358,8 +358,7 @@ def fixed_joints(base: Motion, guided: np.ndarray, translation_joint: int) -> np
     out = np.zeros(sk.num_joints, dtype=bool)
     if base.num_frames < 2:
         return out
-    size = max(float(np.abs(base.translations).max(initial=0.0)), 1e-300)
-    zero = np.abs(base.translations).max(axis=0).max(axis=-1) <= 1e-9 * size
+    zero = zero_length_joints(base)  # the solve's own rule
     q = base.rotations
     q = q * np.where(np.einsum("fjc,jc->fj", q, q[0]) < 0, -1.0, 1.0)[..., None]
     still = np.ptp(q, axis=0).max(axis=-1) <= 1e-9

@@ -37,7 +37,7 @@ from scipy.spatial.transform import Rotation
 
 from stylecomp.core.errors import StylecompError
 from stylecomp.core.ik import _kabsch, positions_to_rotations
-from stylecomp.core.kinematics import forward_kinematics, point_parents, world_positions
+from stylecomp.core.kinematics import end_site_positions, forward_kinematics, point_parents, world_positions
 from stylecomp.core.motion import Motion
 from stylecomp.core.postprocess import subtree
 from stylecomp.core.quat import qconj, qmul, qrot
@@ -236,7 +236,13 @@ def retarget(
             notes.append(f"{mapping.base_names[p]} has no length: it follows {mapping.base_names[canon[p]]}")
             del pairs[p]
     turn = up_turn(source_up, target_up)
-    src = world_positions(source, end_sites=True) @ turn.T  # (F, Ps, 3), in the target's axes
+    # The source's points (F, Ps, 3) in the target's axes, and its joints' world rotations
+    # (their twist is carried over: _carried_reference), from one forward-kinematics pass.
+    source_pos, source_world = forward_kinematics(source)
+    src = source_pos
+    if len(source.skeleton.end_parents):
+        src = np.concatenate([source_pos, end_site_positions(source, source_pos, source_world)], axis=1)
+    src = src @ turn.T
     ref_pts = world_positions(ref, end_sites=True)[0]  # (Pt, 3)
     t_leg = leg_length(tb, tb.positions)
     s_leg = leg_length(sb, sb.positions)
@@ -342,7 +348,9 @@ def retarget(
                 targets[:, c] = targets[:, a] + (offset if w is None else qrot(w, offset))
                 turns[c] = w
     j = tsk.num_joints
-    carried = _carried_reference(source, ref, pairs, canon, sb.canonical, kids, first, parents, turn)
+    carried = _carried_reference(
+        source, source_world, src, ref, pairs, canon, sb.canonical, kids, first, parents, turn
+    )
     motion = positions_to_rotations(
         targets[:, :j], carried, end_sites=targets[:, j:], translation_joint=h, free=free
     )
@@ -383,6 +391,8 @@ def _rest_points(skeleton) -> np.ndarray:
 
 def _carried_reference(
     source: Motion,
+    source_world: np.ndarray,
+    src: np.ndarray,
     ref: Motion,
     pairs: dict[int, int],
     canon: np.ndarray,
@@ -412,6 +422,10 @@ def _carried_reference(
     exactly, so the solve's swings vanish and the retargeted clip has the source's local
     rotations, not only its positions; on another rig the swings then correct the bones'
     directions and the twist follows the source's.
+
+    ``source_world`` are the source joints' world rotations (F, Js, 4) and ``src`` its points
+    (F, Ps, 3) in the target's axes (any uniform scale), both from the caller's forward
+    kinematics.
     """
     tsk, ssk = ref.skeleton, source.skeleton
     nj = tsk.num_joints
@@ -427,8 +441,6 @@ def _carried_reference(
     identity = np.array([0.0, 0.0, 0.0, 1.0])
     align = np.tile(identity, (nj, 1))
     owner = np.full(nj, -1)
-    _, source_world = forward_kinematics(source)
-    src_pts = world_positions(source, end_sites=True)
     up = Rotation.from_matrix(turn).as_quat()
     for jt in range(nj):
         p = int(tsk.parents[jt])
@@ -458,7 +470,7 @@ def _carried_reference(
         # lifted shoulders.
         u = t_rest[goals] - t_rest[here]
         if o >= 0:
-            chords = (src_pts[:, [pairs[d] for d in goals]] - src_pts[:, [pairs[here]]]) @ turn.T
+            chords = src[:, [pairs[d] for d in goals]] - src[:, [pairs[here]]]
             own = qconj(qmul(qmul(up, source_world[:, o]), qconj(up)))
             v = qrot(own[:, None], chords).mean(axis=0)
         else:
